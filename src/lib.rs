@@ -1,0 +1,5 @@
+//! drop-undistort: see the world through a water drop.
+
+pub mod error;
+pub mod image_buf;
+pub mod radiometry;

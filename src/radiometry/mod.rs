@@ -1,0 +1,3 @@
+//! Radiometry: linear light and the drop's transmittance correction.
+
+pub mod srgb;
