@@ -2,4 +2,8 @@
 
 pub mod error;
 pub mod image_buf;
+pub mod optics;
 pub mod radiometry;
+
+#[cfg(test)]
+pub(crate) mod test_util;

@@ -18,12 +18,10 @@ pub fn srgb_to_linear(encoded: f32) -> f32 {
 /// Encodes one linear value to sRGB in [0, 1]. Values outside [0, 1] (and NaN) are clamped first.
 #[must_use]
 pub fn linear_to_srgb(linear: f32) -> f32 {
-    let l = if linear.is_nan() { 0.0 } else { linear.clamp(0.0, 1.0) };
-    if l <= 0.003_130_8 {
-        l * 12.92
-    } else {
-        1.055 * l.powf(1.0 / 2.4) - 0.055
-    }
+    let l = if linear.is_nan() { 0.0 } else { f64::from(linear.clamp(0.0, 1.0)) };
+    // In f64 so that 1 encodes to exactly 1 (1.055 − 0.055 is not 1 in f32).
+    let encoded = if l <= 0.003_130_8 { l * 12.92 } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 };
+    encoded as f32
 }
 
 /// A 256-entry table of [`srgb_to_linear`] for 8-bit code values.

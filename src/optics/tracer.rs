@@ -1,0 +1,152 @@
+//! The exact vector ray tracer through a sphere: the reference for every mapping model (`PHYSICS.md`
+//! section 5).
+//!
+//! A camera ray is followed forward through the drop with vector Snell's law at every interface: entry P1
+//! (stable intersection), refraction into the drop with relative index 1/μ, then at each far-side point either
+//! an internal reflection or the exit refraction with relative index μ about the inward normal. Inside a
+//! sphere the next point needs no quadratic: it is the current point mirrored across the plane through the
+//! centre perpendicular to the inner ray, P' = P − 2((P − C)·d) d. Exit rays are not central: each leaves
+//! from its own point on the sphere.
+
+use super::snell::{reflect, refract};
+use super::sphere::{Ray, Sphere};
+use glam::DVec3;
+
+/// Which light path to follow.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PathKind {
+    /// Reflected by the front surface.
+    Specular,
+    /// Refracted in and out (the drop's image of the scene).
+    Refraction,
+    /// Refracted in, reflected `N ≥ 1` times inside, refracted out.
+    Internal(u32),
+}
+
+/// A camera ray followed through the sphere along one path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TracedPath {
+    /// The path that was followed.
+    pub kind: PathKind,
+    /// Entry point on the sphere (where the camera ray first meets it).
+    pub entry: DVec3,
+    /// Outward unit normal at the entry point.
+    pub entry_normal: DVec3,
+    /// Where the ray leaves towards the scene (the entry point for the specular path).
+    pub exit: DVec3,
+    /// Unit direction of the ray leaving towards the scene: the scene direction of the pixel along this path.
+    pub exit_dir: DVec3,
+    /// Impact parameter s in [0, 1].
+    pub impact: f64,
+}
+
+/// Follows `ray` (from outside) through `sphere` of relative index `ior` along `kind`. `None` when the ray
+/// misses, or when an interface refuses to refract (which for a sphere happens only through rounding at s = 1).
+#[must_use]
+pub fn trace(ray: &Ray, sphere: &Sphere, ior: f64, kind: PathKind) -> Option<TracedPath> {
+    let hit = sphere.intersect(ray)?;
+    let a = sphere.radius;
+    let entry_normal = hit.offset / a;
+    let entry = sphere.center + hit.offset;
+    let done = |exit_offset: DVec3, exit_dir: DVec3| TracedPath {
+        kind,
+        entry,
+        entry_normal,
+        exit: sphere.center + exit_offset,
+        exit_dir,
+        impact: hit.impact,
+    };
+    let bounces = match kind {
+        PathKind::Specular => return Some(done(hit.offset, reflect(ray.dir, entry_normal))),
+        PathKind::Refraction => 0,
+        PathKind::Internal(n) => n,
+    };
+    // Refract into the drop.
+    let mut dir = refract(ray.dir, entry_normal, 1.0 / ior)?.normalize();
+    let mut offset = hit.offset;
+    for _ in 0..bounces {
+        // Advance to the far side, then reflect internally.
+        offset -= 2.0 * offset.dot(dir) * dir;
+        dir = reflect(dir, offset / a).normalize();
+    }
+    // Advance to the far side and refract out about the inward normal.
+    offset -= 2.0 * offset.dot(dir) * dir;
+    let exit_dir = refract(dir, -offset / a, ior)?.normalize();
+    Some(done(offset, exit_dir))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optics::deflection::{deflection_internal, deflection_refraction, specular_polar_angle};
+    use crate::test_util::assert_close;
+
+    /// Camera at the origin, unit sphere on the z axis, a ray with impact parameter `s` in the x–z plane.
+    fn ray_with_impact(s: f64, z_over_a: f64) -> (Ray, Sphere) {
+        let sphere = Sphere { center: DVec3::new(0.0, 0.0, z_over_a), radius: 1.0 };
+        let sin_g = s / z_over_a;
+        let dir = DVec3::new(sin_g, 0.0, (1.0 - sin_g * sin_g).sqrt());
+        (Ray { origin: DVec3::ZERO, dir }, sphere)
+    }
+
+    /// Signed angle of `v` from +z in the x–z plane, positive towards +x.
+    fn signed_polar(v: DVec3) -> f64 {
+        v.x.atan2(v.z)
+    }
+
+    #[test]
+    fn refraction_matches_the_deflection_formula() {
+        for z_over_a in [2.5, 100.0, 1e6] {
+            for k in 0..=200 {
+                let s = k as f64 / 200.0 * (1.0 - 1e-9);
+                let (ray, sphere) = ray_with_impact(s, z_over_a);
+                let path = trace(&ray, &sphere, 1.333, PathKind::Refraction).unwrap();
+                assert_close(path.impact, s, 1e-12, "impact");
+                // The ray turns towards (and past) the axis by D0 of its own impact parameter. Near the rim
+                // di/ds = 1/cos i amplifies the rounding of s itself (a few ulps) into the angle.
+                let turned = signed_polar(ray.dir) - signed_polar(path.exit_dir);
+                let want = deflection_refraction(path.impact, 1.333);
+                let tol = 1e-12 + 8.0 * f64::EPSILON / (1.0 - s * s).sqrt();
+                assert_close(turned, want, tol, &format!("D0 at s = {s}, Z/a = {z_over_a}"));
+                assert!(((path.exit - sphere.center).length() - 1.0).abs() < 1e-14);
+            }
+        }
+    }
+
+    #[test]
+    fn internal_and_specular_paths_match_their_formulas() {
+        for k in 1..100 {
+            let s = k as f64 / 100.0;
+            let (ray, sphere) = ray_with_impact(s, 1e3);
+            let spec = trace(&ray, &sphere, 1.333, PathKind::Specular).unwrap();
+            // Specular: at polar angle π − 2i from the incoming ray (the drop axis in the orthographic limit).
+            let polar = spec.exit_dir.cross(ray.dir).length().atan2(spec.exit_dir.dot(ray.dir));
+            assert_close(polar, specular_polar_angle(s), 1e-12, "specular polar angle");
+            assert!(spec.exit_dir.x >= -1e-12, "specular stays on the entry side");
+            for n in 1..=3 {
+                let path = trace(&ray, &sphere, 1.333, PathKind::Internal(n)).unwrap();
+                let turned = signed_polar(ray.dir) - signed_polar(path.exit_dir);
+                let want = deflection_internal(s, 1.333, n);
+                let diff = (turned - want).rem_euclid(std::f64::consts::TAU);
+                assert!(diff.min(std::f64::consts::TAU - diff) < 1e-10, "D_{n} at s = {s}: {turned} vs {want}");
+            }
+        }
+    }
+
+    #[test]
+    fn light_paths_are_reversible() {
+        // Reciprocity: sending the exit ray back reproduces the camera ray, reversed.
+        let (ray, sphere) = ray_with_impact(0.7, 10.0);
+        let path = trace(&ray, &sphere, 1.333, PathKind::Refraction).unwrap();
+        let back = Ray { origin: path.exit + path.exit_dir * 5.0, dir: -path.exit_dir };
+        let rev = trace(&back, &sphere, 1.333, PathKind::Refraction).unwrap();
+        assert!((rev.exit_dir + ray.dir).length() < 1e-13);
+        assert!((rev.exit - path.entry).length() < 1e-12);
+    }
+
+    #[test]
+    fn misses_are_none() {
+        let (ray, sphere) = ray_with_impact(1.01, 10.0);
+        assert!(trace(&ray, &sphere, 1.333, PathKind::Refraction).is_none());
+    }
+}
