@@ -108,7 +108,8 @@ mod tests {
                 let want = deflection_refraction(path.impact, 1.333);
                 let tol = 1e-12 + 8.0 * f64::EPSILON / (1.0 - s * s).sqrt();
                 assert_close(turned, want, tol, &format!("D0 at s = {s}, Z/a = {z_over_a}"));
-                assert!(((path.exit - sphere.center).length() - 1.0).abs() < 1e-14);
+                // On the sphere, up to the rounding of adding the centre back (ε·Z).
+                assert!(((path.exit - sphere.center).length() - 1.0).abs() < 1e-14 + 4.0 * f64::EPSILON * z_over_a);
             }
         }
     }
