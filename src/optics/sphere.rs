@@ -5,7 +5,7 @@
 //! comes from an accurate cross product, the discriminant is factored as (a − b)(a + b), and the entry point
 //! is built relative to the centre, so directions stay near 1e-12 rad even 1e6 radii away.
 
-use super::snell::cross_accurate;
+use crate::geometry::cross_accurate;
 use glam::DVec3;
 
 /// A ray with an origin and a unit direction.

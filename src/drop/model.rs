@@ -1,0 +1,114 @@
+//! The mapping between photo pixels and scene directions, whichever model computes it.
+
+use super::frame::DropFrame;
+use super::ortho::OrthoModel;
+use super::perspective::PerspectiveModel;
+use glam::{DVec2, DVec3};
+
+/// Why a pixel or a direction has no counterpart.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Miss {
+    /// The pixel's ray misses the drop (s > 1).
+    OutsideDrop,
+    /// No pixel of the drop sees the direction.
+    OutsideFieldOfView,
+}
+
+/// A pixel's scene direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneSample {
+    /// Unit scene direction in the camera frame, from the drop towards what the pixel sees.
+    pub dir_cam: DVec3,
+    /// Impact parameter s of the pixel's ray, in [0, 1].
+    pub impact: f64,
+}
+
+/// A scene direction's pixel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelSample {
+    /// Photo pixel (OpenCV convention).
+    pub pixel: DVec2,
+    /// Impact parameter s of the pixel's ray, in [0, 1].
+    pub impact: f64,
+}
+
+/// Which mapping model: a closed set, dispatched without dynamic calls.
+#[derive(Clone, Debug)]
+pub enum DropModel {
+    /// The seed's orthographic model.
+    Ortho(OrthoModel),
+    /// The exact central model.
+    Perspective(PerspectiveModel),
+}
+
+impl DropModel {
+    /// The scene direction that `pixel` sees through the drop.
+    pub fn pixel_to_scene(&self, pixel: DVec2) -> Result<SceneSample, Miss> {
+        match self {
+            Self::Ortho(m) => m.pixel_to_scene(pixel),
+            Self::Perspective(m) => m.pixel_to_scene(pixel),
+        }
+    }
+
+    /// The pixel that sees the camera-frame scene direction `dir_cam` (unit) through the drop.
+    pub fn scene_to_pixel(&self, dir_cam: DVec3) -> Result<PixelSample, Miss> {
+        match self {
+            Self::Ortho(m) => m.scene_to_pixel(dir_cam),
+            Self::Perspective(m) => m.scene_to_pixel(dir_cam),
+        }
+    }
+
+    /// The drop frame the views are expressed in.
+    #[must_use]
+    pub fn frame(&self) -> &DropFrame {
+        match self {
+            Self::Ortho(m) => &m.frame,
+            Self::Perspective(m) => &m.frame,
+        }
+    }
+
+    /// The largest angle from the drop axis that any pixel sees, radians (half the field of view).
+    #[must_use]
+    pub fn half_fov(&self) -> f64 {
+        match self {
+            Self::Ortho(m) => m.half_fov(),
+            Self::Perspective(m) => m.half_fov(),
+        }
+    }
+
+    /// The drop's index of refraction.
+    #[must_use]
+    pub fn ior(&self) -> f64 {
+        match self {
+            Self::Ortho(m) => m.ior,
+            Self::Perspective(m) => m.ior,
+        }
+    }
+
+    /// Scene angle per photo pixel at the drop's centre, radians per pixel: the drop's finest resolution.
+    #[must_use]
+    pub fn center_resolution(&self) -> f64 {
+        match self {
+            Self::Ortho(m) => m.center_resolution(),
+            Self::Perspective(m) => m.center_resolution(),
+        }
+    }
+
+    /// `"ortho"` or `"perspective"`.
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Ortho(_) => "ortho",
+            Self::Perspective(_) => "perspective",
+        }
+    }
+}
+
+/// Checks that `ior` is a usable index of refraction (finite, > 1).
+pub fn validate_ior(ior: f64) -> crate::error::Result<()> {
+    if ior.is_finite() && ior > 1.0 {
+        Ok(())
+    } else {
+        Err(crate::error::Error::invalid("index of refraction", ior, "must be a finite number greater than 1"))
+    }
+}

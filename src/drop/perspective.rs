@@ -1,0 +1,180 @@
+//! The exact central model (`PHYSICS.md` section 4): a pinhole camera at finite distance, every pixel with
+//! its own ray.
+//!
+//! A pixel ray at angle γ from the drop axis meets the sphere with s = sin γ / sin β and leaves turned by
+//! D0(s) towards (and past) the axis, in the plane of the axis and the ray: the scene direction lies at signed
+//! angle g(γ) = D0(s) − γ from the axis, on the side opposite the ray's offset. This is exact for directions
+//! whatever the focal length or off-axis angle; only sphericity is assumed. Exit rays are not central (they
+//! leave from points on the back of the sphere, up to a radius from C), which matters only for scenes at
+//! finite distance.
+//!
+//! The inverse solves g(γ) = θ by bracketed Newton. g is increasing when tan β < 2(1 − 1/μ) (the camera
+//! farther than 2.24 a for water); closer, or for μ → 1, g first decreases, and a direction near the axis is
+//! seen by several pixels. The inverse then returns the outermost one (the branch γ ≥ γ*, g'(γ*) = 0), the
+//! only branch that reaches the edge of the field of view.
+
+use super::frame::DropFrame;
+use super::model::{validate_ior, Miss, PixelSample, SceneSample};
+use crate::camera::Intrinsics;
+use crate::error::Result;
+use crate::geometry::{angle_between, cross_accurate};
+use crate::optics::{deflection_refraction, deflection_refraction_ds};
+use glam::{DVec2, DVec3};
+
+/// Iterations of the bracketed Newton solve before giving up on Newton and bisecting to the end.
+const MAX_ITERATIONS: usize = 200;
+
+/// The exact central mapping of one drop seen by a pinhole camera.
+#[derive(Clone, Debug)]
+pub struct PerspectiveModel {
+    /// The photo's camera.
+    pub camera: Intrinsics,
+    /// Where the drop is.
+    pub frame: DropFrame,
+    /// Index of refraction μ.
+    pub ior: f64,
+    /// Start γ* of the outer (increasing) branch of g; 0 when g is monotone.
+    branch_start: f64,
+    /// g(γ*) ≤ 0.
+    g_min: f64,
+    /// g(β) = 2 acos(1/μ) − β.
+    g_max: f64,
+}
+
+impl PerspectiveModel {
+    /// The model of the drop at `frame`, of index `ior`, photographed by `camera`.
+    pub fn new(camera: Intrinsics, frame: DropFrame, ior: f64) -> Result<Self> {
+        validate_ior(ior)?;
+        let mut model = Self { camera, frame, ior, branch_start: 0.0, g_min: 0.0, g_max: 0.0 };
+        model.branch_start = model.find_branch_start();
+        model.g_min = model.g(model.branch_start);
+        model.g_max = model.g(frame.beta);
+        Ok(model)
+    }
+
+    /// g(γ) = D0(sin γ / sin β) − γ: signed angle of the scene direction from the axis.
+    fn g(&self, gamma: f64) -> f64 {
+        deflection_refraction(self.impact_of_gamma(gamma), self.ior) - gamma
+    }
+
+    /// g'(γ) = D0'(s) cos γ / sin β − 1 (+∞ at the rim).
+    fn g_prime(&self, gamma: f64) -> f64 {
+        deflection_refraction_ds(self.impact_of_gamma(gamma), self.ior) * gamma.cos() / self.frame.sin_beta - 1.0
+    }
+
+    fn impact_of_gamma(&self, gamma: f64) -> f64 {
+        (gamma.sin() / self.frame.sin_beta).min(1.0)
+    }
+
+    /// γ* where g' changes sign (g' increases from g'(0) to +∞ at the rim), or 0 when g'(0) ≥ 0.
+    fn find_branch_start(&self) -> f64 {
+        if self.g_prime(0.0) >= 0.0 {
+            return 0.0;
+        }
+        let (mut lo, mut hi) = (0.0, self.frame.beta);
+        for _ in 0..MAX_ITERATIONS {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if self.g_prime(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        hi
+    }
+
+    /// Whether some directions near the axis are seen by more than one pixel (camera closer than
+    /// a·sqrt(1 + 1/(2(1 − 1/μ))²) or μ close to 1).
+    #[must_use]
+    pub fn is_folded(&self) -> bool {
+        self.branch_start > 0.0
+    }
+
+    /// The scene direction seen by `pixel`: its ray turned by D0(s) towards the drop centre.
+    pub fn pixel_to_scene(&self, pixel: DVec2) -> Result<SceneSample, Miss> {
+        let ray = self.camera.ray_of_pixel(pixel);
+        // |d × C| / a is the impact parameter, without cancellation even 1e6 radii away.
+        let moment = cross_accurate(ray, self.frame.center);
+        let miss = moment.length();
+        let s = miss / self.frame.radius;
+        if !(s <= 1.0) || ray.dot(self.frame.center) <= 0.0 {
+            return Err(Miss::OutsideDrop);
+        }
+        let d0 = deflection_refraction(s, self.ior);
+        // Unit vector perpendicular to the ray, in the plane of ray and axis, pointing towards the axis.
+        let toward_axis = if miss > 0.0 { moment.cross(ray) / miss } else { DVec3::ZERO };
+        let dir = (ray * d0.cos() + toward_axis * d0.sin()).normalize();
+        Ok(SceneSample { dir_cam: dir, impact: s })
+    }
+
+    /// The pixel that sees `dir_cam` (the outermost one where several do).
+    pub fn scene_to_pixel(&self, dir_cam: DVec3) -> Result<PixelSample, Miss> {
+        let axis = self.frame.axis();
+        let theta = angle_between(dir_cam, axis);
+        if !theta.is_finite() {
+            return Err(Miss::OutsideFieldOfView);
+        }
+        let perp = dir_cam - dir_cam.dot(axis) * axis;
+        let side = perp.try_normalize().unwrap_or(DVec3::ZERO);
+        // The ray sits opposite the scene direction (g > 0) or, on a folded drop, beside it (g < 0).
+        let (target, ray_side) = if theta <= self.g_max {
+            (theta, -side)
+        } else if -theta >= self.g_min {
+            (-theta, side)
+        } else {
+            return Err(Miss::OutsideFieldOfView);
+        };
+        let gamma = self.solve_gamma(target);
+        let ray = axis * gamma.cos() + ray_side * gamma.sin();
+        let pixel = self.camera.pixel_of_ray(ray).ok_or(Miss::OutsideFieldOfView)?;
+        Ok(PixelSample { pixel, impact: self.impact_of_gamma(gamma) })
+    }
+
+    /// Solves g(γ) = `target` on the outer branch [γ*, β] by Newton's method kept inside a shrinking bracket.
+    fn solve_gamma(&self, target: f64) -> f64 {
+        let (mut lo, mut hi) = (self.branch_start, self.frame.beta);
+        // Start from the orthographic closed form.
+        let mut gamma = crate::optics::impact_of_refraction_deflection(target.max(0.0), self.ior)
+            .map_or(0.5 * (lo + hi), |s| (s * self.frame.sin_beta).asin())
+            .clamp(lo, hi);
+        for _ in 0..MAX_ITERATIONS {
+            let f = self.g(gamma) - target;
+            if f == 0.0 {
+                return gamma;
+            }
+            if f < 0.0 {
+                lo = gamma;
+            } else {
+                hi = gamma;
+            }
+            let slope = self.g_prime(gamma);
+            let newton = gamma - f / slope;
+            let next = if slope.is_finite() && slope > 0.0 && newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            if (next - gamma).abs() <= 2.0 * f64::EPSILON * gamma.abs() || hi - lo <= 2.0 * f64::EPSILON * hi {
+                return next;
+            }
+            gamma = next;
+        }
+        gamma
+    }
+
+    /// Half the field of view from the drop axis: max(2 acos(1/μ) − β, −g(γ*)).
+    #[must_use]
+    pub fn half_fov(&self) -> f64 {
+        self.g_max.max(-self.g_min)
+    }
+
+    /// Scene angle per photo pixel at the drop centre, from the deflection alone: 2(1 − 1/μ) / r_px with
+    /// r_px = f tan β the drop's radius in pixels.
+    #[must_use]
+    pub fn center_resolution(&self) -> f64 {
+        2.0 * (1.0 - 1.0 / self.ior) / (self.camera.fx * self.frame.beta.tan())
+    }
+}
