@@ -7,6 +7,8 @@ pub mod geometry;
 pub mod image_buf;
 pub mod optics;
 pub mod radiometry;
+pub mod resample;
+pub mod view;
 
 #[cfg(test)]
 pub(crate) mod test_util;

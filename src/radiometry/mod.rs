@@ -1,3 +1,6 @@
-//! Radiometry: linear light and the drop's transmittance correction.
+//! Radiometry: linear light (sRGB decoding) and the drop's transmittance correction with its trust mask.
 
+pub mod correction;
 pub mod srgb;
+
+pub use correction::{relative_sampling_density, Correction};

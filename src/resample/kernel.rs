@@ -1,0 +1,184 @@
+//! Interpolation kernels for sampling an image at a sub-pixel position.
+//!
+//! Separable kernels on pixel centres (OpenCV: pixel x covers [x − ½, x + ½]); taps beyond the border repeat
+//! the edge pixel. Bicubic is Keys' cubic convolution with a = −0.5 (Catmull–Rom, what OpenCV's INTER_CUBIC
+//! uses up to a = −0.75); Lanczos3 is sinc(x)·sinc(x/3) on 6 × 6 taps, weights normalised to sum to 1.
+
+use crate::image_buf::LinearImage;
+
+/// Which interpolation kernel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    /// The nearest pixel.
+    Nearest,
+    /// Linear in x and y (2 × 2 taps).
+    Bilinear,
+    /// Keys cubic, a = −0.5 (4 × 4 taps).
+    #[default]
+    Bicubic,
+    /// Lanczos, a = 3 (6 × 6 taps).
+    Lanczos3,
+}
+
+impl Interpolation {
+    /// Parses `nearest`, `bilinear`, `bicubic` or `lanczos3`.
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "nearest" => Some(Self::Nearest),
+            "bilinear" | "linear" => Some(Self::Bilinear),
+            "bicubic" | "cubic" => Some(Self::Bicubic),
+            "lanczos3" | "lanczos" => Some(Self::Lanczos3),
+            _ => None,
+        }
+    }
+
+    /// Taps per axis.
+    #[must_use]
+    pub fn taps(self) -> usize {
+        match self {
+            Self::Nearest => 1,
+            Self::Bilinear => 2,
+            Self::Bicubic => 4,
+            Self::Lanczos3 => 6,
+        }
+    }
+
+    /// The first tap index and the weights for position `x` along one axis.
+    fn weights(self, x: f64) -> (i64, [f32; 6]) {
+        let mut w = [0.0f32; 6];
+        match self {
+            Self::Nearest => {
+                w[0] = 1.0;
+                ((x + 0.5).floor() as i64, w)
+            }
+            _ => {
+                let n = self.taps() as i64;
+                let base = x.floor() as i64 - (n / 2 - 1);
+                let mut sum = 0.0;
+                for (k, wk) in w.iter_mut().enumerate().take(n as usize) {
+                    let t = x - (base + k as i64) as f64;
+                    let v = self.kernel(t);
+                    *wk = v as f32;
+                    sum += v;
+                }
+                if self == Self::Lanczos3 {
+                    let inv = (1.0 / sum) as f32;
+                    w.iter_mut().for_each(|v| *v *= inv);
+                }
+                (base, w)
+            }
+        }
+    }
+
+    /// The kernel's value at distance `t` (pixels) from a tap.
+    fn kernel(self, t: f64) -> f64 {
+        let t = t.abs();
+        match self {
+            Self::Nearest => f64::from(u8::from(t < 0.5)),
+            Self::Bilinear => (1.0 - t).max(0.0),
+            Self::Bicubic => {
+                const A: f64 = -0.5;
+                if t <= 1.0 {
+                    ((A + 2.0) * t - (A + 3.0)) * t * t + 1.0
+                } else if t < 2.0 {
+                    ((A * t - 5.0 * A) * t + 8.0 * A) * t - 4.0 * A
+                } else {
+                    0.0
+                }
+            }
+            Self::Lanczos3 => {
+                if t < 1e-12 {
+                    1.0
+                } else if t < 3.0 {
+                    let pt = std::f64::consts::PI * t;
+                    3.0 * pt.sin() * (pt / 3.0).sin() / (pt * pt)
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// The image's value at sub-pixel position (`x`, `y`), all four channels; taps beyond the border repeat
+    /// the edge. Colour is clamped at 0 (kernels with negative lobes can ring below it), alpha to [0, 1].
+    #[must_use]
+    pub fn sample(self, image: &LinearImage, x: f64, y: f64) -> [f32; 4] {
+        let (x0, wx) = self.weights(x);
+        let (y0, wy) = self.weights(y);
+        let n = self.taps();
+        let (w, h) = (i64::from(image.width), i64::from(image.height));
+        let mut acc = [0.0f32; 4];
+        for (j, &wyj) in wy.iter().enumerate().take(n) {
+            let row = image.row((y0 + j as i64).clamp(0, h - 1) as u32);
+            let mut row_acc = [0.0f32; 4];
+            for (i, &wxi) in wx.iter().enumerate().take(n) {
+                let p = row[(x0 + i as i64).clamp(0, w - 1) as usize];
+                for c in 0..4 {
+                    row_acc[c] += wxi * p[c];
+                }
+            }
+            for c in 0..4 {
+                acc[c] += wyj * row_acc[c];
+            }
+        }
+        [acc[0].max(0.0), acc[1].max(0.0), acc[2].max(0.0), acc[3].clamp(0.0, 1.0)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ALL: [Interpolation; 4] =
+        [Interpolation::Nearest, Interpolation::Bilinear, Interpolation::Bicubic, Interpolation::Lanczos3];
+
+    fn ramp() -> LinearImage {
+        let mut img = LinearImage::filled(16, 12, [0.0; 4]);
+        for y in 0..12 {
+            for x in 0..16 {
+                img.set(x, y, [x as f32 * 0.1 + 1.0, y as f32 * 0.2 + 1.0, 0.5, 1.0]);
+            }
+        }
+        img
+    }
+
+    #[test]
+    fn every_kernel_reproduces_pixel_centres_and_is_a_partition_of_unity() {
+        let img = ramp();
+        for k in ALL {
+            for (x, y) in [(3u32, 4u32), (0, 0), (15, 11)] {
+                let v = k.sample(&img, f64::from(x), f64::from(y));
+                let want = img.get(x, y);
+                for c in 0..4 {
+                    assert!((v[c] - want[c]).abs() < 1e-5, "{k:?} at ({x}, {y})");
+                }
+            }
+            for t in [0.0, 0.1, 0.37, 0.5, 0.99] {
+                let (_, w) = k.weights(5.0 + t);
+                assert!((w.iter().sum::<f32>() - 1.0).abs() < 1e-6, "{k:?} weights at {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn smooth_kernels_reproduce_a_linear_ramp_between_centres() {
+        let img = ramp();
+        for k in [Interpolation::Bilinear, Interpolation::Bicubic] {
+            let v = k.sample(&img, 6.3, 4.75);
+            assert!((v[0] - (6.3 * 0.1 + 1.0)).abs() < 1e-5 && (v[1] - (4.75 * 0.2 + 1.0)).abs() < 1e-5, "{k:?}");
+        }
+        // Lanczos reproduces a ramp only approximately (it is not exactly linear-preserving).
+        let v = Interpolation::Lanczos3.sample(&img, 6.3, 4.75);
+        assert!((v[0] - 1.63).abs() < 2e-3);
+    }
+
+    #[test]
+    fn nearest_picks_the_pixel_whose_square_contains_the_point() {
+        let img = ramp();
+        assert_eq!(Interpolation::Nearest.sample(&img, 2.49, 0.0), img.get(2, 0));
+        assert_eq!(Interpolation::Nearest.sample(&img, 2.51, 0.0), img.get(3, 0));
+        assert_eq!(Interpolation::Nearest.sample(&img, -7.0, 99.0), img.get(0, 11), "edges repeat");
+    }
+}

@@ -1,0 +1,229 @@
+//! The inverse map of a view: for every output pixel, where in the photo its samples come from.
+//!
+//! Built in two passes, both row-parallel: first the photo position of every output pixel centre; then, from
+//! the spacing of neighbouring centres (the map's Jacobian), the pixel's footprint in photo pixels, which sets
+//! its supersampling n × n (at least `supersample`, at most `max_supersample`), and the n² samples with their
+//! gains and trust. Applying the map averages each pixel's samples. Everything is per pixel, so the output
+//! does not depend on the number of threads.
+
+use super::kernel::Interpolation;
+use crate::drop::DropModel;
+use crate::error::{Error, Result};
+use crate::image_buf::LinearImage;
+use crate::radiometry::Correction;
+use crate::view::View;
+use glam::DVec2;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// How a map is built.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MapConfig {
+    /// The interpolation kernel.
+    pub interpolation: Interpolation,
+    /// Samples per axis per output pixel, at least (1: one sample at the pixel centre where the footprint
+    /// allows it).
+    pub supersample: u32,
+    /// Samples per axis at most, however large the footprint (the adaptive part). Default 8.
+    pub max_supersample: u32,
+    /// Radiometric correction and trust thresholds.
+    pub correction: Correction,
+}
+
+impl Default for MapConfig {
+    fn default() -> Self {
+        Self { interpolation: Interpolation::Bicubic, supersample: 1, max_supersample: 8, correction: Correction::default() }
+    }
+}
+
+/// One sample of an output pixel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Tap {
+    /// Photo position, pixels.
+    pos: DVec2,
+    /// Radiometric gain.
+    gain: f32,
+    /// Whether the sample counts towards the pixel's validity (alpha).
+    trusted: bool,
+}
+
+/// Summary figures of a map, for reports.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MapStats {
+    /// Share of output pixels with at least one sample.
+    pub valid_fraction: f64,
+    /// Mean share of trusted samples per output pixel (the mean alpha for a fully valid input).
+    pub trusted_fraction: f64,
+    /// Mean number of samples per output pixel.
+    pub mean_samples: f64,
+    /// Largest supersampling per axis used.
+    pub max_supersample: u32,
+}
+
+/// A view's inverse map, reusable for every frame of the same geometry.
+#[derive(Clone, Debug)]
+pub struct WarpMap {
+    /// Output width.
+    pub width: u32,
+    /// Output height.
+    pub height: u32,
+    /// The photo size the map was built for.
+    pub input_size: (u32, u32),
+    /// The kernel the map samples with.
+    pub interpolation: Interpolation,
+    /// Index of each output pixel's first tap; one more entry at the end.
+    starts: Vec<u32>,
+    /// Sub-samples per output pixel (n²), including those that found no photo pixel.
+    subsamples: Vec<u16>,
+    taps: Vec<Tap>,
+}
+
+impl WarpMap {
+    /// Builds the map of `view` through the drop `model` for a photo of `input_size` (width, height).
+    #[must_use]
+    pub fn build(model: &DropModel, view: &View, input_size: (u32, u32), config: &MapConfig) -> Self {
+        let (width, height) = view.size();
+        let frame = *model.frame();
+        let ior = model.ior();
+        let inside = |p: DVec2| {
+            p.x >= -0.5 && p.y >= -0.5 && p.x <= f64::from(input_size.0) - 0.5 && p.y <= f64::from(input_size.1) - 0.5
+        };
+        let locate = |p: DVec2| {
+            let dir = view.dir_cam(p, &frame)?;
+            let hit = model.scene_to_pixel(dir).ok()?;
+            Some((hit.pixel, hit.impact))
+        };
+        // Pass 1: photo positions of the output pixel centres.
+        let centres: Vec<Option<(DVec2, f64)>> = (0..height)
+            .into_par_iter()
+            .flat_map_iter(|y| (0..width).map(move |x| (x, y)).collect::<Vec<_>>())
+            .map(|(x, y)| locate(DVec2::new(f64::from(x), f64::from(y))))
+            .collect();
+        let centre_at = |x: i64, y: i64| -> Option<DVec2> {
+            if x < 0 || y < 0 || x >= i64::from(width) || y >= i64::from(height) {
+                return None;
+            }
+            centres[(y as usize) * width as usize + x as usize].map(|c| c.0)
+        };
+        // Pass 2: footprints, supersampling and taps, row by row.
+        let rows: Vec<(Vec<u16>, Vec<Vec<Tap>>)> = (0..height)
+            .into_par_iter()
+            .map(|y| {
+                let mut counts = Vec::with_capacity(width as usize);
+                let mut pixels = Vec::with_capacity(width as usize);
+                for x in 0..width {
+                    let (xi, yi) = (i64::from(x), i64::from(y));
+                    let footprint = footprint(centre_at(xi, yi), [centre_at(xi - 1, yi), centre_at(xi + 1, yi)], [
+                        centre_at(xi, yi - 1),
+                        centre_at(xi, yi + 1),
+                    ]);
+                    let n = (footprint.ceil() as u32).clamp(config.supersample.max(1), config.max_supersample.max(config.supersample).max(1));
+                    let mut taps = Vec::with_capacity((n * n) as usize);
+                    let centre = centres[y as usize * width as usize + x as usize];
+                    for j in 0..n {
+                        for i in 0..n {
+                            let sample = if n == 1 {
+                                centre
+                            } else {
+                                let offset = DVec2::new((f64::from(i) + 0.5) / f64::from(n) - 0.5, (f64::from(j) + 0.5) / f64::from(n) - 0.5);
+                                locate(DVec2::new(f64::from(x), f64::from(y)) + offset)
+                            };
+                            if let Some((pos, impact)) = sample.filter(|(p, _)| inside(*p)) {
+                                let (gain, trusted) = config.correction.gain_and_trust(impact, ior);
+                                taps.push(Tap { pos, gain, trusted });
+                            }
+                        }
+                    }
+                    counts.push((n * n) as u16);
+                    pixels.push(taps);
+                }
+                (counts, pixels)
+            })
+            .collect();
+        let mut starts = Vec::with_capacity(width as usize * height as usize + 1);
+        let mut subsamples = Vec::with_capacity(width as usize * height as usize);
+        let mut taps = Vec::new();
+        for (counts, pixels) in rows {
+            subsamples.extend(counts);
+            for p in pixels {
+                starts.push(taps.len() as u32);
+                taps.extend(p);
+            }
+        }
+        starts.push(taps.len() as u32);
+        Self { width, height, input_size, interpolation: config.interpolation, starts, subsamples, taps }
+    }
+
+    /// Resamples `photo` (linear light, of the size the map was built for) into the view.
+    pub fn apply(&self, photo: &LinearImage) -> Result<LinearImage> {
+        if (photo.width, photo.height) != self.input_size {
+            return Err(Error::invalid(
+                "frame size",
+                format!("{}x{}", photo.width, photo.height),
+                format!("the map was built for {}x{}", self.input_size.0, self.input_size.1),
+            ));
+        }
+        let w = self.width as usize;
+        let mut out = LinearImage::filled(self.width, self.height, [0.0; 4]);
+        out.pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+            for (x, px) in row.iter_mut().enumerate() {
+                let i = y * w + x;
+                let taps = &self.taps[self.starts[i] as usize..self.starts[i + 1] as usize];
+                if taps.is_empty() {
+                    continue;
+                }
+                let mut rgb = [0.0f32; 3];
+                let mut alpha = 0.0f32;
+                for tap in taps {
+                    let v = self.interpolation.sample(photo, tap.pos.x, tap.pos.y);
+                    for c in 0..3 {
+                        rgb[c] += tap.gain * v[c];
+                    }
+                    if tap.trusted {
+                        alpha += v[3];
+                    }
+                }
+                let inv = 1.0 / taps.len() as f32;
+                *px = [rgb[0] * inv, rgb[1] * inv, rgb[2] * inv, alpha / f32::from(self.subsamples[i])];
+            }
+        });
+        Ok(out)
+    }
+
+    /// Coverage and sampling figures.
+    #[must_use]
+    pub fn stats(&self) -> MapStats {
+        let n = (self.width as usize * self.height as usize).max(1) as f64;
+        let valid = self.starts.windows(2).filter(|w| w[1] > w[0]).count() as f64;
+        let trusted: f64 = (0..self.subsamples.len())
+            .map(|i| {
+                let taps = &self.taps[self.starts[i] as usize..self.starts[i + 1] as usize];
+                taps.iter().filter(|t| t.trusted).count() as f64 / f64::from(self.subsamples[i])
+            })
+            .sum();
+        MapStats {
+            valid_fraction: valid / n,
+            trusted_fraction: trusted / n,
+            mean_samples: self.taps.len() as f64 / n,
+            max_supersample: self.subsamples.iter().map(|&s| f64::from(s).sqrt() as u32).max().unwrap_or(1),
+        }
+    }
+}
+
+/// The linear size, in photo pixels, of an output pixel mapped to `centre`, from its neighbours' positions
+/// (central differences where both exist, one-sided otherwise); 1 when it cannot be told.
+fn footprint(centre: Option<DVec2>, along_x: [Option<DVec2>; 2], along_y: [Option<DVec2>; 2]) -> f64 {
+    let Some(c) = centre else { return 1.0 };
+    let step = |pair: [Option<DVec2>; 2]| match pair {
+        [Some(a), Some(b)] => Some(0.5 * (b - a).length()),
+        [Some(a), None] => Some((c - a).length()),
+        [None, Some(b)] => Some((b - c).length()),
+        [None, None] => None,
+    };
+    let fp = match (step(along_x), step(along_y)) {
+        (Some(a), Some(b)) => a.max(b),
+        (Some(a), None) | (None, Some(a)) => a,
+        (None, None) => 1.0,
+    };
+    if fp.is_finite() { fp } else { 1.0 }
+}

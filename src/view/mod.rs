@@ -1,0 +1,63 @@
+//! Output views: for every output pixel, the scene direction it shows (`PHYSICS.md` section 1).
+//!
+//! Perspective and fisheye views live in the drop frame ("forward" is +z_d, looking through the drop away
+//! from the camera); the equirectangular panorama lives in the camera frame, like the environment maps it can
+//! be compared with. Every view is upright and not mirrored: what a small camera at the drop centre would
+//! record.
+
+pub mod grid;
+pub mod orientation;
+pub mod panorama;
+pub mod perspective;
+
+pub use grid::ViewGrid;
+pub use orientation::Orientation;
+pub use panorama::{EquirectView, FisheyeView};
+pub use perspective::PerspectiveView;
+
+use crate::drop::DropFrame;
+use glam::{DVec2, DVec3};
+
+/// Any output view.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum View {
+    /// A pinhole view from the drop centre.
+    Perspective(PerspectiveView),
+    /// A full-sphere latitude–longitude panorama in the camera frame.
+    Equirect(EquirectView),
+    /// An equidistant fisheye centred on the drop axis, covering the drop's field of view.
+    Fisheye(FisheyeView),
+}
+
+impl View {
+    /// Output size in pixels (width, height).
+    #[must_use]
+    pub fn size(&self) -> (u32, u32) {
+        match self {
+            Self::Perspective(v) => (v.width, v.height),
+            Self::Equirect(v) => (v.width, v.height),
+            Self::Fisheye(v) => (v.size, v.size),
+        }
+    }
+
+    /// The unit camera-frame scene direction shown at output pixel `pixel` (OpenCV convention); `None` where
+    /// the view shows nothing (outside a fisheye's circle).
+    #[must_use]
+    pub fn dir_cam(&self, pixel: DVec2, frame: &DropFrame) -> Option<DVec3> {
+        match self {
+            Self::Perspective(v) => Some(frame.cam_from_drop * v.dir_drop(pixel)),
+            Self::Equirect(v) => Some(v.dir_cam(pixel)),
+            Self::Fisheye(v) => v.dir_drop(pixel).map(|d| frame.cam_from_drop * d),
+        }
+    }
+
+    /// A short name for reports: `perspective`, `equirect` or `fisheye`.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Perspective(_) => "perspective",
+            Self::Equirect(_) => "equirect",
+            Self::Fisheye(_) => "fisheye",
+        }
+    }
+}
