@@ -7,6 +7,7 @@ pub mod geometry;
 pub mod image_buf;
 pub mod optics;
 pub mod radiometry;
+pub mod render;
 pub mod resample;
 pub mod view;
 

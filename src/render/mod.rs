@@ -1,0 +1,11 @@
+//! Forward simulation: drops photographed in front of an environment, traced exactly.
+//!
+//! The sample photo and the end-to-end tests are rendered here with the exact vector tracer (refraction,
+//! specular and internal reflections, Fresnel per `PHYSICS.md`). Everything is at infinity: the environment
+//! map is looked up by exit direction alone.
+
+pub mod drop_image;
+pub mod environment;
+
+pub use drop_image::{render_drops, DropSpec, RenderConfig};
+pub use environment::EnvironmentMap;
