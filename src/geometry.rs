@@ -42,7 +42,8 @@ mod tests {
         let u = DVec3::new(134_217_729.0, 134_217_728.0, 3.0);
         let v = DVec3::new(134_217_728.0, 134_217_727.0, 2.0);
         let exact = |a: i128, b: i128, c: i128, d: i128| (a * b - c * d) as f64;
-        let (ux, uy, uz, vx, vy, vz) = (134_217_729i128, 134_217_728i128, 3i128, 134_217_728i128, 134_217_727i128, 2i128);
+        let (ux, uy, uz, vx, vy, vz) =
+            (134_217_729i128, 134_217_728i128, 3i128, 134_217_728i128, 134_217_727i128, 2i128);
         let want = DVec3::new(exact(uy, vz, uz, vy), exact(uz, vx, ux, vz), exact(ux, vy, uy, vx));
         assert_eq!(cross_accurate(u, v), want);
         assert_ne!(u.cross(v), want, "the plain cross product should lose this case");

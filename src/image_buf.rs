@@ -35,6 +35,15 @@ impl LinearImage {
         self.pixels[y as usize * w + x as usize] = value;
     }
 
+    /// Copies `tile` into this image with its top-left pixel at (`x`, `y`); parts beyond the edge are dropped.
+    pub fn paste(&mut self, tile: &LinearImage, x: u32, y: u32) {
+        for ty in 0..tile.height.min(self.height.saturating_sub(y)) {
+            let n = tile.width.min(self.width.saturating_sub(x)) as usize;
+            let dst = (y + ty) as usize * self.width as usize + x as usize;
+            self.pixels[dst..dst + n].copy_from_slice(&tile.row(ty)[..n]);
+        }
+    }
+
     /// One row of pixels.
     #[must_use]
     pub fn row(&self, y: u32) -> &[[f32; 4]] {

@@ -53,7 +53,11 @@ impl Intrinsics {
     /// From the horizontal field of view `hfov_rad` across the image width: f = (W/2) / tan(h/2).
     pub fn from_hfov(hfov_rad: f64, width: u32, height: u32, principal: Option<DVec2>) -> Result<Self> {
         if !(hfov_rad.is_finite() && hfov_rad > 0.0 && hfov_rad < std::f64::consts::PI) {
-            return Err(Error::invalid("horizontal field of view", hfov_rad.to_degrees(), "must be in (0, 180) degrees"));
+            return Err(Error::invalid(
+                "horizontal field of view",
+                hfov_rad.to_degrees(),
+                "must be in (0, 180) degrees",
+            ));
         }
         Self::from_focal_px(0.5 * f64::from(width) / (0.5 * hfov_rad).tan(), width, height, principal)
     }

@@ -66,7 +66,11 @@ impl DropFrame {
         // Angular radius: the mean angle of the rays from the axis (atan2 keeps tiny angles exact).
         let beta = rays.iter().map(|r| r.cross(axis).length().atan2(r.dot(axis))).sum::<f64>() / rays.len() as f64;
         if !(beta > 0.0 && beta < std::f64::consts::FRAC_PI_2) || axis.z <= 0.0 {
-            return Err(Error::invalid("drop circle", format!("{} r {}", circle.center, circle.radius_px), "does not define a drop in front of the camera"));
+            return Err(Error::invalid(
+                "drop circle",
+                format!("{} r {}", circle.center, circle.radius_px),
+                "does not define a drop in front of the camera",
+            ));
         }
         let sin_beta = beta.sin();
         Ok(Self { center: axis / sin_beta, radius: 1.0, cam_from_drop: axes_about(axis), beta, sin_beta })
@@ -76,6 +80,25 @@ impl DropFrame {
     #[must_use]
     pub fn orthographic() -> Self {
         Self { center: DVec3::Z * f64::INFINITY, radius: 1.0, cam_from_drop: DMat3::IDENTITY, beta: 0.0, sin_beta: 0.0 }
+    }
+
+    /// The circle a user would measure around this drop's exact silhouette in a photo from `camera`: the
+    /// centroid and mean radius of 360 points of the silhouette (an ellipse off axis). `None` when part of
+    /// the silhouette is behind the image plane.
+    #[must_use]
+    pub fn silhouette_circle(&self, camera: &Intrinsics) -> Option<DropCircle> {
+        const POINTS: usize = 360;
+        let (sin_b, cos_b) = self.beta.sin_cos();
+        let points = (0..POINTS)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / POINTS as f64;
+                let side = self.cam_from_drop * DVec3::new(t.cos(), t.sin(), 0.0);
+                camera.pixel_of_ray(self.axis() * cos_b + side * sin_b)
+            })
+            .collect::<Option<Vec<_>>>()?;
+        let centre = points.iter().copied().sum::<glam::DVec2>() / POINTS as f64;
+        let radius = points.iter().map(|p| (*p - centre).length()).sum::<f64>() / POINTS as f64;
+        DropCircle::new(centre, radius).ok()
     }
 
     /// The drop axis z_d (camera frame).
@@ -174,16 +197,8 @@ mod tests {
         let camera = Intrinsics::from_focal_px(800.0, 1000, 1000, None).unwrap();
         let truth = DropFrame::from_sphere(DVec3::new(30.0, -20.0, 200.0), 1.0).unwrap();
         let axis = truth.axis();
-        let pts: Vec<DVec2> = (0..360)
-            .map(|k| {
-                let t = (k as f64).to_radians();
-                let side = truth.cam_from_drop * DVec3::new(t.cos(), t.sin(), 0.0);
-                camera.pixel_of_ray(axis * truth.beta.cos() + side * truth.beta.sin()).unwrap()
-            })
-            .collect();
-        let centre = pts.iter().copied().sum::<DVec2>() / pts.len() as f64;
-        let radius = pts.iter().map(|p| (*p - centre).length()).sum::<f64>() / pts.len() as f64;
-        let fit = DropFrame::from_circle(&DropCircle::new(centre, radius).unwrap(), &camera).unwrap();
+        let circle = truth.silhouette_circle(&camera).unwrap();
+        let fit = DropFrame::from_circle(&circle, &camera).unwrap();
         // 10° off axis the silhouette is an ellipse with axes differing by 1.5 %; the circle stands in for it.
         assert!(fit.axis().angle_between(axis) < 1e-4, "axis off by {}", fit.axis().angle_between(axis));
         assert!((fit.beta / truth.beta - 1.0).abs() < 2e-3, "beta {} vs {}", fit.beta, truth.beta);

@@ -152,11 +152,8 @@ impl PerspectiveModel {
             }
             let slope = self.g_prime(gamma);
             let newton = gamma - f / slope;
-            let next = if slope.is_finite() && slope > 0.0 && newton > lo && newton < hi {
-                newton
-            } else {
-                0.5 * (lo + hi)
-            };
+            let next =
+                if slope.is_finite() && slope > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
             if (next - gamma).abs() <= 2.0 * f64::EPSILON * gamma.abs() || hi - lo <= 2.0 * f64::EPSILON * hi {
                 return next;
             }

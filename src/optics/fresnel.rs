@@ -114,7 +114,8 @@ mod tests {
                 let (rs, rp) = fresnel_rs_rp(s, ior);
                 assert!((0.0..=1.0).contains(&rs) && (0.0..=1.0).contains(&rp));
                 for pol in [Polarization::Exact, Polarization::Scalar] {
-                    let total = specular_transfer(s, ior) + (0..400).map(|n| internal_transfer(s, ior, n, pol)).sum::<f64>();
+                    let total =
+                        specular_transfer(s, ior) + (0..400).map(|n| internal_transfer(s, ior, n, pol)).sum::<f64>();
                     assert_close(total, 1.0, 1e-12, &format!("energy at s = {s}, μ = {ior}, {pol:?}"));
                 }
             }

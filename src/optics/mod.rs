@@ -13,8 +13,8 @@ pub mod sphere;
 pub mod tracer;
 
 pub use deflection::{
-    deflection_internal, deflection_refraction, deflection_refraction_ds, field_of_view, impact_of_refraction_deflection,
-    max_refraction_deflection, rainbow_impact, specular_polar_angle,
+    deflection_internal, deflection_refraction, deflection_refraction_ds, field_of_view,
+    impact_of_refraction_deflection, max_refraction_deflection, rainbow_impact, specular_polar_angle,
 };
 pub use fresnel::{
     fresnel_rs_rp, internal_transfer, reflectance_unpolarized, specular_transfer, transmittance, Polarization,

@@ -35,7 +35,8 @@ impl Correction {
     #[must_use]
     pub fn gain_and_trust(&self, impact: f64, ior: f64) -> (f32, bool) {
         let t = transmittance(impact, ior, self.transmittance.unwrap_or_default());
-        let trusted = t >= self.min_transmittance && relative_sampling_density(impact, ior) >= self.min_relative_density;
+        let trusted =
+            t >= self.min_transmittance && relative_sampling_density(impact, ior) >= self.min_relative_density;
         let gain = match self.transmittance {
             Some(_) => 1.0 / t.max(self.min_transmittance),
             None => 1.0,
@@ -72,7 +73,10 @@ mod tests {
         // Values at s = 0.9 and 0.99 (computed independently), and the default 1/32 near s = 0.994.
         assert!((relative_sampling_density(0.9, 1.333) - 0.195_597).abs() < 1e-5);
         assert!((relative_sampling_density(0.99, 1.333) - 0.041_855).abs() < 1e-5);
-        assert!(relative_sampling_density(0.993, 1.333) > 1.0 / 32.0 && relative_sampling_density(0.995, 1.333) < 1.0 / 32.0);
+        assert!(
+            relative_sampling_density(0.993, 1.333) > 1.0 / 32.0
+                && relative_sampling_density(0.995, 1.333) < 1.0 / 32.0
+        );
     }
 
     #[test]

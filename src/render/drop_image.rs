@@ -50,7 +50,10 @@ pub fn render_drops(config: &RenderConfig, drops: &[DropSpec], env: &Environment
             let mut sum = [0.0f64; 3];
             for j in 0..n {
                 for i in 0..n {
-                    let offset = DVec2::new((f64::from(i) + 0.5) / f64::from(n) - 0.5, (f64::from(j) + 0.5) / f64::from(n) - 0.5);
+                    let offset = DVec2::new(
+                        (f64::from(i) + 0.5) / f64::from(n) - 0.5,
+                        (f64::from(j) + 0.5) / f64::from(n) - 0.5,
+                    );
                     let dir = config.camera.ray_of_pixel(DVec2::new(x as f64, y as f64) + offset);
                     let l = radiance_along(&Ray { origin: DVec3::ZERO, dir }, config, drops, env);
                     for c in 0..3 {
@@ -68,10 +71,8 @@ pub fn render_drops(config: &RenderConfig, drops: &[DropSpec], env: &Environment
 /// Radiance arriving at the camera along `ray` (travelling away from the camera).
 fn radiance_along(ray: &Ray, config: &RenderConfig, drops: &[DropSpec], env: &EnvironmentMap) -> [f64; 3] {
     // The nearest drop the ray meets.
-    let nearest = drops
-        .iter()
-        .filter_map(|d| d.sphere.intersect(ray).map(|hit| (hit.t, d)))
-        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let nearest =
+        drops.iter().filter_map(|d| d.sphere.intersect(ray).map(|hit| (hit.t, d))).min_by(|a, b| a.0.total_cmp(&b.0));
     let Some((_, drop)) = nearest else {
         return env.radiance(ray.dir).map(f64::from);
     };
@@ -110,7 +111,12 @@ mod tests {
         let drop = DropSpec { sphere: Sphere { center: DVec3::new(0.0, 0.0, 100.0), radius: 1.5 }, ior: 1.333 };
         let env = EnvironmentMap::Constant([1.0, 1.0, 1.0]);
         let mut config = RenderConfig {
-            camera, width: 64, height: 64, samples_per_axis: 2, specular: true, max_internal: 40,
+            camera,
+            width: 64,
+            height: 64,
+            samples_per_axis: 2,
+            specular: true,
+            max_internal: 40,
             polarization: Polarization::Exact,
         };
         let img = render_drops(&config, &[drop], &env);

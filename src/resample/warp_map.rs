@@ -32,7 +32,12 @@ pub struct MapConfig {
 
 impl Default for MapConfig {
     fn default() -> Self {
-        Self { interpolation: Interpolation::Bicubic, supersample: 1, max_supersample: 8, correction: Correction::default() }
+        Self {
+            interpolation: Interpolation::Bicubic,
+            supersample: 1,
+            max_supersample: 8,
+            correction: Correction::default(),
+        }
     }
 }
 
@@ -113,11 +118,13 @@ impl WarpMap {
                 let mut pixels = Vec::with_capacity(width as usize);
                 for x in 0..width {
                     let (xi, yi) = (i64::from(x), i64::from(y));
-                    let footprint = footprint(centre_at(xi, yi), [centre_at(xi - 1, yi), centre_at(xi + 1, yi)], [
-                        centre_at(xi, yi - 1),
-                        centre_at(xi, yi + 1),
-                    ]);
-                    let n = (footprint.ceil() as u32).clamp(config.supersample.max(1), config.max_supersample.max(config.supersample).max(1));
+                    let footprint = footprint(
+                        centre_at(xi, yi),
+                        [centre_at(xi - 1, yi), centre_at(xi + 1, yi)],
+                        [centre_at(xi, yi - 1), centre_at(xi, yi + 1)],
+                    );
+                    let n = (footprint.ceil() as u32)
+                        .clamp(config.supersample.max(1), config.max_supersample.max(config.supersample).max(1));
                     let mut taps = Vec::with_capacity((n * n) as usize);
                     let centre = centres[y as usize * width as usize + x as usize];
                     for j in 0..n {
@@ -125,7 +132,10 @@ impl WarpMap {
                             let sample = if n == 1 {
                                 centre
                             } else {
-                                let offset = DVec2::new((f64::from(i) + 0.5) / f64::from(n) - 0.5, (f64::from(j) + 0.5) / f64::from(n) - 0.5);
+                                let offset = DVec2::new(
+                                    (f64::from(i) + 0.5) / f64::from(n) - 0.5,
+                                    (f64::from(j) + 0.5) / f64::from(n) - 0.5,
+                                );
                                 locate(DVec2::new(f64::from(x), f64::from(y)) + offset)
                             };
                             if let Some((pos, impact)) = sample.filter(|(p, _)| inside(*p)) {
@@ -225,5 +235,9 @@ fn footprint(centre: Option<DVec2>, along_x: [Option<DVec2>; 2], along_y: [Optio
         (Some(a), None) | (None, Some(a)) => a,
         (None, None) => 1.0,
     };
-    if fp.is_finite() { fp } else { 1.0 }
+    if fp.is_finite() {
+        fp
+    } else {
+        1.0
+    }
 }

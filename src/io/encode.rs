@@ -1,0 +1,294 @@
+//! Encoding a [`LinearImage`] as PNG or TIFF (8- or 16-bit sRGB RGBA) or OpenEXR (32-bit float linear RGBA).
+//!
+//! Integer outputs encode RGB with the sRGB transfer function and keep alpha straight; both are clamped to
+//! [0, 1] and rounded to the nearest code, so an 8-bit round trip is off by at most half a code. EXR keeps
+//! the linear values bit for bit, except that NaN, which must never reach a file, becomes 0. Files are
+//! written atomically: the whole encoding is built in memory, written to a temporary file in the target's
+//! folder and renamed over the target, so a failure leaves either the old file or none.
+
+use std::fs;
+use std::io::{Cursor, Write};
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use image::{DynamicImage, ImageBuffer, ImageFormat};
+
+use crate::error::{Error, Result};
+use crate::image_buf::LinearImage;
+use crate::radiometry::srgb::linear_to_srgb;
+
+/// An output file format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// PNG, 8 or 16 bits per channel, sRGB-encoded RGBA.
+    Png,
+    /// TIFF, 8 or 16 bits per channel, sRGB-encoded RGBA.
+    Tiff,
+    /// OpenEXR, 32-bit float linear RGBA; the bit depth is ignored.
+    Exr,
+}
+
+impl OutputFormat {
+    /// The format named by the path's extension, case-insensitive: `png`, `tif` or `tiff`, `exr`.
+    ///
+    /// Fails with [`Error::UnsupportedOutput`] for any other extension or none.
+    pub fn from_path(path: &Path) -> Result<Self> {
+        let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        match extension.as_deref() {
+            Some("png") => Ok(Self::Png),
+            Some("tif" | "tiff") => Ok(Self::Tiff),
+            Some("exr") => Ok(Self::Exr),
+            _ => Err(Error::UnsupportedOutput { path: path.to_path_buf() }),
+        }
+    }
+}
+
+/// Bits per channel of an integer output (PNG, TIFF).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BitDepth {
+    /// 8 bits per channel.
+    Eight,
+    /// 16 bits per channel.
+    Sixteen,
+}
+
+/// Encodes `image` into the format named by `path`'s extension and writes it atomically.
+///
+/// The parent folder must exist. Fails with [`Error::UnsupportedOutput`] for an unknown extension and with
+/// [`Error::ImageWrite`] naming `path` when encoding or writing fails; no partial file is left behind.
+pub fn encode_image(image: &LinearImage, path: &Path, depth: BitDepth) -> Result<()> {
+    let format = OutputFormat::from_path(path)?;
+    let bytes = encode_image_bytes(image, format, depth).map_err(|e| match e {
+        Error::ImageWrite { reason, .. } => write_error(path, reason),
+        other => other,
+    })?;
+    write_file_atomically(path, &bytes)
+}
+
+/// Writes `bytes` to `path` atomically (a temporary file in the same folder, then a rename), failing with
+/// [`Error::ImageWrite`] naming `path`; no partial file is left behind. The folder must exist.
+pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let fail = |reason: String| write_error(path, reason);
+    let name = path.file_name().ok_or_else(|| fail("not a file path".into()))?.to_string_lossy();
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !folder.is_dir() {
+        return Err(fail(format!("folder '{}' does not exist", folder.display())));
+    }
+    let unique = format!(".{name}.{}-{}.tmp", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed));
+    let temporary = folder.join(unique);
+
+    let written = fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&temporary)
+        .and_then(|mut file| file.write_all(bytes).and_then(|()| file.sync_all()))
+        .and_then(|()| fs::rename(&temporary, path));
+    written.map_err(|e| {
+        // Best effort: the temporary may not exist if creating it was what failed.
+        let _ = fs::remove_file(&temporary);
+        fail(e.to_string())
+    })
+}
+
+/// Encodes `image` in memory as a complete file of the given format.
+///
+/// Fails with [`Error::ImageWrite`] (naming the in-memory format, not a file) when the image is empty, its
+/// pixel count does not match its size, or the encoder refuses it.
+pub fn encode_image_bytes(image: &LinearImage, format: OutputFormat, depth: BitDepth) -> Result<Vec<u8>> {
+    let (container, label) = match format {
+        OutputFormat::Png => (ImageFormat::Png, "<in-memory png>"),
+        OutputFormat::Tiff => (ImageFormat::Tiff, "<in-memory tiff>"),
+        OutputFormat::Exr => (ImageFormat::OpenExr, "<in-memory exr>"),
+    };
+    let fail = |reason: String| write_error(Path::new(label), reason);
+    let (w, h) = (image.width, image.height);
+    if w == 0 || h == 0 || image.pixels.len() as u64 != u64::from(w) * u64::from(h) {
+        return Err(fail(format!("a {w}×{h} image cannot hold {} pixels", image.pixels.len())));
+    }
+
+    let codes = |max: f32| {
+        image.pixels.iter().flat_map(move |&[r, g, b, a]| {
+            [srgb_code(r, max), srgb_code(g, max), srgb_code(b, max), alpha_code(a, max)]
+        })
+    };
+    let buffer = match (format, depth) {
+        (OutputFormat::Exr, _) => {
+            let linear = image.pixels.iter().flatten().map(|&v| if v.is_nan() { 0.0 } else { v });
+            ImageBuffer::from_raw(w, h, linear.collect()).map(DynamicImage::ImageRgba32F)
+        }
+        (_, BitDepth::Eight) => {
+            ImageBuffer::from_raw(w, h, codes(255.0).map(|c| c as u8).collect()).map(DynamicImage::ImageRgba8)
+        }
+        (_, BitDepth::Sixteen) => {
+            ImageBuffer::from_raw(w, h, codes(65535.0).map(|c| c as u16).collect()).map(DynamicImage::ImageRgba16)
+        }
+    };
+    let buffer = buffer.ok_or_else(|| fail("pixel buffer does not match the image size".into()))?;
+
+    let mut out = Cursor::new(Vec::new());
+    buffer.write_to(&mut out, container).map_err(|e| fail(e.to_string()))?;
+    Ok(out.into_inner())
+}
+
+/// A linear colour value as the nearest sRGB code in [0, `max`] (NaN to 0).
+fn srgb_code(linear: f32, max: f32) -> f32 {
+    (linear_to_srgb(linear) * max).round()
+}
+
+/// A straight alpha as the nearest code in [0, `max`] (NaN to 0).
+fn alpha_code(alpha: f32, max: f32) -> f32 {
+    let a = if alpha.is_nan() { 0.0 } else { alpha.clamp(0.0, 1.0) };
+    (a * max).round()
+}
+
+fn write_error(path: &Path, reason: impl Into<String>) -> Error {
+    Error::ImageWrite { path: path.to_path_buf(), reason: reason.into() }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::io::decode_image_bytes;
+
+    /// A deterministic pseudo-random image with every channel in [0, 1).
+    pub(crate) fn test_image(width: u32, height: u32) -> LinearImage {
+        let mut image = LinearImage::filled(width, height, [0.0; 4]);
+        let mut state = 0x9e37_79b9_u32;
+        for p in &mut image.pixels {
+            for c in p.iter_mut() {
+                state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                *c = (state >> 8) as f32 / (1 << 24) as f32;
+            }
+        }
+        image
+    }
+
+    fn decode(bytes: &[u8]) -> LinearImage {
+        decode_image_bytes(bytes, Path::new("round-trip")).expect("decodes").image
+    }
+
+    #[test]
+    fn integer_round_trips_are_within_half_a_code() {
+        let original = test_image(37, 23);
+        for (format, depth, max) in [
+            (OutputFormat::Png, BitDepth::Eight, 255.0),
+            (OutputFormat::Png, BitDepth::Sixteen, 65535.0),
+            (OutputFormat::Tiff, BitDepth::Eight, 255.0),
+            (OutputFormat::Tiff, BitDepth::Sixteen, 65535.0),
+        ] {
+            let back = decode(&encode_image_bytes(&original, format, depth).unwrap());
+            assert_eq!((back.width, back.height), (original.width, original.height));
+            // Half a code from rounding, plus the sRGB pair's own round-trip error (< 2e-6, see srgb.rs).
+            let tolerance = 0.5 + 2e-6 * max;
+            for (o, b) in original.pixels.iter().zip(&back.pixels) {
+                for c in 0..4 {
+                    let (eo, eb) = if c < 3 { (linear_to_srgb(o[c]), linear_to_srgb(b[c])) } else { (o[c], b[c]) };
+                    let codes = (eo - eb).abs() * max;
+                    assert!(codes <= tolerance, "{format:?} {depth:?} channel {c}: {o:?} -> {b:?}, {codes} codes");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn integer_outputs_clamp_out_of_range_and_nan() {
+        let image = LinearImage {
+            width: 2,
+            height: 1,
+            pixels: vec![[2.0, -1.0, f32::NAN, 1.5], [f32::INFINITY, 0.0, 0.0, f32::NAN]],
+        };
+        let back = decode(&encode_image_bytes(&image, OutputFormat::Png, BitDepth::Sixteen).unwrap());
+        assert_eq!(back.pixels[0], [1.0, 0.0, 0.0, 1.0]);
+        assert_eq!(back.pixels[1], [1.0, 0.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn exr_round_trip_is_bit_exact() {
+        let mut image = test_image(19, 11);
+        image.pixels[0] = [0.0, 1e-30, 65504.0, 0.25];
+        image.pixels[1] = [3.5, 1e6, 1.0 + f32::EPSILON, 1.0];
+        let back = decode(&encode_image_bytes(&image, OutputFormat::Exr, BitDepth::Eight).unwrap());
+        assert_eq!(back, image);
+    }
+
+    #[test]
+    fn exr_never_contains_nan() {
+        let image =
+            LinearImage { width: 2, height: 1, pixels: vec![[f32::NAN, 0.5, 2.0, 0.75], [1.0, 1.0, 1.0, f32::NAN]] };
+        let bytes = encode_image_bytes(&image, OutputFormat::Exr, BitDepth::Sixteen).unwrap();
+        let raw = image::load_from_memory(&bytes).unwrap().into_rgba32f();
+        assert!(raw.as_raw().iter().all(|v| !v.is_nan()), "{:?}", raw.as_raw());
+        assert_eq!(raw.as_raw()[..4], [0.0, 0.5, 2.0, 0.75]);
+    }
+
+    #[test]
+    fn empty_or_inconsistent_images_are_refused() {
+        let empty = LinearImage { width: 0, height: 4, pixels: vec![] };
+        let short = LinearImage { width: 2, height: 2, pixels: vec![[0.0; 4]; 3] };
+        for image in [empty, short] {
+            let result = encode_image_bytes(&image, OutputFormat::Png, BitDepth::Eight);
+            assert!(matches!(result, Err(Error::ImageWrite { .. })), "{result:?}");
+        }
+    }
+
+    #[test]
+    fn output_format_follows_the_extension_in_any_case() {
+        assert_eq!(OutputFormat::from_path(Path::new("out/a.PNG")).unwrap(), OutputFormat::Png);
+        assert_eq!(OutputFormat::from_path(Path::new("a.tiff")).unwrap(), OutputFormat::Tiff);
+        assert_eq!(OutputFormat::from_path(Path::new("a.Tif")).unwrap(), OutputFormat::Tiff);
+        assert_eq!(OutputFormat::from_path(Path::new("a.exr")).unwrap(), OutputFormat::Exr);
+        for bad in ["a.jpg", "png", "a.png.bak", ""] {
+            let result = OutputFormat::from_path(Path::new(bad));
+            assert!(matches!(result, Err(Error::UnsupportedOutput { .. })), "{bad}: {result:?}");
+        }
+    }
+
+    fn entries(folder: &Path) -> Vec<String> {
+        let mut names: Vec<_> =
+            fs::read_dir(folder).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        names
+    }
+
+    #[test]
+    fn writes_and_replaces_the_target_leaving_no_temporary() {
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("out.png");
+        fs::write(&path, b"old").unwrap();
+        let image = test_image(5, 4);
+        encode_image(&image, &path, BitDepth::Sixteen).unwrap();
+        assert_eq!(entries(folder.path()), ["out.png"]);
+        assert_eq!(fs::read(&path).unwrap(), encode_image_bytes(&image, OutputFormat::Png, BitDepth::Sixteen).unwrap());
+    }
+
+    #[test]
+    fn fails_when_the_parent_folder_is_missing() {
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("missing").join("out.exr");
+        let result = encode_image(&test_image(2, 2), &path, BitDepth::Eight);
+        assert!(matches!(&result, Err(Error::ImageWrite { path: p, .. }) if *p == path), "{result:?}");
+        assert!(entries(folder.path()).is_empty());
+    }
+
+    #[test]
+    fn failed_rename_removes_the_temporary() {
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("taken.tif");
+        fs::create_dir(&path).unwrap();
+        let result = encode_image(&test_image(2, 2), &path, BitDepth::Eight);
+        assert!(matches!(&result, Err(Error::ImageWrite { path: p, .. }) if *p == path), "{result:?}");
+        assert_eq!(entries(folder.path()), ["taken.tif"]);
+    }
+
+    #[test]
+    fn unknown_extension_writes_nothing() {
+        let folder = tempfile::tempdir().unwrap();
+        let result = encode_image(&test_image(2, 2), &folder.path().join("out.jpg"), BitDepth::Eight);
+        assert!(matches!(result, Err(Error::UnsupportedOutput { .. })), "{result:?}");
+        assert!(entries(folder.path()).is_empty());
+    }
+}

@@ -1,0 +1,16 @@
+//! Files in and out: decoding PNG, JPEG, TIFF, OpenEXR and Radiance HDR into a [`LinearImage`]
+//! (upright, linear light, alpha as validity) and encoding it back as PNG, TIFF or EXR.
+//!
+//! Both directions are explicit about what they change: the decoder reports every repair and conversion in
+//! [`Decoded::notes`], the encoder documents its quantisation, and a failed write never leaves a
+//! half-written file behind.
+//!
+//! [`LinearImage`]: crate::image_buf::LinearImage
+
+mod decode;
+mod encode;
+mod exif;
+
+pub use self::decode::{decode_image, decode_image_bytes, Decoded, SourceInfo};
+pub use self::encode::{encode_image, encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
+pub use self::exif::ExifCamera;
