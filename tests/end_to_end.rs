@@ -51,14 +51,35 @@ fn panorama() -> EnvironmentMap {
     EnvironmentMap::Equirect { map: decode_image(&path).unwrap().image, yaw: 0.0, scale: 1.0 }
 }
 
-/// Angular error of the model's inverse against the exact tracer at every trusted pixel of `view`, and
-/// the relative RMS difference between the undistorted view and the pinhole reference.
-fn compare(s: &Scene, model: &DropModel, view: &View) -> (Vec<f64>, f64, f64) {
+/// Per trusted pixel of a view: the impact parameter of its photo sample, the model's angular error against
+/// the exact tracer, the squared colour difference from the pinhole reference, and the reference's sum.
+struct Comparison {
+    impact: Vec<f64>,
+    angle: Vec<f64>,
+    sq_err: Vec<f64>,
+    reference: Vec<f64>,
+    coverage: f64,
+}
+
+impl Comparison {
+    /// Relative RMS colour error over the pixels whose impact parameter is at most `max_impact`.
+    fn rel_rms(&self, max_impact: f64) -> f64 {
+        let idx: Vec<usize> = (0..self.impact.len()).filter(|&i| self.impact[i] <= max_impact).collect();
+        let se: f64 = idx.iter().map(|&i| self.sq_err[i]).sum();
+        let sum: f64 = idx.iter().map(|&i| self.reference[i]).sum();
+        (se / (3 * idx.len()) as f64).sqrt() / (sum / (3 * idx.len()) as f64)
+    }
+
+    fn angle_percentile(&self, p: f64) -> f64 {
+        percentile(&mut self.angle.clone(), p)
+    }
+}
+
+fn compare(s: &Scene, model: &DropModel, view: &View) -> Comparison {
     let map = WarpMap::build(model, view, (WIDTH, HEIGHT), &MapConfig::default());
     let out = map.apply(&s.photo).unwrap();
     let (w, h) = view.size();
-    let mut angles = Vec::new();
-    let (mut se, mut sum_ref, mut n) = (0.0, 0.0, 0usize);
+    let mut c = Comparison { impact: vec![], angle: vec![], sq_err: vec![], reference: vec![], coverage: 0.0 };
     for y in 0..h {
         for x in 0..w {
             let px = out.get(x, y);
@@ -69,65 +90,125 @@ fn compare(s: &Scene, model: &DropModel, view: &View) -> (Vec<f64>, f64, f64) {
             let hit = model.scene_to_pixel(dir).unwrap();
             let ray = Ray { origin: DVec3::ZERO, dir: s.camera.ray_of_pixel(hit.pixel) };
             let exact = trace(&ray, &s.sphere, 1.333, PathKind::Refraction).unwrap();
-            angles.push(angle_between(exact.exit_dir, dir));
             let reference = s.env.radiance(dir);
-            for c in 0..3 {
-                se += f64::from(px[c] - reference[c]).powi(2);
-                sum_ref += f64::from(reference[c]);
-            }
-            n += 3;
+            c.impact.push(hit.impact);
+            c.angle.push(angle_between(exact.exit_dir, dir));
+            c.sq_err.push((0..3).map(|k| f64::from(px[k] - reference[k]).powi(2)).sum());
+            c.reference.push(reference.iter().map(|&v| f64::from(v)).sum());
         }
     }
-    let rel_rms = (se / n as f64).sqrt() / (sum_ref / n as f64);
-    (angles, rel_rms, n as f64 / 3.0 / f64::from(w * h))
+    c.coverage = c.impact.len() as f64 / f64::from(w * h);
+    c
+}
+
+/// The models built from the drop's exact silhouette circle, as a user would measure it.
+fn models(s: &Scene) -> (DropModel, DropModel, f64) {
+    let circle =
+        DropFrame::from_sphere(s.sphere.center, s.sphere.radius).unwrap().silhouette_circle(&s.camera).unwrap();
+    let frame = DropFrame::from_circle(&circle, &s.camera).unwrap();
+    let perspective = DropModel::Perspective(PerspectiveModel::new(s.camera, frame, 1.333).unwrap());
+    (perspective, DropModel::Ortho(OrthoModel::new(circle, 1.333).unwrap()), frame.beta)
+}
+
+fn views() -> Vec<(f64, f64, View)> {
+    [(0.0, 0.0), (40.0, 0.0), (-35.0, 25.0)]
+        .into_iter()
+        .map(|(yaw, pitch)| {
+            let o = Orientation::from_degrees(yaw, pitch, 0.0);
+            (yaw, pitch, View::Perspective(PerspectiveView::new(o, 60f64.to_radians(), 320, 240).unwrap()))
+        })
+        .collect()
 }
 
 #[test]
 fn undistorted_views_match_a_pinhole_camera_at_the_drop_centre() {
     let s = scene(panorama());
-    let circle =
-        DropFrame::from_sphere(s.sphere.center, s.sphere.radius).unwrap().silhouette_circle(&s.camera).unwrap();
-    let frame = DropFrame::from_circle(&circle, &s.camera).unwrap();
-    let model = DropModel::Perspective(PerspectiveModel::new(s.camera, frame, 1.333).unwrap());
-    let ortho = DropModel::Ortho(OrthoModel::new(circle, 1.333).unwrap());
-    let beta = frame.beta;
-    for (yaw, pitch) in [(0.0, 0.0), (40.0, 0.0), (-35.0, 25.0)] {
-        let view = View::Perspective(
-            PerspectiveView::new(Orientation::from_degrees(yaw, pitch, 0.0), 60f64.to_radians(), 320, 240).unwrap(),
-        );
-        let (mut angles, rel_rms, coverage) = compare(&s, &model, &view);
-        let (median, p95) = (percentile(&mut angles, 0.5), percentile(&mut angles, 0.95));
-        let (mut ortho_angles, ortho_rms, _) = compare(&s, &ortho, &view);
-        let ortho_median = percentile(&mut ortho_angles, 0.5);
+    let (model, ortho, beta) = models(&s);
+    for (yaw, pitch, view) in views() {
+        let c = compare(&s, &model, &view);
+        let o = compare(&s, &ortho, &view);
+        let (median, p95) = (c.angle_percentile(0.5), c.angle_percentile(0.95));
+        let ortho_median = o.angle_percentile(0.5);
+        let (centre, all) = (c.rel_rms(0.5), c.rel_rms(1.0));
         println!(
-            "view ({yaw}, {pitch}): trusted {:.0}%, perspective angular error median {median:.2e} p95 {p95:.2e} rad, \
-             image rel. RMS {rel_rms:.4}; ortho median {ortho_median:.2e} rad, image rel. RMS {ortho_rms:.4}",
-            100.0 * coverage
+            "view ({yaw}, {pitch}): trusted {:.0}%; angular error median {median:.2e} p95 {p95:.2e} rad (ortho median \
+             {ortho_median:.2e}); image rel. RMS {centre:.4} where s <= 0.5, {all:.4} overall (ortho {:.4}, {:.4})",
+            100.0 * c.coverage,
+            o.rel_rms(0.5),
+            o.rel_rms(1.0),
         );
-        // The circle is the exact silhouette's; 1.5° off axis the silhouette is an ellipse whose axes
-        // differ by 0.03 %, so the cone fit is off by ~1e-7 rad: the angular error stays below 1e-5 rad.
-        assert!(p95 < 1e-5, "p95 {p95}");
-        // The orthographic model errs by up to β (2.3° here), by ~β/2 on average over a view.
-        assert!(ortho_median > 0.1 * beta && ortho_median < beta, "ortho median {ortho_median} vs β {beta}");
-        assert!(coverage > 0.5);
-        // Image error: what remains is resampling. The photo samples the scene every 0.11° at the drop
-        // centre and ~1° near the trusted rim, the panorama every 0.35°: a bicubic resample of a 16-sample
-        // render differs from a point sample of the bilinear panorama by a few percent of the mean, and
-        // by more than twice that when the geometry is wrong by β (the ortho model).
-        assert!(rel_rms < 0.08, "relative RMS {rel_rms}");
-        assert!(ortho_rms > rel_rms * 1.5, "ortho {ortho_rms} vs perspective {rel_rms}");
+        // Geometry: the circle is the exact silhouette's and the central model is exact for directions, so
+        // what remains is rounding (~1e-13 rad); 1e-9 rad is the agreement bound of the optics tests.
+        assert!(p95 < 1e-9, "p95 {p95}");
+        // The orthographic model errs by up to β (2.3° here) at the rim plus the angle α between the drop
+        // axis and the optical axis (1.4°, which it ignores).
+        let alpha = angle_between(model.frame().axis(), DVec3::Z);
+        assert!(
+            ortho_median > 0.1 * beta && ortho_median < beta + alpha,
+            "ortho median {ortho_median} vs β {beta} + α {alpha}"
+        );
+        // A 60° view 40° off axis reaches 70° from the axis; trust ends near 60° for this 96-px drop (the
+        // bicubic kernel's 2-px reach inside the rim, s ≤ 0.979).
+        assert!(c.coverage > 0.4, "trusted {}", c.coverage);
+        // Colour: the photo resolves 0.31°/px at the drop centre and coarser outwards, the panorama 0.35°/px;
+        // the photo's 16-sample pixel average and the bicubic resample low-pass the panorama's brick and
+        // foliage texture, which is what remains (8 %, 17 %, 11 % near the axis; the smooth-world test
+        // below shows the correction itself is exact there). Wrong geometry costs several times more.
+        assert!(centre < 0.25, "relative RMS near the axis {centre}");
+        assert!(all < 0.6 * o.rel_rms(1.0), "perspective {all} vs ortho {}", o.rel_rms(1.0));
     }
+}
+
+/// A smooth world: radiance varies with direction as 1 + 0.5 x − 0.3 y + 0.2 z (first-order harmonics).
+fn smooth_world() -> EnvironmentMap {
+    let (w, h) = (1024u32, 512u32);
+    let mut map = LinearImage::filled(w, h, [0.0; 4]);
+    let pano = drop_undistort::view::EquirectView { width: w, height: h };
+    for j in 0..h {
+        for i in 0..w {
+            let d = pano.dir_cam(DVec2::new(f64::from(i), f64::from(j)));
+            let v = (1.0 + 0.5 * d.x - 0.3 * d.y + 0.2 * d.z) as f32;
+            map.set(i, j, [v, 0.8 * v, 0.6 * v + 0.2, 1.0]);
+        }
+    }
+    EnvironmentMap::Equirect { map, yaw: 0.0, scale: 1.0 }
+}
+
+#[test]
+fn radiometric_correction_recovers_the_scene_radiance() {
+    let s = scene(smooth_world());
+    let (model, _, _) = models(&s);
+    for (yaw, pitch, view) in views() {
+        let c = compare(&s, &model, &view);
+        let (centre, all) = (c.rel_rms(0.5), c.rel_rms(1.0));
+        println!("smooth world, view ({yaw}, {pitch}): image rel. RMS {centre:.2e} where s <= 0.5, {all:.2e} overall");
+        // The render carries T(s)·L and the view divides by T(s): near the axis only f32 rounding remains.
+        assert!(centre < 1e-5, "near the axis {centre}");
+        // Towards the rim T varies across a photo pixel (the render averages T·L over 16 sub-pixel rays, the
+        // correction divides by T at one point) and L's curvature across the pixel's footprint adds a little:
+        // measured 1e-3 at most over trusted pixels.
+        assert!(all < 2e-3, "overall {all}");
+    }
+}
+
+/// The camera-frame direction `yaw` degrees right and `pitch` degrees up of straight ahead.
+fn direction(yaw: f64, pitch: f64) -> DVec3 {
+    let (y, p) = (yaw.to_radians(), pitch.to_radians());
+    DVec3::new(y.sin() * p.cos(), -p.sin(), y.cos() * p.cos())
+}
+
+/// Where a pinhole camera at the drop centre with the view's orientation images camera-frame `dir`.
+fn pinhole_pixel(view: &PerspectiveView, frame: &DropFrame, dir: DVec3) -> DVec2 {
+    let d = view.orientation.drop_from_view().transpose() * (frame.drop_from_cam() * dir);
+    let c = DVec2::new(f64::from(view.width) - 1.0, f64::from(view.height) - 1.0) * 0.5;
+    c + DVec2::new(d.x, d.y) * (view.focal_px() / d.z)
 }
 
 /// A dark world with a red patch up and to the right and a green one down and to the left.
 fn asymmetric_world() -> EnvironmentMap {
     let (w, h) = (720u32, 360u32);
     let mut map = LinearImage::filled(w, h, [0.05, 0.05, 0.05, 1.0]);
-    let patch = |yaw: f64, pitch: f64| -> DVec3 {
-        let (y, p) = (yaw.to_radians(), pitch.to_radians());
-        DVec3::new(y.sin() * p.cos(), -p.sin(), y.cos() * p.cos())
-    };
-    let (red, green) = (patch(30.0, 20.0), patch(-25.0, -15.0));
+    let (red, green) = (direction(30.0, 20.0), direction(-25.0, -15.0));
     for j in 0..h {
         for i in 0..w {
             let lon = ((f64::from(i) + 0.5) / f64::from(w) - 0.5) * std::f64::consts::TAU;
@@ -175,29 +256,27 @@ fn views_are_upright_and_not_mirrored() {
         let out = map.apply(&s.photo).unwrap();
         let (red, green) = (centroid(&out, 0), centroid(&out, 1));
         // Upright and not mirrored: red up-right of the centre, green down-left, where a pinhole puts them.
-        let expect = |dir: DVec3| {
-            let d = frame.drop_from_cam() * dir;
-            DVec2::new(150.0 + view.focal_px() * d.x / d.z, 150.0 + view.focal_px() * d.y / d.z)
-        };
-        let red_want = expect(DVec3::new(
-            30f64.to_radians().sin() * 20f64.to_radians().cos(),
-            -20f64.to_radians().sin(),
-            30f64.to_radians().cos() * 20f64.to_radians().cos(),
-        ));
         assert!(red.x > 150.0 && red.y < 150.0, "{}: red at {red}", model.name());
         assert!(green.x < 150.0 && green.y > 150.0, "{}: green at {green}", model.name());
-        let tol = if model.name() == "ortho" { 12.0 } else { 3.0 };
-        assert!((red - red_want).length() < tol, "{}: red at {red}, a pinhole puts it at {red_want}", model.name());
-        // A view turned towards the patch centres it.
+        // The perspective model puts them where a pinhole does, to the patches' pixel quantisation (their
+        // edges are 2-px steps of the 720-px map here); the ortho model is off by up to β ≈ 2.3° ≈ 6 px.
+        let tol = if model.name() == "ortho" { 8.0 } else { 1.5 };
+        for (found, want) in [(red, direction(30.0, 20.0)), (green, direction(-25.0, -15.0))] {
+            let want = pinhole_pixel(&view, &frame, want);
+            assert!((found - want).length() < tol, "{}: patch at {found}, a pinhole puts it at {want}", model.name());
+        }
+        // A view turned towards the red patch centres it.
         let towards =
             PerspectiveView::new(Orientation::from_degrees(30.0, 20.0, 0.0), 40f64.to_radians(), 201, 201).unwrap();
         let out = WarpMap::build(&model, &View::Perspective(towards), (WIDTH, HEIGHT), &MapConfig::default())
             .apply(&s.photo)
             .unwrap();
-        let c = centroid(&out, 0);
+        let want = pinhole_pixel(&towards, &frame, direction(30.0, 20.0));
+        assert!((want - DVec2::splat(100.0)).length() < 8.0, "the drop frame is the camera's, turned by 1.5°");
+        let found = centroid(&out, 0);
         assert!(
-            (c - DVec2::new(100.0, 100.0)).length() < if model.name() == "ortho" { 15.0 } else { 4.0 },
-            "{}: {c}",
+            (found - want).length() < if model.name() == "ortho" { 12.0 } else { 2.0 },
+            "{}: {found} vs {want}",
             model.name()
         );
     }

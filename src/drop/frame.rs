@@ -50,7 +50,28 @@ impl DropFrame {
 
     /// The frame of the drop whose silhouette is `circle` in a photo taken with `camera`. Distances are in
     /// units of the drop's radius (only β, not Z, is known from a circle).
+    ///
+    /// Off axis the silhouette is an ellipse; `circle` is taken to be its centroid and mean radius (what a
+    /// least-squares circle fit to its edge gives, and what [`Self::silhouette_circle`] returns), and the cone
+    /// is refined until its own silhouette circle matches `circle` to 1e-9 px, so that the two are exact
+    /// inverses.
     pub fn from_circle(circle: &DropCircle, camera: &Intrinsics) -> Result<Self> {
+        let mut guess = *circle;
+        let mut frame = Self::cone_through(&guess, camera)?;
+        for _ in 0..20 {
+            let Some(seen) = frame.silhouette_circle(camera) else { break };
+            let (dc, dr) = (circle.center - seen.center, circle.radius_px - seen.radius_px);
+            if dc.length() < 1e-9 && dr.abs() < 1e-9 {
+                break;
+            }
+            guess = DropCircle { center: guess.center + dc, radius_px: (guess.radius_px + dr).max(1e-3) };
+            frame = Self::cone_through(&guess, camera)?;
+        }
+        Ok(frame)
+    }
+
+    /// The cone fitted to the rays through points of `circle`.
+    fn cone_through(circle: &DropCircle, camera: &Intrinsics) -> Result<Self> {
         let rays: Vec<DVec3> = (0..CONE_FIT_POINTS)
             .map(|k| camera.ray_of_pixel(circle.point_at(std::f64::consts::TAU * k as f64 / CONE_FIT_POINTS as f64)))
             .collect();
@@ -199,9 +220,17 @@ mod tests {
         let axis = truth.axis();
         let circle = truth.silhouette_circle(&camera).unwrap();
         let fit = DropFrame::from_circle(&circle, &camera).unwrap();
-        // 10° off axis the silhouette is an ellipse with axes differing by 1.5 %; the circle stands in for it.
-        assert!(fit.axis().angle_between(axis) < 1e-4, "axis off by {}", fit.axis().angle_between(axis));
-        assert!((fit.beta / truth.beta - 1.0).abs() < 2e-3, "beta {} vs {}", fit.beta, truth.beta);
+        // 10° off axis the silhouette is an ellipse with axes differing by 3 %; the refined fit inverts the
+        // centroid-and-mean-radius circle exactly.
+        let off = crate::geometry::angle_between(fit.axis(), axis);
+        assert!(off < 1e-10, "axis off by {off}");
+        assert!((fit.beta / truth.beta - 1.0).abs() < 1e-9, "beta {} vs {}", fit.beta, truth.beta);
+        // A drop in the corner of a wide-angle photo, 50° off axis: strongly elliptical, still inverted.
+        let wide = Intrinsics::from_focal_px(300.0, 1000, 1000, None).unwrap();
+        let corner = DropFrame::from_sphere(DVec3::new(70.0, 70.0, 100.0), 5.0).unwrap();
+        let fit = DropFrame::from_circle(&corner.silhouette_circle(&wide).unwrap(), &wide).unwrap();
+        assert!(crate::geometry::angle_between(fit.axis(), corner.axis()) < 1e-9);
+        assert!((fit.beta / corner.beta - 1.0).abs() < 1e-8);
     }
 
     #[test]

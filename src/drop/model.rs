@@ -94,6 +94,16 @@ impl DropModel {
         }
     }
 
+    /// The drop's radius in photo pixels (the circle's for the orthographic model, f·tan β for the central
+    /// one).
+    #[must_use]
+    pub fn radius_px(&self) -> f64 {
+        match self {
+            Self::Ortho(m) => m.circle.radius_px,
+            Self::Perspective(m) => m.camera.fx * m.frame.beta.tan(),
+        }
+    }
+
     /// `"ortho"` or `"perspective"`.
     #[must_use]
     pub fn name(&self) -> &'static str {

@@ -34,6 +34,17 @@ impl Interpolation {
         }
     }
 
+    /// How far from the sample position the kernel reaches, pixels.
+    #[must_use]
+    pub fn support_radius(self) -> f64 {
+        match self {
+            Self::Nearest => 0.5,
+            Self::Bilinear => 1.0,
+            Self::Bicubic => 2.0,
+            Self::Lanczos3 => 3.0,
+        }
+    }
+
     /// Taps per axis.
     #[must_use]
     pub fn taps(self) -> usize {

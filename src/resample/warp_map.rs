@@ -3,7 +3,7 @@
 //! Built in two passes, both row-parallel: first the photo position of every output pixel centre; then, from
 //! the spacing of neighbouring centres (the map's Jacobian), the pixel's footprint in photo pixels, which sets
 //! its supersampling n × n (at least `supersample`, at most `max_supersample`), and the n² samples with their
-//! gains and trust. Applying the map averages each pixel's samples. Everything is per pixel, so the output
+//! gains and trust (the correction's, and the kernel's support inside the drop's rim). Applying the map averages each pixel's samples. Everything is per pixel, so the output
 //! does not depend on the number of threads.
 
 use super::kernel::Interpolation;
@@ -90,6 +90,8 @@ impl WarpMap {
         let (width, height) = view.size();
         let frame = *model.frame();
         let ior = model.ior();
+        // A sample whose kernel reaches beyond the drop's rim mixes in what surrounds the drop: not trusted.
+        let rim_margin = config.interpolation.support_radius() / model.radius_px();
         let inside = |p: DVec2| {
             p.x >= -0.5 && p.y >= -0.5 && p.x <= f64::from(input_size.0) - 0.5 && p.y <= f64::from(input_size.1) - 0.5
         };
@@ -140,6 +142,7 @@ impl WarpMap {
                             };
                             if let Some((pos, impact)) = sample.filter(|(p, _)| inside(*p)) {
                                 let (gain, trusted) = config.correction.gain_and_trust(impact, ior);
+                                let trusted = trusted && impact <= 1.0 - rim_margin;
                                 taps.push(Tap { pos, gain, trusted });
                             }
                         }
