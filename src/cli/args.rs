@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 /// See the world through a water drop: invert a drop's refraction and resample upright views of what it sees.
 #[derive(Debug, Parser)]
-#[command(name = "drop-undistort", version, about, long_about = None, after_help = AFTER_HELP)]
+#[command(name = "drop-undistort", version, about, long_about = None, after_help = AFTER_HELP, args_override_self = true)]
 pub struct UndistortArgs {
     /// The photo with the drop (.png 8/16-bit, .jpg, .tif, .exr, .hdr).
     pub photo: PathBuf,

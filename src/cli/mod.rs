@@ -19,10 +19,17 @@ where
 {
     let args = match args::UndistortArgs::try_parse_from(argv) {
         Ok(a) => a,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
+        Err(e) if !e.use_stderr() => {
+            // --help and --version.
             let _ = e.print();
-            return ExitCode::from(code);
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            // clap's first line names the argument; its usage block follows with --help.
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or("bad arguments").trim_start_matches("error: ");
+            eprintln!("drop-undistort: error: {first} (see --help)");
+            return ExitCode::from(2);
         }
     };
     let result = match args.threads {

@@ -39,7 +39,7 @@ impl OutputPlan {
     pub fn new(out: Option<&Path>, photo: &Path, names: &[String], default_format: OutputFormat) -> Result<Self> {
         let ext = out.and_then(|p| p.extension()).map(|e| e.to_string_lossy().to_ascii_lowercase());
         let (folder, files) = match (out, ext.as_deref()) {
-            (Some(path), Some(e)) if IMAGE_EXTENSIONS.contains(&e) => {
+            (Some(path), Some(_)) if names_an_image_file(path) => {
                 if names.len() != 1 {
                     return Err(Error::invalid(
                         "--out",
@@ -62,6 +62,14 @@ impl OutputPlan {
                 let folder = folder.map_or_else(|| default_folder(photo), Path::to_path_buf);
                 if folder.exists() && !folder.is_dir() {
                     return Err(Error::invalid("--out", folder.display(), "exists and is not a folder"));
+                }
+                // The nearest existing ancestor must be a folder, or the folder cannot be created.
+                if let Some(blocker) = folder.ancestors().skip(1).find(|a| a.exists() && !a.is_dir()) {
+                    return Err(Error::invalid(
+                        "--out",
+                        folder.display(),
+                        format!("cannot create folder: '{}' is not a folder", blocker.display()),
+                    ));
                 }
                 let ext = match default_format {
                     OutputFormat::Png => "png",
@@ -152,6 +160,12 @@ pub fn write_new_file(path: &Path, bytes: &[u8]) -> Result<()> {
         }
     }
     write_file_atomically(path, bytes)
+}
+
+/// Whether `--out` = `path` names one image file (by its extension) rather than a folder.
+#[must_use]
+pub fn names_an_image_file(path: &Path) -> bool {
+    path.extension().is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.to_string_lossy().to_ascii_lowercase().as_str()))
 }
 
 /// `<photo stem>-undistort` in the current folder.

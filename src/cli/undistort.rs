@@ -59,9 +59,8 @@ pub fn run(args: &UndistortArgs) -> Result<()> {
     let t = Instant::now();
     let Decoded { image: photo, info, notes } = decode_image(&args.photo)?;
     timings.decode = ms(t);
-    for note in &notes {
-        eprintln!("note: {note}");
-    }
+    // Messages wait until every input has been checked, so that bad input gets its one error line alone.
+    let mut log: Vec<String> = notes.iter().map(|n| format!("note: {n}")).collect();
     let (width, height) = (info.width, info.height);
     let inside_photo =
         |p: DVec2| p.x >= -0.5 && p.y >= -0.5 && p.x <= f64::from(width) - 0.5 && p.y <= f64::from(height) - 0.5;
@@ -81,11 +80,12 @@ pub fn run(args: &UndistortArgs) -> Result<()> {
     }
 
     // Camera and model.
-    let camera = camera_from(args, width, height, &info.exif, info.orientation)?;
-    let model = build_model(&request, circle, camera.as_ref(), &mut warnings)?;
+    let camera = camera_from(args, width, height, &info.exif, info.orientation, &mut log)?;
+    let model = build_model(&request, circle, camera.as_ref(), &mut log, &mut warnings)?;
 
     // Output plan: which images, where.
-    let outputs = plan_outputs(&request);
+    let single_file = args.out.as_deref().is_some_and(super::output::names_an_image_file);
+    let outputs = plan_outputs(&request, single_file);
     let default_format = request.format.unwrap_or(if info.linear { OutputFormat::Exr } else { OutputFormat::Png });
     let names: Vec<String> = outputs.iter().map(output_name).collect();
     let plan = OutputPlan::new(args.out.as_deref(), &args.photo, &names, default_format)?;
@@ -138,6 +138,12 @@ pub fn run(args: &UndistortArgs) -> Result<()> {
         }
     }
     written.keep();
+    for line in &log {
+        eprintln!("{line}");
+    }
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
     for v in &report.views {
         eprintln!("wrote {} ({}x{}, {:.0}% valid)", v.file, v.width, v.height, 100.0 * v.stats.valid_fraction);
     }
@@ -156,7 +162,6 @@ fn ms(t: Instant) -> f64 {
 }
 
 fn warn(warnings: &mut Vec<String>, text: String) {
-    eprintln!("warning: {text}");
     warnings.push(text);
 }
 
@@ -277,6 +282,7 @@ fn camera_from(
     height: u32,
     exif: &ExifCamera,
     orientation: u8,
+    log: &mut Vec<String>,
 ) -> Result<Option<(Intrinsics, FocalSource)>> {
     let principal = match &args.principal {
         Some(p) => {
@@ -316,10 +322,10 @@ fn camera_from(
             FocalSource::Focal35mm => "--focal-35mm (diagonal-based)".into(),
             FocalSource::Given => "given".into(),
         };
-        eprintln!(
+        log.push(format!(
             "camera: fx {:.2} px, fy {:.2} px, principal point ({:.2}, {:.2}), from {from}",
             k.fx, k.fy, k.cx, k.cy
-        );
+        ));
     }
     Ok(camera)
 }
@@ -350,12 +356,13 @@ fn build_model(
     request: &Request,
     circle: DropCircle,
     camera: Option<&(Intrinsics, FocalSource)>,
+    log: &mut Vec<String>,
     warnings: &mut Vec<String>,
 ) -> Result<DropModel> {
     let want = request.model.as_deref().unwrap_or(if camera.is_some() { "perspective" } else { "ortho" });
     if want == "ortho" {
         if camera.is_none() && request.model.is_none() {
-            eprintln!("note: no focal length (--focal-px, --hfov, --focal-35mm or EXIF): using the orthographic model, whose directions err by up to the drop's angular radius");
+            log.push("note: no focal length (--focal-px, --hfov, --focal-35mm or EXIF): using the orthographic model, whose directions err by up to the drop's angular radius".into());
         }
         return Ok(DropModel::Ortho(OrthoModel::new(circle, request.ior)?));
     }
@@ -377,14 +384,19 @@ fn build_model(
     Ok(DropModel::Perspective(model))
 }
 
-fn plan_outputs(request: &Request) -> Vec<Output> {
+/// The images asked for; with none asked, a forward view and a 3×3 grid (only the view when `--out` names
+/// one file).
+fn plan_outputs(request: &Request, single_file: bool) -> Vec<Output> {
     let mut outputs: Vec<Output> = request.views.iter().copied().map(Output::View).collect();
     if let Some((c, r)) = request.grid {
         outputs.push(Output::Grid(c, r));
     }
     outputs.extend(request.panoramas.iter().cloned().map(Output::Panorama));
     if outputs.is_empty() {
-        outputs = vec![Output::View(Orientation::default()), Output::Grid(3, 3)];
+        outputs = vec![Output::View(Orientation::default())];
+        if !single_file {
+            outputs.push(Output::Grid(3, 3));
+        }
     }
     outputs
 }

@@ -1,0 +1,352 @@
+//! The command line, run as a user runs it: the real binary on the bundled sample and on files made here.
+
+use assert_cmd::Command;
+use drop_undistort::io::{decode_image, encode_image, BitDepth};
+use std::path::{Path, PathBuf};
+use tempfile::TempDir;
+
+/// The README's command: the sample's circle (examples/data/drop.json, rounded as a user types it).
+const SAMPLE_ARGS: [&str; 6] = ["--center", "383.6,207.5", "--radius", "160.2", "--focal-px", "3200"];
+
+fn sample() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png")
+}
+
+fn bin(cwd: &Path) -> Command {
+    let mut cmd = Command::cargo_bin("drop-undistort").unwrap();
+    cmd.current_dir(cwd);
+    cmd
+}
+
+/// Runs with the sample and `extra` arguments in a fresh folder; returns the folder and the output.
+fn run_sample(extra: &[&str]) -> (TempDir, std::process::Output) {
+    let dir = TempDir::new().unwrap();
+    let out = bin(dir.path()).arg(sample()).args(SAMPLE_ARGS).args(extra).output().unwrap();
+    (dir, out)
+}
+
+fn stderr(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = walk(dir).iter().map(|p| p.strip_prefix(dir).unwrap().display().to_string()).collect();
+    names.sort();
+    names
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
+#[test]
+fn the_readme_command_writes_a_forward_view_and_a_grid_into_a_folder_named_after_the_photo() {
+    let (dir, out) = run_sample(&[]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(files_in(dir.path()), ["drop-undistort/grid_3x3.png", "drop-undistort/view_yaw0_pitch0.png"]);
+    let view = decode_image(&dir.path().join("drop-undistort/view_yaw0_pitch0.png")).unwrap();
+    // Default size: one output pixel per photo pixel at the drop centre, 4:3.
+    assert_eq!((view.info.width, view.info.height), (370, 278));
+    assert_eq!(view.info.bits_per_channel, 8);
+    let opaque = view.image.pixels.iter().filter(|p| p[3] > 0.99).count();
+    assert!(opaque as f64 > 0.95 * view.image.pixels.len() as f64, "the forward view is trusted almost everywhere");
+    let grid = decode_image(&dir.path().join("drop-undistort/grid_3x3.png")).unwrap();
+    assert!(grid.info.width > 3 * 200 && grid.info.height > 3 * 150);
+    assert!(stderr(&out).contains("from --focal-px"));
+}
+
+#[test]
+fn one_view_goes_to_a_file_whose_extension_picks_the_format() {
+    for (name, format, bits) in [("v.png", "png", 8), ("v.tif", "tiff", 8), ("v.exr", "exr", 32)] {
+        let (dir, out) = run_sample(&["--view", "-20,25", "--size", "160x120", "-o", name]);
+        assert!(out.status.success(), "{name}: {}", stderr(&out));
+        let d = decode_image(&dir.path().join(name)).unwrap();
+        assert_eq!((d.info.width, d.info.height, d.info.format, d.info.bits_per_channel), (160, 120, format, bits));
+        assert_eq!(d.info.linear, format == "exr");
+        assert!(d.image.pixels.iter().all(|p| p.iter().all(|v| v.is_finite())));
+    }
+}
+
+#[test]
+fn negative_values_parse_as_typed() {
+    let (dir, out) = run_sample(&["--view=-20,25", "--view", "-10,-5,-30", "--size", "64x48", "-o", "out"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(files_in(&dir.path().join("out")), ["view_yaw-10_pitch-5_roll-30.png", "view_yaw-20_pitch25.png"]);
+}
+
+#[test]
+fn panoramas_cover_the_whole_field() {
+    let args = ["--panorama", "equirect", "--panorama", "fisheye", "-o", "p", "--format", "exr", "--json", "r.json"];
+    let (dir, out) = run_sample(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let eq = decode_image(&dir.path().join("p/panorama_equirect.exr")).unwrap();
+    assert_eq!(eq.info.width, 2 * eq.info.height);
+    // The drop sees a cone of half-angle 82.8° − β about its axis: the share of an equirectangular map's
+    // pixels within it (not of the sphere: the map stretches the poles) is what has data.
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("r.json")).unwrap()).unwrap();
+    let half_fov = r["drop"]["fov_deg"].as_f64().unwrap().to_radians() / 2.0;
+    let axis = r["drop"]["axis"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
+    let pano = drop_undistort::view::EquirectView { width: eq.info.width, height: eq.info.height };
+    let inside = (0..eq.info.height)
+        .flat_map(|y| (0..eq.info.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let d = pano.dir_cam(glam::DVec2::new(f64::from(x), f64::from(y)));
+            (d.x * axis[0] + d.y * axis[1] + d.z * axis[2]).acos() < half_fov
+        })
+        .count() as f64;
+    let share = inside / f64::from(eq.info.width * eq.info.height);
+    let valid = r["views"][0]["stats"]["valid_fraction"].as_f64().unwrap();
+    assert!((valid - share).abs() < 0.005, "valid share {valid} vs the cone's {share}");
+    // Trusted (alpha > 0) ends inside: 2 px from the rim for bicubic, s ≤ 0.9875, about 63° from the axis.
+    let trusted = eq.image.pixels.iter().filter(|p| p[3] > 0.0).count() as f64 / eq.image.pixels.len() as f64;
+    assert!(trusted < share && trusted > 0.5 * share, "trusted share {trusted}");
+    assert_eq!(eq.image.get(0, eq.info.height / 2)[3], 0.0, "straight back is not seen");
+    let fish = decode_image(&dir.path().join("p/panorama_fisheye.exr")).unwrap();
+    assert_eq!(fish.info.width, fish.info.height);
+    let c = fish.info.width / 2;
+    assert!(fish.image.get(c, c)[3] > 0.99 && fish.image.get(0, 0)[3] == 0.0);
+}
+
+#[test]
+fn the_json_report_has_the_geometry_the_files_and_the_stage_times() {
+    let (dir, out) = run_sample(&["--json", "r.json", "--timing", "--grid", "2x2", "-o", "o"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("r.json")).unwrap()).unwrap();
+    assert_eq!(r["model"], "perspective");
+    assert_eq!(r["camera"]["source"]["kind"], "focal_px");
+    let beta = r["drop"]["beta_deg"].as_f64().unwrap();
+    assert!((beta - (160.2f64 / 3200.0).atan().to_degrees()).abs() < 0.01, "β {beta}");
+    let fov = r["drop"]["fov_deg"].as_f64().unwrap();
+    assert!((fov - (165.573 - 2.0 * beta)).abs() < 0.01, "fov {fov}");
+    assert_eq!(r["views"].as_array().unwrap().len(), 1);
+    assert_eq!(r["views"][0]["tiles"].as_array().unwrap().len(), 4);
+    assert!(Path::new(r["views"][0]["file"].as_str().unwrap()).ends_with("o/grid_2x2.png"));
+    for stage in ["decode", "map", "resample", "encode"] {
+        assert!(r["timings_ms"][stage].as_f64().unwrap() >= 0.0, "{stage}");
+    }
+    assert!(stderr(&out).contains("timing: decode"));
+}
+
+#[test]
+fn sixteen_bit_and_grey_inputs_follow_through() {
+    let dir = TempDir::new().unwrap();
+    let photo = decode_image(&sample()).unwrap().image;
+    encode_image(&photo, &dir.path().join("p16.png"), BitDepth::Sixteen).unwrap();
+    let out =
+        bin(dir.path()).arg("p16.png").args(SAMPLE_ARGS).args(["--size", "80x60", "-o", "v.png"]).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(decode_image(&dir.path().join("v.png")).unwrap().info.bits_per_channel, 16);
+    // A grey-level PNG written by the image crate directly.
+    let grey = image::GrayImage::from_fn(640, 480, |x, y| image::Luma([((x + y) % 256) as u8]));
+    grey.save(dir.path().join("grey.png")).unwrap();
+    let out =
+        bin(dir.path()).arg("grey.png").args(SAMPLE_ARGS).args(["--size", "80x60", "-o", "g.png"]).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stderr(&out).contains("grey"), "says what it did: {}", stderr(&out));
+}
+
+#[test]
+fn nan_infinite_and_negative_texels_are_repaired_and_never_reach_the_output() {
+    let dir = TempDir::new().unwrap();
+    let mut photo = decode_image(&sample()).unwrap().image;
+    for (i, p) in photo.pixels.iter_mut().enumerate().filter(|(i, _)| i % 97 == 0) {
+        *p = match i % 3 {
+            0 => [f32::NAN, 0.1, 0.1, 1.0],
+            1 => [f32::INFINITY, 0.1, 0.1, 1.0],
+            _ => [-0.02, 0.1, 0.1, 1.0],
+        };
+    }
+    encode_image(&photo, &dir.path().join("bad.exr"), BitDepth::Eight).unwrap();
+    let out =
+        bin(dir.path()).arg("bad.exr").args(SAMPLE_ARGS).args(["--size", "120x90", "-o", "v.exr"]).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("NaN") && err.contains("negative"), "{err}");
+    let v = decode_image(&dir.path().join("v.exr")).unwrap().image;
+    assert!(v.pixels.iter().all(|p| p.iter().all(|c| c.is_finite() && *c >= 0.0)));
+}
+
+#[test]
+fn without_a_focal_length_it_uses_the_orthographic_model_and_says_so() {
+    let dir = TempDir::new().unwrap();
+    let out = bin(dir.path())
+        .arg(sample())
+        .args(["--center", "383.6,207.5", "--radius", "160.2", "--view", "0,0", "-o", "v.png"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stderr(&out).contains("orthographic model"), "{}", stderr(&out));
+}
+
+#[test]
+fn a_circle_partly_outside_the_photo_warns_and_marks_the_missing_part_invalid() {
+    let (dir, out) = run_sample(&["--center", "600,207.5", "--view", "0,0", "--size", "100x100", "-o", "v.exr"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stderr(&out).contains("warning: the drop's circle extends beyond the photo"));
+    let v = decode_image(&dir.path().join("v.exr")).unwrap().image;
+    assert!(v.pixels.iter().any(|p| p[3] == 0.0) && v.pixels.iter().any(|p| p[3] > 0.99));
+}
+
+#[test]
+fn the_output_is_the_same_for_one_thread_and_two() {
+    let (a, out_a) = run_sample(&["--threads", "1", "--supersample", "2", "-o", "v.png"]);
+    let (b, out_b) = run_sample(&["--threads", "2", "--supersample", "2", "-o", "v.png"]);
+    assert!(out_a.status.success() && out_b.status.success());
+    assert_eq!(std::fs::read(a.path().join("v.png")).unwrap(), std::fs::read(b.path().join("v.png")).unwrap());
+}
+
+/// Runs with `args` in a fresh folder (which gets a copy of the sample as `p.png`), expects failure with one
+/// error line naming every string in `names`, and nothing written.
+fn fails_with(args: &[&str], names: &[&str]) {
+    let dir = TempDir::new().unwrap();
+    std::fs::copy(sample(), dir.path().join("p.png")).unwrap();
+    let out = bin(dir.path()).args(args).output().unwrap();
+    let err = stderr(&out);
+    assert!(!out.status.success(), "{args:?} should fail");
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "{args:?}: one line expected, got {err}");
+    for n in names {
+        assert!(lines[0].contains(n), "{args:?}: '{n}' missing from: {err}");
+    }
+    assert_eq!(files_in(dir.path()), ["p.png"], "{args:?} wrote something");
+    assert!(!err.contains("NaN") && !err.contains("panicked"));
+}
+
+fn with_sample<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec!["p.png", "--center", "383.6,207.5", "--radius", "160.2", "--focal-px", "3200"];
+    v.extend_from_slice(extra);
+    v
+}
+
+#[test]
+fn fails_when_the_image_is_missing_or_not_an_image() {
+    fails_with(&["nope.png", "--center", "1,1", "--radius", "5"], &["nope.png"]);
+    let dir = TempDir::new().unwrap();
+    std::fs::write(dir.path().join("junk.png"), b"definitely not a png").unwrap();
+    let out = bin(dir.path()).args(["junk.png", "--center", "1,1", "--radius", "5"]).output().unwrap();
+    assert!(!out.status.success() && stderr(&out).contains("junk.png"));
+}
+
+#[test]
+fn fails_when_the_centre_is_outside_the_photo() {
+    fails_with(&with_sample(&["--center", "700,20"]), &["--center", "700,20", "640x480"]);
+    fails_with(&with_sample(&["--center", "nan,3"]), &["--center", "nan,3"]);
+}
+
+#[test]
+fn fails_when_the_radius_is_below_2_px() {
+    fails_with(&with_sample(&["--radius", "1.5"]), &["--radius", "1.5", "2 px"]);
+    fails_with(&with_sample(&["--radius", "-4"]), &["--radius", "-4"]);
+}
+
+#[test]
+fn fails_when_the_index_is_not_above_1_or_not_finite() {
+    for bad in ["1", "0.9", "nan", "inf", "-1.3", "water"] {
+        fails_with(&with_sample(&["--ior", bad]), &["--ior", bad]);
+    }
+    fails_with(&with_sample(&["--material", "ice"]), &["--material", "ice"]);
+}
+
+#[test]
+fn fails_when_a_perspective_field_of_view_is_not_between_0_and_180() {
+    for bad in ["0", "180", "-5", "250"] {
+        fails_with(&with_sample(&["--fov", bad]), &["--fov", bad, "--panorama"]);
+    }
+}
+
+#[test]
+fn fails_when_the_size_is_beyond_the_limit_or_malformed() {
+    fails_with(&with_sample(&["--size", "20000x100"]), &["--size", "20000x100", "limit"]);
+    fails_with(&with_sample(&["--size", "12"]), &["--size", "12"]);
+    fails_with(&with_sample(&["--grid", "0x3"]), &["--grid", "0x3"]);
+}
+
+#[test]
+fn fails_when_the_output_would_overwrite_the_input() {
+    fails_with(&with_sample(&["--view", "0,0", "-o", "p.png"]), &["--out", "p.png", "overwrite"]);
+    fails_with(&with_sample(&["--view", "0,0", "-o", "./p.png"]), &["--out", "p.png", "overwrite"]);
+}
+
+#[test]
+fn fails_when_the_output_folder_cannot_be_created() {
+    // A folder below a file cannot exist.
+    fails_with(&with_sample(&["-o", "p.png/views"]), &["--out", "p.png/views"]);
+    fails_with(&with_sample(&["--view", "0,0", "--view", "10,0", "-o", "one.png"]), &["--out", "one.png", "folder"]);
+}
+
+#[test]
+fn fails_on_other_bad_options_naming_them() {
+    fails_with(&with_sample(&["--interp", "cubic-spline"]), &["--interp", "cubic-spline"]);
+    fails_with(&with_sample(&["--supersample", "0"]), &["--supersample", "0"]);
+    fails_with(&with_sample(&["--view", "10"]), &["--view", "10"]);
+    fails_with(&with_sample(&["--panorama", "cube"]), &["--panorama", "cube"]);
+    fails_with(&with_sample(&["--transmittance", "fancy"]), &["--transmittance", "fancy"]);
+    fails_with(&with_sample(&["--focal-px", "-3"]), &["--focal-px", "-3"]);
+    fails_with(
+        &["p.png", "--center", "383.6,207.5", "--radius", "160.2", "--model", "perspective"],
+        &["--model", "focal"],
+    );
+}
+
+#[test]
+fn exif_focal_length_is_used_and_named() {
+    use exif::experimental::Writer;
+    use exif::{Field, In, Rational, Tag, Value};
+    let dir = TempDir::new().unwrap();
+    // The sample as a JPEG whose EXIF says 35 mm-equivalent focal length ≈ 3200 px on this 640×480 frame.
+    let photo = image::open(sample()).unwrap().to_rgb8();
+    let mut jpeg = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 95).encode_image(&photo).unwrap();
+    let f35 = Field { tag: Tag::FocalLengthIn35mmFilm, ifd_num: In::PRIMARY, value: Value::Short(vec![173]) };
+    let f = Field {
+        tag: Tag::FocalLength,
+        ifd_num: In::PRIMARY,
+        value: Value::Rational(vec![Rational { num: 5, denom: 1 }]),
+    };
+    let mut writer = Writer::new();
+    writer.push_field(&f35);
+    writer.push_field(&f);
+    let mut tiff = std::io::Cursor::new(Vec::new());
+    writer.write(&mut tiff, false).unwrap();
+    let tiff = tiff.into_inner();
+    let mut app1 = vec![0xFF, 0xE1];
+    app1.extend_from_slice(&((tiff.len() + 8) as u16).to_be_bytes());
+    app1.extend_from_slice(b"Exif\0\0");
+    app1.extend_from_slice(&tiff);
+    let mut file = jpeg[..2].to_vec();
+    file.extend_from_slice(&app1);
+    file.extend_from_slice(&jpeg[2..]);
+    std::fs::write(dir.path().join("p.jpg"), file).unwrap();
+    let out = bin(dir.path())
+        .args([
+            "p.jpg",
+            "--center",
+            "383.6,207.5",
+            "--radius",
+            "160.2",
+            "--view",
+            "0,0",
+            "-o",
+            "v.png",
+            "--json",
+            "r.json",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stderr(&out).contains("EXIF (FocalLengthIn35mmFilm 173"), "{}", stderr(&out));
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("r.json")).unwrap()).unwrap();
+    assert_eq!(r["model"], "perspective");
+    let fx = r["camera"]["intrinsics"]["fx"].as_f64().unwrap();
+    let want = 173.0 * 800.0 / drop_undistort::camera::intrinsics::FULL_FRAME_DIAGONAL_MM;
+    assert!((fx - want).abs() < 1e-9, "fx {fx} vs {want}");
+}
