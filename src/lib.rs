@@ -12,6 +12,9 @@
 //! - [`render`]: forward simulation of drops in an environment (the sample photo, the tests);
 //! - [`cli`]: the `drop-undistort` command, thin over the rest.
 
+// `!(x <= limit)` is how this crate rejects NaN along with values out of range.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod camera;
 pub mod cli;
 pub mod drop;

@@ -116,7 +116,7 @@ Conventions: OpenCV pixels (x right, y down, the centre of the top-left pixel is
 frame (forward = from the camera through the drop); alpha = validity (0 no data, 1 trusted).
 
 Example:
-  drop-undistort examples/data/drop.png --center 319.5,239.5 --radius 160 --focal-px 3200";
+  drop-undistort examples/data/drop.png --center 383.6,207.5 --radius 160.2 --focal-px 3200";
 
 /// Parses a finite number, naming `flag` on failure.
 pub fn parse_number(flag: &str, text: &str) -> Result<f64, crate::error::Error> {

@@ -149,6 +149,7 @@ fn axes_about(axis: DVec3) -> DMat3 {
 }
 
 /// The unit eigenvector of the symmetric 3 × 3 matrix `m` with the smallest eigenvalue (cyclic Jacobi).
+#[allow(clippy::needless_range_loop)] // Index notation mirrors the rotation formulas.
 fn smallest_eigenvector(m: DMat3) -> DVec3 {
     let mut a = m.to_cols_array_2d();
     let mut v = DMat3::IDENTITY.to_cols_array_2d();
