@@ -51,7 +51,9 @@ fn bench_resample(c: &mut Criterion) {
     let mut group = c.benchmark_group("resample_512x512_60deg");
     group.throughput(Throughput::Elements(u64::from(SIZE * SIZE)));
     group.sample_size(30);
-    for interpolation in [Interpolation::Nearest, Interpolation::Bilinear, Interpolation::Bicubic, Interpolation::Lanczos3] {
+    for interpolation in
+        [Interpolation::Nearest, Interpolation::Bilinear, Interpolation::Bicubic, Interpolation::Lanczos3]
+    {
         let map = WarpMap::build(model, &view(), (640, 480), &MapConfig { interpolation, ..MapConfig::default() });
         group.bench_function(format!("{interpolation:?}").to_lowercase(), |b| b.iter(|| map.apply(&photo).unwrap()));
     }

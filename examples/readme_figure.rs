@@ -18,7 +18,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The photo's camera and the drop's circle, as in the README's command.
     let camera = Intrinsics::from_focal_px(3200.0, photo.width, photo.height, None)?;
     let circle = DropCircle::new(DVec2::new(383.6, 207.5), 160.2)?;
-    let model = DropModel::Perspective(PerspectiveModel::new(camera, DropFrame::from_circle(&circle, &camera)?, 1.333)?);
+    let model =
+        DropModel::Perspective(PerspectiveModel::new(camera, DropFrame::from_circle(&circle, &camera)?, 1.333)?);
     let config = MapConfig::default();
     let views = [
         View::Perspective(PerspectiveView::new(Orientation::default(), 60f64.to_radians(), 480, 360)?),
