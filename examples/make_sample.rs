@@ -38,6 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         width: WIDTH,
         height: HEIGHT,
         samples_per_axis: 4,
+        refraction: true,
         specular: true,
         max_internal: 2,
         polarization: Polarization::Exact,

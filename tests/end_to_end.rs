@@ -38,6 +38,7 @@ fn scene(env: EnvironmentMap) -> Scene {
         width: WIDTH,
         height: HEIGHT,
         samples_per_axis: 4,
+        refraction: true,
         specular: false,
         max_internal: 0,
         polarization: Polarization::Exact,

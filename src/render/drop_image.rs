@@ -31,6 +31,8 @@ pub struct RenderConfig {
     pub height: u32,
     /// Stratified samples per axis per pixel.
     pub samples_per_axis: u32,
+    /// Include the refracted path.
+    pub refraction: bool,
     /// Include the specular reflection.
     pub specular: bool,
     /// Internal reflections N = 1..=`max_internal` (0: none).
@@ -89,7 +91,9 @@ fn radiance_along(ray: &Ray, config: &RenderConfig, drops: &[DropSpec], env: &En
         }
     };
     let s = drop.sphere.intersect(ray).map_or(0.0, |h| h.impact);
-    add(PathKind::Refraction, internal_transfer(s, drop.ior, 0, config.polarization));
+    if config.refraction {
+        add(PathKind::Refraction, internal_transfer(s, drop.ior, 0, config.polarization));
+    }
     if config.specular {
         add(PathKind::Specular, specular_transfer(s, drop.ior));
     }
@@ -115,6 +119,7 @@ mod tests {
             width: 64,
             height: 64,
             samples_per_axis: 2,
+            refraction: true,
             specular: true,
             max_internal: 40,
             polarization: Polarization::Exact,
