@@ -106,10 +106,37 @@ fn panoramas_cover_the_whole_field() {
     let share = inside / f64::from(eq.info.width * eq.info.height);
     let valid = r["views"][0]["stats"]["valid_fraction"].as_f64().unwrap();
     assert!((valid - share).abs() < 0.005, "valid share {valid} vs the cone's {share}");
-    // Trusted (alpha > 0) ends inside: 2 px from the rim for bicubic, s ≤ 0.9875, about 63° from the axis.
+    // Trusted (alpha > 0) ends where the first trust criterion fails (for water the specular one), found
+    // here by bisection on the library's own criterion: the cone of directions seen from there inwards.
+    let trust = drop_undistort::radiometry::Correction::default();
+    let (mut lo, mut hi) = (0.5, 1.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if trust.gain_and_trust(mid, 1.333).1 {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    let beta = r["drop"]["beta_deg"].as_f64().unwrap().to_radians();
+    let trusted_cone = drop_undistort::optics::deflection_refraction(lo, 1.333) - (lo * beta.sin()).asin();
+    let cone_share = |half: f64| {
+        (0..eq.info.height)
+            .flat_map(|y| (0..eq.info.width).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let d = pano.dir_cam(glam::DVec2::new(f64::from(x), f64::from(y)));
+                (d.x * axis[0] + d.y * axis[1] + d.z * axis[2]).acos() < half
+            })
+            .count() as f64
+            / f64::from(eq.info.width * eq.info.height)
+    };
     let trusted = eq.image.pixels.iter().filter(|p| p[3] > 0.0).count() as f64 / eq.image.pixels.len() as f64;
-    assert!(trusted < share && trusted > 0.5 * share, "trusted share {trusted}");
-    assert_eq!(eq.image.get(0, eq.info.height / 2)[3], 0.0, "straight back is not seen");
+    let want = cone_share(trusted_cone);
+    assert!(
+        (trusted - want).abs() < 0.005,
+        "trusted share {trusted} vs {want} within {:.1}°",
+        trusted_cone.to_degrees()
+    );
     let fish = decode_image(&dir.path().join("p/panorama_fisheye.exr")).unwrap();
     assert_eq!(fish.info.width, fish.info.height);
     let c = fish.info.width / 2;

@@ -25,10 +25,12 @@ where
             return ExitCode::SUCCESS;
         }
         Err(e) => {
-            // clap's first line names the argument; its usage block follows with --help.
+            // clap's message up to its usage block, on one line: it names the arguments.
             let text = e.to_string();
-            let first = text.lines().next().unwrap_or("bad arguments").trim_start_matches("error: ");
-            eprintln!("drop-undistort: error: {first} (see --help)");
+            let message: Vec<&str> =
+                text.lines().take_while(|l| !l.trim().is_empty() && !l.starts_with("Usage:")).map(str::trim).collect();
+            let message = message.join(" ");
+            eprintln!("drop-undistort: error: {} (see --help)", message.trim_start_matches("error: "));
             return ExitCode::from(2);
         }
     };

@@ -91,6 +91,17 @@ impl OutputPlan {
         Ok(Self { folder, files })
     }
 
+    /// Checks that the JSON report at `json` would overwrite neither the photo nor one of the images.
+    pub fn check_report_path(&self, json: &Path, photo: &Path) -> Result<()> {
+        if same_file(json, photo) {
+            return Err(Error::invalid("--json", json.display(), "would overwrite the input photo"));
+        }
+        if self.files.iter().any(|f| f.path == json || same_path(&f.path, json)) {
+            return Err(Error::invalid("--json", json.display(), "is also an image output"));
+        }
+        Ok(())
+    }
+
     /// The files, in the order the images were asked for.
     #[must_use]
     pub fn files(&self) -> &[TargetFile] {
@@ -172,6 +183,15 @@ pub fn names_an_image_file(path: &Path) -> bool {
 fn default_folder(photo: &Path) -> PathBuf {
     let stem = photo.file_stem().map_or_else(|| "photo".into(), |s| s.to_string_lossy().into_owned());
     PathBuf::from(format!("{stem}-undistort"))
+}
+
+/// Whether two paths, existing or not, name the same place (compared through their canonical folders).
+fn same_path(a: &Path, b: &Path) -> bool {
+    let canonical = |p: &Path| -> Option<PathBuf> {
+        let dir = p.parent().map(|d| if d.as_os_str().is_empty() { Path::new(".") } else { d })?;
+        Some(dir.canonicalize().ok()?.join(p.file_name()?))
+    };
+    matches!((canonical(a), canonical(b)), (Some(x), Some(y)) if x == y)
 }
 
 /// Whether two paths name the same file (the second must exist for a positive answer).

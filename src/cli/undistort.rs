@@ -17,7 +17,6 @@ use crate::radiometry::Correction;
 use crate::resample::{Interpolation, MapConfig, MapStats, WarpMap};
 use crate::view::{EquirectView, FisheyeView, Orientation, PerspectiveView, View, ViewGrid};
 use glam::DVec2;
-use std::path::Path;
 use std::time::Instant;
 
 /// The largest output side accepted, pixels.
@@ -89,13 +88,19 @@ pub fn run(args: &UndistortArgs) -> Result<()> {
     let default_format = request.format.unwrap_or(if info.linear { OutputFormat::Exr } else { OutputFormat::Png });
     let names: Vec<String> = outputs.iter().map(output_name).collect();
     let plan = OutputPlan::new(args.out.as_deref(), &args.photo, &names, default_format)?;
+    if let Some(json) = &args.json {
+        plan.check_report_path(json, &args.photo)?;
+    }
     let depth = if info.bits_per_channel >= 16 { BitDepth::Sixteen } else { BitDepth::Eight };
+
+    // Every size is checked before anything is computed.
+    let planned = outputs.iter().map(|o| plan_output(o, &model, &request)).collect::<Result<Vec<_>>>()?;
 
     // Views: build each map, resample, encode in memory.
     let mut pending = Vec::new();
     let mut view_reports = Vec::new();
-    for (output, target) in outputs.iter().zip(plan.files()) {
-        let (image, report) = render_output(output, &model, &request, &photo, &mut timings)?;
+    for (planned, target) in planned.iter().zip(plan.files()) {
+        let (image, report) = render_output(planned, &model, &request, &photo, &mut timings)?;
         let t = Instant::now();
         let bytes = encode_image_bytes(&image, target.format, depth)?;
         timings.encode += ms(t);
@@ -121,11 +126,6 @@ pub fn run(args: &UndistortArgs) -> Result<()> {
         timings_ms: timings,
         warnings,
     };
-    if let Some(json) = &args.json {
-        if Path::new(json) == args.photo.as_path() {
-            return Err(Error::invalid("--json", json.display(), "would overwrite the input photo"));
-        }
-    }
     let mut written = plan.write_all(pending)?;
     let mut report = report;
     report.timings_ms.encode += ms(t);
@@ -227,9 +227,9 @@ fn validate(args: &UndistortArgs) -> Result<Request> {
     }
     let interpolation = Interpolation::from_name(&args.interp)
         .ok_or_else(|| Error::invalid("--interp", &args.interp, "must be nearest, bilinear, bicubic or lanczos3"))?;
-    let supersample = args.supersample.trim().parse::<u32>().ok().filter(|n| (1..=16).contains(n));
+    let supersample = args.supersample.trim().parse::<u32>().ok().filter(|n| (1..=8).contains(n));
     let supersample = supersample
-        .ok_or_else(|| Error::invalid("--supersample", &args.supersample, "must be a whole number from 1 to 16"))?;
+        .ok_or_else(|| Error::invalid("--supersample", &args.supersample, "must be a whole number from 1 to 8"))?;
     let polarization = match args.transmittance.as_str() {
         "exact" => Polarization::Exact,
         "scalar" => Polarization::Scalar,
@@ -373,7 +373,16 @@ fn build_model(
             "needs the camera's focal length: give --focal-px, --hfov or --focal-35mm",
         ));
     };
-    let frame = DropFrame::from_circle(&circle, k)?;
+    let frame = DropFrame::from_circle(&circle, k).map_err(|_| {
+        Error::invalid(
+            "--center/--radius",
+            format!("{},{} r {}", circle.center.x, circle.center.y, circle.radius_px),
+            format!(
+                "with fx {:.6} px and principal point ({}, {}) this circle is not a drop in front of the camera",
+                k.fx, k.cx, k.cy
+            ),
+        )
+    })?;
     let model = PerspectiveModel::new(*k, frame, request.ior)?;
     if model.is_folded() {
         warn(warnings, format!(
@@ -414,106 +423,162 @@ fn output_name(output: &Output) -> String {
     }
 }
 
-/// The default view size: one output pixel per photo pixel at the drop centre, 4:3, within [32, 4096].
-fn default_size(model: &DropModel, hfov: f64) -> (u32, u32) {
+/// The largest default side, pixels (larger only when asked for with `--size`).
+const MAX_DEFAULT_SIDE: u32 = 2048;
+
+/// The default view width for a horizontal field of view `hfov`: one output pixel per photo pixel at the
+/// drop centre, within [32, `max_side`].
+fn default_width(model: &DropModel, hfov: f64, max_side: u32) -> u32 {
     let focal = 1.0 / model.center_resolution();
-    let w = (2.0 * focal * (0.5 * hfov).tan()).round().clamp(32.0, 4096.0) as u32;
-    (w, ((f64::from(w) * 0.75).round() as u32).max(24))
+    (2.0 * focal * (0.5 * hfov).tan()).round().clamp(32.0, f64::from(max_side.max(32))) as u32
 }
 
+/// One image to write: its views and where each goes in it.
+struct Planned {
+    kind: &'static str,
+    width: u32,
+    height: u32,
+    tiles: Vec<(View, [u32; 4])>,
+}
+
+/// Sizes and views of `output`, checked against the limits before anything is computed.
+fn plan_output(output: &Output, model: &DropModel, request: &Request) -> Result<Planned> {
+    let single = |kind, view: View| {
+        let (w, h) = view.size();
+        Planned { kind, width: w, height: h, tiles: vec![(view, [0, 0, w, h])] }
+    };
+    let planned = match output {
+        Output::View(orientation) => {
+            let (w, h) = request.size.unwrap_or_else(|| {
+                let w = default_width(model, request.fov, MAX_DEFAULT_SIDE);
+                (w, ((f64::from(w) * 0.75).round() as u32).max(24))
+            });
+            single("perspective", View::Perspective(PerspectiveView::new(*orientation, request.fov, w, h)?))
+        }
+        Output::Grid(columns, rows) => {
+            let (c, r) = (*columns, *rows);
+            let (w, h) = match request.size {
+                Some(size) => size,
+                None => {
+                    // Tiles that abut, with the whole sheet within the default limit.
+                    let aspect = ViewGrid::tile_aspect(c, r, model.half_fov());
+                    let probe = ViewGrid::new(c, r, model.half_fov(), 4, 3)?;
+                    let max_w = (MAX_DEFAULT_SIDE.saturating_sub((c - 1) * GRID_GAP) / c)
+                        .min((f64::from(MAX_DEFAULT_SIDE.saturating_sub((r - 1) * GRID_GAP) / r) / aspect) as u32);
+                    let w = default_width(model, probe.views[0].hfov, max_w.max(8));
+                    (w, ((f64::from(w) * aspect).round() as u32).max(6))
+                }
+            };
+            let (sheet_w, sheet_h) = (c * w + (c - 1) * GRID_GAP, r * h + (r - 1) * GRID_GAP);
+            if check_size("", sheet_w, sheet_h).is_err() {
+                return Err(Error::invalid(
+                    "--grid",
+                    format!("{c}x{r} of {w}x{h} tiles"),
+                    format!("makes a {sheet_w}x{sheet_h} sheet, above {MAX_SIDE} px a side or {MAX_PIXELS} px; give a smaller --size"),
+                ));
+            }
+            let grid = ViewGrid::new(c, r, model.half_fov(), w, h)?;
+            let tiles = grid
+                .views
+                .iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    let (col, row) = (i as u32 % c, i as u32 / c);
+                    (View::Perspective(*v), [col * (w + GRID_GAP), row * (h + GRID_GAP), w, h])
+                })
+                .collect();
+            Planned { kind: "grid", width: sheet_w, height: sheet_h, tiles }
+        }
+        Output::Panorama(kind) => {
+            let focal = 1.0 / model.center_resolution();
+            if kind == "equirect" {
+                let (w, h) = request.size.unwrap_or_else(|| {
+                    let w = ((std::f64::consts::TAU * focal).round() as u32).clamp(64, 2 * MAX_DEFAULT_SIDE) & !1;
+                    (w, w / 2)
+                });
+                single("equirect", View::Equirect(EquirectView { width: w, height: h }))
+            } else {
+                let size = request.size.map_or_else(
+                    || ((2.0 * model.half_fov() * focal).round() as u32).clamp(64, MAX_DEFAULT_SIDE),
+                    |(w, h)| w.min(h),
+                );
+                single("fisheye", View::Fisheye(FisheyeView { size, half_fov: model.half_fov() }))
+            }
+        }
+    };
+    // Samples: at least n² per output pixel, within a budget that keeps the map under ~6 GiB.
+    let n = u64::from(request.map.supersample);
+    let pixels: u64 =
+        planned.tiles.iter().map(|(v, _)| u64::from(v.size().0) * u64::from(v.size().1)).max().unwrap_or(0);
+    if pixels * n * n > MAX_SAMPLES {
+        return Err(Error::invalid(
+            "--supersample",
+            n,
+            format!("{n}x{n} samples for each of {pixels} output pixels exceed the budget of {MAX_SAMPLES} samples"),
+        ));
+    }
+    Ok(planned)
+}
+
+/// The most samples one view's map may hold (24 bytes each).
+const MAX_SAMPLES: u64 = 1 << 28;
+
 fn render_output(
-    output: &Output,
+    planned: &Planned,
     model: &DropModel,
     request: &Request,
     photo: &LinearImage,
     timings: &mut Timings,
 ) -> Result<(LinearImage, ViewReport)> {
     let input_size = (photo.width, photo.height);
-    let mut run_view = |view: &View| -> Result<(LinearImage, MapStats)> {
+    let mut sheet = LinearImage::filled(planned.width, planned.height, [0.0; 4]);
+    let mut tiles = Vec::new();
+    let mut sums = [0.0f64; 3];
+    let mut max_ss = 1;
+    for (view, rect) in &planned.tiles {
         let t = Instant::now();
         let map = WarpMap::build(model, view, input_size, &request.map);
         timings.map += ms(t);
         let t = Instant::now();
         let image = map.apply(photo)?;
         timings.resample += ms(t);
-        Ok((image, map.stats()))
+        sheet.paste(&image, rect[0], rect[1]);
+        let stats = map.stats();
+        sums[0] += stats.valid_fraction;
+        sums[1] += stats.trusted_fraction;
+        sums[2] += stats.mean_samples;
+        max_ss = max_ss.max(stats.max_supersample);
+        if let View::Perspective(v) = view {
+            tiles.push(TileReport {
+                yaw_deg: v.orientation.yaw.to_degrees(),
+                pitch_deg: v.orientation.pitch.to_degrees(),
+                roll_deg: v.orientation.roll.to_degrees(),
+                hfov_deg: v.hfov.to_degrees(),
+                rect: *rect,
+            });
+        }
+    }
+    let n = planned.tiles.len().max(1) as f64;
+    let stats = MapStats {
+        valid_fraction: sums[0] / n,
+        trusted_fraction: sums[1] / n,
+        mean_samples: sums[2] / n,
+        max_supersample: max_ss,
     };
-    let tile = |v: &PerspectiveView, rect: [u32; 4]| TileReport {
-        yaw_deg: v.orientation.yaw.to_degrees(),
-        pitch_deg: v.orientation.pitch.to_degrees(),
-        roll_deg: v.orientation.roll.to_degrees(),
-        hfov_deg: v.hfov.to_degrees(),
-        rect,
+    let half_fov_deg = match planned.tiles.first() {
+        Some((View::Fisheye(f), _)) => Some(f.half_fov.to_degrees()),
+        _ => None,
     };
-    let report = |kind: &str, image: &LinearImage, tiles, half_fov_deg, stats| ViewReport {
-        kind: kind.into(),
+    let report = ViewReport {
+        kind: planned.kind.into(),
         file: String::new(),
-        width: image.width,
-        height: image.height,
+        width: sheet.width,
+        height: sheet.height,
         tiles,
         half_fov_deg,
         stats,
     };
-    match output {
-        Output::View(orientation) => {
-            let (w, h) = request.size.unwrap_or_else(|| default_size(model, request.fov));
-            let view = PerspectiveView::new(*orientation, request.fov, w, h)?;
-            let (image, stats) = run_view(&View::Perspective(view))?;
-            let tiles = vec![tile(&view, [0, 0, w, h])];
-            let r = report("perspective", &image, tiles, None, stats);
-            Ok((image, r))
-        }
-        Output::Grid(columns, rows) => {
-            let probe = ViewGrid::new(*columns, *rows, model.half_fov(), 4, 3)?;
-            let (w, h) = request.size.unwrap_or_else(|| default_size(model, probe.views[0].hfov));
-            let grid = ViewGrid::new(*columns, *rows, model.half_fov(), w, h)?;
-            let sheet_w = columns * w + (columns - 1) * GRID_GAP;
-            let sheet_h = rows * h + (rows - 1) * GRID_GAP;
-            check_size("--grid", sheet_w, sheet_h)?;
-            let mut sheet = LinearImage::filled(sheet_w, sheet_h, [0.0; 4]);
-            let mut tiles = Vec::new();
-            let mut stats_sum = [0.0f64; 3];
-            let mut max_ss = 1;
-            for (i, view) in grid.views.iter().enumerate() {
-                let (col, row) = (i as u32 % columns, i as u32 / columns);
-                let (x, y) = (col * (w + GRID_GAP), row * (h + GRID_GAP));
-                let (image, stats) = run_view(&View::Perspective(*view))?;
-                sheet.paste(&image, x, y);
-                tiles.push(tile(view, [x, y, w, h]));
-                stats_sum[0] += stats.valid_fraction;
-                stats_sum[1] += stats.trusted_fraction;
-                stats_sum[2] += stats.mean_samples;
-                max_ss = max_ss.max(stats.max_supersample);
-            }
-            let n = grid.views.len() as f64;
-            let stats = MapStats {
-                valid_fraction: stats_sum[0] / n,
-                trusted_fraction: stats_sum[1] / n,
-                mean_samples: stats_sum[2] / n,
-                max_supersample: max_ss,
-            };
-            let r = report("grid", &sheet, tiles, None, stats);
-            Ok((sheet, r))
-        }
-        Output::Panorama(kind) => {
-            let focal = 1.0 / model.center_resolution();
-            let view = if kind == "equirect" {
-                let w = ((std::f64::consts::TAU * focal).round() as u32).clamp(64, 8192) & !1;
-                View::Equirect(EquirectView { width: w, height: w / 2 })
-            } else {
-                let half_fov = model.half_fov();
-                let size = ((2.0 * half_fov * focal).round() as u32).clamp(64, 8192);
-                View::Fisheye(FisheyeView { size, half_fov })
-            };
-            let (image, stats) = run_view(&view)?;
-            let half = match view {
-                View::Fisheye(f) => Some(f.half_fov.to_degrees()),
-                _ => None,
-            };
-            let r = report(kind, &image, Vec::new(), half, stats);
-            Ok((image, r))
-        }
-    }
+    Ok((sheet, report))
 }
 
 fn drop_report(model: &DropModel, circle: &DropCircle, width: u32, height: u32) -> DropReport {

@@ -58,6 +58,15 @@ impl DropModel {
         }
     }
 
+    /// Every pixel that sees `dir_cam`, outermost first (more than one only where the mapping folds).
+    #[must_use]
+    pub fn scene_to_pixels(&self, dir_cam: DVec3) -> [Option<PixelSample>; 3] {
+        match self {
+            Self::Ortho(m) => [m.scene_to_pixel(dir_cam).ok(), None, None],
+            Self::Perspective(m) => m.scene_to_pixels(dir_cam),
+        }
+    }
+
     /// The drop frame the views are expressed in.
     #[must_use]
     pub fn frame(&self) -> &DropFrame {

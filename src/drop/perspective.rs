@@ -110,56 +110,78 @@ impl PerspectiveModel {
         Ok(SceneSample { dir_cam: dir, impact: s })
     }
 
-    /// The pixel that sees `dir_cam` (the outermost one where several do).
+    /// The pixel that sees `dir_cam`: the outermost one where several do.
     pub fn scene_to_pixel(&self, dir_cam: DVec3) -> Result<PixelSample, Miss> {
+        self.scene_to_pixels(dir_cam).into_iter().flatten().next().ok_or(Miss::OutsideFieldOfView)
+    }
+
+    /// Every pixel that sees `dir_cam`, outermost first: one where the mapping is one-to-one, up to three
+    /// where it folds (the outer branch on both sides of the axis, and the inner branch).
+    #[must_use]
+    pub fn scene_to_pixels(&self, dir_cam: DVec3) -> [Option<PixelSample>; 3] {
+        let mut found = [None; 3];
         let axis = self.frame.axis();
         let theta = angle_between(dir_cam, axis);
         if !theta.is_finite() {
-            return Err(Miss::OutsideFieldOfView);
+            return found;
         }
+        // The direction's side of the axis; on the axis itself any side will do (a ring of pixels sees it).
         let perp = dir_cam - dir_cam.dot(axis) * axis;
-        let side = perp.try_normalize().unwrap_or(DVec3::ZERO);
-        // The ray sits opposite the scene direction (g > 0) or, on a folded drop, beside it (g < 0).
-        let (target, ray_side) = if theta <= self.g_max {
-            (theta, -side)
-        } else if -theta >= self.g_min {
-            (-theta, side)
-        } else {
-            return Err(Miss::OutsideFieldOfView);
-        };
-        let gamma = self.solve_gamma(target);
-        let ray = axis * gamma.cos() + ray_side * gamma.sin();
-        let pixel = self.camera.pixel_of_ray(ray).ok_or(Miss::OutsideFieldOfView)?;
-        Ok(PixelSample { pixel, impact: self.impact_of_gamma(gamma) })
+        let side = perp.try_normalize().unwrap_or(self.frame.cam_from_drop.x_axis);
+        let (outer, beta) = (self.branch_start, self.frame.beta);
+        // g > 0: the ray sits opposite the scene direction; g < 0 (folded drops): beside it.
+        let candidates =
+            [(outer, beta, true, theta, -side), (outer, beta, true, -theta, side), (0.0, outer, false, -theta, side)];
+        let mut n = 0;
+        for (lo, hi, increasing, target, ray_side) in candidates {
+            if hi <= lo || (n > 0 && theta == 0.0) {
+                continue;
+            }
+            let Some(gamma) = self.solve_gamma(lo, hi, increasing, target) else { continue };
+            let ray = axis * gamma.cos() + ray_side * gamma.sin();
+            if let Some(pixel) = self.camera.pixel_of_ray(ray) {
+                found[n] = Some(PixelSample { pixel, impact: self.impact_of_gamma(gamma) });
+                n += 1;
+            }
+        }
+        found
     }
 
-    /// Solves g(γ) = `target` on the outer branch [γ*, β] by Newton's method kept inside a shrinking bracket.
-    fn solve_gamma(&self, target: f64) -> f64 {
-        let (mut lo, mut hi) = (self.branch_start, self.frame.beta);
-        // Start from the orthographic closed form.
-        let mut gamma = crate::optics::impact_of_refraction_deflection(target.max(0.0), self.ior)
+    /// Solves g(γ) = `target` on [lo, hi], where g is monotone (`increasing` or not), by Newton's method kept
+    /// inside a shrinking bracket. `None` when the target is outside g's range there, or when the bracket
+    /// fails to close (it always does in exact arithmetic; this is the loud failure for rounding trouble).
+    fn solve_gamma(&self, lo: f64, hi: f64, increasing: bool, target: f64) -> Option<f64> {
+        let sign = if increasing { 1.0 } else { -1.0 };
+        let f = |gamma: f64| sign * (self.g(gamma) - target);
+        let (f_lo, f_hi) = (f(lo), f(hi));
+        if !(f_lo <= 0.0 && f_hi >= 0.0) {
+            return None;
+        }
+        let (mut lo, mut hi) = (lo, hi);
+        // Start from the orthographic closed form, which is close for all but the nearest drops.
+        let mut gamma = crate::optics::impact_of_refraction_deflection(target.abs(), self.ior)
             .map_or(0.5 * (lo + hi), |s| (s * self.frame.sin_beta).asin())
             .clamp(lo, hi);
         for _ in 0..MAX_ITERATIONS {
-            let f = self.g(gamma) - target;
-            if f == 0.0 {
-                return gamma;
+            let value = f(gamma);
+            if value == 0.0 {
+                return Some(gamma);
             }
-            if f < 0.0 {
+            if value < 0.0 {
                 lo = gamma;
             } else {
                 hi = gamma;
             }
-            let slope = self.g_prime(gamma);
-            let newton = gamma - f / slope;
+            let slope = sign * self.g_prime(gamma);
+            let newton = gamma - value / slope;
             let next =
                 if slope.is_finite() && slope > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
             if (next - gamma).abs() <= 2.0 * f64::EPSILON * gamma.abs() || hi - lo <= 2.0 * f64::EPSILON * hi {
-                return next;
+                return Some(next);
             }
             gamma = next;
         }
-        gamma
+        (hi - lo <= 1e-12 * hi.max(1e-300)).then_some(gamma)
     }
 
     /// Half the field of view from the drop axis: max(2 acos(1/μ) − β, −g(γ*)).

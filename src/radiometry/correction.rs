@@ -2,10 +2,11 @@
 //! view shows the scene's radiance rather than the drop's Fresnel loss (`PHYSICS.md` section 7), cap the
 //! gain, and say where the result is not to be trusted.
 //!
-//! A sample is trusted when T(s) is at least `min_transmittance` (below it the gain would amplify noise, and
-//! the pixel is dominated by the specular reflection, R = 1 − √T or so), and when the drop samples the scene
-//! there at least `min_relative_density` times as densely as at its centre (towards the rim dD0/ds → ∞
-//! squeezes a wide band of directions into a few pixels).
+//! A sample is trusted when T(s) is at least `min_transmittance` (below it the gain would amplify noise),
+//! when the front-surface reflection R(s) weighs at most `max_specular_ratio` times T(s) (it adds light from
+//! the camera's side of the drop that undistortion cannot remove), and when the drop samples the scene there
+//! at least `min_relative_density` times as densely as at its centre (towards the rim dD0/ds → ∞ squeezes a
+//! wide band of directions into a few pixels).
 
 use crate::optics::{deflection_refraction, deflection_refraction_ds, transmittance, Polarization};
 use serde::Serialize;
@@ -18,6 +19,9 @@ pub struct Correction {
     /// T below this is not trusted, and the gain 1/T is capped at its reciprocal. Default 0.25 (gain ≤ 4;
     /// reached at s ≈ 0.994, 84° incidence, for water).
     pub min_transmittance: f64,
+    /// R(s)/T(s) above this is not trusted. Default 0.5 (reached at s ≈ 0.976, 77.5° incidence, 61° from the
+    /// axis, for water): there the reflection of what faces the drop is half as strong as the view itself.
+    pub max_specular_ratio: f64,
     /// Angular sampling density relative to the drop centre below which samples are not trusted. Default
     /// 1/32 (reached at s ≈ 0.994 for water, 71° from the axis, where T also falls to 0.25).
     pub min_relative_density: f64,
@@ -25,7 +29,12 @@ pub struct Correction {
 
 impl Default for Correction {
     fn default() -> Self {
-        Self { transmittance: Some(Polarization::Exact), min_transmittance: 0.25, min_relative_density: 1.0 / 32.0 }
+        Self {
+            transmittance: Some(Polarization::Exact),
+            min_transmittance: 0.25,
+            max_specular_ratio: 0.5,
+            min_relative_density: 1.0 / 32.0,
+        }
     }
 }
 
@@ -35,8 +44,10 @@ impl Correction {
     #[must_use]
     pub fn gain_and_trust(&self, impact: f64, ior: f64) -> (f32, bool) {
         let t = transmittance(impact, ior, self.transmittance.unwrap_or_default());
-        let trusted =
-            t >= self.min_transmittance && relative_sampling_density(impact, ior) >= self.min_relative_density;
+        let specular = crate::optics::specular_transfer(impact, ior);
+        let trusted = t >= self.min_transmittance
+            && specular <= self.max_specular_ratio * t
+            && relative_sampling_density(impact, ior) >= self.min_relative_density;
         let gain = match self.transmittance {
             Some(_) => 1.0 / t.max(self.min_transmittance),
             None => 1.0,
@@ -86,6 +97,8 @@ mod tests {
         assert!((f64::from(g) - 1.0 / 0.95967).abs() < 1e-5 && trusted);
         let (g, trusted) = c.gain_and_trust(1.0, 1.333);
         assert_eq!((g, trusted), (4.0, false));
+        // The specular criterion is the tightest of the three for water: trusted to s = 0.976, not at 0.977.
+        assert!(c.gain_and_trust(0.976, 1.333).1 && !c.gain_and_trust(0.977, 1.333).1);
         let raw = Correction { transmittance: None, ..c };
         assert_eq!(raw.gain_and_trust(0.5, 1.333).0, 1.0);
     }

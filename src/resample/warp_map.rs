@@ -95,9 +95,10 @@ impl WarpMap {
         let inside = |p: DVec2| {
             p.x >= -0.5 && p.y >= -0.5 && p.x <= f64::from(input_size.0) - 0.5 && p.y <= f64::from(input_size.1) - 0.5
         };
+        // The outermost photo pixel inside the photo that sees the direction (a folded drop offers several).
         let locate = |p: DVec2| {
             let dir = view.dir_cam(p, &frame)?;
-            let hit = model.scene_to_pixel(dir).ok()?;
+            let hit = model.scene_to_pixels(dir).into_iter().flatten().find(|h| inside(h.pixel))?;
             Some((hit.pixel, hit.impact))
         };
         // Pass 1: photo positions of the output pixel centres.
@@ -112,23 +113,28 @@ impl WarpMap {
             }
             centres[(y as usize) * width as usize + x as usize].map(|c| c.0)
         };
-        // Pass 2: footprints, supersampling and taps, row by row.
-        let rows: Vec<(Vec<u16>, Vec<Vec<Tap>>)> = (0..height)
+        // Pass 2: footprints, supersampling and taps, row by row, each row into one flat buffer.
+        let max_n = config.max_supersample.max(config.supersample).max(1);
+        let rows: Vec<(Vec<u16>, Vec<u32>, Vec<Tap>)> = (0..height)
             .into_par_iter()
             .map(|y| {
-                let mut counts = Vec::with_capacity(width as usize);
-                let mut pixels = Vec::with_capacity(width as usize);
+                let mut subsamples = Vec::with_capacity(width as usize);
+                let mut tap_counts = Vec::with_capacity(width as usize);
+                let mut taps = Vec::new();
                 for x in 0..width {
                     let (xi, yi) = (i64::from(x), i64::from(y));
+                    let centre = centres[y as usize * width as usize + x as usize];
                     let footprint = footprint(
-                        centre_at(xi, yi),
+                        centre.map(|c| c.0),
                         [centre_at(xi - 1, yi), centre_at(xi + 1, yi)],
                         [centre_at(xi, yi - 1), centre_at(xi, yi + 1)],
                     );
-                    let n = (footprint.ceil() as u32)
-                        .clamp(config.supersample.max(1), config.max_supersample.max(config.supersample).max(1));
-                    let mut taps = Vec::with_capacity((n * n) as usize);
-                    let centre = centres[y as usize * width as usize + x as usize];
+                    let n = if centre.is_none() && footprint <= 1.0 {
+                        config.supersample.max(1)
+                    } else {
+                        (footprint.ceil() as u32).clamp(config.supersample.max(1), max_n)
+                    };
+                    let before = taps.len();
                     for j in 0..n {
                         for i in 0..n {
                             let sample = if n == 1 {
@@ -140,28 +146,30 @@ impl WarpMap {
                                 );
                                 locate(DVec2::new(f64::from(x), f64::from(y)) + offset)
                             };
-                            if let Some((pos, impact)) = sample.filter(|(p, _)| inside(*p)) {
+                            if let Some((pos, impact)) = sample {
                                 let (gain, trusted) = config.correction.gain_and_trust(impact, ior);
                                 let trusted = trusted && impact <= 1.0 - rim_margin;
                                 taps.push(Tap { pos, gain, trusted });
                             }
                         }
                     }
-                    counts.push((n * n) as u16);
-                    pixels.push(taps);
+                    subsamples.push((n * n) as u16);
+                    tap_counts.push((taps.len() - before) as u32);
                 }
-                (counts, pixels)
+                (subsamples, tap_counts, taps)
             })
             .collect();
         let mut starts = Vec::with_capacity(width as usize * height as usize + 1);
         let mut subsamples = Vec::with_capacity(width as usize * height as usize);
-        let mut taps = Vec::new();
-        for (counts, pixels) in rows {
-            subsamples.extend(counts);
-            for p in pixels {
-                starts.push(taps.len() as u32);
-                taps.extend(p);
+        let mut taps = Vec::with_capacity(rows.iter().map(|r| r.2.len()).sum());
+        for (row_subsamples, counts, row_taps) in rows {
+            subsamples.extend(row_subsamples);
+            let mut offset = taps.len() as u32;
+            for c in counts {
+                starts.push(offset);
+                offset += c;
             }
+            taps.extend(row_taps);
         }
         starts.push(taps.len() as u32);
         Self { width, height, input_size, interpolation: config.interpolation, starts, subsamples, taps }

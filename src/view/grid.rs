@@ -8,8 +8,9 @@ use crate::error::{Error, Result};
 /// the rim is squeezed and dimmed and not worth a tile of its own.
 const GRID_REACH: f64 = 0.9;
 
-/// `columns × rows` abutting perspective views of one size, together spanning ±`GRID_REACH`·half-FOV
-/// horizontally, row 0 at the top.
+/// `columns × rows` perspective views of one size whose centres spread evenly over ±`GRID_REACH`·half-FOV
+/// in yaw and in pitch (both at most ±81°), row 0 at the top. Tiles of the aspect [`ViewGrid::tile_aspect`]
+/// abut; other sizes overlap or leave gaps.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ViewGrid {
     /// Columns.
@@ -21,18 +22,29 @@ pub struct ViewGrid {
 }
 
 impl ViewGrid {
+    /// The angle the grid spans in yaw and in pitch, radians.
+    fn span(half_fov: f64) -> f64 {
+        2.0 * GRID_REACH * half_fov.clamp(0.0, std::f64::consts::FRAC_PI_2)
+    }
+
+    /// Height over width of tiles that abut both ways.
+    #[must_use]
+    pub fn tile_aspect(columns: u32, rows: u32, half_fov: f64) -> f64 {
+        let span = Self::span(half_fov);
+        (0.5 * span / f64::from(rows.max(1))).tan() / (0.5 * span / f64::from(columns.max(1))).tan()
+    }
+
     /// A grid over a drop whose field of view reaches `half_fov` from its axis; each tile is `width` × `height`.
     pub fn new(columns: u32, rows: u32, half_fov: f64, width: u32, height: u32) -> Result<Self> {
         if columns == 0 || rows == 0 || columns > 16 || rows > 16 {
             return Err(Error::invalid("grid", format!("{columns}x{rows}"), "must be between 1x1 and 16x16"));
         }
-        // Each tile covers the same yaw span; pitch steps by the tile's vertical field of view.
-        let span = 2.0 * GRID_REACH * half_fov.min(std::f64::consts::FRAC_PI_2);
-        let hfov = (span / f64::from(columns)).min(170f64.to_radians());
-        let vfov = 2.0 * ((0.5 * hfov).tan() * f64::from(height) / f64::from(width)).atan();
+        let span = Self::span(half_fov);
+        let hfov = (span / f64::from(columns)).clamp(1e-3, 170f64.to_radians());
+        let pitch_step = span / f64::from(rows);
         let mut views = Vec::with_capacity((columns * rows) as usize);
         for row in 0..rows {
-            let pitch = (0.5 * (f64::from(rows) - 1.0) - f64::from(row)) * vfov;
+            let pitch = (0.5 * (f64::from(rows) - 1.0) - f64::from(row)) * pitch_step;
             for col in 0..columns {
                 let yaw = (f64::from(col) - 0.5 * (f64::from(columns) - 1.0)) * hfov;
                 views.push(PerspectiveView::new(Orientation { yaw, pitch, roll: 0.0 }, hfov, width, height)?);
@@ -55,5 +67,21 @@ mod tests {
         assert!(g.views[0].orientation.pitch > 0.0 && g.views[0].orientation.yaw < 0.0, "top-left looks up-left");
         assert!((g.views[2].orientation.yaw + g.views[0].orientation.yaw).abs() < 1e-15);
         assert!(ViewGrid::new(0, 3, 1.0, 10, 10).is_err());
+        // Centres spread over ±90 % of the field both ways, whatever the tile shape: never past the pole.
+        for (c, r, w, h) in [(1, 16, 64, 48), (16, 1, 64, 48), (3, 3, 200, 150), (5, 2, 10, 400)] {
+            let g = ViewGrid::new(c, r, 82f64.to_radians(), w, h).unwrap();
+            for v in &g.views {
+                assert!(
+                    v.orientation.pitch.abs() < 0.9 * 82f64.to_radians()
+                        && v.orientation.yaw.abs() < 0.9 * 82f64.to_radians()
+                );
+            }
+        }
+        // Tiles of the abutting aspect meet edge to edge vertically too.
+        let aspect = ViewGrid::tile_aspect(3, 2, 1.2);
+        let g = ViewGrid::new(3, 2, 1.2, 300, (300.0 * aspect).round() as u32).unwrap();
+        let v = &g.views[0];
+        let vfov = 2.0 * ((0.5 * v.hfov).tan() * f64::from(v.height) / f64::from(v.width)).atan();
+        assert!((vfov - (g.views[0].orientation.pitch - g.views[3].orientation.pitch)).abs() < 5e-3);
     }
 }
