@@ -6,6 +6,8 @@
 
 pub mod drop_image;
 pub mod environment;
+pub mod spectrum;
 
 pub use drop_image::{render_drops, DropSpec, RenderConfig};
 pub use environment::EnvironmentMap;
+pub use spectrum::{ior_at, visible_samples, SpectralSample};
