@@ -157,8 +157,10 @@ fn the_json_report_has_the_geometry_the_files_and_the_stage_times() {
     assert_eq!(r["views"].as_array().unwrap().len(), 1);
     assert_eq!(r["views"][0]["tiles"].as_array().unwrap().len(), 4);
     assert!(Path::new(r["views"][0]["file"].as_str().unwrap()).ends_with("o/grid_2x2.png"));
+    // Every stage does real work here: each takes measurable time, and together no more than the run.
     for stage in ["decode", "map", "resample", "encode"] {
-        assert!(r["timings_ms"][stage].as_f64().unwrap() >= 0.0, "{stage}");
+        let t = r["timings_ms"][stage].as_f64().unwrap();
+        assert!(t > 0.0 && t < 60_000.0, "{stage}: {t} ms");
     }
     assert!(stderr(&out).contains("timing: decode"));
 }
@@ -376,4 +378,67 @@ fn exif_focal_length_is_used_and_named() {
     let fx = r["camera"]["intrinsics"]["fx"].as_f64().unwrap();
     let want = 173.0 * 800.0 / drop_undistort::camera::intrinsics::FULL_FRAME_DIAGONAL_MM;
     assert!((fx - want).abs() < 1e-9, "fx {fx} vs {want}");
+}
+
+#[test]
+fn fails_when_the_report_would_overwrite_the_photo_or_an_image() {
+    fails_with(
+        &with_sample(&["--view", "0,0", "-o", "v.png", "--json", "./p.png"]),
+        &["--json", "p.png", "input photo"],
+    );
+    fails_with(
+        &with_sample(&["--view", "0,0", "-o", "v.png", "--json", "v.png"]),
+        &["--json", "v.png", "image output"],
+    );
+}
+
+/// The forward view as linear floats, for the options in `extra`.
+fn forward_view(extra: &[&str]) -> LinearImageData {
+    let mut args = vec!["--view", "0,0", "--size", "96x72", "-o", "v.exr"];
+    args.extend_from_slice(extra);
+    let (dir, out) = run_sample(&args);
+    assert!(out.status.success(), "{extra:?}: {}", stderr(&out));
+    decode_image(&dir.path().join("v.exr")).unwrap().image.pixels
+}
+
+type LinearImageData = Vec<[f32; 4]>;
+
+fn mean_red(p: &LinearImageData) -> f64 {
+    p.iter().map(|v| f64::from(v[0])).sum::<f64>() / p.len() as f64
+}
+
+#[test]
+fn radiometric_interpolation_and_camera_options_change_what_they_should() {
+    let base = forward_view(&[]);
+    // Without the correction the view is darker by T(s) ≈ 0.96 at the centre and more outwards.
+    let raw = forward_view(&["--no-radiometric"]);
+    let ratio = mean_red(&raw) / mean_red(&base);
+    assert!(ratio > 0.85 && ratio < 0.96, "raw/corrected {ratio}");
+    // The scalar transmittance (1 − R)² is smaller than the exact one: a slightly brighter view.
+    let scalar = forward_view(&["--transmittance", "scalar"]);
+    assert!(mean_red(&scalar) > mean_red(&base) && mean_red(&scalar) < 1.01 * mean_red(&base));
+    // Kernels differ, but only by interpolation-sized amounts.
+    let nearest = forward_view(&["--interp", "nearest"]);
+    assert_ne!(nearest, base);
+    assert!((mean_red(&nearest) / mean_red(&base) - 1.0).abs() < 0.02);
+    // The same camera given three ways gives the same view: 3200 px across 640 px is an 11.42° field,
+    // a 35 mm-equivalent focal length of 3200 · 43.27 / 800 = 173.07 mm.
+    let hfov = (2.0 * (320.0f64 / 3200.0).atan()).to_degrees().to_string();
+    let f35 = (3200.0 * drop_undistort::camera::intrinsics::FULL_FRAME_DIAGONAL_MM / 800.0).to_string();
+    for (flag, value) in [("--hfov", hfov.as_str()), ("--focal-35mm", f35.as_str())] {
+        let dir = TempDir::new().unwrap();
+        let out = bin(dir.path())
+            .arg(sample())
+            .args(["--center", "383.6,207.5", "--radius", "160.2", flag, value])
+            .args(["--view", "0,0", "--size", "96x72", "-o", "v.exr"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{flag}: {}", stderr(&out));
+        let v = decode_image(&dir.path().join("v.exr")).unwrap().image.pixels;
+        let worst = v.iter().zip(&base).map(|(a, b)| (a[0] - b[0]).abs()).fold(0.0f32, f32::max);
+        assert!(worst < 1e-4, "{flag} differs from --focal-px by {worst}");
+    }
+    // The orthographic model on purpose, with a focal length known: a different (less exact) view.
+    let ortho = forward_view(&["--model", "ortho"]);
+    assert_ne!(ortho, base);
 }

@@ -178,3 +178,42 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
+
+    /// From directions rather than pixels: every pixel the inverse returns must really see the direction,
+    /// including on folded drops (μ → 1, or a close camera) where g is negative or not monotone.
+    #[test]
+    fn every_pixel_the_inverse_returns_sees_the_direction(
+        theta in 0.0f64..1.6, phi in 0.0f64..std::f64::consts::TAU, log_z in (1.2f64).ln()..(1e4f64).ln(),
+        ior in 1.0001f64..2.5, off in 0.0f64..40.0,
+    ) {
+        let camera = Intrinsics::from_focal_px(2000.0, 3000, 2000, None).unwrap();
+        let frame = frame_at(log_z.exp(), off, 30.0);
+        let model = PerspectiveModel::new(camera, frame, ior).unwrap();
+        let dir = frame.cam_from_drop * DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+        for hit in model.scene_to_pixels(dir).into_iter().flatten() {
+            let seen = model.pixel_to_scene(hit.pixel);
+            prop_assert!(seen.is_ok(), "{:?}", seen);
+            let seen = seen.unwrap();
+            let r_px = camera.fx * frame.beta.tan();
+            let per_px = drop_undistort::optics::deflection_refraction_ds(seen.impact, ior) / r_px + 1.0 / camera.fx;
+            let tol = 1e-10 + 64.0 * f64::EPSILON * hit.pixel.abs().max_element().max(1.0) * per_px;
+            prop_assert!(angle_between(seen.dir_cam, dir) < tol.max(1e-9), "{:.3e} > {:.3e} at s {}", angle_between(seen.dir_cam, dir), tol, seen.impact);
+        }
+    }
+}
+
+#[test]
+fn a_drop_of_index_near_1_sees_the_axis_from_its_inner_branch() {
+    // μ = 1.0001 deflects by at most 2 acos(1/μ) = 1.6°, less than β = 2.9° at Z/a = 20: g < 0 everywhere,
+    // so the axis direction is seen only from pixels beside it, never from the rim.
+    let camera = Intrinsics::from_focal_px(3200.0, 640, 480, None).unwrap();
+    let frame = frame_at(20.0, 0.0, 0.0);
+    let model = PerspectiveModel::new(camera, frame, 1.0001).unwrap();
+    let hit = model.scene_to_pixel(frame.axis() * 0.999_999_9 + DVec3::new(1e-4, 0.0, 0.0)).unwrap();
+    let seen = model.pixel_to_scene(hit.pixel).unwrap();
+    assert!(angle_between(seen.dir_cam, frame.axis()) < 2e-4);
+    assert!(hit.impact < 0.5, "seen from near the centre, not the rim: s = {}", hit.impact);
+}

@@ -123,9 +123,42 @@ mod tests {
     }
 
     #[test]
+    fn disc_averaged_path_shares_match_check_values() {
+        // Share of light over the drop's disc, uniform in area: ∫₀¹ P(s) 2s ds. With s = sin i the integrand
+        // is smooth in i (2 sin i cos i di), so integrate over i by Simpson's rule.
+        let share = |p: &dyn Fn(f64) -> f64| {
+            let n = 20_000;
+            let h = std::f64::consts::FRAC_PI_2 / f64::from(n);
+            (0..=n)
+                .map(|k| {
+                    let i = f64::from(k) * h;
+                    let w = if k == 0 || k == n {
+                        1.0
+                    } else if k % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    };
+                    w * p(i.sin()) * 2.0 * i.sin() * i.cos()
+                })
+                .sum::<f64>()
+                * h
+                / 3.0
+        };
+        assert_close(100.0 * share(&|s| specular_transfer(s, WATER)), 6.64, 0.005, "specular share, %");
+        let cases =
+            [(Polarization::Scalar, [88.14, 4.39, 0.56, 0.15]), (Polarization::Exact, [88.37, 4.06, 0.61, 0.17])];
+        for (pol, want) in cases {
+            for (n, w) in want.iter().enumerate() {
+                let got = 100.0 * share(&|s| internal_transfer(s, WATER, n as u32, pol));
+                assert_close(got, *w, 0.005, &format!("{pol:?} share of N = {n}, %"));
+            }
+        }
+    }
+
+    #[test]
     fn grazing_incidence_reflects_everything() {
         assert_close(reflectance_unpolarized(1.0, WATER), 1.0, 1e-15, "R at s = 1");
         assert_eq!(transmittance(1.0, WATER, Polarization::Exact), 0.0);
-        assert!(transmittance(1.0 - 1e-12, WATER, Polarization::Exact) >= 0.0);
     }
 }

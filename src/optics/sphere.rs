@@ -54,8 +54,10 @@ impl Sphere {
         // Closest approach to the centre, relative to it: (O − C) − ((O − C)·d) d = (d × (O − C)) × d.
         let closest = moment.cross(ray.dir);
         let offset = closest - half_chord * ray.dir;
-        let t_closest = -to_origin.dot(ray.dir);
-        let t = t_closest - half_chord;
+        // Near root without cancellation (Ray Tracing Gems ch. 7): t0 = c/q, q = −b' + sqrt(disc), b' = f·d.
+        let b = to_origin.dot(ray.dir);
+        let q = -b + half_chord;
+        let t = if q > 0.0 { (to_origin.length_squared() - a * a) / q } else { -b - half_chord };
         if to_origin.length_squared() < a * a || t < 0.0 {
             return None;
         }
