@@ -10,6 +10,7 @@
 //! - [`view`], [`resample`], [`radiometry`]: output views, the reusable inverse map, the T(s) correction;
 //! - [`io`]: decoding photos to linear light and encoding views (PNG 8/16-bit, TIFF, EXR);
 //! - [`render`]: forward simulation of drops in an environment (the sample photo, the tests);
+//! - [`plot`]: PNG line and scatter charts for figures and reports;
 //! - [`cli`]: the `drop-undistort` command, thin over the rest.
 
 // `!(x <= limit)` is how this crate rejects NaN along with values out of range.
@@ -23,6 +24,7 @@ pub mod geometry;
 pub mod image_buf;
 pub mod io;
 pub mod optics;
+pub mod plot;
 pub mod radiometry;
 pub mod render;
 pub mod resample;

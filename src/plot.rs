@@ -1,0 +1,417 @@
+//! PNG charts for figures and reports: line charts (radiance against ρ, the seed's Figure 4) and scatter
+//! charts (accuracy against time), on linear or logarithmic axes.
+//!
+//! Drawn with plotters into an RGB buffer that the `image` crate encodes, so no second PNG encoder is built.
+//! Text uses DejaVu Sans, bundled in `assets/fonts` (Bitstream Vera licence, beside it) and registered from
+//! bytes: charts have labels on machines without any system font. Points that cannot be drawn (non-finite,
+//! or ≤ 0 on a logarithmic axis) are skipped; a line series is broken there rather than joined across.
+
+use crate::error::{Error, Result};
+use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use std::ops::Range;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// DejaVu Sans 2.37, the one font of every chart.
+const FONT_TTF: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+
+/// The family name the bundled font is registered under.
+const FONT_FAMILY: &str = "sans-serif";
+
+/// Series colours, in order: Okabe & Ito's palette (distinct for the common colour-vision deficiencies),
+/// without its yellow, which is too pale on white.
+pub const PALETTE: [(u8, u8, u8); 7] =
+    [(0, 114, 178), (213, 94, 0), (0, 158, 115), (204, 121, 167), (86, 180, 233), (230, 159, 0), (0, 0, 0)];
+
+/// How a series is drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Stroke {
+    /// A solid line through the points in order.
+    #[default]
+    Line,
+    /// A dashed line through the points in order (a model beside measured dots, say).
+    Dashed,
+    /// A filled marker at each point, no line (scatter plots).
+    Dots,
+}
+
+/// One named set of (x, y) points.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Series {
+    /// Legend label; empty to leave the series out of the legend.
+    pub name: String,
+    /// The points, in drawing order for lines.
+    pub points: Vec<(f64, f64)>,
+    /// Line, dashed line or markers.
+    pub stroke: Stroke,
+    /// Index into [`PALETTE`] (taken modulo its length); `None`: the series' position in the slice. Give a
+    /// measurement and its model the same index to pair them.
+    pub colour: Option<usize>,
+}
+
+/// How an axis maps values to positions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Scale {
+    /// Equal steps for equal differences.
+    #[default]
+    Linear,
+    /// Equal steps for equal ratios (base 10); values ≤ 0 cannot be drawn.
+    Log,
+}
+
+/// One axis: label, scale and range.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Axis {
+    /// Label, with units.
+    pub label: String,
+    /// Linear or logarithmic.
+    pub scale: Scale,
+    /// Fixed (low, high) range; `None`: the drawable points' range, padded by 3 % on a linear axis and out to
+    /// whole decades on a log one.
+    pub range: Option<(f64, f64)>,
+}
+
+/// Where the legend sits inside the plot.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum LegendPosition {
+    /// Top left.
+    UpperLeft,
+    /// Top right.
+    #[default]
+    UpperRight,
+    /// Halfway down the left side.
+    MiddleLeft,
+    /// Halfway down the right side.
+    MiddleRight,
+    /// Bottom left.
+    LowerLeft,
+    /// Bottom right.
+    LowerRight,
+    /// Top-left corner at this point of the data (for the empty part of a busy plot).
+    At {
+        /// Horizontal position, x axis units.
+        x: f64,
+        /// Vertical position, y axis units.
+        y: f64,
+    },
+}
+
+/// Everything about a chart except its data.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Chart {
+    /// Title above the plot.
+    pub title: String,
+    /// Small text under the plot (what the dashes mean, which model), one line per `\n`; empty for none.
+    pub caption: String,
+    /// The horizontal axis.
+    pub x: Axis,
+    /// The vertical axis.
+    pub y: Axis,
+    /// Where the legend goes (drawn only when some series has a name).
+    pub legend: LegendPosition,
+    /// Image width, pixels.
+    pub width_px: u32,
+    /// Image height, pixels.
+    pub height_px: u32,
+}
+
+impl Default for Chart {
+    fn default() -> Self {
+        Self {
+            title: String::new(),
+            caption: String::new(),
+            x: Axis::default(),
+            y: Axis::default(),
+            legend: LegendPosition::default(),
+            width_px: 1000,
+            height_px: 650,
+        }
+    }
+}
+
+/// Writes `series` as one chart to the PNG file `path`, each series drawn by its [`Stroke`]: line charts,
+/// scatter charts (all [`Stroke::Dots`], say on a log x axis for accuracy against time) and mixtures.
+pub fn write_png(path: &Path, chart: &Chart, series: &[Series]) -> Result<()> {
+    let fail = |reason: String| Error::ImageWrite { path: path.to_path_buf(), reason };
+    if chart.width_px < 64 || chart.height_px < 64 {
+        return Err(Error::invalid(
+            "chart size",
+            format!("{}x{}", chart.width_px, chart.height_px),
+            "must be at least 64x64 px",
+        ));
+    }
+    register_font().map_err(|e| fail(e.to_string()))?;
+    let (w, h) = (chart.width_px, chart.height_px);
+    let mut rgb = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        let x = axis_range(&chart.x, series.iter().flat_map(|s| drawable_points(s, chart).map(|p| p.0)));
+        let y = axis_range(&chart.y, series.iter().flat_map(|s| drawable_points(s, chart).map(|p| p.1)));
+        let drawn = match (chart.x.scale, chart.y.scale) {
+            (Scale::Linear, Scale::Linear) => draw(&root, chart, series, x, y),
+            (Scale::Linear, Scale::Log) => draw(&root, chart, series, x, y.log_scale()),
+            (Scale::Log, Scale::Linear) => draw(&root, chart, series, x.log_scale(), y),
+            (Scale::Log, Scale::Log) => draw(&root, chart, series, x.log_scale(), y.log_scale()),
+        };
+        drawn.map_err(|e| fail(format!("drawing the chart: {e}")))?;
+        root.present().map_err(|e| fail(format!("drawing the chart: {e}")))?;
+    }
+    image::save_buffer_with_format(path, &rgb, w, h, image::ExtendedColorType::Rgb8, image::ImageFormat::Png)
+        .map_err(|e| fail(e.to_string()))
+}
+
+/// Registers the bundled font once per process.
+fn register_font() -> std::result::Result<(), &'static str> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok =
+        *REGISTERED.get_or_init(|| plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, FONT_TTF).is_ok());
+    if ok {
+        Ok(())
+    } else {
+        Err("the bundled font does not parse")
+    }
+}
+
+/// The points of `series` that the chart's axes can show.
+fn drawable_points<'a>(series: &'a Series, chart: &Chart) -> impl Iterator<Item = (f64, f64)> + 'a {
+    let (x_log, y_log) = (chart.x.scale == Scale::Log, chart.y.scale == Scale::Log);
+    series.points.iter().copied().filter(move |&(x, y)| drawable(x, x_log) && drawable(y, y_log))
+}
+
+/// Whether a value has a position on an axis.
+fn drawable(v: f64, log: bool) -> bool {
+    v.is_finite() && (!log || v > 0.0)
+}
+
+/// The axis' fixed range, or the padded range of `values` that it can show.
+fn axis_range(axis: &Axis, values: impl Iterator<Item = f64>) -> Range<f64> {
+    if let Some((lo, hi)) = axis.range {
+        return lo..hi;
+    }
+    let log = axis.scale == Scale::Log;
+    let (lo, hi) = values
+        .filter(|&v| drawable(v, log))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    if !(lo <= hi) {
+        return if log { 0.1..10.0 } else { 0.0..1.0 };
+    }
+    if log {
+        // Whole decades (a point within 1 % of a decade of the edge gets the next one), so every tick is labelled.
+        let (a, b) = ((lo.log10() - 0.01).floor(), (hi.log10() + 0.01).ceil());
+        // Widened by 1e-9 so that rounding in plotters' log ticks cannot drop the end decades' labels.
+        return 10f64.powf(a) * (1.0 - 1e-9)..10f64.powf(b) * (1.0 + 1e-9);
+    }
+    let pad = if hi > lo { 0.03 * (hi - lo) } else { 0.5 * lo.abs().max(1.0) };
+    (lo - pad)..(hi + pad)
+}
+
+/// Tick labels without float noise: plain decimals for moderate values, powers of ten otherwise.
+fn tick_label(v: &f64) -> String {
+    let v = *v;
+    if v == 0.0 {
+        return "0".into();
+    }
+    if !(1e-3..1e5).contains(&v.abs()) {
+        // Mantissa to 3 decimals, trailing zeros dropped: 1e-4, 2.5e-5.
+        let text = format!("{v:.3e}");
+        let (mantissa, exponent) = text.split_once('e').expect("{:e} always has an exponent");
+        let mantissa =
+            if mantissa.contains('.') { mantissa.trim_end_matches('0').trim_end_matches('.') } else { mantissa };
+        return format!("{mantissa}e{exponent}");
+    }
+    let text = format!("{v:.6}");
+    text.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// The chart itself, generic over the two axes' coordinate kinds.
+fn draw<DB, X, Y>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    chart: &Chart,
+    series: &[Series],
+    x: X,
+    y: Y,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend,
+    X: AsRangedCoord<Value = f64>,
+    Y: AsRangedCoord<Value = f64>,
+    X::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    root.fill(&WHITE)?;
+    let font = |size: u32| (FONT_FAMILY, size).into_font();
+    let body = if chart.caption.is_empty() {
+        root.clone()
+    } else {
+        const LINE_PX: u32 = 22;
+        let lines: Vec<&str> = chart.caption.lines().collect();
+        let foot_px = (10 + LINE_PX * lines.len() as u32).min(root.dim_in_pixel().1 / 2);
+        let (body, foot) = root.split_vertically(root.dim_in_pixel().1 - foot_px);
+        for (k, line) in lines.into_iter().enumerate() {
+            let y = 2 + (LINE_PX * k as u32) as i32;
+            foot.draw(&Text::new(line.to_string(), (24, y), font(17).color(&BLACK.mix(0.8))))?;
+        }
+        body
+    };
+    let mut ctx = ChartBuilder::on(&body)
+        .caption(&chart.title, font(26))
+        .margin(14)
+        .x_label_area_size(52)
+        .y_label_area_size(78)
+        .build_cartesian_2d(x, y)?;
+    ctx.configure_mesh()
+        .x_desc(chart.x.label.as_str())
+        .y_desc(chart.y.label.as_str())
+        .axis_desc_style(font(20))
+        .label_style(font(17))
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&tick_label)
+        .light_line_style(BLACK.mix(0.05))
+        .bold_line_style(BLACK.mix(0.15))
+        .draw()?;
+    let mut any_named = false;
+    for (k, s) in series.iter().enumerate() {
+        let (r, g, b) = PALETTE[s.colour.unwrap_or(k) % PALETTE.len()];
+        let colour = RGBColor(r, g, b);
+        let style = colour.stroke_width(if s.stroke == Stroke::Dashed { 2 } else { 3 });
+        let stroke = s.stroke;
+        let mut annotation = None;
+        if stroke == Stroke::Dots {
+            annotation = Some(ctx.draw_series(drawable_points(s, chart).map(|p| Circle::new(p, 3, colour.filled())))?);
+        } else {
+            // Consecutive drawable points form one polyline; an undrawable point ends it.
+            let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+            for &(px, py) in &s.points {
+                if drawable(px, chart.x.scale == Scale::Log) && drawable(py, chart.y.scale == Scale::Log) {
+                    runs.last_mut().expect("never empty").push((px, py));
+                } else if !runs.last().expect("never empty").is_empty() {
+                    runs.push(Vec::new());
+                }
+            }
+            for run in runs.into_iter().filter(|r| !r.is_empty()) {
+                annotation = Some(if stroke == Stroke::Dashed {
+                    ctx.draw_series(DashedLineSeries::new(run, 9, 6, style))?
+                } else {
+                    ctx.draw_series(LineSeries::new(run, style))?
+                });
+            }
+        }
+        if let (Some(annotation), false) = (annotation, s.name.is_empty()) {
+            any_named = true;
+            annotation.label(s.name.clone()).legend(move |(lx, ly)| match stroke {
+                Stroke::Line => PathElement::new(vec![(lx, ly), (lx + 28, ly)], style).into_dyn(),
+                Stroke::Dashed => DashedPathElement::new(vec![(lx, ly), (lx + 28, ly)], 7, 4, style).into_dyn(),
+                Stroke::Dots => Circle::new((lx + 14, ly), 4, colour.filled()).into_dyn(),
+            });
+        }
+    }
+    if any_named {
+        let position = match chart.legend {
+            LegendPosition::UpperLeft => SeriesLabelPosition::UpperLeft,
+            LegendPosition::UpperRight => SeriesLabelPosition::UpperRight,
+            LegendPosition::MiddleLeft => SeriesLabelPosition::MiddleLeft,
+            LegendPosition::MiddleRight => SeriesLabelPosition::MiddleRight,
+            LegendPosition::LowerLeft => SeriesLabelPosition::LowerLeft,
+            LegendPosition::LowerRight => SeriesLabelPosition::LowerRight,
+            LegendPosition::At { x, y } => {
+                // Legend coordinates are pixels relative to the plotting area.
+                let (px, py) = ctx.backend_coord(&(x, y));
+                let (ox, oy) = ctx.plotting_area().get_base_pixel();
+                SeriesLabelPosition::Coordinate(px - ox, py - oy)
+            }
+        };
+        ctx.configure_series_labels()
+            .label_font(font(17))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.4))
+            .position(position)
+            .draw()?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chart(scale: Scale) -> Chart {
+        Chart {
+            title: "test".into(),
+            caption: "dashed: model\nsecond line".into(),
+            x: Axis { label: "x".into(), ..Axis::default() },
+            y: Axis { label: "y".into(), scale, range: None },
+            legend: LegendPosition::At { x: 10.0, y: 20.0 },
+            width_px: 320,
+            height_px: 200,
+        }
+    }
+
+    #[test]
+    fn writes_a_decodable_png_of_the_requested_size() {
+        let dir = tempfile::tempdir().unwrap();
+        let line = Series {
+            name: "line".into(),
+            points: (0..50).map(|k| (k as f64, 1.0 + k as f64)).collect(),
+            ..Default::default()
+        };
+        let series = [
+            line.clone(),
+            Series {
+                name: "dashed".into(),
+                points: vec![(0.0, 2.0), (49.0, 40.0)],
+                stroke: Stroke::Dashed,
+                colour: Some(0),
+            },
+            Series { name: "dots".into(), stroke: Stroke::Dots, ..line },
+        ];
+        for (x_scale, y_scale) in
+            [(Scale::Linear, Scale::Linear), (Scale::Linear, Scale::Log), (Scale::Log, Scale::Log)]
+        {
+            let path = dir.path().join(format!("{x_scale:?}-{y_scale:?}.png"));
+            let mut c = chart(y_scale);
+            c.x.scale = x_scale;
+            write_png(&path, &c, &series).unwrap();
+            let png = image::open(&path).unwrap();
+            assert_eq!((png.width(), png.height()), (320, 200), "{x_scale:?} x, {y_scale:?} y");
+            let rgb = png.to_rgb8();
+            assert!(rgb.pixels().any(|p| p.0 == [0, 114, 178]), "the first series' colour is drawn");
+        }
+    }
+
+    #[test]
+    fn undrawable_points_are_skipped_without_panicking() {
+        let dir = tempfile::tempdir().unwrap();
+        let points = vec![(0.0, 1.0), (1.0, f64::NAN), (f64::INFINITY, 2.0), (2.0, 0.0), (3.0, -1.0), (4.0, 3.0)];
+        let nothing = vec![(f64::NAN, f64::NAN)];
+        let path = dir.path().join("odd.png");
+        for scale in [Scale::Linear, Scale::Log] {
+            for pts in [&points, &nothing, &Vec::new()] {
+                for stroke in [Stroke::Line, Stroke::Dashed, Stroke::Dots] {
+                    let series = [Series { name: "odd".into(), points: pts.clone(), stroke, colour: None }];
+                    write_png(&path, &chart(scale), &series).unwrap();
+                    assert_eq!(image::image_dimensions(&path).unwrap(), (320, 200));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_unwritable_path_is_an_image_write_error_naming_it() {
+        let path = Path::new("/nonexistent-dir/chart.png");
+        let err = write_png(path, &chart(Scale::Linear), &[]).unwrap_err();
+        assert!(matches!(err, Error::ImageWrite { .. }), "{err:?}");
+        assert!(err.to_string().contains("/nonexistent-dir/chart.png"), "{err}");
+    }
+
+    #[test]
+    fn tick_labels_have_no_float_noise() {
+        assert_eq!(tick_label(&0.30000000000000004), "0.3");
+        assert_eq!(tick_label(&1e-4), "1e-4");
+        assert_eq!(tick_label(&9.000000001e-4), "9e-4");
+        assert_eq!(tick_label(&-2.5e6), "-2.5e6");
+        assert_eq!(tick_label(&100.0), "100");
+        assert_eq!(tick_label(&0.0), "0");
+    }
+}
