@@ -330,7 +330,14 @@ fn camera_from(
     Ok(camera)
 }
 
-/// Focal length from EXIF: the focal-plane resolution if recorded (exact), else the 35 mm equivalent.
+/// Largest relative disagreement between the focal-plane and 35 mm-equivalent focal lengths accepted before
+/// the focal-plane one is distrusted (the 35 mm value is rounded to whole mm: ~2 % at 26 mm).
+const EXIF_FOCAL_AGREEMENT: f64 = 0.05;
+
+/// Focal length from EXIF: the focal-plane resolution if recorded (exact at the camera's own resolution),
+/// else the 35 mm equivalent. The focal-plane resolution refers to the image as the camera wrote it, so a
+/// resized photo makes it wrong; when the 35 mm equivalent (which does not depend on resolution) disagrees
+/// by more than 5 %, that one is used instead.
 fn exif_camera(
     exif: &ExifCamera,
     orientation: u8,
@@ -338,15 +345,29 @@ fn exif_camera(
     height: u32,
     principal: Option<DVec2>,
 ) -> Result<Option<(Intrinsics, FocalSource)>> {
+    let from_35mm =
+        exif.focal_length_35mm.map(|f35| Intrinsics::from_focal_35mm(f35, width, height, principal)).transpose()?;
     if let (Some(f_mm), Some((px_x, px_y))) = (exif.focal_length_mm, exif.focal_plane_px_per_mm) {
         // Orientations 5–8 turn the sensor by 90°: its x resolution now runs along the image's y.
         let (rx, ry) = if (5..=8).contains(&orientation) { (px_y, px_x) } else { (px_x, px_y) };
         let mut k = Intrinsics::from_focal_px(f_mm * rx, width, height, principal)?;
         k.fy = f_mm * ry;
-        return Ok(Some((k, FocalSource::Exif(format!("FocalLength {f_mm} mm × FocalPlaneResolution {rx:.2} px/mm")))));
+        let agrees = from_35mm.is_none_or(|k35| (k.fx / k35.fx - 1.0).abs() <= EXIF_FOCAL_AGREEMENT);
+        if agrees {
+            let detail = format!("FocalLength {f_mm} mm × FocalPlaneResolution {rx:.2} px/mm");
+            return Ok(Some((k, FocalSource::Exif(detail))));
+        }
+        if let (Some(k35), Some(f35)) = (from_35mm, exif.focal_length_35mm) {
+            let detail = format!(
+                "FocalLengthIn35mmFilm {f35} mm, diagonal-based; FocalLength × FocalPlaneResolution gives {:.0} px, \
+                 {:.0} % off (a resized photo?), not used",
+                k.fx,
+                100.0 * (k.fx / k35.fx - 1.0)
+            );
+            return Ok(Some((k35, FocalSource::Exif(detail))));
+        }
     }
-    if let Some(f35) = exif.focal_length_35mm {
-        let k = Intrinsics::from_focal_35mm(f35, width, height, principal)?;
+    if let (Some(k), Some(f35)) = (from_35mm, exif.focal_length_35mm) {
         return Ok(Some((k, FocalSource::Exif(format!("FocalLengthIn35mmFilm {f35} mm, diagonal-based")))));
     }
     Ok(None)
@@ -595,5 +616,36 @@ fn drop_report(model: &DropModel, circle: &DropCircle, width: u32, height: u32) 
         distance_over_radius: (!ortho).then(|| frame.distance_over_radius()),
         fov_deg: 2.0 * model.half_fov().to_degrees(),
         center_resolution_deg_per_px: model.center_resolution().to_degrees(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn exif(focal_plane: Option<f64>, f35: Option<f64>) -> ExifCamera {
+        ExifCamera {
+            focal_length_mm: Some(5.0),
+            focal_length_35mm: f35,
+            focal_plane_px_per_mm: focal_plane.map(|r| (r, r)),
+            ..ExifCamera::default()
+        }
+    }
+
+    #[test]
+    fn exif_prefers_the_focal_plane_unless_a_resize_made_it_disagree() {
+        // 640 × 480 (diagonal 800 px); 5 mm × 640 px/mm = 3200 px, and 173 mm-equivalent ≈ 3198.8 px.
+        let (k, source) = exif_camera(&exif(Some(640.0), Some(173.0)), 1, 640, 480, None).unwrap().unwrap();
+        assert_eq!(k.fx, 3200.0);
+        assert!(matches!(source, FocalSource::Exif(d) if d.starts_with("FocalLength 5 mm")));
+        // The same camera's EXIF on a photo resized to half: the focal-plane route says 3200 px, wrongly.
+        let (k, source) = exif_camera(&exif(Some(640.0), Some(173.0)), 1, 320, 240, None).unwrap().unwrap();
+        assert!((k.fx - 1599.4).abs() < 0.1, "{}", k.fx);
+        assert!(matches!(source, FocalSource::Exif(d) if d.contains("resized")));
+        // Orientation 6 swaps the sensor's axes.
+        let e = ExifCamera { focal_plane_px_per_mm: Some((640.0, 600.0)), ..exif(None, None) };
+        let (k, _) = exif_camera(&e, 6, 480, 640, None).unwrap().unwrap();
+        assert_eq!((k.fx, k.fy), (3000.0, 3200.0));
+        assert!(exif_camera(&ExifCamera::default(), 1, 640, 480, None).unwrap().is_none());
     }
 }
