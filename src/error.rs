@@ -32,6 +32,16 @@ pub enum Error {
         /// Why.
         reason: String,
     },
+    /// A scene file that cannot be used: where (file:line:column), which key, and why.
+    #[error("{location}: {}{message}", if key.is_empty() { String::new() } else { format!("{key}: ") })]
+    Scene {
+        /// `file:line:column`.
+        location: String,
+        /// The key, e.g. `drop[0].radius_mm`; empty when the file does not parse as TOML.
+        key: String,
+        /// Why.
+        message: String,
+    },
     /// An output path whose extension names no supported format.
     #[error("cannot write '{}': unsupported extension (use .png, .tif or .exr)", path.display())]
     UnsupportedOutput {

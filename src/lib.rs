@@ -28,6 +28,7 @@ pub mod plot;
 pub mod radiometry;
 pub mod render;
 pub mod resample;
+pub mod scene;
 pub mod view;
 
 #[cfg(test)]

@@ -115,6 +115,8 @@ const AFTER_HELP: &str = "\
 Conventions: OpenCV pixels (x right, y down, the centre of the top-left pixel is 0,0); views in the drop
 frame (forward = from the camera through the drop); alpha = validity (0 no data, 1 trusted).
 
+Forward simulation: drop-undistort render SCENE.toml -o out.exr [--truth truth.json] (see render --help).
+
 Example:
   drop-undistort examples/data/drop.png --center 383.6,207.5 --radius 160.2 --focal-px 3200";
 

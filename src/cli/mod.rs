@@ -3,6 +3,7 @@
 
 pub mod args;
 pub mod output;
+pub mod render;
 pub mod report;
 pub mod undistort;
 
@@ -17,31 +18,38 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    let args = match args::UndistortArgs::try_parse_from(argv) {
-        Ok(a) => a,
-        Err(e) if !e.use_stderr() => {
-            // --help and --version.
-            let _ = e.print();
-            return ExitCode::SUCCESS;
-        }
-        Err(e) => {
-            // clap's message up to its usage block, on one line: it names the arguments.
-            let text = e.to_string();
-            let message: Vec<&str> =
-                text.lines().take_while(|l| !l.trim().is_empty() && !l.starts_with("Usage:")).map(str::trim).collect();
-            let message = message.join(" ");
-            eprintln!("drop-undistort: error: {} (see --help)", message.trim_start_matches("error: "));
-            return ExitCode::from(2);
-        }
-    };
-    let result = match args.threads {
+    let argv: Vec<OsString> = argv.into_iter().map(Into::into).collect();
+    if argv.get(1).is_some_and(|a| a == "render") {
+        let rest = std::iter::once(OsString::from("drop-undistort render")).chain(argv.into_iter().skip(2));
+        return match render::RenderArgs::try_parse_from(rest) {
+            Ok(a) => finish(with_threads(a.threads, || render::run(&a))),
+            Err(e) => clap_error(&e),
+        };
+    }
+    match args::UndistortArgs::try_parse_from(argv) {
+        Ok(a) => finish(with_threads(a.threads, || undistort::run(&a))),
+        Err(e) => clap_error(&e),
+    }
+}
+
+/// Runs `job` on a pool of `threads` workers (all cores when `None`).
+fn with_threads(
+    threads: Option<usize>,
+    job: impl FnOnce() -> crate::error::Result<()> + Send,
+) -> crate::error::Result<()> {
+    match threads {
+        Some(0) => Err(crate::error::Error::invalid("--threads", 0, "must be at least 1")),
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
             .map_err(|e| crate::error::Error::invalid("--threads", n, e.to_string()))
-            .and_then(|pool| pool.install(|| undistort::run(&args))),
-        None => undistort::run(&args),
-    };
+            .and_then(|pool| pool.install(job)),
+        None => job(),
+    }
+}
+
+/// The exit code of a run: 0, or 2 after one error line.
+fn finish(result: crate::error::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -49,4 +57,18 @@ where
             ExitCode::from(2)
         }
     }
+}
+
+/// clap's outcome for bad arguments (one line: its message up to the usage block, which names the
+/// arguments), or for --help and --version (printed, exit 0).
+fn clap_error(e: &clap::Error) -> ExitCode {
+    if !e.use_stderr() {
+        let _ = e.print();
+        return ExitCode::SUCCESS;
+    }
+    let text = e.to_string();
+    let message: Vec<&str> =
+        text.lines().take_while(|l| !l.trim().is_empty() && !l.starts_with("Usage:")).map(str::trim).collect();
+    eprintln!("drop-undistort: error: {} (see --help)", message.join(" ").trim_start_matches("error: "));
+    ExitCode::from(2)
 }
