@@ -106,3 +106,55 @@ fn with_every_path_on_a_white_world_gives_a_white_drop() {
         });
     }
 }
+
+/// PHYSICS.md section 9: in a constant white world, the mean brightness over the drop's disc of each path
+/// is its share of the light (uniform in area): specular 6.64 %, refraction 88.37 %, N = 1 4.06 %,
+/// N = 2 0.61 %, N = 3 0.17 % (exact polarization). The background is white too, so the drop's part of each
+/// pixel is found with a render in which the drop carries no light at all: (path − none) is coverage × path,
+/// (1 − none) is the coverage.
+#[test]
+fn a_white_world_gives_each_path_its_share_of_the_drop() {
+    use drop_undistort::camera::Intrinsics;
+    use drop_undistort::optics::{Polarization, Sphere};
+    use drop_undistort::render::{render_drops, DropSpec, EnvironmentMap, RenderConfig};
+    use drop_undistort::LinearImage;
+    use glam::DVec3;
+    let (w, h, focal) = (129u32, 129u32, 60_000.0);
+    let sphere = Sphere { center: DVec3::new(0.0, 0.0, 1000.0), radius: 1.0 };
+    let camera = Intrinsics::from_focal_px(focal, w, h, None).unwrap();
+    let env = EnvironmentMap::Constant([1.0; 3]);
+    let render = |refraction: bool, specular: bool, max_internal: u32| {
+        let config = RenderConfig {
+            camera,
+            width: w,
+            height: h,
+            samples_per_axis: 8,
+            refraction,
+            specular,
+            max_internal,
+            polarization: Polarization::Exact,
+        };
+        render_drops(&config, &[DropSpec { sphere, ior: 1.333 }], &env)
+    };
+    let none = render(false, false, 0);
+    let coverage: f64 = none.pixels.iter().map(|p| 1.0 - f64::from(p[0])).sum();
+    let mean = |img: &LinearImage| {
+        img.pixels.iter().zip(&none.pixels).map(|(p, q)| f64::from(p[0] - q[0])).sum::<f64>() / coverage
+    };
+    let (refraction, specular) = (mean(&render(true, false, 0)), mean(&render(false, true, 0)));
+    let (up_to_1, up_to_2, up_to_3) =
+        (mean(&render(false, false, 1)), mean(&render(false, false, 2)), mean(&render(false, false, 3)));
+    for (what, got, want) in [
+        ("refraction", refraction, 0.8837_f64),
+        ("specular", specular, 0.0664),
+        ("N = 1", up_to_1, 0.0406),
+        ("N = 2", up_to_2 - up_to_1, 0.0061),
+        ("N = 3", up_to_3 - up_to_2, 0.0017),
+    ] {
+        println!("{what}: rendered share {:.3} %, PHYSICS.md {:.2} %", 100.0 * got, 100.0 * want);
+        // Within 0.5 % of the share (the task's bound) where PHYSICS.md prints enough digits for that; the
+        // N = 2 and N = 3 shares are printed to 0.01 %, i.e. to 1.6 % and 6 % of themselves.
+        let tol = (0.005 * want).max(0.00005_f64);
+        assert!((got - want).abs() < tol, "{what}: rendered {got:.5}, share {want:.5}");
+    }
+}
