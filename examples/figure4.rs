@@ -110,6 +110,7 @@ fn render_paths(camera: &Intrinsics, drop: &DropSpec) -> [Vec<f64>; 4] {
             specular,
             max_internal,
             polarization: Polarization::Exact,
+            wavelengths: Vec::new(),
         };
         let image = render_drops(&config, std::slice::from_ref(drop), &EnvironmentMap::Constant([1.0; 3]));
         image.pixels.iter().map(|p| f64::from(p[0])).collect::<Vec<f64>>()

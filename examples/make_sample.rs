@@ -42,6 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         specular: true,
         max_internal: 2,
         polarization: Polarization::Exact,
+        wavelengths: Vec::new(),
     };
     let mut image = render_drops(&config, &[drop], &env);
     // Expose so that the 99.5th percentile of the drop's brightness is white.

@@ -42,6 +42,7 @@ fn scene(env: EnvironmentMap) -> Scene {
         specular: false,
         max_internal: 0,
         polarization: Polarization::Exact,
+        wavelengths: Vec::new(),
     };
     let photo = render_drops(&config, &[DropSpec { sphere, ior: 1.333 }], &env);
     Scene { camera, sphere, env, photo }

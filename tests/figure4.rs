@@ -45,6 +45,7 @@ fn render_row(refraction: bool, specular: bool, max_internal: u32) -> Vec<f64> {
         specular,
         max_internal,
         polarization: Polarization::Exact,
+        wavelengths: Vec::new(),
     };
     let image = render_drops(&config, &[drop()], &EnvironmentMap::Constant([1.0; 3]));
     image.pixels.iter().map(|p| f64::from(p[0])).collect()
@@ -133,6 +134,7 @@ fn a_white_world_gives_each_path_its_share_of_the_drop() {
             specular,
             max_internal,
             polarization: Polarization::Exact,
+            wavelengths: Vec::new(),
         };
         render_drops(&config, &[DropSpec { sphere, ior: 1.333 }], &env)
     };

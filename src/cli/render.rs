@@ -9,7 +9,7 @@ use crate::drop::DropFrame;
 use crate::error::{Error, Result};
 use crate::io::{encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
 use crate::optics::Polarization;
-use crate::render::{render_drops, RenderConfig};
+use crate::render::{render_drops, visible_samples, RenderConfig};
 use crate::scene::load_scene;
 use clap::Parser;
 use std::path::PathBuf;
@@ -61,6 +61,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         specular: scene.specular,
         max_internal: scene.max_internal,
         polarization: Polarization::Exact,
+        wavelengths: if scene.dispersion { visible_samples(8) } else { Vec::new() },
     };
     let specs: Vec<_> = scene.drops.iter().map(|d| d.spec).collect();
     let mut image = render_drops(&config, &specs, &scene.environment);
@@ -95,6 +96,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
                 "samples_per_pixel": n * n,
                 "paths": paths(&config),
                 "polarization": "exact",
+                "wavelengths": config.wavelengths.iter().map(|w| w.wavelength_nm).collect::<Vec<_>>(),
                 "exposure": if format == OutputFormat::Exr { 1.0 } else { exposure },
             },
         });

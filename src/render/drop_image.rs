@@ -8,6 +8,7 @@ use crate::camera::Intrinsics;
 use crate::image_buf::LinearImage;
 use crate::optics::{internal_transfer, specular_transfer, trace, PathKind, Polarization, Ray, Sphere};
 use crate::render::environment::EnvironmentMap;
+use crate::render::spectrum::{ior_at, SpectralSample};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
@@ -39,6 +40,9 @@ pub struct RenderConfig {
     pub max_internal: u32,
     /// Fresnel bookkeeping along multi-interface paths.
     pub polarization: Polarization,
+    /// Dispersion: trace every ray once per wavelength, with the drop's index at that wavelength
+    /// ([`crate::render::spectrum::ior_at`]) and the sample's colour weight; empty: one index for all colours.
+    pub wavelengths: Vec<SpectralSample>,
 }
 
 /// Renders `drops` in front of `env`. Pixels are linear radiance with alpha 1.
@@ -78,27 +82,35 @@ fn radiance_along(ray: &Ray, config: &RenderConfig, drops: &[DropSpec], env: &En
     let Some((_, drop)) = nearest else {
         return env.radiance(ray.dir).map(f64::from);
     };
-    let mut total = [0.0f64; 3];
-    let mut add = |kind: PathKind, weight: f64| {
-        if weight <= 0.0 {
-            return;
-        }
-        if let Some(path) = trace(ray, &drop.sphere, drop.ior, kind) {
-            let l = env.radiance(path.exit_dir);
-            for c in 0..3 {
-                total[c] += weight * f64::from(l[c]);
-            }
-        }
-    };
     let s = drop.sphere.intersect(ray).map_or(0.0, |h| h.impact);
-    if config.refraction {
-        add(PathKind::Refraction, internal_transfer(s, drop.ior, 0, config.polarization));
-    }
-    if config.specular {
-        add(PathKind::Specular, specular_transfer(s, drop.ior));
-    }
-    for n in 1..=config.max_internal {
-        add(PathKind::Internal(n), internal_transfer(s, drop.ior, n, config.polarization));
+    // One pass with the drop's own index, or one per wavelength with its colour weight.
+    let passes: Vec<(f64, [f64; 3])> = if config.wavelengths.is_empty() {
+        vec![(drop.ior, [1.0; 3])]
+    } else {
+        config.wavelengths.iter().map(|w| (ior_at(drop.ior, w.wavelength_nm), w.rgb_weight)).collect()
+    };
+    let mut total = [0.0f64; 3];
+    for (ior, colour) in passes {
+        let mut add = |kind: PathKind, weight: f64| {
+            if weight <= 0.0 {
+                return;
+            }
+            if let Some(path) = trace(ray, &drop.sphere, ior, kind) {
+                let l = env.radiance(path.exit_dir);
+                for c in 0..3 {
+                    total[c] += weight * colour[c] * f64::from(l[c]);
+                }
+            }
+        };
+        if config.refraction {
+            add(PathKind::Refraction, internal_transfer(s, ior, 0, config.polarization));
+        }
+        if config.specular {
+            add(PathKind::Specular, specular_transfer(s, ior));
+        }
+        for n in 1..=config.max_internal {
+            add(PathKind::Internal(n), internal_transfer(s, ior, n, config.polarization));
+        }
     }
     total
 }
@@ -123,6 +135,7 @@ mod tests {
             specular: true,
             max_internal: 40,
             polarization: Polarization::Exact,
+            wavelengths: Vec::new(),
         };
         let img = render_drops(&config, &[drop], &env);
         assert!(img.pixels.iter().all(|p| (p[0] - 1.0).abs() < 1e-4), "all paths: brightness 1");

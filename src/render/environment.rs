@@ -10,6 +10,13 @@ use std::f64::consts::{PI, TAU};
 pub enum EnvironmentMap {
     /// The same radiance everywhere.
     Constant([f32; 3]),
+    /// Another environment with suns added: bright discs at infinity.
+    WithLights {
+        /// What the suns are in front of.
+        base: Box<EnvironmentMap>,
+        /// The suns.
+        lights: Vec<SunLight>,
+    },
     /// A lat-long map, turned by `yaw` (radians, positive turns the map's forward towards +x) and scaled.
     Equirect {
         /// The map (linear light); its alpha is ignored.
@@ -27,6 +34,15 @@ impl EnvironmentMap {
     pub fn radiance(&self, dir: DVec3) -> [f32; 3] {
         match self {
             Self::Constant(c) => *c,
+            Self::WithLights { base, lights } => {
+                let mut l = base.radiance(dir);
+                for sun in lights.iter().filter(|sun| sun.covers(dir)) {
+                    for (lc, sc) in l.iter_mut().zip(sun.radiance) {
+                        *lc += sc;
+                    }
+                }
+                l
+            }
             Self::Equirect { map, yaw, scale } => {
                 let (w, h) = (f64::from(map.width), f64::from(map.height));
                 let u = (0.5 + (dir.x.atan2(dir.z) - yaw) / TAU).rem_euclid(1.0);
@@ -49,6 +65,25 @@ impl EnvironmentMap {
                 out
             }
         }
+    }
+}
+
+/// A sun: a uniformly bright disc at infinity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SunLight {
+    /// Unit camera-frame direction towards the sun's centre.
+    pub direction: DVec3,
+    /// Angular radius of the disc, radians (the sun: 0.27°).
+    pub angular_radius: f64,
+    /// Radiance of the disc, linear RGB.
+    pub radiance: [f32; 3],
+}
+
+impl SunLight {
+    /// Whether light arriving from `dir` comes from the disc.
+    #[must_use]
+    pub fn covers(&self, dir: DVec3) -> bool {
+        crate::geometry::angle_between(dir, self.direction) <= self.angular_radius
     }
 }
 

@@ -13,5 +13,5 @@ pub mod random;
 pub mod spectrum;
 
 pub use drop_image::{render_drops, DropSpec, RenderConfig};
-pub use environment::EnvironmentMap;
+pub use environment::{EnvironmentMap, SunLight};
 pub use spectrum::{ior_at, visible_samples, SpectralSample};

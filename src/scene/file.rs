@@ -1,14 +1,15 @@
 //! The scene file format and its validation.
 //!
 //! Supported so far: `[camera]`, `[environment]` (an equirectangular map or a constant radiance), any number
-//! of `[[drop]]`, and `[render]` with the paths to simulate. The other tables of the format (planes, lights,
-//! rain, defocus, motion blur) are refused by name until the renderer simulates them.
+//! of `[[drop]]` and `[[light]]` (suns: bright discs at infinity), and `[render]` with the paths to simulate.
+//! The other tables of the format (planes, rain, defocus, motion blur) are refused by name until the renderer
+//! simulates them.
 
 use crate::camera::Intrinsics;
 use crate::error::{Error, Result};
 use crate::io::decode_image;
 use crate::optics::{Material, Sphere};
-use crate::render::{DropSpec, EnvironmentMap};
+use crate::render::{DropSpec, EnvironmentMap, SunLight};
 use glam::{DVec2, DVec3};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -21,7 +22,17 @@ struct SceneFile {
     environment: Option<Spanned<EnvironmentTable>>,
     #[serde(default, rename = "drop")]
     drops: Vec<Spanned<DropTable>>,
+    #[serde(default, rename = "light")]
+    lights: Vec<Spanned<LightTable>>,
     render: Option<RenderTable>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LightTable {
+    direction: [f64; 3],
+    angular_radius_deg: f64,
+    radiance: [f32; 3],
 }
 
 #[derive(Deserialize)]
@@ -59,6 +70,7 @@ struct RenderTable {
     samples: Option<Spanned<u32>>,
     max_internal: Option<Spanned<u32>>,
     specular: Option<bool>,
+    dispersion: Option<bool>,
 }
 
 /// One drop of a scene.
@@ -87,6 +99,8 @@ pub struct Scene {
     pub max_internal: u32,
     /// Whether the front-surface reflection is simulated.
     pub specular: bool,
+    /// Whether rays are traced per wavelength (8 across the visible band) with the drops' dispersion.
+    pub dispersion: bool,
 }
 
 /// Reads and validates the scene file at `path`; relative map paths are relative to its folder.
@@ -166,6 +180,30 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         }
     };
 
+    // Suns, added to the environment.
+    let mut lights = Vec::new();
+    for (k, l) in file.lights.iter().enumerate() {
+        let t = l.get_ref();
+        let direction = DVec3::from_array(t.direction).try_normalize();
+        let ok = direction.is_some()
+            && t.angular_radius_deg > 0.0
+            && t.angular_radius_deg < 90.0
+            && t.radiance.iter().all(|v| v.is_finite() && *v >= 0.0);
+        let Some(direction) = direction.filter(|_| ok) else {
+            return Err(at(
+                l.span(),
+                &format!("light[{k}]"),
+                "needs a non-zero direction, angular_radius_deg in (0, 90) and a non-negative radiance".into(),
+            ));
+        };
+        lights.push(SunLight { direction, angular_radius: t.angular_radius_deg.to_radians(), radiance: t.radiance });
+    }
+    let environment = if lights.is_empty() {
+        environment
+    } else {
+        EnvironmentMap::WithLights { base: Box::new(environment), lights }
+    };
+
     // Drops.
     let mut drops = Vec::new();
     for (k, d) in file.drops.iter().enumerate() {
@@ -222,7 +260,8 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         None => 2,
     };
     let specular = render.and_then(|r| r.specular).unwrap_or(true);
-    Ok(Scene { camera, width, height, environment, drops, samples, max_internal, specular })
+    let dispersion = render.and_then(|r| r.dispersion).unwrap_or(false);
+    Ok(Scene { camera, width, height, environment, drops, samples, max_internal, specular, dispersion })
 }
 
 /// 1-based line and column of byte `offset` in `text`.
@@ -260,6 +299,17 @@ mod tests {
         assert_eq!((s.camera.cx, s.camera.cy), (31.5, 23.5));
         assert_eq!(s.drops.len(), 1);
         assert_eq!(s.drops[0].spec.ior, 1.333);
+    }
+
+    #[test]
+    fn lights_join_the_environment() {
+        let text = GOOD.to_owned()
+            + "\n[[light]]\ndirection = [0.0, 0.0, -2.0]\nangular_radius_deg = 0.27\nradiance = [5e4, 5e4, 5e4]\n";
+        let s = parse(&text).unwrap();
+        assert_eq!(s.environment.radiance(-DVec3::Z)[0], 5e4 + 1.0, "sun plus sky, straight back");
+        assert_eq!(s.environment.radiance(DVec3::Z)[0], 1.0);
+        let bad = text.replace("angular_radius_deg = 0.27", "angular_radius_deg = 0.0");
+        assert!(parse(&bad).unwrap_err().to_string().contains("light[0]"));
     }
 
     #[test]
