@@ -23,6 +23,7 @@ pub mod error;
 pub mod geometry;
 pub mod image_buf;
 pub mod io;
+pub mod numeric;
 pub mod optics;
 pub mod plot;
 pub mod radiometry;

@@ -127,23 +127,9 @@ mod tests {
         // Share of light over the drop's disc, uniform in area: ∫₀¹ P(s) 2s ds. With s = sin i the integrand
         // is smooth in i (2 sin i cos i di), so integrate over i by Simpson's rule.
         let share = |p: &dyn Fn(f64) -> f64| {
-            let n = 20_000;
-            let h = std::f64::consts::FRAC_PI_2 / f64::from(n);
-            (0..=n)
-                .map(|k| {
-                    let i = f64::from(k) * h;
-                    let w = if k == 0 || k == n {
-                        1.0
-                    } else if k % 2 == 1 {
-                        4.0
-                    } else {
-                        2.0
-                    };
-                    w * p(i.sin()) * 2.0 * i.sin() * i.cos()
-                })
+            crate::numeric::simpson_nodes(0.0, std::f64::consts::FRAC_PI_2, 20_000)
+                .map(|(i, w)| w * p(i.sin()) * 2.0 * i.sin() * i.cos())
                 .sum::<f64>()
-                * h
-                / 3.0
         };
         assert_close(100.0 * share(&|s| specular_transfer(s, WATER)), 6.64, 0.005, "specular share, %");
         let cases =

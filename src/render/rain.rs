@@ -320,21 +320,9 @@ mod tests {
         const M: usize = 4000;
         for rate in [1.0, 5.0, 25.0, 100.0] {
             for (a1, a2) in [(1e-4, 3e-3), (0.0, 1e-3), (5e-4, 6e-4), (2e-3, 4e-3)] {
+                let simpson: f64 =
+                    crate::numeric::simpson_nodes(a1, a2, M).map(|(a, w)| w * marshall_palmer_density(a, rate)).sum();
                 let s = (a2 - a1) / M as f64;
-                let simpson = (0..=M)
-                    .map(|k| {
-                        let weight = if k == 0 || k == M {
-                            1.0
-                        } else if k % 2 == 1 {
-                            4.0
-                        } else {
-                            2.0
-                        };
-                        weight * marshall_palmer_density(a1 + s * k as f64, rate)
-                    })
-                    .sum::<f64>()
-                    * s
-                    / 3.0;
                 let slope = slope_per_m(rate).unwrap_or(0.0);
                 let bound = (a2 - a1) * s.powi(4) * slope.powi(4) * marshall_palmer_density(a1, rate) / 180.0;
                 let closed = drops_per_cubic_metre(rate, a1, a2);

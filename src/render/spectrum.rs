@@ -98,22 +98,13 @@ fn cie_xyz_fit(wavelength_nm: f64) -> [f64; 3] {
 
 /// ∫ (x̄, ȳ, z̄) dλ over [start_nm, end_nm] by composite Simpson with an even number of steps of at most 1 nm.
 fn integrate_cmf(start_nm: f64, end_nm: f64) -> [f64; 3] {
-    let steps = ((end_nm - start_nm).ceil() as usize).max(2).next_multiple_of(2);
-    let h = (end_nm - start_nm) / steps as f64;
     let mut sum = [0.0; 3];
-    for j in 0..=steps {
-        let w = if j == 0 || j == steps {
-            1.0
-        } else if j % 2 == 1 {
-            4.0
-        } else {
-            2.0
-        };
-        for (acc, v) in sum.iter_mut().zip(cie_xyz_fit(start_nm + j as f64 * h)) {
+    for (nm, w) in crate::numeric::simpson_nodes(start_nm, end_nm, (end_nm - start_nm).ceil() as usize) {
+        for (acc, v) in sum.iter_mut().zip(cie_xyz_fit(nm)) {
             *acc += w * v;
         }
     }
-    sum.map(|v| v * h / 3.0)
+    sum
 }
 
 /// CIE XYZ to linear sRGB (D65), the matrix of IEC 61966-2-1.
