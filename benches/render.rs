@@ -9,7 +9,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::io::decode_image;
-use drop_undistort::optics::{Polarization, Sphere};
+use drop_undistort::optics::Sphere;
 use drop_undistort::render::{render_drops, visible_samples, DropSpec, EnvironmentMap, RenderConfig};
 use glam::DVec3;
 use std::path::Path;
@@ -21,18 +21,8 @@ fn bench_render(c: &mut Criterion) {
     let focal = 100.0 / (2.0f64 / 40.0).asin().tan();
     let camera = Intrinsics::from_focal_px(focal, 202, 202, None).unwrap();
     let drop = DropSpec { sphere: Sphere { center: DVec3::new(0.0, 0.0, 40.0), radius: 2.0 }, ior: 1.333 };
-    let base = RenderConfig {
-        camera,
-        width: 202,
-        height: 202,
-        samples_per_axis: 4,
-        refraction: true,
-        specular: false,
-        max_internal: 0,
-        polarization: Polarization::Exact,
-        wavelengths: Vec::new(),
-    };
-    let all = RenderConfig { specular: true, max_internal: 2, ..base.clone() };
+    let all = RenderConfig::new(camera, 202, 202);
+    let base = RenderConfig { specular: false, max_internal: 0, ..all.clone() };
     let dispersion = RenderConfig { wavelengths: visible_samples(8), ..all.clone() };
     let mut group = c.benchmark_group("render_drop_r100_16spp");
     group.throughput(Throughput::Elements((std::f64::consts::PI * 100.0 * 100.0 * 16.0) as u64));

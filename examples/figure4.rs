@@ -102,15 +102,11 @@ fn scene() -> drop_undistort::Result<(Intrinsics, DropSpec)> {
 fn render_paths(camera: &Intrinsics, drop: &DropSpec) -> [Vec<f64>; 4] {
     let render = |refraction: bool, specular: bool, max_internal: u32| {
         let config = RenderConfig {
-            camera: *camera,
-            width: RADIUS_PX,
-            height: 1,
             samples_per_axis: 1,
             refraction,
             specular,
             max_internal,
-            polarization: Polarization::Exact,
-            wavelengths: Vec::new(),
+            ..RenderConfig::new(*camera, RADIUS_PX, 1)
         };
         let image = render_drops(&config, std::slice::from_ref(drop), &EnvironmentMap::Constant([1.0; 3]));
         image.pixels.iter().map(|p| f64::from(p[0])).collect::<Vec<f64>>()

@@ -8,7 +8,7 @@
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::drop::DropFrame;
 use drop_undistort::io::{decode_image, encode_image, BitDepth};
-use drop_undistort::optics::{Polarization, Sphere};
+use drop_undistort::optics::Sphere;
 use drop_undistort::render::{render_drops, DropSpec, EnvironmentMap, RenderConfig};
 use glam::DVec3;
 use std::path::PathBuf;
@@ -33,17 +33,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let camera = Intrinsics::from_focal_px(FOCAL_PX, WIDTH, HEIGHT, None)?;
     let center = DVec3::from_array(CENTER_MM);
     let drop = DropSpec { sphere: Sphere { center, radius: RADIUS_MM }, ior: 1.333 };
-    let config = RenderConfig {
-        camera,
-        width: WIDTH,
-        height: HEIGHT,
-        samples_per_axis: 4,
-        refraction: true,
-        specular: true,
-        max_internal: 2,
-        polarization: Polarization::Exact,
-        wavelengths: Vec::new(),
-    };
+    let config = RenderConfig::new(camera, WIDTH, HEIGHT);
     let mut image = render_drops(&config, &[drop], &env);
     // Expose so that the 99.5th percentile of the drop's brightness is white.
     let mut lum: Vec<f32> = image.pixels.iter().map(|p| 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]).collect();

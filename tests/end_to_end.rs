@@ -6,7 +6,7 @@ use drop_undistort::drop::{DropFrame, DropModel, OrthoModel, PerspectiveModel};
 use drop_undistort::geometry::angle_between;
 use drop_undistort::image_buf::LinearImage;
 use drop_undistort::io::decode_image;
-use drop_undistort::optics::{trace, PathKind, Polarization, Ray, Sphere};
+use drop_undistort::optics::{trace, PathKind, Ray, Sphere};
 use drop_undistort::render::{render_drops, DropSpec, EnvironmentMap, RenderConfig};
 use drop_undistort::resample::{MapConfig, WarpMap};
 use drop_undistort::view::{Orientation, PerspectiveView, View};
@@ -33,17 +33,7 @@ struct Scene {
 fn scene(env: EnvironmentMap) -> Scene {
     let camera = Intrinsics::from_focal_px(FOCAL_PX, WIDTH, HEIGHT, None).unwrap();
     let sphere = Sphere { center: DVec3::new(1.0, -0.7, 50.0), radius: 2.0 };
-    let config = RenderConfig {
-        camera,
-        width: WIDTH,
-        height: HEIGHT,
-        samples_per_axis: 4,
-        refraction: true,
-        specular: false,
-        max_internal: 0,
-        polarization: Polarization::Exact,
-        wavelengths: Vec::new(),
-    };
+    let config = RenderConfig { specular: false, max_internal: 0, ..RenderConfig::new(camera, WIDTH, HEIGHT) };
     let photo = render_drops(&config, &[DropSpec { sphere, ior: 1.333 }], &env);
     Scene { camera, sphere, env, photo }
 }

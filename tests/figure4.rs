@@ -37,15 +37,11 @@ fn camera() -> Intrinsics {
 /// One row of pixels, ρ = 0 .. r − 1 px, with the given paths on; the red channel of each pixel.
 fn render_row(refraction: bool, specular: bool, max_internal: u32) -> Vec<f64> {
     let config = RenderConfig {
-        camera: camera(),
-        width: RADIUS_PX,
-        height: 1,
         samples_per_axis: 1,
         refraction,
         specular,
         max_internal,
-        polarization: Polarization::Exact,
-        wavelengths: Vec::new(),
+        ..RenderConfig::new(camera(), RADIUS_PX, 1)
     };
     let image = render_drops(&config, &[drop()], &EnvironmentMap::Constant([1.0; 3]));
     image.pixels.iter().map(|p| f64::from(p[0])).collect()
@@ -116,7 +112,7 @@ fn with_every_path_on_a_white_world_gives_a_white_drop() {
 #[test]
 fn a_white_world_gives_each_path_its_share_of_the_drop() {
     use drop_undistort::camera::Intrinsics;
-    use drop_undistort::optics::{Polarization, Sphere};
+    use drop_undistort::optics::Sphere;
     use drop_undistort::render::{render_drops, DropSpec, EnvironmentMap, RenderConfig};
     use drop_undistort::LinearImage;
     use glam::DVec3;
@@ -125,17 +121,8 @@ fn a_white_world_gives_each_path_its_share_of_the_drop() {
     let camera = Intrinsics::from_focal_px(focal, w, h, None).unwrap();
     let env = EnvironmentMap::Constant([1.0; 3]);
     let render = |refraction: bool, specular: bool, max_internal: u32| {
-        let config = RenderConfig {
-            camera,
-            width: w,
-            height: h,
-            samples_per_axis: 8,
-            refraction,
-            specular,
-            max_internal,
-            polarization: Polarization::Exact,
-            wavelengths: Vec::new(),
-        };
+        let config =
+            RenderConfig { samples_per_axis: 8, refraction, specular, max_internal, ..RenderConfig::new(camera, w, h) };
         render_drops(&config, &[DropSpec { sphere, ior: 1.333 }], &env)
     };
     let none = render(false, false, 0);

@@ -3,7 +3,7 @@
 //! with red outside blue when dispersion is on.
 
 use drop_undistort::camera::Intrinsics;
-use drop_undistort::optics::{Polarization, Sphere};
+use drop_undistort::optics::Sphere;
 use drop_undistort::render::{render_drops, visible_samples, DropSpec, EnvironmentMap, RenderConfig, SunLight};
 use glam::{DVec2, DVec3};
 
@@ -22,15 +22,12 @@ fn bow_light(theta_deg: f64, dispersion: bool) -> [f64; 3] {
     let sun = SunLight { direction: -antisolar, angular_radius: 0.27f64.to_radians(), radiance: [1.0e4; 3] };
     let env = EnvironmentMap::WithLights { base: Box::new(EnvironmentMap::Constant([0.0; 3])), lights: vec![sun] };
     let config = RenderConfig {
-        camera,
-        width,
-        height: strip,
         samples_per_axis: 8,
         refraction: false,
         specular: false,
         max_internal: 1,
-        polarization: Polarization::Exact,
         wavelengths: if dispersion { visible_samples(8) } else { Vec::new() },
+        ..RenderConfig::new(camera, width, strip)
     };
     let drop = DropSpec { sphere: Sphere { center: DVec3::new(0.0, 0.0, 1000.0), radius: 1.0 }, ior: 1.333 };
     let img = render_drops(&config, &[drop], &env);

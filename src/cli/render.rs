@@ -8,7 +8,6 @@
 use crate::drop::DropFrame;
 use crate::error::{Error, Result};
 use crate::io::{encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
-use crate::optics::Polarization;
 use crate::render::{render_drops, visible_samples, RenderConfig};
 use crate::scene::load_scene;
 use clap::Parser;
@@ -53,15 +52,11 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let scene = load_scene(&args.scene)?;
     let n = (f64::from(scene.samples).sqrt().ceil() as u32).max(1);
     let config = RenderConfig {
-        camera: scene.camera,
-        width: scene.width,
-        height: scene.height,
         samples_per_axis: n,
-        refraction: true,
         specular: scene.specular,
         max_internal: scene.max_internal,
-        polarization: Polarization::Exact,
         wavelengths: if scene.dispersion { visible_samples(8) } else { Vec::new() },
+        ..RenderConfig::new(scene.camera, scene.width, scene.height)
     };
     let specs: Vec<_> = scene.drops.iter().map(|d| d.spec).collect();
     let mut image = render_drops(&config, &specs, &scene.environment);

@@ -45,6 +45,25 @@ pub struct RenderConfig {
     pub wavelengths: Vec<SpectralSample>,
 }
 
+impl RenderConfig {
+    /// A `width` × `height` render through `camera` with every common path: 4 × 4 stratified samples per
+    /// pixel, refraction, specular, N = 1, 2 internal reflections, exact polarization, no dispersion.
+    #[must_use]
+    pub fn new(camera: Intrinsics, width: u32, height: u32) -> Self {
+        Self {
+            camera,
+            width,
+            height,
+            samples_per_axis: 4,
+            refraction: true,
+            specular: true,
+            max_internal: 2,
+            polarization: Polarization::Exact,
+            wavelengths: Vec::new(),
+        }
+    }
+}
+
 /// Renders `drops` in front of `env`. Pixels are linear radiance with alpha 1.
 #[must_use]
 pub fn render_drops(config: &RenderConfig, drops: &[DropSpec], env: &EnvironmentMap) -> LinearImage {
