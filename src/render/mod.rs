@@ -1,17 +1,23 @@
 //! Forward simulation: drops photographed in front of an environment, traced exactly.
 //!
 //! The sample photo and the end-to-end tests are rendered here with the exact vector tracer (refraction,
-//! specular and internal reflections, Fresnel per `PHYSICS.md`). Everything is at infinity: the environment
-//! map is looked up by exit direction alone. The building blocks of the scene renderer (the rain issue) are
-//! here too: `spectrum` (wavelength samples for dispersion), `rain` (drop sizes, speeds, shapes) and
-//! `random` (the deterministic per-pixel sequence).
+//! specular and internal reflections, Fresnel per `PHYSICS.md`). `world` holds what lies beyond the drops
+//! (emissive planes at finite distance met by the exact exit rays, the environment at infinity), `lens` the
+//! thin lens of defocus, `tiles` the binning that lets a pixel test only nearby drops, `effects` the
+//! per-effect visibility estimates behind `effects = "auto"`, `spectrum` the wavelength samples of
+//! dispersion, `rain` drop sizes, speeds and shapes, `random` the deterministic per-pixel sequence.
 
 pub mod drop_image;
 pub mod environment;
+pub mod lens;
 pub mod rain;
 pub mod random;
 pub mod spectrum;
+pub mod tiles;
+pub mod world;
 
-pub use drop_image::{render_drops, DropSpec, RenderConfig};
+pub use drop_image::{drop_radiance, render_drops, render_scene, DropSpec, RenderConfig, RenderDrop, Rendered};
 pub use environment::{EnvironmentMap, SunLight};
+pub use lens::ThinLens;
 pub use spectrum::{ior_at, visible_samples, SpectralSample};
+pub use world::{Plane, PlaneTexture, World, WorldHit};
