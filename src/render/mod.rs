@@ -8,6 +8,7 @@
 //! dispersion, `rain` drop sizes, speeds and shapes, `random` the deterministic per-pixel sequence.
 
 pub mod drop_image;
+pub mod effects;
 pub mod environment;
 pub mod lens;
 pub mod rain;

@@ -5,4 +5,4 @@
 
 pub mod file;
 
-pub use file::{load_scene, parse_scene, Scene, SceneDrop};
+pub use file::{load_scene, parse_scene, DropSource, Scene, SceneDrop};

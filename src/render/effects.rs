@@ -1,0 +1,595 @@
+//! Which effects a scene calls for: a visibility estimate per effect, in 8-bit output code values, and the
+//! choice `effects = "auto"` makes from them (or an explicit list), reported with reasons.
+//!
+//! The estimates come from a pilot: the exact tracer at 2 × 2 rays per pixel over the interior pixels of
+//! every drop (pixels at least one pixel inside the silhouette: the one-pixel edge mixes the drop with what is
+//! behind it, and the main job never trusts it), each path's contribution kept apart. An effect's estimate is
+//! the largest change it makes to any pilot pixel, |code(with) − code(without)| with code(L) = 255·sRGB(E·L)
+//! at the output exposure E. Suns are far smaller than a pilot's rays can find, so each sun is also solved for
+//! analytically: for every path, the impact parameter s at which the path exits towards the sun (a 1D root of
+//! the path's polar angle), its transfer there, and the fraction of a pixel its image covers,
+//! Ω_sun · β² s / (sin g |dg/ds|) · f² (capped at 1: the rainbow caustic, where dg/ds = 0, fills a pixel).
+//!
+//! - specular, internal (per N): the contribution on top of the refracted image;
+//! - polarization: exact against scalar transfer over all simulated paths;
+//! - dispersion: 8 wavelengths against one index over refraction and internal paths; for a sun, the glint's
+//!   estimate times the red–blue separation of its image in pixels (up to 1);
+//! - defocus and motion blur: the blur b in pixels (the circle of confusion's diameter; the distance a drop
+//!   moves during the exposure) times the contrast C of what it blurs, C·min(1, b/2) (a b-pixel blur moves an
+//!   edge of contrast C by about C·b/2 in the pixel it crosses), and only when b ≥ 0.5 px (`PHYSICS.md`
+//!   section 8: below half a pixel there is no streak). C is the largest code difference across a drop's
+//!   edge; for defocus also the largest between neighbouring texels of planes and of the environment map.
+//!
+//! Refraction is the drop's image and is always simulated under `auto`.
+
+use crate::drop::DropFrame;
+use crate::image_buf::LinearImage;
+use crate::optics::{
+    deflection_internal, deflection_refraction, internal_transfer, specular_transfer, trace, PathKind, Polarization,
+    Ray,
+};
+use crate::radiometry::srgb::linear_to_srgb;
+use crate::render::drop_image::{RenderConfig, RenderDrop};
+use crate::render::environment::{EnvironmentMap, SunLight};
+use crate::render::spectrum::{ior_at, visible_samples};
+use crate::render::world::{PlaneTexture, World};
+use glam::{DVec2, DVec3};
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// An effect the renderer can simulate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Effect {
+    /// The refracted path: the drop's image of the scene.
+    Refraction,
+    /// The front-surface reflection.
+    Specular,
+    /// Internal reflections, N = 1..=max_internal.
+    Internal,
+    /// Water's wavelength-dependent index (drops with `dispersion = true`).
+    Dispersion,
+    /// Exact (polarized) Fresnel transfer instead of the scalar one.
+    Polarization,
+    /// The thin lens's circle of confusion.
+    Defocus,
+    /// Drops moving during the exposure.
+    MotionBlur,
+}
+
+impl Effect {
+    /// Every effect, in report order.
+    pub const ALL: [Effect; 7] = [
+        Effect::Refraction,
+        Effect::Specular,
+        Effect::Internal,
+        Effect::Dispersion,
+        Effect::Polarization,
+        Effect::Defocus,
+        Effect::MotionBlur,
+    ];
+
+    /// The scene file's name of the effect.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Effect::Refraction => "refraction",
+            Effect::Specular => "specular",
+            Effect::Internal => "internal",
+            Effect::Dispersion => "dispersion",
+            Effect::Polarization => "polarization",
+            Effect::Defocus => "defocus",
+            Effect::MotionBlur => "motion_blur",
+        }
+    }
+
+    /// The effect called `name` in scene files.
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|e| e.name() == name)
+    }
+}
+
+/// How the effects are chosen.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EffectChoice {
+    /// Simulate an effect when its estimate reaches `threshold` code values.
+    Auto {
+        /// 8-bit output code values.
+        threshold: f64,
+    },
+    /// Simulate exactly these.
+    List(Vec<Effect>),
+}
+
+/// One line of the effects report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EffectReport {
+    /// The effect.
+    pub effect: Effect,
+    /// Whether the render simulates it.
+    pub simulated: bool,
+    /// Its visibility estimate, 8-bit output code values.
+    pub estimate: f64,
+    /// The physical size behind the estimate, where there is one (blur in pixels, per-N estimates, ...).
+    pub detail: String,
+    /// Why it is (not) simulated.
+    pub reason: String,
+}
+
+/// The visibility estimates of a scene (see the module documentation).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Estimates {
+    /// The brightest refracted pilot pixel, code values.
+    pub refraction: f64,
+    /// Specular reflection.
+    pub specular: f64,
+    /// Internal reflection N = index + 1.
+    pub internal: Vec<f64>,
+    /// Dispersion; 0 when no drop disperses.
+    pub dispersion: f64,
+    /// Exact against scalar Fresnel transfer.
+    pub polarization: f64,
+    /// Defocus: estimate and the largest circle of confusion, pixels (0 without a lens).
+    pub defocus: (f64, f64),
+    /// Motion blur: estimate and the longest streak, pixels (0 for an instant).
+    pub motion_blur: (f64, f64),
+}
+
+/// The largest number of drops the pilot visits (the largest in the image); the rest are like them.
+const MAX_PILOT_DROPS: usize = 256;
+/// Pilot pixels per drop, at most (a stride keeps big drops cheap).
+const MAX_PILOT_PIXELS: f64 = 4096.0;
+
+/// 8-bit code value of linear radiance `l` at exposure `exposure`.
+fn code(l: f64, exposure: f64) -> f64 {
+    255.0 * f64::from(linear_to_srgb((l * exposure).clamp(0.0, 1.0) as f32))
+}
+
+/// The largest per-channel code change from `base` to `with`.
+fn change(base: [f64; 3], with: [f64; 3], exposure: f64) -> f64 {
+    (0..3).map(|c| (code(with[c], exposure) - code(base[c], exposure)).abs()).fold(0.0, f64::max)
+}
+
+fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn scaled(a: [f32; 3], k: f64) -> [f64; 3] {
+    a.map(|v| f64::from(v) * k)
+}
+
+/// Per-path radiance of one pilot pixel (averaged over its rays).
+#[derive(Clone, Default)]
+struct PilotPixel {
+    refraction: [f64; 3],
+    refraction_scalar: [f64; 3],
+    specular: [f64; 3],
+    internal: Vec<[f64; 3]>,
+    internal_scalar: Vec<[f64; 3]>,
+    dispersed: [f64; 3],
+}
+
+impl PilotPixel {
+    fn all_exact(&self) -> [f64; 3] {
+        self.internal.iter().fold(add(self.refraction, self.specular), |a, b| add(a, *b))
+    }
+    fn all_scalar(&self) -> [f64; 3] {
+        self.internal_scalar.iter().fold(add(self.refraction_scalar, self.specular), |a, b| add(a, *b))
+    }
+}
+
+/// Traces one pilot ray through `drop` along every path, adding each contribution × `weight` into `acc`.
+fn pilot_ray(
+    ray: &Ray,
+    drop: &RenderDrop,
+    max_internal: u32,
+    dispersion: bool,
+    world: &World,
+    weight: f64,
+    acc: &mut PilotPixel,
+) {
+    let sphere = drop.spec.sphere;
+    let Some(hit) = sphere.intersect(ray) else { return };
+    let (s, mu) = (hit.impact, drop.spec.ior);
+    let seen = |kind: PathKind, ior: f64| -> [f64; 3] {
+        trace(ray, &sphere, ior, kind).map_or([0.0; 3], |p| world.trace(p.exit, p.exit_dir).radiance.map(f64::from))
+    };
+    let acc_into = |dst: &mut [f64; 3], l: [f64; 3], k: f64| {
+        for (d, v) in dst.iter_mut().zip(l) {
+            *d += weight * k * v;
+        }
+    };
+    let refr = seen(PathKind::Refraction, mu);
+    acc_into(&mut acc.refraction, refr, internal_transfer(s, mu, 0, Polarization::Exact));
+    acc_into(&mut acc.refraction_scalar, refr, internal_transfer(s, mu, 0, Polarization::Scalar));
+    acc_into(&mut acc.specular, seen(PathKind::Specular, mu), specular_transfer(s, mu));
+    for n in 1..=max_internal {
+        let l = seen(PathKind::Internal(n), mu);
+        acc_into(&mut acc.internal[n as usize - 1], l, internal_transfer(s, mu, n, Polarization::Exact));
+        acc_into(&mut acc.internal_scalar[n as usize - 1], l, internal_transfer(s, mu, n, Polarization::Scalar));
+    }
+    if dispersion {
+        for w in visible_samples(8) {
+            let ior = ior_at(mu, w.wavelength_nm);
+            for n in 0..=max_internal {
+                let kind = if n == 0 { PathKind::Refraction } else { PathKind::Internal(n) };
+                let l = seen(kind, ior);
+                let t = internal_transfer(s, ior, n, Polarization::Exact);
+                for ((d, colour), v) in acc.dispersed.iter_mut().zip(w.rgb_weight).zip(l) {
+                    *d += weight * t * colour * v;
+                }
+            }
+        }
+    }
+}
+
+/// The suns of an environment.
+fn suns(env: &EnvironmentMap) -> &[SunLight] {
+    match env {
+        EnvironmentMap::WithLights { lights, .. } => lights,
+        _ => &[],
+    }
+}
+
+/// The polar angle g(s) ∈ [0, π] from the drop's axis of the scene direction `kind` samples at impact s.
+fn polar_angle(kind: PathKind, s: f64, ior: f64) -> f64 {
+    let d = match kind {
+        PathKind::Specular => PI - 2.0 * s.clamp(0.0, 1.0).asin(),
+        PathKind::Refraction => deflection_refraction(s, ior),
+        PathKind::Internal(n) => deflection_internal(s, ior, n),
+    };
+    d.cos().clamp(-1.0, 1.0).acos()
+}
+
+/// Impact parameters s ∈ (0, 1) at which `kind` samples the polar angle `theta` (every root, by a scan and
+/// bisection).
+fn impacts_towards(kind: PathKind, theta: f64, ior: f64) -> Vec<f64> {
+    const STEPS: usize = 2048;
+    let f = |s: f64| polar_angle(kind, s, ior) - theta;
+    let mut roots = Vec::new();
+    let mut prev = (1e-9, f(1e-9));
+    for k in 1..=STEPS {
+        let s = (k as f64 / STEPS as f64).min(1.0 - 1e-12);
+        let v = f(s);
+        if v == 0.0 || (v < 0.0) != (prev.1 < 0.0) {
+            let (mut lo, mut hi) = (prev.0, s);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if (f(mid) < 0.0) == (prev.1 < 0.0) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            roots.push(0.5 * (lo + hi));
+        }
+        prev = (s, v);
+    }
+    roots
+}
+
+/// A sun's image through `kind` at impact s: the fraction of a pixel it covers.
+fn glint_fraction(kind: PathKind, s: f64, ior: f64, beta: f64, sun: &SunLight, focal_px: f64) -> f64 {
+    let h = 1e-7;
+    let (a, b) = ((s - h).max(1e-9), (s + h).min(1.0 - 1e-12));
+    let slope = ((polar_angle(kind, b, ior) - polar_angle(kind, a, ior)) / (b - a)).abs();
+    let g = polar_angle(kind, s, ior);
+    let spread = g.sin() * slope;
+    let omega_sun = 2.0 * PI * (1.0 - sun.angular_radius.cos());
+    let magnification = beta * beta * s.max(h) / spread;
+    if !(magnification.is_finite()) {
+        return 1.0;
+    }
+    (omega_sun * magnification * focal_px * focal_px).min(1.0)
+}
+
+/// The visibility estimates of `drops` in `world` rendered with (at most) `full` at output exposure
+/// `exposure`; `background` is what the camera sees around the drops when given.
+#[must_use]
+pub fn estimate(
+    full: &RenderConfig,
+    drops: &[RenderDrop],
+    world: &World,
+    background: Option<&LinearImage>,
+    exposure: f64,
+) -> Estimates {
+    let camera = &full.camera;
+    let f = camera.fx.max(camera.fy);
+    let max_n = full.max_internal;
+    let mut est = Estimates { internal: vec![0.0; max_n as usize], ..Estimates::default() };
+    // The largest drops in the image first.
+    let mut visits: Vec<(usize, crate::drop::DropCircle, DropFrame)> = drops
+        .iter()
+        .enumerate()
+        .filter_map(|(i, d)| {
+            let frame = DropFrame::from_sphere(d.spec.sphere.center, d.spec.sphere.radius).ok()?;
+            let circle = frame.silhouette_circle(camera)?;
+            let inside = circle.center.x + circle.radius_px >= 0.0
+                && circle.center.y + circle.radius_px >= 0.0
+                && circle.center.x - circle.radius_px <= f64::from(full.width)
+                && circle.center.y - circle.radius_px <= f64::from(full.height);
+            inside.then_some((i, circle, frame))
+        })
+        .collect();
+    visits.sort_by(|a, b| b.1.radius_px.total_cmp(&a.1.radius_px));
+    visits.truncate(MAX_PILOT_DROPS);
+    let mut edge_contrast: f64 = 0.0;
+    for (i, circle, frame) in &visits {
+        let drop = &drops[*i];
+        let disperses = drop.disperses;
+        let r = circle.radius_px;
+        let inner = if r >= 2.0 { r - 1.0 } else { 0.0 };
+        let stride = ((PI * inner * inner / MAX_PILOT_PIXELS).sqrt().ceil()).max(1.0);
+        let blank = PilotPixel {
+            internal: vec![[0.0; 3]; max_n as usize],
+            internal_scalar: vec![[0.0; 3]; max_n as usize],
+            ..PilotPixel::default()
+        };
+        let pixel_at = |p: DVec2| -> PilotPixel {
+            let mut acc = blank.clone();
+            for (dx, dy) in [(-0.25, -0.25), (0.25, -0.25), (-0.25, 0.25), (0.25, 0.25)] {
+                let ray = Ray { origin: DVec3::ZERO, dir: camera.ray_of_pixel(p + DVec2::new(dx, dy)) };
+                pilot_ray(&ray, drop, max_n, disperses, world, 0.25, &mut acc);
+            }
+            acc
+        };
+        let mut base_sum = [0.0; 3];
+        let mut count = 0.0;
+        let steps = (inner / stride).floor() as i64;
+        for j in -steps..=steps {
+            for k in -steps..=steps {
+                let offset = DVec2::new(k as f64, j as f64) * stride;
+                if offset.length() > inner {
+                    continue;
+                }
+                let p = circle.center + offset;
+                if p.x < -0.5 || p.y < -0.5 || p.x > f64::from(full.width) - 0.5 || p.y > f64::from(full.height) - 0.5 {
+                    continue;
+                }
+                let px = pixel_at(p);
+                let base = px.refraction;
+                base_sum = add(base_sum, base);
+                count += 1.0;
+                est.refraction = est.refraction.max((0..3).map(|c| code(base[c], exposure)).fold(0.0, f64::max));
+                est.specular = est.specular.max(change(base, add(base, px.specular), exposure));
+                for n in 0..max_n as usize {
+                    est.internal[n] = est.internal[n].max(change(base, add(base, px.internal[n]), exposure));
+                }
+                est.polarization = est.polarization.max(change(px.all_scalar(), px.all_exact(), exposure));
+                if disperses {
+                    let plain = px.internal.iter().fold(px.refraction, |a, b| add(a, *b));
+                    est.dispersion = est.dispersion.max(change(plain, px.dispersed, exposure));
+                }
+            }
+        }
+        let base_mean = if count > 0.0 { base_sum.map(|v| v / count) } else { [0.0; 3] };
+        // Contrast across the edge: just inside against just outside, around the silhouette.
+        for k in 0..32 {
+            let t = f64::from(k) / 32.0 * 2.0 * PI;
+            let dir = DVec2::new(t.cos(), t.sin());
+            let p_in = circle.center + dir * (r - 1.0).max(0.0);
+            let p_out = circle.center + dir * (r + 1.5);
+            let inside = pixel_at(p_in).all_exact();
+            let ray = camera.ray_of_pixel(p_out);
+            let outside = match background {
+                Some(b) if p_out.x >= 0.0 && p_out.y >= 0.0 => {
+                    let (x, y) =
+                        ((p_out.x.round() as u32).min(b.width - 1), (p_out.y.round() as u32).min(b.height - 1));
+                    let v = b.get(x, y);
+                    [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])]
+                }
+                _ => world.trace(DVec3::ZERO, ray).radiance.map(f64::from),
+            };
+            edge_contrast = edge_contrast.max(change(outside, inside, exposure));
+        }
+        // Suns, analytically.
+        let axis = frame.axis();
+        let beta = frame.sin_beta.asin();
+        let interior = if r > 1.0 { 1.0 - 1.0 / r } else { 1.0 };
+        for sun in suns(&world.environment) {
+            let theta = crate::geometry::angle_between(axis, sun.direction);
+            let mu = drop.spec.ior;
+            let mut paths = vec![(PathKind::Refraction, 0u32)];
+            paths.push((PathKind::Specular, 0));
+            paths.extend((1..=max_n).map(|n| (PathKind::Internal(n), n)));
+            for (kind, n) in paths {
+                for s in impacts_towards(kind, theta, mu).into_iter().filter(|s| *s <= interior) {
+                    let transfer = match kind {
+                        PathKind::Specular => specular_transfer(s, mu),
+                        _ => internal_transfer(s, mu, n, Polarization::Exact),
+                    };
+                    let frac = glint_fraction(kind, s, mu, beta, sun, f);
+                    let glint = scaled(sun.radiance, transfer * frac);
+                    let visible = change(base_mean, add(base_mean, glint), exposure);
+                    match kind {
+                        PathKind::Specular => est.specular = est.specular.max(visible),
+                        PathKind::Internal(n) => {
+                            est.internal[n as usize - 1] = est.internal[n as usize - 1].max(visible);
+                        }
+                        PathKind::Refraction => est.refraction = est.refraction.max(visible),
+                    }
+                    if kind != PathKind::Specular {
+                        let scalar = scaled(sun.radiance, internal_transfer(s, mu, n, Polarization::Scalar) * frac);
+                        est.polarization =
+                            est.polarization.max(change(add(base_mean, scalar), add(base_mean, glint), exposure));
+                    }
+                    if disperses && kind != PathKind::Specular {
+                        let red = impacts_towards(kind, theta, ior_at(mu, 650.0));
+                        let blue = impacts_towards(kind, theta, ior_at(mu, 450.0));
+                        let separation = red
+                            .iter()
+                            .flat_map(|a| blue.iter().map(move |b| (a - b).abs()))
+                            .fold(f64::INFINITY, f64::min)
+                            * r;
+                        est.dispersion = est.dispersion.max(visible * separation.min(1.0));
+                    }
+                }
+            }
+        }
+    }
+    // Motion blur: the streak of each drop over the exposure, against the edge contrast.
+    if full.exposure_s > 0.0 {
+        let project = |p: DVec3| DVec2::new(camera.fx * p.x / p.z + camera.cx, camera.fy * p.y / p.z + camera.cy);
+        let streak = drops
+            .iter()
+            .filter_map(|d| {
+                let (a, b) = (d.sphere_at(-full.exposure_s / 2.0).center, d.sphere_at(full.exposure_s / 2.0).center);
+                (a.z > 0.0 && b.z > 0.0).then(|| (project(a) - project(b)).length())
+            })
+            .fold(0.0, f64::max);
+        let estimate = if streak >= 0.5 { edge_contrast * (streak / 2.0).min(1.0) } else { 0.0 };
+        est.motion_blur = (estimate, streak);
+    }
+    // Defocus: drops, planes and the environment map through the lens.
+    if let Some(lens) = full.lens {
+        let mut worst: (f64, f64) = (0.0, 0.0);
+        let mut consider = |contrast: f64, blur: f64| {
+            let e = if blur >= 0.5 { contrast * (blur / 2.0).min(1.0) } else { 0.0 };
+            worst = (worst.0.max(e), worst.1.max(blur));
+        };
+        for d in drops {
+            consider(edge_contrast, lens.blur_diameter_px(f, d.spec.sphere.center.z));
+        }
+        for p in &world.planes {
+            let blur = p.corners().iter().map(|c| lens.blur_diameter_px(f, c.z.max(1e-9))).fold(0.0, f64::max);
+            let contrast = match &p.texture {
+                PlaneTexture::Constant(c) => {
+                    change(world.environment.radiance(p.center.normalize()).map(f64::from), scaled(*c, 1.0), exposure)
+                }
+                PlaneTexture::Image { image, scale } => texel_contrast(image, f64::from(*scale), exposure),
+            };
+            consider(contrast, blur);
+        }
+        if let EnvironmentMap::Equirect { map, scale, .. } = environment_base(&world.environment) {
+            consider(texel_contrast(map, f64::from(*scale), exposure), lens.blur_diameter_px(f, f64::INFINITY));
+        }
+        est.defocus = worst;
+    }
+    est
+}
+
+fn environment_base(env: &EnvironmentMap) -> &EnvironmentMap {
+    match env {
+        EnvironmentMap::WithLights { base, .. } => environment_base(base),
+        other => other,
+    }
+}
+
+/// The largest code difference between horizontally or vertically neighbouring texels (on a grid of at most
+/// 256 × 256 probes).
+fn texel_contrast(image: &LinearImage, scale: f64, exposure: f64) -> f64 {
+    let (w, h) = (image.width, image.height);
+    let (sx, sy) = ((w / 256).max(1), (h / 256).max(1));
+    let rgb = |x: u32, y: u32| {
+        let p = image.get(x, y);
+        [f64::from(p[0]) * scale, f64::from(p[1]) * scale, f64::from(p[2]) * scale]
+    };
+    let mut worst: f64 = 0.0;
+    for y in (0..h).step_by(sy as usize) {
+        for x in (0..w).step_by(sx as usize) {
+            if x + 1 < w {
+                worst = worst.max(change(rgb(x, y), rgb(x + 1, y), exposure));
+            }
+            if y + 1 < h {
+                worst = worst.max(change(rgb(x, y), rgb(x, y + 1), exposure));
+            }
+        }
+    }
+    worst
+}
+
+/// The configuration to render and the report: `full` cut down to the effects `choice` calls for.
+#[must_use]
+pub fn choose(
+    full: &RenderConfig,
+    est: &Estimates,
+    choice: &EffectChoice,
+    any_dispersing: bool,
+) -> (RenderConfig, Vec<EffectReport>) {
+    let mut config = full.clone();
+    let mut reports = Vec::new();
+    let fmt_estimate = |e: f64| format!("{e:.3}");
+    for effect in Effect::ALL {
+        let (estimate, detail, possible) = match effect {
+            Effect::Refraction => (est.refraction, "brightest refracted pixel".to_owned(), Ok(())),
+            Effect::Specular => (est.specular, String::new(), Ok(())),
+            Effect::Internal => (
+                est.internal.iter().copied().fold(0.0, f64::max),
+                est.internal
+                    .iter()
+                    .enumerate()
+                    .map(|(n, e)| format!("N={}: {}", n + 1, fmt_estimate(*e)))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                if full.max_internal == 0 { Err("max_internal = 0") } else { Ok(()) },
+            ),
+            Effect::Dispersion => (
+                est.dispersion,
+                String::new(),
+                if any_dispersing { Ok(()) } else { Err("no drop has dispersion = true") },
+            ),
+            Effect::Polarization => (est.polarization, "exact against scalar Fresnel transfer".to_owned(), Ok(())),
+            Effect::Defocus => (
+                est.defocus.0,
+                format!("circle of confusion up to {:.3} px", est.defocus.1),
+                if full.lens.is_some() { Ok(()) } else { Err("the camera has no f_number and focus_mm") },
+            ),
+            Effect::MotionBlur => (
+                est.motion_blur.0,
+                format!("streaks up to {:.3} px", est.motion_blur.1),
+                if full.exposure_s > 0.0 { Ok(()) } else { Err("the camera's exposure_s is 0") },
+            ),
+        };
+        let (simulated, reason) = match (choice, possible) {
+            (_, Err(why)) => (false, format!("nothing to simulate: {why}")),
+            (EffectChoice::List(list), Ok(())) => {
+                let on = list.contains(&effect);
+                (on, if on { "listed".to_owned() } else { "not listed".to_owned() })
+            }
+            (EffectChoice::Auto { .. }, Ok(())) if effect == Effect::Refraction => {
+                (true, "the drop's image: always simulated".to_owned())
+            }
+            (EffectChoice::Auto { threshold }, Ok(())) => {
+                let blur_too_small = match effect {
+                    Effect::Defocus => est.defocus.1 < 0.5,
+                    Effect::MotionBlur => est.motion_blur.1 < 0.5,
+                    _ => false,
+                };
+                if blur_too_small {
+                    (false, "blur below half a pixel".to_owned())
+                } else if estimate >= *threshold {
+                    (true, format!("estimate {} ≥ threshold {threshold}", fmt_estimate(estimate)))
+                } else {
+                    (false, format!("estimate {} < threshold {threshold}", fmt_estimate(estimate)))
+                }
+            }
+        };
+        match effect {
+            Effect::Refraction => config.refraction = simulated,
+            Effect::Specular => config.specular = simulated,
+            Effect::Internal => {
+                config.max_internal = match (simulated, choice) {
+                    (false, _) => 0,
+                    (true, EffectChoice::Auto { threshold }) => {
+                        est.internal.iter().rposition(|e| e >= threshold).map_or(0, |i| i as u32 + 1)
+                    }
+                    (true, EffectChoice::List(_)) => full.max_internal,
+                };
+            }
+            Effect::Dispersion => config.wavelengths = if simulated { visible_samples(8) } else { Vec::new() },
+            Effect::Polarization => {
+                config.polarization = if simulated { Polarization::Exact } else { Polarization::Scalar };
+            }
+            Effect::Defocus => config.lens = if simulated { full.lens } else { None },
+            Effect::MotionBlur => config.exposure_s = if simulated { full.exposure_s } else { 0.0 },
+        }
+        let detail = if effect == Effect::Internal && simulated {
+            format!("{detail}; simulated N = 1..{}", config.max_internal)
+        } else {
+            detail
+        };
+        reports.push(EffectReport { effect, simulated, estimate, detail, reason });
+    }
+    (config, reports)
+}
