@@ -1,9 +1,13 @@
 //! Which effects a scene calls for: a visibility estimate per effect, in 8-bit output code values, and the
 //! choice `effects = "auto"` makes from them (or an explicit list), reported with reasons.
 //!
-//! The estimates come from a pilot: the exact tracer at 2 × 2 rays per pixel over the interior pixels of
-//! every drop (pixels at least one pixel inside the silhouette: the one-pixel edge mixes the drop with what is
-//! behind it, and the main job never trusts it), each path's contribution kept apart. An effect's estimate is
+//! The estimates come from a pilot: the exact tracer at 3 × 3 rays per pixel over every pixel of every drop
+//! (a stride over the interior of drops larger than 4096 pixels), each path's contribution kept apart. They
+//! are kept in two parts: the interior, pixels wholly inside the part of the drop the main job trusts
+//! (T(s) ≥ 0.25, the default trust floor of [`crate::radiometry::Correction`]), which decides; and the rim
+//! outside it, where T → 0 and the pixels mix the drop with what is behind it, which is reported. (In front
+//! of a light box the specular reflection lights a ring under a pixel wide at the very rim: real, reported,
+//! and no reason to simulate it for the drop's image.) An effect's estimate is
 //! the largest change it makes to any pilot pixel, |code(with) − code(without)| with code(L) = 255·sRGB(E·L)
 //! at the output exposure E. Suns are far smaller than a pilot's rays can find, so each sun is also solved for
 //! analytically: for every path, the impact parameter s at which the path exits towards the sun (a 1D root of
@@ -117,10 +121,10 @@ pub struct EffectReport {
     pub reason: String,
 }
 
-/// The visibility estimates of a scene (see the module documentation).
+/// The estimates of the light paths over one part of the drops, code values.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Estimates {
-    /// The brightest refracted pilot pixel, code values.
+pub struct PathEstimates {
+    /// The brightest refracted pilot pixel.
     pub refraction: f64,
     /// Specular reflection.
     pub specular: f64,
@@ -130,6 +134,16 @@ pub struct Estimates {
     pub dispersion: f64,
     /// Exact against scalar Fresnel transfer.
     pub polarization: f64,
+}
+
+/// The visibility estimates of a scene (see the module documentation).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Estimates {
+    /// Over the pixels wholly inside the part of each drop the main job trusts (T(s) ≥ 0.25): these decide.
+    pub interior: PathEstimates,
+    /// Over the rest of each drop's pixels: the rim, where T < 0.25 and the pixels mix the drop with what is
+    /// behind it. Reported, not deciding.
+    pub rim: PathEstimates,
     /// Defocus: estimate and the largest circle of confusion, pixels (0 without a lens).
     pub defocus: (f64, f64),
     /// Motion blur: estimate and the longest streak, pixels (0 for an instant).
@@ -224,6 +238,23 @@ fn pilot_ray(
     }
 }
 
+/// The impact parameter beyond which the refraction's transmittance T(s) falls below the main job's trust
+/// floor (0.25, [`crate::radiometry::Correction`]): T decreases monotonically from the centre to 0 at the rim.
+#[must_use]
+pub fn trusted_impact(ior: f64) -> f64 {
+    let floor = crate::radiometry::Correction::default().min_transmittance;
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if internal_transfer(mid, ior, 0, Polarization::Exact) >= floor {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 /// The suns of an environment.
 fn suns(env: &EnvironmentMap) -> &[SunLight] {
     match env {
@@ -297,7 +328,8 @@ pub fn estimate(
     let camera = &full.camera;
     let f = camera.fx.max(camera.fy);
     let max_n = full.max_internal;
-    let mut est = Estimates { internal: vec![0.0; max_n as usize], ..Estimates::default() };
+    let blank_paths = PathEstimates { internal: vec![0.0; max_n as usize], ..PathEstimates::default() };
+    let mut est = Estimates { interior: blank_paths.clone(), rim: blank_paths, ..Estimates::default() };
     // The largest drops in the image first.
     let mut visits: Vec<(usize, crate::drop::DropCircle, DropFrame)> = drops
         .iter()
@@ -318,9 +350,13 @@ pub fn estimate(
     for (i, circle, frame) in &visits {
         let drop = &drops[*i];
         let disperses = drop.disperses;
+        let mu = drop.spec.ior;
         let r = circle.radius_px;
-        let inner = if r >= 2.0 { r - 1.0 } else { 0.0 };
-        let stride = ((PI * inner * inner / MAX_PILOT_PIXELS).sqrt().ceil()).max(1.0);
+        // The trusted part of the drop: T(s) ≥ 0.25 for s ≤ s_trust; a pixel is interior when its footprint
+        // (half-diagonal 0.71 px) lies within s_trust · r of the centre.
+        let s_trust = trusted_impact(mu);
+        let interior_radius = s_trust * r - std::f64::consts::FRAC_1_SQRT_2;
+        let stride = ((PI * r * r / MAX_PILOT_PIXELS).sqrt().ceil()).max(1.0) as i64;
         let blank = PilotPixel {
             internal: vec![[0.0; 3]; max_n as usize],
             internal_scalar: vec![[0.0; 3]; max_n as usize],
@@ -328,38 +364,52 @@ pub fn estimate(
         };
         let pixel_at = |p: DVec2| -> PilotPixel {
             let mut acc = blank.clone();
-            for (dx, dy) in [(-0.25, -0.25), (0.25, -0.25), (-0.25, 0.25), (0.25, 0.25)] {
-                let ray = Ray { origin: DVec3::ZERO, dir: camera.ray_of_pixel(p + DVec2::new(dx, dy)) };
-                pilot_ray(&ray, drop, max_n, disperses, world, 0.25, &mut acc);
+            for j in 0..3 {
+                for k in 0..3 {
+                    let offset = DVec2::new(f64::from(k) - 1.0, f64::from(j) - 1.0) / 3.0;
+                    let ray = Ray { origin: DVec3::ZERO, dir: camera.ray_of_pixel(p + offset) };
+                    pilot_ray(&ray, drop, max_n, disperses, world, 1.0 / 9.0, &mut acc);
+                }
             }
             acc
         };
         let mut base_sum = [0.0; 3];
         let mut count = 0.0;
-        let steps = (inner / stride).floor() as i64;
-        for j in -steps..=steps {
-            for k in -steps..=steps {
-                let offset = DVec2::new(k as f64, j as f64) * stride;
-                if offset.length() > inner {
-                    continue;
+        let (x0, x1) = (
+            (circle.center.x - r - 1.0).floor().max(0.0) as i64,
+            (circle.center.x + r + 1.0).ceil().min(f64::from(full.width) - 1.0) as i64,
+        );
+        let (y0, y1) = (
+            (circle.center.y - r - 1.0).floor().max(0.0) as i64,
+            (circle.center.y + r + 1.0).ceil().min(f64::from(full.height) - 1.0) as i64,
+        );
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let p = DVec2::new(x as f64, y as f64);
+                let d = (p - circle.center).length();
+                if d - std::f64::consts::FRAC_1_SQRT_2 >= r {
+                    continue; // off the drop
                 }
-                let p = circle.center + offset;
-                if p.x < -0.5 || p.y < -0.5 || p.x > f64::from(full.width) - 0.5 || p.y > f64::from(full.height) - 0.5 {
+                let interior = d <= interior_radius;
+                if interior && (x % stride != 0 || y % stride != 0) {
                     continue;
                 }
                 let px = pixel_at(p);
                 let base = px.refraction;
-                base_sum = add(base_sum, base);
-                count += 1.0;
-                est.refraction = est.refraction.max((0..3).map(|c| code(base[c], exposure)).fold(0.0, f64::max));
-                est.specular = est.specular.max(change(base, add(base, px.specular), exposure));
-                for n in 0..max_n as usize {
-                    est.internal[n] = est.internal[n].max(change(base, add(base, px.internal[n]), exposure));
+                let bucket = if interior { &mut est.interior } else { &mut est.rim };
+                if interior {
+                    base_sum = add(base_sum, base);
+                    count += 1.0;
                 }
-                est.polarization = est.polarization.max(change(px.all_scalar(), px.all_exact(), exposure));
+                bucket.refraction = bucket.refraction.max((0..3).map(|c| code(base[c], exposure)).fold(0.0, f64::max));
+                bucket.specular = bucket.specular.max(change(base, add(base, px.specular), exposure));
+                for n in 0..max_n as usize {
+                    bucket.internal[n] = bucket.internal[n].max(change(base, add(base, px.internal[n]), exposure));
+                }
+                bucket.polarization = bucket.polarization.max(change(px.all_scalar(), px.all_exact(), exposure));
                 if disperses {
                     let plain = px.internal.iter().fold(px.refraction, |a, b| add(a, *b));
-                    est.dispersion = est.dispersion.max(change(plain, px.dispersed, exposure));
+                    bucket.dispersion = bucket.dispersion.max(change(plain, px.dispersed, exposure));
                 }
             }
         }
@@ -386,15 +436,15 @@ pub fn estimate(
         // Suns, analytically.
         let axis = frame.axis();
         let beta = frame.sin_beta.asin();
-        let interior = if r > 1.0 { 1.0 - 1.0 / r } else { 1.0 };
+        let s_interior = if r > 0.0 { interior_radius / r } else { 0.0 };
         for sun in suns(&world.environment) {
             let theta = crate::geometry::angle_between(axis, sun.direction);
-            let mu = drop.spec.ior;
             let mut paths = vec![(PathKind::Refraction, 0u32)];
             paths.push((PathKind::Specular, 0));
             paths.extend((1..=max_n).map(|n| (PathKind::Internal(n), n)));
             for (kind, n) in paths {
-                for s in impacts_towards(kind, theta, mu).into_iter().filter(|s| *s <= interior) {
+                for s in impacts_towards(kind, theta, mu) {
+                    let bucket = if s <= s_interior { &mut est.interior } else { &mut est.rim };
                     let transfer = match kind {
                         PathKind::Specular => specular_transfer(s, mu),
                         _ => internal_transfer(s, mu, n, Polarization::Exact),
@@ -403,16 +453,16 @@ pub fn estimate(
                     let glint = scaled(sun.radiance, transfer * frac);
                     let visible = change(base_mean, add(base_mean, glint), exposure);
                     match kind {
-                        PathKind::Specular => est.specular = est.specular.max(visible),
+                        PathKind::Specular => bucket.specular = bucket.specular.max(visible),
                         PathKind::Internal(n) => {
-                            est.internal[n as usize - 1] = est.internal[n as usize - 1].max(visible);
+                            bucket.internal[n as usize - 1] = bucket.internal[n as usize - 1].max(visible);
                         }
-                        PathKind::Refraction => est.refraction = est.refraction.max(visible),
+                        PathKind::Refraction => bucket.refraction = bucket.refraction.max(visible),
                     }
                     if kind != PathKind::Specular {
                         let scalar = scaled(sun.radiance, internal_transfer(s, mu, n, Polarization::Scalar) * frac);
-                        est.polarization =
-                            est.polarization.max(change(add(base_mean, scalar), add(base_mean, glint), exposure));
+                        bucket.polarization =
+                            bucket.polarization.max(change(add(base_mean, scalar), add(base_mean, glint), exposure));
                     }
                     if disperses && kind != PathKind::Specular {
                         let red = impacts_towards(kind, theta, ior_at(mu, 650.0));
@@ -422,7 +472,7 @@ pub fn estimate(
                             .flat_map(|a| blue.iter().map(move |b| (a - b).abs()))
                             .fold(f64::INFINITY, f64::min)
                             * r;
-                        est.dispersion = est.dispersion.max(visible * separation.min(1.0));
+                        bucket.dispersion = bucket.dispersion.max(visible * separation.min(1.0));
                     }
                 }
             }
@@ -512,24 +562,34 @@ pub fn choose(
     let fmt_estimate = |e: f64| format!("{e:.3}");
     for effect in Effect::ALL {
         let (estimate, detail, possible) = match effect {
-            Effect::Refraction => (est.refraction, "brightest refracted pixel".to_owned(), Ok(())),
-            Effect::Specular => (est.specular, String::new(), Ok(())),
+            Effect::Refraction => (
+                est.interior.refraction,
+                format!("brightest refracted pixel; rim {}", fmt_estimate(est.rim.refraction)),
+                Ok(()),
+            ),
+            Effect::Specular => (est.interior.specular, format!("rim {}", fmt_estimate(est.rim.specular)), Ok(())),
             Effect::Internal => (
-                est.internal.iter().copied().fold(0.0, f64::max),
-                est.internal
+                est.interior.internal.iter().copied().fold(0.0, f64::max),
+                est.interior
+                    .internal
                     .iter()
+                    .zip(&est.rim.internal)
                     .enumerate()
-                    .map(|(n, e)| format!("N={}: {}", n + 1, fmt_estimate(*e)))
+                    .map(|(n, (e, rim))| format!("N={}: {} (rim {})", n + 1, fmt_estimate(*e), fmt_estimate(*rim)))
                     .collect::<Vec<_>>()
                     .join(", "),
                 if full.max_internal == 0 { Err("max_internal = 0") } else { Ok(()) },
             ),
             Effect::Dispersion => (
-                est.dispersion,
-                String::new(),
+                est.interior.dispersion,
+                format!("rim {}", fmt_estimate(est.rim.dispersion)),
                 if any_dispersing { Ok(()) } else { Err("no drop has dispersion = true") },
             ),
-            Effect::Polarization => (est.polarization, "exact against scalar Fresnel transfer".to_owned(), Ok(())),
+            Effect::Polarization => (
+                est.interior.polarization,
+                format!("exact against scalar Fresnel transfer; rim {}", fmt_estimate(est.rim.polarization)),
+                Ok(()),
+            ),
             Effect::Defocus => (
                 est.defocus.0,
                 format!("circle of confusion up to {:.3} px", est.defocus.1),
@@ -572,7 +632,7 @@ pub fn choose(
                 config.max_internal = match (simulated, choice) {
                     (false, _) => 0,
                     (true, EffectChoice::Auto { threshold }) => {
-                        est.internal.iter().rposition(|e| e >= threshold).map_or(0, |i| i as u32 + 1)
+                        est.interior.internal.iter().rposition(|e| e >= threshold).map_or(0, |i| i as u32 + 1)
                     }
                     (true, EffectChoice::List(_)) => full.max_internal,
                 };
