@@ -50,4 +50,22 @@ impl LinearImage {
         let w = self.width as usize;
         &self.pixels[y as usize * w..(y as usize + 1) * w]
     }
+
+    /// The mean RGB over the pixels (x, y) for which `keep(x, y)` holds; `None` when none does.
+    #[must_use]
+    pub fn mean_where(&self, keep: impl Fn(u32, u32) -> bool) -> Option<[f64; 3]> {
+        let mut sum = [0.0f64; 3];
+        let mut count = 0u64;
+        for y in 0..self.height {
+            for (x, p) in self.row(y).iter().enumerate() {
+                if keep(x as u32, y) {
+                    for (s, v) in sum.iter_mut().zip(p) {
+                        *s += f64::from(*v);
+                    }
+                    count += 1;
+                }
+            }
+        }
+        (count > 0).then(|| sum.map(|s| s / count as f64))
+    }
 }

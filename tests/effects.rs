@@ -7,7 +7,7 @@ use drop_undistort::render::effects::{
     choose, estimate, trusted_impact, Effect, EffectChoice, EffectReport, Estimates,
 };
 use drop_undistort::render::rain::streak_length_px;
-use drop_undistort::render::{render_scene, visible_samples, RenderConfig, RenderDrop};
+use drop_undistort::render::{render_scene, RenderConfig, RenderDrop};
 use drop_undistort::scene::{load_scene, parse_scene, Scene};
 use std::path::Path;
 
@@ -15,27 +15,14 @@ fn scene_file(name: &str) -> Scene {
     load_scene(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes").join(name)).unwrap()
 }
 
-/// The configuration with everything the scene allows, as `drop-undistort render` builds it.
-fn full_config(scene: &Scene, samples_per_axis: u32) -> (RenderConfig, Vec<RenderDrop>, bool) {
-    let drops: Vec<RenderDrop> = scene.drops.iter().map(|d| d.drop).collect();
-    let dispersing = drops.iter().any(|d| d.disperses);
-    let config = RenderConfig {
-        samples_per_axis,
-        max_internal: scene.max_internal,
-        wavelengths: if dispersing { visible_samples(8) } else { Vec::new() },
-        lens: scene.lens,
-        exposure_s: scene.exposure_s,
-        seed: scene.seed,
-        ..RenderConfig::new(scene.camera, scene.width, scene.height)
-    };
-    (config, drops, dispersing)
+/// The configuration with everything the scene allows at `samples_per_axis`², its drops, and the choice.
+fn full_config(scene: &Scene, samples_per_axis: u32) -> (RenderConfig, Vec<RenderDrop>) {
+    (RenderConfig { samples_per_axis, ..scene.full_config() }, scene.render_drops())
 }
 
 fn decide(scene: &Scene, exposure: f64) -> (RenderConfig, Vec<EffectReport>, Estimates) {
-    let (full, drops, dispersing) = full_config(scene, 2);
-    let est = estimate(&full, &drops, &scene.world, scene.background.as_ref(), exposure);
-    let (config, report) = choose(&full, &est, &scene.effects, dispersing);
-    (config, report, est)
+    let plan = scene.plan(exposure);
+    (plan.config, plan.report, plan.estimates)
 }
 
 fn simulated(report: &[EffectReport]) -> Vec<Effect> {
@@ -83,7 +70,7 @@ fn the_light_box_calls_for_refraction_alone_and_rendering_the_rest_changes_nothi
     // The specular ring at the very rim is real and reported.
     assert!(est.rim.specular > 0.5, "{est:?}");
     // Check the estimates against the truth: everything on against what auto chose.
-    let (full, drops, _) = full_config(&scene, 3);
+    let (full, drops) = full_config(&scene, 3);
     let all = render_scene(&full, &drops, &scene.world, None).image;
     let chosen = render_scene(&RenderConfig { samples_per_axis: 3, ..config }, &drops, &scene.world, None).image;
     let (circle, mu) = (circle_of(&scene, 0), scene.drops[0].drop.spec.ior);
@@ -105,7 +92,7 @@ fn the_sunny_scene_calls_for_glints_rainbows_colours_and_polarization() {
     assert_eq!(config.max_internal, 2, "N = 1 (primary bow) and N = 2 (secondary): {:?}", est.interior.internal);
     assert!(est.interior.internal.iter().all(|e| *e >= 0.5));
     // The estimate is not an artefact: the specular reflection, rendered, visibly changes the drops.
-    let (full, drops, _) = full_config(&scene, 4);
+    let (full, drops) = full_config(&scene, 4);
     let base = RenderConfig { specular: false, max_internal: 0, wavelengths: Vec::new(), ..full.clone() };
     let with = RenderConfig { max_internal: 0, wavelengths: Vec::new(), ..full.clone() };
     let a = render_scene(&base, &drops, &scene.world, None).image;
@@ -186,7 +173,7 @@ fn defocus_is_called_for_by_the_circle_of_confusion() {
     assert!(config.lens.is_none() && !report[5].simulated, "{report:#?}");
     // Rendered, the drop's edge (radius 20 px about 99.5) spreads by the blur's radius, 3.2 px: pixel 121 is
     // fully outside the sharp drop but reached by the blurred one; pixel 130 is beyond both.
-    let (full, drops, _) = full_config(&scene, 6);
+    let (full, drops) = full_config(&scene, 6);
     let sharp = render_scene(&RenderConfig { lens: None, ..full.clone() }, &drops, &scene.world, None).image;
     let soft = render_scene(&full, &drops, &scene.world, None).image;
     assert!((sharp.get(121, 100)[0] - 1.0).abs() < 1e-6, "the board, directly");

@@ -8,9 +8,9 @@
 use crate::drop::DropFrame;
 use crate::error::{Error, Result};
 use crate::io::{encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
-use crate::render::effects::{choose, estimate, EffectChoice, EffectReport};
-use crate::render::{render_scene, visible_samples, RenderConfig, RenderDrop};
-use crate::scene::{load_scene, DropSource, Scene};
+use crate::render::effects::{EffectChoice, EffectReport};
+use crate::render::RenderConfig;
+use crate::scene::{load_scene, DropSource, RenderPlan, Scene};
 use clap::Parser;
 use std::path::PathBuf;
 
@@ -66,21 +66,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         }
     }
     let scene = load_scene(&args.scene)?;
-    let n = (f64::from(scene.samples).sqrt().ceil() as u32).max(1);
-    let drops: Vec<RenderDrop> = scene.drops.iter().map(|d| d.drop).collect();
-    let any_dispersing = drops.iter().any(|d| d.disperses);
-    let full = RenderConfig {
-        samples_per_axis: n,
-        max_internal: scene.max_internal,
-        wavelengths: if any_dispersing { visible_samples(8) } else { Vec::new() },
-        lens: scene.lens,
-        exposure_s: scene.exposure_s,
-        seed: scene.seed,
-        ..RenderConfig::new(scene.camera, scene.width, scene.height)
-    };
-    let estimates = estimate(&full, &drops, &scene.world, scene.background.as_ref(), f64::from(exposure));
-    let (config, report) = choose(&full, &estimates, &scene.effects, any_dispersing);
-    let rendered = render_scene(&config, &drops, &scene.world, scene.background.as_ref());
+    let RenderPlan { config, report, .. } = scene.plan(f64::from(exposure));
+    let n = config.samples_per_axis;
+    let rendered = scene.render(&config);
     let mut image = rendered.image;
     if format != OutputFormat::Exr {
         for p in &mut image.pixels {
@@ -119,7 +107,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         args.out.display(),
         scene.width,
         scene.height,
-        drops.len(),
+        scene.drops.len(),
         n * n,
     );
     let mode = match &scene.effects {

@@ -5,4 +5,7 @@
 
 pub mod file;
 
+pub mod plan;
+
 pub use file::{load_scene, parse_scene, DropSource, Scene, SceneDrop};
+pub use plan::RenderPlan;
