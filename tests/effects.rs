@@ -3,9 +3,7 @@
 
 use drop_undistort::image_buf::LinearImage;
 use drop_undistort::radiometry::srgb::linear_to_srgb;
-use drop_undistort::render::effects::{
-    choose, estimate, trusted_impact, Effect, EffectChoice, EffectReport, Estimates,
-};
+use drop_undistort::render::effects::{trusted_impact, Effect, EffectChoice, EffectReport, Estimates};
 use drop_undistort::render::rain::streak_length_px;
 use drop_undistort::render::{render_scene, RenderConfig, RenderDrop};
 use drop_undistort::scene::{load_scene, parse_scene, Scene};
