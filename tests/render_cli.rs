@@ -78,3 +78,73 @@ fn a_bad_scene_names_the_file_line_and_key_and_writes_nothing() {
     let out = bin(dir.path()).args(["render", "missing.toml", "-o", "r.exr"]).output().unwrap();
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("missing.toml"));
 }
+
+#[test]
+fn the_effects_report_the_depth_image_and_a_planar_scene() {
+    let dir = TempDir::new().unwrap();
+    let scene = SCENE.replace(
+        "[render]",
+        "[[plane]]\ncenter_mm = [0.0, 0.0, 60.0]\nnormal = [0.0, 0.0, -1.0]\nup = [0.0, -1.0, 0.0]\n\
+         size_mm = [40.0, 30.0]\nradiance = [0.5, 0.5, 0.5]\n\n[render]",
+    );
+    write_scene(dir.path(), &scene);
+    let out = bin(dir.path())
+        .args(["render", "s.toml", "-o", "r.png", "--truth", "t.json", "--depth", "d.exr", "--exposure", "0.5"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    for name in ["refraction", "specular", "internal", "dispersion", "polarization", "defocus", "motion_blur"] {
+        assert!(err.lines().any(|l| l.trim_start().starts_with(name)), "{name} missing from the report:\n{err}");
+    }
+    assert!(!err.contains("NaN"), "{err}");
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("t.json")).unwrap()).unwrap();
+    let effects = truth["effects"].as_array().unwrap();
+    assert_eq!(effects.len(), 7);
+    assert!(effects.iter().all(|e| e["simulated"].is_boolean() && e["estimate"].as_f64().is_some_and(f64::is_finite)));
+    assert_eq!(effects[0]["effect"], "refraction");
+    assert_eq!(truth["planes"].as_array().unwrap().len(), 1);
+    // Depth: the plane at z = 60 around the drop, through the drop the plane too (it fills the drop's view
+    // only near its centre: the exact exit ray of the centre pixel meets it at z = 60).
+    let depth = decode_image(&dir.path().join("d.exr")).unwrap().image;
+    assert_eq!(depth.get(0, 0)[..3], [60.0, 60.0, 0.0]);
+    let c: Vec<f64> = truth["drops"][0]["circle"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let centre = depth.get(c[0].round() as u32, c[1].round() as u32);
+    assert!((f64::from(centre[0]) - 38.0).abs() < 0.1 && centre[1] == 60.0 && centre[2] == 1.0, "{centre:?}");
+    // A depth file must be EXR, and outputs must not collide.
+    let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.png", "--depth", "d.png"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("--depth") && err.lines().count() == 1, "{err}");
+    let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr", "--depth", "r.exr"]).output().unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("must differ"));
+}
+
+#[test]
+fn a_rain_volume_renders_streaks_with_the_same_seed_the_same_image() {
+    let dir = TempDir::new().unwrap();
+    let scene = "[camera]\nwidth = 96\nheight = 64\nfocal_px = 400.0\nexposure_s = 0.01\n\n\
+                 [environment]\nmap = \"MAP\"\n\n[rain]\nrate_mm_h = 50.0\n\
+                 region_mm = [[-300.0, -300.0, 300.0], [300.0, 300.0, 900.0]]\nmin_radius_mm = 0.5\n\n\
+                 [render]\nsamples = 16\nseed = 3\n";
+    write_scene(dir.path(), scene);
+    let run = |out: &str| {
+        let o = bin(dir.path()).args(["render", "s.toml", "-o", out, "--truth", "t.json"]).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let err = run("a.exr");
+    assert!(err.lines().any(|l| l.contains("motion_blur") && l.contains("simulated")), "{err}");
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("t.json")).unwrap()).unwrap();
+    let drops = truth["drops"].as_array().unwrap();
+    assert!(!drops.is_empty() && drops.iter().all(|d| d["source"] == "rain"));
+    // Each falls along +y at the seed's terminal velocity for its radius.
+    for d in drops {
+        let v = d["velocity_m_s"].as_array().unwrap();
+        let a = d["radius_mm"].as_f64().unwrap() * 1e-3;
+        let expected = drop_undistort::render::rain::terminal_velocity(a);
+        assert!((v[1].as_f64().unwrap() - expected).abs() < 1e-9 && v[0] == 0.0 && v[2] == 0.0);
+    }
+    run("b.exr");
+    let (a, b) = (decode_image(&dir.path().join("a.exr")).unwrap(), decode_image(&dir.path().join("b.exr")).unwrap());
+    assert_eq!(a.image.pixels, b.image.pixels, "same seed, same image");
+}

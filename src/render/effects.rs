@@ -255,6 +255,25 @@ pub fn trusted_impact(ior: f64) -> f64 {
     lo
 }
 
+/// A drop's image: centre and radius, pixels.
+struct Disc {
+    center: DVec2,
+    radius_px: f64,
+}
+
+/// The drop's silhouette as a circle: the fitted one when the main job could measure it, else (drops under
+/// its 2-px minimum, the rain's) the projected centre and f·tan β.
+fn image_disc(frame: &DropFrame, camera: &crate::camera::Intrinsics) -> Option<Disc> {
+    if let Some(c) = frame.silhouette_circle(camera) {
+        return Some(Disc { center: c.center, radius_px: c.radius_px });
+    }
+    let c = frame.center * frame.radius;
+    (c.z > 0.0).then(|| Disc {
+        center: DVec2::new(camera.fx * c.x / c.z + camera.cx, camera.fy * c.y / c.z + camera.cy),
+        radius_px: camera.fx.max(camera.fy) * frame.beta.tan(),
+    })
+}
+
 /// The suns of an environment.
 fn suns(env: &EnvironmentMap) -> &[SunLight] {
     match env {
@@ -331,12 +350,12 @@ pub fn estimate(
     let blank_paths = PathEstimates { internal: vec![0.0; max_n as usize], ..PathEstimates::default() };
     let mut est = Estimates { interior: blank_paths.clone(), rim: blank_paths, ..Estimates::default() };
     // The largest drops in the image first.
-    let mut visits: Vec<(usize, crate::drop::DropCircle, DropFrame)> = drops
+    let mut visits: Vec<(usize, Disc, DropFrame)> = drops
         .iter()
         .enumerate()
         .filter_map(|(i, d)| {
             let frame = DropFrame::from_sphere(d.spec.sphere.center, d.spec.sphere.radius).ok()?;
-            let circle = frame.silhouette_circle(camera)?;
+            let circle = image_disc(&frame, camera)?;
             let inside = circle.center.x + circle.radius_px >= 0.0
                 && circle.center.y + circle.radius_px >= 0.0
                 && circle.center.x - circle.radius_px <= f64::from(full.width)
