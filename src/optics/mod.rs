@@ -22,4 +22,4 @@ pub use fresnel::{
 pub use material::Material;
 pub use snell::{reflect, refract};
 pub use sphere::{Ray, Sphere};
-pub use tracer::{trace, PathKind, TracedPath};
+pub use tracer::{trace, trace_paths, PathKind, TracedPath};

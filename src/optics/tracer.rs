@@ -75,6 +75,52 @@ pub fn trace(ray: &Ray, sphere: &Sphere, ior: f64, kind: PathKind) -> Option<Tra
     Some(done(offset, exit_dir))
 }
 
+/// Follows `ray`, which meets `sphere` at `hit` (from [`Sphere::intersect`]), along every path at once: the
+/// specular reflection when `specular`, the refraction when `refraction`, and N = 1..=`max_internal` internal
+/// reflections, calling `visit` with each in that order. The paths share the entry point, the refraction into
+/// the drop and the bounces, so this costs one path plus one exit refraction per further path; every result
+/// equals [`trace`]'s for that path bit for bit. A path whose interface refuses to refract (rounding at s = 1)
+/// is left out, and so are the longer ones.
+pub fn trace_paths(
+    ray: &Ray,
+    sphere: &Sphere,
+    hit: &crate::optics::sphere::SphereHit,
+    ior: f64,
+    (specular, refraction, max_internal): (bool, bool, u32),
+    mut visit: impl FnMut(TracedPath),
+) {
+    let a = sphere.radius;
+    let entry_normal = hit.offset / a;
+    let entry = sphere.center + hit.offset;
+    let done = |kind: PathKind, exit_offset: DVec3, exit_dir: DVec3| TracedPath {
+        kind,
+        entry,
+        entry_normal,
+        exit: sphere.center + exit_offset,
+        exit_dir,
+        impact: hit.impact,
+    };
+    if specular {
+        visit(done(PathKind::Specular, hit.offset, reflect(ray.dir, entry_normal)));
+    }
+    if !refraction && max_internal == 0 {
+        return;
+    }
+    let Some(inside) = refract(ray.dir, entry_normal, 1.0 / ior) else { return };
+    let mut dir = inside.normalize();
+    let mut offset = hit.offset;
+    for n in 0..=max_internal {
+        // Advance to the far side: leave there (path n), then reflect internally for the next.
+        offset -= 2.0 * offset.dot(dir) * dir;
+        if n > 0 || refraction {
+            let Some(out) = refract(dir, -offset / a, ior) else { return };
+            let kind = if n == 0 { PathKind::Refraction } else { PathKind::Internal(n) };
+            visit(done(kind, offset, out.normalize()));
+        }
+        dir = reflect(dir, offset / a).normalize();
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,6 +138,25 @@ mod tests {
     /// Signed angle of `v` from +z in the x–z plane, positive towards +x.
     fn signed_polar(v: DVec3) -> f64 {
         v.x.atan2(v.z)
+    }
+
+    #[test]
+    fn all_paths_at_once_equal_each_path_traced_alone() {
+        for (s, z) in [(0.0, 3.0), (0.3, 100.0), (0.9, 2.5), (0.999_999, 1e6), (1.0, 10.0)] {
+            let (ray, sphere) = ray_with_impact(s, z);
+            let Some(hit) = sphere.intersect(&ray) else { continue };
+            let mut got = Vec::new();
+            trace_paths(&ray, &sphere, &hit, 1.333, (true, true, 5), |p| got.push(p));
+            let mut want = vec![trace(&ray, &sphere, 1.333, PathKind::Specular)];
+            want.extend((0..=5).map(|n| {
+                trace(&ray, &sphere, 1.333, if n == 0 { PathKind::Refraction } else { PathKind::Internal(n) })
+            }));
+            let want: Vec<_> = want.into_iter().flatten().collect();
+            assert_eq!(got, want, "s = {s}");
+            let mut internal_only = Vec::new();
+            trace_paths(&ray, &sphere, &hit, 1.333, (false, false, 2), |p| internal_only.push(p.kind));
+            assert_eq!(internal_only, [PathKind::Internal(1), PathKind::Internal(2)][..internal_only.len()]);
+        }
     }
 
     #[test]

@@ -11,7 +11,7 @@
 
 use crate::camera::Intrinsics;
 use crate::image_buf::LinearImage;
-use crate::optics::{internal_transfer, specular_transfer, trace, PathKind, Polarization, Ray, Sphere};
+use crate::optics::{internal_transfer, specular_transfer, trace, trace_paths, PathKind, Polarization, Ray, Sphere};
 use crate::render::environment::EnvironmentMap;
 use crate::render::lens::ThinLens;
 use crate::render::random::{stratified_2d, Rng};
@@ -277,27 +277,22 @@ pub fn drop_radiance(
     };
     let s = hit.impact;
     let mut total = [0.0f64; 3];
+    let paths = (config.specular, config.refraction, config.max_internal);
     let mut pass = |ior: f64, colour: [f64; 3]| {
-        let mut add = |kind: PathKind, weight: f64| {
+        trace_paths(ray, sphere, &hit, ior, paths, |path| {
+            let weight = match path.kind {
+                PathKind::Specular => specular_transfer(s, ior),
+                PathKind::Refraction => internal_transfer(s, ior, 0, config.polarization),
+                PathKind::Internal(n) => internal_transfer(s, ior, n, config.polarization),
+            };
             if weight <= 0.0 {
                 return;
             }
-            if let Some(path) = trace(ray, sphere, ior, kind) {
-                let l = world.trace(path.exit, path.exit_dir).radiance;
-                for c in 0..3 {
-                    total[c] += weight * colour[c] * f64::from(l[c]);
-                }
+            let l = world.trace(path.exit, path.exit_dir).radiance;
+            for c in 0..3 {
+                total[c] += weight * colour[c] * f64::from(l[c]);
             }
-        };
-        if config.refraction {
-            add(PathKind::Refraction, internal_transfer(s, ior, 0, config.polarization));
-        }
-        if config.specular {
-            add(PathKind::Specular, specular_transfer(s, ior));
-        }
-        for n in 1..=config.max_internal {
-            add(PathKind::Internal(n), internal_transfer(s, ior, n, config.polarization));
-        }
+        });
     };
     if disperses && !config.wavelengths.is_empty() {
         for w in &config.wavelengths {
