@@ -385,6 +385,12 @@ mod tests {
         assert!((at(&moving, 47) - at(&still, 47)).abs() < 0.05);
         let again = render(&config);
         assert_eq!(moving.pixels, again.pixels, "same seed, same image");
+        let pool = |n: usize| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+        let lens = Some(ThinLens::new(50.0, 8.0, 60.0).unwrap());
+        let blurred = RenderConfig { lens, ..config.clone() };
+        let one = pool(1).install(|| render(&blurred));
+        let three = pool(3).install(|| render(&blurred));
+        assert_eq!(one.pixels, three.pixels, "the same image for any thread count, with lens and motion");
         let other = render(&RenderConfig { seed: 7, ..config });
         assert_ne!(moving.pixels, other.pixels, "another seed, other samples");
     }
