@@ -148,3 +148,38 @@ fn a_rain_volume_renders_streaks_with_the_same_seed_the_same_image() {
     let (a, b) = (decode_image(&dir.path().join("a.exr")).unwrap(), decode_image(&dir.path().join("b.exr")).unwrap());
     assert_eq!(a.image.pixels, b.image.pixels, "same seed, same image");
 }
+
+#[test]
+fn a_background_photo_is_composited_around_the_drops() {
+    let dir = TempDir::new().unwrap();
+    // A flat grey photo of the camera's size; the drop still shows the panorama.
+    let photo = drop_undistort::image_buf::LinearImage::filled(160, 120, [0.25, 0.25, 0.25, 1.0]);
+    let bytes = drop_undistort::io::encode_image_bytes(
+        &photo,
+        drop_undistort::io::OutputFormat::Exr,
+        drop_undistort::io::BitDepth::Sixteen,
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("bg.exr"), bytes).unwrap();
+    write_scene(dir.path(), &("background = \"bg.exr\"\n".to_owned() + SCENE));
+    let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let img = decode_image(&dir.path().join("r.exr")).unwrap().image;
+    assert_eq!(img.get(0, 0)[..3], [0.25, 0.25, 0.25]);
+    // The drop's circle centre (see the first test) shows the courtyard, not the grey.
+    let (cx, cy) = ((79.5f64 + 800.0 * 0.5 / 40.0).round() as u32, (59.5f64 - 800.0 * 0.3 / 40.0).round() as u32);
+    assert_ne!(img.get(cx, cy)[..3], [0.25, 0.25, 0.25]);
+    // A photo of another size is refused by name.
+    let small = drop_undistort::image_buf::LinearImage::filled(16, 12, [0.0, 0.0, 0.0, 1.0]);
+    let bytes = drop_undistort::io::encode_image_bytes(
+        &small,
+        drop_undistort::io::OutputFormat::Exr,
+        drop_undistort::io::BitDepth::Sixteen,
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("bg.exr"), bytes).unwrap();
+    let out = bin(dir.path()).args(["render", "s.toml", "-o", "r2.exr"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("background") && err.contains("16x12"), "{err}");
+    assert!(!dir.path().join("r2.exr").exists());
+}
