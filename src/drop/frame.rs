@@ -14,6 +14,9 @@ use glam::{DMat3, DVec3};
 /// Rays through this many points of the circle define the silhouette cone.
 const CONE_FIT_POINTS: usize = 72;
 
+/// Refinement steps of the cone fit at most.
+const CONE_FIT_ITERATIONS: usize = 200;
+
 /// Where the drop is, as seen from the camera.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DropFrame {
@@ -58,16 +61,34 @@ impl DropFrame {
     pub fn from_circle(circle: &DropCircle, camera: &Intrinsics) -> Result<Self> {
         let mut guess = *circle;
         let mut frame = Self::cone_through(&guess, camera)?;
-        for _ in 0..20 {
+        // Fixed-point refinement: it contracts by about 0.3 per step for a drop 55° off axis (measured in
+        // tests/hard_cases.rs), so 20 steps, as before, left 1e-9 px of a 46 px first error; 200 reach rounding.
+        let mut residual = f64::INFINITY;
+        for _ in 0..CONE_FIT_ITERATIONS {
             let Some(seen) = frame.silhouette_circle(camera) else { break };
             let (dc, dr) = (circle.center - seen.center, circle.radius_px - seen.radius_px);
-            if dc.length() < 1e-9 && dr.abs() < 1e-9 {
-                break;
+            residual = dc.length().max(dr.abs());
+            if residual < 1e-9 {
+                return Ok(frame);
             }
             guess = DropCircle { center: guess.center + dc, radius_px: (guess.radius_px + dr).max(1e-3) };
             frame = Self::cone_through(&guess, camera)?;
         }
-        Ok(frame)
+        // Iterative fits report their residual or fail loudly: accept rounding-level stagnation only.
+        let tolerance = 1e-7 * circle.radius_px.max(1.0);
+        match frame.silhouette_circle(camera) {
+            Some(seen)
+                if (seen.center - circle.center).length().max((seen.radius_px - circle.radius_px).abs())
+                    <= tolerance =>
+            {
+                Ok(frame)
+            }
+            _ => Err(Error::invalid(
+                "drop circle",
+                format!("{} r {}", circle.center, circle.radius_px),
+                format!("the silhouette-cone fit does not converge (residual {residual:.1e} px)"),
+            )),
+        }
     }
 
     /// The cone fitted to the rays through points of `circle`.

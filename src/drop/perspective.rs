@@ -154,6 +154,15 @@ impl PerspectiveModel {
         let sign = if increasing { 1.0 } else { -1.0 };
         let f = |gamma: f64| sign * (self.g(gamma) - target);
         let (f_lo, f_hi) = (f(lo), f(hi));
+        // A target at an end of g's range, up to the rounding of the caller's direction (a few ulps of the
+        // angle), is that end: the edge of the field of view is seen from the rim.
+        let rounding = 8.0 * f64::EPSILON * target.abs().max(1.0);
+        if f_hi < 0.0 && f_hi >= -rounding {
+            return Some(hi);
+        }
+        if f_lo > 0.0 && f_lo <= rounding {
+            return Some(lo);
+        }
         if !(f_lo <= 0.0 && f_hi >= 0.0) {
             return None;
         }

@@ -8,37 +8,44 @@
 
 use std::f64::consts::PI;
 
-/// Incidence and refraction angles (i, q) for impact parameter `impact` in [0, 1].
+/// cos i, cos q and μ² − 1 for impact parameter `impact` (clamped to [0, 1]), without cancellation:
+/// 1 − x² as (1 − x)(1 + x), μ² − 1 as (μ − 1)(μ + 1) (an exact subtraction for μ ≤ 2).
 #[must_use]
-fn angles(impact: f64, ior: f64) -> (f64, f64) {
+fn cosines(impact: f64, ior: f64) -> (f64, f64, f64) {
     let s = impact.clamp(0.0, 1.0);
-    (s.asin(), (s / ior).asin())
+    let t = s / ior;
+    (((1.0 - s) * (1.0 + s)).sqrt(), ((1.0 - t) * (1.0 + t)).sqrt(), (ior - 1.0) * (ior + 1.0))
 }
 
 /// Total deflection D0(s) = 2(i − q) of the refracted ray, in radians, for s in [0, 1] (clamped).
+///
+/// Computed as 2 asin(sin(i − q)) with sin(i − q) = s (μ² − 1) / (μ (μ cos q + cos i)): sin i cos q −
+/// cos i sin q with the cancellation μ cos q − cos i = (μ² − 1)/(μ cos q + cos i) done algebraically. The
+/// difference of two nearly equal angles keeps only a share (μ − 1)/μ of the digits as μ → 1
+/// (tests/hard_cases.rs); this form keeps them all. i − q ≤ acos(1/μ) < π/2: the asin is well conditioned.
 #[must_use]
 pub fn deflection_refraction(impact: f64, ior: f64) -> f64 {
-    let (i, q) = angles(impact, ior);
-    2.0 * (i - q)
+    let s = impact.clamp(0.0, 1.0);
+    let (cos_i, cos_q, mu2_minus_1) = cosines(s, ior);
+    2.0 * (s * mu2_minus_1 / (ior * (ior * cos_q + cos_i))).min(1.0).asin()
 }
 
-/// dD0/ds = 2 (1/cos i − 1/(μ cos q)): 2(1 − 1/μ) at the centre, +∞ at the rim (s = 1).
+/// dD0/ds = 2 (1/cos i − 1/(μ cos q)) = 2 (μ² − 1) / (μ cos i cos q (μ cos q + cos i)): 2(1 − 1/μ) at the
+/// centre, +∞ at the rim (s = 1).
 #[must_use]
 pub fn deflection_refraction_ds(impact: f64, ior: f64) -> f64 {
-    let s = impact.clamp(0.0, 1.0);
-    let cos_i = ((1.0 - s) * (1.0 + s)).sqrt();
+    let (cos_i, cos_q, mu2_minus_1) = cosines(impact, ior);
     if cos_i == 0.0 {
         return f64::INFINITY;
     }
-    let t = s / ior;
-    let cos_q = ((1.0 - t) * (1.0 + t)).sqrt();
-    2.0 * (1.0 / cos_i - 1.0 / (ior * cos_q))
+    2.0 * mu2_minus_1 / (ior * cos_i * cos_q * (ior * cos_q + cos_i))
 }
 
-/// Largest refraction deflection, at the rim: 2 acos(1/μ).
+/// Largest refraction deflection, at the rim: 2 acos(1/μ), computed as 2 atan(sqrt(μ² − 1)), which keeps its
+/// digits as μ → 1 (acos near 1 does not).
 #[must_use]
 pub fn max_refraction_deflection(ior: f64) -> f64 {
-    2.0 * (1.0 / ior).acos()
+    2.0 * ((ior - 1.0) * (ior + 1.0)).sqrt().atan()
 }
 
 /// The full field of view of the orthographic drop, 4 acos(1/μ) (165.57° for water).
@@ -62,15 +69,17 @@ pub fn impact_of_refraction_deflection(deflection: f64, ior: f64) -> Option<f64>
         return None;
     }
     let half = 0.5 * deflection;
-    let q = half.sin().atan2(ior - half.cos());
+    // μ − cos δ = (μ − 1) + 2 sin²(δ/2): no cancellation as μ → 1 and δ → 0.
+    let sin_quarter = (0.5 * half).sin();
+    let q = half.sin().atan2((ior - 1.0) + 2.0 * sin_quarter * sin_quarter);
     Some((q + half).sin().min(1.0))
 }
 
 /// Deflection D_N = 2(i − q) + N(π − 2q) of the path with `n` internal reflections (n = 0 is refraction).
 #[must_use]
 pub fn deflection_internal(impact: f64, ior: f64, n: u32) -> f64 {
-    let (i, q) = angles(impact, ior);
-    2.0 * (i - q) + f64::from(n) * (PI - 2.0 * q)
+    let q = (impact.clamp(0.0, 1.0) / ior).asin();
+    deflection_refraction(impact, ior) + f64::from(n) * (PI - 2.0 * q)
 }
 
 /// Polar angle from the drop axis of the specularly reflected scene direction: π − 2i (the centre reflects
