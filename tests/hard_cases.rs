@@ -495,3 +495,37 @@ fn views_looking_past_the_field_of_view_are_empty_not_nan() {
     }
     assert!(empty > 1000 && full > 1000, "{empty} empty, {full} full");
 }
+
+#[test]
+fn the_f32_inner_loop_stays_within_its_rounding_bound_of_f64() {
+    // Tap positions in f32 are rounded to 2⁻²⁴ of their size: ≤ 2.4e-4 px on a 4096-px photo. A bicubic
+    // (Catmull–Rom) interpolant of data in [0, 1] changes by at most Σ|w'| ≤ 2.5 per pixel of shift per axis,
+    // times the gain ≤ 4: |Δ| ≤ 4 · 2.5 · 2 · 2.4e-4 = 4.9e-3, plus the f32 weights' rounding (16 taps ·
+    // 4 · 2e-7). Checked on a drop at the far edge of a 4096-px photo, where the positions are largest.
+    use drop_undistort::resample::Precision;
+    let frame = frame_at(60.0, 0.0);
+    let (w, h) = (4096u32, 600u32);
+    let camera = Intrinsics::from_focal_px(200.0 / frame.beta.tan(), w, h, None).unwrap();
+    let circle = DropCircle::new(DVec2::new(3880.0, 300.0), 200.0).unwrap();
+    let frame = DropFrame::from_circle(&circle, &camera).unwrap();
+    let model = DropModel::Perspective(PerspectiveModel::new(camera, frame, WATER).unwrap());
+    let photo = textured_photo(w, h);
+    let view =
+        View::Perspective(PerspectiveView::new(Orientation::from_degrees(10.0, -5.0, 0.0), 1.2, 96, 72).unwrap());
+    let run = |precision| {
+        let config = MapConfig { precision, ..MapConfig::default() };
+        WarpMap::build(&model, &view, (w, h), &config).apply(&photo).unwrap()
+    };
+    let (a, b) = (run(Precision::F64), run(Precision::F32));
+    assert_finite_view(&b, "f32");
+    let bound = 4.0 * 2.5 * 2.0 * (4096.0 * f64::from(f32::EPSILON) / 2.0) + 16.0 * 4.0 * 2e-7;
+    let worst = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs()))
+        .fold(0.0f32, f32::max);
+    println!("f32 vs f64: max |Δ| {worst:.2e} (bound {bound:.2e})");
+    assert!(f64::from(worst) <= bound, "{worst} > {bound}");
+    assert!(a.pixels.iter().filter(|p| p[3] > 0.0).count() > 3000, "the view sees the drop");
+}

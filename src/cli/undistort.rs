@@ -259,7 +259,13 @@ fn validate(args: &UndistortArgs) -> Result<Request> {
         size,
         grid,
         panoramas: args.panorama.clone(),
-        map: MapConfig { interpolation, supersample, max_supersample: supersample.max(8), correction },
+        map: MapConfig {
+            interpolation,
+            supersample,
+            max_supersample: supersample.max(8),
+            correction,
+            ..MapConfig::default()
+        },
         format,
     })
 }

@@ -7,9 +7,13 @@
 use super::circle::DropCircle;
 use super::frame::DropFrame;
 use super::model::{validate_ior, Miss, PixelSample, SceneSample};
+use super::radial_inverse::{newton_step, solve_increasing, InverseMethod, RadialTable};
 use crate::error::Result;
-use crate::optics::{deflection_refraction, impact_of_refraction_deflection, max_refraction_deflection};
+use crate::optics::{
+    deflection_refraction, deflection_refraction_ds, impact_of_refraction_deflection, max_refraction_deflection,
+};
 use glam::{DVec2, DVec3};
+use std::sync::Arc;
 
 /// The orthographic mapping of one drop.
 #[derive(Clone, Debug)]
@@ -20,13 +24,61 @@ pub struct OrthoModel {
     pub ior: f64,
     /// The camera's axes (z_d = camera z).
     pub frame: DropFrame,
+    /// How D0 is inverted (default: its closed form, exact).
+    inverse: InverseMethod,
+    /// The tabulated inverse s(D) for [`InverseMethod::Table`].
+    table: Option<Arc<RadialTable>>,
 }
 
 impl OrthoModel {
     /// The model of the drop imaged as `circle`, of index `ior`.
     pub fn new(circle: DropCircle, ior: f64) -> Result<Self> {
         validate_ior(ior)?;
-        Ok(Self { circle, ior, frame: DropFrame::orthographic() })
+        Ok(Self { circle, ior, frame: DropFrame::orthographic(), inverse: InverseMethod::ClosedForm, table: None })
+    }
+
+    /// The same model inverting D0 by `method` (a table is built here, from the closed form).
+    #[must_use]
+    pub fn with_inverse(mut self, method: InverseMethod) -> Self {
+        let ior = self.ior;
+        self.table = match method {
+            InverseMethod::Table { entries, .. } => {
+                Some(Arc::new(RadialTable::new(0.0, max_refraction_deflection(ior), entries, |d| {
+                    impact_of_refraction_deflection(d, ior).unwrap_or(1.0)
+                })))
+            }
+            _ => None,
+        };
+        self.inverse = method;
+        self
+    }
+
+    /// How D0 is inverted.
+    #[must_use]
+    pub fn inverse(&self) -> InverseMethod {
+        self.inverse
+    }
+
+    /// The impact parameter whose ray is deflected by `deflection`, by the model's inverse method.
+    fn impact_of(&self, deflection: f64) -> Option<f64> {
+        let ior = self.ior;
+        let d0 = |s: f64| deflection_refraction(s, ior);
+        let slope = |s: f64| deflection_refraction_ds(s, ior);
+        let max = max_refraction_deflection(ior);
+        // The rim itself is accepted despite rounding in `max`, as by the closed form.
+        if !(deflection >= 0.0 && deflection <= max + 4.0 * f64::EPSILON * max) {
+            return None;
+        }
+        let d = deflection.min(max);
+        match (self.inverse, &self.table) {
+            (InverseMethod::Table { polish, .. }, Some(table)) => {
+                let s = table.lookup(d)?;
+                Some(if polish { newton_step(s, d, 0.0, 1.0, d0, slope) } else { s })
+            }
+            // Start from the centre's slope: D0 ≈ D0'(0) s.
+            (InverseMethod::Newton, _) => solve_increasing(d, (0.0, 1.0), d / slope(0.0), d0, slope),
+            _ => impact_of_refraction_deflection(d, ior),
+        }
     }
 
     /// The scene direction seen by `pixel`.
@@ -46,7 +98,7 @@ impl OrthoModel {
     pub fn scene_to_pixel(&self, dir_cam: DVec3) -> Result<PixelSample, Miss> {
         let sin_d = dir_cam.x.hypot(dir_cam.y);
         let deflection = sin_d.atan2(dir_cam.z);
-        let s = impact_of_refraction_deflection(deflection, self.ior).ok_or(Miss::OutsideFieldOfView)?;
+        let s = self.impact_of(deflection).ok_or(Miss::OutsideFieldOfView)?;
         let toward = if sin_d > 0.0 { -DVec2::new(dir_cam.x, dir_cam.y) / sin_d } else { DVec2::ZERO };
         Ok(PixelSample { pixel: self.circle.center + toward * (s * self.circle.radius_px), impact: s })
     }

@@ -15,11 +15,13 @@
 
 use super::frame::DropFrame;
 use super::model::{validate_ior, Miss, PixelSample, SceneSample};
+use super::radial_inverse::{newton_step, InverseMethod, RadialTable};
 use crate::camera::Intrinsics;
 use crate::error::Result;
 use crate::geometry::{angle_between, cross_accurate};
 use crate::optics::{deflection_refraction, deflection_refraction_ds};
 use glam::{DVec2, DVec3};
+use std::sync::Arc;
 
 /// Iterations of the bracketed Newton solve before giving up on Newton and bisecting to the end.
 const MAX_ITERATIONS: usize = 200;
@@ -39,17 +41,77 @@ pub struct PerspectiveModel {
     g_min: f64,
     /// g(β) = 2 acos(1/μ) − β.
     g_max: f64,
+    /// How g is inverted where it is one-to-one (folded drops always use bracketed Newton on every branch).
+    inverse: InverseMethod,
+    /// The tabulated inverse γ(θ) on [0, g_max] for [`InverseMethod::Table`].
+    table: Option<Arc<RadialTable>>,
 }
 
 impl PerspectiveModel {
     /// The model of the drop at `frame`, of index `ior`, photographed by `camera`.
     pub fn new(camera: Intrinsics, frame: DropFrame, ior: f64) -> Result<Self> {
         validate_ior(ior)?;
-        let mut model = Self { camera, frame, ior, branch_start: 0.0, g_min: 0.0, g_max: 0.0 };
+        let mut model = Self {
+            camera,
+            frame,
+            ior,
+            branch_start: 0.0,
+            g_min: 0.0,
+            g_max: 0.0,
+            inverse: InverseMethod::Newton,
+            table: None,
+        };
         model.branch_start = model.find_branch_start();
         model.g_min = model.g(model.branch_start);
         model.g_max = model.g(frame.beta);
         Ok(model)
+    }
+
+    /// The same model inverting g by `method` where g is one-to-one (a table is built here by bracketed
+    /// Newton at every node). A folded drop keeps bracketed Newton on all its branches.
+    #[must_use]
+    pub fn with_inverse(mut self, method: InverseMethod) -> Self {
+        self.table = match method {
+            InverseMethod::Table { entries, .. } if !self.is_folded() => {
+                let beta = self.frame.beta;
+                Some(Arc::new(RadialTable::new(0.0, self.g_max, entries, |theta| {
+                    self.solve_gamma(0.0, beta, true, theta).unwrap_or(beta)
+                })))
+            }
+            _ => None,
+        };
+        self.inverse = method;
+        self
+    }
+
+    /// How g is inverted.
+    #[must_use]
+    pub fn inverse(&self) -> InverseMethod {
+        self.inverse
+    }
+
+    /// γ for scene angle `theta` on a one-to-one drop by the fast methods: `None` when `theta` is beyond the
+    /// field of view.
+    fn fast_gamma(&self, theta: f64) -> Option<f64> {
+        let rounding = 8.0 * f64::EPSILON * theta.abs().max(1.0);
+        if !(theta >= 0.0 && theta <= self.g_max + rounding) {
+            return None;
+        }
+        let theta = theta.min(self.g_max);
+        let beta = self.frame.beta;
+        match (self.inverse, &self.table) {
+            (InverseMethod::Table { polish, .. }, Some(table)) => {
+                let gamma = table.lookup(theta)?;
+                Some(if polish {
+                    newton_step(gamma, theta, 0.0, beta, |g| self.g(g), |g| self.g_prime(g))
+                } else {
+                    gamma
+                })
+            }
+            // The orthographic closed form: D0(s) = θ, ignoring the −γ term.
+            _ => crate::optics::impact_of_refraction_deflection(theta, self.ior)
+                .map(|s| (s * self.frame.sin_beta).asin().min(beta)),
+        }
     }
 
     /// g(γ) = D0(sin γ / sin β) − γ: signed angle of the scene direction from the axis.
@@ -128,6 +190,17 @@ impl PerspectiveModel {
         // The direction's side of the axis; on the axis itself any side will do (a ring of pixels sees it).
         let perp = dir_cam - dir_cam.dot(axis) * axis;
         let side = perp.try_normalize().unwrap_or(self.frame.cam_from_drop.x_axis);
+        if self.inverse != InverseMethod::Newton && !self.is_folded() {
+            // One-to-one: one pixel, opposite the direction's side.
+            if let Some(gamma) = self.fast_gamma(theta) {
+                let ray = axis * gamma.cos() - side * gamma.sin();
+                found[0] = self
+                    .camera
+                    .pixel_of_ray(ray)
+                    .map(|pixel| PixelSample { pixel, impact: self.impact_of_gamma(gamma) });
+            }
+            return found;
+        }
         let (outer, beta) = (self.branch_start, self.frame.beta);
         // g > 0: the ray sits opposite the scene direction; g < 0 (folded drops): beside it.
         let candidates =

@@ -9,12 +9,12 @@
 use std::f64::consts::PI;
 
 /// cos i, cos q and μ² − 1 for impact parameter `impact` (clamped to [0, 1]), without cancellation:
-/// 1 − x² as (1 − x)(1 + x), μ² − 1 as (μ − 1)(μ + 1) (an exact subtraction for μ ≤ 2).
+/// cos i = sqrt((1 − s)(1 + s)), cos q = sqrt((μ − s)(μ + s))/μ (not 1 − (s/μ)², which loses the rounding of s/μ
+/// when s/μ → 1), μ² − 1 = (μ − 1)(μ + 1); the subtractions are exact for μ ≤ 2 (Sterbenz).
 #[must_use]
 fn cosines(impact: f64, ior: f64) -> (f64, f64, f64) {
     let s = impact.clamp(0.0, 1.0);
-    let t = s / ior;
-    (((1.0 - s) * (1.0 + s)).sqrt(), ((1.0 - t) * (1.0 + t)).sqrt(), (ior - 1.0) * (ior + 1.0))
+    (((1.0 - s) * (1.0 + s)).sqrt(), ((ior - s) * (ior + s)).sqrt() / ior, (ior - 1.0) * (ior + 1.0))
 }
 
 /// Total deflection D0(s) = 2(i − q) of the refracted ray, in radians, for s in [0, 1] (clamped).
@@ -134,6 +134,15 @@ mod tests {
             }
             assert_close(deflection_refraction_ds(0.0, ior), 2.0 * (1.0 - 1.0 / ior), 1e-15, "slope at centre");
             assert_eq!(deflection_refraction_ds(1.0, ior), f64::INFINITY);
+        }
+    }
+
+    #[test]
+    fn the_rim_deflection_equals_the_largest_to_rounding_for_every_index() {
+        // D0(1) and 2 acos(1/μ) are computed by different formulas; both keep their digits as μ → 1.
+        for ior in [1.0 + 1e-12, 1.0 + 1e-9, 1.0001, 1.1, 1.333, 1.49, 2.0, 2.5] {
+            let (d, max) = (deflection_refraction(1.0, ior), max_refraction_deflection(ior));
+            assert!((d - max).abs() <= 4.0 * f64::EPSILON * max, "μ = {ior}: {d:e} vs {max:e}");
         }
     }
 

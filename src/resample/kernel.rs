@@ -112,30 +112,116 @@ impl Interpolation {
         }
     }
 
+    /// The first tap index and the weights for position `x` along one axis, in f32 throughout (the f32 inner
+    /// loop: weights within a few f32 ulps of the f64 ones).
+    fn weights_f32(self, x: f32) -> (i64, [f32; 6]) {
+        let mut w = [0.0f32; 6];
+        match self {
+            Self::Nearest => {
+                w[0] = 1.0;
+                ((x + 0.5).floor() as i64, w)
+            }
+            Self::Bilinear => {
+                let base = x.floor();
+                let f = x - base;
+                w[0] = 1.0 - f;
+                w[1] = f;
+                (base as i64, w)
+            }
+            Self::Bicubic => {
+                // Keys a = −0.5 at distances 1 + f, f, 1 − f, 2 − f from the four taps.
+                let base = x.floor();
+                let f = x - base;
+                let (f2, f3) = (f * f, f * f * f);
+                w[0] = -0.5 * f3 + f2 - 0.5 * f;
+                w[1] = 1.5 * f3 - 2.5 * f2 + 1.0;
+                w[2] = -1.5 * f3 + 2.0 * f2 + 0.5 * f;
+                w[3] = 0.5 * f3 - 0.5 * f2;
+                (base as i64 - 1, w)
+            }
+            Self::Lanczos3 => {
+                let base = x.floor() as i64 - 2;
+                let mut sum = 0.0f32;
+                for (k, wk) in w.iter_mut().enumerate() {
+                    let t = (x - (base + k as i64) as f32).abs();
+                    *wk = if t < 1e-6 {
+                        1.0
+                    } else if t < 3.0 {
+                        let pt = std::f32::consts::PI * t;
+                        3.0 * pt.sin() * (pt / 3.0).sin() / (pt * pt)
+                    } else {
+                        0.0
+                    };
+                    sum += *wk;
+                }
+                let inv = 1.0 / sum;
+                w.iter_mut().for_each(|v| *v *= inv);
+                (base, w)
+            }
+        }
+    }
+
     /// The image's value at sub-pixel position (`x`, `y`), all four channels; taps beyond the border repeat
     /// the edge. Colour is clamped at 0 (kernels with negative lobes can ring below it), alpha to [0, 1].
     #[must_use]
     pub fn sample(self, image: &LinearImage, x: f64, y: f64) -> [f32; 4] {
         let (x0, wx) = self.weights(x);
         let (y0, wy) = self.weights(y);
-        let n = self.taps();
-        let (w, h) = (i64::from(image.width), i64::from(image.height));
-        let mut acc = [0.0f32; 4];
-        for (j, &wyj) in wy.iter().enumerate().take(n) {
+        self.gather(image, (x0, y0), &wx, &wy)
+    }
+
+    /// [`Self::sample`] with the position and the kernel weights in f32 (the f32 inner loop).
+    #[must_use]
+    pub fn sample_f32(self, image: &LinearImage, x: f32, y: f32) -> [f32; 4] {
+        let (x0, wx) = self.weights_f32(x);
+        let (y0, wy) = self.weights_f32(y);
+        self.gather(image, (x0, y0), &wx, &wy)
+    }
+
+    /// The weighted sum of the n × n taps from (x0, y0), clamped as [`Self::sample`] says.
+    #[inline]
+    fn gather(self, image: &LinearImage, origin: (i64, i64), wx: &[f32; 6], wy: &[f32; 6]) -> [f32; 4] {
+        let acc = match self {
+            Self::Nearest => gather_n::<1>(image, origin, wx, wy),
+            Self::Bilinear => gather_n::<2>(image, origin, wx, wy),
+            Self::Bicubic => gather_n::<4>(image, origin, wx, wy),
+            Self::Lanczos3 => gather_n::<6>(image, origin, wx, wy),
+        };
+        [acc[0].max(0.0), acc[1].max(0.0), acc[2].max(0.0), acc[3].clamp(0.0, 1.0)]
+    }
+}
+
+/// Σ_j wy[j] Σ_i wx[i] p(x0 + i, y0 + j) over N × N taps: straight slices inside the image, clamped indices
+/// at its border (the same sums in the same order either way, so both give identical results).
+#[inline]
+fn gather_n<const N: usize>(image: &LinearImage, (x0, y0): (i64, i64), wx: &[f32; 6], wy: &[f32; 6]) -> [f32; 4] {
+    let (w, h) = (i64::from(image.width), i64::from(image.height));
+    let mut acc = [0.0f32; 4];
+    let interior = x0 >= 0 && y0 >= 0 && x0 + N as i64 <= w && y0 + N as i64 <= h;
+    for (j, &wyj) in wy.iter().enumerate().take(N) {
+        let mut row_acc = [0.0f32; 4];
+        if interior {
+            let start = (y0 as usize + j) * w as usize + x0 as usize;
+            let taps: &[[f32; 4]; N] = image.pixels[start..start + N].try_into().expect("N taps");
+            for (p, &wxi) in taps.iter().zip(wx.iter()) {
+                for c in 0..4 {
+                    row_acc[c] += wxi * p[c];
+                }
+            }
+        } else {
             let row = image.row((y0 + j as i64).clamp(0, h - 1) as u32);
-            let mut row_acc = [0.0f32; 4];
-            for (i, &wxi) in wx.iter().enumerate().take(n) {
+            for (i, &wxi) in wx.iter().enumerate().take(N) {
                 let p = row[(x0 + i as i64).clamp(0, w - 1) as usize];
                 for c in 0..4 {
                     row_acc[c] += wxi * p[c];
                 }
             }
-            for c in 0..4 {
-                acc[c] += wyj * row_acc[c];
-            }
         }
-        [acc[0].max(0.0), acc[1].max(0.0), acc[2].max(0.0), acc[3].clamp(0.0, 1.0)]
+        for c in 0..4 {
+            acc[c] += wyj * row_acc[c];
+        }
     }
+    acc
 }
 
 #[cfg(test)]
@@ -183,6 +269,28 @@ mod tests {
         // Lanczos reproduces a ramp only approximately (it is not exactly linear-preserving).
         let v = Interpolation::Lanczos3.sample(&img, 6.3, 4.75);
         assert!((v[0] - 1.63).abs() < 2e-3);
+    }
+
+    #[test]
+    fn f32_weights_match_the_f64_kernels() {
+        // Same kernels, f32 arithmetic: weights agree to a few f32 ulps, samples of data ≤ 2 to 1e-5.
+        let img = ramp();
+        for k in ALL {
+            for t in [0.0, 0.1, 0.37, 0.5, 0.99] {
+                let (b64, w64) = k.weights(5.0 + t);
+                let (b32, w32) = k.weights_f32(5.0 + t as f32);
+                assert_eq!(b64, b32, "{k:?} at {t}");
+                for (a, b) in w64.iter().zip(&w32) {
+                    assert!((a - b).abs() < 2e-6, "{k:?} at {t}: {w64:?} vs {w32:?}");
+                }
+            }
+            for (x, y) in [(6.3, 4.75), (0.2, 0.1), (15.4, 11.9), (-3.0, 20.0)] {
+                let (a, b) = (k.sample(&img, x, y), k.sample_f32(&img, x as f32, y as f32));
+                for c in 0..4 {
+                    assert!((a[c] - b[c]).abs() < 1e-5, "{k:?} at ({x}, {y}): {a:?} vs {b:?}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -9,4 +9,4 @@ pub mod kernel;
 pub mod warp_map;
 
 pub use kernel::Interpolation;
-pub use warp_map::{MapConfig, MapStats, WarpMap};
+pub use warp_map::{MapConfig, MapStats, Precision, WarpMap};

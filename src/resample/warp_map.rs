@@ -28,6 +28,21 @@ pub struct MapConfig {
     pub max_supersample: u32,
     /// Radiometric correction and trust thresholds.
     pub correction: Correction,
+    /// Arithmetic of the resampling inner loop (the map's geometry is always f64).
+    pub precision: Precision,
+}
+
+/// Arithmetic of the resampling inner loop: tap positions and kernel weights in f64 (the default, positions
+/// exact to 1e-12 px) or f32 (half the map's memory, positions rounded to 2⁻²⁴ of their size: 2.4e-4 px at
+/// 4096 px; the accuracy command measures what that does to views).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// f64 positions and weights.
+    #[default]
+    F64,
+    /// f32 positions and weights.
+    F32,
 }
 
 impl Default for MapConfig {
@@ -37,6 +52,7 @@ impl Default for MapConfig {
             supersample: 1,
             max_supersample: 8,
             correction: Correction::default(),
+            precision: Precision::F64,
         }
     }
 }
@@ -50,6 +66,25 @@ struct Tap {
     gain: f32,
     /// Whether the sample counts towards the pixel's validity (alpha).
     trusted: bool,
+}
+
+/// One sample of an output pixel in the f32 inner loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Tap32 {
+    /// Photo position, pixels.
+    x: f32,
+    y: f32,
+    /// Radiometric gain.
+    gain: f32,
+    /// Whether the sample counts towards the pixel's validity (alpha).
+    trusted: bool,
+}
+
+/// The taps of a map in the precision it was built for.
+#[derive(Clone, Debug)]
+enum Taps {
+    F64(Vec<Tap>),
+    F32(Vec<Tap32>),
 }
 
 /// Summary figures of a map, for reports.
@@ -80,7 +115,7 @@ pub struct WarpMap {
     starts: Vec<u32>,
     /// Sub-samples per output pixel (n²), including those that found no photo pixel.
     subsamples: Vec<u16>,
-    taps: Vec<Tap>,
+    taps: Taps,
 }
 
 impl WarpMap {
@@ -172,6 +207,14 @@ impl WarpMap {
             taps.extend(row_taps);
         }
         starts.push(taps.len() as u32);
+        let taps = match config.precision {
+            Precision::F64 => Taps::F64(taps),
+            Precision::F32 => Taps::F32(
+                taps.iter()
+                    .map(|t| Tap32 { x: t.pos.x as f32, y: t.pos.y as f32, gain: t.gain, trusted: t.trusted })
+                    .collect(),
+            ),
+        };
         Self { width, height, input_size, interpolation: config.interpolation, starts, subsamples, taps }
     }
 
@@ -186,29 +229,46 @@ impl WarpMap {
         }
         let w = self.width as usize;
         let mut out = LinearImage::filled(self.width, self.height, [0.0; 4]);
-        out.pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-            for (x, px) in row.iter_mut().enumerate() {
-                let i = y * w + x;
-                let taps = &self.taps[self.starts[i] as usize..self.starts[i + 1] as usize];
-                if taps.is_empty() {
-                    continue;
-                }
-                let mut rgb = [0.0f32; 3];
-                let mut alpha = 0.0f32;
-                for tap in taps {
-                    let v = self.interpolation.sample(photo, tap.pos.x, tap.pos.y);
-                    for c in 0..3 {
-                        rgb[c] += tap.gain * v[c];
-                    }
-                    if tap.trusted {
-                        alpha += v[3];
-                    }
-                }
-                let inv = 1.0 / taps.len() as f32;
-                *px = [rgb[0] * inv, rgb[1] * inv, rgb[2] * inv, alpha / f32::from(self.subsamples[i])];
-            }
+        out.pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| match &self.taps {
+            Taps::F64(taps) => self.apply_row(y * w, row, taps, |t| {
+                (self.interpolation.sample(photo, t.pos.x, t.pos.y), t.gain, t.trusted)
+            }),
+            Taps::F32(taps) => self
+                .apply_row(y * w, row, taps, |t| (self.interpolation.sample_f32(photo, t.x, t.y), t.gain, t.trusted)),
         });
         Ok(out)
+    }
+
+    /// One output row from its first pixel's index `first`: each pixel the gain-weighted mean of its taps,
+    /// alpha the share of its sub-samples that are trusted.
+    #[inline]
+    fn apply_row<T>(
+        &self,
+        first: usize,
+        row: &mut [[f32; 4]],
+        taps: &[T],
+        sample: impl Fn(&T) -> ([f32; 4], f32, bool),
+    ) {
+        for (x, px) in row.iter_mut().enumerate() {
+            let i = first + x;
+            let taps = &taps[self.starts[i] as usize..self.starts[i + 1] as usize];
+            if taps.is_empty() {
+                continue;
+            }
+            let mut rgb = [0.0f32; 3];
+            let mut alpha = 0.0f32;
+            for tap in taps {
+                let (v, gain, trusted) = sample(tap);
+                for c in 0..3 {
+                    rgb[c] += gain * v[c];
+                }
+                if trusted {
+                    alpha += v[3];
+                }
+            }
+            let inv = 1.0 / taps.len() as f32;
+            *px = [rgb[0] * inv, rgb[1] * inv, rgb[2] * inv, alpha / f32::from(self.subsamples[i])];
+        }
     }
 
     /// Coverage and sampling figures.
@@ -216,16 +276,20 @@ impl WarpMap {
     pub fn stats(&self) -> MapStats {
         let n = (self.width as usize * self.height as usize).max(1) as f64;
         let valid = self.starts.windows(2).filter(|w| w[1] > w[0]).count() as f64;
+        let trusted_flags: Vec<bool> = match &self.taps {
+            Taps::F64(taps) => taps.iter().map(|t| t.trusted).collect(),
+            Taps::F32(taps) => taps.iter().map(|t| t.trusted).collect(),
+        };
         let trusted: f64 = (0..self.subsamples.len())
             .map(|i| {
-                let taps = &self.taps[self.starts[i] as usize..self.starts[i + 1] as usize];
-                taps.iter().filter(|t| t.trusted).count() as f64 / f64::from(self.subsamples[i])
+                let flags = &trusted_flags[self.starts[i] as usize..self.starts[i + 1] as usize];
+                flags.iter().filter(|&&t| t).count() as f64 / f64::from(self.subsamples[i])
             })
             .sum();
         MapStats {
             valid_fraction: valid / n,
             trusted_fraction: trusted / n,
-            mean_samples: self.taps.len() as f64 / n,
+            mean_samples: trusted_flags.len() as f64 / n,
             max_supersample: self.subsamples.iter().map(|&s| f64::from(s).sqrt() as u32).max().unwrap_or(1),
         }
     }
