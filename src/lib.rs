@@ -10,12 +10,14 @@
 //! - [`view`], [`resample`], [`radiometry`]: output views, the reusable inverse map, the T(s) correction;
 //! - [`io`]: decoding photos to linear light and encoding views (PNG 8/16-bit, TIFF, EXR);
 //! - [`render`]: forward simulation of drops in an environment (the sample photo, the tests);
+//! - [`accuracy`]: what accuracy costs in time, every option against the exact reference;
 //! - [`plot`]: PNG line and scatter charts for figures and reports;
 //! - [`cli`]: the `drop-undistort` command, thin over the rest.
 
 // `!(x <= limit)` is how this crate rejects NaN along with values out of range.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod accuracy;
 pub mod camera;
 pub mod cli;
 pub mod drop;

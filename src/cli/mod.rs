@@ -1,6 +1,7 @@
 //! The command line, thin over the library: parse, validate into the library's config types, run, and map
 //! errors to one line on stderr and a non-zero exit.
 
+pub mod accuracy;
 pub mod args;
 pub mod output;
 pub mod render;
@@ -19,6 +20,13 @@ where
     T: Into<OsString> + Clone,
 {
     let argv: Vec<OsString> = argv.into_iter().map(Into::into).collect();
+    if argv.get(1).is_some_and(|a| a == "accuracy") {
+        let rest = std::iter::once(OsString::from("drop-undistort accuracy")).chain(argv.into_iter().skip(2));
+        return match accuracy::AccuracyArgs::try_parse_from(rest) {
+            Ok(a) => finish(with_threads(a.threads, || accuracy::run(&a))),
+            Err(e) => clap_error(&e),
+        };
+    }
     if argv.get(1).is_some_and(|a| a == "render") {
         let rest = std::iter::once(OsString::from("drop-undistort render")).chain(argv.into_iter().skip(2));
         return match render::RenderArgs::try_parse_from(rest) {

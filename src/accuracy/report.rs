@@ -1,0 +1,200 @@
+//! Writing the accuracy measurement: `accuracy.md` (the table), `accuracy.csv` (one row per option, empty
+//! cells where a column does not apply) and the Pareto plots of error against time on log axes:
+//! `pareto.png` (views: RMS error against the reference view), `pareto_render.png` (renders) and, once
+//! stereo rows exist, `pareto_stereo.png`.
+
+use super::{Report, Row};
+use crate::error::{Error, Result};
+use crate::plot::{write_png, Axis, Chart, LegendPosition, Scale, Series, Stroke};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Writes the report's files into `dir` (created if needed) and returns their paths.
+pub fn write_report(report: &Report, dir: &Path) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::ImageWrite { path: dir.to_path_buf(), reason: format!("cannot create the folder: {e}") })?;
+    let write = |name: &str, text: String| -> Result<PathBuf> {
+        let path = dir.join(name);
+        crate::io::write_file_atomically(&path, text.as_bytes())?;
+        Ok(path)
+    };
+    let mut files = vec![write("accuracy.md", markdown(report))?, write("accuracy.csv", csv(report))?];
+    let groups = [
+        ("pareto.png", "Undistortion: view error against time", "RMS error of the view (linear radiance)", false),
+        ("pareto_render.png", "Rendering: image error against time", "RMS error of the render (linear radiance)", true),
+    ];
+    for (name, title, y_label, render) in groups {
+        let rows: Vec<&Row> = report
+            .rows
+            .iter()
+            .filter(|r| r.group.starts_with("render") == render && !r.group.starts_with("stereo"))
+            .collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let path = dir.join(name);
+        let points = |r: &Row| r.psnr_db.map(|p| (r.ms_per_mp_all_threads, rms_of(p)));
+        pareto_chart(&path, title, y_label, report.threads, &rows, points)?;
+        files.push(path);
+    }
+    let stereo: Vec<&Row> = report.rows.iter().filter(|r| r.depth_rel.is_some()).collect();
+    if !stereo.is_empty() {
+        let path = dir.join("pareto_stereo.png");
+        let points = |r: &Row| r.depth_rel.map(|d| (r.ms_per_mp_all_threads, d[0]));
+        pareto_chart(
+            &path,
+            "Stereo: depth error against time",
+            "median relative depth error",
+            report.threads,
+            &stereo,
+            points,
+        )?;
+        files.push(path);
+    }
+    Ok(files)
+}
+
+/// The RMS error a PSNR stands for, in units of its peak (the scenes' radiance peaks near 1).
+fn rms_of(psnr_db: f64) -> f64 {
+    10f64.powf(-psnr_db / 20.0)
+}
+
+/// One scatter series per group, plus the Pareto front over all of them (dashed).
+fn pareto_chart(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    threads: usize,
+    rows: &[&Row],
+    point: impl Fn(&Row) -> Option<(f64, f64)>,
+) -> Result<()> {
+    let mut groups: Vec<&str> = Vec::new();
+    for r in rows {
+        if !groups.contains(&r.group.as_str()) {
+            groups.push(&r.group);
+        }
+    }
+    let mut series: Vec<Series> = groups
+        .iter()
+        .enumerate()
+        .map(|(k, g)| Series {
+            name: (*g).to_owned(),
+            points: rows.iter().filter(|r| r.group == *g).filter_map(|r| point(r)).collect(),
+            stroke: Stroke::Dots,
+            colour: Some(k),
+        })
+        .collect();
+    let mut all: Vec<(f64, f64)> = rows.iter().filter_map(|r| point(r)).filter(|p| p.0 > 0.0 && p.1 > 0.0).collect();
+    all.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut front = Vec::new();
+    for p in all {
+        if front.last().is_none_or(|last: &(f64, f64)| p.1 < last.1) {
+            front.push(p);
+        }
+    }
+    series.push(Series { name: "Pareto front".into(), points: front, stroke: Stroke::Dashed, colour: Some(6) });
+    let chart = Chart {
+        title: title.into(),
+        caption: format!("time: median per output megapixel on {threads} threads; lower left is better"),
+        x: Axis { label: "time per output megapixel (ms)".into(), scale: Scale::Log, range: None },
+        y: Axis { label: y_label.into(), scale: Scale::Log, range: None },
+        legend: LegendPosition::UpperRight,
+        ..Chart::default()
+    };
+    write_png(path, &chart, &series)
+}
+
+/// Three significant digits, or an empty cell.
+fn num(v: Option<f64>) -> String {
+    match v {
+        Some(0.0) => "0".into(),
+        Some(x) if x.is_finite() && (x.abs() >= 1e4 || x.abs() < 1e-2) => format!("{x:.2e}"),
+        Some(x) if x.is_finite() => format!("{}", (x * 1e3).round() / 1e3).chars().take(6).collect(),
+        Some(_) => "inf".into(),
+        None => String::new(),
+    }
+}
+
+fn triple(v: Option<[f64; 3]>) -> String {
+    v.map_or_else(String::new, |t| format!("{} / {} / {}", num(Some(t[0])), num(Some(t[1])), num(Some(t[2]))))
+}
+
+/// The Markdown table.
+#[must_use]
+pub fn markdown(report: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Accuracy against time ({})\n", if report.settings.quick { "quick run" } else { "full run" });
+    let _ = writeln!(
+        s,
+        "Measured by `drop-undistort accuracy{}` on {} threads: a {}-px-radius drop rendered by the exact tracer, \
+         undistorted into a {n} × {n} 90° view; times are the median of {} repeats per output megapixel \
+         (map build + resampling; renders: the whole image).\n",
+        if report.settings.quick { " --quick" } else { "" },
+        report.threads,
+        report.settings.drop_radius_px,
+        report.settings.repeats,
+        n = report.settings.view_size,
+    );
+    for (what, reference) in &report.references {
+        let _ = writeln!(s, "- Reference for {what}: {reference}.");
+    }
+    let _ = writeln!(
+        s,
+        "\n| group | option | ms/MP, 1 thread | ms/MP, {} threads | angle error max / p95 / median (°) | position error max / p95 / median (input px) | PSNR (dB) | max abs | PSNR vs default (dB) | note |",
+        report.threads
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    for r in &report.rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.group,
+            r.option,
+            num(Some(r.ms_per_mp_1_thread)),
+            num(Some(r.ms_per_mp_all_threads)),
+            triple(r.angle_deg),
+            triple(r.position_px),
+            num(r.psnr_db),
+            num(r.max_abs),
+            num(r.psnr_vs_default_db),
+            r.note
+        );
+    }
+    s
+}
+
+/// The CSV: raw numbers, one row per option.
+#[must_use]
+pub fn csv(report: &Report) -> String {
+    let mut s = String::from(
+        "group,option,ms_per_mp_1_thread,ms_per_mp_all_threads,angle_max_deg,angle_p95_deg,angle_median_deg,\
+         position_max_px,position_p95_px,position_median_px,psnr_db,max_abs,psnr_vs_default_db,depth_rel_median,depth_rel_p95,note\n",
+    );
+    let opt = |v: Option<f64>| v.map_or_else(String::new, |x| format!("{x:e}"));
+    for r in &report.rows {
+        let a = r.angle_deg.map_or([None; 3], |t| t.map(Some));
+        let p = r.position_px.map_or([None; 3], |t| t.map(Some));
+        let d = r.depth_rel.map_or([None; 2], |t| t.map(Some));
+        let _ = writeln!(
+            s,
+            "{},{},{:e},{:e},{},{},{},{},{},{},{},{},{},{},{},\"{}\"",
+            r.group,
+            r.option,
+            r.ms_per_mp_1_thread,
+            r.ms_per_mp_all_threads,
+            opt(a[0]),
+            opt(a[1]),
+            opt(a[2]),
+            opt(p[0]),
+            opt(p[1]),
+            opt(p[2]),
+            opt(r.psnr_db),
+            opt(r.max_abs),
+            opt(r.psnr_vs_default_db),
+            opt(d[0]),
+            opt(d[1]),
+            r.note.replace('"', "'")
+        );
+    }
+    s
+}

@@ -1,0 +1,98 @@
+//! `drop-undistort accuracy --quick`: the files exist and parse, every option is there, and the errors say
+//! what the physics says (not timings: those belong to the machine).
+
+use assert_cmd::Command;
+use tempfile::TempDir;
+
+/// Splits one CSV line on commas outside double quotes.
+fn fields(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted) = (Vec::new(), String::new(), false);
+    for ch in line.chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(ch),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+#[test]
+fn quick_accuracy_writes_a_table_a_csv_and_pareto_plots_that_parse() {
+    let dir = TempDir::new().unwrap();
+    let out = Command::cargo_bin("drop-undistort")
+        .unwrap()
+        .current_dir(dir.path())
+        .args(["accuracy", "--quick", "-o", "acc"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let acc = dir.path().join("acc");
+
+    let md = std::fs::read_to_string(acc.join("accuracy.md")).unwrap();
+    let table: Vec<&str> = md.lines().filter(|l| l.starts_with("| ")).collect();
+    assert!(table[0].contains("ms/MP, 1 thread") && table.len() > 25, "{md}");
+    let csv = std::fs::read_to_string(acc.join("accuracy.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = fields(lines.next().unwrap());
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let rows: Vec<Vec<String>> = lines.map(fields).collect();
+    assert_eq!(rows.len(), table.len() - 1, "one CSV row per table row (the table also has its header)");
+    let get = |group: &str, option: &str, name: &str| -> f64 {
+        let r = rows.iter().find(|r| r[0] == group && r[1] == option).unwrap_or_else(|| panic!("{group} {option}"));
+        r[col(name)].parse().unwrap_or_else(|_| panic!("{group} {option} {name}: '{}'", r[col(name)]))
+    };
+    for r in &rows {
+        assert_eq!(r.len(), header.len(), "{r:?}");
+        for name in ["ms_per_mp_1_thread", "ms_per_mp_all_threads", "psnr_db", "max_abs"] {
+            let v: f64 = r[col(name)].parse().unwrap();
+            assert!(v.is_finite() && v >= 0.0, "{name} = {v} in {r:?}");
+        }
+    }
+    for text in [&md, &csv] {
+        assert!(!text.contains("NaN") && !text.contains("nan"));
+    }
+    // Every option the issue names is measured.
+    for (group, option) in [
+        ("model", "ortho"),
+        ("model", "perspective"),
+        ("inverse", "closed_form"),
+        ("inverse", "newton"),
+        ("inverse", "table256"),
+        ("inverse", "table4096+polish"),
+        ("precision", "f32"),
+        ("interpolation", "nearest"),
+        ("interpolation", "lanczos3"),
+        ("supersample", "4x4"),
+        ("render_spp", "1 spp"),
+        ("render_paths", "refraction only"),
+        ("render_max_internal", "N ≤ 1"),
+    ] {
+        get(group, option, "ms_per_mp_all_threads");
+    }
+    // Physics: the exact model equals the tracer (PHYSICS.md: 1e-9 rad); the orthographic model and the
+    // closed form alone err by about β (2.9° for this drop 20 radii away); a larger table is more accurate,
+    // and one Newton step makes it as exact as Newton itself.
+    assert!(get("inverse", "newton", "angle_max_deg") < 1e-9_f64.to_degrees());
+    assert!(get("model", "ortho", "angle_max_deg") > 1.0 && get("inverse", "closed_form", "angle_max_deg") > 1.0);
+    assert!(get("inverse", "table4096", "angle_max_deg") < get("inverse", "table256", "angle_max_deg") / 50.0);
+    assert!(get("inverse", "table4096+polish", "position_max_px") < 1e-9);
+    // Views: Lanczos3 is the reference's own kernel, nearest the worst; more samples per pixel render better.
+    assert!(get("interpolation", "lanczos3", "psnr_db") > get("interpolation", "nearest", "psnr_db"));
+    assert!(get("render_spp", "16 spp", "psnr_db") > get("render_spp", "1 spp", "psnr_db") + 10.0);
+
+    for png in ["pareto.png", "pareto_render.png"] {
+        let img = image::open(acc.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
+        assert!(img.width() >= 600 && img.height() >= 400);
+    }
+}
+
+#[test]
+fn accuracy_rejects_unknown_flags_in_one_line() {
+    let out = Command::cargo_bin("drop-undistort").unwrap().args(["accuracy", "--quik"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("--quik"));
+}
