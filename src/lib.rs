@@ -10,6 +10,7 @@
 //! - [`view`], [`resample`], [`radiometry`]: output views, the reusable inverse map, the T(s) correction;
 //! - [`io`]: decoding photos to linear light and encoding views (PNG 8/16-bit, TIFF, EXR);
 //! - [`render`]: forward simulation of drops in an environment (the sample photo, the tests);
+//! - [`stereo`]: two drops as a stereo pair: drops in 3D, exact projection of points, triangulation;
 //! - [`plot`]: PNG line and scatter charts for figures and reports;
 //! - [`cli`]: the `drop-undistort` command, thin over the rest.
 
@@ -30,6 +31,7 @@ pub mod radiometry;
 pub mod render;
 pub mod resample;
 pub mod scene;
+pub mod stereo;
 pub mod view;
 
 #[cfg(test)]

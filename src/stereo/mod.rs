@@ -1,0 +1,18 @@
+//! Two drops in one photo as a stereo pair (`PHYSICS.md` section 5; the seed's section 7).
+//!
+//! - [`placement`]: each drop in 3D from its circle, Z = a / sin β, with the physical radius a or a known
+//!   distance (otherwise up to scale, a = 1 mm);
+//! - [`projection`]: a 3D point through a drop into the photo, exactly (non-central exit rays, a 1D root in
+//!   the plane of camera, drop centre and point) or with the central model;
+//! - [`triangulation`]: two rays to a point (midpoint, optimal angular error), the angular residual, and the
+//!   depth uncertainty predicted from the matching precision.
+//!
+//! Lengths are millimetres in the camera frame (OpenCV: x right, y down, z forward; the camera at the origin).
+
+pub mod placement;
+pub mod projection;
+pub mod triangulation;
+
+pub use placement::{place_drop, DropScale, PlacedDrop};
+pub use projection::{NoProjection, Projection, ProjectionModel, Projector};
+pub use triangulation::{depth_uncertainty_at_centre, triangulate_midpoint, triangulate_optimal, Triangulated};
