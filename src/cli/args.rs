@@ -116,6 +116,8 @@ Conventions: OpenCV pixels (x right, y down, the centre of the top-left pixel is
 frame (forward = from the camera through the drop); alpha = validity (0 no data, 1 trusted).
 
 Forward simulation: drop-undistort render SCENE.toml -o out.exr [--truth truth.json] (see render --help).
+3D points through a drop: drop-undistort project --center X,Y --radius R --focal-px F ... --point X,Y,Z
+(see project --help).
 
 Example:
   drop-undistort examples/data/drop.png --center 383.6,207.5 --radius 160.2 --focal-px 3200";

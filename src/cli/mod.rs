@@ -3,6 +3,7 @@
 
 pub mod args;
 pub mod output;
+pub mod project;
 pub mod render;
 pub mod report;
 pub mod undistort;
@@ -19,12 +20,22 @@ where
     T: Into<OsString> + Clone,
 {
     let argv: Vec<OsString> = argv.into_iter().map(Into::into).collect();
-    if argv.get(1).is_some_and(|a| a == "render") {
-        let rest = std::iter::once(OsString::from("drop-undistort render")).chain(argv.into_iter().skip(2));
-        return match render::RenderArgs::try_parse_from(rest) {
-            Ok(a) => finish(with_threads(a.threads, || render::run(&a))),
-            Err(e) => clap_error(&e),
-        };
+    let sub = argv.get(1).and_then(|a| a.to_str()).map(str::to_owned);
+    let rest = |name: &str| std::iter::once(OsString::from(format!("drop-undistort {name}"))).chain(argv[2..].to_vec());
+    match sub.as_deref() {
+        Some("render") => {
+            return match render::RenderArgs::try_parse_from(rest("render")) {
+                Ok(a) => finish(with_threads(a.threads, || render::run(&a))),
+                Err(e) => clap_error(&e),
+            };
+        }
+        Some("project") => {
+            return match project::ProjectArgs::try_parse_from(rest("project")) {
+                Ok(a) => finish(project::run(&a)),
+                Err(e) => clap_error(&e),
+            };
+        }
+        _ => {}
     }
     match args::UndistortArgs::try_parse_from(argv) {
         Ok(a) => finish(with_threads(a.threads, || undistort::run(&a))),
