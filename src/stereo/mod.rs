@@ -9,10 +9,13 @@
 //!
 //! Lengths are millimetres in the camera frame (OpenCV: x right, y down, z forward; the camera at the origin).
 
+pub mod matching;
 pub mod placement;
 pub mod projection;
+pub mod rectify;
 pub mod triangulation;
 
 pub use placement::{place_drop, DropScale, PlacedDrop};
 pub use projection::{NoProjection, Projection, ProjectionModel, Projector};
+pub use rectify::RectifiedPair;
 pub use triangulation::{depth_uncertainty_at_centre, triangulate_midpoint, triangulate_optimal, Triangulated};
