@@ -5,11 +5,17 @@
 //! - [`projection`]: a 3D point through a drop into the photo, exactly (non-central exit rays, a 1D root in
 //!   the plane of camera, drop centre and point) or with the central model;
 //! - [`triangulation`]: two rays to a point (midpoint, optimal angular error), the angular residual, and the
-//!   depth uncertainty predicted from the matching precision.
+//!   depth uncertainty predicted from the matching precision;
+//! - [`rectify`]: both drops resampled into views with one orientation whose x axis is the baseline;
+//! - [`matching`]: dense NCC block matching along rows and sparse FAST-corner matches;
+//! - [`mesh`]: Delaunay mesh of the points in the left view, culled, and natural-neighbour depth;
+//! - [`pipeline`]: all of it from a photo and two circles, every match through two exact exit rays.
 //!
 //! Lengths are millimetres in the camera frame (OpenCV: x right, y down, z forward; the camera at the origin).
 
 pub mod matching;
+pub mod mesh;
+pub mod pipeline;
 pub mod placement;
 pub mod projection;
 pub mod rectify;
