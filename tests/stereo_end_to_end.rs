@@ -1,99 +1,19 @@
 //! The stereo pipeline end to end on a rendered photo: two water drops in front of a textured, tilted plane
-//! at finite distance, rendered here with the exact tracer (the renderer's environments are at infinity,
-//! which has no depth to measure). The acceptance thresholds come from the pipeline's own uncertainty model.
+//! at finite distance (tests/common/plane_scene.rs). The acceptance thresholds come from the pipeline's own
+//! uncertainty model.
 
-use drop_undistort::camera::Intrinsics;
-use drop_undistort::drop::DropFrame;
+mod common;
+
+use common::plane_scene::{camera, circles, drops, plane_hit, render_photo, IOR, RADIUS_MM};
 use drop_undistort::image_buf::LinearImage;
-use drop_undistort::optics::{internal_transfer, trace, PathKind, Polarization, Ray, Sphere};
 use drop_undistort::stereo::pipeline::{median, percentile, run_stereo, StereoConfig, StereoResult};
 use drop_undistort::stereo::DropScale;
-use glam::{DVec2, DVec3};
+use glam::DVec2;
 use std::sync::OnceLock;
 
-const IOR: f64 = 1.333;
-const RADIUS_MM: f64 = 2.5;
-const WIDTH: u32 = 1280;
-const HEIGHT: u32 = 400;
-
-fn camera() -> Intrinsics {
-    Intrinsics::from_focal_px(3000.0, WIDTH, HEIGHT, None).unwrap()
-}
-
-fn drops() -> [Sphere; 2] {
-    [
-        Sphere { center: DVec3::new(-20.0, 0.5, 120.0), radius: RADIUS_MM },
-        Sphere { center: DVec3::new(20.0, -0.5, 121.0), radius: RADIUS_MM },
-    ]
-}
-
-/// The plane z = 600 + 0.3 x (mm): 480 mm behind the drops, tilted.
-fn plane_hit(ray: &Ray) -> Option<DVec3> {
-    // n·X = 600 with n = (−0.3, 0, 1).
-    let n = DVec3::new(-0.3, 0.0, 1.0);
-    let denom = n.dot(ray.dir);
-    if denom.is_nan() || denom <= 1e-9 {
-        return None;
-    }
-    let t = (600.0 - n.dot(ray.origin)) / denom;
-    (t > 0.0).then(|| ray.origin + t * ray.dir)
-}
-
-/// A band-limited, aperiodic texture on the plane (periods 18 to 70 mm, several directions).
-fn texture(p: DVec3) -> f64 {
-    let waves = [(0.35, 0.09, 0.0), (-0.12, 0.29, 1.3), (0.21, -0.23, 2.1), (0.07, 0.15, 0.4), (0.27, 0.18, 5.0)];
-    let sum: f64 = waves.iter().map(|(a, b, ph)| (a * p.x + b * p.y + ph).sin()).sum();
-    0.5 + 0.09 * sum
-}
-
-fn radiance(ray: &Ray) -> f64 {
-    plane_hit(ray).map_or(0.1, texture)
-}
-
-/// The photo: refraction through the drops (exact tracer, exact transmittance), the plane elsewhere;
-/// 3 × 3 stratified samples per pixel.
 fn photo() -> &'static LinearImage {
     static PHOTO: OnceLock<LinearImage> = OnceLock::new();
-    PHOTO.get_or_init(|| {
-        let camera = camera();
-        let mut img = LinearImage::filled(WIDTH, HEIGHT, [0.0, 0.0, 0.0, 1.0]);
-        let n = 3;
-        for y in 0..HEIGHT {
-            for x in 0..WIDTH {
-                let mut sum = 0.0;
-                for j in 0..n {
-                    for i in 0..n {
-                        let o = DVec2::new(
-                            (f64::from(i) + 0.5) / f64::from(n) - 0.5,
-                            (f64::from(j) + 0.5) / f64::from(n) - 0.5,
-                        );
-                        let ray = Ray {
-                            origin: DVec3::ZERO,
-                            dir: camera.ray_of_pixel(DVec2::new(f64::from(x), f64::from(y)) + o),
-                        };
-                        let hit = drops().into_iter().find_map(|s| s.intersect(&ray).map(|h| (s, h)));
-                        sum += match hit {
-                            Some((sphere, h)) => trace(&ray, &sphere, IOR, PathKind::Refraction).map_or(0.0, |p| {
-                                internal_transfer(h.impact, IOR, 0, Polarization::Exact)
-                                    * radiance(&Ray { origin: p.exit, dir: p.exit_dir })
-                            }),
-                            None => radiance(&ray),
-                        };
-                    }
-                }
-                let v = (sum / f64::from(n * n)) as f32;
-                img.set(x, y, [v, v, v, 1.0]);
-            }
-        }
-        img
-    })
-}
-
-fn circles() -> Vec<drop_undistort::drop::DropCircle> {
-    drops()
-        .iter()
-        .map(|s| DropFrame::from_sphere(s.center, s.radius).unwrap().silhouette_circle(&camera()).unwrap())
-        .collect()
+    PHOTO.get_or_init(render_photo)
 }
 
 fn result() -> &'static StereoResult {
@@ -182,4 +102,19 @@ fn the_mesh_and_depth_map_cover_the_plane() {
         .collect();
     let med = median(errs).unwrap();
     assert!(med <= unc, "depth map median error {med} mm vs uncertainty {unc} mm");
+}
+
+#[test]
+fn the_rectified_views_are_upright_and_not_mirrored() {
+    // Across the left view, points further right in the view are further right in the camera frame (+x),
+    // points lower in the view are lower (+y): the slopes of camera x, y against view x, y are positive.
+    let r = result();
+    let slope = |f: &dyn Fn(&drop_undistort::stereo::pipeline::StereoPoint) -> (f64, f64)| {
+        let pts: Vec<(f64, f64)> = r.points.iter().map(f).collect();
+        let n = pts.len() as f64;
+        let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+        pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
+    };
+    assert!(slope(&|p| (p.left_px.x, p.point.x)) > 0.0, "mirrored left-right");
+    assert!(slope(&|p| (p.left_px.y, p.point.y)) > 0.0, "upside down");
 }

@@ -118,6 +118,8 @@ frame (forward = from the camera through the drop); alpha = validity (0 no data,
 Forward simulation: drop-undistort render SCENE.toml -o out.exr [--truth truth.json] (see render --help).
 3D points through a drop: drop-undistort project --center X,Y --radius R --focal-px F ... --point X,Y,Z
 (see project --help).
+Two drops as a stereo pair: drop-undistort stereo photo.png --drop X,Y,R --drop X,Y,R --focal-px F -o OUTDIR
+(see stereo --help).
 
 Example:
   drop-undistort examples/data/drop.png --center 383.6,207.5 --radius 160.2 --focal-px 3200";

@@ -6,6 +6,7 @@ pub mod output;
 pub mod project;
 pub mod render;
 pub mod report;
+pub mod stereo;
 pub mod undistort;
 
 use clap::Parser;
@@ -32,6 +33,12 @@ where
         Some("project") => {
             return match project::ProjectArgs::try_parse_from(rest("project")) {
                 Ok(a) => finish(project::run(&a)),
+                Err(e) => clap_error(&e),
+            };
+        }
+        Some("stereo") => {
+            return match stereo::StereoArgs::try_parse_from(rest("stereo")) {
+                Ok(a) => finish(with_threads(a.threads, || stereo::run(&a))),
                 Err(e) => clap_error(&e),
             };
         }

@@ -17,6 +17,7 @@ pub mod matching;
 pub mod mesh;
 pub mod pipeline;
 pub mod placement;
+pub mod ply;
 pub mod projection;
 pub mod rectify;
 pub mod triangulation;
