@@ -119,7 +119,8 @@ Forward simulation: drop-undistort render SCENE.toml -o out.exr [--truth truth.j
 3D points through a drop: drop-undistort project --center X,Y --radius R --focal-px F ... --point X,Y,Z
 (see project --help).
 Two drops as a stereo pair: drop-undistort stereo photo.png --drop X,Y,R --drop X,Y,R --focal-px F -o OUTDIR
-(see stereo --help).
+(see stereo --help); experiments on a rendered scene: drop-undistort stereo-experiment SCENE.toml
+--sweep baseline=10,20,40 (see stereo-experiment --help).
 
 Example:
   drop-undistort examples/data/drop.png --center 383.6,207.5 --radius 160.2 --focal-px 3200";

@@ -8,6 +8,7 @@ pub mod project;
 pub mod render;
 pub mod report;
 pub mod stereo;
+pub mod stereo_experiment;
 pub mod undistort;
 
 use clap::Parser;
@@ -46,6 +47,12 @@ where
         Some("stereo") => {
             return match stereo::StereoArgs::try_parse_from(rest("stereo")) {
                 Ok(a) => finish(with_threads(a.threads, || stereo::run(&a))),
+                Err(e) => clap_error(&e),
+            };
+        }
+        Some("stereo-experiment") => {
+            return match stereo_experiment::ExperimentArgs::try_parse_from(rest("stereo-experiment")) {
+                Ok(a) => finish(with_threads(a.threads, || stereo_experiment::run(&a))),
                 Err(e) => clap_error(&e),
             };
         }

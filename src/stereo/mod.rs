@@ -13,6 +13,7 @@
 //!
 //! Lengths are millimetres in the camera frame (OpenCV: x right, y down, z forward; the camera at the origin).
 
+pub mod experiment;
 pub mod matching;
 pub mod mesh;
 pub mod pipeline;
