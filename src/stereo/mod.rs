@@ -9,7 +9,9 @@
 //! - [`rectify`]: both drops resampled into views with one orientation whose x axis is the baseline;
 //! - [`matching`]: dense NCC block matching along rows and sparse FAST-corner matches;
 //! - [`mesh`]: Delaunay mesh of the points in the left view, culled, and natural-neighbour depth;
-//! - [`pipeline`]: all of it from a photo and two circles, every match through two exact exit rays.
+//! - [`pipeline`]: all of it from a photo and two circles, every match through two exact exit rays;
+//! - [`ply`]: the points and the mesh as PLY files;
+//! - [`experiment`]: a rendered scene varied one parameter at a time, compared with the renderer's depth.
 //!
 //! Lengths are millimetres in the camera frame (OpenCV: x right, y down, z forward; the camera at the origin).
 
