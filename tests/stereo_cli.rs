@@ -134,3 +134,26 @@ fn a_baseline_along_the_line_of_sight_is_degenerate() {
     assert!(text(&run.stderr).contains("degenerate baseline"), "{}", text(&run.stderr));
     assert!(!out.exists());
 }
+
+#[test]
+fn a_radius_per_drop_or_the_distances_place_the_drops_as_one_shared_radius_does() {
+    let report = |extra: &[&str]| -> serde_json::Value {
+        let dir = TempDir::new().unwrap();
+        let out = dir.path().join("out");
+        let mut args = drop_args();
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let run = stereo(&out, &args);
+        assert!(run.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&run.stderr));
+        serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap()
+    };
+    let shared = report(&["--drop-radius-mm", "2.5"]);
+    let per_drop = report(&["--drop-radius-mm", "2.5,2.5"]);
+    let d = |r: &serde_json::Value, k: usize| r["drops"][k]["distance_mm"].as_f64().unwrap();
+    let by_distance = report(&["--drop-distance-mm", &format!("{},{}", d(&shared, 0), d(&shared, 1))]);
+    for r in [&per_drop, &by_distance] {
+        assert!((r["baseline_mm"].as_f64().unwrap() - shared["baseline_mm"].as_f64().unwrap()).abs() < 1e-6);
+        for k in 0..2 {
+            assert!((r["drops"][k]["radius_mm"].as_f64().unwrap() - 2.5).abs() < 1e-6);
+        }
+    }
+}
