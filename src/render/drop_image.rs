@@ -64,7 +64,9 @@ impl RenderConfig {
     }
 }
 
-/// Renders `drops` in front of `env`. Pixels are linear radiance with alpha 1.
+/// Renders `drops` in front of `env`. Pixels are linear radiance with alpha 1. A drop whose index is not a
+/// positive finite number, or whose radius is not, is not drawn (it has no optics; scene files reject it with
+/// an error before this; tests/fuzz.rs found the NaN it made).
 #[must_use]
 pub fn render_drops(config: &RenderConfig, drops: &[DropSpec], env: &EnvironmentMap) -> LinearImage {
     let n = config.samples_per_axis.max(1);
@@ -96,8 +98,11 @@ pub fn render_drops(config: &RenderConfig, drops: &[DropSpec], env: &Environment
 /// Radiance arriving at the camera along `ray` (travelling away from the camera).
 fn radiance_along(ray: &Ray, config: &RenderConfig, drops: &[DropSpec], env: &EnvironmentMap) -> [f64; 3] {
     // The nearest drop the ray meets.
-    let nearest =
-        drops.iter().filter_map(|d| d.sphere.intersect(ray).map(|hit| (hit.t, d))).min_by(|a, b| a.0.total_cmp(&b.0));
+    let nearest = drops
+        .iter()
+        .filter(|d| d.ior.is_finite() && d.ior > 0.0 && d.sphere.radius.is_finite() && d.sphere.radius > 0.0)
+        .filter_map(|d| d.sphere.intersect(ray).map(|hit| (hit.t, d)))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
     let Some((_, drop)) = nearest else {
         return env.radiance(ray.dir).map(f64::from);
     };
