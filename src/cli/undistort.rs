@@ -8,7 +8,7 @@ use super::args::{parse_dims, parse_list, parse_number, UndistortArgs};
 use super::output::{OutputPlan, PendingFile};
 use super::report::{CameraReport, DropReport, InputReport, Report, TileReport, Timings, ViewReport};
 use crate::camera::{FocalSource, Intrinsics};
-use crate::drop::{DropCircle, DropFrame, DropModel, OrthoModel, PerspectiveModel};
+use crate::drop::{DropCircle, DropFrame, DropModel, InverseMethod, OrthoModel, PerspectiveModel};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::io::{decode_image, encode_image_bytes, BitDepth, Decoded, ExifCamera, OutputFormat};
@@ -410,7 +410,7 @@ fn build_model(
             ),
         )
     })?;
-    let model = PerspectiveModel::new(*k, frame, request.ior)?;
+    let model = PerspectiveModel::new(*k, frame, request.ior)?.with_inverse(CLI_INVERSE);
     if model.is_folded() {
         warn(warnings, format!(
             "the camera is only {:.2} drop radii from the drop: directions near its axis are seen twice, and views use the outer image",
@@ -419,6 +419,11 @@ fn build_model(
     }
     Ok(DropModel::Perspective(model))
 }
+
+/// How the command inverts the central model's radial map: a 4096-entry table and one Newton step, as exact
+/// as bracketed Newton (position error ≤ 4.3e-13 px, views identical to f32 rounding) and 1.7 to 4 times
+/// faster to build maps with (`drop-undistort accuracy`, README). Folded drops use bracketed Newton.
+const CLI_INVERSE: InverseMethod = InverseMethod::Table { entries: 4096, polish: true };
 
 /// The images asked for; with none asked, a forward view and a 3×3 grid (only the view when `--out` names
 /// one file).

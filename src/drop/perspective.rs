@@ -11,7 +11,9 @@
 //! The inverse solves g(γ) = θ by bracketed Newton. g is increasing when tan β < 2(1 − 1/μ) (the camera
 //! farther than 2.24 a for water); closer, or for μ → 1, g first decreases, and a direction near the axis is
 //! seen by several pixels. The inverse then returns the outermost one (the branch γ ≥ γ*, g'(γ*) = 0), the
-//! only branch that reaches the edge of the field of view.
+//! only branch that reaches the edge of the field of view. [`PerspectiveModel::with_inverse`] swaps the
+//! solve for a table (± one Newton step) or the orthographic closed form where g is one-to-one
+//! (`drop::radial_inverse`; their cost and error are measured by `drop-undistort accuracy`).
 
 use super::frame::DropFrame;
 use super::model::{validate_ior, Miss, PixelSample, SceneSample};
