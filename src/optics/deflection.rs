@@ -8,37 +8,39 @@
 
 use std::f64::consts::PI;
 
-/// cos i, cos q and μ² − 1 for impact parameter `impact` (clamped to [0, 1]), without cancellation:
-/// cos i = sqrt((1 − s)(1 + s)), cos q = sqrt((μ − s)(μ + s))/μ (not 1 − (s/μ)², which loses the rounding of s/μ
-/// when s/μ → 1), μ² − 1 = (μ − 1)(μ + 1); the subtractions are exact for μ ≤ 2 (Sterbenz).
+/// cos i, cos q and 1 − 1/μ² for impact parameter `impact` (clamped to [0, 1]), without cancellation or
+/// overflow: cos i = sqrt((1 − s)(1 + s)), cos q = sqrt(((μ − s)/μ)((μ + s)/μ)) (not 1 − (s/μ)², which loses the
+/// rounding of s/μ when s/μ → 1), 1 − 1/μ² = ((μ − 1)/μ)((μ + 1)/μ); the subtractions are exact for μ ≤ 2
+/// (Sterbenz), and nothing overflows for any finite μ (tests/fuzz.rs tries 1e300).
 #[must_use]
 fn cosines(impact: f64, ior: f64) -> (f64, f64, f64) {
     let s = impact.clamp(0.0, 1.0);
-    (((1.0 - s) * (1.0 + s)).sqrt(), ((ior - s) * (ior + s)).sqrt() / ior, (ior - 1.0) * (ior + 1.0))
+    let cos_q = (((ior - s) / ior) * ((ior + s) / ior)).sqrt();
+    (((1.0 - s) * (1.0 + s)).sqrt(), cos_q, ((ior - 1.0) / ior) * ((ior + 1.0) / ior))
 }
 
 /// Total deflection D0(s) = 2(i − q) of the refracted ray, in radians, for s in [0, 1] (clamped).
 ///
-/// Computed as 2 asin(sin(i − q)) with sin(i − q) = s (μ² − 1) / (μ (μ cos q + cos i)): sin i cos q −
+/// Computed as 2 asin(sin(i − q)) with sin(i − q) = s (1 − 1/μ²) / (cos q + cos i/μ): sin i cos q −
 /// cos i sin q with the cancellation μ cos q − cos i = (μ² − 1)/(μ cos q + cos i) done algebraically. The
 /// difference of two nearly equal angles keeps only a share (μ − 1)/μ of the digits as μ → 1
 /// (tests/hard_cases.rs); this form keeps them all. i − q ≤ acos(1/μ) < π/2: the asin is well conditioned.
 #[must_use]
 pub fn deflection_refraction(impact: f64, ior: f64) -> f64 {
     let s = impact.clamp(0.0, 1.0);
-    let (cos_i, cos_q, mu2_minus_1) = cosines(s, ior);
-    2.0 * (s * mu2_minus_1 / (ior * (ior * cos_q + cos_i))).min(1.0).asin()
+    let (cos_i, cos_q, one_minus_inv2) = cosines(s, ior);
+    2.0 * (s * one_minus_inv2 / (cos_q + cos_i / ior)).min(1.0).asin()
 }
 
-/// dD0/ds = 2 (1/cos i − 1/(μ cos q)) = 2 (μ² − 1) / (μ cos i cos q (μ cos q + cos i)): 2(1 − 1/μ) at the
+/// dD0/ds = 2 (1/cos i − 1/(μ cos q)) = 2 (1 − 1/μ²) / (cos i cos q (cos q + cos i/μ)): 2(1 − 1/μ) at the
 /// centre, +∞ at the rim (s = 1).
 #[must_use]
 pub fn deflection_refraction_ds(impact: f64, ior: f64) -> f64 {
-    let (cos_i, cos_q, mu2_minus_1) = cosines(impact, ior);
+    let (cos_i, cos_q, one_minus_inv2) = cosines(impact, ior);
     if cos_i == 0.0 {
         return f64::INFINITY;
     }
-    2.0 * mu2_minus_1 / (ior * cos_i * cos_q * (ior * cos_q + cos_i))
+    2.0 * one_minus_inv2 / (cos_i * cos_q * (cos_q + cos_i / ior))
 }
 
 /// Largest refraction deflection, at the rim: 2 acos(1/μ), computed as 2 atan(sqrt(μ² − 1)), which keeps its
@@ -144,6 +146,18 @@ mod tests {
             let (d, max) = (deflection_refraction(1.0, ior), max_refraction_deflection(ior));
             assert!((d - max).abs() <= 4.0 * f64::EPSILON * max, "μ = {ior}: {d:e} vs {max:e}");
         }
+    }
+
+    #[test]
+    fn a_huge_index_deflects_like_a_mirror_sphere_without_overflow() {
+        // μ → ∞: q → 0, so D0 → 2i = 2 asin s; the largest deflection → π, the slope 2/cos i.
+        for s in [0.0, 0.3, 0.9, 1.0] {
+            let d = deflection_refraction(s, 1e300);
+            assert!((d - 2.0 * f64::asin(s)).abs() < 1e-15, "s = {s}: {d}");
+            assert!(!deflection_refraction_ds(s, 1e300).is_nan());
+        }
+        assert!((max_refraction_deflection(1e300) - PI).abs() < 1e-15);
+        assert_eq!(impact_of_refraction_deflection(1.0, 1e300).map(|s| (s - 0.5f64.sin()).abs() < 1e-15), Some(true));
     }
 
     #[test]

@@ -22,8 +22,8 @@ pub enum Polarization {
 fn cosines(impact: f64, ior: f64) -> (f64, f64) {
     let s = impact.clamp(0.0, 1.0);
     let cos_i = ((1.0 - s) * (1.0 + s)).sqrt();
-    // (μ − s)(μ + s)/μ², not 1 − (s/μ)²: no cancellation as s/μ → 1.
-    let cos_q = ((ior - s) * (ior + s)).max(0.0).sqrt() / ior;
+    // ((μ − s)/μ)((μ + s)/μ), not 1 − (s/μ)²: no cancellation as s/μ → 1, no overflow for huge μ.
+    let cos_q = (((ior - s) / ior) * ((ior + s) / ior)).max(0.0).sqrt();
     (cos_i, cos_q)
 }
 

@@ -57,16 +57,17 @@ impl Interpolation {
     }
 
     /// The first tap index and the weights for position `x` along one axis.
+    #[inline(always)]
     fn weights(self, x: f64) -> (i64, [f32; 6]) {
         let mut w = [0.0f32; 6];
         match self {
             Self::Nearest => {
                 w[0] = 1.0;
-                ((x + 0.5).floor() as i64, w)
+                (floor_i64(x + 0.5), w)
             }
             _ => {
                 let n = self.taps() as i64;
-                let base = x.floor() as i64 - (n / 2 - 1);
+                let base = floor_i64(x) - (n / 2 - 1);
                 let mut sum = 0.0;
                 for (k, wk) in w.iter_mut().enumerate().take(n as usize) {
                     let t = x - (base + k as i64) as f64;
@@ -84,6 +85,7 @@ impl Interpolation {
     }
 
     /// The kernel's value at distance `t` (pixels) from a tap.
+    #[inline(always)]
     fn kernel(self, t: f64) -> f64 {
         let t = t.abs();
         match self {
@@ -114,15 +116,16 @@ impl Interpolation {
 
     /// The first tap index and the weights for position `x` along one axis, in f32 throughout (the f32 inner
     /// loop: weights within a few f32 ulps of the f64 ones).
+    #[inline(always)]
     fn weights_f32(self, x: f32) -> (i64, [f32; 6]) {
         let mut w = [0.0f32; 6];
         match self {
             Self::Nearest => {
                 w[0] = 1.0;
-                ((x + 0.5).floor() as i64, w)
+                (floor_i64(f64::from(x + 0.5)), w)
             }
             Self::Bilinear => {
-                let base = x.floor();
+                let base = floor_i64(f64::from(x)) as f32;
                 let f = x - base;
                 w[0] = 1.0 - f;
                 w[1] = f;
@@ -130,7 +133,7 @@ impl Interpolation {
             }
             Self::Bicubic => {
                 // Keys a = −0.5 at distances 1 + f, f, 1 − f, 2 − f from the four taps.
-                let base = x.floor();
+                let base = floor_i64(f64::from(x)) as f32;
                 let f = x - base;
                 let (f2, f3) = (f * f, f * f * f);
                 w[0] = -0.5 * f3 + f2 - 0.5 * f;
@@ -140,7 +143,7 @@ impl Interpolation {
                 (base as i64 - 1, w)
             }
             Self::Lanczos3 => {
-                let base = x.floor() as i64 - 2;
+                let base = floor_i64(f64::from(x)) - 2;
                 let mut sum = 0.0f32;
                 for (k, wk) in w.iter_mut().enumerate() {
                     let t = (x - (base + k as i64) as f32).abs();
@@ -164,6 +167,7 @@ impl Interpolation {
     /// The image's value at sub-pixel position (`x`, `y`), all four channels; taps beyond the border repeat
     /// the edge. Colour is clamped at 0 (kernels with negative lobes can ring below it), alpha to [0, 1].
     #[must_use]
+    #[inline]
     pub fn sample(self, image: &LinearImage, x: f64, y: f64) -> [f32; 4] {
         let (x0, wx) = self.weights(x);
         let (y0, wy) = self.weights(y);
@@ -172,6 +176,7 @@ impl Interpolation {
 
     /// [`Self::sample`] with the position and the kernel weights in f32 (the f32 inner loop).
     #[must_use]
+    #[inline]
     pub fn sample_f32(self, image: &LinearImage, x: f32, y: f32) -> [f32; 4] {
         let (x0, wx) = self.weights_f32(x);
         let (y0, wy) = self.weights_f32(y);
@@ -179,7 +184,7 @@ impl Interpolation {
     }
 
     /// The weighted sum of the n × n taps from (x0, y0), clamped as [`Self::sample`] says.
-    #[inline]
+    #[inline(always)]
     fn gather(self, image: &LinearImage, origin: (i64, i64), wx: &[f32; 6], wy: &[f32; 6]) -> [f32; 4] {
         let acc = match self {
             Self::Nearest => gather_n::<1>(image, origin, wx, wy),
@@ -191,9 +196,22 @@ impl Interpolation {
     }
 }
 
+/// ⌊x⌋ as an integer without the libm call `f64::floor` compiles to on baseline x86-64 (8 % of `apply` for
+/// nearest): the same value for every finite x within ±2⁶³; NaN gives 0 and ±∞ saturate, as `x.floor() as
+/// i64` does.
+#[inline(always)]
+fn floor_i64(x: f64) -> i64 {
+    let i = x as i64;
+    if (i as f64) > x {
+        i.saturating_sub(1)
+    } else {
+        i
+    }
+}
+
 /// Σ_j wy[j] Σ_i wx[i] p(x0 + i, y0 + j) over N × N taps: straight slices inside the image, clamped indices
 /// at its border (the same sums in the same order either way, so both give identical results).
-#[inline]
+#[inline(always)]
 fn gather_n<const N: usize>(image: &LinearImage, (x0, y0): (i64, i64), wx: &[f32; 6], wy: &[f32; 6]) -> [f32; 4] {
     let (w, h) = (i64::from(image.width), i64::from(image.height));
     let mut acc = [0.0f32; 4];
@@ -269,6 +287,16 @@ mod tests {
         // Lanczos reproduces a ramp only approximately (it is not exactly linear-preserving).
         let v = Interpolation::Lanczos3.sample(&img, 6.3, 4.75);
         assert!((v[0] - 1.63).abs() < 2e-3);
+    }
+
+    #[test]
+    fn the_fast_floor_equals_floor() {
+        for x in [0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999_999, -2.000_001, 1e15 + 0.5, -1e15 - 0.5, 4095.75, -7.0] {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
+        }
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
+        }
     }
 
     #[test]
