@@ -421,7 +421,7 @@ fn build_model(
 }
 
 /// How the command inverts the central model's radial map: a 4096-entry table and one Newton step, as exact
-/// as bracketed Newton (position error ≤ 4.3e-13 px, views identical to f32 rounding) and 1.7 to 4 times
+/// as bracketed Newton (position error ≤ 4.3e-13 px, views identical to f32 rounding) and 3.4 times
 /// faster to build maps with (`drop-undistort accuracy`, README). Folded drops use bracketed Newton.
 const CLI_INVERSE: InverseMethod = InverseMethod::Table { entries: 4096, polish: true };
 
