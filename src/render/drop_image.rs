@@ -128,7 +128,9 @@ pub fn render_drops(config: &RenderConfig, drops: &[DropSpec], env: &Environment
 }
 
 /// Renders `drops` in `world`. With a `background` (linear, the size of the image) the camera sees it
-/// wherever it does not see a drop; the drops still show the world.
+/// wherever it does not see a drop; the drops still show the world. A drop whose index, radius, centre or
+/// velocity is not finite, or whose index or radius is not positive, is not drawn (it has no optics; scene
+/// files reject it with an error before this; tests/fuzz.rs found the NaN it made).
 #[must_use]
 pub fn render_scene(
     config: &RenderConfig,

@@ -14,13 +14,19 @@ pub struct TileBins {
 }
 
 impl TileBins {
-    /// Bins every drop of `drops` for a render with `config`.
+    /// Bins every drop of `drops` for a render with `config`; drops with a non-finite or non-positive index or
+    /// radius, or a non-finite centre or velocity, are left out.
     #[must_use]
     pub fn new(config: &RenderConfig, drops: &[RenderDrop]) -> Self {
         let columns = config.width.div_ceil(TILE);
         let rows = config.height.div_ceil(TILE);
         let mut bins = vec![Vec::new(); (columns * rows) as usize];
         for (i, drop) in drops.iter().enumerate() {
+            let (mu, a) = (drop.spec.ior, drop.spec.sphere.radius);
+            let valid = mu.is_finite() && mu > 0.0 && a.is_finite() && a > 0.0;
+            if !(valid && drop.spec.sphere.center.is_finite() && drop.velocity_mm_s.is_finite()) {
+                continue; // no optics: never drawn
+            }
             let Some([x0, y0, x1, y1]) = pixel_bounds(config, drop) else { continue };
             let tx = |x: f64| ((x / f64::from(TILE)).floor().clamp(0.0, f64::from(columns - 1))) as u32;
             let ty = |y: f64| ((y / f64::from(TILE)).floor().clamp(0.0, f64::from(rows - 1))) as u32;
