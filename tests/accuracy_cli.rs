@@ -45,7 +45,11 @@ fn quick_accuracy_writes_a_table_a_csv_and_pareto_plots_that_parse() {
     };
     for r in &rows {
         assert_eq!(r.len(), header.len(), "{r:?}");
-        for name in ["ms_per_mp_1_thread", "ms_per_mp_all_threads", "psnr_db", "max_abs"] {
+        let errors = if r[0].starts_with("stereo") { [""; 2] } else { ["psnr_db", "max_abs"] };
+        for name in ["ms_per_mp_1_thread", "ms_per_mp_all_threads"]
+            .into_iter()
+            .chain(errors.into_iter().filter(|n| !n.is_empty()))
+        {
             let v: f64 = r[col(name)].parse().unwrap();
             assert!(v.is_finite() && v >= 0.0, "{name} = {v} in {r:?}");
         }
@@ -68,6 +72,11 @@ fn quick_accuracy_writes_a_table_a_csv_and_pareto_plots_that_parse() {
         ("render_spp", "1 spp"),
         ("render_paths", "refraction only"),
         ("render_max_internal", "N ≤ 1"),
+        ("stereo_matching", "dense+sparse"),
+        ("stereo_matching", "dense"),
+        ("stereo_matching", "sparse"),
+        ("stereo_triangulation", "optimal"),
+        ("stereo_triangulation", "midpoint"),
     ] {
         get(group, option, "ms_per_mp_all_threads");
     }
@@ -82,7 +91,18 @@ fn quick_accuracy_writes_a_table_a_csv_and_pareto_plots_that_parse() {
     assert!(get("interpolation", "lanczos3", "psnr_db") > get("interpolation", "nearest", "psnr_db"));
     assert!(get("render_spp", "16 spp", "psnr_db") > get("render_spp", "1 spp", "psnr_db") + 10.0);
 
-    for png in ["pareto.png", "pareto_render.png"] {
+    // Stereo on the quick two-drop scene (25-px drops 40 mm apart, a plane 0.6 m away): the dense matches put
+    // the median point within a few per cent of the renderer's depth, and for such well-conditioned rays the
+    // midpoint and the optimal triangulation agree to within a tenth of that.
+    let dense = get("stereo_matching", "dense+sparse", "depth_rel_median");
+    assert!(dense < 0.05, "median relative depth error {dense}");
+    let (opt, mid) = (
+        get("stereo_triangulation", "optimal", "depth_rel_median"),
+        get("stereo_triangulation", "midpoint", "depth_rel_median"),
+    );
+    assert!((opt - mid).abs() < 0.1 * opt, "{opt} vs {mid}");
+
+    for png in ["pareto.png", "pareto_render.png", "pareto_stereo.png"] {
         let img = image::open(acc.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
         assert!(img.width() >= 600 && img.height() >= 400);
     }

@@ -10,7 +10,7 @@
 //!   per pixel): PSNR and max abs over the pixels the reference trusts.
 //! - Renderer options (samples per pixel, paths on or off, max_internal) against a many-sample render with
 //!   every path: PSNR and max abs over the drop's pixels.
-//! - Stereo rows come from [`stereo::rows`], the extension point for the stereo work.
+//! - Stereo rows come from [`stereo::rows`]: dense against sparse matching, midpoint against optimal triangulation.
 //!
 //! [`write_report`] writes the Markdown table, the CSV and the Pareto plots.
 

@@ -9,7 +9,7 @@
 //! radius fixed). Truth: the renderer's depth image (G, the z of the scene point a pixel shows through a
 //! drop, from the exact exit ray), bilinear at the photo pixel behind each left match.
 
-use super::pipeline::{median, percentile, run_stereo, StereoConfig};
+use super::pipeline::{median, percentile, run_stereo, StereoConfig, StereoPoint, StereoResult};
 use super::DropScale;
 use crate::drop::DropFrame;
 use crate::error::{Error, Result};
@@ -209,13 +209,10 @@ pub fn run_trial(scene: &Scene, noise: f64, config: &StereoConfig) -> Result<Tri
         .collect::<Result<Vec<_>>>()?;
     let scales = spheres.map(|d| DropScale::RadiusMm(d.sphere.radius));
     let result = run_stereo(&photo, &circles, &scene.camera, &scales, spheres[0].ior, config)?;
-    let truth = |p: DVec2| bilinear_positive(&rendered.depth, p);
     let mut errors = Vec::new();
     let mut predicted = Vec::new();
     let mut covered = std::collections::HashSet::new();
-    for p in &result.points {
-        let Some(photo_px) = result.pair.photo_pixel(0, p.left_px) else { continue };
-        let Some(z) = truth(photo_px) else { continue };
+    for (p, z) in with_truth(&result, &rendered.depth) {
         errors.push((p.point.z - z).abs());
         predicted.push(p.uncertainty_mm);
         covered.insert((p.left_px.x.round() as i64, p.left_px.y.round() as i64));
@@ -233,6 +230,18 @@ pub fn run_trial(scene: &Scene, noise: f64, config: &StereoConfig) -> Result<Tri
         median_error_mm: median(errors.iter().copied()).unwrap_or(f64::INFINITY),
         p90_error_mm: percentile(errors.iter().copied(), 0.9).unwrap_or(f64::INFINITY),
         median_predicted_mm: median(predicted).unwrap_or(f64::INFINITY),
+    })
+}
+
+/// The points of `result` whose true depth the renderer's `depth` image knows, each with that depth (mm): the
+/// scene z the left drop's pixel shows, read where the point's left view pixel looks in the photo.
+pub fn with_truth<'a>(
+    result: &'a StereoResult,
+    depth: &'a LinearImage,
+) -> impl Iterator<Item = (&'a StereoPoint, f64)> {
+    result.points.iter().filter_map(move |p| {
+        let photo_px = result.pair.photo_pixel(0, p.left_px)?;
+        bilinear_positive(depth, photo_px).map(|z| (p, z))
     })
 }
 

@@ -11,7 +11,7 @@ use super::matching::{match_corners, match_dense, DisparityMap, Gray, Match, Mat
 use super::mesh::{Mesh, MeshConfig};
 use super::placement::{place_drop, DropScale, PlacedDrop};
 use super::rectify::RectifiedPair;
-use super::triangulation::triangulate_optimal;
+use super::triangulation::{triangulate_midpoint, triangulate_optimal};
 use crate::camera::Intrinsics;
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
@@ -37,6 +37,30 @@ pub struct StereoConfig {
     pub matching: MatchConfig,
     /// Mesh culling.
     pub mesh: MeshConfig,
+    /// Which matches become points (default both).
+    pub matches: MatchKinds,
+    /// How two exit rays become a point (default optimal).
+    pub triangulation: TriangulationMethod,
+}
+
+/// Which matches the pipeline uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MatchKinds {
+    /// The dense row matches and the corner matches.
+    DenseAndSparse,
+    /// Only the dense row matches.
+    Dense,
+    /// Only the corner matches (the dense matcher is not run).
+    Sparse,
+}
+
+/// The two-ray triangulation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TriangulationMethod {
+    /// The point minimizing the angular error (Lee & Civera's L2 form).
+    Optimal,
+    /// The midpoint of the shortest segment between the rays.
+    Midpoint,
 }
 
 impl Default for StereoConfig {
@@ -47,6 +71,8 @@ impl Default for StereoConfig {
             min_range_baselines: 2.0,
             matching: MatchConfig::default(),
             mesh: MeshConfig::default(),
+            matches: MatchKinds::DenseAndSparse,
+            triangulation: TriangulationMethod::Optimal,
         }
     }
 }
@@ -158,7 +184,17 @@ pub fn run_stereo(
     let (gl, gr) = (Gray::from_linear(&views[0]), Gray::from_linear(&views[1]));
     let max_disparity = (pair.focal_px() / config.min_range_baselines).ceil() as i32 + 2;
     let matching = MatchConfig { max_disparity: max_disparity.min(width as i32 / 2), ..config.matching };
-    let disparity = match_dense(&gl, &gr, &matching);
+    let disparity = if config.matches == MatchKinds::Sparse {
+        let n = (width * height) as usize;
+        DisparityMap {
+            width: width as usize,
+            height: height as usize,
+            disparity: vec![None; n],
+            confidence: vec![0.0; n],
+        }
+    } else {
+        match_dense(&gl, &gr, &matching)
+    };
     let mut matches: Vec<Match> = Vec::new();
     for y in 0..disparity.height {
         for x in 0..disparity.width {
@@ -170,9 +206,13 @@ pub fn run_stereo(
             }
         }
     }
-    matches.extend(match_corners(&gl, &gr, &views[0], &matching));
-    let triangulated: Vec<Option<StereoPoint>> =
-        matches.par_iter().map(|m| point_of_match(&pair, &views[0], m, config.match_precision_px)).collect();
+    if config.matches != MatchKinds::Dense {
+        matches.extend(match_corners(&gl, &gr, &views[0], &matching));
+    }
+    let triangulated: Vec<Option<StereoPoint>> = matches
+        .par_iter()
+        .map(|m| point_of_match(&pair, &views[0], m, config.match_precision_px, config.triangulation))
+        .collect();
     let rejected = triangulated.iter().filter(|p| p.is_none()).count();
     let points: Vec<StereoPoint> = triangulated.into_iter().flatten().collect();
     let vertices: Vec<(f64, f64, f64)> = points.iter().map(|p| (p.left_px.x, p.left_px.y, p.point.z)).collect();
@@ -192,14 +232,24 @@ pub fn run_stereo(
 }
 
 /// A match's two exact exit rays, triangulated; `None` for rays that give no point or one behind the camera.
-fn point_of_match(pair: &RectifiedPair, left: &LinearImage, m: &Match, precision_px: f64) -> Option<StereoPoint> {
+fn point_of_match(
+    pair: &RectifiedPair,
+    left: &LinearImage,
+    m: &Match,
+    precision_px: f64,
+    method: TriangulationMethod,
+) -> Option<StereoPoint> {
+    let triangulate = match method {
+        TriangulationMethod::Optimal => triangulate_optimal,
+        TriangulationMethod::Midpoint => triangulate_midpoint,
+    };
     let (pl, pr) = (DVec2::new(m.x_left, m.y), DVec2::new(m.x_right, m.y));
     let ray_l = pair.exit_ray(0, pl)?;
-    let t = triangulate_optimal(&ray_l, &pair.exit_ray(1, pr)?)?;
+    let t = triangulate(&ray_l, &pair.exit_ray(1, pr)?)?;
     if !(t.point.z > 0.0) {
         return None;
     }
-    let moved = triangulate_optimal(&ray_l, &pair.exit_ray(1, pr - DVec2::X * precision_px)?)?;
+    let moved = triangulate(&ray_l, &pair.exit_ray(1, pr - DVec2::X * precision_px)?)?;
     let (x, y) = (m.x_left.round() as u32, m.y.round() as u32);
     let c = left.get(x.min(left.width - 1), y.min(left.height - 1));
     Some(StereoPoint {
