@@ -38,7 +38,9 @@ fn quick_accuracy_writes_a_table_a_csv_and_pareto_plots_that_parse() {
     let header = fields(lines.next().unwrap());
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
     let rows: Vec<Vec<String>> = lines.map(fields).collect();
-    assert_eq!(rows.len(), table.len() - 1, "one CSV row per table row (the table also has its header)");
+    let headers = table.iter().filter(|l| l.starts_with("| group |")).count();
+    assert_eq!(headers, 2, "the main table and the stereo table");
+    assert_eq!(rows.len(), table.len() - headers, "one CSV row per table row (each table also has its header)");
     let get = |group: &str, option: &str, name: &str| -> f64 {
         let r = rows.iter().find(|r| r[0] == group && r[1] == option).unwrap_or_else(|| panic!("{group} {option}"));
         r[col(name)].parse().unwrap_or_else(|_| panic!("{group} {option} {name}: '{}'", r[col(name)]))

@@ -144,7 +144,9 @@ pub fn markdown(report: &Report) -> String {
         report.threads
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
-    for r in &report.rows {
+    let (stereo, others): (Vec<&Row>, Vec<&Row>) =
+        report.rows.iter().partition(|r| r.depth_rel.is_some() || r.group.starts_with("stereo"));
+    for r in others {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -159,6 +161,32 @@ pub fn markdown(report: &Report) -> String {
             num(r.psnr_vs_default_db),
             r.note
         );
+    }
+    if !stereo.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nStereo: the pipeline on a rendered two-drop scene, times per output megapixel of the left rectified \
+             view, depth error |z − z_true| / z_true of its points against the renderer's depth.\n"
+        );
+        let _ = writeln!(
+            s,
+            "| group | option | ms/MP, 1 thread | ms/MP, {} threads | depth error median / p95 (relative) | note |",
+            report.threads
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|");
+        for r in stereo {
+            let depth =
+                r.depth_rel.map_or("no points".to_owned(), |[m, p]| format!("{} / {}", num(Some(m)), num(Some(p))));
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {depth} | {} |",
+                r.group,
+                r.option,
+                num(Some(r.ms_per_mp_1_thread)),
+                num(Some(r.ms_per_mp_all_threads)),
+                r.note
+            );
+        }
     }
     s
 }

@@ -24,7 +24,8 @@ use crate::stereo::DropScale;
 use glam::DVec3;
 
 /// A `size` × `size` texture of smooth value noise (four octaves, cells of 32 down to 4 texels, bilinear),
-/// grey levels 0.1–0.9, colour slightly varied: texture with no repeating pattern for the matcher to confuse.
+/// grey levels 0.1–0.9, colour slightly varied, with sharp square marks scattered over it: no repeating
+/// pattern for the dense matcher to confuse, and corners for the sparse one.
 fn value_noise(size: u32, seed: u64) -> LinearImage {
     let mut image = LinearImage::filled(size, size, [0.0, 0.0, 0.0, 1.0]);
     let mut rng = Rng::new(seed);
@@ -51,7 +52,14 @@ fn value_noise(size: u32, seed: u64) -> LinearImage {
                 v += w * (top * (1.0 - fy) + bottom * fy);
                 weight += w;
             }
-            let g = 0.1 + 0.8 * v / weight;
+            let mut g = 0.1 + 0.8 * v / weight;
+            // Sharp-cornered marks (an 8 × 8 texel square in a fifth of the 16-texel cells, dark or bright)
+            // give the corner detector something to find.
+            let (cx, cy) = (x / 16, y / 16);
+            let mark = crate::render::random::mix64(u64::from(cx) * 7919 + u64::from(cy) * 104_729 + seed);
+            if mark % 5 == 0 && x % 16 >= 4 && x % 16 < 12 && y % 16 >= 4 && y % 16 < 12 {
+                g = if mark % 2 == 0 { 0.05 } else { 0.95 };
+            }
             let tint = 0.05 * ((f64::from(x) * 0.05).sin() + (f64::from(y) * 0.07).cos());
             image.set(x, y, [(g + tint) as f32, g as f32, (g - tint) as f32, 1.0]);
         }
