@@ -57,8 +57,8 @@ fn value_noise(size: u32, seed: u64) -> LinearImage {
             // give the corner detector something to find.
             let (cx, cy) = (x / 16, y / 16);
             let mark = crate::render::random::mix64(u64::from(cx) * 7919 + u64::from(cy) * 104_729 + seed);
-            if mark % 5 == 0 && x % 16 >= 4 && x % 16 < 12 && y % 16 >= 4 && y % 16 < 12 {
-                g = if mark % 2 == 0 { 0.05 } else { 0.95 };
+            if mark.is_multiple_of(5) && x % 16 >= 4 && x % 16 < 12 && y % 16 >= 4 && y % 16 < 12 {
+                g = if mark.is_multiple_of(2) { 0.05 } else { 0.95 };
             }
             let tint = 0.05 * ((f64::from(x) * 0.05).sin() + (f64::from(y) * 0.07).cos());
             image.set(x, y, [(g + tint) as f32, g as f32, (g - tint) as f32, 1.0]);
