@@ -158,8 +158,18 @@ pub fn write_png(path: &Path, chart: &Chart, series: &[Series]) -> Result<()> {
         drawn.map_err(|e| fail(format!("drawing the chart: {e}")))?;
         root.present().map_err(|e| fail(format!("drawing the chart: {e}")))?;
     }
-    image::save_buffer_with_format(path, &rgb, w, h, image::ExtendedColorType::Rgb8, image::ImageFormat::Png)
-        .map_err(|e| fail(e.to_string()))
+    // Encoded in memory, then written atomically: a failed write leaves no half-written plot.
+    let mut png = Vec::new();
+    image::write_buffer_with_format(
+        &mut std::io::Cursor::new(&mut png),
+        &rgb,
+        w,
+        h,
+        image::ExtendedColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| fail(e.to_string()))?;
+    crate::io::write_file_atomically(path, &png)
 }
 
 /// Registers the bundled font once per process.
