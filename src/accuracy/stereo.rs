@@ -10,7 +10,6 @@
 
 use super::{on_threads, timed_median, Row, Settings};
 use crate::camera::Intrinsics;
-use crate::drop::DropFrame;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::optics::Sphere;
@@ -18,9 +17,8 @@ use crate::render::effects::{Effect, EffectChoice};
 use crate::render::random::Rng;
 use crate::render::{DropSpec, EnvironmentMap, Plane, PlaneTexture, RenderConfig, RenderDrop, World};
 use crate::scene::{DropSource, Scene, SceneDrop};
-use crate::stereo::experiment::with_truth;
+use crate::stereo::experiment::{stereo_pair, with_truth};
 use crate::stereo::pipeline::{median, percentile, run_stereo, MatchKinds, StereoConfig, TriangulationMethod};
-use crate::stereo::DropScale;
 use glam::DVec3;
 
 /// A `size` × `size` texture of smooth value noise (four octaves, cells of 32 down to 4 texels, bilinear),
@@ -110,16 +108,7 @@ pub fn rows(settings: &Settings) -> Result<Vec<Row>> {
     let scene = two_drop_scene(if settings.quick { 1200.0 } else { 3000.0 })?;
     let config = RenderConfig { refraction: true, specular: false, max_internal: 0, ..scene.full_config() };
     let rendered = scene.render(&config);
-    let specs = [scene.drops[0].drop.spec, scene.drops[1].drop.spec];
-    let circles = specs
-        .iter()
-        .map(|d| {
-            DropFrame::from_sphere(d.sphere.center, d.sphere.radius)?
-                .silhouette_circle(&scene.camera)
-                .ok_or_else(|| Error::invalid("accuracy scene", d.sphere.center, "a drop leaves the image plane"))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let scales = specs.map(|d| DropScale::RadiusMm(d.sphere.radius));
+    let (specs, circles, scales) = stereo_pair(&scene)?;
     let all = rayon::current_num_threads();
     let options = [
         ("stereo_matching", "dense+sparse", MatchKinds::DenseAndSparse, TriangulationMethod::Optimal),

@@ -47,15 +47,7 @@ pub fn trace(ray: &Ray, sphere: &Sphere, ior: f64, kind: PathKind) -> Option<Tra
     let hit = sphere.intersect(ray)?;
     let a = sphere.radius;
     let entry_normal = hit.offset / a;
-    let entry = sphere.center + hit.offset;
-    let done = |exit_offset: DVec3, exit_dir: DVec3| TracedPath {
-        kind,
-        entry,
-        entry_normal,
-        exit: sphere.center + exit_offset,
-        exit_dir,
-        impact: hit.impact,
-    };
+    let done = |exit_offset: DVec3, exit_dir: DVec3| path_of(kind, sphere, &hit, exit_offset, exit_dir);
     let bounces = match kind {
         PathKind::Specular => return Some(done(hit.offset, reflect(ray.dir, entry_normal))),
         PathKind::Refraction => 0,
@@ -75,6 +67,24 @@ pub fn trace(ray: &Ray, sphere: &Sphere, ior: f64, kind: PathKind) -> Option<Tra
     Some(done(offset, exit_dir))
 }
 
+/// The traced path of `kind` that entered `sphere` at `hit` and leaves at centre + `exit_offset` along `exit_dir`.
+fn path_of(
+    kind: PathKind,
+    sphere: &Sphere,
+    hit: &crate::optics::sphere::SphereHit,
+    exit_offset: DVec3,
+    exit_dir: DVec3,
+) -> TracedPath {
+    TracedPath {
+        kind,
+        entry: sphere.center + hit.offset,
+        entry_normal: hit.offset / sphere.radius,
+        exit: sphere.center + exit_offset,
+        exit_dir,
+        impact: hit.impact,
+    }
+}
+
 /// Follows `ray`, which meets `sphere` at `hit` (from [`Sphere::intersect`]), along every path at once: the
 /// specular reflection when `specular`, the refraction when `refraction`, and N = 1..=`max_internal` internal
 /// reflections, calling `visit` with each in that order. The paths share the entry point, the refraction into
@@ -91,15 +101,7 @@ pub fn trace_paths(
 ) {
     let a = sphere.radius;
     let entry_normal = hit.offset / a;
-    let entry = sphere.center + hit.offset;
-    let done = |kind: PathKind, exit_offset: DVec3, exit_dir: DVec3| TracedPath {
-        kind,
-        entry,
-        entry_normal,
-        exit: sphere.center + exit_offset,
-        exit_dir,
-        impact: hit.impact,
-    };
+    let done = |kind: PathKind, exit_offset: DVec3, exit_dir: DVec3| path_of(kind, sphere, hit, exit_offset, exit_dir);
     if specular {
         visit(done(PathKind::Specular, hit.offset, reflect(ray.dir, entry_normal)));
     }

@@ -11,10 +11,11 @@
 
 use super::pipeline::{median, percentile, run_stereo, StereoConfig, StereoPoint, StereoResult};
 use super::DropScale;
-use crate::drop::DropFrame;
+use crate::drop::{DropCircle, DropFrame};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::render::random::Rng;
+use crate::render::DropSpec;
 use crate::scene::Scene;
 use glam::{DVec2, DVec3};
 
@@ -192,13 +193,13 @@ pub fn add_noise(image: &mut LinearImage, sigma: f64, seed: u64) {
     }
 }
 
-/// Renders `scene`, adds `noise`, runs the pipeline and compares with the renderer's depth.
-pub fn run_trial(scene: &Scene, noise: f64, config: &StereoConfig) -> Result<Trial> {
-    let plan = scene.plan(1.0);
-    let rendered = scene.render(&plan.config);
-    let mut photo = rendered.image;
-    add_noise(&mut photo, noise, scene.seed);
-    let spheres = [scene.drops[0].drop.spec, scene.drops[1].drop.spec];
+/// The first two drops of `scene` as the pipeline takes them: their specs, the circles fitted to their exact
+/// silhouettes, and their physical radii as the scale.
+pub fn stereo_pair(scene: &Scene) -> Result<([DropSpec; 2], Vec<DropCircle>, [DropScale; 2])> {
+    let (Some(a), Some(b)) = (scene.drops.first(), scene.drops.get(1)) else {
+        return Err(Error::invalid("scene", scene.drops.len(), "needs two drops"));
+    };
+    let spheres = [a.drop.spec, b.drop.spec];
     let circles = spheres
         .iter()
         .map(|d| {
@@ -207,7 +208,16 @@ pub fn run_trial(scene: &Scene, noise: f64, config: &StereoConfig) -> Result<Tri
                 .ok_or_else(|| Error::invalid("scene", d.sphere.center, "a drop's silhouette leaves the image plane"))
         })
         .collect::<Result<Vec<_>>>()?;
-    let scales = spheres.map(|d| DropScale::RadiusMm(d.sphere.radius));
+    Ok((spheres, circles, spheres.map(|d| DropScale::RadiusMm(d.sphere.radius))))
+}
+
+/// Renders `scene`, adds `noise`, runs the pipeline and compares with the renderer's depth.
+pub fn run_trial(scene: &Scene, noise: f64, config: &StereoConfig) -> Result<Trial> {
+    let plan = scene.plan(1.0);
+    let rendered = scene.render(&plan.config);
+    let mut photo = rendered.image;
+    add_noise(&mut photo, noise, scene.seed);
+    let (spheres, circles, scales) = stereo_pair(scene)?;
     let result = run_stereo(&photo, &circles, &scene.camera, &scales, spheres[0].ior, config)?;
     let mut errors = Vec::new();
     let mut predicted = Vec::new();
