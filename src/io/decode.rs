@@ -165,19 +165,49 @@ fn to_linear(image: &DynamicImage, notes: &mut Vec<String>) -> Option<Vec<[f32; 
     if image.color().has_alpha() {
         notes.push("input alpha channel is used as validity".into());
     }
-    if let Some(flat) = image.as_flat_samples_u8() {
-        let table = srgb8_to_linear_table();
-        notes.push("decoded 8-bit sRGB to linear light".into());
-        Some(expand(flat.samples, channels, |v| table[usize::from(v)], |v| f32::from(v) / 255.0))
+    let samples = if let Some(flat) = image.as_flat_samples_u8() {
+        Samples::U8(flat.samples)
     } else if let Some(flat) = image.as_flat_samples_u16() {
-        let unit = |v: u16| f32::from(v) / 65535.0;
-        notes.push("decoded 16-bit sRGB to linear light".into());
-        Some(expand(flat.samples, channels, |v| srgb_to_linear(unit(v)), unit))
+        Samples::U16(flat.samples)
     } else {
-        let flat = image.as_flat_samples_f32()?;
-        let mut pixels = expand(flat.samples, channels, |v| v, |v| v);
-        sanitise(&mut pixels, notes);
-        Some(pixels)
+        Samples::F32(image.as_flat_samples_f32()?.samples)
+    };
+    Some(linear_from_samples(samples, channels, notes))
+}
+
+/// Interleaved samples held in memory (a NumPy array, a decoded file), by type.
+#[derive(Clone, Copy, Debug)]
+pub enum Samples<'a> {
+    /// 8-bit sRGB-encoded colour, alpha in 1/255.
+    U8(&'a [u8]),
+    /// 16-bit sRGB-encoded colour, alpha in 1/65535.
+    U16(&'a [u16]),
+    /// Linear float colour and alpha.
+    F32(&'a [f32]),
+}
+
+/// Converts interleaved samples, `channels` per pixel (1 grey, 2 grey + alpha, 3 RGB, 4 RGBA), to linear
+/// RGBA exactly as decoding a file of that type does: integers are sRGB-decoded, floats are sanitised (NaN
+/// or infinite RGB becomes 0 with alpha 0, negative RGB 0, alpha clamped into [0, 1]); alpha is 1 when
+/// there is none. Each conversion and repair is noted in `notes`; a trailing partial pixel is ignored.
+pub fn linear_from_samples(samples: Samples<'_>, channels: usize, notes: &mut Vec<String>) -> Vec<[f32; 4]> {
+    let channels = channels.max(1);
+    match samples {
+        Samples::U8(samples) => {
+            let table = srgb8_to_linear_table();
+            notes.push("decoded 8-bit sRGB to linear light".into());
+            expand(samples, channels, |v| table[usize::from(v)], |v| f32::from(v) / 255.0)
+        }
+        Samples::U16(samples) => {
+            let unit = |v: u16| f32::from(v) / 65535.0;
+            notes.push("decoded 16-bit sRGB to linear light".into());
+            expand(samples, channels, |v| srgb_to_linear(unit(v)), unit)
+        }
+        Samples::F32(samples) => {
+            let mut pixels = expand(samples, channels, |v| v, |v| v);
+            sanitise(&mut pixels, notes);
+            pixels
+        }
     }
 }
 

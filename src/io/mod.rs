@@ -11,6 +11,6 @@ mod decode;
 mod encode;
 mod exif;
 
-pub use self::decode::{decode_image, decode_image_bytes, Decoded, SourceInfo};
+pub use self::decode::{decode_image, decode_image_bytes, linear_from_samples, Decoded, Samples, SourceInfo};
 pub use self::encode::{encode_image, encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
 pub use self::exif::ExifCamera;

@@ -1,0 +1,59 @@
+//! `render`: forward simulation of a scene file, as `drop-undistort render` runs it, with its ground truth.
+
+use crate::arrays::image_to_py;
+use crate::errors::{invalid, to_py};
+use drop_undistort::drop::DropFrame;
+use drop_undistort::scene::{load_scene, DropSource, RenderPlan};
+use pyo3::prelude::*;
+use std::path::PathBuf;
+
+/// Renders the scene file at `scene_path`: (float32 H×W×4 linear radiance, truth dict). The truth holds
+/// the camera, each drop's circle fitted to its exact silhouette (what `Drop(center, radius)` expects; None
+/// below 2 px), centre and radius in mm and index, and the effects report at output exposure `exposure`.
+#[pyfunction]
+#[pyo3(signature = (scene_path, *, exposure=1.0))]
+pub fn render<'py>(
+    py: Python<'py>,
+    scene_path: PathBuf,
+    exposure: f64,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    if !(exposure.is_finite() && exposure > 0.0) {
+        return Err(invalid("exposure", exposure, "must be a positive number"));
+    }
+    let (image, truth) = py
+        .detach(|| -> drop_undistort::Result<_> {
+            let scene = load_scene(&scene_path)?;
+            let RenderPlan { config, report, .. } = scene.plan(exposure);
+            let image = scene.render(&config).image;
+            let drops: Vec<_> = scene
+                .drops
+                .iter()
+                .map(|d| {
+                    let s = d.drop.spec.sphere;
+                    let circle = DropFrame::from_sphere(s.center, s.radius)
+                        .ok()
+                        .and_then(|f| f.silhouette_circle(&scene.camera))
+                        .map(|c| [c.center.x, c.center.y, c.radius_px]);
+                    let source = match d.source {
+                        DropSource::Listed(k) => format!("drop[{k}]"),
+                        DropSource::Rain => "rain".to_owned(),
+                    };
+                    serde_json::json!({
+                        "circle": circle, "center_mm": s.center.to_array(), "radius_mm": s.radius,
+                        "ior": d.drop.spec.ior, "source": source,
+                    })
+                })
+                .collect();
+            let truth = serde_json::json!({
+                "scene": scene_path.display().to_string(),
+                "camera": { "width": scene.width, "height": scene.height, "intrinsics": scene.camera },
+                "drops": drops,
+                "effects": report,
+                "render": { "samples_per_pixel": config.samples_per_axis * config.samples_per_axis, "seed": config.seed },
+            });
+            Ok((image, truth.to_string()))
+        })
+        .map_err(to_py)?;
+    let truth = py.import("json")?.call_method1("loads", (truth,))?;
+    Ok((image_to_py(py, image)?.into_any(), truth))
+}

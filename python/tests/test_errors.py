@@ -1,0 +1,140 @@
+"""Bad input raises ValueError with the command line's one-line message, naming the argument."""
+
+import math
+
+import numpy as np
+import pytest
+
+import drop_undistort as du
+from conftest import SAMPLE, SAMPLE_CENTER, SAMPLE_RADIUS, circle_args, run_cli
+
+
+def cli_error(*args):
+    done = run_cli(SAMPLE, *args, "-o", "/nonexistent/never-written.exr", expect_ok=False)
+    assert done.returncode == 2
+    return done.stderr.strip().removeprefix("drop-undistort: error: ")
+
+
+def test_radius_one_gives_the_cli_message_with_the_argument_name():
+    with pytest.raises(ValueError) as caught:
+        du.Drop(center=SAMPLE_CENTER, radius=1.0, focal_px=3200.0)
+    assert str(caught.value) == "radius: must be at least 2 px (got 1)"
+    assert cli_error("--center", "383,207", "--radius", "1") == "--radius: must be at least 2 px (got 1)"
+
+
+@pytest.mark.parametrize("ior", [1.0, 0.5, math.nan, math.inf])
+def test_an_index_of_at_most_one_or_not_finite_is_refused(ior):
+    with pytest.raises(ValueError, match=r"^ior: must be a finite number greater than 1 \(got "):
+        du.Drop(center=SAMPLE_CENTER, radius=SAMPLE_RADIUS, focal_px=3200.0, ior=ior)
+    assert cli_error(*circle_args(), "--ior", "1") == "--ior: must be a finite number greater than 1 (got 1)"
+
+
+@pytest.mark.parametrize("center", [(math.nan, 207.0), (383.0, math.inf)])
+def test_a_centre_that_is_not_finite_is_refused(center):
+    with pytest.raises(ValueError, match=r"^center: must be finite \(got "):
+        du.Drop(center=center, radius=SAMPLE_RADIUS, focal_px=3200.0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(center=(1.0,)), r"^center: must be \(x, y\) in photo pixels"),
+        (dict(focal_px=-5.0), r"^focal_px: must be positive \(got -5\)"),
+        (dict(focal_px=math.nan), r"^focal_px: must be positive \(got NaN\)"),
+        (dict(principal=(math.nan, 1.0)), r"^principal: must be finite"),
+        (dict(model="fisheye"), r"^model: must be ortho or perspective \(got fisheye\)"),
+        (dict(focal_px=None, model="perspective"), r"^model: needs the camera's focal length"),
+        (dict(photo_size=(0, 480)), r"^photo_size: must be at least 1x1 \(got 0x480\)"),
+    ],
+)
+def test_each_bad_drop_argument_is_named(kwargs, message):
+    args = dict(center=SAMPLE_CENTER, radius=SAMPLE_RADIUS, focal_px=3200.0) | kwargs
+    with pytest.raises(ValueError, match=message):
+        du.Drop(**args)
+
+
+@pytest.mark.parametrize(
+    "photo, message",
+    [
+        (np.zeros((480, 640, 4), np.float64), r"^photo: must be a NumPy array of float32 \(linear\), uint8 or uint16 \(sRGB\) \(got float64 array of shape \[480, 640, 4\]\)"),
+        (np.zeros((480, 640, 4), np.int32), r"^photo: must be a NumPy array of float32"),
+        ([[0.0, 1.0]], r"^photo: must be a NumPy array of float32 .*\(got list\)"),
+        (np.zeros((480, 640, 5), np.float32), r"^photo: must be H×W, H×W×2, H×W×3 or H×W×4 .*\(got shape \[480, 640, 5\]\)"),
+        (np.zeros((640,), np.uint8), r"^photo: must be H×W"),
+        (np.zeros((0, 640, 3), np.uint8), r"^photo: must have at least one pixel"),
+    ],
+)
+def test_wrong_array_types_and_shapes_are_refused(sample_drop, photo, message):
+    with pytest.raises(ValueError, match=message):
+        sample_drop.view(photo, size=(64, 48))
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(fov=180.0), r"^fov: a perspective view needs a field of view in \(0, 180\) degrees"),
+        (dict(fov=math.nan), r"^fov: "),
+        (dict(yaw=math.inf), r"^yaw: must be a finite number of degrees"),
+        (dict(size=None), r"^size: give the output size"),
+        (dict(size=(0, 10)), r"^size: must be at least 1x1"),
+        (dict(size=(-3, 10)), r"^size: must be at least 1x1"),
+        (dict(size=(20000, 10)), r"^size: exceeds the limit of 16384 px per side"),
+        (dict(size="64x48"), r"^size: must be \(width, height\)"),
+        (dict(interp="cubic2"), r"^interp: must be nearest, bilinear, bicubic or lanczos3 \(got cubic2\)"),
+        (dict(supersample=9), r"^supersample: must be a whole number from 1 to 8 \(got 9\)"),
+        (dict(transmittance="approx"), r"^transmittance: must be exact or scalar"),
+    ],
+)
+def test_each_bad_view_argument_is_named(sample_photo, sample_drop, kwargs, message):
+    args = dict(size=(64, 48)) | kwargs
+    with pytest.raises(ValueError, match=message):
+        sample_drop.view(sample_photo, **args)
+
+
+def test_a_bad_panorama_kind_is_named(sample_photo, sample_drop):
+    with pytest.raises(ValueError, match=r"^kind: must be equirect or fisheye \(got cube\)"):
+        sample_drop.panorama(sample_photo, kind="cube", size=(64, 32))
+
+
+def test_a_centre_outside_the_photo_is_refused_like_the_cli(sample_photo):
+    drop = du.Drop(center=(700.0, 207.0), radius=50.0, focal_px=3200.0)
+    with pytest.raises(ValueError, match=r"^center: must lie inside the 640x480 photo \(got 700,207\)"):
+        drop.view(sample_photo, size=(64, 48))
+    assert cli_error("--center", "700,207", "--radius", "50") == "--center: must lie inside the 640x480 photo (got 700,207)"
+
+
+def test_a_circle_cut_by_the_border_warns_like_the_cli(sample_photo):
+    drop = du.Drop(center=(30.0, 240.0), radius=50.0, focal_px=3200.0)
+    with pytest.warns(UserWarning, match="the drop's circle extends beyond the photo"):
+        view = drop.view(sample_photo, size=(64, 48))
+    assert np.isfinite(view).all()
+
+
+def test_a_frame_of_another_size_is_refused_by_the_map(sample_photo, sample_drop):
+    wm = sample_drop.warp_map(size=(64, 48), photo_size=(640, 480))
+    with pytest.raises(ValueError, match=r"^frame: the map was built for 640x480 frames \(got 320x240\)"):
+        wm.apply(sample_photo[:240, :320])
+
+
+def test_a_map_needs_the_photo_size(sample_drop):
+    with pytest.raises(ValueError, match=r"^photo_size: give the \(width, height\)"):
+        sample_drop.warp_map(size=(64, 48))
+
+
+def test_the_geometry_waits_for_the_principal_point(sample_drop):
+    with pytest.raises(ValueError, match=r"^principal: unknown until the photo's size is"):
+        sample_drop.beta
+
+
+def test_unreadable_and_unwritable_files_raise_oserror(tmp_path, sample_photo):
+    with pytest.raises(OSError, match=r"cannot read image '.*missing.png'"):
+        du.read_image(tmp_path / "missing.png")
+    (tmp_path / "bad.png").write_bytes(b"not an image")
+    with pytest.raises(OSError, match="cannot read image"):
+        du.read_image(tmp_path / "bad.png")
+    with pytest.raises(OSError, match="does not exist"):
+        du.write_image(tmp_path / "no" / "such" / "folder.exr", sample_photo)
+    with pytest.raises(ValueError, match=r"unsupported extension"):
+        du.write_image(tmp_path / "view.bmp", sample_photo)
+    with pytest.raises(ValueError, match=r"^bits: must be 8 or 16 \(got 12\)"):
+        du.write_image(tmp_path / "view.png", sample_photo, bits=12)
