@@ -84,6 +84,11 @@ def main():
         f"median of {args.runs} frames"
     )
     print(f"map built once in {build_ms:.1f} ms")
+    # The maps are the same geometry: without gain and supersampling the two bicubic resamplings agree.
+    plain = drop.warp_map(**view, photo_size=photo_size, radiometric=False).apply(photo)
+    theirs = cv2.remap(photo, map_x, map_y, cv2.INTER_CUBIC, borderMode=cv2.BORDER_CONSTANT)
+    trusted = plain[..., 3] > 0.99
+    print(f"same map: median |difference| on trusted pixels {np.median(np.abs(plain - theirs)[trusted][:, :3]):.2e}")
     rows = [
         ("linear float32 RGBA", photo, photo),
         ("uint8 RGB", photo8, photo8),
