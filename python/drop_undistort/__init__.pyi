@@ -5,7 +5,7 @@ frame x right, y down, z forward; the drop frame z_d from the camera through the
 camera's x made orthogonal to it, y_d = z_d x x_d (down); angles in degrees; lengths in mm.
 
 Images returned are float32 (H, W, 4): linear-light RGB and alpha = validity (0 where the view shows
-nothing the drop saw, 1 where every sample is trusted). Images accepted ("ImageArray") are float32 (linear),
+nothing the drop saw, 1 where every sample is trusted). Images accepted ("_ImageArray") are float32 (linear),
 uint8 or uint16 (sRGB-encoded, decoded as the command line decodes 8- and 16-bit files), shaped (H, W),
 (H, W, 2), (H, W, 3) or (H, W, 4), in any memory layout. Float input is repaired as the command line repairs
 EXR files (NaN or infinite RGB becomes 0 with alpha 0, negative RGB 0, alpha clamped into [0, 1]), each
@@ -16,37 +16,38 @@ value; files that cannot be read or written raise OSError.
 """
 
 from os import PathLike
-from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union, overload
+from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = ["Drop", "WarpMap", "project", "read_image", "render", "stereo", "write_image", "__version__"]
 
-ImageArray = Union[npt.NDArray[np.float32], npt.NDArray[np.uint8], npt.NDArray[np.uint16]]
-Image = npt.NDArray[np.float32]
-Size = Tuple[int, int]
-Point = Tuple[float, float]
-Interp = Literal["nearest", "bilinear", "bicubic", "lanczos3"]
-Transmittance = Literal["exact", "scalar"]
-PanoramaKind = Literal["equirect", "fisheye"]
-StrPath = Union[str, "PathLike[str]"]
+_ImageArray = Union[npt.NDArray[np.float32], npt.NDArray[np.uint8], npt.NDArray[np.uint16]]
+_Image = npt.NDArray[np.float32]
+_Size = Tuple[int, int]
+_Point = Tuple[float, float]
+_Interp = Literal["nearest", "bilinear", "bicubic", "lanczos3"]
+_Transmittance = Literal["exact", "scalar"]
+_PanoramaKind = Literal["equirect", "fisheye"]
+_StrPath = Union[str, "PathLike[str]"]
 
 @overload
-def read_image(path: StrPath) -> Image: ...
-@overload
-def read_image(path: StrPath, *, notes: Literal[True]) -> Tuple[Image, List[str]]: ...
-def read_image(path: StrPath, *, notes: bool = False) -> Union[Image, Tuple[Image, List[str]]]:
+def read_image(path: _StrPath, *, notes: Literal[False] = False) -> _Image:
     """Reads a photo (.png 8/16-bit grey or colour with or without alpha, .jpg, .tif, .exr, .hdr; the format
     from the content) into float32 (H, W, 4): linear light (sRGB decoded; EXR/HDR kept), alpha = validity,
     upright (the EXIF orientation applied). With ``notes=True`` also the decoder's notes on what it did.
     Raises OSError when the file cannot be read or decoded."""
 
-def write_image(path: StrPath, image: ImageArray, *, bits: Literal[8, 16] = 8) -> None:
+@overload
+def read_image(path: _StrPath, *, notes: Literal[True]) -> Tuple[_Image, List[str]]: ...
+def write_image(path: _StrPath, image: _ImageArray, *, bits: Literal[8, 16] = 8) -> None:
     """Writes ``image`` atomically, the format from the extension: .exr (float32 linear RGBA, bit for bit),
     .png or .tif (sRGB-encoded RGBA at ``bits`` 8 or 16, clamped to [0, 1] and rounded). Raises ValueError
     for another extension, OSError when writing fails (no partial file is left)."""
 
+@final
 class Drop:
     """A drop in a photo: its circle (the centroid and mean radius of its silhouette, photo pixels) and the
     camera that took the photo.
@@ -60,19 +61,19 @@ class Drop:
     that is not positive, or a circle that is no drop in front of this camera.
     """
 
-    def __init__(
-        self,
-        center: Point,
+    def __new__(
+        cls,
+        center: _Point,
         radius: float,
         focal_px: Optional[float] = None,
-        principal: Optional[Point] = None,
+        principal: Optional[_Point] = None,
         ior: float = 1.333,
         *,
         model: Optional[Literal["perspective", "ortho"]] = None,
-        photo_size: Optional[Size] = None,
-    ) -> None: ...
+        photo_size: Optional[_Size] = None,
+    ) -> "Drop": ...
     @property
-    def center(self) -> Point:
+    def center(self) -> _Point:
         """The circle's centre (x, y), photo pixels."""
     @property
     def radius(self) -> float:
@@ -81,7 +82,7 @@ class Drop:
     def focal_px(self) -> Optional[float]:
         """The camera's focal length, pixels; None for the orthographic model."""
     @property
-    def principal(self) -> Optional[Point]:
+    def principal(self) -> Optional[_Point]:
         """The principal point given (x, y), photo pixels; None for the photo's centre."""
     @property
     def ior(self) -> float:
@@ -105,17 +106,17 @@ class Drop:
         """The drop's full field of view, degrees: 4 acos(1/mu), 165.57 for water."""
     def view(
         self,
-        photo: ImageArray,
+        photo: _ImageArray,
         yaw: float = 0.0,
         pitch: float = 0.0,
         roll: float = 0.0,
         fov: float = 60.0,
-        size: Optional[Size] = None,
-        interp: Interp = "bicubic",
+        size: Optional[_Size] = None,
+        interp: _Interp = "bicubic",
         supersample: int = 1,
         radiometric: bool = True,
-        transmittance: Transmittance = "exact",
-    ) -> Image:
+        transmittance: _Transmittance = "exact",
+    ) -> _Image:
         """An upright, unmirrored perspective view from the drop centre (what a small pinhole camera there
         would record), in the drop frame: yaw 0, pitch 0 looks through the drop away from the camera; yaw
         turns right, pitch up, roll turns the view clockwise (degrees). ``fov`` is the horizontal field of
@@ -127,14 +128,14 @@ class Drop:
         ``--view YAW,PITCH,ROLL --fov FOV --size WxH --interp INTERP`` .exr output."""
     def panorama(
         self,
-        photo: ImageArray,
-        kind: PanoramaKind = "equirect",
-        size: Optional[Size] = None,
-        interp: Interp = "bicubic",
+        photo: _ImageArray,
+        kind: _PanoramaKind = "equirect",
+        size: Optional[_Size] = None,
+        interp: _Interp = "bicubic",
         supersample: int = 1,
         radiometric: bool = True,
-        transmittance: Transmittance = "exact",
-    ) -> Image:
+        transmittance: _Transmittance = "exact",
+    ) -> _Image:
         """The drop's whole field as a panorama: "equirect" in the camera frame (u = 0.5 + atan2(x, z)/2pi,
         v = acos(-y)/pi, forward in the centre column, up at the top; the environment map's convention),
         or "fisheye", equidistant about the drop axis, min(width, height) square, reaching the edge of the
@@ -145,34 +146,35 @@ class Drop:
         pitch: float = 0.0,
         roll: float = 0.0,
         fov: float = 60.0,
-        size: Optional[Size] = None,
-        photo_size: Optional[Size] = None,
-        panorama: Optional[PanoramaKind] = None,
-        interp: Interp = "bicubic",
+        size: Optional[_Size] = None,
+        photo_size: Optional[_Size] = None,
+        panorama: Optional[_PanoramaKind] = None,
+        interp: _Interp = "bicubic",
         supersample: int = 1,
         radiometric: bool = True,
-        transmittance: Transmittance = "exact",
+        transmittance: _Transmittance = "exact",
     ) -> "WarpMap":
         """The inverse map of a view (or, with ``panorama``, of a panorama) for frames of ``photo_size``
         (width, height), built once: ``apply`` then resamples any number of frames. The arguments mean what
         they mean for ``view`` and ``panorama``; ``wm.apply(photo)`` equals ``drop.view(photo, ...)``."""
 
+@final
 class WarpMap:
     """A view's inverse map: for every output pixel, the photo positions of its samples with their gains and
     trust. Made by ``Drop.warp_map``; immutable and safe to share between threads."""
 
-    def apply(self, frame: ImageArray) -> Image:
+    def apply(self, frame: _ImageArray) -> _Image:
         """Resamples one frame (of ``photo_size``) into the view: float32 (height, width, 4), linear light,
         alpha = validity. Releases the interpreter while it works (rows in parallel); the output is the same
         for any number of threads."""
     @property
-    def size(self) -> Size:
+    def size(self) -> _Size:
         """The output size (width, height), pixels."""
     @property
-    def photo_size(self) -> Size:
+    def photo_size(self) -> _Size:
         """The frame size (width, height) the map applies to, pixels."""
     @property
-    def interp(self) -> Interp:
+    def interp(self) -> _Interp:
         """The interpolation kernel."""
     @property
     def stats(self) -> Dict[str, float]:
@@ -194,7 +196,7 @@ def project(
     is taken as 1 mm (up to scale, with a UserWarning). ``drop`` needs ``focal_px`` and ``principal`` (or
     ``photo_size``)."""
 
-def render(scene_path: StrPath, *, exposure: float = 1.0) -> Tuple[Image, Dict[str, Any]]:
+def render(scene_path: _StrPath, *, exposure: float = 1.0) -> Tuple[_Image, Dict[str, Any]]:
     """Renders a scene file (TOML, see examples/scenes/) with the exact tracer, as ``drop-undistort render``:
     (float32 (H, W, 4) linear radiance with alpha 1, truth). The truth dict holds "camera" (width, height,
     intrinsics fx, fy, cx, cy in pixels), "drops" (per drop: "circle" [x, y, r] fitted to its exact
@@ -203,7 +205,7 @@ def render(scene_path: StrPath, *, exposure: float = 1.0) -> Tuple[Image, Dict[s
     (samples per pixel, seed). Raises ValueError naming the file, line, column and key of a bad scene."""
 
 def stereo(
-    photo: ImageArray,
+    photo: _ImageArray,
     drops: Sequence[Drop],
     *,
     drop_radius_mm: Optional[float] = None,
