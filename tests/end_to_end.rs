@@ -17,11 +17,6 @@ const WIDTH: u32 = 480;
 const HEIGHT: u32 = 360;
 const FOCAL_PX: f64 = 2400.0;
 
-fn percentile(values: &mut [f64], p: f64) -> f64 {
-    values.sort_by(f64::total_cmp);
-    values[((values.len() - 1) as f64 * p).round() as usize]
-}
-
 struct Scene {
     camera: Intrinsics,
     sphere: Sphere,
@@ -63,7 +58,7 @@ impl Comparison {
     }
 
     fn angle_percentile(&self, p: f64) -> f64 {
-        percentile(&mut self.angle.clone(), p)
+        drop_undistort::numeric::percentile(self.angle.iter().copied(), p).expect("angles were measured")
     }
 }
 

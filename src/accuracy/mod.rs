@@ -279,8 +279,7 @@ fn max_p95_median(values: &mut [f64]) -> [f64; 3] {
         return [0.0; 3];
     }
     values.sort_by(f64::total_cmp);
-    let at = |p: f64| values[((values.len() - 1) as f64 * p).round() as usize];
-    [at(1.0), at(0.95), at(0.5)]
+    [1.0, 0.95, 0.5].map(|q| crate::numeric::percentile_of_sorted(values, q).unwrap_or(0.0))
 }
 
 /// PSNR (dB, peak = the reference's largest colour value) and max abs of `image` against `reference` over
@@ -394,7 +393,10 @@ mod tests {
     #[test]
     fn percentiles_and_image_error_behave() {
         let mut v = vec![3.0, 1.0, 2.0, 5.0, 4.0];
-        assert_eq!(max_p95_median(&mut v), [5.0, 5.0, 3.0]);
+        // Linear interpolation between order statistics (numeric::percentile): p95 of 1..5 is 4.8.
+        let [max, p95, median] = max_p95_median(&mut v);
+        assert_eq!((max, median), (5.0, 3.0));
+        assert!((p95 - 4.8).abs() < 1e-15, "{p95}");
         assert_eq!(max_p95_median(&mut []), [0.0; 3]);
         let a = LinearImage::filled(4, 4, [0.5, 0.5, 0.5, 1.0]);
         let mut b = a.clone();

@@ -44,10 +44,9 @@ fn value_noise(size: u32, seed: u64) -> LinearImage {
                 let (ix, iy) = (gx.floor() as u32, gy.floor() as u32);
                 let (fx, fy) = (gx.fract(), gy.fract());
                 let at = |i: u32, j: u32| grid[(j * n + i) as usize];
-                let top = at(ix, iy) * (1.0 - fx) + at(ix + 1, iy) * fx;
-                let bottom = at(ix, iy + 1) * (1.0 - fx) + at(ix + 1, iy + 1) * fx;
+                let corners = [at(ix, iy), at(ix + 1, iy), at(ix, iy + 1), at(ix + 1, iy + 1)];
                 let w = 0.6f64.powi(k as i32);
-                v += w * (top * (1.0 - fy) + bottom * fy);
+                v += w * crate::numeric::bilinear(corners, fx, fy);
                 weight += w;
             }
             let mut g = 0.1 + 0.8 * v / weight;

@@ -17,16 +17,13 @@
 
 use super::frame::DropFrame;
 use super::model::{validate_ior, Miss, PixelSample, SceneSample};
-use super::radial_inverse::{newton_step, InverseMethod, RadialTable};
+use super::radial_inverse::{newton_step, solve_increasing, InverseMethod, RadialTable};
 use crate::camera::Intrinsics;
 use crate::error::Result;
 use crate::geometry::{angle_between, cross_accurate};
 use crate::optics::{deflection_refraction, deflection_refraction_ds};
 use glam::{DVec2, DVec3};
 use std::sync::Arc;
-
-/// Iterations of the bracketed Newton solve before giving up on Newton and bisecting to the end.
-const MAX_ITERATIONS: usize = 200;
 
 /// The exact central mapping of one drop seen by a pinhole camera.
 #[derive(Clone, Debug)]
@@ -135,19 +132,7 @@ impl PerspectiveModel {
         if self.g_prime(0.0) >= 0.0 {
             return 0.0;
         }
-        let (mut lo, mut hi) = (0.0, self.frame.beta);
-        for _ in 0..MAX_ITERATIONS {
-            let mid = 0.5 * (lo + hi);
-            if mid <= lo || mid >= hi {
-                break;
-            }
-            if self.g_prime(mid) < 0.0 {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        hi
+        crate::numeric::bisect(|gamma| Some(self.g_prime(gamma)), (0.0, self.frame.beta), self.g_prime(0.0)).1
     }
 
     /// Whether some directions near the axis are seen by more than one pixel (camera closer than
@@ -227,45 +212,16 @@ impl PerspectiveModel {
     /// fails to close (it always does in exact arithmetic; this is the loud failure for rounding trouble).
     fn solve_gamma(&self, lo: f64, hi: f64, increasing: bool, target: f64) -> Option<f64> {
         let sign = if increasing { 1.0 } else { -1.0 };
-        let f = |gamma: f64| sign * (self.g(gamma) - target);
-        let (f_lo, f_hi) = (f(lo), f(hi));
-        // A target at an end of g's range, up to the rounding of the caller's direction (a few ulps of the
-        // angle), is that end: the edge of the field of view is seen from the rim.
-        let rounding = 8.0 * f64::EPSILON * target.abs().max(1.0);
-        if f_hi < 0.0 && f_hi >= -rounding {
-            return Some(hi);
-        }
-        if f_lo > 0.0 && f_lo <= rounding {
-            return Some(lo);
-        }
-        if !(f_lo <= 0.0 && f_hi >= 0.0) {
-            return None;
-        }
-        let (mut lo, mut hi) = (lo, hi);
         // Start from the orthographic closed form, which is close for all but the nearest drops.
-        let mut gamma = crate::optics::impact_of_refraction_deflection(target.abs(), self.ior)
-            .map_or(0.5 * (lo + hi), |s| (s * self.frame.sin_beta).asin())
-            .clamp(lo, hi);
-        for _ in 0..MAX_ITERATIONS {
-            let value = f(gamma);
-            if value == 0.0 {
-                return Some(gamma);
-            }
-            if value < 0.0 {
-                lo = gamma;
-            } else {
-                hi = gamma;
-            }
-            let slope = sign * self.g_prime(gamma);
-            let newton = gamma - value / slope;
-            let next =
-                if slope.is_finite() && slope > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-            if (next - gamma).abs() <= 2.0 * f64::EPSILON * gamma.abs() || hi - lo <= 2.0 * f64::EPSILON * hi {
-                return Some(next);
-            }
-            gamma = next;
-        }
-        (hi - lo <= 1e-12 * hi.max(1e-300)).then_some(gamma)
+        let start = crate::optics::impact_of_refraction_deflection(target.abs(), self.ior)
+            .map_or(0.5 * (lo + hi), |s| (s * self.frame.sin_beta).asin());
+        solve_increasing(
+            sign * target,
+            (lo, hi),
+            start,
+            |gamma| sign * self.g(gamma),
+            |gamma| sign * self.g_prime(gamma),
+        )
     }
 
     /// Half the field of view from the drop axis: max(2 acos(1/μ) − β, −g(γ*)).

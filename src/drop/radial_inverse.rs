@@ -94,62 +94,7 @@ impl RadialTable {
     }
 }
 
-/// One Newton step x − (f(x) − y)/f'(x) on an increasing `f`, kept inside [lo, hi]; `x` itself when the
-/// slope is not a positive finite number (at the rim f' = ∞: the step would be 0 anyway).
-#[must_use]
-pub fn newton_step(x: f64, y: f64, lo: f64, hi: f64, f: impl Fn(f64) -> f64, slope: impl Fn(f64) -> f64) -> f64 {
-    let d = slope(x);
-    if !(d.is_finite() && d > 0.0) {
-        return x;
-    }
-    (x - (f(x) - y) / d).clamp(lo, hi)
-}
-
-/// Solves f(x) = y for an increasing `f` on [lo, hi] by Newton's method kept inside a shrinking bracket,
-/// from `start`. `None` when y is outside [f(lo), f(hi)] or the bracket does not close (rounding trouble,
-/// reported rather than hidden).
-#[must_use]
-pub fn solve_increasing(
-    y: f64,
-    (lo, hi): (f64, f64),
-    start: f64,
-    f: impl Fn(f64) -> f64,
-    slope: impl Fn(f64) -> f64,
-) -> Option<f64> {
-    let (f_lo, f_hi) = (f(lo) - y, f(hi) - y);
-    // A target at an end of the range up to rounding (a few ulps) is that end.
-    let rounding = 8.0 * f64::EPSILON * y.abs().max(1.0);
-    if f_hi <= 0.0 && f_hi >= -rounding {
-        return Some(hi);
-    }
-    if f_lo >= 0.0 && f_lo <= rounding {
-        return Some(lo);
-    }
-    if !(f_lo <= 0.0 && f_hi >= 0.0) {
-        return None;
-    }
-    let (mut lo, mut hi) = (lo, hi);
-    let mut x = start.clamp(lo, hi);
-    for _ in 0..200 {
-        let value = f(x) - y;
-        if value == 0.0 {
-            return Some(x);
-        }
-        if value < 0.0 {
-            lo = x;
-        } else {
-            hi = x;
-        }
-        let d = slope(x);
-        let newton = x - value / d;
-        let next = if d.is_finite() && d > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-        if (next - x).abs() <= 2.0 * f64::EPSILON * x.abs() || hi - lo <= 2.0 * f64::EPSILON * hi.abs() {
-            return Some(next);
-        }
-        x = next;
-    }
-    (hi - lo <= 1e-12 * hi.abs().max(1e-300)).then_some(x)
-}
+pub use crate::numeric::{newton_step, solve_increasing};
 
 #[cfg(test)]
 mod tests {

@@ -296,27 +296,8 @@ fn polar_angle(kind: PathKind, s: f64, ior: f64) -> f64 {
 /// bisection).
 fn impacts_towards(kind: PathKind, theta: f64, ior: f64) -> Vec<f64> {
     const STEPS: usize = 2048;
-    let f = |s: f64| polar_angle(kind, s, ior) - theta;
-    let mut roots = Vec::new();
-    let mut prev = (1e-9, f(1e-9));
-    for k in 1..=STEPS {
-        let s = (k as f64 / STEPS as f64).min(1.0 - 1e-12);
-        let v = f(s);
-        if v == 0.0 || (v < 0.0) != (prev.1 < 0.0) {
-            let (mut lo, mut hi) = (prev.0, s);
-            for _ in 0..60 {
-                let mid = 0.5 * (lo + hi);
-                if (f(mid) < 0.0) == (prev.1 < 0.0) {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            roots.push(0.5 * (lo + hi));
-        }
-        prev = (s, v);
-    }
-    roots
+    let grid = std::iter::once(1e-9).chain((1..=STEPS).map(|k| (k as f64 / STEPS as f64).min(1.0 - 1e-12)));
+    crate::numeric::scan_roots(grid, |s| Some(polar_angle(kind, s, ior) - theta))
 }
 
 /// A sun's image through `kind` at impact s: the fraction of a pixel it covers.

@@ -55,14 +55,8 @@ impl EnvironmentMap {
                 let wrap = |i: f64| (i.rem_euclid(w)) as u32;
                 let (xa, xb) = (wrap(x0), wrap(x0 + 1.0));
                 let (ya, yb) = (y0 as u32, (y0 as u32 + 1).min(map.height - 1));
-                let p = |xx, yy| map.get(xx, yy);
-                let mut out = [0.0f32; 3];
-                for (c, o) in out.iter_mut().enumerate() {
-                    let top = p(xa, ya)[c] * (1.0 - fx) + p(xb, ya)[c] * fx;
-                    let bottom = p(xa, yb)[c] * (1.0 - fx) + p(xb, yb)[c] * fx;
-                    *o = (top * (1.0 - fy) + bottom * fy) * scale;
-                }
-                out
+                let corners = [map.get(xa, ya), map.get(xb, ya), map.get(xa, yb), map.get(xb, yb)];
+                std::array::from_fn(|c| crate::numeric::bilinear(corners.map(|p| p[c]), fx, fy) * scale)
             }
         }
     }

@@ -93,13 +93,8 @@ fn bilinear(image: &LinearImage, u: f64, v: f64) -> [f32; 3] {
     let (x0, y0) = (x.floor() as u32, y.floor() as u32);
     let (x1, y1) = ((x0 + 1).min(image.width - 1), (y0 + 1).min(image.height - 1));
     let (fx, fy) = ((x - f64::from(x0)) as f32, (y - f64::from(y0)) as f32);
-    let mut out = [0.0f32; 3];
-    for (c, o) in out.iter_mut().enumerate() {
-        let top = image.get(x0, y0)[c] * (1.0 - fx) + image.get(x1, y0)[c] * fx;
-        let bottom = image.get(x0, y1)[c] * (1.0 - fx) + image.get(x1, y1)[c] * fx;
-        *o = top * (1.0 - fy) + bottom * fy;
-    }
-    out
+    let corners = [image.get(x0, y0), image.get(x1, y0), image.get(x0, y1), image.get(x1, y1)];
+    std::array::from_fn(|c| crate::numeric::bilinear(corners.map(|p| p[c]), fx, fy))
 }
 
 /// Everything but the drops.

@@ -5,6 +5,7 @@
 //! uses up to a = −0.75); Lanczos3 is sinc(x)·sinc(x/3) on 6 × 6 taps, weights normalised to sum to 1.
 
 use crate::image_buf::LinearImage;
+use crate::numeric::catmull_rom_weights;
 
 /// Which interpolation kernel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
@@ -65,6 +66,12 @@ impl Interpolation {
                 w[0] = 1.0;
                 (floor_i64(x + 0.5), w)
             }
+            Self::Bicubic => {
+                let base = floor_i64(x);
+                let cubic = catmull_rom_weights(x - base as f64);
+                w.iter_mut().zip(cubic).for_each(|(w, c)| *w = c as f32);
+                (base - 1, w)
+            }
             _ => {
                 let n = self.taps() as i64;
                 let base = floor_i64(x) - (n / 2 - 1);
@@ -91,16 +98,10 @@ impl Interpolation {
         match self {
             Self::Nearest => f64::from(u8::from(t < 0.5)),
             Self::Bilinear => (1.0 - t).max(0.0),
-            Self::Bicubic => {
-                const A: f64 = -0.5;
-                if t <= 1.0 {
-                    ((A + 2.0) * t - (A + 3.0)) * t * t + 1.0
-                } else if t < 2.0 {
-                    ((A * t - 5.0 * A) * t + 8.0 * A) * t - 4.0 * A
-                } else {
-                    0.0
-                }
-            }
+            // The Catmull–Rom weight of the tap at distance t = f (second tap) or 1 + f (first tap).
+            Self::Bicubic if t < 1.0 => catmull_rom_weights(t)[1],
+            Self::Bicubic if t < 2.0 => catmull_rom_weights(t - 1.0)[0],
+            Self::Bicubic => 0.0,
             Self::Lanczos3 => {
                 if t < 1e-12 {
                     1.0
@@ -132,14 +133,8 @@ impl Interpolation {
                 (base as i64, w)
             }
             Self::Bicubic => {
-                // Keys a = −0.5 at distances 1 + f, f, 1 − f, 2 − f from the four taps.
                 let base = floor_i64(f64::from(x)) as f32;
-                let f = x - base;
-                let (f2, f3) = (f * f, f * f * f);
-                w[0] = -0.5 * f3 + f2 - 0.5 * f;
-                w[1] = 1.5 * f3 - 2.5 * f2 + 1.0;
-                w[2] = -1.5 * f3 + 2.0 * f2 + 0.5 * f;
-                w[3] = 0.5 * f3 - 0.5 * f2;
+                w[..4].copy_from_slice(&catmull_rom_weights(x - base));
                 (base as i64 - 1, w)
             }
             Self::Lanczos3 => {

@@ -268,7 +268,7 @@ fn bilinear_positive(depth: &LinearImage, p: DVec2) -> Option<f64> {
     if v.iter().any(|z| !(*z > 0.0)) {
         return None;
     }
-    Some((v[0] * (1.0 - fx) + v[1] * fx) * (1.0 - fy) + (v[2] * (1.0 - fx) + v[3] * fx) * fy)
+    Some(crate::numeric::bilinear(v, fx, fy))
 }
 
 #[cfg(test)]

@@ -243,13 +243,8 @@ fn ncc_at(left: &Gray, right: &Gray, x: usize, y: usize, r: usize, d: f64) -> Op
     let xr = x as f64 - d;
     let base = xr.floor();
     let t = xr - base;
-    // Catmull–Rom weights of the samples at base − 1 .. base + 2.
-    let wts = [
-        ((-t + 2.0) * t - 1.0) * t / 2.0,
-        ((3.0 * t - 5.0) * t * t + 2.0) / 2.0,
-        ((-3.0 * t + 4.0) * t + 1.0) * t / 2.0,
-        (t - 1.0) * t * t / 2.0,
-    ];
+    // The samples at base − 1 .. base + 2.
+    let wts = crate::numeric::catmull_rom_weights(t);
     let first = base as i64 - r as i64 - 1;
     if first < 0 || base as i64 + r as i64 + 2 >= w as i64 || x < r || x + r >= w || y < r || y + r >= left.height {
         return None;

@@ -264,20 +264,4 @@ fn point_of_match(
     })
 }
 
-/// The median of `values` (NaN-free), `None` when empty.
-#[must_use]
-pub fn median(values: impl IntoIterator<Item = f64>) -> Option<f64> {
-    percentile(values, 0.5)
-}
-
-/// The `q`-quantile (nearest rank) of `values`, `None` when empty.
-#[must_use]
-pub fn percentile(values: impl IntoIterator<Item = f64>, q: f64) -> Option<f64> {
-    let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let k = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
-    Some(v[k])
-}
+pub use crate::numeric::{median, percentile};

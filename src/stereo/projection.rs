@@ -16,15 +16,13 @@ use super::placement::PlacedDrop;
 use crate::camera::Intrinsics;
 use crate::drop::{DropModel, PerspectiveModel};
 use crate::error::Result;
+use crate::numeric::scan_roots;
 use crate::optics::{trace, PathKind, Ray, Sphere};
 use glam::{DVec2, DVec3};
 use std::fmt;
 
-/// Samples of f(t) across the drop, before the bisections.
+/// Samples of f(t) across the drop, before the bisections (`numeric::scan_roots`, to the last bit of t).
 const SAMPLES: usize = 2048;
-
-/// Bisection steps; each halves the bracket (2⁻⁶⁰ of a sample spacing is below an ulp of t).
-const BISECTIONS: usize = 60;
 
 /// Which model projects points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -162,51 +160,14 @@ impl Projector {
             Some((rel.cross(ray.dir).dot(normal), rel.dot(ray.dir) > 0.0))
         };
         // Finer towards the rim: t = β sin φ, φ uniform.
-        let ts: Vec<f64> =
-            (0..=SAMPLES).map(|k| beta * (std::f64::consts::PI * (k as f64 / SAMPLES as f64 - 0.5)).sin()).collect();
-        let values: Vec<Option<(f64, bool)>> = ts.iter().map(|&t| f(t)).collect();
-        let mut roots = Vec::new();
-        for k in 0..SAMPLES {
-            let (Some((fa, ahead_a)), Some((fb, ahead_b))) = (values[k], values[k + 1]) else { continue };
-            if fa == 0.0 {
-                if ahead_a {
-                    roots.push(ts[k]);
-                }
-                continue;
-            }
-            // A zero at the bracket's far end is the next bracket's (or, at the rim, the last sample's).
-            let last_zero = k + 1 == SAMPLES && fb == 0.0 && ahead_b;
-            if last_zero {
-                roots.push(ts[k + 1]);
-            }
-            if !(ahead_a || ahead_b) || !(fa * fb < 0.0) {
-                continue;
-            }
-            let (mut lo, mut hi, mut f_lo) = (ts[k], ts[k + 1], fa);
-            for _ in 0..BISECTIONS {
-                let mid = 0.5 * (lo + hi);
-                if mid <= lo || mid >= hi {
-                    break;
-                }
-                let Some((fm, _)) = f(mid) else { break };
-                if fm == 0.0 {
-                    (lo, hi) = (mid, mid);
-                    break;
-                }
-                if fm.signum() == f_lo.signum() {
-                    (lo, f_lo) = (mid, fm);
-                } else {
-                    hi = mid;
-                }
-            }
-            let t = 0.5 * (lo + hi);
-            if let Some((residual, true)) = f(t) {
-                // A sign change across a jump of f (none is expected) is no root: insist on a small residual.
-                if residual.abs() <= 1e-9 * (x - self.sphere.center).length() {
-                    roots.push(t);
-                }
-            }
-        }
+        let ts = (0..=SAMPLES).map(|k| beta * (std::f64::consts::PI * (k as f64 / SAMPLES as f64 - 0.5)).sin());
+        // A root counts where X is ahead of its exit point; a sign change across a jump of f (none is
+        // expected) is no root: insist on a small residual.
+        let tolerance = 1e-9 * (x - self.sphere.center).length();
+        let roots: Vec<f64> = scan_roots(ts, |t| f(t).map(|(distance, _)| distance))
+            .into_iter()
+            .filter(|&t| matches!(f(t), Some((residual, true)) if residual.abs() <= tolerance))
+            .collect();
         let pixel_of = |t: f64| self.camera.pixel_of_ray(dir_at(t)).unwrap_or(DVec2::NAN);
         let best = match central_pixel {
             Some(c) => roots

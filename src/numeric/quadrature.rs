@@ -1,4 +1,4 @@
-//! Numerical quadrature shared by the optics, spectrum and rain code (and their tests).
+//! Composite Simpson quadrature, shared by the optics, spectrum and rain code (and their tests).
 
 /// The nodes and weights of composite Simpson's rule on [a, b] with `intervals` intervals (rounded up to an
 /// even number, at least 2): Σ w·f(x) over them approximates ∫ₐᵇ f, exactly for cubics, with error
