@@ -146,12 +146,12 @@ fn motion_blur_is_called_for_when_the_streak_reaches_half_a_pixel() {
     let v = scene.drops[0].drop.velocity_mm_s.y / 1e3;
     let expected = streak_length_px(2000.0, v, 0.002, 200.0);
     let (config, report, est) = decide(&scene, 1.0);
-    assert!((est.motion_blur.1 - expected).abs() < 1e-6 * expected, "{} vs {expected}", est.motion_blur.1);
+    assert!((est.motion_blur.size_px - expected).abs() < 1e-6 * expected, "{} vs {expected}", est.motion_blur.size_px);
     assert!(expected > 10.0 && config.exposure_s == 0.002 && report[6].simulated, "{report:#?}");
     // A thousand times shorter: a 0.1-px streak, not simulated.
     let scene = blur_scene("exposure_s = 0.000002");
     let (config, report, est) = decide(&scene, 1.0);
-    assert!(est.motion_blur.1 < 0.5 && config.exposure_s == 0.0 && !report[6].simulated);
+    assert!(est.motion_blur.size_px < 0.5 && config.exposure_s == 0.0 && !report[6].simulated);
     assert_eq!(report[6].reason, "blur below half a pixel");
 }
 
@@ -164,7 +164,11 @@ fn defocus_is_called_for_by_the_circle_of_confusion() {
     let coc_drop = 2.0 * 2000.0 * lens.aperture_radius_mm * (1.0 / 200.0 - 1.0 / 400.0);
     assert!((coc_drop - 6.43).abs() < 0.01, "{coc_drop}");
     let (config, report, est) = decide(&scene, 1.0);
-    assert!((est.defocus.1 - coc_drop).abs() < 1e-9, "the drop is the most blurred: {} vs {coc_drop}", est.defocus.1);
+    assert!(
+        (est.defocus.size_px - coc_drop).abs() < 1e-9,
+        "the drop is the most blurred: {} vs {coc_drop}",
+        est.defocus.size_px
+    );
     assert!(config.lens.is_some() && report[5].simulated, "{report:#?}");
     // f/28000: 0.064 px, not simulated.
     let (config, report, _) = decide(&blur_scene("f_number = 28000.0\nfocus_mm = 400.0"), 1.0);

@@ -136,6 +136,37 @@ pub struct PathEstimates {
     pub polarization: f64,
 }
 
+impl PathEstimates {
+    /// All zero, with `max_internal` internal orders.
+    fn blank(max_internal: u32) -> Self {
+        Self { internal: vec![0.0; max_internal as usize], ..Self::default() }
+    }
+
+    /// Raises the estimates to what the pilot pixel `px` shows (dispersion only for a dispersing drop).
+    fn add_pixel(&mut self, px: &PilotPixel, disperses: bool, exposure: f64) {
+        let base = px.refraction;
+        self.refraction = self.refraction.max((0..3).map(|c| code(base[c], exposure)).fold(0.0, f64::max));
+        self.specular = self.specular.max(change(base, add(base, px.specular), exposure));
+        for (estimate, internal) in self.internal.iter_mut().zip(&px.internal) {
+            *estimate = estimate.max(change(base, add(base, *internal), exposure));
+        }
+        self.polarization = self.polarization.max(change(px.all_scalar(), px.all_exact(), exposure));
+        if disperses {
+            let plain = px.internal.iter().fold(px.refraction, |a, b| add(a, *b));
+            self.dispersion = self.dispersion.max(change(plain, px.dispersed, exposure));
+        }
+    }
+}
+
+/// A blur's visibility estimate and its size.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BlurEstimate {
+    /// Code values: the contrast it smears times min(1, size/2), 0 below half a pixel.
+    pub estimate: f64,
+    /// The largest blur, pixels (the circle of confusion's diameter; the longest streak).
+    pub size_px: f64,
+}
+
 /// The visibility estimates of a scene (see the module documentation).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Estimates {
@@ -144,10 +175,10 @@ pub struct Estimates {
     /// Over the rest of each drop's pixels: the rim, where T < 0.25 and the pixels mix the drop with what is
     /// behind it. Reported, not deciding.
     pub rim: PathEstimates,
-    /// Defocus: estimate and the largest circle of confusion, pixels (0 without a lens).
-    pub defocus: (f64, f64),
-    /// Motion blur: estimate and the longest streak, pixels (0 for an instant).
-    pub motion_blur: (f64, f64),
+    /// Defocus: the largest circle of confusion (0 without a lens).
+    pub defocus: BlurEstimate,
+    /// Motion blur: the longest streak (0 for an instant).
+    pub motion_blur: BlurEstimate,
 }
 
 /// The largest number of drops the pilot visits (the largest in the image); the rest are like them.
@@ -325,103 +356,140 @@ pub fn estimate(
     background: Option<&LinearImage>,
     exposure: f64,
 ) -> Estimates {
+    let blank = PathEstimates::blank(full.max_internal);
+    let mut est = Estimates { interior: blank.clone(), rim: blank, ..Estimates::default() };
+    let mut edge_contrast: f64 = 0.0;
+    for visit in pilot_visits(full, drops) {
+        let pilot = DropPilot::new(&visit, &drops[visit.index], full, world);
+        let base_mean = pilot.scan_pixels(exposure, &mut est);
+        edge_contrast = edge_contrast.max(pilot.edge_contrast(background, exposure));
+        pilot.sun_glints(base_mean, exposure, &mut est);
+    }
+    est.motion_blur = motion_blur(full, drops, edge_contrast);
+    est.defocus = defocus(full, drops, world, edge_contrast, exposure);
+    est
+}
+
+/// A drop the pilot visits: its index in the scene, its image and its frame.
+struct PilotVisit {
+    index: usize,
+    disc: Disc,
+    frame: DropFrame,
+}
+
+/// The drops whose image meets the frame, the largest in the image first, at most [`MAX_PILOT_DROPS`].
+fn pilot_visits(full: &RenderConfig, drops: &[RenderDrop]) -> Vec<PilotVisit> {
     let camera = &full.camera;
-    let f = camera.fx.max(camera.fy);
-    let max_n = full.max_internal;
-    let blank_paths = PathEstimates { internal: vec![0.0; max_n as usize], ..PathEstimates::default() };
-    let mut est = Estimates { interior: blank_paths.clone(), rim: blank_paths, ..Estimates::default() };
-    // The largest drops in the image first.
-    let mut visits: Vec<(usize, Disc, DropFrame)> = drops
+    let mut visits: Vec<PilotVisit> = drops
         .iter()
         .enumerate()
-        .filter_map(|(i, d)| {
+        .filter_map(|(index, d)| {
             let frame = DropFrame::from_sphere(d.spec.sphere.center, d.spec.sphere.radius).ok()?;
-            let circle = image_disc(&frame, camera)?;
-            let inside = circle.center.x + circle.radius_px >= 0.0
-                && circle.center.y + circle.radius_px >= 0.0
-                && circle.center.x - circle.radius_px <= f64::from(full.width)
-                && circle.center.y - circle.radius_px <= f64::from(full.height);
-            inside.then_some((i, circle, frame))
+            let disc = image_disc(&frame, camera)?;
+            let inside = disc.center.x + disc.radius_px >= 0.0
+                && disc.center.y + disc.radius_px >= 0.0
+                && disc.center.x - disc.radius_px <= f64::from(full.width)
+                && disc.center.y - disc.radius_px <= f64::from(full.height);
+            inside.then_some(PilotVisit { index, disc, frame })
         })
         .collect();
-    visits.sort_by(|a, b| b.1.radius_px.total_cmp(&a.1.radius_px));
+    visits.sort_by(|a, b| b.disc.radius_px.total_cmp(&a.disc.radius_px));
     visits.truncate(MAX_PILOT_DROPS);
-    let mut edge_contrast: f64 = 0.0;
-    for (i, circle, frame) in &visits {
-        let drop = &drops[*i];
-        let disperses = drop.disperses;
-        let mu = drop.spec.ior;
-        let r = circle.radius_px;
-        // The trusted part of the drop: T(s) ≥ 0.25 for s ≤ s_trust; a pixel is interior when its footprint
-        // (half-diagonal 0.71 px) lies within s_trust · r of the centre.
-        let s_trust = trusted_impact(mu);
-        let interior_radius = s_trust * r - std::f64::consts::FRAC_1_SQRT_2;
+    visits
+}
+
+/// The pilot of one drop: what it needs to trace pilot pixels and to sort them into interior and rim.
+struct DropPilot<'a> {
+    drop: &'a RenderDrop,
+    disc: &'a Disc,
+    frame: &'a DropFrame,
+    full: &'a RenderConfig,
+    world: &'a World,
+    /// Pixels whose footprint (half-diagonal 0.71 px) lies within s_trust · r of the centre are interior:
+    /// T(s) ≥ 0.25 for s ≤ s_trust.
+    interior_radius: f64,
+    /// Only every `stride`-th interior pixel in x and y is traced (at most [`MAX_PILOT_PIXELS`] per drop).
+    stride: i64,
+}
+
+impl<'a> DropPilot<'a> {
+    fn new(visit: &'a PilotVisit, drop: &'a RenderDrop, full: &'a RenderConfig, world: &'a World) -> Self {
+        let r = visit.disc.radius_px;
+        let interior_radius = trusted_impact(drop.spec.ior) * r - std::f64::consts::FRAC_1_SQRT_2;
         let stride = ((PI * r * r / MAX_PILOT_PIXELS).sqrt().ceil()).max(1.0) as i64;
-        let blank = PilotPixel {
-            internal: vec![[0.0; 3]; max_n as usize],
-            internal_scalar: vec![[0.0; 3]; max_n as usize],
-            ..PilotPixel::default()
-        };
-        let pixel_at = |p: DVec2| -> PilotPixel {
-            let mut acc = blank.clone();
-            for j in 0..3 {
-                for k in 0..3 {
-                    let offset = DVec2::new(f64::from(k) - 1.0, f64::from(j) - 1.0) / 3.0;
-                    let ray = Ray { origin: DVec3::ZERO, dir: camera.ray_of_pixel(p + offset) };
-                    pilot_ray(&ray, drop, max_n, disperses, world, 1.0 / 9.0, &mut acc);
-                }
+        Self { drop, disc: &visit.disc, frame: &visit.frame, full, world, interior_radius, stride }
+    }
+
+    /// The pilot pixel at `p`: 3 × 3 rays, every path kept apart.
+    fn pixel_at(&self, p: DVec2) -> PilotPixel {
+        let n = self.full.max_internal as usize;
+        let mut acc =
+            PilotPixel { internal: vec![[0.0; 3]; n], internal_scalar: vec![[0.0; 3]; n], ..PilotPixel::default() };
+        for j in 0..3 {
+            for k in 0..3 {
+                let offset = DVec2::new(f64::from(k) - 1.0, f64::from(j) - 1.0) / 3.0;
+                let ray = Ray { origin: DVec3::ZERO, dir: self.full.camera.ray_of_pixel(p + offset) };
+                pilot_ray(
+                    &ray,
+                    self.drop,
+                    self.full.max_internal,
+                    self.drop.disperses,
+                    self.world,
+                    1.0 / 9.0,
+                    &mut acc,
+                );
             }
-            acc
-        };
+        }
+        acc
+    }
+
+    /// Traces the drop's pilot pixels into `est` (interior or rim) and returns the mean refracted radiance
+    /// of the interior ones (what a glint adds to).
+    fn scan_pixels(&self, exposure: f64, est: &mut Estimates) -> [f64; 3] {
+        let (c, r) = (self.disc.center, self.disc.radius_px);
+        let (w, h) = (f64::from(self.full.width), f64::from(self.full.height));
+        let (x0, x1) = ((c.x - r - 1.0).floor().max(0.0) as i64, (c.x + r + 1.0).ceil().min(w - 1.0) as i64);
+        let (y0, y1) = ((c.y - r - 1.0).floor().max(0.0) as i64, (c.y + r + 1.0).ceil().min(h - 1.0) as i64);
         let mut base_sum = [0.0; 3];
         let mut count = 0.0;
-        let (x0, x1) = (
-            (circle.center.x - r - 1.0).floor().max(0.0) as i64,
-            (circle.center.x + r + 1.0).ceil().min(f64::from(full.width) - 1.0) as i64,
-        );
-        let (y0, y1) = (
-            (circle.center.y - r - 1.0).floor().max(0.0) as i64,
-            (circle.center.y + r + 1.0).ceil().min(f64::from(full.height) - 1.0) as i64,
-        );
         for y in y0..=y1 {
             for x in x0..=x1 {
                 let p = DVec2::new(x as f64, y as f64);
-                let d = (p - circle.center).length();
+                let d = (p - c).length();
                 if d - std::f64::consts::FRAC_1_SQRT_2 >= r {
                     continue; // off the drop
                 }
-                let interior = d <= interior_radius;
-                if interior && (x % stride != 0 || y % stride != 0) {
+                let interior = d <= self.interior_radius;
+                if interior && (x % self.stride != 0 || y % self.stride != 0) {
                     continue;
                 }
-                let px = pixel_at(p);
-                let base = px.refraction;
-                let bucket = if interior { &mut est.interior } else { &mut est.rim };
+                let px = self.pixel_at(p);
                 if interior {
-                    base_sum = add(base_sum, base);
+                    base_sum = add(base_sum, px.refraction);
                     count += 1.0;
                 }
-                bucket.refraction = bucket.refraction.max((0..3).map(|c| code(base[c], exposure)).fold(0.0, f64::max));
-                bucket.specular = bucket.specular.max(change(base, add(base, px.specular), exposure));
-                for n in 0..max_n as usize {
-                    bucket.internal[n] = bucket.internal[n].max(change(base, add(base, px.internal[n]), exposure));
-                }
-                bucket.polarization = bucket.polarization.max(change(px.all_scalar(), px.all_exact(), exposure));
-                if disperses {
-                    let plain = px.internal.iter().fold(px.refraction, |a, b| add(a, *b));
-                    bucket.dispersion = bucket.dispersion.max(change(plain, px.dispersed, exposure));
-                }
+                let bucket = if interior { &mut est.interior } else { &mut est.rim };
+                bucket.add_pixel(&px, self.drop.disperses, exposure);
             }
         }
-        let base_mean = if count > 0.0 { base_sum.map(|v| v / count) } else { [0.0; 3] };
-        // Contrast across the edge: just inside against just outside, around the silhouette.
+        if count > 0.0 {
+            base_sum.map(|v| v / count)
+        } else {
+            [0.0; 3]
+        }
+    }
+
+    /// The largest code change across the drop's silhouette: just inside against just outside, at 32
+    /// points around it (outside: the background photo when given, else the world).
+    fn edge_contrast(&self, background: Option<&LinearImage>, exposure: f64) -> f64 {
+        let (c, r) = (self.disc.center, self.disc.radius_px);
+        let mut contrast: f64 = 0.0;
         for k in 0..32 {
             let t = f64::from(k) / 32.0 * 2.0 * PI;
             let dir = DVec2::new(t.cos(), t.sin());
-            let p_in = circle.center + dir * (r - 1.0).max(0.0);
-            let p_out = circle.center + dir * (r + 1.5);
-            let inside = pixel_at(p_in).all_exact();
-            let ray = camera.ray_of_pixel(p_out);
+            let p_in = c + dir * (r - 1.0).max(0.0);
+            let p_out = c + dir * (r + 1.5);
+            let inside = self.pixel_at(p_in).all_exact();
             let outside = match background {
                 Some(b) if p_out.x >= 0.0 && p_out.y >= 0.0 => {
                     let (x, y) =
@@ -429,94 +497,142 @@ pub fn estimate(
                     let v = b.get(x, y);
                     [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])]
                 }
-                _ => world.trace(DVec3::ZERO, ray).radiance.map(f64::from),
+                _ => self.world.trace(DVec3::ZERO, self.full.camera.ray_of_pixel(p_out)).radiance.map(f64::from),
             };
-            edge_contrast = edge_contrast.max(change(outside, inside, exposure));
+            contrast = contrast.max(change(outside, inside, exposure));
         }
-        // Suns, analytically.
-        let axis = frame.axis();
-        let beta = frame.sin_beta.asin();
-        let s_interior = if r > 0.0 { interior_radius / r } else { 0.0 };
-        for sun in suns(&world.environment) {
+        contrast
+    }
+
+    /// Every sun's glint along every path, analytically, on top of `base_mean`, into `est`.
+    fn sun_glints(&self, base_mean: [f64; 3], exposure: f64, est: &mut Estimates) {
+        let r = self.disc.radius_px;
+        let axis = self.frame.axis();
+        let s_interior = if r > 0.0 { self.interior_radius / r } else { 0.0 };
+        for sun in suns(&self.world.environment) {
             let theta = crate::geometry::angle_between(axis, sun.direction);
             let mut paths = vec![(PathKind::Refraction, 0u32)];
             paths.push((PathKind::Specular, 0));
-            paths.extend((1..=max_n).map(|n| (PathKind::Internal(n), n)));
+            paths.extend((1..=self.full.max_internal).map(|n| (PathKind::Internal(n), n)));
             for (kind, n) in paths {
-                for s in impacts_towards(kind, theta, mu) {
+                for s in impacts_towards(kind, theta, self.drop.spec.ior) {
                     let bucket = if s <= s_interior { &mut est.interior } else { &mut est.rim };
-                    let transfer = match kind {
-                        PathKind::Specular => specular_transfer(s, mu),
-                        _ => internal_transfer(s, mu, n, Polarization::Exact),
-                    };
-                    let frac = glint_fraction(kind, s, mu, beta, sun, f);
-                    let glint = scaled(sun.radiance, transfer * frac);
-                    let visible = change(base_mean, add(base_mean, glint), exposure);
-                    match kind {
-                        PathKind::Specular => bucket.specular = bucket.specular.max(visible),
-                        PathKind::Internal(n) => {
-                            bucket.internal[n as usize - 1] = bucket.internal[n as usize - 1].max(visible);
-                        }
-                        PathKind::Refraction => bucket.refraction = bucket.refraction.max(visible),
-                    }
-                    if kind != PathKind::Specular {
-                        let scalar = scaled(sun.radiance, internal_transfer(s, mu, n, Polarization::Scalar) * frac);
-                        bucket.polarization =
-                            bucket.polarization.max(change(add(base_mean, scalar), add(base_mean, glint), exposure));
-                    }
-                    if disperses && kind != PathKind::Specular {
-                        let red = impacts_towards(kind, theta, ior_at(mu, 650.0));
-                        let blue = impacts_towards(kind, theta, ior_at(mu, 450.0));
-                        let separation = red
-                            .iter()
-                            .flat_map(|a| blue.iter().map(move |b| (a - b).abs()))
-                            .fold(f64::INFINITY, f64::min)
-                            * r;
-                        bucket.dispersion = bucket.dispersion.max(visible * separation.min(1.0));
-                    }
+                    self.add_glint(Glint { sun, kind, n, s, theta }, base_mean, exposure, bucket);
                 }
             }
         }
     }
-    // Motion blur: the streak of each drop over the exposure, against the edge contrast.
-    if full.exposure_s > 0.0 {
-        let project = |p: DVec3| DVec2::new(camera.fx * p.x / p.z + camera.cx, camera.fy * p.y / p.z + camera.cy);
-        let streak = drops
-            .iter()
-            .filter_map(|d| {
-                let (a, b) = (d.sphere_at(-full.exposure_s / 2.0).center, d.sphere_at(full.exposure_s / 2.0).center);
-                (a.z > 0.0 && b.z > 0.0).then(|| (project(a) - project(b)).length())
-            })
-            .fold(0.0, f64::max);
-        let estimate = if streak >= 0.5 { edge_contrast * (streak / 2.0).min(1.0) } else { 0.0 };
-        est.motion_blur = (estimate, streak);
-    }
-    // Defocus: drops, planes and the environment map through the lens.
-    if let Some(lens) = full.lens {
-        let mut worst: (f64, f64) = (0.0, 0.0);
-        let mut consider = |contrast: f64, blur: f64| {
-            let e = if blur >= 0.5 { contrast * (blur / 2.0).min(1.0) } else { 0.0 };
-            worst = (worst.0.max(e), worst.1.max(blur));
+
+    /// One glint's estimates: its path's, polarization's and dispersion's.
+    fn add_glint(&self, g: Glint<'_>, base_mean: [f64; 3], exposure: f64, bucket: &mut PathEstimates) {
+        let (mu, s, kind) = (self.drop.spec.ior, g.s, g.kind);
+        let beta = self.frame.sin_beta.asin();
+        let focal_px = self.full.camera.fx.max(self.full.camera.fy);
+        let transfer = match kind {
+            PathKind::Specular => specular_transfer(s, mu),
+            _ => internal_transfer(s, mu, g.n, Polarization::Exact),
         };
-        for d in drops {
-            consider(edge_contrast, lens.blur_diameter_px(f, d.spec.sphere.center.z));
+        let frac = glint_fraction(kind, s, mu, beta, g.sun, focal_px);
+        let glint = scaled(g.sun.radiance, transfer * frac);
+        let visible = change(base_mean, add(base_mean, glint), exposure);
+        match kind {
+            PathKind::Specular => bucket.specular = bucket.specular.max(visible),
+            PathKind::Internal(n) => {
+                bucket.internal[n as usize - 1] = bucket.internal[n as usize - 1].max(visible);
+            }
+            PathKind::Refraction => bucket.refraction = bucket.refraction.max(visible),
         }
-        for p in &world.planes {
-            let blur = p.corners().iter().map(|c| lens.blur_diameter_px(f, c.z.max(1e-9))).fold(0.0, f64::max);
-            let contrast = match &p.texture {
-                PlaneTexture::Constant(c) => {
-                    change(world.environment.radiance(p.center.normalize()).map(f64::from), scaled(*c, 1.0), exposure)
-                }
-                PlaneTexture::Image { image, scale } => texel_contrast(image, f64::from(*scale), exposure),
-            };
-            consider(contrast, blur);
+        if kind == PathKind::Specular {
+            return;
         }
-        if let EnvironmentMap::Equirect { map, scale, .. } = environment_base(&world.environment) {
-            consider(texel_contrast(map, f64::from(*scale), exposure), lens.blur_diameter_px(f, f64::INFINITY));
+        let scalar = scaled(g.sun.radiance, internal_transfer(s, mu, g.n, Polarization::Scalar) * frac);
+        bucket.polarization = bucket.polarization.max(change(add(base_mean, scalar), add(base_mean, glint), exposure));
+        if self.drop.disperses {
+            let red = impacts_towards(kind, g.theta, ior_at(mu, 650.0));
+            let blue = impacts_towards(kind, g.theta, ior_at(mu, 450.0));
+            let separation =
+                red.iter().flat_map(|a| blue.iter().map(move |b| (a - b).abs())).fold(f64::INFINITY, f64::min)
+                    * self.disc.radius_px;
+            bucket.dispersion = bucket.dispersion.max(visible * separation.min(1.0));
         }
-        est.defocus = worst;
     }
-    est
+}
+
+/// A sun's image through one path of a drop: where the path exits towards it.
+#[derive(Clone, Copy)]
+struct Glint<'a> {
+    sun: &'a SunLight,
+    kind: PathKind,
+    /// Internal reflections of the path (0 for refraction and specular).
+    n: u32,
+    /// The impact parameter where the path exits towards the sun.
+    s: f64,
+    /// The sun's angle from the drop's axis, radians.
+    theta: f64,
+}
+
+/// Blur of an edge of contrast `contrast` (code values) by `blur_px` pixels: C·min(1, b/2), 0 below half a
+/// pixel.
+fn blur_estimate(contrast: f64, blur_px: f64) -> f64 {
+    if blur_px >= 0.5 {
+        contrast * (blur_px / 2.0).min(1.0)
+    } else {
+        0.0
+    }
+}
+
+/// Motion blur: the longest streak of any drop over the exposure, against the drops' edge contrast.
+fn motion_blur(full: &RenderConfig, drops: &[RenderDrop], edge_contrast: f64) -> BlurEstimate {
+    if !(full.exposure_s > 0.0) {
+        return BlurEstimate::default();
+    }
+    let camera = &full.camera;
+    let project = |p: DVec3| DVec2::new(camera.fx * p.x / p.z + camera.cx, camera.fy * p.y / p.z + camera.cy);
+    let streak = drops
+        .iter()
+        .filter_map(|d| {
+            let (a, b) = (d.sphere_at(-full.exposure_s / 2.0).center, d.sphere_at(full.exposure_s / 2.0).center);
+            (a.z > 0.0 && b.z > 0.0).then(|| (project(a) - project(b)).length())
+        })
+        .fold(0.0, f64::max);
+    BlurEstimate { estimate: blur_estimate(edge_contrast, streak), size_px: streak }
+}
+
+/// Defocus: drops (their edge contrast), planes and the environment map (their texel contrast) through the
+/// lens, the worst of each.
+fn defocus(
+    full: &RenderConfig,
+    drops: &[RenderDrop],
+    world: &World,
+    edge_contrast: f64,
+    exposure: f64,
+) -> BlurEstimate {
+    let Some(lens) = full.lens else { return BlurEstimate::default() };
+    let f = full.camera.fx.max(full.camera.fy);
+    let mut worst = BlurEstimate::default();
+    let mut consider = |contrast: f64, blur: f64| {
+        worst = BlurEstimate {
+            estimate: worst.estimate.max(blur_estimate(contrast, blur)),
+            size_px: worst.size_px.max(blur),
+        };
+    };
+    for d in drops {
+        consider(edge_contrast, lens.blur_diameter_px(f, d.spec.sphere.center.z));
+    }
+    for p in &world.planes {
+        let blur = p.corners().iter().map(|c| lens.blur_diameter_px(f, c.z.max(1e-9))).fold(0.0, f64::max);
+        let contrast = match &p.texture {
+            PlaneTexture::Constant(c) => {
+                change(world.environment.radiance(p.center.normalize()).map(f64::from), scaled(*c, 1.0), exposure)
+            }
+            PlaneTexture::Image { image, scale } => texel_contrast(image, f64::from(*scale), exposure),
+        };
+        consider(contrast, blur);
+    }
+    if let EnvironmentMap::Equirect { map, scale, .. } = environment_base(&world.environment) {
+        consider(texel_contrast(map, f64::from(*scale), exposure), lens.blur_diameter_px(f, f64::INFINITY));
+    }
+    worst
 }
 
 fn environment_base(env: &EnvironmentMap) -> &EnvironmentMap {
@@ -591,13 +707,13 @@ pub fn choose(
                 Ok(()),
             ),
             Effect::Defocus => (
-                est.defocus.0,
-                format!("circle of confusion up to {:.3} px", est.defocus.1),
+                est.defocus.estimate,
+                format!("circle of confusion up to {:.3} px", est.defocus.size_px),
                 if full.lens.is_some() { Ok(()) } else { Err("the camera has no f_number and focus_mm") },
             ),
             Effect::MotionBlur => (
-                est.motion_blur.0,
-                format!("streaks up to {:.3} px", est.motion_blur.1),
+                est.motion_blur.estimate,
+                format!("streaks up to {:.3} px", est.motion_blur.size_px),
                 if full.exposure_s > 0.0 { Ok(()) } else { Err("the camera's exposure_s is 0") },
             ),
         };
@@ -612,8 +728,8 @@ pub fn choose(
             }
             (EffectChoice::Auto { threshold }, Ok(())) => {
                 let blur_too_small = match effect {
-                    Effect::Defocus => est.defocus.1 < 0.5,
-                    Effect::MotionBlur => est.motion_blur.1 < 0.5,
+                    Effect::Defocus => est.defocus.size_px < 0.5,
+                    Effect::MotionBlur => est.motion_blur.size_px < 0.5,
                     _ => false,
                 };
                 if blur_too_small {
