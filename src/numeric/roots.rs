@@ -46,7 +46,7 @@ pub fn scan_roots(grid: impl IntoIterator<Item = f64>, f: impl Fn(f64) -> Option
         }
         if let (Some((a, Some(fa))), Some(fb)) = (prev, v) {
             if fa * fb < 0.0 {
-                let (lo, hi) = bisect(&defined, (a, x), fa);
+                let (lo, hi) = bisect(defined, (a, x), fa);
                 roots.push(0.5 * (lo + hi));
             }
         }

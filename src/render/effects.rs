@@ -38,11 +38,11 @@ use crate::render::environment::{EnvironmentMap, SunLight};
 use crate::render::spectrum::{ior_at, visible_samples};
 use crate::render::world::{PlaneTexture, World};
 use glam::{DVec2, DVec3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// An effect the renderer can simulate.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Effect {
     /// The refracted path: the drop's image of the scene.
@@ -73,7 +73,7 @@ impl Effect {
         Effect::MotionBlur,
     ];
 
-    /// The scene file's name of the effect.
+    /// The scene file's name of the effect (serde's, `rename_all = "snake_case"`: a test holds them equal).
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
@@ -85,12 +85,6 @@ impl Effect {
             Effect::Defocus => "defocus",
             Effect::MotionBlur => "motion_blur",
         }
-    }
-
-    /// The effect called `name` in scene files.
-    #[must_use]
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|e| e.name() == name)
     }
 }
 
@@ -274,16 +268,8 @@ fn pilot_ray(
 #[must_use]
 pub fn trusted_impact(ior: f64) -> f64 {
     let floor = crate::radiometry::Correction::default().min_transmittance;
-    let (mut lo, mut hi) = (0.0, 1.0);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if internal_transfer(mid, ior, 0, Polarization::Exact) >= floor {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    lo
+    let above_floor = |s: f64| Some(internal_transfer(s, ior, 0, Polarization::Exact) - floor);
+    crate::numeric::bisect(above_floor, (0.0, 1.0), 1.0 - floor).0
 }
 
 /// A drop's image: centre and radius, pixels.
@@ -768,4 +754,29 @@ pub fn choose(
         reports.push(EffectReport { effect, simulated, estimate, detail, reason });
     }
     (config, reports)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn effect_names_are_serdes_and_read_back() {
+        for e in Effect::ALL {
+            assert_eq!(serde_json::to_value(e).unwrap(), serde_json::Value::from(e.name()), "{e:?}");
+            assert_eq!(serde_json::from_value::<Effect>(e.name().into()).unwrap(), e);
+        }
+        assert!(serde_json::from_value::<Effect>("bloom".into()).is_err());
+    }
+
+    #[test]
+    fn the_trusted_impact_is_where_t_meets_the_floor() {
+        let floor = crate::radiometry::Correction::default().min_transmittance;
+        for ior in [1.333, 1.49, 2.0] {
+            let s = trusted_impact(ior);
+            assert!(internal_transfer(s, ior, 0, Polarization::Exact) >= floor, "μ {ior}");
+            let next = s + 4.0 * f64::EPSILON;
+            assert!(internal_transfer(next, ior, 0, Polarization::Exact) < floor, "μ {ior}: {s} is the edge");
+        }
+    }
 }

@@ -4,8 +4,11 @@
 //! equirectangular map or a constant radiance, at infinity), any number of `[[drop]]`, `[[plane]]` (emissive
 //! rectangles at finite distance) and `[[light]]` (suns), `[render]` (samples, seed, effects, internal
 //! reflections, the auto threshold), `[rain]` (a volume of Marshall–Palmer drops), and a top-level
-//! `background = "photo.png"`. Every error names the file, line, column and key; unknown keys are refused.
+//! `background = "photo.png"`. serde reads the tables and checks single values (`scene::values`); one
+//! function per table checks what spans several keys and builds the scene. Every error names the file, line,
+//! column and key; unknown keys are refused.
 
+use super::values::{Count, FieldOfViewDeg, Finite3, InFront, Index, NonNegative, Positive, Radiance};
 use crate::camera::Intrinsics;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
@@ -15,7 +18,9 @@ use crate::render::effects::{Effect, EffectChoice};
 use crate::render::rain::{sample_rain, terminal_velocity, RainConfig};
 use crate::render::{DropSpec, EnvironmentMap, Plane, PlaneTexture, RenderDrop, SunLight, ThinLens, World};
 use glam::{DVec2, DVec3};
+use serde::de::IntoDeserializer;
 use serde::Deserialize;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
@@ -40,28 +45,31 @@ struct SceneFile {
 struct LightTable {
     direction: [f64; 3],
     angular_radius_deg: f64,
-    radiance: [f32; 3],
+    radiance: Radiance,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CameraTable {
-    width: Spanned<u32>,
-    height: Spanned<u32>,
-    focal_px: Option<Spanned<f64>>,
-    hfov_deg: Option<Spanned<f64>>,
+    width: Count<1, 16384>,
+    height: Count<1, 16384>,
+    focal_px: Option<Positive>,
+    hfov_deg: Option<FieldOfViewDeg>,
     principal: Option<[f64; 2]>,
-    exposure_s: Option<Spanned<f64>>,
-    f_number: Option<Spanned<f64>>,
-    focus_mm: Option<Spanned<f64>>,
-    sensor_width_mm: Option<Spanned<f64>>,
+    #[serde(default)]
+    exposure_s: NonNegative,
+    #[serde(default)]
+    f_number: NonNegative,
+    #[serde(default)]
+    focus_mm: NonNegative,
+    sensor_width_mm: Option<Positive>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct EnvironmentTable {
     map: Option<Spanned<String>>,
-    radiance: Option<[f32; 3]>,
+    radiance: Option<Radiance>,
     #[serde(default)]
     yaw_deg: f64,
     scale: Option<f32>,
@@ -70,13 +78,13 @@ struct EnvironmentTable {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct DropTable {
-    center_mm: Spanned<[f64; 3]>,
-    radius_mm: Spanned<f64>,
-    ior: Option<Spanned<f64>>,
+    center_mm: Spanned<InFront>,
+    radius_mm: Positive,
+    ior: Option<Spanned<Index>>,
     material: Option<Spanned<String>>,
     #[serde(default)]
     dispersion: bool,
-    velocity_m_s: Option<Spanned<[f64; 3]>>,
+    velocity_m_s: Option<Finite3>,
 }
 
 #[derive(Deserialize)]
@@ -87,18 +95,18 @@ struct PlaneTable {
     up: [f64; 3],
     size_mm: [f64; 2],
     image: Option<Spanned<String>>,
-    radiance: Option<[f32; 3]>,
-    scale: Option<f32>,
+    radiance: Option<Radiance>,
+    scale: Option<NonNegative>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RenderTable {
-    samples: Option<Spanned<u32>>,
+    samples: Option<Count<1, 4096>>,
     seed: Option<u64>,
     effects: Option<Spanned<EffectsValue>>,
-    max_internal: Option<Spanned<u32>>,
-    auto_threshold: Option<Spanned<f64>>,
+    max_internal: Option<Count<0, 50>>,
+    auto_threshold: Option<NonNegative>,
 }
 
 #[derive(Deserialize)]
@@ -177,330 +185,275 @@ pub fn load_scene(path: &Path) -> Result<Scene> {
 
 /// Parses and validates scene text; `path` names it in errors and anchors relative map paths.
 pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
-    let at = |span: std::ops::Range<usize>, key: &str, message: String| {
-        let (line, col) = line_col(text, span.start);
-        Error::Scene { location: format!("{}:{line}:{col}", path.display()), key: key.to_owned(), message }
-    };
-    let file: SceneFile = toml::from_str(text).map_err(|e| {
-        let span = e.span().unwrap_or(0..0);
-        at(span, "", e.message().trim().to_owned())
-    })?;
-    let positive = |v: &Spanned<f64>, key: &str| -> Result<f64> {
-        let x = *v.get_ref();
-        if x.is_finite() && x > 0.0 {
-            Ok(x)
-        } else {
-            Err(at(v.span(), key, format!("must be a positive number (got {x})")))
-        }
-    };
+    let src = Source { text, path };
+    let file: SceneFile = toml::from_str(text).map_err(|e| src.toml_error(&e))?;
+    let cam = camera(&src, &file.camera)?;
+    let environment = with_lights(environment(&src, file.environment.as_ref())?, lights(&src, &file.lights)?);
+    let mut drops = listed_drops(&src, &file.drops)?;
+    let world = World { environment, planes: planes(&src, &file.planes)? };
+    let background = background(&src, file.background.as_ref(), (cam.width, cam.height))?;
+    let settings = render_settings(&src, file.render.as_ref())?;
+    if let Some(table) = &file.rain {
+        drops.extend(rain_drops(&src, table, settings.seed)?);
+    }
+    Ok(Scene {
+        camera: cam.camera,
+        width: cam.width,
+        height: cam.height,
+        exposure_s: cam.exposure_s,
+        lens: cam.lens,
+        world,
+        background,
+        drops,
+        samples: settings.samples,
+        seed: settings.seed,
+        max_internal: settings.max_internal,
+        effects: settings.effects,
+    })
+}
 
-    // Camera.
-    let cam = file.camera.get_ref();
-    let (width, height) = (*cam.width.get_ref(), *cam.height.get_ref());
-    for (v, key) in [(&cam.width, "camera.width"), (&cam.height, "camera.height")] {
-        if !(1..=16384).contains(v.get_ref()) {
-            return Err(at(v.span(), key, format!("must be from 1 to 16384 px (got {})", v.get_ref())));
+/// The scene text and its file: turns spans into file:line:column and keys, and resolves relative paths.
+struct Source<'a> {
+    text: &'a str,
+    path: &'a Path,
+}
+
+impl Source<'_> {
+    /// The error at `span` for `key`.
+    fn error(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> Error {
+        let (line, col) = line_col(self.text, span.start);
+        Error::Scene {
+            location: format!("{}:{line}:{col}", self.path.display()),
+            key: key.to_owned(),
+            message: message.into(),
         }
     }
+
+    /// A TOML or value error (`scene::values`), named by the key at its span.
+    fn toml_error(&self, e: &toml::de::Error) -> Error {
+        let span = e.span().unwrap_or(0..0);
+        self.error(span.clone(), &key_at(self.text, span.start), e.message().trim())
+    }
+
+    /// The image named by `name` (relative to the scene's folder), decoded; errors name `key`.
+    fn image(&self, name: &Spanned<String>, key: &str) -> Result<LinearImage> {
+        let decoded = decode_image(&resolve(self.path, name.get_ref()));
+        Ok(decoded.map_err(|err| self.error(name.span(), key, err.to_string()))?.image)
+    }
+}
+
+/// What `[camera]` sets.
+struct CameraSetup {
+    camera: Intrinsics,
+    width: u32,
+    height: u32,
+    exposure_s: f64,
+    lens: Option<ThinLens>,
+}
+
+/// `[camera]`: intrinsics from focal_px or hfov_deg, the exposure, and the thin lens when both f_number
+/// and focus_mm are given.
+fn camera(src: &Source<'_>, table: &Spanned<CameraTable>) -> Result<CameraSetup> {
+    let cam = table.get_ref();
+    let (width, height) = (cam.width.0, cam.height.0);
     let principal = cam.principal.map(|p| DVec2::new(p[0], p[1]));
-    let camera = match (&cam.focal_px, &cam.hfov_deg) {
-        (Some(f), None) => Intrinsics::from_focal_px(positive(f, "camera.focal_px")?, width, height, principal)?,
-        (None, Some(h)) => {
-            let deg = positive(h, "camera.hfov_deg")?;
-            if deg >= 180.0 {
-                return Err(at(h.span(), "camera.hfov_deg", format!("must be below 180 (got {deg})")));
-            }
-            Intrinsics::from_hfov(deg.to_radians(), width, height, principal)?
-        }
-        _ => return Err(at(file.camera.span(), "camera", "needs exactly one of focal_px and hfov_deg".into())),
+    let camera = match (cam.focal_px, cam.hfov_deg) {
+        (Some(Positive(f)), None) => Intrinsics::from_focal_px(f, width, height, principal)?,
+        (None, Some(FieldOfViewDeg(deg))) => Intrinsics::from_hfov(deg.to_radians(), width, height, principal)?,
+        _ => return Err(src.error(table.span(), "camera", "needs exactly one of focal_px and hfov_deg")),
     };
-    let non_negative = |v: &Option<Spanned<f64>>, key: &str| -> Result<f64> {
-        match v {
-            None => Ok(0.0),
-            Some(v) if v.get_ref().is_finite() && *v.get_ref() >= 0.0 => Ok(*v.get_ref()),
-            Some(v) => Err(at(v.span(), key, format!("must be a finite number ≥ 0 (got {})", v.get_ref()))),
-        }
-    };
-    let exposure_s = non_negative(&cam.exposure_s, "camera.exposure_s")?;
-    let f_number = non_negative(&cam.f_number, "camera.f_number")?;
-    let focus_mm = non_negative(&cam.focus_mm, "camera.focus_mm")?;
-    let sensor_width_mm = match &cam.sensor_width_mm {
-        Some(v) => positive(v, "camera.sensor_width_mm")?,
-        None => 36.0,
-    };
+    let sensor_width_mm = cam.sensor_width_mm.map_or(36.0, |Positive(w)| w);
+    let (f_number, focus_mm) = (cam.f_number.0, cam.focus_mm.0);
     let lens = match (f_number > 0.0, focus_mm > 0.0) {
         (false, false) => None,
         (true, true) => ThinLens::new(camera.fx * sensor_width_mm / f64::from(width), f_number, focus_mm),
         _ => {
-            return Err(at(
-                file.camera.span(),
-                "camera.f_number",
-                "defocus needs both f_number and focus_mm (> 0), or neither".into(),
-            ))
+            let message = "defocus needs both f_number and focus_mm (> 0), or neither";
+            return Err(src.error(table.span(), "camera.f_number", message));
         }
     };
+    Ok(CameraSetup { camera, width, height, exposure_s: cam.exposure_s.0, lens })
+}
 
-    // Environment.
-    let environment = match &file.environment {
-        None => EnvironmentMap::Constant([0.0; 3]),
-        Some(env) => {
-            let e = env.get_ref();
-            let scale = e.scale.unwrap_or(1.0);
-            match (&e.map, e.radiance) {
-                (Some(map), None) => {
-                    let map_path = resolve(path, map.get_ref());
-                    let decoded =
-                        decode_image(&map_path).map_err(|err| at(map.span(), "environment.map", err.to_string()))?;
-                    EnvironmentMap::Equirect { map: decoded.image, yaw: e.yaw_deg.to_radians(), scale }
-                }
-                (None, Some(rgb)) if rgb.iter().all(|v| v.is_finite() && *v >= 0.0) => {
-                    EnvironmentMap::Constant(rgb.map(|v| v * scale))
-                }
-                _ => {
-                    return Err(at(
-                        env.span(),
-                        "environment",
-                        "needs exactly one of map and radiance (three non-negative numbers)".into(),
-                    ))
-                }
-            }
+/// `[environment]`: a map or a constant radiance (black without the table).
+fn environment(src: &Source<'_>, table: Option<&Spanned<EnvironmentTable>>) -> Result<EnvironmentMap> {
+    let Some(env) = table else { return Ok(EnvironmentMap::Constant([0.0; 3])) };
+    let e = env.get_ref();
+    let scale = e.scale.unwrap_or(1.0);
+    match (&e.map, e.radiance) {
+        (Some(map), None) => {
+            Ok(EnvironmentMap::Equirect { map: src.image(map, "environment.map")?, yaw: e.yaw_deg.to_radians(), scale })
         }
-    };
-
-    // Suns, added to the environment.
-    let mut lights = Vec::new();
-    for (k, l) in file.lights.iter().enumerate() {
-        let t = l.get_ref();
-        let direction = DVec3::from_array(t.direction).try_normalize();
-        let ok = direction.is_some()
-            && t.angular_radius_deg > 0.0
-            && t.angular_radius_deg < 90.0
-            && t.radiance.iter().all(|v| v.is_finite() && *v >= 0.0);
-        let Some(direction) = direction.filter(|_| ok) else {
-            return Err(at(
-                l.span(),
-                &format!("light[{k}]"),
-                "needs a non-zero direction, angular_radius_deg in (0, 90) and a non-negative radiance".into(),
-            ));
-        };
-        lights.push(SunLight { direction, angular_radius: t.angular_radius_deg.to_radians(), radiance: t.radiance });
+        (None, Some(Radiance(rgb))) => Ok(EnvironmentMap::Constant(rgb.map(|v| v * scale))),
+        _ => Err(src.error(
+            env.span(),
+            "environment",
+            "needs exactly one of map and radiance (three non-negative numbers)",
+        )),
     }
-    let environment = if lights.is_empty() {
+}
+
+/// `[[light]]`: suns at infinity.
+fn lights(src: &Source<'_>, tables: &[Spanned<LightTable>]) -> Result<Vec<SunLight>> {
+    let light = |(k, l): (usize, &Spanned<LightTable>)| {
+        let t = l.get_ref();
+        let ok = t.angular_radius_deg > 0.0 && t.angular_radius_deg < 90.0;
+        let direction = DVec3::from_array(t.direction).try_normalize().filter(|_| ok).ok_or_else(|| {
+            let message = "needs a non-zero direction, angular_radius_deg in (0, 90) and a non-negative radiance";
+            src.error(l.span(), &format!("light[{k}]"), message)
+        })?;
+        Ok(SunLight { direction, angular_radius: t.angular_radius_deg.to_radians(), radiance: t.radiance.0 })
+    };
+    tables.iter().enumerate().map(light).collect()
+}
+
+/// The environment with its suns, if any.
+fn with_lights(environment: EnvironmentMap, lights: Vec<SunLight>) -> EnvironmentMap {
+    if lights.is_empty() {
         environment
     } else {
         EnvironmentMap::WithLights { base: Box::new(environment), lights }
-    };
+    }
+}
 
-    // Drops.
-    let mut drops: Vec<SceneDrop> = Vec::new();
-    for (k, d) in file.drops.iter().enumerate() {
+/// `[[drop]]`: spheres with an index (or a material), a velocity (default: the seed's terminal velocity,
+/// falling along +y) and dispersion.
+fn listed_drops(src: &Source<'_>, tables: &[Spanned<DropTable>]) -> Result<Vec<SceneDrop>> {
+    let drop = |(k, d): (usize, &Spanned<DropTable>)| {
         let t = d.get_ref();
         let key = |field: &str| format!("drop[{k}].{field}");
-        let c = *t.center_mm.get_ref();
-        if !c.iter().all(|v| v.is_finite()) || c[2] <= 0.0 {
-            return Err(at(
-                t.center_mm.span(),
-                &key("center_mm"),
-                "must be finite and in front of the camera (z > 0)".into(),
-            ));
-        }
-        let radius = positive(&t.radius_mm, &key("radius_mm"))?;
-        let center = DVec3::from_array(c);
+        let (center, radius) = (DVec3::from_array(t.center_mm.get_ref().0), t.radius_mm.0);
         if center.length() <= radius {
-            return Err(at(t.center_mm.span(), &key("center_mm"), "puts the camera inside the drop".into()));
+            return Err(src.error(t.center_mm.span(), &key("center_mm"), "puts the camera inside the drop"));
         }
         let ior = match (&t.ior, &t.material) {
-            (Some(mu), None) => {
-                let v = *mu.get_ref();
-                if !(v.is_finite() && v > 1.0) {
-                    return Err(at(
-                        mu.span(),
-                        &key("ior"),
-                        format!("must be a finite number greater than 1 (got {v})"),
-                    ));
-                }
-                v
-            }
+            (Some(mu), None) => mu.get_ref().0,
             (None, Some(name)) => Material::from_name(name.get_ref())
-                .ok_or_else(|| at(name.span(), &key("material"), "must be water, acrylic or glass".into()))?
+                .ok_or_else(|| src.error(name.span(), &key("material"), "must be water, acrylic or glass"))?
                 .ior(),
             (None, None) => Material::Water.ior(),
-            (Some(mu), Some(_)) => return Err(at(mu.span(), &key("ior"), "give ior or material, not both".into())),
+            (Some(mu), Some(_)) => return Err(src.error(mu.span(), &key("ior"), "give ior or material, not both")),
         };
-        let velocity_m_s = match &t.velocity_m_s {
-            Some(v) if v.get_ref().iter().all(|c| c.is_finite()) => DVec3::from_array(*v.get_ref()),
-            Some(v) => return Err(at(v.span(), &key("velocity_m_s"), "must be three finite numbers (m/s)".into())),
-            None => DVec3::new(0.0, terminal_velocity(radius * 1e-3), 0.0),
-        };
+        let velocity_m_s =
+            t.velocity_m_s.map_or(DVec3::new(0.0, terminal_velocity(radius * 1e-3), 0.0), |v| DVec3::from_array(v.0));
         let drop = RenderDrop {
             spec: DropSpec { sphere: Sphere { center, radius }, ior },
             velocity_mm_s: velocity_m_s * 1e3,
             disperses: t.dispersion,
         };
-        drops.push(SceneDrop { drop, source: DropSource::Listed(k) });
-    }
+        Ok(SceneDrop { drop, source: DropSource::Listed(k) })
+    };
+    tables.iter().enumerate().map(drop).collect()
+}
 
-    // Planes.
-    let mut planes = Vec::new();
-    for (k, p) in file.planes.iter().enumerate() {
+/// `[[plane]]`: emissive rectangles, a picture or a constant radiance, times scale.
+fn planes(src: &Source<'_>, tables: &[Spanned<PlaneTable>]) -> Result<Vec<Plane>> {
+    let plane = |(k, p): (usize, &Spanned<PlaneTable>)| {
         let t = p.get_ref();
         let key = format!("plane[{k}]");
-        let scale = t.scale.unwrap_or(1.0);
-        if !(scale.is_finite() && scale >= 0.0) {
-            return Err(at(p.span(), &format!("{key}.scale"), format!("must be a finite number ≥ 0 (got {scale})")));
-        }
+        let scale = t.scale.map_or(1.0, |s| s.0 as f32);
         let texture = match (&t.image, t.radiance) {
-            (Some(image), None) => {
-                let image_path = resolve(path, image.get_ref());
-                let decoded = decode_image(&image_path)
-                    .map_err(|err| at(image.span(), &format!("{key}.image"), err.to_string()))?;
-                PlaneTexture::Image { image: decoded.image, scale }
-            }
-            (None, Some(rgb)) if rgb.iter().all(|v| v.is_finite() && *v >= 0.0) => {
-                PlaneTexture::Constant(rgb.map(|v| v * scale))
-            }
+            (Some(image), None) => PlaneTexture::Image { image: src.image(image, &format!("{key}.image"))?, scale },
+            (None, Some(Radiance(rgb))) => PlaneTexture::Constant(rgb.map(|v| v * scale)),
             _ => {
-                return Err(at(
-                    p.span(),
-                    &key,
-                    "needs exactly one of image and radiance (three non-negative numbers)".into(),
-                ))
+                let message = "needs exactly one of image and radiance (three non-negative numbers)";
+                return Err(src.error(p.span(), &key, message));
             }
         };
-        let plane = Plane::new(
-            DVec3::from_array(t.center_mm),
-            DVec3::from_array(t.normal),
-            DVec3::from_array(t.up),
-            t.size_mm,
-            texture,
-        )
-        .ok_or_else(|| {
-            at(
-                p.span(),
-                &key,
-                "needs a finite centre, a non-zero normal, an up not parallel to it and a positive size".into(),
-            )
-        })?;
-        planes.push(plane);
+        let [center, normal, up] = [t.center_mm, t.normal, t.up].map(DVec3::from_array);
+        Plane::new(center, normal, up, t.size_mm, texture).ok_or_else(|| {
+            let message = "needs a finite centre, a non-zero normal, an up not parallel to it and a positive size";
+            src.error(p.span(), &key, message)
+        })
+    };
+    tables.iter().enumerate().map(plane).collect()
+}
+
+/// `background`: the photo around the drops, the camera's size.
+fn background(
+    src: &Source<'_>,
+    name: Option<&Spanned<String>>,
+    (width, height): (u32, u32),
+) -> Result<Option<LinearImage>> {
+    let Some(name) = name else { return Ok(None) };
+    let image = src.image(name, "background")?;
+    if (image.width, image.height) != (width, height) {
+        let message = format!("is {}x{} but the camera is {width}x{height}", image.width, image.height);
+        return Err(src.error(name.span(), "background", message));
     }
-    let world = World { environment, planes };
+    Ok(Some(image))
+}
 
-    // The photo around the drops.
-    let background = match &file.background {
-        None => None,
-        Some(name) => {
-            let decoded = decode_image(&resolve(path, name.get_ref()))
-                .map_err(|err| at(name.span(), "background", err.to_string()))?;
-            if (decoded.image.width, decoded.image.height) != (width, height) {
-                return Err(at(
-                    name.span(),
-                    "background",
-                    format!("is {}x{} but the camera is {width}x{height}", decoded.image.width, decoded.image.height),
-                ));
-            }
-            Some(decoded.image)
-        }
-    };
+/// What `[render]` sets.
+struct RenderSettings {
+    samples: u32,
+    seed: u64,
+    max_internal: u32,
+    effects: EffectChoice,
+}
 
-    // Render settings.
-    let render = file.render.as_ref();
-    let samples = match render.and_then(|r| r.samples.as_ref()) {
-        Some(s) if !(1..=4096).contains(s.get_ref()) => {
-            return Err(at(s.span(), "render.samples", format!("must be from 1 to 4096 (got {})", s.get_ref())));
-        }
-        Some(s) => *s.get_ref(),
-        None => 16,
-    };
-    let max_internal = match render.and_then(|r| r.max_internal.as_ref()) {
-        Some(m) if *m.get_ref() > 50 => {
-            return Err(at(m.span(), "render.max_internal", format!("must be at most 50 (got {})", m.get_ref())));
-        }
-        Some(m) => *m.get_ref(),
-        None => 2,
-    };
-    let seed = render.and_then(|r| r.seed).unwrap_or(1);
-    let threshold = match render.and_then(|r| r.auto_threshold.as_ref()) {
-        Some(t) if !(t.get_ref().is_finite() && *t.get_ref() >= 0.0) => {
-            return Err(at(
-                t.span(),
-                "render.auto_threshold",
-                format!("must be a finite number ≥ 0 (got {})", t.get_ref()),
-            ));
-        }
-        Some(t) => *t.get_ref(),
-        None => 0.5,
-    };
-    let effects = match render.and_then(|r| r.effects.as_ref()) {
+/// `[render]`, with its defaults: 16 samples, seed 1, N ≤ 2, `auto` at 0.5 code values.
+fn render_settings(src: &Source<'_>, table: Option<&RenderTable>) -> Result<RenderSettings> {
+    let threshold = table.and_then(|r| r.auto_threshold).map_or(0.5, |t| t.0);
+    let effects = match table.and_then(|r| r.effects.as_ref()) {
         None => EffectChoice::Auto { threshold },
-        Some(v) => match v.get_ref() {
-            EffectsValue::Word(w) if w == "auto" => EffectChoice::Auto { threshold },
-            EffectsValue::Word(w) => {
-                return Err(at(
-                    v.span(),
-                    "render.effects",
-                    format!("must be \"auto\" or a list of effects (got \"{w}\")"),
-                ));
-            }
-            EffectsValue::List(names) => {
-                let mut list = Vec::new();
-                for name in names {
-                    let effect = Effect::from_name(name).ok_or_else(|| {
-                        let known: Vec<_> = Effect::ALL.iter().map(|e| e.name()).collect();
-                        at(
-                            v.span(),
-                            "render.effects",
-                            format!("unknown effect \"{name}\" (known: {})", known.join(", ")),
-                        )
-                    })?;
-                    list.push(effect);
-                }
-                EffectChoice::List(list)
-            }
-        },
+        Some(v) => effect_choice(src, v, threshold)?,
     };
+    Ok(RenderSettings {
+        samples: table.and_then(|r| r.samples).map_or(16, |s| s.0),
+        seed: table.and_then(|r| r.seed).unwrap_or(1),
+        max_internal: table.and_then(|r| r.max_internal).map_or(2, |m| m.0),
+        effects,
+    })
+}
 
-    // Rain.
-    if let Some(rain) = &file.rain {
-        let r = rain.get_ref();
-        let defaults = RainConfig::default();
-        let config = RainConfig {
-            rate_mm_h: r.rate_mm_h,
-            region_mm: [DVec3::from_array(r.region_mm[0]), DVec3::from_array(r.region_mm[1])],
-            min_radius_mm: r.min_radius_mm.unwrap_or(defaults.min_radius_mm),
-            max_radius_mm: r.max_radius_mm.unwrap_or(defaults.max_radius_mm),
-            seed,
-            max_drops: r.max_drops.unwrap_or(100_000),
-        };
-        let sampled = sample_rain(&config).map_err(|e| at(rain.span(), "rain", e.to_string()))?;
-        for d in sampled {
-            let drop = RenderDrop {
+/// `render.effects`: "auto" or a list of effect names (serde's names of [`Effect`]).
+fn effect_choice(src: &Source<'_>, value: &Spanned<EffectsValue>, threshold: f64) -> Result<EffectChoice> {
+    match value.get_ref() {
+        EffectsValue::Word(w) if w == "auto" => Ok(EffectChoice::Auto { threshold }),
+        EffectsValue::Word(w) => Err(src.error(
+            value.span(),
+            "render.effects",
+            format!("must be \"auto\" or a list of effects (got \"{w}\")"),
+        )),
+        EffectsValue::List(names) => {
+            let effect = |name: &String| {
+                Effect::deserialize(name.as_str().into_deserializer())
+                    .map_err(|e: serde::de::value::Error| src.error(value.span(), "render.effects", e.to_string()))
+            };
+            Ok(EffectChoice::List(names.iter().map(effect).collect::<Result<_>>()?))
+        }
+    }
+}
+
+/// `[rain]`: Marshall–Palmer drops in a volume, the ones in front of the camera.
+fn rain_drops(src: &Source<'_>, table: &Spanned<RainTable>, seed: u64) -> Result<Vec<SceneDrop>> {
+    let r = table.get_ref();
+    let defaults = RainConfig::default();
+    let config = RainConfig {
+        rate_mm_h: r.rate_mm_h,
+        region_mm: r.region_mm.map(DVec3::from_array),
+        min_radius_mm: r.min_radius_mm.unwrap_or(defaults.min_radius_mm),
+        max_radius_mm: r.max_radius_mm.unwrap_or(defaults.max_radius_mm),
+        seed,
+        max_drops: r.max_drops.unwrap_or(100_000),
+    };
+    let sampled = sample_rain(&config).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
+    // Drops around or behind the camera are not imaged.
+    let imaged = sampled.into_iter().filter(|d| d.center_mm.z > d.radius_mm && d.center_mm.length() > d.radius_mm);
+    Ok(imaged
+        .map(|d| SceneDrop {
+            drop: RenderDrop {
                 spec: DropSpec {
                     sphere: Sphere { center: d.center_mm, radius: d.radius_mm },
                     ior: Material::Water.ior(),
                 },
                 velocity_mm_s: d.velocity_m_s * 1e3,
                 disperses: false,
-            };
-            // Drops around or behind the camera are not imaged.
-            if d.center_mm.z > d.radius_mm && d.center_mm.length() > d.radius_mm {
-                drops.push(SceneDrop { drop, source: DropSource::Rain });
-            }
-        }
-    }
-    Ok(Scene {
-        camera,
-        width,
-        height,
-        exposure_s,
-        lens,
-        world,
-        background,
-        drops,
-        samples,
-        seed,
-        max_internal,
-        effects,
-    })
+            },
+            source: DropSource::Rain,
+        })
+        .collect())
 }
 
 /// 1-based line and column of byte `offset` in `text`.
@@ -509,6 +462,40 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let line = before.matches('\n').count() + 1;
     let col = before.rfind('\n').map_or(before.chars().count(), |i| before[i + 1..].chars().count()) + 1;
     (line, col)
+}
+
+/// The key at byte `offset` of scene text, as errors name it: `table.key`, `table[k].key` for the k-th of
+/// an array of tables, the table alone where the offset is not after a key (its header, a missing key).
+fn key_at(text: &str, offset: usize) -> String {
+    let offset = offset.min(text.len());
+    let mut table = String::new();
+    let mut counts: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    let mut key = String::new();
+    let mut start = 0;
+    for line in text.split_inclusive('\n') {
+        if start > offset {
+            break;
+        }
+        let trimmed = line.trim();
+        if let Some(name) = trimmed.strip_prefix("[[").and_then(|t| t.split("]]").next()) {
+            let k = counts.entry(name.trim().to_owned()).or_insert(0);
+            table = format!("{}[{k}]", name.trim());
+            *k += 1;
+            key.clear();
+        } else if let Some(name) = trimmed.strip_prefix('[').and_then(|t| t.split(']').next()) {
+            table = name.trim().to_owned();
+            key.clear();
+        } else if offset < start + line.len() || offset == text.len() {
+            let before = &line[..(offset - start).min(line.len())];
+            key = before.split_once('=').map_or(String::new(), |(k, _)| k.trim().to_owned());
+        }
+        start += line.len();
+    }
+    match (table.is_empty(), key.is_empty()) {
+        (_, true) => table,
+        (true, false) => key,
+        (false, false) => format!("{table}.{key}"),
+    }
 }
 
 /// `relative` resolved against the folder of the scene file `scene`.
