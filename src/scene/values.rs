@@ -4,53 +4,46 @@
 
 use serde::Deserialize;
 
-/// A finite number > 0 (lengths, focal lengths).
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-#[serde(try_from = "f64")]
-pub struct Positive(pub f64);
+/// A newtype of f64 that serde builds only from finite numbers passing `$ok`, else "`$must` (got x)".
+macro_rules! checked_number {
+    ($(#[$doc:meta])* $name:ident, $ok:expr, $must:literal) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+        #[serde(try_from = "f64")]
+        pub struct $name(pub f64);
 
-impl TryFrom<f64> for Positive {
-    type Error = String;
-    fn try_from(x: f64) -> Result<Self, String> {
-        if x.is_finite() && x > 0.0 {
-            Ok(Self(x))
-        } else {
-            Err(format!("must be a positive number (got {x})"))
+        impl TryFrom<f64> for $name {
+            type Error = String;
+            fn try_from(x: f64) -> Result<Self, String> {
+                let ok: fn(f64) -> bool = $ok;
+                if x.is_finite() && ok(x) {
+                    Ok(Self(x))
+                } else {
+                    Err(format!(concat!($must, " (got {})"), x))
+                }
+            }
         }
-    }
+    };
 }
 
-/// A finite number ≥ 0 (times, f-numbers, thresholds, scales).
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
-#[serde(try_from = "f64")]
-pub struct NonNegative(pub f64);
-
-impl TryFrom<f64> for NonNegative {
-    type Error = String;
-    fn try_from(x: f64) -> Result<Self, String> {
-        if x.is_finite() && x >= 0.0 {
-            Ok(Self(x))
-        } else {
-            Err(format!("must be a finite number ≥ 0 (got {x})"))
-        }
-    }
-}
-
-/// An index of refraction: finite and > 1.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-#[serde(try_from = "f64")]
-pub struct Index(pub f64);
-
-impl TryFrom<f64> for Index {
-    type Error = String;
-    fn try_from(v: f64) -> Result<Self, String> {
-        if v.is_finite() && v > 1.0 {
-            Ok(Self(v))
-        } else {
-            Err(format!("must be a finite number greater than 1 (got {v})"))
-        }
-    }
-}
+checked_number!(
+    /// A finite number > 0 (lengths, focal lengths).
+    Positive,
+    |x| x > 0.0,
+    "must be a positive number"
+);
+checked_number!(
+    /// A finite number ≥ 0 (times, f-numbers, thresholds, scales).
+    NonNegative,
+    |x| x >= 0.0,
+    "must be a finite number ≥ 0"
+);
+checked_number!(
+    /// An index of refraction: finite and > 1.
+    Index,
+    |x| x > 1.0,
+    "must be a finite number greater than 1"
+);
 
 /// A horizontal field of view in degrees, in (0, 180).
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
