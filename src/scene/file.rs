@@ -579,6 +579,20 @@ mod tests {
     }
 
     #[test]
+    fn keys_are_named_from_their_span() {
+        let text = "background = 1\n[camera]\nwidth = 3\n[[drop]]\nr = 1\n[[drop]]\nradius_mm = [\n  1.0]\n";
+        let at = |needle: &str| key_at(text, text.find(needle).unwrap());
+        assert_eq!(at("1\n[camera]"), "background");
+        assert_eq!(at("3"), "camera.width");
+        assert_eq!(at("width"), "camera", "an unknown key's span starts at the key itself");
+        assert_eq!(at("r = 1"), "drop[0]");
+        assert_eq!(at("[\n"), "drop[1].radius_mm");
+        assert_eq!(at("1.0]"), "drop[1]", "a continuation line names its table");
+        assert_eq!(key_at(text, usize::MAX), "drop[1]");
+        assert_eq!(key_at("", 0), "");
+    }
+
+    #[test]
     fn errors_name_the_file_line_and_key() {
         let bad = GOOD.replace("radius_mm = 2.0", "radius_mm = -2.0");
         let e = parse(&bad).unwrap_err().to_string();
