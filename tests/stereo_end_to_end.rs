@@ -1,37 +1,33 @@
 //! The stereo pipeline end to end on a rendered photo: two water drops in front of a textured, tilted plane
-//! at finite distance (tests/common/plane_scene.rs). The acceptance thresholds come from the pipeline's own
-//! uncertainty model.
+//! at finite distance ([`drop_undistort::stereo::two_drops`], rendered by the renderer; tests/common). Truth is
+//! where a match's left exit ray meets the renderer's plane. The acceptance thresholds come from the
+//! pipeline's own uncertainty model.
 
 mod common;
 
-use common::plane_scene::{camera, circles, drops, plane_hit, render_photo, IOR, RADIUS_MM};
-use drop_undistort::image_buf::LinearImage;
+use common::{centres, circles, plane_hit, rendered, scene};
 use drop_undistort::stereo::pipeline::{median, percentile, run_stereo, StereoConfig, StereoResult};
+use drop_undistort::stereo::two_drops::{IOR, RADIUS_MM};
 use drop_undistort::stereo::DropScale;
 use glam::DVec2;
 use std::sync::OnceLock;
-
-fn photo() -> &'static LinearImage {
-    static PHOTO: OnceLock<LinearImage> = OnceLock::new();
-    PHOTO.get_or_init(render_photo)
-}
 
 fn result() -> &'static StereoResult {
     static RESULT: OnceLock<StereoResult> = OnceLock::new();
     RESULT.get_or_init(|| {
         let scales = [DropScale::RadiusMm(RADIUS_MM); 2];
-        run_stereo(photo(), &circles(), &camera(), &scales, IOR, &StereoConfig::default()).unwrap()
+        run_stereo(&rendered().image, &circles(), &scene().camera, &scales, IOR, &StereoConfig::default()).unwrap()
     })
 }
 
 #[test]
 fn the_drops_are_placed_where_they_were_rendered() {
     let r = result();
-    for (placed, truth) in r.drops.iter().zip(drops()) {
-        let off = (placed.frame.center - truth.center).length();
+    for (placed, truth) in r.drops.iter().zip(centres()) {
+        let off = (placed.frame.center - truth).length();
         assert!(off < 1e-3, "drop placed {off} mm off");
     }
-    assert!((r.pair.baseline_mm - (drops()[1].center - drops()[0].center).length()).abs() < 1e-3);
+    assert!((r.pair.baseline_mm - (centres()[1] - centres()[0]).length()).abs() < 1e-3);
 }
 
 #[test]

@@ -11,7 +11,8 @@
 //! - [`mesh`]: Delaunay mesh of the points in the left view, culled, and natural-neighbour depth;
 //! - [`pipeline`]: all of it from a photo and two circles, every match through two exact exit rays;
 //! - [`ply`]: the points and the mesh as PLY files;
-//! - [`experiment`]: a rendered scene varied one parameter at a time, compared with the renderer's depth.
+//! - [`experiment`]: a rendered scene varied one parameter at a time, compared with the renderer's depth;
+//! - [`two_drops`]: the two-drop scene of the stereo tests, the example and the accuracy rows.
 //!
 //! Lengths are millimetres in the camera frame (OpenCV: x right, y down, z forward; the camera at the origin).
 
@@ -24,6 +25,7 @@ pub mod ply;
 pub mod projection;
 pub mod rectify;
 pub mod triangulation;
+pub mod two_drops;
 
 pub use placement::{place_drop, DropScale, PlacedDrop};
 pub use projection::{NoProjection, Projection, ProjectionModel, Projector};
