@@ -1,6 +1,8 @@
 //! Whatever the input: no panic, no NaN, alpha in [0, 1]. Property tests over the library's entry points
 //! across the ranges of the task: μ from 1.0001 to 2.5, s from 0 to 1 inclusive, drops at image corners and
-//! partly outside, radii from 2 px to 5000 px, Z/a from 2.5 to 1e6.
+//! partly outside, radii from 2 px to 5000 px, Z/a from 2.5 to 1e6. Inputs a property does not apply to are
+//! counted (`prop_assume!` with a cap on rejections, or explicit counters), so that a test which stopped
+//! exercising its property fails instead of passing on nothing.
 
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::drop::{DropCircle, DropFrame, DropModel, OrthoModel, PerspectiveModel};
@@ -14,6 +16,8 @@ use drop_undistort::view::{EquirectView, FisheyeView, Orientation, PerspectiveVi
 use drop_undistort::LinearImage;
 use glam::{DVec2, DVec3};
 use proptest::prelude::*;
+use proptest::test_runner::TestRunner;
+use std::cell::Cell;
 
 const KERNELS: [Interpolation; 4] =
     [Interpolation::Nearest, Interpolation::Bilinear, Interpolation::Bicubic, Interpolation::Lanczos3];
@@ -46,7 +50,10 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(60))]
+    // 60 cases that build a drop model; at most 30 inputs refused on the way (a circle wider than the
+    // camera's half-sphere, about one perspective input in ten): at least two thirds of the inputs exercise
+    // the map, and if every perspective input were refused the run would fail on too many rejections.
+    #![proptest_config(ProptestConfig { max_global_rejects: 30, ..ProptestConfig::with_cases(60) })]
 
     #[test]
     fn maps_never_produce_nan_or_alpha_outside_0_1(
@@ -61,11 +68,10 @@ proptest! {
         let circle = DropCircle::new(center, log_r.exp()).unwrap();
         let model = if perspective {
             let camera = Intrinsics::from_focal_px(log_f.exp(), w, h, None).unwrap();
-            match DropFrame::from_circle(&circle, &camera) {
-                Ok(frame) => DropModel::Perspective(PerspectiveModel::new(camera, frame, ior).unwrap()),
-                // A circle wider than the camera's half-sphere is not a drop in front of it: refused as a value.
-                Err(_) => return Ok(()),
-            }
+            let frame = DropFrame::from_circle(&circle, &camera);
+            // A circle wider than the camera's half-sphere is not a drop in front of it: refused as a value.
+            prop_assume!(frame.is_ok(), "not a drop in front of the camera");
+            DropModel::Perspective(PerspectiveModel::new(camera, frame.unwrap(), ior).unwrap())
         } else {
             DropModel::Ortho(OrthoModel::new(circle, ior).unwrap())
         };
@@ -86,20 +92,47 @@ proptest! {
             prop_assert!(p[0] <= 4.0 * 2.4, "gain capped at 4 on data ≤ 1: {}", p[0]);
         }
     }
+}
 
-    #[test]
-    fn any_pixel_maps_to_a_unit_direction_or_a_miss(u in -1e4f64..1e4, v in -1e4f64..1e4, ior in 1.0001f64..2.5, log_z in (2.5f64).ln()..(1e6f64).ln()) {
+#[test]
+fn any_pixel_maps_to_a_unit_direction_or_a_miss() {
+    // Half the pixels anywhere within 1e4 px of the image (nearly all misses: the drop is at most 400 px
+    // across), half within 1.5 radii of the drop's circle (hits in π/9 ≈ 35 % of them): both outcomes are
+    // counted and each must occur.
+    let cases = 600;
+    let (hits, misses, projected) = (Cell::new(0u32), Cell::new(0u32), Cell::new(0u32));
+    let strategy =
+        ((-1e4f64..1e4, -1e4f64..1e4), (-1.5f64..1.5, -1.5f64..1.5), any::<bool>(), 1.0001f64..2.5, (2.5f64).ln()..(1e6f64).ln());
+    let mut runner = TestRunner::new(ProptestConfig::with_cases(cases));
+    let result = runner.run(&strategy, |((u, v), (a, b), near, ior, log_z)| {
         let camera = Intrinsics::from_focal_px(1000.0, 640, 480, None).unwrap();
         let frame = DropFrame::from_sphere(DVec3::new(0.3, -0.2, 1.0).normalize() * log_z.exp(), 1.0).unwrap();
+        // The silhouette is within a fraction of a pixel of the circle of radius f tan β about the axis's pixel.
+        let (centre, radius) = (camera.pixel_of_ray(frame.axis()).unwrap(), 1000.0 * frame.beta.tan());
+        let pixel = if near { centre + radius * DVec2::new(a, b) } else { DVec2::new(u, v) };
         let model = DropModel::Perspective(PerspectiveModel::new(camera, frame, ior).unwrap());
-        if let Ok(s) = model.pixel_to_scene(DVec2::new(u, v)) {
-            prop_assert!((s.dir_cam.length() - 1.0).abs() < 1e-12 && (0.0..=1.0).contains(&s.impact));
+        match model.pixel_to_scene(pixel) {
+            Ok(s) => {
+                prop_assert!((s.dir_cam.length() - 1.0).abs() < 1e-12 && (0.0..=1.0).contains(&s.impact));
+                hits.set(hits.get() + 1);
+            }
+            Err(_) => misses.set(misses.get() + 1),
         }
-        let dir = DVec3::new(u, v, 3000.0).normalize();
+        let dir = camera.ray_of_pixel(pixel);
         if let Ok(p) = model.scene_to_pixel(dir) {
             prop_assert!(p.pixel.is_finite() && (0.0..=1.0).contains(&p.impact));
+            projected.set(projected.get() + 1);
         }
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
     }
+    let (hits, misses, projected) = (hits.get(), misses.get(), projected.get());
+    eprintln!("{cases} pixels: {hits} inside the drop, {misses} outside; {projected} directions projected into it");
+    // Expected: about 105 hits and 495 misses; 60 of either is over five standard deviations away.
+    assert!(hits >= 60 && misses >= 60, "{hits} hits, {misses} misses");
+    assert!(projected >= 60, "only {projected} directions seen through the drop");
 }
 
 #[test]
