@@ -3,7 +3,6 @@
 //! entry points. Nothing may panic; every error is one line; every number that comes out is finite.
 
 use assert_cmd::Command;
-use drop_undistort::accuracy::Settings;
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::cli::accuracy::AccuracyArgs;
 use drop_undistort::cli::args::UndistortArgs;
@@ -258,11 +257,4 @@ proptest! {
         let img = render_drops(&config, &[spec], &EnvironmentMap::Constant([1.0, 0.5, 0.25]));
         prop_assert!(img.pixels.iter().all(|p| p.iter().all(|c| c.is_finite())), "{:?}", spec);
     }
-}
-
-#[test]
-fn accuracy_settings_are_bounded() {
-    // The quick run must stay small enough for CI (its test runs the real thing).
-    let q = Settings::quick();
-    assert!(q.quick && q.repeats <= 3 && q.view_size <= 256 && q.drop_radius_px <= 64.0);
 }

@@ -58,3 +58,33 @@ pub fn rows(settings: &Settings) -> Result<Vec<Row>> {
     }
     Ok(rows)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stereo::pipeline::{place_pair, MIN_STEREO_RADIUS_PX};
+    use crate::stereo::RectifiedPair;
+
+    #[test]
+    fn the_quick_run_measures_the_same_scene_smaller_and_the_pipeline_accepts_it() {
+        // What `accuracy --quick` changes for the stereo rows is the lens alone: the same drops and plane,
+        // imaged 0.4 × as large, still above the pipeline's smallest drop and still a valid pair. (The rows
+        // themselves, finite and physical, are checked on the quick run by tests/accuracy_cli.rs.)
+        let [quick, full] = [QUICK_FOCAL_PX, FULL_FOCAL_PX].map(|f| two_drop_scene(f).unwrap());
+        let centres = |s: &crate::scene::Scene| s.drops.iter().map(|d| d.drop.spec.sphere).collect::<Vec<_>>();
+        assert_eq!(centres(&quick), centres(&full));
+        let (_, quick_circles, scales) = stereo_pair(&quick).unwrap();
+        let (_, full_circles, _) = stereo_pair(&full).unwrap();
+        for (q, f) in quick_circles.iter().zip(&full_circles) {
+            let ratio = q.radius_px / f.radius_px;
+            assert!((ratio - QUICK_FOCAL_PX / FULL_FOCAL_PX).abs() < 1e-3, "radius ratio {ratio}");
+            assert!(q.radius_px >= MIN_STEREO_RADIUS_PX, "{} px: too small for the pipeline", q.radius_px);
+        }
+        let drops = place_pair(&quick_circles, (quick.width, quick.height), &quick.camera, &scales).unwrap();
+        for (placed, sphere) in drops.iter().zip(centres(&quick)) {
+            assert!((placed.frame.center - sphere.center).length() < 1e-3, "placed at {}", placed.frame.center);
+        }
+        let hfov = StereoConfig::default().hfov;
+        assert!(RectifiedPair::new([&drops[0], &drops[1]], &quick.camera, 1.333, hfov, (64, 48)).is_ok());
+    }
+}
