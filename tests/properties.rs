@@ -101,8 +101,13 @@ fn any_pixel_maps_to_a_unit_direction_or_a_miss() {
     // counted and each must occur.
     let cases = 600;
     let (hits, misses, projected) = (Cell::new(0u32), Cell::new(0u32), Cell::new(0u32));
-    let strategy =
-        ((-1e4f64..1e4, -1e4f64..1e4), (-1.5f64..1.5, -1.5f64..1.5), any::<bool>(), 1.0001f64..2.5, (2.5f64).ln()..(1e6f64).ln());
+    let strategy = (
+        (-1e4f64..1e4, -1e4f64..1e4),
+        (-1.5f64..1.5, -1.5f64..1.5),
+        any::<bool>(),
+        1.0001f64..2.5,
+        (2.5f64).ln()..(1e6f64).ln(),
+    );
     let mut runner = TestRunner::new(ProptestConfig::with_cases(cases));
     let result = runner.run(&strategy, |((u, v), (a, b), near, ior, log_z)| {
         let camera = Intrinsics::from_focal_px(1000.0, 640, 480, None).unwrap();
