@@ -142,7 +142,8 @@ fn the_report_places_the_drops_where_they_were_rendered() {
     // a triangulated point is below the angle of such a misalignment (as in stereo_end_to_end).
     let focal = num(&report["rectified"]["focal_px"]);
     assert!(num(&report["rectified"]["vertical_disparity_px"]["max"]) < 0.5);
-    assert!(num(&report["median_residual_rad"]) < 0.5 / focal, "{}", report["median_residual_rad"]);
+    let residual = num(&report["median_residual_rad"]);
+    assert!(residual < 0.5 / focal && residual < 1e-3, "median residual {residual} rad");
     assert!(num(&report["median_predicted_uncertainty_mm"]) > 0.0);
     for name in drop_undistort::cli::stereo::OUTPUT_FILES {
         assert!(out_file(name).is_file(), "{name} missing");
@@ -165,18 +166,19 @@ fn the_point_cloud_and_mesh_lie_on_the_rendered_plane() {
     // Truth along the line from the left drop's centre through each point (the exit rays leave within the
     // drop's 2.5 mm radius of it, against errors of centimetres at 0.5 m): where it meets the plane.
     let left = centres()[0];
-    let errors: Vec<f64> = points
+    let hits: Vec<DVec3> = points
         .iter()
-        .map(|p| {
-            let hit = plane_hit(&Ray { origin: left, dir: (*p - left).normalize() }).expect("the line meets the plane");
-            (*p - hit).length()
-        })
+        .map(|p| plane_hit(&Ray { origin: left, dir: (*p - left).normalize() }).expect("the line meets the plane"))
         .collect();
+    let errors: Vec<f64> = points.iter().zip(&hits).map(|(p, hit)| (*p - *hit).length()).collect();
     let (med, predicted) = (median(errors).unwrap(), num(&report["median_predicted_uncertainty_mm"]));
     eprintln!("points.ply: median error {med:.3} mm against a predicted {predicted:.3} mm");
     assert!(med <= predicted, "median error {med} mm above the predicted {predicted} mm");
     let med_z = median(points.iter().map(|p| p.z)).unwrap();
     assert!((med_z - num(&report["median_depth_mm"])).abs() < 1e-3, "{med_z} vs {}", report["median_depth_mm"]);
+    // The reported median depth is the plane's along the same lines, within the predicted uncertainty.
+    let true_z = median(hits.iter().map(|h| h.z)).unwrap();
+    assert!((med_z - true_z).abs() < predicted, "median depth {med_z} mm, the plane's {true_z} mm");
 }
 
 #[test]
@@ -188,6 +190,8 @@ fn the_depth_map_is_the_planes_depth_where_it_is_covered() {
     assert_eq!(u64::from(size.0), r["width"].as_u64().unwrap());
     assert_eq!(u64::from(size.1), r["height"].as_u64().unwrap());
     assert!(depth.pixels.iter().all(|p| p.iter().all(|v| v.is_finite())));
+    let disparity = decode_image(&out_file("disparity.exr")).unwrap().image;
+    assert_eq!((disparity.width, disparity.height), size, "disparity and depth maps of the left view");
     let covered: Vec<(u32, u32, f64)> = (0..size.1)
         .flat_map(|y| (0..size.0).map(move |x| (x, y)))
         .filter(|&(x, y)| depth.get(x, y)[3] > 0.0)
