@@ -368,13 +368,13 @@ fn grazing_fresnel_transmittance_falls_to_zero_and_the_gain_stays_capped() {
             let t = transmittance(s, ior, Polarization::Exact);
             assert!(t.is_finite() && (0.0..=1.0).contains(&t) && t <= last, "T not decreasing at s = {s}");
             last = t;
-            let (gain, trusted) = Correction::default().gain_and_trust(s, ior);
+            let (gain, trusted) = (Correction::default().gain(s, ior), Correction::default().trust(s, ior, 0.0) > 0.0);
             assert!(gain.is_finite() && (1.0..=4.0).contains(&gain), "gain {gain} at s = {s}");
             if t < 0.25 {
                 assert!(!trusted && gain == 4.0);
             }
         }
-        let (gain, trusted) = Correction::default().gain_and_trust(1.0, ior);
+        let (gain, trusted) = (Correction::default().gain(1.0, ior), Correction::default().trust(1.0, ior, 0.0) > 0.0);
         assert_eq!((gain, trusted), (4.0, false));
     }
 }

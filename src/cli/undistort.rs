@@ -23,8 +23,6 @@ use std::time::Instant;
 pub const MAX_SIDE: u32 = 16384;
 /// The largest output image accepted, pixels.
 pub const MAX_PIXELS: u64 = 1 << 26;
-/// Gap between grid tiles in the contact sheet, pixels (alpha 0).
-const GRID_GAP: u32 = 4;
 
 /// What the user asked for, validated, before the photo is read.
 struct Request {
@@ -495,13 +493,12 @@ fn plan_output(output: &Output, model: &DropModel, request: &Request) -> Result<
                     // Tiles that abut, with the whole sheet within the default limit.
                     let aspect = ViewGrid::tile_aspect(c, r, model.half_fov());
                     let probe = ViewGrid::new(c, r, model.half_fov(), 4, 3)?;
-                    let max_w = (MAX_DEFAULT_SIDE.saturating_sub((c - 1) * GRID_GAP) / c)
-                        .min((f64::from(MAX_DEFAULT_SIDE.saturating_sub((r - 1) * GRID_GAP) / r) / aspect) as u32);
+                    let max_w = (MAX_DEFAULT_SIDE / c).min((f64::from(MAX_DEFAULT_SIDE / r) / aspect) as u32);
                     let w = default_width(model, probe.views[0].hfov, max_w.max(8));
                     (w, ((f64::from(w) * aspect).round() as u32).max(6))
                 }
             };
-            let (sheet_w, sheet_h) = (c * w + (c - 1) * GRID_GAP, r * h + (r - 1) * GRID_GAP);
+            let (sheet_w, sheet_h) = (c * w, r * h);
             if check_size("", sheet_w, sheet_h).is_err() {
                 return Err(Error::invalid(
                     "--grid",
@@ -516,7 +513,7 @@ fn plan_output(output: &Output, model: &DropModel, request: &Request) -> Result<
                 .enumerate()
                 .map(|(i, v)| {
                     let (col, row) = (i as u32 % c, i as u32 / c);
-                    (View::Perspective(*v), [col * (w + GRID_GAP), row * (h + GRID_GAP), w, h])
+                    (View::Perspective(*v), [col * w, row * h, w, h])
                 })
                 .collect();
             Planned { kind: "grid", width: sheet_w, height: sheet_h, tiles }

@@ -3,8 +3,10 @@
 //! Built in two passes, both row-parallel: first the photo position of every output pixel centre; then, from
 //! the spacing of neighbouring centres (the map's Jacobian), the pixel's footprint in photo pixels, which sets
 //! its supersampling n × n (at least `supersample`, at most `max_supersample`), and the n² samples with their
-//! gains and trust (the correction's, and the kernel's support inside the drop's rim). Applying the map averages each pixel's samples. Everything is per pixel, so the output
-//! does not depend on the number of threads.
+//! gains and trust weights ([`Correction::trust`]: the ramps of its criteria and of the kernel's support
+//! inside the drop's rim). Applying the map averages each pixel's samples; alpha is the mean of their trust
+//! weights times the photo's alpha. Everything is per pixel, so the output does not depend on the number of
+//! threads.
 
 use super::kernel::Interpolation;
 use crate::drop::DropModel;
@@ -64,8 +66,8 @@ struct Tap {
     pos: DVec2,
     /// Radiometric gain.
     gain: f32,
-    /// Whether the sample counts towards the pixel's validity (alpha).
-    trusted: bool,
+    /// Trust weight in [0, 1]: how far the sample counts towards the pixel's validity (alpha).
+    weight: f32,
 }
 
 /// One sample of an output pixel in the f32 inner loop.
@@ -76,8 +78,8 @@ struct Tap32 {
     y: f32,
     /// Radiometric gain.
     gain: f32,
-    /// Whether the sample counts towards the pixel's validity (alpha).
-    trusted: bool,
+    /// Trust weight in [0, 1].
+    weight: f32,
 }
 
 /// The taps of a map in the precision it was built for.
@@ -92,7 +94,8 @@ enum Taps {
 pub struct MapStats {
     /// Share of output pixels with at least one sample.
     pub valid_fraction: f64,
-    /// Mean share of trusted samples per output pixel (the mean alpha for a fully valid input).
+    /// Mean trust weight of the samples per output pixel, missing samples counting 0 (the mean alpha for a
+    /// fully valid input).
     pub trusted_fraction: f64,
     /// Mean number of samples per output pixel.
     pub mean_samples: f64,
@@ -123,95 +126,33 @@ impl WarpMap {
     #[must_use]
     pub fn build(model: &DropModel, view: &View, input_size: (u32, u32), config: &MapConfig) -> Self {
         let (width, height) = view.size();
-        let frame = *model.frame();
-        let ior = model.ior();
-        // A sample whose kernel reaches beyond the drop's rim mixes in what surrounds the drop: not trusted.
-        let rim_margin = config.interpolation.support_radius() / model.radius_px();
-        let inside = |p: DVec2| {
-            p.x >= -0.5 && p.y >= -0.5 && p.x <= f64::from(input_size.0) - 0.5 && p.y <= f64::from(input_size.1) - 0.5
-        };
-        // The outermost photo pixel inside the photo that sees the direction (a folded drop offers several).
-        let locate = |p: DVec2| {
-            let dir = view.dir_cam(p, &frame)?;
-            let hit = model.scene_to_pixels(dir).into_iter().flatten().find(|h| inside(h.pixel))?;
-            Some((hit.pixel, hit.impact))
-        };
+        let sampler = Sampler { model, view, input_size, config };
         // Pass 1: photo positions of the output pixel centres.
         let centres: Vec<Option<(DVec2, f64)>> = (0..height)
             .into_par_iter()
             .flat_map_iter(|y| (0..width).map(move |x| (x, y)).collect::<Vec<_>>())
-            .map(|(x, y)| locate(DVec2::new(f64::from(x), f64::from(y))))
+            .map(|(x, y)| sampler.locate(DVec2::new(f64::from(x), f64::from(y))))
             .collect();
-        let centre_at = |x: i64, y: i64| -> Option<DVec2> {
-            if x < 0 || y < 0 || x >= i64::from(width) || y >= i64::from(height) {
-                return None;
-            }
-            centres[(y as usize) * width as usize + x as usize].map(|c| c.0)
-        };
         // Pass 2: footprints, supersampling and taps, row by row, each row into one flat buffer.
-        let max_n = config.max_supersample.max(config.supersample).max(1);
-        let rows: Vec<(Vec<u16>, Vec<u32>, Vec<Tap>)> = (0..height)
-            .into_par_iter()
-            .map(|y| {
-                let mut subsamples = Vec::with_capacity(width as usize);
-                let mut tap_counts = Vec::with_capacity(width as usize);
-                let mut taps = Vec::new();
-                for x in 0..width {
-                    let (xi, yi) = (i64::from(x), i64::from(y));
-                    let centre = centres[y as usize * width as usize + x as usize];
-                    let footprint = footprint(
-                        centre.map(|c| c.0),
-                        [centre_at(xi - 1, yi), centre_at(xi + 1, yi)],
-                        [centre_at(xi, yi - 1), centre_at(xi, yi + 1)],
-                    );
-                    let n = if centre.is_none() && footprint <= 1.0 {
-                        config.supersample.max(1)
-                    } else {
-                        (footprint.ceil() as u32).clamp(config.supersample.max(1), max_n)
-                    };
-                    let before = taps.len();
-                    for j in 0..n {
-                        for i in 0..n {
-                            let sample = if n == 1 {
-                                centre
-                            } else {
-                                let offset = DVec2::new(
-                                    (f64::from(i) + 0.5) / f64::from(n) - 0.5,
-                                    (f64::from(j) + 0.5) / f64::from(n) - 0.5,
-                                );
-                                locate(DVec2::new(f64::from(x), f64::from(y)) + offset)
-                            };
-                            if let Some((pos, impact)) = sample {
-                                let (gain, trusted) = config.correction.gain_and_trust(impact, ior);
-                                let trusted = trusted && impact <= 1.0 - rim_margin;
-                                taps.push(Tap { pos, gain, trusted });
-                            }
-                        }
-                    }
-                    subsamples.push((n * n) as u16);
-                    tap_counts.push((taps.len() - before) as u32);
-                }
-                (subsamples, tap_counts, taps)
-            })
-            .collect();
+        let rows: Vec<Row> = (0..height).into_par_iter().map(|y| sampler.row(y, &centres)).collect();
         let mut starts = Vec::with_capacity(width as usize * height as usize + 1);
         let mut subsamples = Vec::with_capacity(width as usize * height as usize);
-        let mut taps = Vec::with_capacity(rows.iter().map(|r| r.2.len()).sum());
-        for (row_subsamples, counts, row_taps) in rows {
-            subsamples.extend(row_subsamples);
+        let mut taps = Vec::with_capacity(rows.iter().map(|r| r.taps.len()).sum());
+        for row in rows {
+            subsamples.extend(row.subsamples);
             let mut offset = taps.len() as u32;
-            for c in counts {
+            for c in row.tap_counts {
                 starts.push(offset);
                 offset += c;
             }
-            taps.extend(row_taps);
+            taps.extend(row.taps);
         }
         starts.push(taps.len() as u32);
         let taps = match config.precision {
             Precision::F64 => Taps::F64(taps),
             Precision::F32 => Taps::F32(
                 taps.iter()
-                    .map(|t| Tap32 { x: t.pos.x as f32, y: t.pos.y as f32, gain: t.gain, trusted: t.trusted })
+                    .map(|t| Tap32 { x: t.pos.x as f32, y: t.pos.y as f32, gain: t.gain, weight: t.weight })
                     .collect(),
             ),
         };
@@ -231,23 +172,23 @@ impl WarpMap {
         let mut out = LinearImage::filled(self.width, self.height, [0.0; 4]);
         out.pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| match &self.taps {
             Taps::F64(taps) => self.apply_row(y * w, row, taps, |t| {
-                (self.interpolation.sample(photo, t.pos.x, t.pos.y), t.gain, t.trusted)
+                (self.interpolation.sample(photo, t.pos.x, t.pos.y), t.gain, t.weight)
             }),
             Taps::F32(taps) => self
-                .apply_row(y * w, row, taps, |t| (self.interpolation.sample_f32(photo, t.x, t.y), t.gain, t.trusted)),
+                .apply_row(y * w, row, taps, |t| (self.interpolation.sample_f32(photo, t.x, t.y), t.gain, t.weight)),
         });
         Ok(out)
     }
 
     /// One output row from its first pixel's index `first`: each pixel the gain-weighted mean of its taps,
-    /// alpha the share of its sub-samples that are trusted.
+    /// alpha the mean over its sub-samples (missing ones count 0) of trust weight times the photo's alpha.
     #[inline]
     fn apply_row<T>(
         &self,
         first: usize,
         row: &mut [[f32; 4]],
         taps: &[T],
-        sample: impl Fn(&T) -> ([f32; 4], f32, bool),
+        sample: impl Fn(&T) -> ([f32; 4], f32, f32),
     ) {
         for (x, px) in row.iter_mut().enumerate() {
             let i = first + x;
@@ -258,13 +199,11 @@ impl WarpMap {
             let mut rgb = [0.0f32; 3];
             let mut alpha = 0.0f32;
             for tap in taps {
-                let (v, gain, trusted) = sample(tap);
+                let (v, gain, weight) = sample(tap);
                 for c in 0..3 {
                     rgb[c] += gain * v[c];
                 }
-                if trusted {
-                    alpha += v[3];
-                }
+                alpha += weight * v[3];
             }
             let inv = 1.0 / taps.len() as f32;
             *px = [rgb[0] * inv, rgb[1] * inv, rgb[2] * inv, alpha / f32::from(self.subsamples[i])];
@@ -276,22 +215,114 @@ impl WarpMap {
     pub fn stats(&self) -> MapStats {
         let n = (self.width as usize * self.height as usize).max(1) as f64;
         let valid = self.starts.windows(2).filter(|w| w[1] > w[0]).count() as f64;
-        let trusted_flags: Vec<bool> = match &self.taps {
-            Taps::F64(taps) => taps.iter().map(|t| t.trusted).collect(),
-            Taps::F32(taps) => taps.iter().map(|t| t.trusted).collect(),
+        let weights: Vec<f32> = match &self.taps {
+            Taps::F64(taps) => taps.iter().map(|t| t.weight).collect(),
+            Taps::F32(taps) => taps.iter().map(|t| t.weight).collect(),
         };
         let trusted: f64 = (0..self.subsamples.len())
             .map(|i| {
-                let flags = &trusted_flags[self.starts[i] as usize..self.starts[i + 1] as usize];
-                flags.iter().filter(|&&t| t).count() as f64 / f64::from(self.subsamples[i])
+                let w = &weights[self.starts[i] as usize..self.starts[i + 1] as usize];
+                w.iter().map(|&w| f64::from(w)).sum::<f64>() / f64::from(self.subsamples[i])
             })
             .sum();
         MapStats {
             valid_fraction: valid / n,
             trusted_fraction: trusted / n,
-            mean_samples: trusted_flags.len() as f64 / n,
+            mean_samples: weights.len() as f64 / n,
             max_supersample: self.subsamples.iter().map(|&s| f64::from(s).sqrt() as u32).max().unwrap_or(1),
         }
+    }
+}
+
+/// One row's share of a map: samples per pixel, taps per pixel, the taps.
+struct Row {
+    subsamples: Vec<u16>,
+    tap_counts: Vec<u32>,
+    taps: Vec<Tap>,
+}
+
+/// What a map's passes share: the geometry, the photo's extent and the configuration.
+struct Sampler<'a> {
+    model: &'a DropModel,
+    view: &'a View,
+    input_size: (u32, u32),
+    config: &'a MapConfig,
+}
+
+impl Sampler<'_> {
+    /// The outermost photo position inside the photo that sees output position `p`'s direction (a folded
+    /// drop offers several), and its impact parameter.
+    fn locate(&self, p: DVec2) -> Option<(DVec2, f64)> {
+        let (w, h) = (f64::from(self.input_size.0), f64::from(self.input_size.1));
+        let inside = |q: DVec2| q.x >= -0.5 && q.y >= -0.5 && q.x <= w - 0.5 && q.y <= h - 0.5;
+        let dir = self.view.dir_cam(p, self.model.frame())?;
+        let hit = self.model.scene_to_pixels(dir).into_iter().flatten().find(|h| inside(h.pixel))?;
+        Some((hit.pixel, hit.impact))
+    }
+
+    /// The tap of a sample at photo position `pos` and impact `impact`: its gain and its trust, the kernel's
+    /// support radius measured against the drop's radius.
+    fn tap(&self, pos: DVec2, impact: f64) -> Tap {
+        let ior = self.model.ior();
+        let reach = self.config.interpolation.support_radius() / self.model.radius_px();
+        let correction = &self.config.correction;
+        Tap { pos, gain: correction.gain(impact, ior), weight: correction.trust(impact, ior, reach) }
+    }
+
+    /// Samples per axis of an output pixel whose centre maps to `centre` with footprint `footprint`.
+    fn samples_per_axis(&self, centre: Option<(DVec2, f64)>, footprint: f64) -> u32 {
+        let least = self.config.supersample.max(1);
+        if centre.is_none() && footprint <= 1.0 {
+            least
+        } else {
+            (footprint.ceil() as u32).clamp(least, self.config.max_supersample.max(least))
+        }
+    }
+
+    /// Pass 2 for output row `y`, from the pixel centres' positions of pass 1.
+    fn row(&self, y: u32, centres: &[Option<(DVec2, f64)>]) -> Row {
+        let (width, height) = self.view.size();
+        let centre_at = |x: i64, y: i64| -> Option<DVec2> {
+            if x < 0 || y < 0 || x >= i64::from(width) || y >= i64::from(height) {
+                return None;
+            }
+            centres[(y as usize) * width as usize + x as usize].map(|c| c.0)
+        };
+        let mut row = Row {
+            subsamples: Vec::with_capacity(width as usize),
+            tap_counts: Vec::with_capacity(width as usize),
+            taps: Vec::new(),
+        };
+        for x in 0..width {
+            let (xi, yi) = (i64::from(x), i64::from(y));
+            let centre = centres[y as usize * width as usize + x as usize];
+            let footprint = footprint(
+                centre.map(|c| c.0),
+                [centre_at(xi - 1, yi), centre_at(xi + 1, yi)],
+                [centre_at(xi, yi - 1), centre_at(xi, yi + 1)],
+            );
+            let n = self.samples_per_axis(centre, footprint);
+            let before = row.taps.len();
+            for j in 0..n {
+                for i in 0..n {
+                    let sample = if n == 1 {
+                        centre
+                    } else {
+                        let offset = DVec2::new(
+                            (f64::from(i) + 0.5) / f64::from(n) - 0.5,
+                            (f64::from(j) + 0.5) / f64::from(n) - 0.5,
+                        );
+                        self.locate(DVec2::new(f64::from(x), f64::from(y)) + offset)
+                    };
+                    if let Some((pos, impact)) = sample {
+                        row.taps.push(self.tap(pos, impact));
+                    }
+                }
+            }
+            row.subsamples.push((n * n) as u16);
+            row.tap_counts.push((row.taps.len() - before) as u32);
+        }
+        row
     }
 }
 
