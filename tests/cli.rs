@@ -61,6 +61,16 @@ fn the_readme_command_writes_a_forward_view_and_a_grid_into_a_folder_named_after
     assert!(opaque as f64 > 0.95 * view.image.pixels.len() as f64, "the forward view is trusted almost everywhere");
     let grid = decode_image(&dir.path().join("drop-undistort/grid_3x3.png")).unwrap();
     assert!(grid.info.width > 3 * 200 && grid.info.height > 3 * 150);
+    // The tiles abut: three tiles a side exactly, and the rows and columns with any alpha > 0 are one run
+    // each (a gutter of alpha 0 between tiles inside the field would split it).
+    assert!(grid.info.width % 3 == 0 && grid.info.height % 3 == 0);
+    let (w, h) = (grid.info.width, grid.info.height);
+    let seen = |n: u32, f: &dyn Fn(u32) -> bool| (0..n).filter(|&i| f(i)).collect::<Vec<u32>>();
+    let columns = seen(w, &|x| (0..h).any(|y| grid.image.get(x, y)[3] > 0.0));
+    let rows = seen(h, &|y| (0..w).any(|x| grid.image.get(x, y)[3] > 0.0));
+    for run in [&columns, &rows] {
+        assert!(run.len() > 2 * w as usize / 3 && run.windows(2).all(|p| p[1] == p[0] + 1), "a gap in {run:?}");
+    }
     assert!(stderr(&out).contains("from --focal-px"));
 }
 
@@ -106,13 +116,13 @@ fn panoramas_cover_the_whole_field() {
     let share = inside / f64::from(eq.info.width * eq.info.height);
     let valid = r["views"][0]["stats"]["valid_fraction"].as_f64().unwrap();
     assert!((valid - share).abs() < 0.005, "valid share {valid} vs the cone's {share}");
-    // Trusted (alpha > 0) ends where the first trust criterion fails (for water the specular one), found
+    // Trusted (alpha > 0) ends where the first trust criterion fails (for water the sampling density), found
     // here by bisection on the library's own criterion: the cone of directions seen from there inwards.
     let trust = drop_undistort::radiometry::Correction::default();
     let (mut lo, mut hi) = (0.5, 1.0);
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if trust.gain_and_trust(mid, 1.333).1 {
+        if trust.trust(mid, 1.333, 2.0 / 160.2) > 0.0 {
             lo = mid
         } else {
             hi = mid

@@ -75,7 +75,8 @@ fn compare(s: &Scene, model: &DropModel, view: &View) -> Comparison {
     for y in 0..h {
         for x in 0..w {
             let px = out.get(x, y);
-            if px[3] < 1.0 {
+            // Fully trusted, to the f32 rounding of the kernel's weights on the photo's alpha of 1.
+            if px[3] < 1.0 - 1e-6 {
                 continue;
             }
             let dir = view.dir_cam(DVec2::new(f64::from(x), f64::from(y)), model.frame()).unwrap();
@@ -139,9 +140,18 @@ fn undistorted_views_match_a_pinhole_camera_at_the_drop_centre() {
             ortho_median > 0.1 * beta && ortho_median < beta + alpha,
             "ortho median {ortho_median} vs β {beta} + α {alpha}"
         );
-        // A 60° view 40° off axis reaches 70° from the axis; trust ends near 60° for this 96-px drop (the
-        // bicubic kernel's 2-px reach inside the rim, s ≤ 0.979).
-        assert!(c.coverage > 0.4, "trusted {}", c.coverage);
+        // Full trust (alpha 1) ends where the first criterion loses its margin, for water the sampling
+        // density at 1/4 of the centre's (the kernel's 4 px inside this 96-px drop's rim, s ≤ 0.958, comes
+        // later): the coverage is the share of the view inside the cone seen from there inwards.
+        let full = last_fully_trusted_impact(model.radius_px());
+        let cone = drop_undistort::optics::deflection_refraction(full, 1.333) - (full * beta.sin()).asin();
+        let want = share_within(&view, &model, cone);
+        assert!(
+            (c.coverage - want).abs() < 0.01,
+            "fully trusted {} vs {want} within {:.1}°",
+            c.coverage,
+            cone.to_degrees()
+        );
         // Colour: the photo resolves 0.31°/px at the drop centre and coarser outwards, the panorama 0.35°/px;
         // the photo's 16-sample pixel average and the bicubic resample low-pass the panorama's brick and
         // foliage texture, which is what remains (8 %, 17 %, 11 % near the axis; the smooth-world test
@@ -149,6 +159,32 @@ fn undistorted_views_match_a_pinhole_camera_at_the_drop_centre() {
         assert!(centre < 0.25, "relative RMS near the axis {centre}");
         assert!(all < 0.6 * o.rel_rms(1.0), "perspective {all} vs ortho {}", o.rel_rms(1.0));
     }
+}
+
+/// The largest impact parameter with full trust (bisection on the library's own criterion).
+fn last_fully_trusted_impact(radius_px: f64) -> f64 {
+    let trust = drop_undistort::radiometry::Correction::default();
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if trust.trust(mid, 1.333, 2.0 / radius_px) == 1.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// The share of `view`'s pixels that look within `cone` of the drop axis.
+fn share_within(view: &View, model: &DropModel, cone: f64) -> f64 {
+    let (w, h) = view.size();
+    let axis = model.frame().axis();
+    let inside = (0..h)
+        .flat_map(|y| (0..w).map(move |x| DVec2::new(f64::from(x), f64::from(y))))
+        .filter(|&p| angle_between(view.dir_cam(p, model.frame()).unwrap(), axis) < cone)
+        .count();
+    inside as f64 / f64::from(w * h)
 }
 
 /// A smooth world: radiance varies with direction as 1 + 0.5 x − 0.3 y + 0.2 z (first-order harmonics).
