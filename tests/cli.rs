@@ -63,7 +63,7 @@ fn the_readme_command_writes_a_forward_view_and_a_grid_into_a_folder_named_after
     assert!(grid.info.width > 3 * 200 && grid.info.height > 3 * 150);
     // The tiles abut: three tiles a side exactly, and the rows and columns with any alpha > 0 are one run
     // each (a gutter of alpha 0 between tiles inside the field would split it).
-    assert!(grid.info.width % 3 == 0 && grid.info.height % 3 == 0);
+    assert!(grid.info.width.is_multiple_of(3) && grid.info.height.is_multiple_of(3));
     let (w, h) = (grid.info.width, grid.info.height);
     let seen = |n: u32, f: &dyn Fn(u32) -> bool| (0..n).filter(|&i| f(i)).collect::<Vec<u32>>();
     let columns = seen(w, &|x| (0..h).any(|y| grid.image.get(x, y)[3] > 0.0));
