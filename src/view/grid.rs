@@ -8,9 +8,9 @@ use crate::error::{Error, Result};
 /// the rim is squeezed and dimmed and not worth a tile of its own.
 const GRID_REACH: f64 = 0.9;
 
-/// `columns × rows` perspective views of one size whose centres spread evenly over ±`GRID_REACH`·half-FOV
-/// in yaw and in pitch (both at most ±81°), row 0 at the top. Tiles of the aspect [`ViewGrid::tile_aspect`]
-/// abut; other sizes overlap or leave gaps.
+/// `columns × rows` perspective views of one size, evenly spaced in yaw and in pitch, whose outer edges reach
+/// ±`GRID_REACH`·half-FOV (at most ±81°), row 0 at the top. Tiles of the aspect [`ViewGrid::tile_aspect`]
+/// abut in angle along the central row and column; other sizes overlap or leave gaps.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ViewGrid {
     /// Columns.
