@@ -3,8 +3,10 @@
 //! Built in two passes, both row-parallel: first the photo position of every output pixel centre; then, from
 //! the spacing of neighbouring centres (the map's Jacobian), the pixel's footprint in photo pixels, which sets
 //! its supersampling n × n (at least `supersample`, at most `max_supersample`), and the n² samples with their
-//! gains and trust (the correction's, and the kernel's support inside the drop's rim). Applying the map averages each pixel's samples. Everything is per pixel, so the output
-//! does not depend on the number of threads.
+//! gains and trust weights ([`Correction::trust`]: the ramps of its criteria and of the kernel's support
+//! inside the drop's rim). Applying the map averages each pixel's samples; alpha is the mean of their trust
+//! weights times the photo's alpha. Everything is per pixel, so the output does not depend on the number of
+//! threads.
 
 use super::kernel::Interpolation;
 use crate::drop::DropModel;
@@ -64,8 +66,8 @@ struct Tap {
     pos: DVec2,
     /// Radiometric gain.
     gain: f32,
-    /// Whether the sample counts towards the pixel's validity (alpha).
-    trusted: bool,
+    /// Trust weight in [0, 1]: how far the sample counts towards the pixel's validity (alpha).
+    weight: f32,
 }
 
 /// One sample of an output pixel in the f32 inner loop.
@@ -76,8 +78,8 @@ struct Tap32 {
     y: f32,
     /// Radiometric gain.
     gain: f32,
-    /// Whether the sample counts towards the pixel's validity (alpha).
-    trusted: bool,
+    /// Trust weight in [0, 1].
+    weight: f32,
 }
 
 /// The taps of a map in the precision it was built for.
@@ -92,7 +94,8 @@ enum Taps {
 pub struct MapStats {
     /// Share of output pixels with at least one sample.
     pub valid_fraction: f64,
-    /// Mean share of trusted samples per output pixel (the mean alpha for a fully valid input).
+    /// Mean trust weight of the samples per output pixel, missing samples counting 0 (the mean alpha for a
+    /// fully valid input).
     pub trusted_fraction: f64,
     /// Mean number of samples per output pixel.
     pub mean_samples: f64,
@@ -123,95 +126,33 @@ impl WarpMap {
     #[must_use]
     pub fn build(model: &DropModel, view: &View, input_size: (u32, u32), config: &MapConfig) -> Self {
         let (width, height) = view.size();
-        let frame = *model.frame();
-        let ior = model.ior();
-        // A sample whose kernel reaches beyond the drop's rim mixes in what surrounds the drop: not trusted.
-        let rim_margin = config.interpolation.support_radius() / model.radius_px();
-        let inside = |p: DVec2| {
-            p.x >= -0.5 && p.y >= -0.5 && p.x <= f64::from(input_size.0) - 0.5 && p.y <= f64::from(input_size.1) - 0.5
-        };
-        // The outermost photo pixel inside the photo that sees the direction (a folded drop offers several).
-        let locate = |p: DVec2| {
-            let dir = view.dir_cam(p, &frame)?;
-            let hit = model.scene_to_pixels(dir).into_iter().flatten().find(|h| inside(h.pixel))?;
-            Some((hit.pixel, hit.impact))
-        };
+        let sampler = Sampler { model, view, input_size, config };
         // Pass 1: photo positions of the output pixel centres.
         let centres: Vec<Option<(DVec2, f64)>> = (0..height)
             .into_par_iter()
             .flat_map_iter(|y| (0..width).map(move |x| (x, y)).collect::<Vec<_>>())
-            .map(|(x, y)| locate(DVec2::new(f64::from(x), f64::from(y))))
+            .map(|(x, y)| sampler.locate(DVec2::new(f64::from(x), f64::from(y))))
             .collect();
-        let centre_at = |x: i64, y: i64| -> Option<DVec2> {
-            if x < 0 || y < 0 || x >= i64::from(width) || y >= i64::from(height) {
-                return None;
-            }
-            centres[(y as usize) * width as usize + x as usize].map(|c| c.0)
-        };
         // Pass 2: footprints, supersampling and taps, row by row, each row into one flat buffer.
-        let max_n = config.max_supersample.max(config.supersample).max(1);
-        let rows: Vec<(Vec<u16>, Vec<u32>, Vec<Tap>)> = (0..height)
-            .into_par_iter()
-            .map(|y| {
-                let mut subsamples = Vec::with_capacity(width as usize);
-                let mut tap_counts = Vec::with_capacity(width as usize);
-                let mut taps = Vec::new();
-                for x in 0..width {
-                    let (xi, yi) = (i64::from(x), i64::from(y));
-                    let centre = centres[y as usize * width as usize + x as usize];
-                    let footprint = footprint(
-                        centre.map(|c| c.0),
-                        [centre_at(xi - 1, yi), centre_at(xi + 1, yi)],
-                        [centre_at(xi, yi - 1), centre_at(xi, yi + 1)],
-                    );
-                    let n = if centre.is_none() && footprint <= 1.0 {
-                        config.supersample.max(1)
-                    } else {
-                        (footprint.ceil() as u32).clamp(config.supersample.max(1), max_n)
-                    };
-                    let before = taps.len();
-                    for j in 0..n {
-                        for i in 0..n {
-                            let sample = if n == 1 {
-                                centre
-                            } else {
-                                let offset = DVec2::new(
-                                    (f64::from(i) + 0.5) / f64::from(n) - 0.5,
-                                    (f64::from(j) + 0.5) / f64::from(n) - 0.5,
-                                );
-                                locate(DVec2::new(f64::from(x), f64::from(y)) + offset)
-                            };
-                            if let Some((pos, impact)) = sample {
-                                let (gain, trusted) = config.correction.gain_and_trust(impact, ior);
-                                let trusted = trusted && impact <= 1.0 - rim_margin;
-                                taps.push(Tap { pos, gain, trusted });
-                            }
-                        }
-                    }
-                    subsamples.push((n * n) as u16);
-                    tap_counts.push((taps.len() - before) as u32);
-                }
-                (subsamples, tap_counts, taps)
-            })
-            .collect();
+        let rows: Vec<Row> = (0..height).into_par_iter().map(|y| sampler.row(y, &centres)).collect();
         let mut starts = Vec::with_capacity(width as usize * height as usize + 1);
         let mut subsamples = Vec::with_capacity(width as usize * height as usize);
-        let mut taps = Vec::with_capacity(rows.iter().map(|r| r.2.len()).sum());
-        for (row_subsamples, counts, row_taps) in rows {
-            subsamples.extend(row_subsamples);
+        let mut taps = Vec::with_capacity(rows.iter().map(|r| r.taps.len()).sum());
+        for row in rows {
+            subsamples.extend(row.subsamples);
             let mut offset = taps.len() as u32;
-            for c in counts {
+            for c in row.tap_counts {
                 starts.push(offset);
                 offset += c;
             }
-            taps.extend(row_taps);
+            taps.extend(row.taps);
         }
         starts.push(taps.len() as u32);
         let taps = match config.precision {
             Precision::F64 => Taps::F64(taps),
             Precision::F32 => Taps::F32(
                 taps.iter()
-                    .map(|t| Tap32 { x: t.pos.x as f32, y: t.pos.y as f32, gain: t.gain, trusted: t.trusted })
+                    .map(|t| Tap32 { x: t.pos.x as f32, y: t.pos.y as f32, gain: t.gain, weight: t.weight })
                     .collect(),
             ),
         };
@@ -231,23 +172,24 @@ impl WarpMap {
         let mut out = LinearImage::filled(self.width, self.height, [0.0; 4]);
         out.pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| match &self.taps {
             Taps::F64(taps) => self.apply_row(y * w, row, taps, |t| {
-                (self.interpolation.sample(photo, t.pos.x, t.pos.y), t.gain, t.trusted)
+                (self.interpolation.sample(photo, t.pos.x, t.pos.y), t.gain, t.weight)
             }),
-            Taps::F32(taps) => self
-                .apply_row(y * w, row, taps, |t| (self.interpolation.sample_f32(photo, t.x, t.y), t.gain, t.trusted)),
+            Taps::F32(taps) => {
+                self.apply_row(y * w, row, taps, |t| (self.interpolation.sample_f32(photo, t.x, t.y), t.gain, t.weight))
+            }
         });
         Ok(out)
     }
 
     /// One output row from its first pixel's index `first`: each pixel the gain-weighted mean of its taps,
-    /// alpha the share of its sub-samples that are trusted.
+    /// alpha the mean over its sub-samples (missing ones count 0) of trust weight times the photo's alpha.
     #[inline]
     fn apply_row<T>(
         &self,
         first: usize,
         row: &mut [[f32; 4]],
         taps: &[T],
-        sample: impl Fn(&T) -> ([f32; 4], f32, bool),
+        sample: impl Fn(&T) -> ([f32; 4], f32, f32),
     ) {
         for (x, px) in row.iter_mut().enumerate() {
             let i = first + x;
@@ -258,13 +200,11 @@ impl WarpMap {
             let mut rgb = [0.0f32; 3];
             let mut alpha = 0.0f32;
             for tap in taps {
-                let (v, gain, trusted) = sample(tap);
+                let (v, gain, weight) = sample(tap);
                 for c in 0..3 {
                     rgb[c] += gain * v[c];
                 }
-                if trusted {
-                    alpha += v[3];
-                }
+                alpha += weight * v[3];
             }
             let inv = 1.0 / taps.len() as f32;
             *px = [rgb[0] * inv, rgb[1] * inv, rgb[2] * inv, alpha / f32::from(self.subsamples[i])];
@@ -276,22 +216,114 @@ impl WarpMap {
     pub fn stats(&self) -> MapStats {
         let n = (self.width as usize * self.height as usize).max(1) as f64;
         let valid = self.starts.windows(2).filter(|w| w[1] > w[0]).count() as f64;
-        let trusted_flags: Vec<bool> = match &self.taps {
-            Taps::F64(taps) => taps.iter().map(|t| t.trusted).collect(),
-            Taps::F32(taps) => taps.iter().map(|t| t.trusted).collect(),
+        let weights: Vec<f32> = match &self.taps {
+            Taps::F64(taps) => taps.iter().map(|t| t.weight).collect(),
+            Taps::F32(taps) => taps.iter().map(|t| t.weight).collect(),
         };
         let trusted: f64 = (0..self.subsamples.len())
             .map(|i| {
-                let flags = &trusted_flags[self.starts[i] as usize..self.starts[i + 1] as usize];
-                flags.iter().filter(|&&t| t).count() as f64 / f64::from(self.subsamples[i])
+                let w = &weights[self.starts[i] as usize..self.starts[i + 1] as usize];
+                w.iter().map(|&w| f64::from(w)).sum::<f64>() / f64::from(self.subsamples[i])
             })
             .sum();
         MapStats {
             valid_fraction: valid / n,
             trusted_fraction: trusted / n,
-            mean_samples: trusted_flags.len() as f64 / n,
+            mean_samples: weights.len() as f64 / n,
             max_supersample: self.subsamples.iter().map(|&s| f64::from(s).sqrt() as u32).max().unwrap_or(1),
         }
+    }
+}
+
+/// One row's share of a map: samples per pixel, taps per pixel, the taps.
+struct Row {
+    subsamples: Vec<u16>,
+    tap_counts: Vec<u32>,
+    taps: Vec<Tap>,
+}
+
+/// What a map's passes share: the geometry, the photo's extent and the configuration.
+struct Sampler<'a> {
+    model: &'a DropModel,
+    view: &'a View,
+    input_size: (u32, u32),
+    config: &'a MapConfig,
+}
+
+impl Sampler<'_> {
+    /// The outermost photo position inside the photo that sees output position `p`'s direction (a folded
+    /// drop offers several), and its impact parameter.
+    fn locate(&self, p: DVec2) -> Option<(DVec2, f64)> {
+        let (w, h) = (f64::from(self.input_size.0), f64::from(self.input_size.1));
+        let inside = |q: DVec2| q.x >= -0.5 && q.y >= -0.5 && q.x <= w - 0.5 && q.y <= h - 0.5;
+        let dir = self.view.dir_cam(p, self.model.frame())?;
+        let hit = self.model.scene_to_pixels(dir).into_iter().flatten().find(|h| inside(h.pixel))?;
+        Some((hit.pixel, hit.impact))
+    }
+
+    /// The tap of a sample at photo position `pos` and impact `impact`: its gain and its trust, the kernel's
+    /// support radius measured against the drop's radius.
+    fn tap(&self, pos: DVec2, impact: f64) -> Tap {
+        let ior = self.model.ior();
+        let reach = self.config.interpolation.support_radius() / self.model.radius_px();
+        let correction = &self.config.correction;
+        Tap { pos, gain: correction.gain(impact, ior), weight: correction.trust(impact, ior, reach) }
+    }
+
+    /// Samples per axis of an output pixel whose centre maps to `centre` with footprint `footprint`.
+    fn samples_per_axis(&self, centre: Option<(DVec2, f64)>, footprint: f64) -> u32 {
+        let least = self.config.supersample.max(1);
+        if centre.is_none() && footprint <= 1.0 {
+            least
+        } else {
+            (footprint.ceil() as u32).clamp(least, self.config.max_supersample.max(least))
+        }
+    }
+
+    /// Pass 2 for output row `y`, from the pixel centres' positions of pass 1.
+    fn row(&self, y: u32, centres: &[Option<(DVec2, f64)>]) -> Row {
+        let (width, height) = self.view.size();
+        let centre_at = |x: i64, y: i64| -> Option<DVec2> {
+            if x < 0 || y < 0 || x >= i64::from(width) || y >= i64::from(height) {
+                return None;
+            }
+            centres[(y as usize) * width as usize + x as usize].map(|c| c.0)
+        };
+        let mut row = Row {
+            subsamples: Vec::with_capacity(width as usize),
+            tap_counts: Vec::with_capacity(width as usize),
+            taps: Vec::new(),
+        };
+        for x in 0..width {
+            let (xi, yi) = (i64::from(x), i64::from(y));
+            let centre = centres[y as usize * width as usize + x as usize];
+            let footprint = footprint(
+                centre.map(|c| c.0),
+                [centre_at(xi - 1, yi), centre_at(xi + 1, yi)],
+                [centre_at(xi, yi - 1), centre_at(xi, yi + 1)],
+            );
+            let n = self.samples_per_axis(centre, footprint);
+            let before = row.taps.len();
+            for j in 0..n {
+                for i in 0..n {
+                    let sample = if n == 1 {
+                        centre
+                    } else {
+                        let offset = DVec2::new(
+                            (f64::from(i) + 0.5) / f64::from(n) - 0.5,
+                            (f64::from(j) + 0.5) / f64::from(n) - 0.5,
+                        );
+                        self.locate(DVec2::new(f64::from(x), f64::from(y)) + offset)
+                    };
+                    if let Some((pos, impact)) = sample {
+                        row.taps.push(self.tap(pos, impact));
+                    }
+                }
+            }
+            row.subsamples.push((n * n) as u16);
+            row.tap_counts.push((row.taps.len() - before) as u32);
+        }
+        row
     }
 }
 
@@ -314,5 +346,276 @@ fn footprint(centre: Option<DVec2>, along_x: [Option<DVec2>; 2], along_y: [Optio
         fp
     } else {
         1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Intrinsics;
+    use crate::drop::{DropCircle, DropFrame, InverseMethod, OrthoModel, PerspectiveModel};
+    use crate::optics::deflection_refraction_ds;
+    use crate::view::{Orientation, PerspectiveView, ViewGrid};
+    use glam::DMat2;
+
+    const WATER: f64 = 1.333;
+
+    /// The README's drop: a 640 × 480 photo, 3200 px focal length, circle (383.6, 207.5) radius 160.2, with
+    /// the command line's inverse (a 4096-entry table and one Newton step).
+    fn readme_model() -> DropModel {
+        let camera = Intrinsics::from_focal_px(3200.0, 640, 480, None).unwrap();
+        let circle = DropCircle::new(DVec2::new(383.6, 207.5), 160.2).unwrap();
+        let frame = DropFrame::from_circle(&circle, &camera).unwrap();
+        let model = PerspectiveModel::new(camera, frame, WATER).unwrap();
+        DropModel::Perspective(model.with_inverse(InverseMethod::Table { entries: 4096, polish: true }))
+    }
+
+    fn forward(fov_deg: f64, width: u32, height: u32) -> View {
+        View::Perspective(PerspectiveView::new(Orientation::default(), fov_deg.to_radians(), width, height).unwrap())
+    }
+
+    fn taps(map: &WarpMap) -> &[Tap] {
+        match &map.taps {
+            Taps::F64(t) => t,
+            Taps::F32(_) => panic!("f64 map expected"),
+        }
+    }
+
+    fn taps_of(map: &WarpMap, i: usize) -> &[Tap] {
+        &taps(map)[map.starts[i] as usize..map.starts[i + 1] as usize]
+    }
+
+    /// A photo whose every texel differs (so that any misplaced tap changes the output).
+    fn textured(width: u32, height: u32) -> LinearImage {
+        let mut photo = LinearImage::filled(width, height, [0.0; 4]);
+        for y in 0..height {
+            for x in 0..width {
+                let (u, v) = (f64::from(x), f64::from(y));
+                photo.set(
+                    x,
+                    y,
+                    [(0.5 + 0.4 * (0.37 * u).sin() * (0.23 * v).cos()) as f32, 0.3, (v / 480.0) as f32, 1.0],
+                );
+            }
+        }
+        photo
+    }
+
+    #[test]
+    fn every_centre_tap_is_the_models_own_pixel_with_its_gain_and_trust() {
+        let model = readme_model();
+        // 60° at 440 px looking 50° right: 1.07 output pixels per photo pixel at the drop's centre, one sample
+        // per pixel except where a view pixel covers more than one photo pixel; out to the rim and past it.
+        let view = View::Perspective(
+            PerspectiveView::new(Orientation::from_degrees(50.0, 0.0, 0.0), 60f64.to_radians(), 440, 330).unwrap(),
+        );
+        let config = MapConfig::default();
+        let map = WarpMap::build(&model, &view, (640, 480), &config);
+        let reach = 2.0 / model.radius_px();
+        let (mut checked, mut fading) = (0, 0);
+        for y in (0..330u32).step_by(3) {
+            for x in (0..440u32).step_by(3) {
+                let i = (y * 440 + x) as usize;
+                let dir = view.dir_cam(DVec2::new(f64::from(x), f64::from(y)), model.frame()).unwrap();
+                let exact = model.scene_to_pixel(dir);
+                if map.subsamples[i] != 1 {
+                    continue;
+                }
+                match (taps_of(&map, i), exact) {
+                    ([tap], Ok(hit)) => {
+                        assert_eq!(tap.pos, hit.pixel, "pixel ({x}, {y})");
+                        assert_eq!(tap.gain, config.correction.gain(hit.impact, WATER));
+                        assert_eq!(tap.weight, config.correction.trust(hit.impact, WATER, reach));
+                        checked += 1;
+                        fading += usize::from(tap.weight > 0.0 && tap.weight < 1.0);
+                    }
+                    ([], Err(_)) => {}
+                    (t, e) => panic!("pixel ({x}, {y}): taps {t:?} but the model says {e:?}"),
+                }
+            }
+        }
+        assert!(checked > 5000 && fading > 1000 && checked < 110 * 147, "checked {checked}, {fading} of them fading");
+    }
+
+    #[test]
+    fn the_map_and_its_output_are_the_same_for_any_number_of_threads() {
+        let model = readme_model();
+        let view = forward(120.0, 64, 48);
+        let config = MapConfig { supersample: 2, ..MapConfig::default() };
+        let photo = textured(640, 480);
+        let run = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let map = WarpMap::build(&model, &view, (640, 480), &config);
+                let out = map.apply(&photo).unwrap();
+                (map.starts.clone(), map.subsamples.clone(), taps(&map).to_vec(), out.pixels)
+            })
+        };
+        let one = run(1);
+        assert!(one == run(3), "1 and 3 threads differ");
+        assert!(one.3.iter().any(|p| p[3] > 0.0));
+    }
+
+    #[test]
+    fn a_minifying_view_supersamples_its_footprint_at_the_models_positions() {
+        // 24 × 18 output pixels for 60° where the default is 370 wide: each output pixel covers about 15 photo
+        // pixels, so it takes the most samples allowed, each the model's pixel at its sub-pixel offset.
+        let model = readme_model();
+        let view = forward(60.0, 24, 18);
+        for (max, want) in [(8, 8), (4, 4)] {
+            let config = MapConfig { max_supersample: max, ..MapConfig::default() };
+            let map = WarpMap::build(&model, &view, (640, 480), &config);
+            let i = 9 * 24 + 12;
+            assert_eq!(map.subsamples[i], want * want);
+            let (j, k) = (2, want - 1);
+            let offset =
+                DVec2::new((f64::from(k) + 0.5) / f64::from(want) - 0.5, (f64::from(j) + 0.5) / f64::from(want) - 0.5);
+            let dir = view.dir_cam(DVec2::new(12.0, 9.0) + offset, model.frame()).unwrap();
+            assert_eq!(taps_of(&map, i)[(j * want + k) as usize].pos, model.scene_to_pixel(dir).unwrap().pixel);
+            assert_eq!(map.stats().max_supersample, u32::from(want));
+        }
+        // Finer than one output pixel per photo pixel at the centre (0.93 photo px per output px at 440 px
+        // wide; at the default 370 it is 1.03, since the default size ignores the −γ term of the model's
+        // centre pitch): one sample, or `supersample` at least.
+        let view = forward(60.0, 440, 330);
+        let map = WarpMap::build(&model, &view, (640, 480), &MapConfig::default());
+        assert_eq!(map.subsamples[165 * 440 + 220], 1);
+        let map = WarpMap::build(&model, &view, (640, 480), &MapConfig { supersample: 3, ..MapConfig::default() });
+        assert!(map.subsamples.iter().all(|&n| n >= 9));
+    }
+
+    #[test]
+    fn directions_seen_outside_the_photo_get_no_samples_and_stay_transparent() {
+        // The drop's circle runs 40 px past the photo's left edge: those directions have no data.
+        let model =
+            DropModel::Ortho(OrthoModel::new(DropCircle::new(DVec2::new(20.0, 100.0), 60.0).unwrap(), WATER).unwrap());
+        let view = forward(120.0, 80, 60);
+        let map = WarpMap::build(&model, &view, (200, 200), &MapConfig::default());
+        assert!(taps(&map).iter().all(|t| t.pos.x >= -0.5 && t.pos.y >= -0.5 && t.pos.x <= 199.5 && t.pos.y <= 199.5));
+        let out = map.apply(&LinearImage::filled(200, 200, [0.5, 0.5, 0.5, 1.0])).unwrap();
+        let mut outside = 0;
+        for y in 0..60u32 {
+            for x in 0..80u32 {
+                let dir = view.dir_cam(DVec2::new(f64::from(x), f64::from(y)), model.frame()).unwrap();
+                if let Ok(hit) = model.scene_to_pixel(dir) {
+                    if hit.pixel.x < -0.5 - 0.5 * 60.0 / 80.0 * 4.0 {
+                        outside += 1;
+                        assert_eq!(out.get(x, y), [0.0; 4], "({x}, {y}) sees photo x {}", hit.pixel.x);
+                    }
+                }
+            }
+        }
+        assert!(outside > 100, "{outside} pixels see past the photo's edge");
+        assert!(map.stats().valid_fraction < 0.9);
+    }
+
+    #[test]
+    fn apply_divides_by_t_and_alpha_is_the_mean_trust_weight_times_the_photos() {
+        let model = readme_model();
+        let view = forward(150.0, 40, 30);
+        let config = MapConfig { supersample: 2, ..MapConfig::default() };
+        let map = WarpMap::build(&model, &view, (640, 480), &config);
+        for photo_alpha in [1.0f32, 0.5] {
+            let out = map.apply(&LinearImage::filled(640, 480, [0.5, 0.25, 0.1, photo_alpha])).unwrap();
+            let mut partial = 0;
+            for (i, px) in out.pixels.iter().enumerate() {
+                let t = taps_of(&map, i);
+                let n = f32::from(map.subsamples[i]);
+                let alpha = photo_alpha * t.iter().map(|t| t.weight).sum::<f32>() / n;
+                assert!((px[3] - alpha).abs() < 1e-6 && (0.0..=1.0).contains(&px[3]), "alpha {} vs {alpha}", px[3]);
+                if !t.is_empty() {
+                    let gain = t.iter().map(|t| t.gain).sum::<f32>() / t.len() as f32;
+                    assert!((px[0] - 0.5 * gain).abs() < 1e-5 && (px[1] - 0.25 * gain).abs() < 1e-5);
+                }
+                partial += usize::from(px[3] > 0.01 * photo_alpha && px[3] < 0.99 * photo_alpha);
+            }
+            assert!(partial > 20, "alpha fades: {partial} pixels between 0 and 1");
+        }
+        let raw = MapConfig { correction: Correction { transmittance: None, ..Correction::default() }, ..config };
+        let out =
+            WarpMap::build(&model, &view, (640, 480), &raw).apply(&LinearImage::filled(640, 480, [0.5; 4])).unwrap();
+        assert!(out.pixels.iter().all(|p| (p[0] - 0.5).abs() < 1e-6 || p[3] == 0.0 && p[0] == 0.0));
+        assert!(map.apply(&LinearImage::filled(64, 48, [0.0; 4])).is_err(), "a frame of another size is refused");
+    }
+
+    #[test]
+    fn footprints_come_from_central_differences_or_one_side() {
+        let c = Some(DVec2::new(10.0, 10.0));
+        let fp = footprint(
+            c,
+            [Some(DVec2::new(7.0, 10.0)), Some(DVec2::new(13.0, 10.0))],
+            [None, Some(DVec2::new(10.0, 12.0))],
+        );
+        assert_eq!(fp, 3.0);
+        assert_eq!(footprint(c, [None, None], [Some(DVec2::new(10.0, 8.5)), None]), 1.5);
+        assert_eq!(footprint(c, [None, None], [None, None]), 1.0);
+        assert_eq!(footprint(None, [c, c], [c, c]), 1.0);
+        assert_eq!(footprint(c, [Some(DVec2::splat(f64::INFINITY)), None], [None, None]), 1.0);
+    }
+
+    #[test]
+    fn the_readme_grid_trusts_only_pixels_where_a_photo_pixel_spans_at_most_eight_times_its_centre_angle() {
+        // Trust ends where the drop's relative sampling density falls to 1/8 (radially D0'(0)/D0'(s)). The exact
+        // model's radial pitch, angle per photo pixel, is (D0'(s) cos γ − sin β)/(f tan β) (times the pinhole's
+        // pixel-to-ray factor, within 0.5 % over this drop), so at most D0'(s)/(f tan β) ≤ 8 D0'(0)/(f tan β),
+        // 8 times the model's `center_resolution`. A tile of the default size has f' = 1/center_resolution
+        // and cos²φ/f' radians per pixel at φ from its axis, so it stretches a photo pixel over at most
+        // 8·1.005/cos²φ output pixels. Both are checked, the first with the model's own derivative.
+        let model = readme_model();
+        let frame = *model.frame();
+        assert!(deflection_refraction_ds(0.0, WATER) > 0.0);
+        let bound = 8.0 * 1.005;
+        let grid = ViewGrid::new(3, 3, model.half_fov(), 1, 1).unwrap();
+        let hfov = grid.views[0].hfov;
+        let side = (2.0 * (0.5 * hfov).tan() / model.center_resolution()).round() as u32;
+        let grid = ViewGrid::new(3, 3, model.half_fov(), side, side).unwrap();
+        let (mut worst_pitch, mut worst_stretch, mut trusted) = (0.0f64, 0.0f64, 0);
+        for tile in &grid.views {
+            let view = View::Perspective(*tile);
+            let map = WarpMap::build(&model, &view, (640, 480), &MapConfig::default());
+            let at = |p: DVec2| model.scene_to_pixel(view.dir_cam(p, &frame).unwrap()).ok().map(|h| h.pixel);
+            for y in (0..side).step_by(3) {
+                for x in (0..side).step_by(3) {
+                    let i = (y * side + x) as usize;
+                    let [tap] = taps_of(&map, i) else { continue };
+                    if tap.weight == 0.0 {
+                        continue;
+                    }
+                    trusted += 1;
+                    // The photo's radial pitch: the angle between what the pixels half a pixel either side see.
+                    let radial = (tap.pos - DVec2::new(383.6, 207.5)).normalize();
+                    let seen = |p: DVec2| model.pixel_to_scene(p).unwrap().dir_cam;
+                    let pitch = seen(tap.pos + 0.5 * radial).angle_between(seen(tap.pos - 0.5 * radial));
+                    worst_pitch = worst_pitch.max(pitch / model.center_resolution());
+                    // The view's stretch: output pixels per photo pixel in the worst direction, from the map's
+                    // Jacobian (photo pixels per output pixel) by central differences.
+                    let p = DVec2::new(f64::from(x), f64::from(y));
+                    let (Some(xp), Some(xm), Some(yp), Some(ym)) = (
+                        at(p + 0.5 * DVec2::X),
+                        at(p - 0.5 * DVec2::X),
+                        at(p + 0.5 * DVec2::Y),
+                        at(p - 0.5 * DVec2::Y),
+                    ) else {
+                        continue;
+                    };
+                    let inverse = DMat2::from_cols(xp - xm, yp - ym).inverse();
+                    let m = inverse.transpose() * inverse;
+                    let (tr, det) = (m.x_axis.x + m.y_axis.y, m.determinant());
+                    let stretch = (0.5 * (tr + (tr * tr - 4.0 * det).max(0.0).sqrt())).sqrt();
+                    let cos_phi = tile.dir_drop(p).dot(tile.orientation.drop_from_view().z_axis);
+                    let view_factor = tile.focal_px() * model.center_resolution() / (cos_phi * cos_phi);
+                    worst_stretch = worst_stretch.max(stretch);
+                    assert!(
+                        stretch <= bound * view_factor,
+                        "stretch {stretch} > {} at ({x}, {y})",
+                        bound * view_factor
+                    );
+                }
+            }
+        }
+        println!("grid {side} px tiles: {trusted} trusted pixels sampled; radial pitch up to {worst_pitch:.2}× the centre's (bound {bound:.2}); stretch up to {worst_stretch:.2} output px per photo px");
+        // The bound is nearly reached (measured 7.90): a looser criterion would fail here.
+        assert!(worst_pitch <= bound && worst_pitch > 0.97 * 8.0, "pitch ratio {worst_pitch} vs {bound}");
+        assert!(trusted > 1000);
     }
 }
