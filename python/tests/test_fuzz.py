@@ -15,6 +15,7 @@ def random_value(rng, low, high):
     return float(rng.choice(EXTREMES)) if rng.random() < 0.15 else float(rng.uniform(low, high))
 
 
+@pytest.mark.filterwarnings("ignore::UserWarning")
 @pytest.mark.parametrize("seed", range(4))
 def test_random_drops_and_views_return_finite_images_or_value_errors(seed):
     rng = np.random.default_rng(seed)

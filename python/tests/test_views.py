@@ -66,8 +66,9 @@ def test_panorama_equals_the_cli_exr(tmp_path, sample_photo, sample_drop, kind):
     )
     if kind == "fisheye":
         assert pano.shape == (80, 80, 4)  # min(width, height) square
-    # The drop sees 166° of the sphere: about a sixth of an equirectangular panorama is trusted.
-    assert_same(pano, expected, min_alpha=0.1)
+    # The drop sees 166° of the sphere, 44 % of an equirectangular panorama's solid angle, and trusts it fully
+    # only within about 61° of its axis (R/T, fading beyond): about a tenth of the panorama's mean alpha.
+    assert_same(pano, expected, min_alpha=0.05)
 
 
 def test_supersampling_and_the_radiometric_options_equal_the_cli(tmp_path, sample_photo, sample_drop):
