@@ -154,3 +154,20 @@ def test_nan_texels_become_invalid_with_a_warning_and_never_reach_the_view(sampl
     assert np.isfinite(view).all()
     clean = sample_drop.view(sample_photo, size=(64, 48))
     assert view[..., 3].mean() < clean[..., 3].mean()
+
+
+@pytest.mark.parametrize("bits", [8, 16])
+def test_write_image_encodes_pngs_as_the_cli_does(tmp_path, sample_photo, sample_drop, bits):
+    view = sample_drop.view(sample_photo, yaw=-15.0, fov=50.0, size=(80, 60))
+    ours = tmp_path / "ours.png"
+    du.write_image(ours, view, bits=bits)
+    photo = SAMPLE
+    if bits == 16:  # the command line writes 16-bit PNGs for 16-bit photos
+        photo = tmp_path / "photo16.png"
+        du.write_image(photo, sample_photo, bits=16)
+        view = sample_drop.view(du.read_image(photo), yaw=-15.0, fov=50.0, size=(80, 60))
+        du.write_image(ours, view, bits=16)
+    theirs = tmp_path / "cli.png"
+    run_cli(photo, *circle_args(), *model_args("perspective"), "--view=-15,0", "--fov", "50", "--size", "80x60", "-o", theirs)
+    assert ours.read_bytes()[:26] == theirs.read_bytes()[:26]  # signature and IHDR: size, depth, colour type
+    np.testing.assert_array_equal(du.read_image(ours), du.read_image(theirs))
