@@ -131,10 +131,20 @@ impl Default for Chart {
     }
 }
 
-/// Writes `series` as one chart to the PNG file `path`, each series drawn by its [`Stroke`]: line charts,
-/// scatter charts (all [`Stroke::Dots`], say on a log x axis for accuracy against time) and mixtures.
+/// Writes `series` as one chart to the PNG file `path` (see [`encode_png`]), atomically.
 pub fn write_png(path: &Path, chart: &Chart, series: &[Series]) -> Result<()> {
-    let fail = |reason: String| Error::ImageWrite { path: path.to_path_buf(), reason };
+    let png = encode_png(chart, series).map_err(|e| match e {
+        Error::ImageWrite { reason, .. } => Error::ImageWrite { path: path.to_path_buf(), reason },
+        other => other,
+    })?;
+    crate::io::write_file_atomically(path, &png)
+}
+
+/// Draws `series` as one chart and encodes it as a PNG file in memory, each series drawn by its [`Stroke`]:
+/// line charts, scatter charts (all [`Stroke::Dots`], say on a log x axis for accuracy against time) and
+/// mixtures. Writing is the caller's (the command line's all-or-nothing writer, or [`write_png`]).
+pub fn encode_png(chart: &Chart, series: &[Series]) -> Result<Vec<u8>> {
+    let fail = |reason: String| Error::ImageWrite { path: std::path::PathBuf::from("<in-memory png>"), reason };
     if chart.width_px < 64 || chart.height_px < 64 {
         return Err(Error::invalid(
             "chart size",
@@ -158,7 +168,6 @@ pub fn write_png(path: &Path, chart: &Chart, series: &[Series]) -> Result<()> {
         drawn.map_err(|e| fail(format!("drawing the chart: {e}")))?;
         root.present().map_err(|e| fail(format!("drawing the chart: {e}")))?;
     }
-    // Encoded in memory, then written atomically: a failed write leaves no half-written plot.
     let mut png = Vec::new();
     image::write_buffer_with_format(
         &mut std::io::Cursor::new(&mut png),
@@ -169,7 +178,7 @@ pub fn write_png(path: &Path, chart: &Chart, series: &[Series]) -> Result<()> {
         image::ImageFormat::Png,
     )
     .map_err(|e| fail(e.to_string()))?;
-    crate::io::write_file_atomically(path, &png)
+    Ok(png)
 }
 
 /// Registers the bundled font once per process.

@@ -442,3 +442,136 @@ fn radiometric_interpolation_and_camera_options_change_what_they_should() {
     let ortho = forward_view(&["--model", "ortho"]);
     assert_ne!(ortho, base);
 }
+
+/// The subcommands `--help` and `help` must list.
+const SUBCOMMANDS: [&str; 5] = ["accuracy", "render", "project", "stereo", "stereo-experiment"];
+
+#[test]
+fn help_and_dash_dash_help_list_every_subcommand_and_the_default_outputs() {
+    let dir = TempDir::new().unwrap();
+    for args in [&["help"][..], &["--help"][..], &["-h"][..]] {
+        let out = bin(dir.path()).args(args).output().unwrap();
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+        let text = String::from_utf8_lossy(&out.stdout);
+        let commands: Vec<&str> = text
+            .lines()
+            .skip_while(|l| !l.starts_with("Commands:"))
+            .skip(1)
+            .take_while(|l| !l.trim().is_empty())
+            .filter_map(|l| l.split_whitespace().next())
+            .collect();
+        for name in SUBCOMMANDS {
+            assert!(commands.contains(&name), "{args:?}: '{name}' not listed under Commands:\n{text}");
+        }
+        assert!(text.contains("--center") && text.contains("--radius"), "{args:?}: the main job's options:\n{text}");
+        assert!(
+            text.contains("Without --view, --grid or --panorama") && text.contains("forward view and a 3x3 grid"),
+            "{args:?}: the default outputs are explained:\n{text}"
+        );
+    }
+}
+
+#[test]
+fn help_render_and_render_help_print_the_render_options() {
+    let dir = TempDir::new().unwrap();
+    let a = bin(dir.path()).args(["help", "render"]).output().unwrap();
+    let b = bin(dir.path()).args(["render", "--help"]).output().unwrap();
+    assert!(a.status.success() && b.status.success(), "{} {}", stderr(&a), stderr(&b));
+    let (a, b) = (String::from_utf8_lossy(&a.stdout), String::from_utf8_lossy(&b.stdout));
+    for text in [&a, &b] {
+        assert!(text.contains("Usage: drop-undistort render") && text.contains("--truth"), "{text}");
+        assert!(!text.contains("--center"), "render's help is not the main job's: {text}");
+    }
+    for name in SUBCOMMANDS {
+        let out = bin(dir.path()).args([name, "--help"]).output().unwrap();
+        assert!(out.status.success() && !out.stdout.is_empty(), "{name} --help: {}", stderr(&out));
+    }
+}
+
+#[test]
+fn negative_values_work_in_both_forms() {
+    for form in [&["--view", "-20,25"][..], &["--view=-20,25"][..]] {
+        let (dir, out) = run_sample(&[form, &["--size", "32x24", "-o", "v.png", "--principal=319.5,239.5"]].concat());
+        assert!(out.status.success(), "{form:?}: {}", stderr(&out));
+        assert!(dir.path().join("v.png").is_file());
+    }
+    // A negative principal point parses in both forms (and then puts the drop behind the camera's axis).
+    for form in [&["--principal", "-1837.5,1120"][..], &["--principal=-1837.5,1120"][..]] {
+        let (_, out) = run_sample(&[form, &["--view", "0,0", "-o", "v.png"]].concat());
+        assert!(!stderr(&out).contains("invalid value"), "{form:?}: {}", stderr(&out));
+    }
+}
+
+#[test]
+fn missing_parent_folders_are_created_for_a_file_and_for_a_folder() {
+    let (dir, out) = run_sample(&["--view", "0,0", "--size", "32x24", "-o", "a/b/c/v.png"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(dir.path().join("a/b/c/v.png").is_file());
+    let (dir, out) = run_sample(&["--size", "32x24", "-o", "x/y/z", "--json", "r/report.json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(
+        files_in(dir.path()),
+        ["r/report.json", "x/y/z/grid_3x3.png", "x/y/z/view_yaw0_pitch0.png"],
+        "both outputs' missing folders were created"
+    );
+}
+
+/// The shares of pixels with 8-bit alpha > 0 and = 255 in the PNG at `path`.
+fn alpha_shares(path: &Path) -> (f64, f64) {
+    let img = image::open(path).unwrap().to_rgba8();
+    let n = f64::from(img.width() * img.height());
+    let any = img.pixels().filter(|p| p[3] > 0).count() as f64;
+    let full = img.pixels().filter(|p| p[3] == 255).count() as f64;
+    (any / n, full / n)
+}
+
+#[test]
+fn the_coverage_line_matches_the_alpha_of_the_file_written() {
+    let (dir, out) = run_sample(&["--view", "0,0", "--view", "60,30", "--fov", "90", "-o", "o", "--json", "r.json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let err = stderr(&out);
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r.json")).unwrap()).unwrap();
+    for (k, name) in ["view_yaw0_pitch0.png", "view_yaw60_pitch30.png"].iter().enumerate() {
+        let path = dir.path().join("o").join(name);
+        let (any, full) = alpha_shares(&path);
+        let line = err.lines().find(|l| l.starts_with("wrote ") && l.contains(name)).expect("a line names the file");
+        let want = format!("{:.1}% has data (alpha>0), {:.1}% fully trusted (alpha=1)", 100.0 * any, 100.0 * full);
+        assert!(line.ends_with(&want), "{line} vs the file's alpha: {want}");
+        let c = &report["views"][k]["coverage"];
+        assert!((c["has_data"].as_f64().unwrap() - any).abs() < 1e-12, "{c}");
+        assert!((c["fully_trusted"].as_f64().unwrap() - full).abs() < 1e-12, "{c}");
+    }
+    // The 60°-off view reaches past the drop's edge: part of it is transparent, and the line says so.
+    let (any, full) = alpha_shares(&dir.path().join("o/view_yaw60_pitch30.png"));
+    assert!(any < 1.0 && full <= any, "{any} {full}");
+}
+
+#[test]
+fn a_bad_choice_is_one_line_naming_the_flag_and_the_value() {
+    for (flag, bad) in [
+        ("--interp", "cubic-spline"),
+        ("--panorama", "cube"),
+        ("--format", "jpg"),
+        ("--material", "ice"),
+        ("--model", "fisheye"),
+        ("--transmittance", "fancy"),
+    ] {
+        fails_with(&with_sample(&[flag, bad]), &[flag, bad, "possible values"]);
+    }
+    let dir = TempDir::new().unwrap();
+    let out = bin(dir.path())
+        .args(["project", "--center", "1,1", "--radius", "5", "--focal-px", "100", "--principal", "0,0"])
+        .args(["--point", "0,0,100", "--model", "ortho"])
+        .output()
+        .unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("--model") && err.contains("ortho") && err.contains("exact, central"), "{err}");
+}
+
+#[test]
+fn fails_when_threads_is_zero_at_parse_time() {
+    fails_with(&with_sample(&["--threads", "0"]), &["--threads", "0"]);
+}

@@ -5,9 +5,6 @@
 use assert_cmd::Command;
 use drop_undistort::accuracy::Settings;
 use drop_undistort::camera::Intrinsics;
-use drop_undistort::cli::accuracy::AccuracyArgs;
-use drop_undistort::cli::args::UndistortArgs;
-use drop_undistort::cli::render::RenderArgs;
 use drop_undistort::drop::{DropCircle, DropFrame, DropModel, InverseMethod, OrthoModel, PerspectiveModel};
 use drop_undistort::optics::{impact_of_refraction_deflection, Sphere};
 use drop_undistort::render::{render_drops, DropSpec, EnvironmentMap, RenderConfig};
@@ -20,6 +17,20 @@ use std::time::Duration;
 
 /// Flags of every subcommand, some misspelt, and the values that break parsers.
 const WORDS: &[&str] = &[
+    "--drop",
+    "--drop-radius-mm",
+    "--drop-distance-mm",
+    "--image-size",
+    "--point",
+    "--points",
+    "--sweep",
+    "--match-precision-px",
+    "--depth",
+    "baseline=10,20",
+    "noise=0.01",
+    "1,2,3",
+    "glass",
+    "central",
     "--center",
     "--radius",
     "--focal-px",
@@ -113,25 +124,32 @@ fn argv(first: impl Strategy<Value = String>) -> impl Strategy<Value = Vec<Strin
     })
 }
 
+/// Every subcommand's name, and words that are not one.
+const FIRST: &[&str] =
+    &["accuracy", "render", "project", "stereo", "stereo-experiment", "help", "photo.png", "--help", "rendr", ""];
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 3000, ..ProptestConfig::default() })]
 
-    /// The parsers of the three commands never panic, whatever they are given.
+    /// The parser of every subcommand (and of the main job), given any argument vector: parses, or fails with
+    /// a clap error that the command line prints as exactly one line and exit code 2 (or help or version
+    /// text, exit 0); never a panic.
     #[test]
-    fn the_parsers_never_panic(args in argv(word())) {
-        let _ = UndistortArgs::try_parse_from_vec(&args);
-        let _ = RenderArgs::try_parse_from_vec(&args);
-        let _ = AccuracyArgs::try_parse_from_vec(&args);
-    }
-}
-
-/// `try_parse_from` under a name that reads well above.
-trait ParseVec: Sized {
-    fn try_parse_from_vec(args: &[String]) -> Result<Self, clap::Error>;
-}
-impl<T: clap::Parser> ParseVec for T {
-    fn try_parse_from_vec(args: &[String]) -> Result<Self, clap::Error> {
-        T::try_parse_from(args)
+    fn every_parser_parses_or_fails_in_one_line(
+        args in argv(prop_oneof![3 => proptest::sample::select(FIRST).prop_map(str::to_owned), 1 => word()])
+    ) {
+        match drop_undistort::cli::parse(&args) {
+            Ok(cli) => prop_assert!(cli.command.is_some() || cli.undistort.is_some(), "{:?}", args),
+            Err(e) => match drop_undistort::cli::error_line(&e) {
+                Some(line) => {
+                    prop_assert!(!line.contains('\n') && !line.contains('\r'), "{:?}: {}", args, line);
+                    prop_assert!(line.starts_with("drop-undistort: error: "), "{:?}: {}", args, line);
+                    prop_assert!(line.len() > "drop-undistort: error: ".len() + 8, "{:?}: {}", args, line);
+                    prop_assert_eq!(e.exit_code(), 2, "{:?}", args);
+                }
+                None => prop_assert!(!e.to_string().trim().is_empty(), "{:?}: empty help", args),
+            },
+        }
     }
 }
 
@@ -143,7 +161,7 @@ proptest! {
     /// out as a first word: with valid flags it measures for real (its parser is fuzzed above).
     #[test]
     fn the_binary_fails_in_one_line_or_succeeds(
-        args in argv(prop_oneof![Just("render".to_owned()), Just("photo.png".to_owned()), word()])
+        args in argv(prop_oneof![Just("render".to_owned()), Just("photo.png".to_owned()), Just("project".to_owned()), Just("help".to_owned()), word()])
     ) {
         // An operating system cannot pass a NUL inside an argument (the parsers above get those).
         prop_assume!(args[1] != "accuracy" && args.iter().all(|a| !a.contains('\0')));

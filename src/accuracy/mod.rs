@@ -18,7 +18,7 @@ pub mod report;
 pub mod scene;
 pub mod stereo;
 
-pub use report::write_report;
+pub use report::{report_files, write_report};
 pub use scene::{test_scene, TestScene};
 
 use crate::drop::{DropModel, InverseMethod, OrthoModel, PerspectiveModel};

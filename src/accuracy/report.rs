@@ -5,20 +5,28 @@
 
 use super::{Report, Row};
 use crate::error::{Error, Result};
-use crate::plot::{write_png, Axis, Chart, LegendPosition, Scale, Series, Stroke};
+use crate::plot::{encode_png, Axis, Chart, LegendPosition, Scale, Series, Stroke};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Writes the report's files into `dir` (created if needed) and returns their paths.
+/// Writes the report's files into `dir` (created if needed) and returns their paths; each file atomically.
 pub fn write_report(report: &Report, dir: &Path) -> Result<Vec<PathBuf>> {
+    let files = report_files(report, dir)?;
     std::fs::create_dir_all(dir)
         .map_err(|e| Error::ImageWrite { path: dir.to_path_buf(), reason: format!("cannot create the folder: {e}") })?;
-    let write = |name: &str, text: String| -> Result<PathBuf> {
-        let path = dir.join(name);
-        crate::io::write_file_atomically(&path, text.as_bytes())?;
-        Ok(path)
-    };
-    let mut files = vec![write("accuracy.md", markdown(report))?, write("accuracy.csv", csv(report))?];
+    for (path, bytes) in &files {
+        crate::io::write_file_atomically(path, bytes)?;
+    }
+    Ok(files.into_iter().map(|(p, _)| p).collect())
+}
+
+/// The report's files for the folder `dir`, encoded in memory (nothing is written): `accuracy.md`,
+/// `accuracy.csv` and the Pareto plots.
+pub fn report_files(report: &Report, dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>)>> {
+    let mut files = vec![
+        (dir.join("accuracy.md"), markdown(report).into_bytes()),
+        (dir.join("accuracy.csv"), csv(report).into_bytes()),
+    ];
     let groups = [
         ("pareto.png", "Undistortion: view error against time", "RMS error of the view (linear radiance)", false),
         ("pareto_render.png", "Rendering: image error against time", "RMS error of the render (linear radiance)", true),
@@ -32,24 +40,20 @@ pub fn write_report(report: &Report, dir: &Path) -> Result<Vec<PathBuf>> {
         if rows.is_empty() {
             continue;
         }
-        let path = dir.join(name);
         let points = |r: &Row| r.psnr_db.map(|p| (r.ms_per_mp_all_threads, rms_of(p)));
-        pareto_chart(&path, title, y_label, report.threads, &rows, points)?;
-        files.push(path);
+        files.push((dir.join(name), pareto_chart(title, y_label, report.threads, &rows, points)?));
     }
     let stereo: Vec<&Row> = report.rows.iter().filter(|r| r.depth_rel.is_some()).collect();
     if !stereo.is_empty() {
-        let path = dir.join("pareto_stereo.png");
         let points = |r: &Row| r.depth_rel.map(|d| (r.ms_per_mp_all_threads, d[0]));
-        pareto_chart(
-            &path,
+        let png = pareto_chart(
             "Stereo: depth error against time",
             "median relative depth error",
             report.threads,
             &stereo,
             points,
         )?;
-        files.push(path);
+        files.push((dir.join("pareto_stereo.png"), png));
     }
     Ok(files)
 }
@@ -61,13 +65,12 @@ fn rms_of(psnr_db: f64) -> f64 {
 
 /// One scatter series per group, plus the Pareto front over all of them (dashed).
 fn pareto_chart(
-    path: &Path,
     title: &str,
     y_label: &str,
     threads: usize,
     rows: &[&Row],
     point: impl Fn(&Row) -> Option<(f64, f64)>,
-) -> Result<()> {
+) -> Result<Vec<u8>> {
     let mut groups: Vec<&str> = Vec::new();
     for r in rows {
         if !groups.contains(&r.group.as_str()) {
@@ -101,7 +104,7 @@ fn pareto_chart(
         legend: LegendPosition::UpperRight,
         ..Chart::default()
     };
-    write_png(path, &chart, &series)
+    encode_png(&chart, &series)
 }
 
 /// Three significant digits, or an empty cell.

@@ -1,9 +1,11 @@
-//! The command line, thin over the library: parse, validate into the library's config types, run, and map
-//! errors to one line on stderr and a non-zero exit.
+//! The command line, thin over the library: parse (clap's derive: [`Cli`], one [`Command`] per subcommand,
+//! the main job's [`args::UndistortArgs`] when no subcommand is named), validate into the library's config
+//! types, run, and map errors to one line on stderr and exit code 2.
 
 pub mod accuracy;
 pub mod args;
 pub mod output;
+pub mod output_plan;
 pub mod project;
 pub mod render;
 pub mod report;
@@ -11,66 +13,140 @@ pub mod stereo;
 pub mod stereo_experiment;
 pub mod undistort;
 
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::ffi::OsString;
 use std::process::ExitCode;
 
+/// The whole command line as clap sees it (its help, its checks): the subcommands, and the main job's
+/// arguments flattened for when none is named. [`parse`] turns its matches into a [`Cli`] (the main job's
+/// required arguments are required only without a subcommand, so the two are read apart).
+///
+/// The main job needs no subcommand word: `drop-undistort PHOTO --center X,Y --radius R [options]`. Without
+/// --view, --grid or --panorama it writes the forward view and a 3×3 grid into a folder named after the
+/// photo (only the forward view when -o names one file).
+#[derive(Debug, Parser)]
+#[command(
+    name = "drop-undistort",
+    version,
+    about = "See the world through a water drop: invert a drop's refraction and resample upright views of what it sees.",
+    long_about = None,
+    after_help = AFTER_HELP,
+    args_override_self = true,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true,
+    subcommand_value_name = "COMMAND",
+    override_usage = "drop-undistort PHOTO --center X,Y --radius R [OPTIONS]\n       drop-undistort <COMMAND> [ARGS]"
+)]
+struct Definition {
+    /// A subcommand; none for the main job.
+    #[command(subcommand)]
+    command: Option<Command>,
+
+    /// The main job's arguments.
+    #[command(flatten)]
+    undistort: args::UndistortArgs,
+}
+
+/// A parsed command line: a subcommand, or the main job's arguments.
+#[derive(Debug)]
+pub struct Cli {
+    /// The subcommand; `None` for the main job.
+    pub command: Option<Command>,
+    /// The main job's arguments, when no subcommand is named.
+    pub undistort: Option<args::UndistortArgs>,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Measure every option that trades accuracy for time, against the exact reference.
+    Accuracy(accuracy::AccuracyArgs),
+    /// Render drops in front of an environment from a scene file (forward simulation, ground truth).
+    Render(render::RenderArgs),
+    /// Project 3D points (camera frame, mm) through a drop into the photo.
+    Project(project::ProjectArgs),
+    /// Two drops in one photo as a stereo pair: rectified views, disparity, 3D points, mesh and depth.
+    Stereo(stereo::StereoArgs),
+    /// Stereo experiments on a rendered two-drop scene, one parameter swept at a time.
+    StereoExperiment(stereo_experiment::ExperimentArgs),
+}
+
+const AFTER_HELP: &str = "\
+Without --view, --grid or --panorama the main job writes the forward view and a 3x3 grid (only the
+forward view when -o names one file). -o names a file or a folder; missing parent folders are created, and
+removed again if the run fails. Each image written is reported as `wrote FILE (WxH): P% has data (alpha>0),
+Q% fully trusted (alpha=1)`.
+
+Conventions: OpenCV pixels (x right, y down, the centre of the top-left pixel is 0,0); views in the drop
+frame (forward = from the camera through the drop); alpha = validity (0 no data, 1 trusted, fading between).
+
+Each command has its own help: drop-undistort help COMMAND, or drop-undistort COMMAND --help.
+
+Example:
+  drop-undistort examples/data/drop.png --center 383.6,207.5 --radius 160.2 --focal-px 3200";
+
+/// Parses `argv` (including the program name).
+pub fn parse<I, T>(argv: I) -> Result<Cli, clap::Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let mut definition = Definition::command();
+    let matches = definition.try_get_matches_from_mut(argv)?;
+    if matches.subcommand().is_some() {
+        let command = Command::from_arg_matches(&matches).map_err(|e| e.format(&mut definition))?;
+        Ok(Cli { command: Some(command), undistort: None })
+    } else {
+        let undistort = args::UndistortArgs::from_arg_matches(&matches).map_err(|e| e.format(&mut definition))?;
+        Ok(Cli { command: None, undistort: Some(undistort) })
+    }
+}
+
 /// Runs the command line `argv` (including the program name) and returns the process exit code: 0 on
-/// success, 2 on bad input or failure (after one line on stderr), clap's own codes for --help/--version.
+/// success, 2 on bad input or failure (after one line on stderr), 0 after --help/--version.
 pub fn main_with_args<I, T>(argv: I) -> ExitCode
 where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    let argv: Vec<OsString> = argv.into_iter().map(Into::into).collect();
-    let sub = argv.get(1).and_then(|a| a.to_str()).map(str::to_owned);
-    let rest = |name: &str| std::iter::once(OsString::from(format!("drop-undistort {name}"))).chain(argv[2..].to_vec());
-    match sub.as_deref() {
-        Some("accuracy") => {
-            return match accuracy::AccuracyArgs::try_parse_from(rest("accuracy")) {
-                Ok(a) => finish(with_threads(a.threads, || accuracy::run(&a))),
-                Err(e) => clap_error(&e),
-            };
-        }
-        Some("render") => {
-            return match render::RenderArgs::try_parse_from(rest("render")) {
-                Ok(a) => finish(with_threads(a.threads, || render::run(&a))),
-                Err(e) => clap_error(&e),
-            };
-        }
-        Some("project") => {
-            return match project::ProjectArgs::try_parse_from(rest("project")) {
-                Ok(a) => finish(project::run(&a)),
-                Err(e) => clap_error(&e),
-            };
-        }
-        Some("stereo") => {
-            return match stereo::StereoArgs::try_parse_from(rest("stereo")) {
-                Ok(a) => finish(with_threads(a.threads, || stereo::run(&a))),
-                Err(e) => clap_error(&e),
-            };
-        }
-        Some("stereo-experiment") => {
-            return match stereo_experiment::ExperimentArgs::try_parse_from(rest("stereo-experiment")) {
-                Ok(a) => finish(with_threads(a.threads, || stereo_experiment::run(&a))),
-                Err(e) => clap_error(&e),
-            };
-        }
-        _ => {}
-    }
-    match args::UndistortArgs::try_parse_from(argv) {
-        Ok(a) => finish(with_threads(a.threads, || undistort::run(&a))),
-        Err(e) => clap_error(&e),
+    match parse(argv) {
+        Ok(cli) => finish(run(cli)),
+        Err(e) => match error_line(&e) {
+            Some(line) => {
+                eprintln!("{line}");
+                ExitCode::from(2)
+            }
+            None => {
+                let _ = e.print();
+                ExitCode::SUCCESS
+            }
+        },
     }
 }
 
-/// Runs `job` on a pool of `threads` workers (all cores when `None`).
+/// Runs a parsed command line.
+fn run(cli: Cli) -> crate::error::Result<()> {
+    match (cli.command, cli.undistort) {
+        (Some(Command::Accuracy(a)), _) => with_threads(a.threads, || accuracy::run(&a)),
+        (Some(Command::Render(a)), _) => with_threads(a.threads, || render::run(&a)),
+        (Some(Command::Project(a)), _) => project::run(&a),
+        (Some(Command::Stereo(a)), _) => with_threads(a.threads, || stereo::run(&a)),
+        (Some(Command::StereoExperiment(a)), _) => with_threads(a.threads, || stereo_experiment::run(&a)),
+        (None, Some(a)) => with_threads(a.threads, || undistort::run(&a)),
+        (None, None) => Err(crate::error::Error::invalid(
+            "PHOTO",
+            "(none)",
+            "give a photo with --center and --radius, or a command (see --help)",
+        )),
+    }
+}
+
+/// Runs `job` on a pool of `threads` workers (all cores when `None`; 0 is refused at parse time).
 fn with_threads(
     threads: Option<usize>,
     job: impl FnOnce() -> crate::error::Result<()> + Send,
 ) -> crate::error::Result<()> {
     match threads {
-        Some(0) => Err(crate::error::Error::invalid("--threads", 0, "must be at least 1")),
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
@@ -91,16 +167,21 @@ fn finish(result: crate::error::Result<()>) -> ExitCode {
     }
 }
 
-/// clap's outcome for bad arguments (one line: its message up to the usage block, which names the
-/// arguments), or for --help and --version (printed, exit 0).
-fn clap_error(e: &clap::Error) -> ExitCode {
+/// The one line printed for a clap error (its message up to the usage block, which names the arguments,
+/// joined into one line), or `None` for --help and --version, which are printed as they are and exit 0.
+#[must_use]
+pub fn error_line(e: &clap::Error) -> Option<String> {
     if !e.use_stderr() {
-        let _ = e.print();
-        return ExitCode::SUCCESS;
+        return None;
     }
     let text = e.to_string();
-    let message: Vec<&str> =
-        text.lines().take_while(|l| !l.trim().is_empty() && !l.starts_with("Usage:")).map(str::trim).collect();
-    eprintln!("drop-undistort: error: {} (see --help)", message.join(" ").trim_start_matches("error: "));
-    ExitCode::from(2)
+    let message: Vec<&str> = text
+        .lines()
+        .take_while(|l| !l.trim().is_empty() && !l.starts_with("Usage:"))
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    let message = message.join(" ");
+    let message = message.trim_start_matches("error: ");
+    Some(format!("drop-undistort: error: {message} (see --help)").replace(['\n', '\r'], " "))
 }

@@ -1,20 +1,21 @@
-//! Where the images go: one file or a folder, decided before anything is computed, and written all at once
-//! at the end: each file atomically, and on any failure everything this run wrote is removed again.
+//! The one output layer of every command: files are encoded in memory first, then written all or nothing.
+//!
+//! The `-o` rule, the same for a file and a folder: missing parent folders are created, and removed again if
+//! the run fails (only those this run created). Each file is written atomically (a temporary in its folder,
+//! then a rename), and when any write fails every file this run wrote is removed again, so a failed run
+//! leaves the disk as it found it (except files it replaced, which cannot be brought back).
+//!
+//! Images are encoded with [`EncodedImage::encode`], which also measures the coverage a user sees in the file:
+//! the share of pixels whose written alpha is above 0 and the share whose written alpha is 1.
 
 use crate::error::{Error, Result};
-use crate::io::{write_file_atomically, OutputFormat};
+use crate::image_buf::LinearImage;
+use crate::io::{alpha_as_written, encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-/// One image file to write.
+/// One file to write: where, and its whole content.
 #[derive(Clone, Debug)]
-pub struct TargetFile {
-    /// Where.
-    pub path: PathBuf,
-    /// In which format.
-    pub format: OutputFormat,
-}
-
-/// Encoded bytes waiting to be written.
 pub struct PendingFile {
     /// Where.
     pub path: PathBuf,
@@ -22,187 +23,292 @@ pub struct PendingFile {
     pub bytes: Vec<u8>,
 }
 
-/// The output files and the folder they go into.
-#[derive(Debug)]
-pub struct OutputPlan {
-    folder: Option<PathBuf>,
-    files: Vec<TargetFile>,
+impl PendingFile {
+    /// A file with `bytes` at `path`.
+    pub fn new(path: impl Into<PathBuf>, bytes: impl Into<Vec<u8>>) -> Self {
+        Self { path: path.into(), bytes: bytes.into() }
+    }
+
+    /// A JSON file holding `value`, pretty-printed, with a final newline.
+    pub fn json(path: impl Into<PathBuf>, value: &impl Serialize) -> Result<Self> {
+        let path = path.into();
+        let text = serde_json::to_string_pretty(value)
+            .map_err(|e| Error::ImageWrite { path: path.clone(), reason: e.to_string() })?;
+        Ok(Self { path, bytes: (text + "\n").into_bytes() })
+    }
 }
 
-/// Extensions that name an image file rather than a folder.
-const IMAGE_EXTENSIONS: [&str; 4] = ["png", "tif", "tiff", "exr"];
-/// Image extensions that cannot be written.
-const UNWRITABLE_EXTENSIONS: [&str; 7] = ["jpg", "jpeg", "bmp", "gif", "webp", "hdr", "pfm"];
+/// What a user sees in an image's alpha, measured on the values the file holds (after quantisation).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Coverage {
+    /// Share of the pixels with any data: written alpha > 0.
+    pub has_data: f64,
+    /// Share of the pixels fully trusted: written alpha = 1 (255 in an 8-bit file).
+    pub fully_trusted: f64,
+}
 
-impl OutputPlan {
-    /// Plans the outputs named `names` (without extensions) for `--out` = `out` and the input `photo`.
-    pub fn new(out: Option<&Path>, photo: &Path, names: &[String], default_format: OutputFormat) -> Result<Self> {
-        let ext = out.and_then(|p| p.extension()).map(|e| e.to_string_lossy().to_ascii_lowercase());
-        let (folder, files) = match (out, ext.as_deref()) {
-            (Some(path), Some(_)) if names_an_image_file(path) => {
-                if names.len() != 1 {
-                    return Err(Error::invalid(
-                        "--out",
-                        path.display(),
-                        format!("names one file but {} images are asked for; give a folder", names.len()),
-                    ));
-                }
-                let format = OutputFormat::from_path(path)
-                    .map_err(|_| Error::invalid("--out", path.display(), "unsupported extension"))?;
-                (None, vec![TargetFile { path: path.to_path_buf(), format }])
-            }
-            (Some(path), Some(e)) if UNWRITABLE_EXTENSIONS.contains(&e) => {
-                return Err(Error::invalid(
-                    "--out",
-                    path.display(),
-                    "cannot write this format; use .png, .tif or .exr",
-                ));
-            }
-            (folder, _) => {
-                let folder = folder.map_or_else(|| default_folder(photo), Path::to_path_buf);
-                if folder.exists() && !folder.is_dir() {
-                    return Err(Error::invalid("--out", folder.display(), "exists and is not a folder"));
-                }
-                // The nearest existing ancestor must be a folder, or the folder cannot be created.
-                if let Some(blocker) = folder.ancestors().skip(1).find(|a| a.exists() && !a.is_dir()) {
-                    return Err(Error::invalid(
-                        "--out",
-                        folder.display(),
-                        format!("cannot create folder: '{}' is not a folder", blocker.display()),
-                    ));
-                }
-                let ext = match default_format {
-                    OutputFormat::Png => "png",
-                    OutputFormat::Tiff => "tif",
-                    OutputFormat::Exr => "exr",
-                };
-                let files = names
-                    .iter()
-                    .map(|n| TargetFile { path: folder.join(format!("{n}.{ext}")), format: default_format })
-                    .collect();
-                (Some(folder), files)
-            }
-        };
-        for f in &files {
-            if same_file(&f.path, photo) {
-                return Err(Error::invalid("--out", f.path.display(), "would overwrite the input photo"));
-            }
-        }
-        Ok(Self { folder, files })
-    }
-
-    /// Checks that the JSON report at `json` would overwrite neither the photo nor one of the images.
-    pub fn check_report_path(&self, json: &Path, photo: &Path) -> Result<()> {
-        if same_file(json, photo) {
-            return Err(Error::invalid("--json", json.display(), "would overwrite the input photo"));
-        }
-        if self.files.iter().any(|f| f.path == json || same_path(&f.path, json)) {
-            return Err(Error::invalid("--json", json.display(), "is also an image output"));
-        }
-        Ok(())
-    }
-
-    /// The files, in the order the images were asked for.
+impl Coverage {
+    /// The coverage of `image` as written in `format` at `depth`.
     #[must_use]
-    pub fn files(&self) -> &[TargetFile] {
+    pub fn of(image: &LinearImage, format: OutputFormat, depth: BitDepth) -> Self {
+        let n = image.pixels.len().max(1) as f64;
+        let (mut any, mut full) = (0usize, 0usize);
+        for p in &image.pixels {
+            let a = alpha_as_written(p[3], format, depth);
+            any += usize::from(a > 0.0);
+            full += usize::from(a >= 1.0);
+        }
+        Self { has_data: any as f64 / n, fully_trusted: full as f64 / n }
+    }
+
+    /// `97.3% has data (alpha>0), 69.3% fully trusted (alpha=1)`.
+    #[must_use]
+    pub fn describe(&self) -> String {
+        format!(
+            "{:.1}% has data (alpha>0), {:.1}% fully trusted (alpha=1)",
+            100.0 * self.has_data,
+            100.0 * self.fully_trusted
+        )
+    }
+}
+
+/// An image encoded in memory, with its size and the coverage of the alpha it holds.
+#[derive(Clone, Debug)]
+pub struct EncodedImage {
+    /// The file to write.
+    pub file: PendingFile,
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// What the written alpha shows.
+    pub coverage: Coverage,
+}
+
+impl EncodedImage {
+    /// Encodes `image` for `path` in `format` at `depth`.
+    pub fn encode(
+        image: &LinearImage,
+        path: impl Into<PathBuf>,
+        format: OutputFormat,
+        depth: BitDepth,
+    ) -> Result<Self> {
+        let bytes = encode_image_bytes(image, format, depth)?;
+        Ok(Self {
+            file: PendingFile { path: path.into(), bytes },
+            width: image.width,
+            height: image.height,
+            coverage: Coverage::of(image, format, depth),
+        })
+    }
+
+    /// `wrote PATH (WxH): 97.3% has data (alpha>0), 69.3% fully trusted (alpha=1)`.
+    #[must_use]
+    pub fn wrote_line(&self) -> String {
+        format!("wrote {} ({}x{}): {}", self.file.path.display(), self.width, self.height, self.coverage.describe())
+    }
+}
+
+/// Files and folders written by this run: removed again when dropped unless [`Writer::commit`] was called,
+/// and at once when a write fails.
+#[derive(Debug, Default)]
+pub struct Writer {
+    files: Vec<PathBuf>,
+    created_dirs: Vec<PathBuf>,
+    committed: bool,
+}
+
+impl Writer {
+    /// A writer that has written nothing yet.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Writes `file` atomically, creating its missing parent folders; on failure removes everything this run
+    /// wrote (and the folders it created) and returns the error.
+    pub fn write(&mut self, file: &PendingFile) -> Result<()> {
+        let result = self.create_parents(&file.path).and_then(|()| write_file_atomically(&file.path, &file.bytes));
+        match result {
+            Ok(()) => {
+                self.files.push(file.path.clone());
+                Ok(())
+            }
+            Err(e) => {
+                self.roll_back();
+                Err(e)
+            }
+        }
+    }
+
+    /// Writes every file in order, all or nothing.
+    pub fn write_all<'a>(&mut self, files: impl IntoIterator<Item = &'a PendingFile>) -> Result<()> {
+        files.into_iter().try_for_each(|f| self.write(f))
+    }
+
+    /// The files written so far, in order.
+    #[must_use]
+    pub fn written(&self) -> &[PathBuf] {
         &self.files
     }
 
-    /// Creates the folder if needed and writes every file; on failure removes whatever it wrote (and the
-    /// folder if it made it) and returns the error.
-    pub fn write_all(&self, pending: Vec<PendingFile>) -> Result<Written> {
-        let mut written = Written { files: Vec::new(), created_dir: None, keep: false };
-        if let Some(folder) = &self.folder {
-            if !folder.is_dir() {
-                std::fs::create_dir_all(folder)
-                    .map_err(|e| Error::invalid("--out", folder.display(), format!("cannot create folder: {e}")))?;
-                written.created_dir = Some(folder.clone());
-            }
-        } else if let Some(parent) = self.files[0].path.parent().filter(|p| !p.as_os_str().is_empty()) {
-            if !parent.is_dir() {
-                return Err(Error::invalid("--out", self.files[0].path.display(), "its folder does not exist"));
-            }
-        }
-        for file in pending {
-            write_file_atomically(&file.path, &file.bytes)?;
-            written.files.push(file.path);
-        }
-        Ok(written)
-    }
-}
-
-/// Files written by this run: removed again on drop unless [`Written::keep`] was called.
-pub struct Written {
-    files: Vec<PathBuf>,
-    created_dir: Option<PathBuf>,
-    keep: bool,
-}
-
-impl Written {
-    /// Keeps the files.
-    pub fn keep(mut self) {
-        self.keep = true;
+    /// Keeps everything written.
+    pub fn commit(mut self) {
+        self.committed = true;
     }
 
-    /// Removes the files (and the folder this run created).
+    /// Removes the files written and then the folders created (deepest first).
     pub fn roll_back(&mut self) {
-        for f in self.files.drain(..) {
+        for f in self.files.drain(..).rev() {
             let _ = std::fs::remove_file(f);
         }
-        if let Some(dir) = self.created_dir.take() {
-            let _ = std::fs::remove_dir(dir);
+        for d in self.created_dirs.drain(..).rev() {
+            let _ = std::fs::remove_dir(d);
         }
+    }
+
+    /// Creates the folders above `path` that do not exist, outermost first, remembering each.
+    fn create_parents(&mut self, path: &Path) -> Result<()> {
+        let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) else { return Ok(()) };
+        let mut missing: Vec<&Path> =
+            parent.ancestors().take_while(|a| !a.as_os_str().is_empty() && !a.exists()).collect();
+        missing.reverse();
+        for dir in missing {
+            std::fs::create_dir(dir).map_err(|e| Error::ImageWrite {
+                path: path.to_path_buf(),
+                reason: format!("cannot create folder '{}': {e}", dir.display()),
+            })?;
+            self.created_dirs.push(dir.to_path_buf());
+        }
+        Ok(())
     }
 }
 
-impl Drop for Written {
+impl Drop for Writer {
     fn drop(&mut self) {
-        if !self.keep {
+        if !self.committed {
             self.roll_back();
         }
     }
 }
 
-/// Writes a new file (the JSON report) atomically; its folder must exist.
-pub fn write_new_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        if !parent.is_dir() {
-            return Err(Error::invalid("--json", path.display(), "its folder does not exist"));
-        }
+/// Writes every file, all or nothing, and keeps them.
+pub fn write_all_or_nothing(files: &[PendingFile]) -> Result<()> {
+    let mut writer = Writer::new();
+    writer.write_all(files)?;
+    writer.commit();
+    Ok(())
+}
+
+/// Checks, before anything is computed, that `path` can be a folder or have one created for it: it is not an
+/// existing file, and the nearest existing folder above it is a folder. `flag` names the option.
+pub fn check_folder(flag: &str, path: &Path) -> Result<()> {
+    if path.exists() && !path.is_dir() {
+        return Err(Error::invalid(flag, path.display(), "exists and is not a folder"));
     }
-    write_file_atomically(path, bytes)
+    check_parents(flag, path)
 }
 
-/// Whether `--out` = `path` names one image file (by its extension) rather than a folder.
-#[must_use]
-pub fn names_an_image_file(path: &Path) -> bool {
-    path.extension().is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.to_string_lossy().to_ascii_lowercase().as_str()))
-}
-
-/// `<photo stem>-undistort` in the current folder.
-fn default_folder(photo: &Path) -> PathBuf {
-    let stem = photo.file_stem().map_or_else(|| "photo".into(), |s| s.to_string_lossy().into_owned());
-    PathBuf::from(format!("{stem}-undistort"))
+/// Checks, before anything is computed, that the folders above `path` exist or can be created (none of them
+/// is a file). `flag` names the option.
+pub fn check_parents(flag: &str, path: &Path) -> Result<()> {
+    match path.ancestors().skip(1).find(|a| a.exists() && !a.is_dir()) {
+        Some(blocker) => Err(Error::invalid(
+            flag,
+            path.display(),
+            format!("cannot create folder: '{}' is not a folder", blocker.display()),
+        )),
+        None => Ok(()),
+    }
 }
 
 /// Whether two paths, existing or not, name the same place (compared through their canonical folders).
-fn same_path(a: &Path, b: &Path) -> bool {
+#[must_use]
+pub fn same_path(a: &Path, b: &Path) -> bool {
     let canonical = |p: &Path| -> Option<PathBuf> {
+        if let Ok(c) = p.canonicalize() {
+            return Some(c);
+        }
         let dir = p.parent().map(|d| if d.as_os_str().is_empty() { Path::new(".") } else { d })?;
         Some(dir.canonicalize().ok()?.join(p.file_name()?))
     };
-    matches!((canonical(a), canonical(b)), (Some(x), Some(y)) if x == y)
+    a == b || matches!((canonical(a), canonical(b)), (Some(x), Some(y)) if x == y)
 }
 
-/// Whether two paths name the same file (the second must exist for a positive answer).
-fn same_file(a: &Path, b: &Path) -> bool {
-    let Ok(b) = b.canonicalize() else { return false };
-    if let Ok(a) = a.canonicalize() {
-        return a == b;
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn listing(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = walk(dir).iter().map(|p| p.strip_prefix(dir).unwrap().display().to_string()).collect();
+        v.sort();
+        v
     }
-    // `a` does not exist yet: compare its canonical folder and name.
-    match (a.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p }), a.file_name()) {
-        (Some(dir), Some(name)) => dir.canonicalize().map(|d| d.join(name) == b).unwrap_or(false),
-        _ => false,
+
+    fn walk(dir: &Path) -> Vec<PathBuf> {
+        let mut out = Vec::new();
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            out.push(p.clone());
+            if p.is_dir() {
+                out.extend(walk(&p));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_failed_write_removes_the_files_and_folders_this_run_wrote_and_nothing_else() {
+        let dir = tempfile::TempDir::new().unwrap();
+        let root = dir.path();
+        std::fs::write(root.join("keep.txt"), b"old").unwrap();
+        std::fs::create_dir(root.join("existing")).unwrap();
+        std::fs::write(root.join("blocker"), b"a file").unwrap();
+        let files = [
+            PendingFile::new(root.join("a.png"), b"1".to_vec()),
+            PendingFile::new(root.join("existing/b.json"), b"2".to_vec()),
+            PendingFile::new(root.join("new/deeper/c.exr"), b"3".to_vec()),
+            // Its parent is a file: this write fails.
+            PendingFile::new(root.join("blocker/d.png"), b"4".to_vec()),
+            PendingFile::new(root.join("e.png"), b"5".to_vec()),
+        ];
+        let before = listing(root);
+        let err = write_all_or_nothing(&files).unwrap_err().to_string();
+        assert!(err.contains("blocker"), "{err}");
+        assert_eq!(listing(root), before, "the run's files and folders are gone, the others untouched");
+        assert_eq!(std::fs::read(root.join("keep.txt")).unwrap(), b"old");
+    }
+
+    #[test]
+    fn missing_parent_folders_are_created_for_files_and_kept_on_success() {
+        let dir = tempfile::TempDir::new().unwrap();
+        let file = dir.path().join("a/b/c/v.png");
+        write_all_or_nothing(&[PendingFile::new(&file, b"x".to_vec())]).unwrap();
+        assert_eq!(std::fs::read(&file).unwrap(), b"x");
+    }
+
+    #[test]
+    fn a_writer_dropped_without_commit_rolls_back() {
+        let dir = tempfile::TempDir::new().unwrap();
+        {
+            let mut w = Writer::new();
+            w.write(&PendingFile::new(dir.path().join("x/y.txt"), b"y".to_vec())).unwrap();
+            assert_eq!(w.written().len(), 1);
+        }
+        assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none());
+    }
+
+    #[test]
+    fn coverage_counts_the_quantised_alpha() {
+        let mut image = LinearImage::filled(4, 1, [0.5; 4]);
+        image.pixels[0][3] = 0.0;
+        image.pixels[1][3] = 0.001; // 8-bit code 0: no data in a PNG
+        image.pixels[2][3] = 0.999; // 8-bit code 255: trusted in a PNG
+        image.pixels[3][3] = 1.0;
+        let png = Coverage::of(&image, OutputFormat::Png, BitDepth::Eight);
+        assert_eq!((png.has_data, png.fully_trusted), (0.5, 0.5));
+        let exr = Coverage::of(&image, OutputFormat::Exr, BitDepth::Eight);
+        assert_eq!((exr.has_data, exr.fully_trusted), (0.75, 0.25));
+        assert_eq!(png.describe(), "50.0% has data (alpha>0), 50.0% fully trusted (alpha=1)");
     }
 }

@@ -1,58 +1,44 @@
 //! `drop-undistort project`: where 3D points appear through a drop, exactly (non-central exit rays) or with
 //! the central model. One line per point on stdout, `u v` or `none <reason>`; `--json` for a list.
 
-use super::args::{parse_dims, parse_list, parse_number};
+use super::args::{dims, positive_list, xyz, CameraArgs, Dims, DropArgs};
 use crate::camera::Intrinsics;
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
 use crate::stereo::{place_drop, DropScale, PlacedDrop, ProjectionModel, Projector};
-use clap::Parser;
-use glam::{DVec2, DVec3};
+use clap::Args;
+use glam::DVec3;
+use serde::Serialize;
 use std::path::PathBuf;
 
 /// Project 3D points (camera frame, mm) through a drop into the photo.
-#[derive(Debug, Parser)]
-#[command(name = "drop-undistort project", version, args_override_self = true)]
+#[derive(Debug, Args)]
+#[command(args_override_self = true)]
 pub struct ProjectArgs {
-    /// Centre of the drop's circle in photo pixels, X,Y.
-    #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
-    pub center: String,
+    /// The drop's circle.
+    #[command(flatten)]
+    pub drop: DropArgs,
 
-    /// Radius of the drop's circle in photo pixels.
-    #[arg(long, value_name = "R", allow_hyphen_values = true)]
-    pub radius: String,
-
-    /// Focal length of the photo's camera in pixels.
-    #[arg(long, value_name = "F", allow_hyphen_values = true)]
-    pub focal_px: String,
-
-    /// Principal point in photo pixels, X,Y (or give --image-size for the image centre).
-    #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
-    pub principal: Option<String>,
+    /// The camera (a focal length is needed; --hfov and --focal-35mm need --image-size) and the drop's
+    /// material.
+    #[command(flatten)]
+    pub camera: CameraArgs,
 
     /// The photo's size WxH: the principal point is then its centre ((W-1)/2, (H-1)/2).
-    #[arg(long, value_name = "WxH", conflicts_with = "principal")]
-    pub image_size: Option<String>,
+    #[arg(long, value_name = "WxH", value_parser = dims, conflicts_with = "principal")]
+    pub image_size: Option<Dims>,
 
-    /// The drop's physical radius in mm (its distance is then a / sin β).
-    #[arg(long, value_name = "A", group = "scale", allow_hyphen_values = true)]
-    pub drop_radius_mm: Option<String>,
+    /// What fixes the drop's distance.
+    #[command(flatten)]
+    pub scale: ScaleArgs,
 
-    /// The distance from the camera centre to the drop's centre in mm.
-    #[arg(long, value_name = "Z", group = "scale", allow_hyphen_values = true)]
-    pub drop_distance_mm: Option<String>,
-
-    /// Refractive index of the drop relative to air.
-    #[arg(long, value_name = "MU", default_value = "1.333", allow_hyphen_values = true)]
-    pub ior: String,
-
-    /// exact (non-central exit rays) or central (every exit ray from the drop's centre).
-    #[arg(long, value_name = "MODEL", default_value = "exact")]
-    pub model: String,
+    /// The projection model.
+    #[arg(long, value_name = "MODEL", value_enum, default_value_t = ProjectionModel::Exact)]
+    pub model: ProjectionModel,
 
     /// A point X,Y,Z in the camera frame, mm (x right, y down, z forward); repeatable.
-    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    pub point: Vec<String>,
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = xyz)]
+    pub point: Vec<DVec3>,
 
     /// A CSV file of points, one X,Y,Z per line (a header line and lines starting with # are skipped).
     #[arg(long, value_name = "FILE.csv")]
@@ -63,34 +49,51 @@ pub struct ProjectArgs {
     pub json: bool,
 }
 
-/// What fixes the drops' distance, from `--drop-radius-mm` / `--drop-distance-mm` (one value or one per
-/// drop, comma-separated), for `count` drops.
-pub fn drop_scales(radius: Option<&str>, distance: Option<&str>, count: usize) -> Result<Vec<DropScale>> {
-    let (flag, text, make): (&str, &str, fn(f64) -> DropScale) = match (radius, distance) {
-        (Some(r), None) => ("--drop-radius-mm", r, DropScale::RadiusMm),
-        (None, Some(d)) => ("--drop-distance-mm", d, DropScale::DistanceMm),
-        (None, None) => return Ok(vec![DropScale::UpToScale; count]),
-        (Some(r), Some(_)) => {
-            return Err(Error::invalid("--drop-radius-mm/--drop-distance-mm", r, "give one of them, not both"))
+/// What fixes the drops' distance (shared by `project` and `stereo`): their physical radius or their
+/// distance, one value or one per drop; neither means up to scale.
+#[derive(Clone, Debug, Default, Args)]
+pub struct ScaleArgs {
+    /// The drops' physical radius in mm, one value or one per drop (A1,A2) [without it or
+    /// --drop-distance-mm: up to scale].
+    #[arg(long, value_name = "A", group = "scale", allow_hyphen_values = true, value_parser = lengths)]
+    pub drop_radius_mm: Option<Lengths>,
+
+    /// The drops' distance from the camera centre in mm, one value or one per drop (Z1,Z2).
+    #[arg(long, value_name = "Z", group = "scale", allow_hyphen_values = true, value_parser = lengths)]
+    pub drop_distance_mm: Option<Lengths>,
+}
+
+/// One length or one per drop, mm (`A` or `A1,A2`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lengths(pub Vec<f64>);
+
+/// The value parser of `--drop-radius-mm` and `--drop-distance-mm`.
+fn lengths(text: &str) -> std::result::Result<Lengths, String> {
+    positive_list(text).map(Lengths)
+}
+
+impl ScaleArgs {
+    /// One [`DropScale`] for each of `count` drops.
+    pub fn scales(&self, count: usize) -> Result<Vec<DropScale>> {
+        let (flag, values, make): (&str, &Vec<f64>, fn(f64) -> DropScale) =
+            match (&self.drop_radius_mm, &self.drop_distance_mm) {
+                (Some(r), None) => ("--drop-radius-mm", &r.0, DropScale::RadiusMm),
+                (None, Some(d)) => ("--drop-distance-mm", &d.0, DropScale::DistanceMm),
+                (None, None) => return Ok(vec![DropScale::UpToScale; count]),
+                (Some(_), Some(_)) => {
+                    return Err(Error::invalid(
+                        "--drop-radius-mm/--drop-distance-mm",
+                        "both",
+                        "give one of them, not both",
+                    ))
+                }
+            };
+        if values.len() != 1 && values.len() != count {
+            let text = values.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+            return Err(Error::invalid(flag, text, format!("must be one value or one per drop ({count})")));
         }
-    };
-    let values = parse_list(flag, text, 1, count.max(1))?;
-    if values.len() != 1 && values.len() != count {
-        return Err(Error::invalid(flag, text, format!("must be one value or one per drop ({count})")));
+        Ok((0..count).map(|i| make(values[if values.len() == 1 { 0 } else { i }])).collect())
     }
-    Ok((0..count).map(|i| make(values[if values.len() == 1 { 0 } else { i }])).collect())
-}
-
-/// Parses `--ior`.
-pub fn parse_ior(text: &str) -> Result<f64> {
-    let ior = parse_number("--ior", text)?;
-    crate::drop::model::validate_ior(ior).map_err(|_| Error::invalid("--ior", text, "must be greater than 1"))?;
-    Ok(ior)
-}
-
-fn parse_point(flag: &str, text: &str) -> Result<DVec3> {
-    let v = parse_list(flag, text, 3, 3)?;
-    Ok(DVec3::new(v[0], v[1], v[2]))
 }
 
 fn read_points(path: &PathBuf) -> Result<Vec<DVec3>> {
@@ -102,33 +105,63 @@ fn read_points(path: &PathBuf) -> Result<Vec<DVec3>> {
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let where_ = format!("{}:{}", path.display(), i + 1);
-        match parse_point(&format!("--points {where_}"), line) {
+        match xyz(line) {
             Ok(p) => points.push(p),
             // A header line: the first non-comment line, not numbers.
             Err(_) if points.is_empty() && line.chars().any(char::is_alphabetic) => {}
-            Err(e) => return Err(e),
+            Err(reason) => {
+                return Err(Error::invalid(format!("--points {}:{}", path.display(), i + 1), line, reason));
+            }
         }
     }
     Ok(points)
 }
 
-/// Runs the command; prints to stdout.
-pub fn run(args: &ProjectArgs) -> Result<()> {
-    let c = parse_list("--center", &args.center, 2, 2)?;
-    let radius = parse_number("--radius", &args.radius)?;
-    let circle = DropCircle::new(DVec2::new(c[0], c[1]), radius)
-        .map_err(|_| Error::invalid("--radius", &args.radius, "must be at least 2 px"))?;
-    let focal = parse_number("--focal-px", &args.focal_px)?;
-    let principal = match (&args.principal, &args.image_size) {
-        (Some(p), _) => {
-            let p = parse_list("--principal", p, 2, 2)?;
-            DVec2::new(p[0], p[1])
-        }
-        (None, Some(size)) => {
-            let (w, h) = parse_dims("--image-size", size)?;
-            crate::camera::intrinsics::image_centre(w, h)
-        }
+/// `project --json`: the model, the drop and every point's pixel (or why it has none).
+#[derive(Debug, Serialize)]
+pub struct ProjectReport {
+    /// `exact` or `central`.
+    pub model: ProjectionModel,
+    /// Index of refraction.
+    pub ior: f64,
+    /// The drop as placed.
+    pub drop: ProjectDrop,
+    /// One entry per point, in the order given (`--point` first, then the file).
+    pub points: Vec<ProjectedPoint>,
+}
+
+/// The drop as `project` placed it.
+#[derive(Debug, Serialize)]
+pub struct ProjectDrop {
+    /// Centre, camera frame, mm.
+    pub center_mm: [f64; 3],
+    /// Radius, mm (1 when up to scale).
+    pub radius_mm: f64,
+    /// Whether the scale is known.
+    pub metric: bool,
+}
+
+/// One point's projection.
+#[derive(Debug, Serialize)]
+pub struct ProjectedPoint {
+    /// The point, camera frame, mm.
+    pub point_mm: [f64; 3],
+    /// Its pixel [u, v], or null.
+    pub pixel: Option<[f64; 2]>,
+    /// The impact parameter of its ray on the drop (when it has a pixel).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub impact: Option<f64>,
+    /// Why it has no pixel (`behind_drop`, ...), when it has none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub none: Option<&'static str>,
+}
+
+/// The camera `project` works with: the principal point from --principal or --image-size's centre.
+fn camera(args: &ProjectArgs) -> Result<Intrinsics> {
+    let (w, h) = args.image_size.map_or((1, 1), |d| (d.width, d.height));
+    let principal = match (args.camera.principal, args.image_size) {
+        (Some(p), _) => p,
+        (None, Some(_)) => crate::camera::intrinsics::image_centre(w, h),
         (None, None) => {
             return Err(Error::invalid(
                 "--principal",
@@ -137,16 +170,23 @@ pub fn run(args: &ProjectArgs) -> Result<()> {
             ))
         }
     };
-    let camera = Intrinsics::from_focal_px(focal, 1, 1, Some(principal))
-        .map_err(|_| Error::invalid("--focal-px", &args.focal_px, "must be a positive number of pixels"))?;
-    let ior = parse_ior(&args.ior)?;
-    let model = match args.model.as_str() {
-        "exact" => ProjectionModel::Exact,
-        "central" => ProjectionModel::Central,
-        other => return Err(Error::invalid("--model", other, "must be exact or central")),
-    };
-    let scale = drop_scales(args.drop_radius_mm.as_deref(), args.drop_distance_mm.as_deref(), 1)?[0];
-    let mut points: Vec<DVec3> = args.point.iter().map(|p| parse_point("--point", p)).collect::<Result<_>>()?;
+    if (args.camera.hfov.is_some() || args.camera.focal_35mm.is_some()) && args.image_size.is_none() {
+        return Err(Error::invalid("--hfov/--focal-35mm", "(no size)", "need --image-size WxH"));
+    }
+    let with_principal = CameraArgs { principal: Some(principal), ..args.camera.clone() };
+    with_principal.camera(w, h, None)?.map(|(k, _)| k).ok_or_else(|| {
+        Error::invalid("--focal-px", "(none)", "give the camera's focal length (--focal-px, --hfov or --focal-35mm)")
+    })
+}
+
+/// Runs the command; prints to stdout.
+pub fn run(args: &ProjectArgs) -> Result<()> {
+    let circle = DropCircle::new(args.drop.center, args.drop.radius)
+        .map_err(|e| Error::invalid("--radius", args.drop.radius, e.to_string()))?;
+    let camera = camera(args)?;
+    let ior = args.camera.ior()?;
+    let scale = args.scale.scales(1)?[0];
+    let mut points = args.point.clone();
     if let Some(path) = &args.points {
         points.extend(read_points(path)?);
     }
@@ -162,33 +202,36 @@ pub fn run(args: &ProjectArgs) -> Result<()> {
         );
     }
     let projector = Projector::new(&drop, &camera, ior)?;
-    let results: Vec<_> = points.iter().map(|&p| (p, projector.project(p, model))).collect();
-    let mut out = String::new();
-    if args.json {
-        let list: Vec<_> = results
-            .iter()
-            .map(|(p, r)| match r {
-                Ok(hit) => serde_json::json!({
-                    "point_mm": p.to_array(), "pixel": [hit.pixel.x, hit.pixel.y], "impact": hit.impact,
-                }),
-                Err(why) => serde_json::json!({ "point_mm": p.to_array(), "pixel": null, "none": why.code() }),
-            })
-            .collect();
-        let json = serde_json::json!({
-            "model": args.model,
-            "ior": ior,
-            "drop": { "center_mm": drop.frame.center.to_array(), "radius_mm": drop.radius_mm(), "metric": drop.metric },
-            "points": list,
-        });
-        out = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
+    let results: Vec<_> = points.iter().map(|&p| (p, projector.project(p, args.model))).collect();
+    let out = if args.json {
+        let report = ProjectReport {
+            model: args.model,
+            ior,
+            drop: ProjectDrop {
+                center_mm: drop.frame.center.to_array(),
+                radius_mm: drop.radius_mm(),
+                metric: drop.metric,
+            },
+            points: results
+                .iter()
+                .map(|(p, r)| ProjectedPoint {
+                    point_mm: p.to_array(),
+                    pixel: r.as_ref().ok().map(|hit| [hit.pixel.x, hit.pixel.y]),
+                    impact: r.as_ref().ok().map(|hit| hit.impact),
+                    none: r.as_ref().err().map(|why| why.code()),
+                })
+                .collect(),
+        };
+        serde_json::to_string_pretty(&report).unwrap_or_default() + "\n"
     } else {
-        for (_, r) in &results {
-            match r {
-                Ok(hit) => out.push_str(&format!("{:.6} {:.6}\n", hit.pixel.x, hit.pixel.y)),
-                Err(why) => out.push_str(&format!("none {}\n", why.reason())),
-            }
-        }
-    }
+        results
+            .iter()
+            .map(|(_, r)| match r {
+                Ok(hit) => format!("{:.6} {:.6}\n", hit.pixel.x, hit.pixel.y),
+                Err(why) => format!("none {}\n", why.reason()),
+            })
+            .collect()
+    };
     print!("{out}");
     Ok(())
 }

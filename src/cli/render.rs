@@ -5,23 +5,29 @@
 //! and accuracy tests are built on: the camera, and per drop its circle fitted to the exact silhouette (in the
 //! photo's pixel convention), centre, radius and index.
 
+use super::output::{check_parents, write_all_or_nothing, Coverage, EncodedImage, PendingFile};
+use crate::camera::Intrinsics;
 use crate::drop::DropFrame;
 use crate::error::{Error, Result};
-use crate::io::{encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
+use crate::io::{BitDepth, OutputFormat};
+use crate::optics::Polarization;
 use crate::render::effects::{EffectChoice, EffectReport};
+use crate::render::lens::ThinLens;
 use crate::render::RenderConfig;
-use crate::scene::{load_scene, DropSource, RenderPlan, Scene};
-use clap::Parser;
+use crate::scene::{load_scene, DropSource, RenderPlan, Scene, SceneDrop};
+use clap::Args;
+use serde::Serialize;
 use std::path::PathBuf;
 
 /// Render drops in front of an environment from a scene file (see examples/scenes/).
-#[derive(Debug, Parser)]
-#[command(name = "drop-undistort render", version, args_override_self = true)]
+#[derive(Debug, Args)]
+#[command(args_override_self = true)]
 pub struct RenderArgs {
     /// The scene file (TOML).
     pub scene: PathBuf,
 
-    /// The image: .exr (linear float RGBA), .png (16-bit sRGB) or .tif (16-bit sRGB).
+    /// The image: .exr (linear float RGBA), .png (16-bit sRGB) or .tif (16-bit sRGB). Missing parent folders
+    /// are created (and removed again if the run fails).
     #[arg(short, long, value_name = "PATH")]
     pub out: PathBuf,
 
@@ -37,18 +43,16 @@ pub struct RenderArgs {
 
     /// Scale applied before sRGB encoding (.png, .tif); .exr keeps the radiance as rendered. The effect
     /// estimates are in code values at this exposure.
-    #[arg(long, value_name = "E", default_value = "1", allow_hyphen_values = true)]
-    pub exposure: String,
+    #[arg(long, value_name = "E", default_value = "1", allow_hyphen_values = true, value_parser = super::args::positive)]
+    pub exposure: f64,
 
-    /// Worker threads [default: all cores]; the image is the same for any number.
-    #[arg(long, value_name = "N")]
+    /// Worker threads, at least 1 [default: all cores]; the image is the same for any number.
+    #[arg(long, value_name = "N", value_parser = super::args::threads)]
     pub threads: Option<usize>,
 }
 
-/// Runs the command; writes everything or nothing.
-pub fn run(args: &RenderArgs) -> Result<()> {
-    let exposure = args.exposure.trim().parse::<f32>().ok().filter(|e| e.is_finite() && *e > 0.0);
-    let exposure = exposure.ok_or_else(|| Error::invalid("--exposure", &args.exposure, "must be a positive number"))?;
+/// The output paths, checked before anything is rendered: formats by extension, all distinct.
+fn validate(args: &RenderArgs) -> Result<OutputFormat> {
     let format = OutputFormat::from_path(&args.out)?;
     if let Some(depth) = &args.depth {
         if OutputFormat::from_path(depth)? != OutputFormat::Exr {
@@ -65,9 +69,18 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             ));
         }
     }
+    for path in &outputs {
+        check_parents("--out/--truth/--depth", path)?;
+    }
+    Ok(format)
+}
+
+/// Runs the command; writes everything or nothing.
+pub fn run(args: &RenderArgs) -> Result<()> {
+    let format = validate(args)?;
+    let exposure = args.exposure as f32;
     let scene = load_scene(&args.scene)?;
-    let RenderPlan { config, report, .. } = scene.plan(f64::from(exposure));
-    let n = config.samples_per_axis;
+    let RenderPlan { config, report, .. } = scene.plan(args.exposure);
     let rendered = scene.render(&config);
     let mut image = rendered.image;
     if format != OutputFormat::Exr {
@@ -75,121 +88,221 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             p[..3].iter_mut().for_each(|c| *c *= exposure);
         }
     }
-    let bytes = encode_image_bytes(&image, format, BitDepth::Sixteen)?;
+    let main = EncodedImage::encode(&image, &args.out, format, BitDepth::Sixteen)?;
     let depth = match &args.depth {
-        Some(path) => Some((path, encode_image_bytes(&rendered.depth, OutputFormat::Exr, BitDepth::Sixteen)?)),
+        Some(path) => Some(EncodedImage::encode(&rendered.depth, path, OutputFormat::Exr, BitDepth::Sixteen)?),
         None => None,
     };
-    let truth = args.truth.as_ref().map(|path| {
-        let json = truth_json(args, &scene, &config, &report, if format == OutputFormat::Exr { 1.0 } else { exposure });
-        (path.clone(), serde_json::to_string_pretty(&json).unwrap_or_default() + "\n")
-    });
-    let mut written: Vec<PathBuf> = Vec::new();
-    let mut write = |path: &PathBuf, bytes: &[u8]| -> Result<()> {
-        if let Err(e) = write_file_atomically(path, bytes) {
-            for w in &written {
-                let _ = std::fs::remove_file(w);
-            }
-            return Err(e);
-        }
-        written.push(path.clone());
-        Ok(())
-    };
-    write(&args.out, &bytes)?;
-    if let Some((path, bytes)) = &depth {
-        write(path, bytes)?;
+    let mut files = vec![main.file.clone()];
+    files.extend(depth.iter().map(|d| d.file.clone()));
+    if let Some(path) = &args.truth {
+        let written_exposure = if format == OutputFormat::Exr { 1.0 } else { exposure };
+        files.push(PendingFile::json(path, &truth(args, &scene, &config, &report, written_exposure, main.coverage))?);
     }
-    if let Some((path, text)) = &truth {
-        write(path, text.as_bytes())?;
-    }
+    write_all_or_nothing(&files)?;
+    print_summary(args, &scene, &config, &report, &main, depth.as_ref());
+    Ok(())
+}
+
+/// What was rendered and written, and the effects report.
+fn print_summary(
+    args: &RenderArgs,
+    scene: &Scene,
+    config: &RenderConfig,
+    report: &[EffectReport],
+    main: &EncodedImage,
+    depth: Option<&EncodedImage>,
+) {
+    let n = config.samples_per_axis;
     eprintln!(
-        "rendered {} ({}x{}, {} drops, {} samples per pixel)",
+        "rendered {} ({}x{}, {} drops, {} samples per pixel): {}",
         args.out.display(),
         scene.width,
         scene.height,
         scene.drops.len(),
         n * n,
+        main.coverage.describe(),
     );
+    if let Some(d) = depth {
+        eprintln!("{}", d.wrote_line());
+    }
+    if let Some(t) = &args.truth {
+        eprintln!("wrote {}", t.display());
+    }
     let mode = match &scene.effects {
         EffectChoice::Auto { threshold } => format!("auto, threshold {threshold} code values"),
         EffectChoice::List(_) => "as listed".to_owned(),
     };
-    eprintln!("effects ({mode}; estimates in 8-bit code values at exposure {exposure}):");
-    for r in &report {
+    eprintln!("effects ({mode}; estimates in 8-bit code values at exposure {}):", args.exposure);
+    for r in report {
         let mark = if r.simulated { "simulated" } else { "skipped  " };
         let detail = if r.detail.is_empty() { String::new() } else { format!(" [{}]", r.detail) };
         eprintln!("  {:<13} {mark} estimate {:>10.3}: {}{detail}", r.effect.name(), r.estimate, r.reason);
     }
-    Ok(())
+}
+
+/// The ground truth file (`--truth`): what a test needs to check an undistortion or a reconstruction.
+#[derive(Debug, Serialize)]
+pub struct Truth {
+    /// The scene file, as given.
+    pub scene: String,
+    /// The image written, as given.
+    pub image: String,
+    /// The depth image written, if any.
+    pub depth: Option<String>,
+    /// The image's alpha as written (the share with alpha > 0 and with alpha = 1).
+    pub coverage: Coverage,
+    /// The camera.
+    pub camera: TruthCamera,
+    /// Every drop, in the order of the depth image's drop index.
+    pub drops: Vec<TruthDrop>,
+    /// The textured planes.
+    pub planes: Vec<TruthPlane>,
+    /// Each effect: simulated or not, its estimate and why.
+    pub effects: Vec<EffectReport>,
+    /// How the image was rendered.
+    pub render: TruthRender,
+}
+
+/// The camera of a render.
+#[derive(Debug, Serialize)]
+pub struct TruthCamera {
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// fx, fy, cx, cy.
+    pub intrinsics: Intrinsics,
+    /// Exposure time, seconds (0: no motion blur).
+    pub exposure_s: f64,
+    /// The thin lens, when the camera defocuses.
+    pub lens: Option<ThinLens>,
+}
+
+/// One drop of a render.
+#[derive(Debug, Serialize)]
+pub struct TruthDrop {
+    /// The circle fitted to the exact silhouette, [x, y, r] in photo pixels (null when not seen).
+    pub circle: Option<[f64; 3]>,
+    /// Centre at mid-exposure, camera frame, mm.
+    pub center_mm: [f64; 3],
+    /// Radius, mm.
+    pub radius_mm: f64,
+    /// Index of refraction at 589 nm.
+    pub ior: f64,
+    /// Velocity, m/s, camera frame.
+    pub velocity_m_s: [f64; 3],
+    /// Whether its index varies with wavelength in the render.
+    pub dispersion: bool,
+    /// `drop[K]` for the scene's K-th listed drop, `rain` for a generated one.
+    pub source: String,
+}
+
+/// One textured plane of a render.
+#[derive(Debug, Serialize)]
+pub struct TruthPlane {
+    /// Centre, camera frame, mm.
+    pub center_mm: [f64; 3],
+    /// Unit normal of the front face.
+    pub normal: [f64; 3],
+    /// Unit vector along the picture's up.
+    pub up: [f64; 3],
+    /// Width and height, mm.
+    pub size_mm: [f64; 2],
+}
+
+/// How a render was made.
+#[derive(Debug, Serialize)]
+pub struct TruthRender {
+    /// Samples per pixel.
+    pub samples_per_pixel: u32,
+    /// The random seed.
+    pub seed: u64,
+    /// The light paths simulated, by name (`refraction`, `specular`, `internal_K`).
+    pub paths: Vec<String>,
+    /// How polarization was treated.
+    pub polarization: Polarization,
+    /// The wavelengths sampled, nm.
+    pub wavelengths: Vec<f64>,
+    /// Whether the thin lens defocused.
+    pub defocus: bool,
+    /// Whether the exposure time blurred motion.
+    pub motion_blur: bool,
+    /// The exposure the written values are at (1 for .exr).
+    pub exposure: f32,
 }
 
 /// The ground truth: camera, drops (circle fitted to the exact silhouette, centre, radius, index, motion),
 /// planes, and what was simulated and why.
-fn truth_json(
+fn truth(
     args: &RenderArgs,
     scene: &Scene,
     config: &RenderConfig,
     report: &[EffectReport],
     exposure: f32,
-) -> serde_json::Value {
-    let drops: Vec<_> = scene
-        .drops
-        .iter()
-        .map(|d| {
-            let s = d.drop.spec.sphere;
-            let circle = DropFrame::from_sphere(s.center, s.radius)
-                .ok()
-                .and_then(|f| f.silhouette_circle(&scene.camera))
-                .map(|c| [c.center.x, c.center.y, c.radius_px]);
-            serde_json::json!({
-                "circle": circle,
-                "center_mm": s.center.to_array(),
-                "radius_mm": s.radius,
-                "ior": d.drop.spec.ior,
-                "velocity_m_s": (d.drop.velocity_mm_s * 1e-3).to_array(),
-                "dispersion": d.drop.disperses,
-                "source": match d.source { DropSource::Listed(k) => format!("drop[{k}]"), DropSource::Rain => "rain".to_owned() },
-            })
-        })
-        .collect();
-    let planes: Vec<_> = scene
+    coverage: Coverage,
+) -> Truth {
+    let drops = scene.drops.iter().map(truth_drop(scene)).collect();
+    let planes = scene
         .world
         .planes
         .iter()
-        .map(|p| {
-            serde_json::json!({
-                "center_mm": p.center.to_array(),
-                "normal": p.normal.to_array(),
-                "up": p.up.to_array(),
-                "size_mm": p.size,
-            })
+        .map(|p| TruthPlane {
+            center_mm: p.center.to_array(),
+            normal: p.normal.to_array(),
+            up: p.up.to_array(),
+            size_mm: p.size,
         })
         .collect();
-    serde_json::json!({
-        "scene": args.scene.display().to_string(),
-        "image": args.out.display().to_string(),
-        "depth": args.depth.as_ref().map(|d| d.display().to_string()),
-        "camera": {
-            "width": scene.width,
-            "height": scene.height,
-            "intrinsics": scene.camera,
-            "exposure_s": scene.exposure_s,
-            "lens": scene.lens,
+    Truth {
+        scene: args.scene.display().to_string(),
+        image: args.out.display().to_string(),
+        depth: args.depth.as_ref().map(|d| d.display().to_string()),
+        coverage,
+        camera: TruthCamera {
+            width: scene.width,
+            height: scene.height,
+            intrinsics: scene.camera,
+            exposure_s: scene.exposure_s,
+            lens: scene.lens,
         },
-        "drops": drops,
-        "planes": planes,
-        "effects": report,
-        "render": {
-            "samples_per_pixel": config.samples_per_axis * config.samples_per_axis,
-            "seed": config.seed,
-            "paths": paths(config),
-            "polarization": config.polarization,
-            "wavelengths": config.wavelengths.iter().map(|w| w.wavelength_nm).collect::<Vec<_>>(),
-            "defocus": config.lens.is_some(),
-            "motion_blur": config.exposure_s > 0.0,
-            "exposure": exposure,
+        drops,
+        planes,
+        effects: report.to_vec(),
+        render: TruthRender {
+            samples_per_pixel: config.samples_per_axis * config.samples_per_axis,
+            seed: config.seed,
+            paths: paths(config),
+            polarization: config.polarization,
+            wavelengths: config.wavelengths.iter().map(|w| w.wavelength_nm).collect(),
+            defocus: config.lens.is_some(),
+            motion_blur: config.exposure_s > 0.0,
+            exposure,
         },
-    })
+    }
+}
+
+/// One drop's truth.
+fn truth_drop(scene: &Scene) -> impl Fn(&SceneDrop) -> TruthDrop + '_ {
+    |d| {
+        let s = d.drop.spec.sphere;
+        let circle = DropFrame::from_sphere(s.center, s.radius)
+            .ok()
+            .and_then(|f| f.silhouette_circle(&scene.camera))
+            .map(|c| [c.center.x, c.center.y, c.radius_px]);
+        TruthDrop {
+            circle,
+            center_mm: s.center.to_array(),
+            radius_mm: s.radius,
+            ior: d.drop.spec.ior,
+            velocity_m_s: (d.drop.velocity_mm_s * 1e-3).to_array(),
+            dispersion: d.drop.disperses,
+            source: match d.source {
+                DropSource::Listed(k) => format!("drop[{k}]"),
+                DropSource::Rain => "rain".to_owned(),
+            },
+        }
+    }
 }
 
 /// The light paths a render simulates, by name.

@@ -1,5 +1,6 @@
 //! The `--json` report: everything a script needs to use the views without re-deriving the geometry.
 
+use super::output::Coverage;
 use crate::camera::{FocalSource, Intrinsics};
 use crate::io::SourceInfo;
 use crate::resample::{MapConfig, MapStats};
@@ -106,7 +107,7 @@ pub struct DropReport {
 }
 
 /// One image written.
-#[derive(Debug, Serialize)]
+#[derive(Clone, Debug, Serialize)]
 pub struct ViewReport {
     /// `perspective`, `grid`, `equirect` or `fisheye`.
     pub kind: String,
@@ -120,12 +121,16 @@ pub struct ViewReport {
     pub tiles: Vec<TileReport>,
     /// For fisheye panoramas: the angle at the image circle's edge, degrees.
     pub half_fov_deg: Option<f64>,
-    /// Coverage and sampling (the mean over tiles for a grid).
+    /// The maps' coverage and sampling (the mean over tiles for a grid): `valid_fraction` is the share of
+    /// output pixels with any sample, `trusted_fraction` the mean trusted share of samples.
     pub stats: MapStats,
+    /// What the file's alpha shows, counted on the written values: `has_data` the share with alpha > 0,
+    /// `fully_trusted` the share with alpha = 1 (255 in an 8-bit file). The line `wrote ...` prints these.
+    pub coverage: Coverage,
 }
 
 /// One perspective view, or one tile of a grid.
-#[derive(Debug, Serialize)]
+#[derive(Clone, Debug, Serialize)]
 pub struct TileReport {
     /// Yaw, degrees (right).
     pub yaw_deg: f64,
@@ -140,7 +145,7 @@ pub struct TileReport {
 }
 
 /// Stage times.
-#[derive(Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct Timings {
     /// Reading and decoding the photo.
     pub decode: f64,

@@ -2,65 +2,55 @@
 //! pair. Validates everything, runs [`crate::stereo::pipeline::run_stereo`], then writes the rectified pair,
 //! disparity and confidence, points, mesh, depth and a JSON report, all or nothing.
 
-use super::args::{parse_list, parse_number};
-use super::project::{drop_scales, parse_ior};
+use super::args::{finite, numbers, positive, CameraArgs};
+use super::output::{check_folder, write_all_or_nothing, EncodedImage, PendingFile};
+use super::project::ScaleArgs;
 use crate::camera::Intrinsics;
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
-use crate::io::{decode_image, encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
-use crate::stereo::pipeline::{median, percentile, run_stereo, StereoConfig, StereoResult, MIN_STEREO_RADIUS_PX};
+use crate::io::{decode_image, BitDepth, OutputFormat};
+use crate::stereo::pipeline::{median, percentile, run_stereo, StereoConfig, StereoResult};
 use crate::stereo::ply::{mesh_ply, points_ply};
 use crate::stereo::triangulation::depth_uncertainty_at_centre;
-use clap::Parser;
+use clap::Args;
 use glam::DVec2;
-use std::path::{Path, PathBuf};
+use serde::Serialize;
+use std::path::PathBuf;
 
 /// Two drops in one photo as a stereo pair: rectified views, disparity, 3D points, mesh and depth.
-#[derive(Debug, Parser)]
-#[command(name = "drop-undistort stereo", version, args_override_self = true)]
+#[derive(Debug, Args)]
+#[command(args_override_self = true)]
 pub struct StereoArgs {
     /// The photo with the two drops.
     pub photo: PathBuf,
 
     /// A drop's circle X,Y,R in photo pixels; give exactly two.
-    #[arg(long, value_name = "X,Y,R", allow_hyphen_values = true)]
-    pub drop: Vec<String>,
+    #[arg(long, value_name = "X,Y,R", allow_hyphen_values = true, value_parser = drop_circle)]
+    pub drop: Vec<DropCircle>,
 
-    /// Focal length of the photo's camera in pixels.
-    #[arg(long, value_name = "F", allow_hyphen_values = true)]
-    pub focal_px: String,
+    /// The camera (the focal length is needed) and the drops' material.
+    #[command(flatten)]
+    pub camera: CameraArgs,
 
-    /// Principal point in photo pixels, X,Y [default: the image centre].
-    #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
-    pub principal: Option<String>,
+    /// What fixes the drops' distance.
+    #[command(flatten)]
+    pub scale: ScaleArgs,
 
-    /// The drops' physical radius in mm, one value or A1,A2 [without it or --drop-distance-mm: up to scale].
-    #[arg(long, value_name = "A", group = "scale", allow_hyphen_values = true)]
-    pub drop_radius_mm: Option<String>,
-
-    /// The drops' distance from the camera centre in mm, one value or Z1,Z2.
-    #[arg(long, value_name = "Z", group = "scale", allow_hyphen_values = true)]
-    pub drop_distance_mm: Option<String>,
-
-    /// Refractive index of the drops relative to air.
-    #[arg(long, value_name = "MU", default_value = "1.333", allow_hyphen_values = true)]
-    pub ior: String,
-
-    /// Horizontal field of view of the rectified views, degrees.
-    #[arg(long, value_name = "DEG", default_value = "60", allow_hyphen_values = true)]
-    pub fov: String,
+    /// Horizontal field of view of the rectified views, degrees, between 5 and 140.
+    #[arg(long, value_name = "DEG", default_value = "60", allow_hyphen_values = true, value_parser = rectified_fov)]
+    pub fov: f64,
 
     /// Matching precision assumed for the predicted uncertainty, rectified pixels.
-    #[arg(long, value_name = "PX", default_value = "0.5", allow_hyphen_values = true)]
-    pub match_precision_px: String,
+    #[arg(long, value_name = "PX", default_value = "0.5", allow_hyphen_values = true, value_parser = positive)]
+    pub match_precision_px: f64,
 
-    /// Output folder (created if missing).
+    /// Output folder (created if missing, with its parents; removed again if the run fails).
     #[arg(short, long, value_name = "OUTDIR")]
     pub out: PathBuf,
 
-    /// Worker threads [default: all cores].
-    #[arg(long, value_name = "N")]
+    /// Worker threads, at least 1 [default: all cores].
+    #[arg(long, value_name = "N", value_parser = super::args::threads)]
     pub threads: Option<usize>,
 }
 
@@ -68,43 +58,40 @@ pub struct StereoArgs {
 pub const OUTPUT_FILES: [&str; 7] =
     ["left.png", "right.png", "disparity.exr", "points.ply", "mesh.ply", "depth.exr", "report.json"];
 
-fn parse_drop(text: &str) -> Result<DropCircle> {
-    let v = parse_list("--drop", text, 3, 3)?;
-    DropCircle::new(DVec2::new(v[0], v[1]), v[2])
-        .map_err(|_| Error::invalid("--drop", text, format!("the radius must be at least {MIN_STEREO_RADIUS_PX} px")))
+/// The value parser of `--drop`: `X,Y,R`.
+pub fn drop_circle(text: &str) -> std::result::Result<DropCircle, String> {
+    let v = numbers(text, 3, 3)?;
+    DropCircle::new(DVec2::new(v[0], v[1]), v[2]).map_err(|e| e.to_string())
+}
+
+/// The value parser of `--fov`: between 5 and 140 degrees.
+fn rectified_fov(text: &str) -> std::result::Result<f64, String> {
+    finite(text).ok().filter(|f| *f > 5.0 && *f < 140.0).ok_or_else(|| "must be between 5 and 140 degrees".into())
 }
 
 /// Runs the command: validate, decode, run, encode everything, then write.
 pub fn run(args: &StereoArgs) -> Result<()> {
-    let circles: Vec<DropCircle> = args.drop.iter().map(|d| parse_drop(d)).collect::<Result<_>>()?;
-    if circles.len() != 2 {
-        return Err(Error::invalid("--drop", circles.len(), "stereo needs exactly two drops (--drop X,Y,R twice)"));
+    if args.drop.len() != 2 {
+        return Err(Error::invalid("--drop", args.drop.len(), "stereo needs exactly two drops (--drop X,Y,R twice)"));
     }
-    let focal = parse_number("--focal-px", &args.focal_px)?;
-    let principal = args
-        .principal
-        .as_deref()
-        .map(|p| parse_list("--principal", p, 2, 2).map(|v| DVec2::new(v[0], v[1])))
-        .transpose()?;
-    let ior = parse_ior(&args.ior)?;
-    let fov = parse_number("--fov", &args.fov)?;
-    if !(fov > 5.0 && fov < 140.0) {
-        return Err(Error::invalid("--fov", &args.fov, "must be between 5 and 140 degrees"));
+    let ior = args.camera.ior()?;
+    let scales = args.scale.scales(2)?;
+    if !args.camera.has_focal() {
+        return Err(Error::invalid("--focal-px", "(none)", "stereo needs the camera's focal length"));
     }
-    let precision = parse_number("--match-precision-px", &args.match_precision_px)?;
-    if !(precision > 0.0) {
-        return Err(Error::invalid("--match-precision-px", &args.match_precision_px, "must be positive"));
-    }
-    let scales = drop_scales(args.drop_radius_mm.as_deref(), args.drop_distance_mm.as_deref(), 2)?;
-    if args.out.exists() && !args.out.is_dir() {
-        return Err(Error::invalid("--out", args.out.display(), "exists and is not a folder"));
-    }
+    check_folder("--out", &args.out)?;
     let decoded = decode_image(&args.photo)?;
     let photo = &decoded.image;
-    let camera = Intrinsics::from_focal_px(focal, photo.width, photo.height, principal)
-        .map_err(|e| Error::invalid("--focal-px/--principal", &args.focal_px, e.to_string()))?;
-    let config = StereoConfig { hfov: fov.to_radians(), match_precision_px: precision, ..StereoConfig::default() };
-    let result = run_stereo(photo, &circles, &camera, &scales, ior, &config)?;
+    let (camera, _) = args
+        .camera
+        .camera(photo.width, photo.height, None)?
+        .ok_or_else(|| Error::invalid("--focal-px", "(none)", "stereo needs the camera's focal length"))?;
+    let config = StereoConfig {
+        hfov: args.fov.to_radians(),
+        match_precision_px: args.match_precision_px,
+        ..StereoConfig::default()
+    };
+    let result = run_stereo(photo, &args.drop, &camera, &scales, ior, &config)?;
     if result.points.is_empty() {
         return Err(Error::invalid(
             "photo",
@@ -113,23 +100,49 @@ pub fn run(args: &StereoArgs) -> Result<()> {
         ));
     }
     let metric = result.drops.iter().all(|d| d.metric);
-    let report = report_json(args, &result, &camera, ior, precision, metric);
-    let files: Vec<(&str, Vec<u8>)> = vec![
-        ("left.png", encode_image_bytes(&result.views[0], OutputFormat::Png, BitDepth::Eight)?),
-        ("right.png", encode_image_bytes(&result.views[1], OutputFormat::Png, BitDepth::Eight)?),
-        ("disparity.exr", encode_image_bytes(&disparity_image(&result), OutputFormat::Exr, BitDepth::Eight)?),
-        ("points.ply", points_ply(&result.points, metric).into_bytes()),
-        ("mesh.ply", mesh_ply(&result.points, &result.mesh.triangles, metric).into_bytes()),
-        ("depth.exr", encode_image_bytes(&result.depth, OutputFormat::Exr, BitDepth::Eight)?),
-        ("report.json", (serde_json::to_string_pretty(&report).unwrap_or_default() + "\n").into_bytes()),
+    let (images, files) = encode_files(args, &result, &camera, ior, metric)?;
+    write_all_or_nothing(&files)?;
+    print_summary(args, &result, &images, metric);
+    Ok(())
+}
+
+/// Every file of OUTDIR, encoded in memory, in [`OUTPUT_FILES`]' order; the images also on their own, for
+/// their coverage.
+fn encode_files(
+    args: &StereoArgs,
+    result: &StereoResult,
+    camera: &Intrinsics,
+    ior: f64,
+    metric: bool,
+) -> Result<(Vec<EncodedImage>, Vec<PendingFile>)> {
+    let at = |name: &str| args.out.join(name);
+    let left = EncodedImage::encode(&result.views[0], at("left.png"), OutputFormat::Png, BitDepth::Eight)?;
+    let right = EncodedImage::encode(&result.views[1], at("right.png"), OutputFormat::Png, BitDepth::Eight)?;
+    let disparity =
+        EncodedImage::encode(&disparity_image(result), at("disparity.exr"), OutputFormat::Exr, BitDepth::Eight)?;
+    let depth = EncodedImage::encode(&result.depth, at("depth.exr"), OutputFormat::Exr, BitDepth::Eight)?;
+    let report = stereo_report(args, result, camera, ior, metric);
+    let files = vec![
+        left.file.clone(),
+        right.file.clone(),
+        disparity.file.clone(),
+        PendingFile::new(at("points.ply"), points_ply(&result.points, metric).into_bytes()),
+        PendingFile::new(at("mesh.ply"), mesh_ply(&result.points, &result.mesh.triangles, metric).into_bytes()),
+        depth.file.clone(),
+        PendingFile::json(at("report.json"), &report)?,
     ];
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| Error::ImageWrite { path: args.out.clone(), reason: e.to_string() })?;
-    write_all(&args.out, &files)?;
+    Ok((vec![left, right, disparity, depth], files))
+}
+
+/// The note on scale, a line per image with its coverage, and the summary line.
+fn print_summary(args: &StereoArgs, result: &StereoResult, images: &[EncodedImage], metric: bool) {
     if !metric {
         eprintln!(
             "note: no --drop-radius-mm or --drop-distance-mm: the reconstruction is up to scale (drop radius = 1)"
         );
+    }
+    for image in images {
+        eprintln!("{}", image.wrote_line());
     }
     eprintln!(
         "stereo: {} points ({} from corners), baseline {:.3} mm, median residual {:.2e} rad, median predicted \
@@ -141,20 +154,6 @@ pub fn run(args: &StereoArgs) -> Result<()> {
         median(result.points.iter().map(|p| p.uncertainty_mm)).unwrap_or(0.0),
         args.out.display()
     );
-    Ok(())
-}
-
-/// Writes every file or, on the first failure, removes the ones already written.
-fn write_all(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<()> {
-    for (k, (name, bytes)) in files.iter().enumerate() {
-        if let Err(e) = write_file_atomically(&dir.join(name), bytes) {
-            for (done, _) in &files[..k] {
-                let _ = std::fs::remove_file(dir.join(done));
-            }
-            return Err(e);
-        }
-    }
-    Ok(())
 }
 
 /// Disparity (R, rectified pixels) and confidence (G) of the left view; alpha 1 where matched.
@@ -169,62 +168,156 @@ fn disparity_image(result: &StereoResult) -> LinearImage {
     img
 }
 
-fn report_json(
-    args: &StereoArgs,
-    r: &StereoResult,
-    camera: &Intrinsics,
-    ior: f64,
-    precision: f64,
-    metric: bool,
-) -> serde_json::Value {
+/// `report.json`: the camera, the drops, the rectified pair and the reconstruction's figures.
+#[derive(Debug, Serialize)]
+pub struct StereoReport {
+    /// The photo, as given.
+    pub photo: String,
+    /// fx, fy, cx, cy.
+    pub camera: Intrinsics,
+    /// Index of refraction.
+    pub ior: f64,
+    /// Whether lengths are in mm (else up to scale).
+    pub metric: bool,
+    /// `mm` or `drop radii (up to scale: a = 1)`.
+    pub units: &'static str,
+    /// Both drops, in the order given.
+    pub drops: Vec<StereoDrop>,
+    /// Distance between the drop centres.
+    pub baseline_mm: f64,
+    /// The rectified views.
+    pub rectified: Rectified,
+    /// Points triangulated.
+    pub point_count: usize,
+    /// Of which from corner matches.
+    pub sparse_point_count: usize,
+    /// Matches rejected.
+    pub rejected_matches: usize,
+    /// Median depth (z) of the points.
+    pub median_depth_mm: f64,
+    /// Median triangulation residual, radians.
+    pub median_residual_rad: Option<f64>,
+    /// Matching precision assumed, rectified pixels.
+    pub match_precision_px: f64,
+    /// Median predicted depth uncertainty.
+    pub median_predicted_uncertainty_mm: Option<f64>,
+    /// The closed-form depth uncertainty at the drop centre for the median depth.
+    pub uncertainty_at_centre_formula_mm: f64,
+    /// The mesh.
+    pub mesh: MeshReport,
+    /// Share of the depth image with a value (alpha > 0).
+    pub depth_coverage: f64,
+    /// The files written, in order.
+    pub files: [&'static str; 7],
+}
+
+/// One drop of the pair.
+#[derive(Debug, Serialize)]
+pub struct StereoDrop {
+    /// [x, y, r] in photo pixels.
+    pub circle: [f64; 3],
+    /// `left` or `right` in the rectified pair.
+    pub side: &'static str,
+    /// Centre, camera frame.
+    pub center_mm: [f64; 3],
+    /// Radius.
+    pub radius_mm: f64,
+    /// Distance from the camera centre.
+    pub distance_mm: f64,
+    /// Angular radius β, degrees.
+    pub angular_radius_deg: f64,
+}
+
+/// The rectified pair.
+#[derive(Debug, Serialize)]
+pub struct Rectified {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// Focal length, rectified pixels.
+    pub focal_px: f64,
+    /// Horizontal field of view, degrees.
+    pub hfov_deg: f64,
+    /// |vertical disparity| of the matches, rectified pixels.
+    pub vertical_disparity_px: VerticalDisparity,
+}
+
+/// |Vertical disparity| statistics.
+#[derive(Debug, Serialize)]
+pub struct VerticalDisparity {
+    /// Median.
+    pub median: Option<f64>,
+    /// Largest.
+    pub max: Option<f64>,
+    /// Matches measured.
+    pub samples: usize,
+}
+
+/// The mesh's size.
+#[derive(Debug, Serialize)]
+pub struct MeshReport {
+    /// Triangles kept.
+    pub triangles: usize,
+    /// Triangles culled.
+    pub culled: usize,
+}
+
+fn stereo_report(args: &StereoArgs, r: &StereoResult, camera: &Intrinsics, ior: f64, metric: bool) -> StereoReport {
+    let precision = args.match_precision_px;
     let side_of = |i: usize| if r.pair.order[0] == i { "left" } else { "right" };
-    let drops: Vec<_> = r
+    let drops = r
         .drops
         .iter()
         .enumerate()
-        .map(|(i, d)| {
-            serde_json::json!({
-                "circle": [d.circle.center.x, d.circle.center.y, d.circle.radius_px],
-                "side": side_of(i),
-                "center_mm": d.frame.center.to_array(),
-                "radius_mm": d.radius_mm(),
-                "distance_mm": d.distance_mm(),
-                "angular_radius_deg": d.frame.beta.to_degrees(),
-            })
+        .map(|(i, d)| StereoDrop {
+            circle: [d.circle.center.x, d.circle.center.y, d.circle.radius_px],
+            side: side_of(i),
+            center_mm: d.frame.center.to_array(),
+            radius_mm: d.radius_mm(),
+            distance_mm: d.distance_mm(),
+            angular_radius_deg: d.frame.beta.to_degrees(),
         })
         .collect();
-    let depths: Vec<f64> = r.points.iter().map(|p| p.point.z).collect();
-    let med_depth = median(depths.iter().copied()).unwrap_or(0.0);
+    let med_depth = median(r.points.iter().map(|p| p.point.z)).unwrap_or(0.0);
     let left = &r.drops[r.pair.order[0]];
     let vd = |q: f64| percentile(r.vertical_disparity.iter().map(|v| v.abs()), q);
     let covered = r.depth.pixels.iter().filter(|p| p[3] > 0.0).count() as f64 / r.depth.pixels.len().max(1) as f64;
-    serde_json::json!({
-        "photo": args.photo.display().to_string(),
-        "camera": camera,
-        "ior": ior,
-        "metric": metric,
-        "units": if metric { "mm" } else { "drop radii (up to scale: a = 1)" },
-        "drops": drops,
-        "baseline_mm": r.pair.baseline_mm,
-        "rectified": {
-            "width": r.views[0].width,
-            "height": r.views[0].height,
-            "focal_px": r.pair.focal_px(),
-            "hfov_deg": r.pair.views[0].hfov.to_degrees(),
-            "vertical_disparity_px": { "median": vd(0.5), "max": vd(1.0), "samples": r.vertical_disparity.len() },
+    StereoReport {
+        photo: args.photo.display().to_string(),
+        camera: *camera,
+        ior,
+        metric,
+        units: if metric { "mm" } else { "drop radii (up to scale: a = 1)" },
+        drops,
+        baseline_mm: r.pair.baseline_mm,
+        rectified: Rectified {
+            width: r.views[0].width,
+            height: r.views[0].height,
+            focal_px: r.pair.focal_px(),
+            hfov_deg: r.pair.views[0].hfov.to_degrees(),
+            vertical_disparity_px: VerticalDisparity {
+                median: vd(0.5),
+                max: vd(1.0),
+                samples: r.vertical_disparity.len(),
+            },
         },
-        "point_count": r.points.len(),
-        "sparse_point_count": r.points.iter().filter(|p| p.sparse).count(),
-        "rejected_matches": r.rejected,
-        "median_depth_mm": med_depth,
-        "median_residual_rad": median(r.points.iter().map(|p| p.residual_rad)),
-        "match_precision_px": precision,
-        "median_predicted_uncertainty_mm": median(r.points.iter().map(|p| p.uncertainty_mm)),
-        "uncertainty_at_centre_formula_mm": depth_uncertainty_at_centre(
-            med_depth - left.distance_mm(), r.pair.baseline_mm, left.circle.radius_px, ior,
-            precision * left.circle.radius_px / (2.0 * (1.0 - 1.0 / ior)) / r.pair.focal_px()),
-        "mesh": { "triangles": r.mesh.triangles.len(), "culled": r.mesh.culled },
-        "depth_coverage": covered,
-        "files": OUTPUT_FILES,
-    })
+        point_count: r.points.len(),
+        sparse_point_count: r.points.iter().filter(|p| p.sparse).count(),
+        rejected_matches: r.rejected,
+        median_depth_mm: med_depth,
+        median_residual_rad: median(r.points.iter().map(|p| p.residual_rad)),
+        match_precision_px: precision,
+        median_predicted_uncertainty_mm: median(r.points.iter().map(|p| p.uncertainty_mm)),
+        uncertainty_at_centre_formula_mm: depth_uncertainty_at_centre(
+            med_depth - left.distance_mm(),
+            r.pair.baseline_mm,
+            left.circle.radius_px,
+            ior,
+            precision * left.circle.radius_px / (2.0 * (1.0 - 1.0 / ior)) / r.pair.focal_px(),
+        ),
+        mesh: MeshReport { triangles: r.mesh.triangles.len(), culled: r.mesh.culled },
+        depth_coverage: covered,
+        files: OUTPUT_FILES,
+    }
 }

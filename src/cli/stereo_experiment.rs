@@ -3,70 +3,81 @@
 //! trial and, per sweep, a plot of the depth error (median, p90) with the predicted uncertainty, and one of the
 //! coverage.
 
-use super::args::{parse_list, parse_number};
+use super::args::numbers;
+use super::output::{check_folder, write_all_or_nothing, PendingFile};
 use crate::error::{Error, Result};
-use crate::io::write_file_atomically;
-use crate::plot::{write_png, Axis, Chart, Series, Stroke};
+use crate::plot::{encode_png, Axis, Chart, Series, Stroke};
 use crate::scene::load_scene;
 use crate::stereo::experiment::{run_trial, vary, Parameter, Trial};
 use crate::stereo::pipeline::StereoConfig;
-use clap::Parser;
+use clap::Args;
 use std::fmt::Write;
 use std::path::PathBuf;
 
 /// Stereo experiments on a rendered two-drop scene.
-#[derive(Debug, Parser)]
-#[command(name = "drop-undistort stereo-experiment", version, args_override_self = true)]
+#[derive(Debug, Args)]
+#[command(args_override_self = true)]
 pub struct ExperimentArgs {
     /// The scene file (TOML) with exactly two drops and, for depth, at least one [[plane]].
     pub scene: PathBuf,
 
     /// NAME=V1,V2,...: baseline (mm), drop_radius_px, scene_depth (mm), noise (σ, linear), drop_distance (mm);
     /// repeatable, each varied alone.
-    #[arg(long, value_name = "NAME=V1,V2,...", allow_hyphen_values = true)]
-    pub sweep: Vec<String>,
+    #[arg(long, value_name = "NAME=V1,V2,...", allow_hyphen_values = true, value_parser = sweep)]
+    pub sweep: Vec<Sweep>,
 
     /// Matching precision assumed for the predicted uncertainty, rectified pixels.
-    #[arg(long, value_name = "PX", default_value = "0.5")]
-    pub match_precision_px: String,
+    #[arg(long, value_name = "PX", default_value = "0.5", value_parser = super::args::positive)]
+    pub match_precision_px: f64,
 
-    /// Output folder (created if missing): experiment.csv and a plot per sweep.
+    /// Output folder (created if missing, with its parents; removed again if the run fails): experiment.csv
+    /// and a plot per sweep.
     #[arg(short, long, value_name = "OUTDIR", default_value = "stereo-experiment")]
     pub out: PathBuf,
 
     /// Worker threads [default: all cores].
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = super::args::threads)]
     pub threads: Option<usize>,
 }
 
-/// Runs the command.
+/// One `--sweep NAME=V1,V2,...`: the parameter and its values.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// What is varied.
+    pub parameter: Parameter,
+    /// The values, in order.
+    pub values: Vec<f64>,
+}
+
+/// The value parser of `--sweep`.
+pub fn sweep(text: &str) -> std::result::Result<Sweep, String> {
+    let (name, values) = text.split_once('=').ok_or_else(|| "must be NAME=V1,V2,...".to_owned())?;
+    let parameter = Parameter::parse(name.trim()).map_err(|e| match e {
+        Error::InvalidParameter { reason, .. } => reason,
+        other => other.to_string(),
+    })?;
+    Ok(Sweep { parameter, values: numbers(values, 1, 64)? })
+}
+
+/// One trial's row: the parameter varied (none for the scene as it is), its value, the outcome.
+type Row = (Option<Parameter>, f64, Trial);
+
+/// Runs the command: every scene is built first (a bad value stops the run before any rendering), then the
+/// trials run, then the CSV and the plots are encoded and written, all or nothing.
 pub fn run(args: &ExperimentArgs) -> Result<()> {
-    let mut sweeps = Vec::new();
-    for s in &args.sweep {
-        let (name, values) = s.split_once('=').ok_or_else(|| Error::invalid("--sweep", s, "must be NAME=V1,V2,..."))?;
-        let parameter = Parameter::parse(name.trim())?;
-        sweeps.push((parameter, parse_list("--sweep", values, 1, 64)?));
-    }
-    let precision = parse_number("--match-precision-px", &args.match_precision_px)?;
-    if !(precision > 0.0) {
-        return Err(Error::invalid("--match-precision-px", &args.match_precision_px, "must be positive"));
-    }
-    if args.out.exists() && !args.out.is_dir() {
-        return Err(Error::invalid("--out", args.out.display(), "exists and is not a folder"));
-    }
+    check_folder("--out", &args.out)?;
     let scene = load_scene(&args.scene)?;
-    let config = StereoConfig { match_precision_px: precision, ..StereoConfig::default() };
-    // Every scene first, so that a bad value stops the run before any rendering.
+    let config = StereoConfig { match_precision_px: args.match_precision_px, ..StereoConfig::default() };
     let mut plans = Vec::new();
-    for (parameter, values) in &sweeps {
-        for &v in values {
-            plans.push((Some(*parameter), v, vary(&scene, *parameter, v)?));
+    for s in &args.sweep {
+        for &v in &s.values {
+            plans.push((Some(s.parameter), v, vary(&scene, s.parameter, v)?));
         }
     }
     if plans.is_empty() {
         plans.push((None, 0.0, vary(&scene, Parameter::Noise, 0.0)?));
     }
-    let mut rows: Vec<(Option<Parameter>, f64, Trial)> = Vec::new();
+    let mut rows: Vec<Row> = Vec::new();
     for (parameter, value, s) in &plans {
         let noise = if *parameter == Some(Parameter::Noise) { *value } else { 0.0 };
         let trial = run_trial(s, noise, &config)?;
@@ -81,11 +92,24 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         );
         rows.push((*parameter, *value, trial));
     }
+    let mut files = vec![PendingFile::new(args.out.join("experiment.csv"), csv(&rows))];
+    for s in &args.sweep {
+        files.extend(plots(args, s.parameter, &rows)?);
+    }
+    write_all_or_nothing(&files)?;
+    for f in &files {
+        eprintln!("wrote {}", f.path.display());
+    }
+    Ok(())
+}
+
+/// Every trial as a CSV row.
+fn csv(rows: &[Row]) -> String {
     let mut csv = String::from(
         "sweep,value,baseline_mm,drop_radius_px,drop_distance_mm,scene_depth_mm,noise,points,coverage,\
          median_error_mm,p90_error_mm,median_predicted_mm\n",
     );
-    for (p, v, t) in &rows {
+    for (p, v, t) in rows {
         let _ = writeln!(
             csv,
             "{},{v},{:.4},{:.3},{:.3},{:.3},{},{},{:.4},{:.4},{:.4},{:.4}",
@@ -102,40 +126,42 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
             t.median_predicted_mm
         );
     }
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| Error::ImageWrite { path: args.out.clone(), reason: e.to_string() })?;
-    write_file_atomically(&args.out.join("experiment.csv"), csv.as_bytes())?;
-    for (parameter, _) in &sweeps {
-        let of = |f: &dyn Fn(&Trial) -> f64| -> Vec<(f64, f64)> {
-            rows.iter().filter(|r| r.0 == Some(*parameter)).map(|r| (r.1, f(&r.2))).collect()
-        };
-        let errors = [
-            Series { name: "median |error|".into(), points: of(&|t| t.median_error_mm), ..Series::default() },
-            Series { name: "p90 |error|".into(), points: of(&|t| t.p90_error_mm), ..Series::default() },
-            Series {
-                name: format!("predicted ({precision} px)"),
-                points: of(&|t| t.median_predicted_mm),
-                stroke: Stroke::Dashed,
-                ..Series::default()
-            },
-        ];
-        let chart = Chart {
-            title: format!("Two-drop stereo: depth error against {}", parameter.name()),
-            caption: format!("{}; truth: the renderer's depth through the left drop", args.scene.display()),
-            x: Axis { label: parameter.label().into(), ..Axis::default() },
-            y: Axis { label: "depth error (mm)".into(), ..Axis::default() },
-            ..Chart::default()
-        };
-        write_png(&args.out.join(format!("{}_error.png", parameter.name())), &chart, &errors)?;
-        let coverage = [Series { name: String::new(), points: of(&|t| 100.0 * t.coverage), ..Series::default() }];
-        let chart = Chart {
-            title: format!("Two-drop stereo: coverage against {}", parameter.name()),
-            x: Axis { label: parameter.label().into(), ..Axis::default() },
-            y: Axis { label: "left view with a point (%)".into(), range: Some((0.0, 100.0)), ..Axis::default() },
-            ..chart
-        };
-        write_png(&args.out.join(format!("{}_coverage.png", parameter.name())), &chart, &coverage)?;
-    }
-    eprintln!("wrote {}", args.out.display());
-    Ok(())
+    csv
+}
+
+/// The two plots of one sweep, encoded: the depth error (median, p90, predicted) and the coverage.
+fn plots(args: &ExperimentArgs, parameter: Parameter, rows: &[Row]) -> Result<[PendingFile; 2]> {
+    let of = |f: &dyn Fn(&Trial) -> f64| -> Vec<(f64, f64)> {
+        rows.iter().filter(|r| r.0 == Some(parameter)).map(|r| (r.1, f(&r.2))).collect()
+    };
+    let errors = [
+        Series { name: "median |error|".into(), points: of(&|t| t.median_error_mm), ..Series::default() },
+        Series { name: "p90 |error|".into(), points: of(&|t| t.p90_error_mm), ..Series::default() },
+        Series {
+            name: format!("predicted ({} px)", args.match_precision_px),
+            points: of(&|t| t.median_predicted_mm),
+            stroke: Stroke::Dashed,
+            ..Series::default()
+        },
+    ];
+    let chart = Chart {
+        title: format!("Two-drop stereo: depth error against {}", parameter.name()),
+        caption: format!("{}; truth: the renderer's depth through the left drop", args.scene.display()),
+        x: Axis { label: parameter.label().into(), ..Axis::default() },
+        y: Axis { label: "depth error (mm)".into(), ..Axis::default() },
+        ..Chart::default()
+    };
+    let error_png = encode_png(&chart, &errors)?;
+    let coverage = [Series { name: String::new(), points: of(&|t| 100.0 * t.coverage), ..Series::default() }];
+    let chart = Chart {
+        title: format!("Two-drop stereo: coverage against {}", parameter.name()),
+        x: Axis { label: parameter.label().into(), ..Axis::default() },
+        y: Axis { label: "left view with a point (%)".into(), range: Some((0.0, 100.0)), ..Axis::default() },
+        ..chart
+    };
+    let coverage_png = encode_png(&chart, &coverage)?;
+    Ok([
+        PendingFile::new(args.out.join(format!("{}_error.png", parameter.name())), error_png),
+        PendingFile::new(args.out.join(format!("{}_coverage.png", parameter.name())), coverage_png),
+    ])
 }

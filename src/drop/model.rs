@@ -123,11 +123,7 @@ impl DropModel {
     }
 }
 
-/// Checks that `ior` is a usable index of refraction (finite, > 1).
+/// Checks that `ior` is a usable index of refraction (finite, > 1): the one check, in `optics::material`.
 pub fn validate_ior(ior: f64) -> crate::error::Result<()> {
-    if ior.is_finite() && ior > 1.0 {
-        Ok(())
-    } else {
-        Err(crate::error::Error::invalid("index of refraction", ior, "must be a finite number greater than 1"))
-    }
+    crate::optics::material::validate_ior(ior).map(|_| ())
 }

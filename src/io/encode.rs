@@ -17,29 +17,38 @@ use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::radiometry::srgb::linear_to_srgb;
 
-/// An output file format.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// An output file format; its [`clap::ValueEnum`] names are also the file extensions (`png`, `tif` or
+/// `tiff`, `exr`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum OutputFormat {
     /// PNG, 8 or 16 bits per channel, sRGB-encoded RGBA.
     Png,
     /// TIFF, 8 or 16 bits per channel, sRGB-encoded RGBA.
+    #[value(name = "tif", alias = "tiff")]
     Tiff,
     /// OpenEXR, 32-bit float linear RGBA; the bit depth is ignored.
     Exr,
 }
 
 impl OutputFormat {
+    /// The file extension written for this format: `png`, `tif` or `exr`.
+    #[must_use]
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Png => "png",
+            Self::Tiff => "tif",
+            Self::Exr => "exr",
+        }
+    }
+
     /// The format named by the path's extension, case-insensitive: `png`, `tif` or `tiff`, `exr`.
     ///
     /// Fails with [`Error::UnsupportedOutput`] for any other extension or none.
     pub fn from_path(path: &Path) -> Result<Self> {
-        let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-        match extension.as_deref() {
-            Some("png") => Ok(Self::Png),
-            Some("tif" | "tiff") => Ok(Self::Tiff),
-            Some("exr") => Ok(Self::Exr),
-            _ => Err(Error::UnsupportedOutput { path: path.to_path_buf() }),
-        }
+        let extension = path.extension().and_then(|e| e.to_str());
+        extension
+            .and_then(|e| <Self as clap::ValueEnum>::from_str(e, true).ok())
+            .ok_or_else(|| Error::UnsupportedOutput { path: path.to_path_buf() })
     }
 }
 
@@ -143,6 +152,24 @@ fn srgb_code(linear: f32, max: f32) -> f32 {
 fn alpha_code(alpha: f32, max: f32) -> f32 {
     let a = if alpha.is_nan() { 0.0 } else { alpha.clamp(0.0, 1.0) };
     (a * max).round()
+}
+
+/// The alpha a file of `format` and `depth` holds for `alpha`, read back as a value in [0, 1] for integer
+/// formats (the code over its maximum: an 8-bit alpha of 0.998 is written as 255, i.e. 1), or the float
+/// itself (NaN as 0) for EXR: what a reader of the file sees, for coverage reports.
+#[must_use]
+pub fn alpha_as_written(alpha: f32, format: OutputFormat, depth: BitDepth) -> f32 {
+    match (format, depth) {
+        (OutputFormat::Exr, _) => {
+            if alpha.is_nan() {
+                0.0
+            } else {
+                alpha
+            }
+        }
+        (_, BitDepth::Eight) => alpha_code(alpha, 255.0) / 255.0,
+        (_, BitDepth::Sixteen) => alpha_code(alpha, 65535.0) / 65535.0,
+    }
 }
 
 fn write_error(path: &Path, reason: impl Into<String>) -> Error {

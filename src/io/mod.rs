@@ -12,5 +12,7 @@ mod encode;
 mod exif;
 
 pub use self::decode::{decode_image, decode_image_bytes, Decoded, SourceInfo};
-pub use self::encode::{encode_image, encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
+pub use self::encode::{
+    alpha_as_written, encode_image, encode_image_bytes, write_file_atomically, BitDepth, OutputFormat,
+};
 pub use self::exif::ExifCamera;

@@ -7,7 +7,7 @@
 //! entry and exit cancel.
 
 /// How polarization is treated along a path with several interfaces.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Polarization {
     /// s and p light carried separately through every interface, then averaged (exact for unpolarized light).

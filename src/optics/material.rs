@@ -1,11 +1,13 @@
 //! Refractive indices of the materials a drop (or a test ball) is made of, relative to air.
 
-/// A drop material with a known index at 589 nm (`PHYSICS.md` section 1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A drop material with a known index at 589 nm (`PHYSICS.md` section 1). Its names (`water`, `acrylic` or
+/// `pmma`, `glass`) are clap's [`clap::ValueEnum`] names, used by the command line and the scene files alike.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Material {
     /// Water, μ = 1.333.
     Water,
     /// Acrylic (PMMA), μ = 1.49: its field of view exceeds 180°.
+    #[value(alias = "pmma")]
     Acrylic,
     /// Crown glass, μ = 1.52.
     Glass,
@@ -22,15 +24,30 @@ impl Material {
         }
     }
 
-    /// Parses `water`, `acrylic` or `glass` (case-insensitive).
+    /// Parses `water`, `acrylic` (or `pmma`) or `glass`, case-insensitive.
     #[must_use]
     pub fn from_name(name: &str) -> Option<Self> {
-        match name.to_ascii_lowercase().as_str() {
-            "water" => Some(Self::Water),
-            "acrylic" | "pmma" => Some(Self::Acrylic),
-            "glass" => Some(Self::Glass),
-            _ => None,
-        }
+        <Self as clap::ValueEnum>::from_str(name, true).ok()
+    }
+}
+
+/// The one check of an index of refraction relative to air: finite and greater than 1 (a drop denser than
+/// air; μ ≤ 1 has no drop image to invert). Returns the index.
+pub fn validate_ior(ior: f64) -> crate::error::Result<f64> {
+    if ior.is_finite() && ior > 1.0 {
+        Ok(ior)
+    } else {
+        Err(crate::error::Error::invalid("index of refraction", ior, "must be a finite number greater than 1"))
+    }
+}
+
+/// The index given as `ior` or as `material` (at most one of them), water's by default; checked by
+/// [`validate_ior`].
+pub fn ior_of(ior: Option<f64>, material: Option<Material>) -> crate::error::Result<f64> {
+    match (ior, material) {
+        (Some(mu), None) => validate_ior(mu),
+        (None, m) => Ok(m.unwrap_or(Material::Water).ior()),
+        (Some(mu), Some(_)) => Err(crate::error::Error::invalid("ior/material", mu, "give one of them, not both")),
     }
 }
 
@@ -72,5 +89,17 @@ mod tests {
         assert_eq!(Material::from_name("Water"), Some(Material::Water));
         assert_eq!(Material::from_name("acrylic").map(Material::ior), Some(1.49));
         assert_eq!(Material::from_name("ice"), None);
+        assert_eq!(Material::from_name("PMMA"), Some(Material::Acrylic));
+    }
+
+    #[test]
+    fn an_index_must_be_finite_and_above_1() {
+        for bad in [1.0, 0.9, -1.3, f64::NAN, f64::INFINITY] {
+            assert!(validate_ior(bad).is_err(), "{bad}");
+        }
+        assert_eq!(validate_ior(1.333).unwrap(), 1.333);
+        assert_eq!(ior_of(None, Some(Material::Glass)).unwrap(), 1.52);
+        assert_eq!(ior_of(None, None).unwrap(), 1.333);
+        assert!(ior_of(Some(1.4), Some(Material::Glass)).is_err());
     }
 }

@@ -7,17 +7,20 @@
 use crate::image_buf::LinearImage;
 
 /// Which interpolation kernel.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Interpolation {
     /// The nearest pixel.
     Nearest,
     /// Linear in x and y (2 × 2 taps).
+    #[value(alias = "linear")]
     Bilinear,
     /// Keys cubic, a = −0.5 (4 × 4 taps).
     #[default]
+    #[value(alias = "cubic")]
     Bicubic,
     /// Lanczos, a = 3 (6 × 6 taps).
+    #[value(alias = "lanczos")]
     Lanczos3,
 }
 
@@ -25,13 +28,7 @@ impl Interpolation {
     /// Parses `nearest`, `bilinear`, `bicubic` or `lanczos3`.
     #[must_use]
     pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "nearest" => Some(Self::Nearest),
-            "bilinear" | "linear" => Some(Self::Bilinear),
-            "bicubic" | "cubic" => Some(Self::Bicubic),
-            "lanczos3" | "lanczos" => Some(Self::Lanczos3),
-            _ => None,
-        }
+        <Self as clap::ValueEnum>::from_str(name, false).ok()
     }
 
     /// How far from the sample position the kernel reaches, pixels.

@@ -26,8 +26,9 @@ const SAMPLES: usize = 2048;
 /// Bisection steps; each halves the bracket (2⁻⁶⁰ of a sample spacing is below an ulp of t).
 const BISECTIONS: usize = 60;
 
-/// Which model projects points.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which model projects points (`exact` or `central` on the command line).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum ProjectionModel {
     /// Exact non-central exit rays.
     Exact,
