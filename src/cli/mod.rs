@@ -33,6 +33,7 @@ use std::process::ExitCode;
     after_help = AFTER_HELP,
     args_override_self = true,
     args_conflicts_with_subcommands = true,
+    propagate_version = true,
     subcommand_negates_reqs = true,
     subcommand_value_name = "COMMAND",
     override_usage = "drop-undistort PHOTO --center X,Y --radius R [OPTIONS]\n       drop-undistort <COMMAND> [ARGS]"
