@@ -1,4 +1,4 @@
-//! Fuzzing, bounded in time for CI (about 10 s in release): random argument vectors through the command
+//! Fuzzing, bounded in time for CI (about 2 s in release): random argument vectors through the command
 //! line's parsers and the real binary, and random values (NaN, ±∞, 0, negative, huge) through the library's
 //! entry points. Nothing may panic; every error is one line; every number that comes out is finite.
 
