@@ -39,9 +39,9 @@ checked_number!(
     "must be a finite number ≥ 0"
 );
 checked_number!(
-    /// An index of refraction: finite and > 1.
+    /// An index of refraction: finite and > 1 (the one check, `optics::material::validate_ior`).
     Index,
-    |x| x > 1.0,
+    |x| crate::optics::material::validate_ior(x).is_ok(),
     "must be a finite number greater than 1"
 );
 
