@@ -24,8 +24,9 @@ use std::fmt;
 /// Samples of f(t) across the drop, before the bisections (`numeric::scan_roots`, to the last bit of t).
 const SAMPLES: usize = 2048;
 
-/// Which model projects points.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which model projects points (`exact` or `central` on the command line).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum ProjectionModel {
     /// Exact non-central exit rays.
     Exact,
