@@ -1,6 +1,7 @@
 """Bad input raises ValueError with the command line's one-line message, naming the argument."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -10,23 +11,41 @@ from conftest import SAMPLE, SAMPLE_CENTER, SAMPLE_RADIUS, circle_args, run_cli
 
 
 def cli_error(*args):
+    """The command line's error as (flag, value, reason), from either of its two forms: the library's
+    `--flag: reason (got value)` or clap's `invalid value 'value' for '--flag <X>': reason (see --help)`."""
     done = run_cli(SAMPLE, *args, "-o", "/nonexistent/never-written.exr", expect_ok=False)
     assert done.returncode == 2
-    return done.stderr.strip().removeprefix("drop-undistort: error: ")
+    line = done.stderr.strip().removeprefix("drop-undistort: error: ")
+    clap = re.fullmatch(r"invalid value '(.*)' for '(--[a-z0-9-]+)[^']*': (.*?)(?: \(see --help\))?", line)
+    if clap:
+        return clap.group(2), clap.group(1), clap.group(3)
+    library = re.fullmatch(r"(--[a-z0-9-]+): (.*) \(got (.*)\)", line)
+    assert library, line
+    return library.group(1), library.group(3), library.group(2)
+
+
+def python_error(error):
+    """A ValueError's message as (argument, value, reason): the library's `argument: reason (got value)`."""
+    match = re.fullmatch(r"([a-z_/]+): (.*) \(got (.*)\)", str(error))
+    assert match, str(error)
+    return match.group(1), match.group(3), match.group(2)
 
 
 def test_radius_one_gives_the_cli_message_with_the_argument_name():
     with pytest.raises(ValueError) as caught:
         du.Drop(center=SAMPLE_CENTER, radius=1.0, focal_px=3200.0)
     assert str(caught.value) == "radius: must be at least 2 px (got 1)"
-    assert cli_error("--center", "383,207", "--radius", "1") == "--radius: must be at least 2 px (got 1)"
+    name, value, reason = python_error(caught.value)
+    assert cli_error("--center", "383,207", "--radius", "1") == ("--" + name, value, reason)
 
 
 @pytest.mark.parametrize("ior", [1.0, 0.5, math.nan, math.inf])
 def test_an_index_of_at_most_one_or_not_finite_is_refused(ior):
-    with pytest.raises(ValueError, match=r"^ior: must be a finite number greater than 1 \(got "):
+    with pytest.raises(ValueError, match=r"^ior: must be a finite number greater than 1 \(got ") as caught:
         du.Drop(center=SAMPLE_CENTER, radius=SAMPLE_RADIUS, focal_px=3200.0, ior=ior)
-    assert cli_error(*circle_args(), "--ior", "1") == "--ior: must be a finite number greater than 1 (got 1)"
+    if ior == 1.0:
+        name, value, reason = python_error(caught.value)
+        assert cli_error(*circle_args(), "--ior", "1") == ("--" + name, value, reason)
 
 
 @pytest.mark.parametrize("center", [(math.nan, 207.0), (383.0, math.inf)])
@@ -100,7 +119,7 @@ def test_a_centre_outside_the_photo_is_refused_like_the_cli(sample_photo):
     drop = du.Drop(center=(700.0, 207.0), radius=50.0, focal_px=3200.0)
     with pytest.raises(ValueError, match=r"^center: must lie inside the 640x480 photo \(got 700,207\)"):
         drop.view(sample_photo, size=(64, 48))
-    assert cli_error("--center", "700,207", "--radius", "50") == "--center: must lie inside the 640x480 photo (got 700,207)"
+    assert cli_error("--center", "700,207", "--radius", "50") == ("--center", "700,207", "must lie inside the 640x480 photo")
 
 
 def test_a_circle_cut_by_the_border_warns_like_the_cli(sample_photo):
