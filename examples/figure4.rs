@@ -4,7 +4,7 @@
 //!     cargo run --release --example figure4        # writes docs/figure4.png and prints a table
 //!
 //! Each path is measured by rendering the drop with only that path switched on (`render_drops`, one sample
-//! at each pixel centre along a radius) and compared with its transfer function (`PHYSICS.md` section 7,
+//! at each pixel centre along a radius) and compared with its transfer function (`docs/PHYSICS.md` section 7,
 //! exact polarization). The camera is 1000 drop radii away, so the view is orthographic to about 5e-7 in
 //! the impact parameter, with a focal length that makes the drop 200 px in radius: ρ/r = pixel / 200.
 
@@ -54,7 +54,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let chart = Chart {
         title: "Radiance of a water drop by light path (μ = 1.333, Le = 1, orthographic)".into(),
         caption: "dots: rendered pixels (render_drops with one path switched on, one ray at each pixel centre)\n\
-                  dashed: transfer functions T, S, P_N of PHYSICS.md section 7, exact polarization (s and p apart)"
+                  dashed: transfer functions T, S, P_N of docs/PHYSICS.md section 7, exact polarization (s and p apart)"
             .into(),
         x: Axis { label: "ρ / r (distance from the drop's centre over its radius)".into(), ..Axis::default() },
         y: Axis { label: "radiance L / Le".into(), scale: Scale::Log, range: None },

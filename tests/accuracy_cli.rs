@@ -82,7 +82,7 @@ fn quick_accuracy_writes_a_table_a_csv_and_pareto_plots_that_parse() {
     ] {
         get(group, option, "ms_per_mp_all_threads");
     }
-    // Physics: the exact model equals the tracer (PHYSICS.md: 1e-9 rad); the orthographic model and the
+    // Physics: the exact model equals the tracer (docs/PHYSICS.md: 1e-9 rad); the orthographic model and the
     // closed form alone err by about β (2.9° for this drop 20 radii away); a larger table is more accurate,
     // and one Newton step makes it as exact as Newton itself.
     assert!(get("inverse", "newton", "angle_max_deg") < 1e-9_f64.to_degrees());

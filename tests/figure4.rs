@@ -1,5 +1,5 @@
 //! The seed's Figure 4 as a test: a drop rendered in a uniform white world (Le = 1) with one light path
-//! switched on at a time shows exactly that path's transfer function (`PHYSICS.md` section 7), and with every
+//! switched on at a time shows exactly that path's transfer function (`docs/PHYSICS.md` section 7), and with every
 //! path on it is as bright as the world.
 //!
 //! The scene is the one of `examples/figure4.rs`: the camera 1000 radii from the drop, its principal point on
@@ -104,7 +104,7 @@ fn with_every_path_on_a_white_world_gives_a_white_drop() {
     }
 }
 
-/// PHYSICS.md section 9: in a constant white world, the mean brightness over the drop's disc of each path
+/// docs/PHYSICS.md section 9: in a constant white world, the mean brightness over the drop's disc of each path
 /// is its share of the light (uniform in area): specular 6.64 %, refraction 88.37 %, N = 1 4.06 %,
 /// N = 2 0.61 %, N = 3 0.17 % (exact polarization). The background is white too, so the drop's part of each
 /// pixel is found with a render in which the drop carries no light at all: (path − none) is coverage × path,
@@ -140,8 +140,8 @@ fn a_white_world_gives_each_path_its_share_of_the_drop() {
         ("N = 2", up_to_2 - up_to_1, 0.0061),
         ("N = 3", up_to_3 - up_to_2, 0.0017),
     ] {
-        println!("{what}: rendered share {:.3} %, PHYSICS.md {:.2} %", 100.0 * got, 100.0 * want);
-        // Within 0.5 % of the share (the task's bound) where PHYSICS.md prints enough digits for that; the
+        println!("{what}: rendered share {:.3} %, docs/PHYSICS.md {:.2} %", 100.0 * got, 100.0 * want);
+        // Within 0.5 % of the share (the task's bound) where docs/PHYSICS.md prints enough digits for that; the
         // N = 2 and N = 3 shares are printed to 0.01 %, i.e. to 1.6 % and 6 % of themselves.
         let tol = (0.005 * want).max(0.00005_f64);
         assert!((got - want).abs() < tol, "{what}: rendered {got:.5}, share {want:.5}");

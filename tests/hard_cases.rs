@@ -211,7 +211,7 @@ fn an_index_near_one_keeps_its_tiny_deflections_accurate() {
 
 #[test]
 fn acrylic_sees_behind_itself() {
-    // μ = 1.49 > √2: the field of view is 191.38° (PHYSICS.md), so directions more than 90° from the axis,
+    // μ = 1.49 > √2: the field of view is 191.38° (docs/PHYSICS.md), so directions more than 90° from the axis,
     // back towards the camera's side, are seen. Bound: every direction up to the edge maps to a pixel that
     // sees it again within 1e-9 rad (the exact tracer agrees to the same).
     assert!((field_of_view(ACRYLIC).to_degrees() - 191.379).abs() < 5e-4);
@@ -281,7 +281,7 @@ fn a_camera_within_two_and_a_half_radii_folds_and_every_returned_pixel_sees_its_
 #[test]
 fn a_drop_a_million_radii_away_is_still_exact() {
     // Z/a = 1e6 (a 1 mm drop 1 km away): β = 1e-6 rad. Bound: the central model against the exact tracer
-    // within 1e-9 rad (PHYSICS.md's stable intersection keeps the tracer to 3e-10 at this distance), and the
+    // within 1e-9 rad (docs/PHYSICS.md's stable intersection keeps the tracer to 3e-10 at this distance), and the
     // round trip pixel → direction → pixel within 1e-6 of the drop's radius.
     let frame = frame_at(1e6, 30.0);
     let camera = camera_for(&frame, 100.0);

@@ -95,7 +95,7 @@ fn ortho_errs_by_the_drops_angular_radius() {
         println!("Z/a {z:>9}: ortho error {:.4}° (β = {:.4}°)", err.to_degrees(), beta.to_degrees());
         assert!((err / beta - 1.0).abs() < 0.02, "Z/a {z}: {err} vs β {beta}");
     }
-    assert!((ortho_error(100.0, 1.333).to_degrees() - 0.57).abs() < 0.01, "PHYSICS.md: 0.57° at Z/a = 100");
+    assert!((ortho_error(100.0, 1.333).to_degrees() - 0.57).abs() < 0.01, "docs/PHYSICS.md: 0.57° at Z/a = 100");
 }
 
 #[test]

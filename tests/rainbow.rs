@@ -1,5 +1,5 @@
 //! The rainbow: a sun behind the camera, a drop ahead. The N = 1 light the drop sends to the camera is
-//! brightest when the drop sits 180° − D1,min = 42.08° from the antisolar point (PHYSICS.md section 9),
+//! brightest when the drop sits 180° − D1,min = 42.08° from the antisolar point (docs/PHYSICS.md section 9),
 //! with red outside blue when dispersion is on.
 
 use drop_undistort::camera::Intrinsics;
@@ -60,7 +60,7 @@ fn brightest(from: f64, to: f64, step: f64, dispersion: bool) -> [f64; 3] {
 fn the_primary_bow_is_brightest_42_1_degrees_from_the_antisolar_point() {
     let theta = brightest(41.6, 42.6, 0.05, false)[1];
     // The sun's 0.27° disc smears the caustic towards the inside of the bow by about a tenth of a degree.
-    println!("primary bow brightest at {theta:.2}° (PHYSICS.md: 42.08°)");
+    println!("primary bow brightest at {theta:.2}° (docs/PHYSICS.md: 42.08°)");
     assert!((theta - 42.08).abs() <= 0.2, "brightest at {theta}°");
     // Beyond the bow no N = 1 light reaches the camera at all (Alexander's dark band begins).
     assert_eq!(bow_light(43.5, false)[1], 0.0);
@@ -70,7 +70,7 @@ fn the_primary_bow_is_brightest_42_1_degrees_from_the_antisolar_point() {
 fn with_dispersion_red_is_outside_blue() {
     let [red, _, blue] = brightest(40.7, 42.6, 0.1, true);
     println!(
-        "dispersion: red brightest at {red:.2}°, blue at {blue:.2}° (PHYSICS.md: 42.27° / 41.13° at 650 / 450 nm)"
+        "dispersion: red brightest at {red:.2}°, blue at {blue:.2}° (docs/PHYSICS.md: 42.27° / 41.13° at 650 / 450 nm)"
     );
     assert!(red > blue + 0.3, "red {red}° should lie outside blue {blue}°");
 }

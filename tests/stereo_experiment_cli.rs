@@ -35,7 +35,7 @@ fn a_baseline_sweep_writes_a_row_per_value_and_the_plots_and_the_uncertainty_fal
         line.split(',').nth(k).unwrap().parse().unwrap()
     };
     assert!((col(lines[1], "baseline_mm") - 20.0).abs() < 1e-3);
-    // PHYSICS.md section 5: δZ ∝ 1/B, so doubling the baseline halves the predicted uncertainty (not exactly:
+    // docs/PHYSICS.md section 5: δZ ∝ 1/B, so doubling the baseline halves the predicted uncertainty (not exactly:
     // the points differ, and the uncertainty grows towards the rim).
     let ratio = col(lines[1], "median_predicted_mm") / col(lines[2], "median_predicted_mm");
     assert!((1.6..2.4).contains(&ratio), "predicted uncertainty ratio {ratio}");

@@ -1,4 +1,4 @@
-//! The drop frame (`PHYSICS.md` section 1): origin at the drop centre, z_d from the camera towards the drop,
+//! The drop frame (`docs/PHYSICS.md` section 1): origin at the drop centre, z_d from the camera towards the drop,
 //! x_d the camera's x made orthogonal to z_d, y_d = z_d × x_d ("down").
 //!
 //! From a circle and a pinhole camera, the frame is found by fitting the silhouette cone to rays through

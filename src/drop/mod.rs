@@ -1,5 +1,5 @@
 //! The drop as a lens: where it is (its frame and angular radius, from the circle in the photo) and the two
-//! mapping models between photo pixels and scene directions (`PHYSICS.md` sections 3 and 4).
+//! mapping models between photo pixels and scene directions (`docs/PHYSICS.md` sections 3 and 4).
 //!
 //! - [`OrthoModel`]: the seed paper's orthographic model (α = 0), for when no focal length is known.
 //! - [`PerspectiveModel`]: the exact central model; every pixel has its own ray. It equals the exact tracer's

@@ -1,4 +1,4 @@
-//! The seed paper's orthographic model (`PHYSICS.md` section 3): the camera infinitely far, α = 0.
+//! The seed paper's orthographic model (`docs/PHYSICS.md` section 3): the camera infinitely far, α = 0.
 //!
 //! Pixel offset (dx, dy) from the circle centre, ρ = hypot(dx, dy), s = ρ/r, φ = atan2(dy, dx); scene
 //! direction (−sin D0 cos φ, −sin D0 sin φ, cos D0) in the camera's axes. It errs by up to about β against

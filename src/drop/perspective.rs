@@ -1,4 +1,4 @@
-//! The exact central model (`PHYSICS.md` section 4): a pinhole camera at finite distance, every pixel with
+//! The exact central model (`docs/PHYSICS.md` section 4): a pinhole camera at finite distance, every pixel with
 //! its own ray.
 //!
 //! A pixel ray at angle γ from the drop axis meets the sphere with s = sin γ / sin β and leaves turned by

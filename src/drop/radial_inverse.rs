@@ -13,7 +13,7 @@ use serde::Serialize;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case", tag = "method")]
 pub enum InverseMethod {
-    /// The closed form of D0's inverse (`PHYSICS.md` section 2): exact for the orthographic model; for the
+    /// The closed form of D0's inverse (`docs/PHYSICS.md` section 2): exact for the orthographic model; for the
     /// central model it ignores the −γ term of g(γ) = D0 − γ and errs by up to β (the start of [`Self::Newton`]).
     ClosedForm,
     /// Bracketed Newton on the forward map until it stops moving (rounding): exact. The central model's default.

@@ -1,4 +1,4 @@
-//! Deflection of each light path through a sphere as a function of the impact parameter (`PHYSICS.md`
+//! Deflection of each light path through a sphere as a function of the impact parameter (`docs/PHYSICS.md`
 //! sections 2 and 6; the seed's eqs. 8, 13, 16 with the errata of section 2 applied).
 //!
 //! The refracted ray turns towards the axis by i − q at entry and again at exit: D0 = 2(i − q), strictly

@@ -1,5 +1,5 @@
 //! Fresnel reflectance of a dielectric interface and the radiance transfer factor of each path through a
-//! sphere (`PHYSICS.md` section 7; the seed's eqs. 11, 15, 17 with footnote 2 corrected: unpolarized
+//! sphere (`docs/PHYSICS.md` section 7; the seed's eqs. 11, 15, 17 with footnote 2 corrected: unpolarized
 //! reflectance is the mean of Rs and Rp, not their root-sum-square).
 //!
 //! Every factor is a function of the impact parameter s and the index μ alone: all interfaces of one path

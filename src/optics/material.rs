@@ -1,6 +1,6 @@
 //! Refractive indices of the materials a drop (or a test ball) is made of, relative to air.
 
-/// A drop material with a known index at 589 nm (`PHYSICS.md` section 1). Its names (`water`, `acrylic` or
+/// A drop material with a known index at 589 nm (`docs/PHYSICS.md` section 1). Its names (`water`, `acrylic` or
 /// `pmma`, `glass`) are clap's [`clap::ValueEnum`] names, used by the command line and the scene files alike.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Material {
@@ -75,7 +75,7 @@ mod tests {
         for (nm, n) in [(450.0, 1.33961), (550.0, 1.33468), (650.0, 1.33167)] {
             assert_close(water_ior_at(nm), n, 5e-5, &format!("water at {nm} nm"));
         }
-        // PHYSICS.md's Fraunhofer-line values (C 1.3312, D 1.3330, F 1.3371) come from a handbook table,
+        // docs/PHYSICS.md's Fraunhofer-line values (C 1.3312, D 1.3330, F 1.3371) come from a handbook table,
         // not from this fit: the fit gives 1.33151, 1.33335, 1.33749, i.e. 3.1e-4, 3.5e-4, 3.9e-4 higher. Both
         // put the D line within 4e-4 of the 1.333 used as water's default index.
         for (nm, handbook, fit) in [(656.3, 1.3312, 1.33151), (589.3, 1.3330, 1.33335), (486.1, 1.3371, 1.33749)] {

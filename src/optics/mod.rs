@@ -1,7 +1,7 @@
 //! Optics of a transparent sphere: Snell's law, Fresnel reflectance, the deflection of each light path, and an
 //! exact vector ray tracer that is the reference every mapping model is tested against.
 //!
-//! Notation follows `PHYSICS.md` (the project's corrected version of the seed paper): a ray meets the sphere
+//! Notation follows `docs/PHYSICS.md` (the project's corrected version of the seed paper): a ray meets the sphere
 //! with impact parameter s = b/a in [0, 1], incidence i = asin s, refraction q = asin(s/μ), μ the drop's index
 //! relative to air. Angles are radians.
 

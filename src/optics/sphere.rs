@@ -1,4 +1,4 @@
-//! Rays and spheres, and the numerically stable ray–sphere intersection (`PHYSICS.md` section 5; Haines et
+//! Rays and spheres, and the numerically stable ray–sphere intersection (`docs/PHYSICS.md` section 5; Haines et
 //! al., Ray Tracing Gems ch. 7).
 //!
 //! The textbook quadratic subtracts numbers of size Z² to get one of size a²; here the squared miss distance

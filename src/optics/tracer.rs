@@ -1,4 +1,4 @@
-//! The exact vector ray tracer through a sphere: the reference for every mapping model (`PHYSICS.md`
+//! The exact vector ray tracer through a sphere: the reference for every mapping model (`docs/PHYSICS.md`
 //! section 5).
 //!
 //! A camera ray is followed forward through the drop with vector Snell's law at every interface: entry P1

@@ -1,5 +1,5 @@
 //! Radiometric correction of undistorted views: divide by the drop's refraction transmittance T(s) so the
-//! view shows the scene's radiance rather than the drop's Fresnel loss (`PHYSICS.md` section 7), cap the
+//! view shows the scene's radiance rather than the drop's Fresnel loss (`docs/PHYSICS.md` section 7), cap the
 //! gain, and say how far the result is to be trusted.
 //!
 //! Four criteria decide trust, each a function of the impact parameter s alone (so of the scene direction):

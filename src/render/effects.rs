@@ -20,7 +20,7 @@
 //!   estimate times the red–blue separation of its image in pixels (up to 1);
 //! - defocus and motion blur: the blur b in pixels (the circle of confusion's diameter; the distance a drop
 //!   moves during the exposure) times the contrast C of what it blurs, C·min(1, b/2) (a b-pixel blur moves an
-//!   edge of contrast C by about C·b/2 in the pixel it crosses), and only when b ≥ 0.5 px (`PHYSICS.md`
+//!   edge of contrast C by about C·b/2 in the pixel it crosses), and only when b ≥ 0.5 px (`docs/PHYSICS.md`
 //!   section 8: below half a pixel there is no streak). C is the largest code difference across a drop's
 //!   edge; for defocus also the largest between neighbouring texels of planes and of the environment map.
 //!

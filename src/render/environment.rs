@@ -1,4 +1,4 @@
-//! An environment at infinity: an equirectangular radiance map in the camera frame (`PHYSICS.md` section 1),
+//! An environment at infinity: an equirectangular radiance map in the camera frame (`docs/PHYSICS.md` section 1),
 //! looked up with bilinear interpolation, wrapping in longitude.
 
 use crate::image_buf::LinearImage;

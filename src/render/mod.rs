@@ -1,7 +1,7 @@
 //! Forward simulation: drops photographed in front of an environment, traced exactly.
 //!
 //! The sample photo and the end-to-end tests are rendered here with the exact vector tracer (refraction,
-//! specular and internal reflections, Fresnel per `PHYSICS.md`). `world` holds what lies beyond the drops
+//! specular and internal reflections, Fresnel per `docs/PHYSICS.md`). `world` holds what lies beyond the drops
 //! (emissive planes at finite distance met by the exact exit rays, the environment at infinity), `lens` the
 //! thin lens of defocus, `tiles` the binning that lets a pixel test only nearby drops, `effects` the
 //! per-effect visibility estimates behind `effects = "auto"`, `spectrum` the wavelength samples of

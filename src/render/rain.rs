@@ -1,5 +1,5 @@
 //! Rain for scene simulation: how many drops a volume of air holds, how big they are, how fast they fall, and
-//! how far from spherical they are (`PHYSICS.md` section 8; the seed's section 2).
+//! how far from spherical they are (`docs/PHYSICS.md` section 8; the seed's section 2).
 //!
 //! Units: SI inside (radii in metres, speeds in m/s, densities per m³), millimetres and mm/h at the boundary as
 //! the names say (`radius_mm`, `rate_mm_h`); positions are in the camera frame (OpenCV: x right, y down,
@@ -224,9 +224,9 @@ pub fn sample_rain(config: &RainConfig) -> Result<Vec<RainDrop>> {
     }
 }
 
-/// Pixels a drop at depth `depth_mm` moves during the exposure (`PHYSICS.md` section 8): f·v·T/Z, for focal
+/// Pixels a drop at depth `depth_mm` moves during the exposure (`docs/PHYSICS.md` section 8): f·v·T/Z, for focal
 /// length f = `focal_px` in pixels, speed v = `speed_m_s` (its magnitude), exposure T = `exposure_s` and depth
-/// Z along the optical axis. Exact for motion parallel to the image plane; PHYSICS's streak decision is "below
+/// Z along the optical axis. Exact for motion parallel to the image plane; docs/PHYSICS.md's streak decision is "below
 /// 0.5 px, no streak". Zero when an input is not finite, f or T is negative, or Z ≤ 0 (nothing imaged).
 #[must_use]
 pub fn streak_length_px(focal_px: f64, speed_m_s: f64, exposure_s: f64, depth_mm: f64) -> f64 {

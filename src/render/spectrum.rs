@@ -9,7 +9,7 @@
 //! g(λ; μ, σ₁, σ₂) = exp(−½ ((λ − μ)/σ)²) with σ = σ₁ below μ and σ₂ above. Rendering sample k and
 //! summing `rgb_weight[k] · L(λ_k)` reproduces the colour of the spectrum L, with white mapped to white.
 //!
-//! Indices follow `PHYSICS.md` section 1: water's Sellmeier fit, and for other materials water's
+//! Indices follow `docs/PHYSICS.md` section 1: water's Sellmeier fit, and for other materials water's
 //! dispersion scaled to their index at 589.3 nm.
 
 pub use crate::optics::material::water_ior_at;
@@ -227,7 +227,7 @@ mod tests {
                 d - 180.0
             }
         };
-        // PHYSICS.md rounds to 0.01° (±0.005°); water_ior_at matches its indices to 1e-5, which moves a bow by
+        // docs/PHYSICS.md rounds to 0.01° (±0.005°); water_ior_at matches its indices to 1e-5, which moves a bow by
         // at most 1e-5 · 261°/unit index (the secondary's slope over 450–650 nm) = 0.003°. Hence 0.01°.
         let tol = 0.01;
         for (nm, primary, secondary) in [(450.0, 41.13, 52.61), (550.0, 41.83, 51.33), (650.0, 42.27, 50.54)] {

@@ -1,7 +1,7 @@
 //! What a ray sees beyond the drops: emissive rectangles at finite distance (`[[plane]]`), else the
 //! environment at infinity (with its suns).
 //!
-//! Exit rays from a drop start on its back surface (non-central rays, `PHYSICS.md` section 5), so a plane a few
+//! Exit rays from a drop start on its back surface (non-central rays, `docs/PHYSICS.md` section 5), so a plane a few
 //! drop radii behind is met where the exact exit ray meets it, not where a ray from the drop's centre would.
 
 use crate::image_buf::LinearImage;

@@ -1,4 +1,4 @@
-//! Two drops in one photo as a stereo pair (`PHYSICS.md` section 5; the seed's section 7).
+//! Two drops in one photo as a stereo pair (`docs/PHYSICS.md` section 5; the seed's section 7).
 //!
 //! - [`placement`]: each drop in 3D from its circle, Z = a / sin β, with the physical radius a or a known
 //!   distance (otherwise up to scale, a = 1 mm);

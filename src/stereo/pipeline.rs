@@ -4,7 +4,7 @@
 //! Every match (dense or sparse) becomes two exact exit rays: the rectified pixel's direction, the photo
 //! pixel that sees it through the drop (central model, exact for directions), and that pixel's camera ray
 //! traced through the sphere. The predicted uncertainty of a point is how far it moves when its right match
-//! moves by the matching precision along the row: PHYSICS.md section 5's δZ ≈ Z² (dθ/dρ) δρ / B, evaluated
+//! moves by the matching precision along the row: docs/PHYSICS.md section 5's δZ ≈ Z² (dθ/dρ) δρ / B, evaluated
 //! through the exact geometry instead of at the drop centre (so it grows towards the rim).
 
 use super::matching::{match_corners, match_dense, DisparityMap, Gray, Match, MatchConfig};

@@ -1,4 +1,4 @@
-//! A drop in 3D from its circle (`PHYSICS.md` section 5): the circle fixes the drop's direction z_d and
+//! A drop in 3D from its circle (`docs/PHYSICS.md` section 5): the circle fixes the drop's direction z_d and
 //! angular radius β (the silhouette-cone fit of [`DropFrame::from_circle`]); the distance Z = a / sin β
 //! needs the physical radius a, or the distance itself. With neither the structure is known up to scale
 //! only, and a = 1 mm fixes it.

@@ -1,4 +1,4 @@
-//! A 3D point through a drop into the photo (`PHYSICS.md` section 5).
+//! A 3D point through a drop into the photo (`docs/PHYSICS.md` section 5).
 //!
 //! Exact: the whole light path lies in the plane through the camera centre O, the drop centre C and the
 //! point X. A camera ray in that plane at signed angle t from the drop axis (|t| < β) is traced exactly

@@ -1,6 +1,6 @@
 //! Two rays to one point: the midpoint of their common perpendicular, and the optimal angular-error
 //! method; the angular residual; the depth uncertainty predicted from the matching precision
-//! (`PHYSICS.md` section 5).
+//! (`docs/PHYSICS.md` section 5).
 //!
 //! The optimal method (Lee & Civera, "Closed-form optimal two-view triangulation based on angular errors",
 //! ICCV 2019, L2 form): the two directions are turned by the least sum of squared sines onto a common plane
@@ -96,7 +96,7 @@ fn with_errors(point: DVec3, a: &Ray, b: &Ray) -> Triangulated {
     Triangulated { point, ray_errors: [err(a), err(b)] }
 }
 
-/// `PHYSICS.md` section 5's depth uncertainty at the drop centres, δZ ≈ Z² (dθ/dρ) δρ / B with
+/// `docs/PHYSICS.md` section 5's depth uncertainty at the drop centres, δZ ≈ Z² (dθ/dρ) δρ / B with
 /// dθ/dρ = 2(1 − 1/μ)/r: depth `z_mm`, baseline `baseline_mm`, drop radius `radius_px` in photo pixels,
 /// matching precision `match_px` in photo pixels. Coarser towards the rim.
 #[must_use]

@@ -1,4 +1,4 @@
-//! Output views: for every output pixel, the scene direction it shows (`PHYSICS.md` section 1).
+//! Output views: for every output pixel, the scene direction it shows (`docs/PHYSICS.md` section 1).
 //!
 //! Perspective and fisheye views live in the drop frame ("forward" is +z_d, looking through the drop away
 //! from the camera); the equirectangular panorama lives in the camera frame, like the environment maps it can

@@ -1,4 +1,4 @@
-//! Yaw, pitch and roll of a view in the drop frame (`PHYSICS.md` section 1).
+//! Yaw, pitch and roll of a view in the drop frame (`docs/PHYSICS.md` section 1).
 //!
 //! Yaw ψ turns right, pitch θ turns up: forward f = (sin ψ cos θ, −sin θ, cos ψ cos θ), right
 //! r = (cos ψ, 0, −sin ψ), down d = f × r. Roll ρ turns the view clockwise about f as seen from behind it

@@ -1,4 +1,4 @@
-//! Full-field panoramas: equirectangular (camera frame, `PHYSICS.md` section 1) and equidistant fisheye
+//! Full-field panoramas: equirectangular (camera frame, `docs/PHYSICS.md` section 1) and equidistant fisheye
 //! (drop frame, centred on the drop axis).
 
 use std::f64::consts::{PI, TAU};
