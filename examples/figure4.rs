@@ -53,9 +53,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let chart = Chart {
         title: "Radiance of a water drop by light path (μ = 1.333, Le = 1, orthographic)".into(),
-        caption: "dots: rendered pixels (render_drops with one path switched on, one ray at each pixel centre)\n\
+        caption:
+            "dots: rendered pixels (render_drops with one path switched on, one ray at each pixel centre)\n\
                   dashed: transfer functions T, S, P_N of docs/PHYSICS.md section 7, exact polarization (s and p apart)"
-            .into(),
+                .into(),
         x: Axis { label: "ρ / r (distance from the drop's centre over its radius)".into(), ..Axis::default() },
         y: Axis { label: "radiance L / Le".into(), scale: Scale::Log, range: None },
         legend: LegendPosition::At { x: 0.1, y: 0.55 },

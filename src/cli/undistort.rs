@@ -19,7 +19,6 @@ use crate::view::{EquirectView, FisheyeView, Orientation, PerspectiveView, View,
 use glam::DVec2;
 use std::time::Instant;
 
-
 /// What the user asked for, validated into the library's types, before the photo is read: the one place
 /// where the main job's arguments are checked.
 struct Request {
