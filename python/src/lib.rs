@@ -1,7 +1,7 @@
 //! `drop_undistort._native`: the Python bindings of the drop-undistort library (PyO3, rust-numpy).
 //!
 //! The pure-Python package `drop_undistort` re-exports everything here; its `.pyi` stubs carry the types.
-//! Conventions are the library's (README "Conventions", PHYSICS.md): pixels as in OpenCV (x right, y down,
+//! Conventions are the library's (README "Conventions", docs/PHYSICS.md): pixels as in OpenCV (x right, y down,
 //! the centre of the top-left pixel at (0, 0)), the camera frame x right, y down, z forward, angles at this
 //! interface in degrees, lengths in mm. Images are float32 H×W×4 in linear light with alpha = validity.
 //!
