@@ -97,7 +97,7 @@ fn two_drop_scene(focal_px: f64) -> Result<Scene> {
         drops: vec![drop(-20.0, 0.5, 120.0), drop(20.0, -0.5, 121.0)],
         samples: 9,
         seed: 1,
-        max_internal: 0,
+        max_internal: Some(0),
         effects: EffectChoice::List(vec![Effect::Refraction]),
     })
 }

@@ -69,6 +69,19 @@ pub fn internal_transfer(impact: f64, ior: f64, n: u32, polarization: Polarizati
     }
 }
 
+/// The transfer of every path with more than `n` internal reflections, Σ_{N > n} P_N in closed form (the
+/// geometric tail of Rs^N, Rp^N): exact [Rs^(n+1) (1 − Rs) + Rp^(n+1) (1 − Rp)] / 2, scalar R^(n+1) (1 − R).
+/// Times the brightest radiance those paths can see it bounds everything the orders beyond `n` add.
+#[must_use]
+pub fn internal_tail(impact: f64, ior: f64, n: u32, polarization: Polarization) -> f64 {
+    let (rs, rp) = fresnel_rs_rp(impact, ior);
+    let tail = |r: f64| r.powi(n as i32 + 1) * (1.0 - r);
+    match polarization {
+        Polarization::Exact => 0.5 * (tail(rs) + tail(rp)),
+        Polarization::Scalar => tail(0.5 * (rs + rp)),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -78,6 +91,22 @@ mod tests {
 
     fn at_deg(deg: f64) -> f64 {
         deg.to_radians().sin()
+    }
+
+    #[test]
+    fn the_tail_is_the_sum_of_the_orders_beyond() {
+        // T + R + tail(0) = 1, and tail(n − 1) − tail(n) = P_n, for both bookkeepings, up to the grazing rim.
+        for k in 0..=100 {
+            let s = f64::from(k) / 100.0;
+            for pol in [Polarization::Exact, Polarization::Scalar] {
+                let t = internal_transfer(s, WATER, 0, pol);
+                assert_close(t + specular_transfer(s, WATER) + internal_tail(s, WATER, 0, pol), 1.0, 1e-12, "R+T+tail");
+                for n in 1..30 {
+                    let step = internal_tail(s, WATER, n - 1, pol) - internal_tail(s, WATER, n, pol);
+                    assert_close(step, internal_transfer(s, WATER, n, pol), 1e-12, &format!("P_{n} at s = {s}"));
+                }
+            }
+        }
     }
 
     #[test]

@@ -17,7 +17,8 @@ pub use deflection::{
     impact_of_refraction_deflection, max_refraction_deflection, rainbow_impact, specular_polar_angle,
 };
 pub use fresnel::{
-    fresnel_rs_rp, internal_transfer, reflectance_unpolarized, specular_transfer, transmittance, Polarization,
+    fresnel_rs_rp, internal_tail, internal_transfer, reflectance_unpolarized, specular_transfer, transmittance,
+    Polarization,
 };
 pub use material::Material;
 pub use snell::{reflect, refract};

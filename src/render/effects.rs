@@ -29,8 +29,8 @@
 use crate::drop::DropFrame;
 use crate::image_buf::LinearImage;
 use crate::optics::{
-    deflection_internal, deflection_refraction, internal_transfer, specular_transfer, trace, PathKind, Polarization,
-    Ray,
+    deflection_internal, deflection_refraction, internal_tail, internal_transfer, specular_transfer, trace_paths,
+    PathKind, Polarization, Ray,
 };
 use crate::radiometry::srgb::linear_to_srgb;
 use crate::render::drop_image::{RenderConfig, RenderDrop};
@@ -122,8 +122,16 @@ pub struct PathEstimates {
     pub refraction: f64,
     /// Specular reflection.
     pub specular: f64,
-    /// Internal reflection N = index + 1.
+    /// Internal reflection N = index + 1, each order alone (pilot pixels and sun glints).
     pub internal: Vec<f64>,
+    /// What simulating only N = 1..=M leaves out, index M (0 ..= the orders estimated): everything the orders
+    /// past M add, the estimated ones together and the closed-form tail past the last
+    /// ([`crate::optics::internal_tail`] times the brightest radiance those paths can see), code values.
+    pub internal_left_out: Vec<f64>,
+    /// The sun glints of each order (summed into `internal_left_out` by [`PathEstimates::finish`]).
+    glints: Vec<f64>,
+    /// The bound on the sun glints past the last estimated order.
+    glint_tail: f64,
     /// Dispersion; 0 when no drop disperses.
     pub dispersion: f64,
     /// Exact against scalar Fresnel transfer.
@@ -131,9 +139,25 @@ pub struct PathEstimates {
 }
 
 impl PathEstimates {
-    /// All zero, with `max_internal` internal orders.
-    fn blank(max_internal: u32) -> Self {
-        Self { internal: vec![0.0; max_internal as usize], ..Self::default() }
+    /// All zero, with `orders` internal orders.
+    fn blank(orders: u32) -> Self {
+        let n = orders as usize;
+        Self { internal: vec![0.0; n], internal_left_out: vec![0.0; n + 1], glints: vec![0.0; n], ..Self::default() }
+    }
+
+    /// Adds the sun glints of the orders past each M to what the pilot pixels leave out (concavity of the
+    /// code curve makes the sum of the separate changes a bound on the change of the sum).
+    fn finish(&mut self) {
+        for (m, left) in self.internal_left_out.iter_mut().enumerate() {
+            *left += self.glints[m..].iter().sum::<f64>() + self.glint_tail;
+        }
+    }
+
+    /// What simulating N = 1..=`m` leaves out (past the estimated orders: what the last one leaves out).
+    #[must_use]
+    pub fn left_out(&self, m: u32) -> f64 {
+        let last = self.internal_left_out.len().saturating_sub(1);
+        self.internal_left_out.get((m as usize).min(last)).copied().unwrap_or(0.0)
     }
 
     /// Raises the estimates to what the pilot pixel `px` shows (dispersion only for a dispersing drop).
@@ -143,6 +167,14 @@ impl PathEstimates {
         self.specular = self.specular.max(change(base, add(base, px.specular), exposure));
         for (estimate, internal) in self.internal.iter_mut().zip(&px.internal) {
             *estimate = estimate.max(change(base, add(base, *internal), exposure));
+        }
+        let everything = add(px.internal.iter().fold(base, |a, b| add(a, *b)), px.tail);
+        let mut kept = base;
+        for (m, left) in self.internal_left_out.iter_mut().enumerate() {
+            if let Some(order) = m.checked_sub(1).and_then(|k| px.internal.get(k)) {
+                kept = add(kept, *order);
+            }
+            *left = left.max(change(kept, everything, exposure));
         }
         self.polarization = self.polarization.max(change(px.all_scalar(), px.all_exact(), exposure));
         if disperses {
@@ -173,12 +205,19 @@ pub struct Estimates {
     pub defocus: BlurEstimate,
     /// Motion blur: the longest streak (0 for an instant).
     pub motion_blur: BlurEstimate,
+    /// The internal orders estimated.
+    pub orders: OrderPlan,
 }
 
 /// The largest number of drops the pilot visits (the largest in the image); the rest are like them.
 const MAX_PILOT_DROPS: usize = 256;
 /// Pilot pixels per drop, at most (a stride keeps big drops cheap).
 const MAX_PILOT_PIXELS: f64 = 4096.0;
+/// The most internal orders estimated (the scene files' limit on `max_internal`).
+pub const MAX_ORDERS: u32 = 50;
+/// Orders are estimated until the bound on all higher ones is below this on every trusted pixel, code values
+/// (a tenth of the default threshold).
+const TAIL_TARGET: f64 = 0.05;
 
 /// 8-bit code value of linear radiance `l` at exposure `exposure`.
 fn code(l: f64, exposure: f64) -> f64 {
@@ -206,6 +245,8 @@ struct PilotPixel {
     specular: [f64; 3],
     internal: Vec<[f64; 3]>,
     internal_scalar: Vec<[f64; 3]>,
+    /// Bound on the orders past the traced ones (their tail times the brightest radiance but suns).
+    tail: [f64; 3],
     dispersed: [f64; 3],
 }
 
@@ -218,58 +259,132 @@ impl PilotPixel {
     }
 }
 
-/// Traces one pilot ray through `drop` along every path, adding each contribution × `weight` into `acc`.
+/// Adds `weight · k · l` into `dst`.
+fn accumulate(dst: &mut [f64; 3], l: [f64; 3], k: f64) {
+    for (d, v) in dst.iter_mut().zip(l) {
+        *d += k * v;
+    }
+}
+
+/// Traces one pilot ray through `drop` along every path up to `orders` internal reflections (and bounds the
+/// rest by their tail times `brightest`), adding each contribution × `weight` into `acc`.
 fn pilot_ray(
     ray: &Ray,
     drop: &RenderDrop,
-    max_internal: u32,
-    dispersion: bool,
+    orders: u32,
     world: &World,
+    brightest: [f64; 3],
     weight: f64,
     acc: &mut PilotPixel,
 ) {
     let sphere = drop.spec.sphere;
     let Some(hit) = sphere.intersect(ray) else { return };
     let (s, mu) = (hit.impact, drop.spec.ior);
-    let seen = |kind: PathKind, ior: f64| -> [f64; 3] {
-        trace(ray, &sphere, ior, kind).map_or([0.0; 3], |p| world.trace(p.exit, p.exit_dir).radiance.map(f64::from))
-    };
-    let acc_into = |dst: &mut [f64; 3], l: [f64; 3], k: f64| {
-        for (d, v) in dst.iter_mut().zip(l) {
-            *d += weight * k * v;
+    let seen = |p: &crate::optics::TracedPath| world.trace(p.exit, p.exit_dir).radiance.map(f64::from);
+    trace_paths(ray, &sphere, &hit, mu, (true, true, orders), |path| {
+        let l = seen(&path);
+        let exact_and_scalar = |n| {
+            (
+                weight * internal_transfer(s, mu, n, Polarization::Exact),
+                weight * internal_transfer(s, mu, n, Polarization::Scalar),
+            )
+        };
+        match path.kind {
+            PathKind::Specular => accumulate(&mut acc.specular, l, weight * specular_transfer(s, mu)),
+            PathKind::Refraction => {
+                let (exact, scalar) = exact_and_scalar(0);
+                accumulate(&mut acc.refraction, l, exact);
+                accumulate(&mut acc.refraction_scalar, l, scalar);
+            }
+            PathKind::Internal(n) => {
+                let (exact, scalar) = exact_and_scalar(n);
+                accumulate(&mut acc.internal[n as usize - 1], l, exact);
+                accumulate(&mut acc.internal_scalar[n as usize - 1], l, scalar);
+            }
         }
-    };
-    let refr = seen(PathKind::Refraction, mu);
-    acc_into(&mut acc.refraction, refr, internal_transfer(s, mu, 0, Polarization::Exact));
-    acc_into(&mut acc.refraction_scalar, refr, internal_transfer(s, mu, 0, Polarization::Scalar));
-    acc_into(&mut acc.specular, seen(PathKind::Specular, mu), specular_transfer(s, mu));
-    for n in 1..=max_internal {
-        let l = seen(PathKind::Internal(n), mu);
-        acc_into(&mut acc.internal[n as usize - 1], l, internal_transfer(s, mu, n, Polarization::Exact));
-        acc_into(&mut acc.internal_scalar[n as usize - 1], l, internal_transfer(s, mu, n, Polarization::Scalar));
-    }
-    if dispersion {
+    });
+    accumulate(&mut acc.tail, brightest, weight * internal_tail(s, mu, orders, Polarization::Exact));
+    if drop.disperses {
         for w in visible_samples(8) {
             let ior = ior_at(mu, w.wavelength_nm);
-            for n in 0..=max_internal {
-                let kind = if n == 0 { PathKind::Refraction } else { PathKind::Internal(n) };
-                let l = seen(kind, ior);
-                let t = internal_transfer(s, ior, n, Polarization::Exact);
+            trace_paths(ray, &sphere, &hit, ior, (false, true, orders), |path| {
+                let n = match path.kind {
+                    PathKind::Internal(n) => n,
+                    _ => 0,
+                };
+                let l = seen(&path);
+                let t = weight * internal_transfer(s, ior, n, Polarization::Exact);
                 for ((d, colour), v) in acc.dispersed.iter_mut().zip(w.rgb_weight).zip(l) {
-                    *d += weight * t * colour * v;
+                    *d += t * colour * v;
                 }
-            }
+            });
         }
     }
 }
 
-/// The impact parameter beyond which the refraction's transmittance T(s) falls below the main job's trust
-/// floor (0.25, [`crate::radiometry::Correction`]): T decreases monotonically from the centre to 0 at the rim.
+/// The brightest radiance anything but a sun shows, per channel: the largest of the environment's texels
+/// (times its scale) and the planes' (suns are bounded separately, by their analytic glints).
+#[must_use]
+pub fn brightest_radiance(world: &World) -> [f64; 3] {
+    let constant = |c: &[f32; 3]| c.map(f64::from);
+    let image_max = |image: &LinearImage, scale: f32| {
+        image.pixels.iter().fold([0.0; 3], |m, p| max3(m, [p[0], p[1], p[2]].map(|v| f64::from(v * scale))))
+    };
+    let environment = match environment_base(&world.environment) {
+        EnvironmentMap::Constant(c) => constant(c),
+        EnvironmentMap::Equirect { map, scale, .. } => image_max(map, *scale),
+        EnvironmentMap::WithLights { .. } => [0.0; 3],
+    };
+    world.planes.iter().fold(environment, |m, p| {
+        max3(
+            m,
+            match &p.texture {
+                PlaneTexture::Constant(c) => constant(c),
+                PlaneTexture::Image { image, scale } => image_max(image, *scale),
+            },
+        )
+    })
+}
+
+fn max3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])]
+}
+
+/// The largest tail past `orders` internal reflections over the trusted impacts [0, s_trust] of `drops`.
+fn trusted_tail(iors: &[(f64, f64)], orders: u32) -> f64 {
+    let mut worst: f64 = 0.0;
+    for &(mu, s_trust) in iors {
+        for k in 0..=64 {
+            worst = worst.max(internal_tail(s_trust * f64::from(k) / 64.0, mu, orders, Polarization::Exact));
+        }
+    }
+    worst
+}
+
+/// The fewest internal orders (at most [`MAX_ORDERS`]) past which light of radiance `radiance` leaves less
+/// than [`TAIL_TARGET`] code values on the trusted pixels of drops with these (index, trusted impact), even
+/// on black.
+fn orders_needed(iors: &[(f64, f64)], radiance: [f64; 3], exposure: f64) -> u32 {
+    let bright = radiance.iter().copied().fold(0.0, f64::max);
+    (1..=MAX_ORDERS).find(|&n| code(bright * trusted_tail(iors, n), exposure) < TAIL_TARGET).unwrap_or(MAX_ORDERS)
+}
+
+/// The distinct indices of `drops` with their trusted impacts.
+fn trusted_iors(drops: &[RenderDrop]) -> Vec<(f64, f64)> {
+    let mut iors: Vec<f64> = drops.iter().map(|d| d.spec.ior).filter(|mu| mu.is_finite() && *mu > 0.0).collect();
+    iors.sort_by(f64::total_cmp);
+    iors.dedup();
+    iors.into_iter().map(|mu| (mu, trusted_impact(mu))).collect()
+}
+
+/// The impact parameter up to which the main job trusts a drop of index `ior`
+/// ([`crate::radiometry::Correction::gain_and_trust`] with the default correction: T, R/T and the sampling
+/// density, each monotonic in s, so the trusted part is a disc s ≤ s_trust).
 #[must_use]
 pub fn trusted_impact(ior: f64) -> f64 {
-    let floor = crate::radiometry::Correction::default().min_transmittance;
-    let above_floor = |s: f64| Some(internal_transfer(s, ior, 0, Polarization::Exact) - floor);
-    crate::numeric::bisect(above_floor, (0.0, 1.0), 1.0 - floor).0
+    let correction = crate::radiometry::Correction::default();
+    let trusted = |s: f64| Some(if correction.gain_and_trust(s, ior).1 { 1.0 } else { -1.0 });
+    crate::numeric::bisect(trusted, (0.0, 1.0), 1.0).0
 }
 
 /// A drop's image: centre and radius, pixels.
@@ -342,18 +457,51 @@ pub fn estimate(
     background: Option<&LinearImage>,
     exposure: f64,
 ) -> Estimates {
-    let blank = PathEstimates::blank(full.max_internal);
-    let mut est = Estimates { interior: blank.clone(), rim: blank, ..Estimates::default() };
+    let visits = pilot_visits(full, drops);
+    let visited: Vec<RenderDrop> = visits.iter().map(|v| drops[v.index]).collect();
+    let orders = OrderPlan::new(&visited, world, exposure);
+    let blank = PathEstimates::blank(orders.estimated());
+    let mut est = Estimates { interior: blank.clone(), rim: blank, orders, ..Estimates::default() };
     let mut edge_contrast: f64 = 0.0;
-    for visit in pilot_visits(full, drops) {
-        let pilot = DropPilot::new(&visit, &drops[visit.index], full, world);
+    for visit in &visits {
+        let pilot = DropPilot::new(visit, &drops[visit.index], full, world, &orders);
         let base_mean = pilot.scan_pixels(exposure, &mut est);
         edge_contrast = edge_contrast.max(pilot.edge_contrast(background, exposure));
         pilot.sun_glints(base_mean, exposure, &mut est);
     }
+    est.interior.finish();
+    est.rim.finish();
     est.motion_blur = motion_blur(full, drops, edge_contrast);
     est.defocus = defocus(full, drops, world, edge_contrast, exposure);
     est
+}
+
+/// How many internal orders the estimates look at, and the bound past them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OrderPlan {
+    /// Orders the pilot traces: past them, the brightest radiance but the suns' leaves less than 0.05 code
+    /// values through the tail on every trusted pixel (or [`MAX_ORDERS`]).
+    pub pilot: u32,
+    /// Orders of the analytic sun glints, chosen the same way for the brightest sun (0 without suns).
+    pub glints: u32,
+    /// The brightest radiance but the suns', per channel ([`brightest_radiance`]).
+    pub brightest: [f64; 3],
+}
+
+impl OrderPlan {
+    fn new(drops: &[RenderDrop], world: &World, exposure: f64) -> Self {
+        let iors = trusted_iors(drops);
+        let brightest = brightest_radiance(world);
+        let sun = suns(&world.environment).iter().fold([0.0; 3], |m, s| max3(m, s.radiance.map(f64::from)));
+        let glints = if sun == [0.0; 3] { 0 } else { orders_needed(&iors, sun, exposure) };
+        Self { pilot: orders_needed(&iors, brightest, exposure), glints, brightest }
+    }
+
+    /// The orders estimated: the larger of the two.
+    #[must_use]
+    pub fn estimated(&self) -> u32 {
+        self.pilot.max(self.glints)
+    }
 }
 
 /// A drop the pilot visits: its index in the scene, its image and its frame.
@@ -396,34 +544,34 @@ struct DropPilot<'a> {
     interior_radius: f64,
     /// Only every `stride`-th interior pixel in x and y is traced (at most [`MAX_PILOT_PIXELS`] per drop).
     stride: i64,
+    /// The internal orders estimated.
+    orders: &'a OrderPlan,
 }
 
 impl<'a> DropPilot<'a> {
-    fn new(visit: &'a PilotVisit, drop: &'a RenderDrop, full: &'a RenderConfig, world: &'a World) -> Self {
+    fn new(
+        visit: &'a PilotVisit,
+        drop: &'a RenderDrop,
+        full: &'a RenderConfig,
+        world: &'a World,
+        orders: &'a OrderPlan,
+    ) -> Self {
         let r = visit.disc.radius_px;
         let interior_radius = trusted_impact(drop.spec.ior) * r - std::f64::consts::FRAC_1_SQRT_2;
         let stride = ((PI * r * r / MAX_PILOT_PIXELS).sqrt().ceil()).max(1.0) as i64;
-        Self { drop, disc: &visit.disc, frame: &visit.frame, full, world, interior_radius, stride }
+        Self { drop, disc: &visit.disc, frame: &visit.frame, full, world, interior_radius, stride, orders }
     }
 
     /// The pilot pixel at `p`: 3 × 3 rays, every path kept apart.
     fn pixel_at(&self, p: DVec2) -> PilotPixel {
-        let n = self.full.max_internal as usize;
+        let n = self.orders.pilot as usize;
         let mut acc =
             PilotPixel { internal: vec![[0.0; 3]; n], internal_scalar: vec![[0.0; 3]; n], ..PilotPixel::default() };
         for j in 0..3 {
             for k in 0..3 {
                 let offset = DVec2::new(f64::from(k) - 1.0, f64::from(j) - 1.0) / 3.0;
                 let ray = Ray { origin: DVec3::ZERO, dir: self.full.camera.ray_of_pixel(p + offset) };
-                pilot_ray(
-                    &ray,
-                    self.drop,
-                    self.full.max_internal,
-                    self.drop.disperses,
-                    self.world,
-                    1.0 / 9.0,
-                    &mut acc,
-                );
+                pilot_ray(&ray, self.drop, self.orders.pilot, self.world, self.orders.brightest, 1.0 / 9.0, &mut acc);
             }
         }
         acc
@@ -499,13 +647,18 @@ impl<'a> DropPilot<'a> {
             let theta = crate::geometry::angle_between(axis, sun.direction);
             let mut paths = vec![(PathKind::Refraction, 0u32)];
             paths.push((PathKind::Specular, 0));
-            paths.extend((1..=self.full.max_internal).map(|n| (PathKind::Internal(n), n)));
+            let orders = self.orders.estimated();
+            paths.extend((1..=orders).map(|n| (PathKind::Internal(n), n)));
             for (kind, n) in paths {
                 for s in impacts_towards(kind, theta, self.drop.spec.ior) {
                     let bucket = if s <= s_interior { &mut est.interior } else { &mut est.rim };
                     self.add_glint(Glint { sun, kind, n, s, theta }, base_mean, exposure, bucket);
                 }
             }
+            // Past the last order: the tail at the worst trusted impact, the sun filling the pixel.
+            let tail = trusted_tail(&[(self.drop.spec.ior, s_interior.max(0.0))], orders);
+            let bound = change(base_mean, add(base_mean, scaled(sun.radiance, tail)), exposure);
+            est.interior.glint_tail = est.interior.glint_tail.max(bound);
         }
     }
 
@@ -524,7 +677,9 @@ impl<'a> DropPilot<'a> {
         match kind {
             PathKind::Specular => bucket.specular = bucket.specular.max(visible),
             PathKind::Internal(n) => {
-                bucket.internal[n as usize - 1] = bucket.internal[n as usize - 1].max(visible);
+                let k = n as usize - 1;
+                bucket.internal[k] = bucket.internal[k].max(visible);
+                bucket.glints[k] = bucket.glints[k].max(visible);
             }
             PathKind::Refraction => bucket.refraction = bucket.refraction.max(visible),
         }
@@ -661,84 +816,19 @@ pub fn choose(
 ) -> (RenderConfig, Vec<EffectReport>) {
     let mut config = full.clone();
     let mut reports = Vec::new();
-    let fmt_estimate = |e: f64| format!("{e:.3}");
     for effect in Effect::ALL {
-        let (estimate, detail, possible) = match effect {
-            Effect::Refraction => (
-                est.interior.refraction,
-                format!("brightest refracted pixel; rim {}", fmt_estimate(est.rim.refraction)),
-                Ok(()),
-            ),
-            Effect::Specular => (est.interior.specular, format!("rim {}", fmt_estimate(est.rim.specular)), Ok(())),
-            Effect::Internal => (
-                est.interior.internal.iter().copied().fold(0.0, f64::max),
-                est.interior
-                    .internal
-                    .iter()
-                    .zip(&est.rim.internal)
-                    .enumerate()
-                    .map(|(n, (e, rim))| format!("N={}: {} (rim {})", n + 1, fmt_estimate(*e), fmt_estimate(*rim)))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                if full.max_internal == 0 { Err("max_internal = 0") } else { Ok(()) },
-            ),
-            Effect::Dispersion => (
-                est.interior.dispersion,
-                format!("rim {}", fmt_estimate(est.rim.dispersion)),
-                if any_dispersing { Ok(()) } else { Err("no drop has dispersion = true") },
-            ),
-            Effect::Polarization => (
-                est.interior.polarization,
-                format!("exact against scalar Fresnel transfer; rim {}", fmt_estimate(est.rim.polarization)),
-                Ok(()),
-            ),
-            Effect::Defocus => (
-                est.defocus.estimate,
-                format!("circle of confusion up to {:.3} px", est.defocus.size_px),
-                if full.lens.is_some() { Ok(()) } else { Err("the camera has no f_number and focus_mm") },
-            ),
-            Effect::MotionBlur => (
-                est.motion_blur.estimate,
-                format!("streaks up to {:.3} px", est.motion_blur.size_px),
-                if full.exposure_s > 0.0 { Ok(()) } else { Err("the camera's exposure_s is 0") },
-            ),
-        };
-        let (simulated, reason) = match (choice, possible) {
-            (_, Err(why)) => (false, format!("nothing to simulate: {why}")),
-            (EffectChoice::List(list), Ok(())) => {
-                let on = list.contains(&effect);
-                (on, if on { "listed".to_owned() } else { "not listed".to_owned() })
-            }
-            (EffectChoice::Auto { .. }, Ok(())) if effect == Effect::Refraction => {
-                (true, "the drop's image: always simulated".to_owned())
-            }
-            (EffectChoice::Auto { threshold }, Ok(())) => {
-                let blur_too_small = match effect {
-                    Effect::Defocus => est.defocus.size_px < 0.5,
-                    Effect::MotionBlur => est.motion_blur.size_px < 0.5,
-                    _ => false,
-                };
-                if blur_too_small {
-                    (false, "blur below half a pixel".to_owned())
-                } else if estimate >= *threshold {
-                    (true, format!("estimate {} ≥ threshold {threshold}", fmt_estimate(estimate)))
-                } else {
-                    (false, format!("estimate {} < threshold {threshold}", fmt_estimate(estimate)))
-                }
-            }
+        let (estimate, detail, possible) = effect_estimate(effect, full, est, any_dispersing);
+        let (simulated, reason) = if effect == Effect::Internal {
+            let (orders, reason) = internal_orders(full.max_internal, est, choice);
+            config.max_internal = orders;
+            (orders > 0, reason)
+        } else {
+            decide(effect, choice, possible, estimate, est)
         };
         match effect {
             Effect::Refraction => config.refraction = simulated,
             Effect::Specular => config.specular = simulated,
-            Effect::Internal => {
-                config.max_internal = match (simulated, choice) {
-                    (false, _) => 0,
-                    (true, EffectChoice::Auto { threshold }) => {
-                        est.interior.internal.iter().rposition(|e| e >= threshold).map_or(0, |i| i as u32 + 1)
-                    }
-                    (true, EffectChoice::List(_)) => full.max_internal,
-                };
-            }
+            Effect::Internal => {}
             Effect::Dispersion => config.wavelengths = if simulated { visible_samples(8) } else { Vec::new() },
             Effect::Polarization => {
                 config.polarization = if simulated { Polarization::Exact } else { Polarization::Scalar };
@@ -746,14 +836,127 @@ pub fn choose(
             Effect::Defocus => config.lens = if simulated { full.lens } else { None },
             Effect::MotionBlur => config.exposure_s = if simulated { full.exposure_s } else { 0.0 },
         }
-        let detail = if effect == Effect::Internal && simulated {
-            format!("{detail}; simulated N = 1..{}", config.max_internal)
-        } else {
-            detail
-        };
         reports.push(EffectReport { effect, simulated, estimate, detail, reason });
     }
     (config, reports)
+}
+
+fn fmt_estimate(e: f64) -> String {
+    format!("{e:.3}")
+}
+
+/// An effect's estimate (code values), the physical size behind it, and whether the scene has it at all.
+fn effect_estimate(
+    effect: Effect,
+    full: &RenderConfig,
+    est: &Estimates,
+    any_dispersing: bool,
+) -> (f64, String, Result<(), &'static str>) {
+    let rim = |e: f64| format!("rim {}", fmt_estimate(e));
+    match effect {
+        Effect::Refraction => {
+            (est.interior.refraction, format!("brightest refracted pixel; {}", rim(est.rim.refraction)), Ok(()))
+        }
+        Effect::Specular => (est.interior.specular, rim(est.rim.specular), Ok(())),
+        Effect::Internal => (est.interior.left_out(0), internal_detail(est), Ok(())),
+        Effect::Dispersion => (
+            est.interior.dispersion,
+            rim(est.rim.dispersion),
+            if any_dispersing { Ok(()) } else { Err("no drop has dispersion = true") },
+        ),
+        Effect::Polarization => (
+            est.interior.polarization,
+            format!("exact against scalar Fresnel transfer; {}", rim(est.rim.polarization)),
+            Ok(()),
+        ),
+        Effect::Defocus => (
+            est.defocus.estimate,
+            format!("circle of confusion up to {:.3} px", est.defocus.size_px),
+            if full.lens.is_some() { Ok(()) } else { Err("the camera has no f_number and focus_mm") },
+        ),
+        Effect::MotionBlur => (
+            est.motion_blur.estimate,
+            format!("streaks up to {:.3} px", est.motion_blur.size_px),
+            if full.exposure_s > 0.0 { Ok(()) } else { Err("the camera's exposure_s is 0") },
+        ),
+    }
+}
+
+/// The internal orders' report detail: each order alone, and what each cut leaves out.
+fn internal_detail(est: &Estimates) -> String {
+    let alone = est.interior.internal.iter().enumerate().map(|(n, e)| format!("N={}: {}", n + 1, fmt_estimate(*e)));
+    let o = &est.orders;
+    format!(
+        "each order alone {}; orders estimated: pilot N ≤ {}, sun glints N ≤ {}, past them a bound; rim: all \
+         internal light {}",
+        alone.collect::<Vec<_>>().join(", "),
+        o.pilot,
+        o.glints,
+        fmt_estimate(est.rim.left_out(0))
+    )
+}
+
+/// The internal orders to simulate, N = 1..=M, and why: under `auto` the fewest whose cut leaves out less
+/// than the threshold, capped by `cap` (the scene's `max_internal`); a list simulates `cap` when it names
+/// `internal`. Every reason says what the orders past M leave out.
+fn internal_orders(cap: u32, est: &Estimates, choice: &EffectChoice) -> (u32, String) {
+    let left = |m: u32| fmt_estimate(est.interior.left_out(m));
+    match choice {
+        EffectChoice::List(list) if list.contains(&Effect::Internal) => {
+            (cap, format!("listed: N = 1..{cap}; N > {cap} leaves out {}", left(cap)))
+        }
+        EffectChoice::List(_) => (0, format!("not listed: leaves out {}", left(0))),
+        EffectChoice::Auto { threshold } => {
+            let estimated = est.orders.estimated();
+            let needed = (0..=estimated).find(|&m| est.interior.left_out(m) < *threshold).unwrap_or(estimated);
+            let m = needed.min(cap);
+            let reach =
+                if est.interior.left_out(needed) < *threshold { "<" } else { "≥ (the most orders estimated)" };
+            let why = match (m, m < needed) {
+                (0, false) => format!("all internal light {} < threshold {threshold}", left(0)),
+                (_, false) => format!("N = 1..{m}: N > {m} leaves out {} {reach} threshold {threshold}", left(m)),
+                (_, true) => format!(
+                    "capped by max_internal = {cap}: N > {cap} leaves out {} (N = 1..{needed} would leave out {})",
+                    left(m),
+                    left(needed)
+                ),
+            };
+            (m, why)
+        }
+    }
+}
+
+/// Whether an effect other than the internal orders is simulated, and why (a skipped one with its estimate).
+fn decide(
+    effect: Effect,
+    choice: &EffectChoice,
+    possible: Result<(), &'static str>,
+    estimate: f64,
+    est: &Estimates,
+) -> (bool, String) {
+    let e = fmt_estimate(estimate);
+    match (choice, possible) {
+        (_, Err(why)) => (false, format!("nothing to simulate: {why}")),
+        (EffectChoice::List(list), Ok(())) => {
+            let on = list.contains(&effect);
+            (on, if on { "listed".to_owned() } else { format!("not listed: leaves out {e}") })
+        }
+        (EffectChoice::Auto { .. }, Ok(())) if effect == Effect::Refraction => {
+            (true, "the drop's image: always simulated".to_owned())
+        }
+        (EffectChoice::Auto { threshold }, Ok(())) => {
+            let blur = match effect {
+                Effect::Defocus => Some(est.defocus.size_px),
+                Effect::MotionBlur => Some(est.motion_blur.size_px),
+                _ => None,
+            };
+            match blur {
+                Some(b) if b < 0.5 => (false, format!("blur {b:.3} px, below half a pixel: leaves out {e}")),
+                _ if estimate >= *threshold => (true, format!("estimate {e} ≥ threshold {threshold}")),
+                _ => (false, format!("estimate {e} < threshold {threshold}: leaves out {e}")),
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -167,8 +167,9 @@ pub struct Scene {
     pub samples: u32,
     /// Seed of the per-pixel aperture and time samples and of the rain.
     pub seed: u64,
-    /// Internal reflections that may be simulated, N = 1..=max_internal.
-    pub max_internal: u32,
+    /// `max_internal`: the most internal reflections simulated, N = 1..=max_internal. `None`: under `auto`
+    /// the scene's own estimates choose, with a list 2 ([`Scene::full_config`]).
+    pub max_internal: Option<u32>,
     /// How the effects are chosen.
     pub effects: EffectChoice,
 }
@@ -388,11 +389,11 @@ fn background(
 struct RenderSettings {
     samples: u32,
     seed: u64,
-    max_internal: u32,
+    max_internal: Option<u32>,
     effects: EffectChoice,
 }
 
-/// `[render]`, with its defaults: 16 samples, seed 1, N ≤ 2, `auto` at 0.5 code values.
+/// `[render]`, with its defaults: 16 samples, seed 1, no cap on the internal orders, `auto` at 0.5 code values.
 fn render_settings(src: &Source<'_>, table: Option<&RenderTable>) -> Result<RenderSettings> {
     let threshold = table.and_then(|r| r.auto_threshold).map_or(0.5, |t| t.0);
     let effects = match table.and_then(|r| r.effects.as_ref()) {
@@ -402,7 +403,7 @@ fn render_settings(src: &Source<'_>, table: Option<&RenderTable>) -> Result<Rend
     Ok(RenderSettings {
         samples: table.and_then(|r| r.samples).map_or(16, |s| s.0),
         seed: table.and_then(|r| r.seed).unwrap_or(1),
-        max_internal: table.and_then(|r| r.max_internal).map_or(2, |m| m.0),
+        max_internal: table.and_then(|r| r.max_internal).map(|m| m.0),
         effects,
     })
 }
@@ -521,7 +522,7 @@ mod tests {
     #[test]
     fn a_minimal_scene_parses_with_its_defaults() {
         let s = parse(GOOD).unwrap();
-        assert_eq!((s.width, s.height, s.samples, s.max_internal, s.seed), (64, 48, 16, 2, 1));
+        assert_eq!((s.width, s.height, s.samples, s.max_internal, s.seed), (64, 48, 16, None, 1));
         assert_eq!(s.effects, EffectChoice::Auto { threshold: 0.5 });
         assert!(s.lens.is_none() && s.exposure_s == 0.0 && s.background.is_none() && s.world.planes.is_empty());
         assert_eq!((s.camera.cx, s.camera.cy), (31.5, 23.5));

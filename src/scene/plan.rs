@@ -1,7 +1,7 @@
 //! From a validated scene to what to render: the configuration with everything the scene allows, the effect
 //! estimates, and the configuration cut down to the effects the scene calls for.
 
-use crate::render::effects::{choose, estimate, EffectReport, Estimates};
+use crate::render::effects::{choose, estimate, EffectChoice, EffectReport, Estimates, MAX_ORDERS};
 use crate::render::{render_scene, visible_samples, RenderConfig, RenderDrop, Rendered};
 use crate::scene::Scene;
 
@@ -26,14 +26,20 @@ impl Scene {
     }
 
     /// The configuration with every effect the scene allows: its samples (rounded up to a square), seed,
-    /// lens, exposure time and internal reflections, exact polarization, 8 wavelengths when a drop disperses.
+    /// lens, exposure time and internal reflections (its `max_internal`; without one all
+    /// [`MAX_ORDERS`] under `auto`, which then simulates the orders its estimates call for, and 2 for a list),
+    /// exact polarization, 8 wavelengths when a drop disperses.
     #[must_use]
     pub fn full_config(&self) -> RenderConfig {
         let n = (f64::from(self.samples).sqrt().ceil() as u32).max(1);
         let dispersing = self.drops.iter().any(|d| d.drop.disperses);
+        let orders = match self.effects {
+            EffectChoice::Auto { .. } => MAX_ORDERS,
+            EffectChoice::List(_) => 2,
+        };
         RenderConfig {
             samples_per_axis: n,
-            max_internal: self.max_internal,
+            max_internal: self.max_internal.unwrap_or(orders),
             wavelengths: if dispersing { visible_samples(8) } else { Vec::new() },
             lens: self.lens,
             exposure_s: self.exposure_s,
