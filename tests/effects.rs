@@ -58,13 +58,17 @@ fn circle_of(scene: &Scene, k: usize) -> [f64; 3] {
 }
 
 #[test]
-fn the_light_box_calls_for_refraction_alone_and_rendering_the_rest_changes_nothing_visible() {
+fn the_light_box_calls_for_refraction_and_three_internal_orders_and_the_rest_changes_nothing_visible() {
     let scene = scene_file("light_box.toml");
     let (config, report, est) = decide(&scene, 1.0);
-    assert_eq!(simulated(&report), vec![Effect::Refraction], "{report:#?}");
-    assert!(!config.specular && config.max_internal == 0 && config.wavelengths.is_empty());
+    // N = 3 sees the box (issue 14); its polarization then shows too. The specular reflection does not reach
+    // the trusted pixels.
+    let expected = vec![Effect::Refraction, Effect::Internal, Effect::Polarization];
+    assert_eq!(simulated(&report), expected, "{report:#?}");
+    assert!(!config.specular && config.max_internal == 3 && config.wavelengths.is_empty());
     let i = &est.interior;
-    assert!(i.specular < 0.5 && i.internal.iter().all(|e| *e < 0.5) && i.polarization < 0.5, "{est:?}");
+    assert!(i.specular < 0.5 && i.internal[2] >= 0.5 && i.left_out(2) >= 0.5 && i.left_out(3) < 0.5, "{est:?}");
+    assert!(report[1].reason.contains("< threshold") && report[1].reason.contains("leaves out 0.000"));
     // The specular ring at the very rim is real and reported.
     assert!(est.rim.specular > 0.5, "{est:?}");
     // Check the estimates against the truth: everything on against what auto chose.
@@ -87,8 +91,10 @@ fn the_sunny_scene_calls_for_glints_rainbows_colours_and_polarization() {
         assert!(on.contains(&e), "{e:?} should be simulated: {report:#?}");
     }
     assert!(!on.contains(&Effect::Defocus) && !on.contains(&Effect::MotionBlur));
-    assert_eq!(config.max_internal, 2, "N = 1 (primary bow) and N = 2 (secondary): {:?}", est.interior.internal);
-    assert!(est.interior.internal.iter().all(|e| *e >= 0.5));
+    // N = 1 (primary bow), N = 2 (secondary) and the sun's glints through N = 3..6.
+    let m = config.max_internal;
+    assert!(m >= 2 && est.interior.internal[..2].iter().all(|e| *e >= 0.5), "{:?}", est.interior.internal);
+    assert!(est.interior.left_out(m) < 0.5 && est.interior.left_out(m - 1) >= 0.5, "{est:?}");
     // The estimate is not an artefact: the specular reflection, rendered, visibly changes the drops.
     let (full, drops) = full_config(&scene, 4);
     let base = RenderConfig { specular: false, max_internal: 0, wavelengths: Vec::new(), ..full.clone() };
@@ -105,8 +111,9 @@ fn an_explicit_list_overrides_the_estimates() {
     scene.effects = EffectChoice::List(vec![Effect::Refraction, Effect::Specular, Effect::Internal]);
     let (config, report, _) = decide(&scene, 1.0);
     assert_eq!(simulated(&report), vec![Effect::Refraction, Effect::Specular, Effect::Internal]);
-    assert!(config.specular && config.max_internal == 2);
+    assert!(config.specular && config.max_internal == 2, "a list without max_internal: N ≤ 2");
     assert_eq!(report[1].reason, "listed");
+    assert!(report[2].reason.starts_with("listed: N = 1..2; N > 2 leaves out "), "{}", report[2].reason);
     scene.effects = EffectChoice::List(vec![Effect::Specular, Effect::Defocus]);
     let (config, report, _) = decide(&scene, 1.0);
     assert!(!config.refraction && config.specular, "refraction off when not listed (per-path renders)");
@@ -152,7 +159,7 @@ fn motion_blur_is_called_for_when_the_streak_reaches_half_a_pixel() {
     let scene = blur_scene("exposure_s = 0.000002");
     let (config, report, est) = decide(&scene, 1.0);
     assert!(est.motion_blur.size_px < 0.5 && config.exposure_s == 0.0 && !report[6].simulated);
-    assert_eq!(report[6].reason, "blur below half a pixel");
+    assert!(report[6].reason.starts_with("blur 0.") && report[6].reason.contains("below half a pixel: leaves out"));
 }
 
 #[test]
