@@ -30,7 +30,7 @@ fn simulated(report: &[EffectReport]) -> Vec<Effect> {
 /// The largest 8-bit code difference between two renders over the pixels of a drop (`circle`, index `ior`):
 /// its interior (pixels wholly inside the trusted part, T ≥ 0.25) or its rim (the rest).
 fn drop_change(a: &LinearImage, b: &LinearImage, circle: [f64; 3], ior: f64, rim: bool, exposure: f32) -> f64 {
-    let interior = trusted_impact(ior) * circle[2] - std::f64::consts::FRAC_1_SQRT_2;
+    let interior = trusted_impact(ior, circle[2]) * circle[2] - std::f64::consts::FRAC_1_SQRT_2;
     let mut worst: f64 = 0.0;
     for y in 0..a.height {
         for x in 0..a.width {

@@ -42,7 +42,8 @@ fn trusted_blocks(scene: &Scene, depth: &LinearImage) -> Vec<(u32, u32)> {
         let sphere = d.drop.spec.sphere;
         let Ok(frame) = DropFrame::from_sphere(sphere.center, sphere.radius) else { continue };
         let Some(circle) = frame.silhouette_circle(&scene.camera) else { continue };
-        let inner = trusted_impact(d.drop.spec.ior) * circle.radius_px - std::f64::consts::FRAC_1_SQRT_2;
+        let inner =
+            trusted_impact(d.drop.spec.ior, circle.radius_px) * circle.radius_px - std::f64::consts::FRAC_1_SQRT_2;
         let trusted = |x: u32, y: u32| {
             let r = (f64::from(x) - circle.center.x).hypot(f64::from(y) - circle.center.y);
             r <= inner && depth.get(x, y)[2] == (k + 1) as f32

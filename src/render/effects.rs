@@ -369,21 +369,18 @@ fn orders_needed(iors: &[(f64, f64)], radiance: [f64; 3], exposure: f64) -> u32 
     (1..=MAX_ORDERS).find(|&n| code(bright * trusted_tail(iors, n), exposure) < TAIL_TARGET).unwrap_or(MAX_ORDERS)
 }
 
-/// The distinct indices of `drops` with their trusted impacts.
-fn trusted_iors(drops: &[RenderDrop]) -> Vec<(f64, f64)> {
-    let mut iors: Vec<f64> = drops.iter().map(|d| d.spec.ior).filter(|mu| mu.is_finite() && *mu > 0.0).collect();
-    iors.sort_by(f64::total_cmp);
-    iors.dedup();
-    iors.into_iter().map(|mu| (mu, trusted_impact(mu))).collect()
-}
-
-/// The impact parameter up to which the main job trusts a drop of index `ior`
-/// ([`crate::radiometry::Correction::gain_and_trust`] with the default correction: T, R/T and the sampling
-/// density, each monotonic in s, so the trusted part is a disc s ≤ s_trust).
+/// The impact parameter up to which the main job trusts a drop of index `ior` imaged `radius_px` pixels in
+/// radius: the largest s where [`crate::radiometry::Correction::trust`] (the default correction and
+/// interpolation kernel, the one definition the views' trust alpha uses) is above 0. Trust is non-increasing
+/// in s, so the trusted part is the disc s ≤ s_trust.
 #[must_use]
-pub fn trusted_impact(ior: f64) -> f64 {
+pub fn trusted_impact(ior: f64, radius_px: f64) -> f64 {
     let correction = crate::radiometry::Correction::default();
-    let trusted = |s: f64| Some(if correction.gain_and_trust(s, ior).1 { 1.0 } else { -1.0 });
+    let reach = crate::resample::Interpolation::default().support_radius() / radius_px;
+    let trusted = |s: f64| Some(if correction.trust(s, ior, reach) > 0.0 { 1.0 } else { -1.0 });
+    if !trusted(0.0).is_some_and(|t| t > 0.0) {
+        return 0.0;
+    }
     crate::numeric::bisect(trusted, (0.0, 1.0), 1.0).0
 }
 
@@ -458,8 +455,8 @@ pub fn estimate(
     exposure: f64,
 ) -> Estimates {
     let visits = pilot_visits(full, drops);
-    let visited: Vec<RenderDrop> = visits.iter().map(|v| drops[v.index]).collect();
-    let orders = OrderPlan::new(&visited, world, exposure);
+    let trusted: Vec<(f64, f64)> = visits.iter().map(|v| (drops[v.index].spec.ior, v.trusted_impact)).collect();
+    let orders = OrderPlan::new(&trusted, world, exposure);
     let blank = PathEstimates::blank(orders.estimated());
     let mut est = Estimates { interior: blank.clone(), rim: blank, orders, ..Estimates::default() };
     let mut edge_contrast: f64 = 0.0;
@@ -489,8 +486,8 @@ pub struct OrderPlan {
 }
 
 impl OrderPlan {
-    fn new(drops: &[RenderDrop], world: &World, exposure: f64) -> Self {
-        let iors = trusted_iors(drops);
+    /// The orders for drops of these (index, trusted impact) in `world`.
+    fn new(iors: &[(f64, f64)], world: &World, exposure: f64) -> Self {
         let brightest = brightest_radiance(world);
         let sun = suns(&world.environment).iter().fold([0.0; 3], |m, s| max3(m, s.radiance.map(f64::from)));
         let glints = if sun == [0.0; 3] { 0 } else { orders_needed(&iors, sun, exposure) };
@@ -504,11 +501,12 @@ impl OrderPlan {
     }
 }
 
-/// A drop the pilot visits: its index in the scene, its image and its frame.
+/// A drop the pilot visits: its index in the scene, its image, its frame and how far the main job trusts it.
 struct PilotVisit {
     index: usize,
     disc: Disc,
     frame: DropFrame,
+    trusted_impact: f64,
 }
 
 /// The drops whose image meets the frame, the largest in the image first, at most [`MAX_PILOT_DROPS`].
@@ -524,7 +522,8 @@ fn pilot_visits(full: &RenderConfig, drops: &[RenderDrop]) -> Vec<PilotVisit> {
                 && disc.center.y + disc.radius_px >= 0.0
                 && disc.center.x - disc.radius_px <= f64::from(full.width)
                 && disc.center.y - disc.radius_px <= f64::from(full.height);
-            inside.then_some(PilotVisit { index, disc, frame })
+            let trusted_impact = trusted_impact(d.spec.ior, disc.radius_px);
+            inside.then_some(PilotVisit { index, disc, frame, trusted_impact })
         })
         .collect();
     visits.sort_by(|a, b| b.disc.radius_px.total_cmp(&a.disc.radius_px));
@@ -540,7 +539,7 @@ struct DropPilot<'a> {
     full: &'a RenderConfig,
     world: &'a World,
     /// Pixels whose footprint (half-diagonal 0.71 px) lies within s_trust · r of the centre are interior:
-    /// T(s) ≥ 0.25 for s ≤ s_trust.
+    /// the main job trusts them ([`trusted_impact`]).
     interior_radius: f64,
     /// Only every `stride`-th interior pixel in x and y is traced (at most [`MAX_PILOT_PIXELS`] per drop).
     stride: i64,
@@ -557,7 +556,7 @@ impl<'a> DropPilot<'a> {
         orders: &'a OrderPlan,
     ) -> Self {
         let r = visit.disc.radius_px;
-        let interior_radius = trusted_impact(drop.spec.ior) * r - std::f64::consts::FRAC_1_SQRT_2;
+        let interior_radius = visit.trusted_impact * r - std::f64::consts::FRAC_1_SQRT_2;
         let stride = ((PI * r * r / MAX_PILOT_PIXELS).sqrt().ceil()).max(1.0) as i64;
         Self { drop, disc: &visit.disc, frame: &visit.frame, full, world, interior_radius, stride, orders }
     }
@@ -973,13 +972,18 @@ mod tests {
     }
 
     #[test]
-    fn the_trusted_impact_is_where_t_meets_the_floor() {
-        let floor = crate::radiometry::Correction::default().min_transmittance;
-        for ior in [1.333, 1.49, 2.0] {
-            let s = trusted_impact(ior);
-            assert!(internal_transfer(s, ior, 0, Polarization::Exact) >= floor, "μ {ior}");
-            let next = s + 4.0 * f64::EPSILON;
-            assert!(internal_transfer(next, ior, 0, Polarization::Exact) < floor, "μ {ior}: {s} is the edge");
+    fn the_trusted_impact_is_where_the_main_jobs_trust_ends() {
+        let c = crate::radiometry::Correction::default();
+        let support = crate::resample::Interpolation::default().support_radius();
+        for (ior, radius_px) in [(1.333, 40.0), (1.49, 60.0), (2.0, 200.0), (1.333, 5.0)] {
+            let s = trusted_impact(ior, radius_px);
+            let reach = support / radius_px;
+            assert!(c.trust(s, ior, reach) > 0.0, "μ {ior}, r {radius_px}: trusted at {s}");
+            assert_eq!(c.trust(s + 1e-9, ior, reach), 0.0, "μ {ior}, r {radius_px}: {s} is the edge");
         }
+        // Water, large drop: the density floor 1/8 ends trust near s = 0.945 (radiometry::correction).
+        let s = trusted_impact(1.333, 1e6);
+        assert!(s > 0.944 && s < 0.946, "{s}");
+        assert_eq!(trusted_impact(1.333, 1.0), 0.0, "a 1-px drop: the kernel reaches past its rim everywhere");
     }
 }
