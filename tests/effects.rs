@@ -148,7 +148,7 @@ fn blur_scene(camera: &str) -> Scene {
 
 #[test]
 fn motion_blur_is_called_for_when_the_streak_reaches_half_a_pixel() {
-    // A 2-mm drop at 200 mm falls at the seed's terminal velocity; the streak is f·v·T/Z.
+    // A 2-mm drop at 200 mm falls at its terminal velocity (Atlas et al.); the streak is f·v·T/Z.
     let scene = blur_scene("exposure_s = 0.002");
     let v = scene.drops[0].drop.velocity_mm_s.y / 1e3;
     let expected = streak_length_px(2000.0, v, 0.002, 200.0);

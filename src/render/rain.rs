@@ -5,28 +5,25 @@
 //! the names say (`radius_mm`, `rate_mm_h`); positions are in the camera frame (OpenCV: x right, y down,
 //! z forward, millimetres), so rain falls along +y.
 //!
-//! The seed's equations:
-//! - eq. 2, Marshall–Palmer: N(a) = 8×10⁶ exp(−Λ a) drops per m³ per m of radius, Λ = 8200 h^−0.21 m⁻¹,
-//!   a the radius in m and h the rain rate in mm/h. The count over [a₁, a₂] is (8×10⁶/Λ)(e^−Λa₁ − e^−Λa₂).
-//! - eq. 3, "Gunn & Kinzer": v = 9.40 (1 − exp(−3.45×10³ a^1.31)) m/s, a in m.
-//!
-//! Two caveats measured against the original sources, kept here so the renderer's numbers can be read right:
-//! - The seed's intercept 8×10⁶ m⁻⁴ is Marshall & Palmer's N₀ = 0.08 cm⁻⁴ per unit *diameter*; the exponent was
-//!   converted to radius (41 h^−0.21 cm⁻¹ per diameter = 8200 h^−0.21 m⁻¹ per radius) but the intercept was
-//!   not, which would double it (1.6×10⁷ per m³ per m of radius). Eq. 2 as printed therefore holds half of
-//!   Marshall & Palmer's drops (1264 instead of 2528 per m³ at 25 mm/h for radii 0.1–3 mm) and half their
-//!   water content. This module implements eq. 2 as printed.
-//! - Eq. 3 as printed, with a the radius, is about half of Gunn & Kinzer's measured speeds: 3.13 m/s for a
-//!   1 mm-radius drop, where they measured 6.49 m/s (2.0 mm diameter). [`terminal_velocity`] implements eq. 3
-//!   as printed; [`terminal_velocity_atlas`] is the fit of Atlas, Srivastava & Sekhon (1973) to Gunn & Kinzer's
-//!   data, within 0.17 m/s of it for diameters 0.6–5.8 mm.
+//! The seed's equations with `PHYSICS.md` section 8's errata:
+//! - eq. 2, Marshall–Palmer: N(a) = N₀ exp(−Λ a) drops per m³ per m of radius, Λ = 8200 h^−0.21 m⁻¹, a the
+//!   radius in m and h the rain rate in mm/h. The count over [a₁, a₂] is (N₀/Λ)(e^−Λa₁ − e^−Λa₂). *Erratum*:
+//!   the seed's N₀ = 8×10⁶ m⁻⁴ is Marshall & Palmer's 0.08 cm⁻⁴ per unit *diameter*; the exponent was
+//!   converted to radius but the intercept was not. Per metre of radius N₀ = 1.6×10⁷ m⁻⁴ (N(a) da = N(D) dD,
+//!   D = 2a): 2528 drops per m³ at 25 mm/h for radii 0.1–3 mm, where eq. 2 as printed holds 1264.
+//! - Terminal velocity. *Erratum*: eq. 3, v = 9.40 (1 − exp(−3.45×10³ a^1.31)) m/s, is about half of Gunn &
+//!   Kinzer's measured speeds (3.13 m/s for a 1 mm-radius drop, where they measured 6.49 m/s). The default,
+//!   [`terminal_velocity`], is the fit of Atlas, Srivastava & Sekhon (1973) to their data above D = 0.1 mm
+//!   and Stokes' law below; the seed's form stays available by name ([`terminal_velocity_seed`],
+//!   [`VelocityLaw::Seed`], the scene key `[rain] terminal_velocity = "seed"`), never the default.
 
 use crate::error::{Error, Result};
 use crate::render::random::Rng;
 use glam::DVec3;
 
-/// Marshall–Palmer intercept as printed in the seed's eq. 2, drops per m³ per m of radius.
-const MARSHALL_PALMER_INTERCEPT_PER_M4: f64 = 8.0e6;
+/// Marshall–Palmer intercept per metre of radius, drops per m³ per m (0.08 cm⁻⁴ per unit diameter, doubled:
+/// `PHYSICS.md` section 8's erratum of the seed's 8×10⁶).
+const MARSHALL_PALMER_INTERCEPT_PER_M4: f64 = 1.6e7;
 
 /// Marshall–Palmer slope at 1 mm/h for the radius, m⁻¹ (the seed's 8200; 41 cm⁻¹ per diameter).
 const MARSHALL_PALMER_SLOPE_PER_M: f64 = 8200.0;
@@ -46,7 +43,7 @@ fn slope_per_m(rate_mm_h: f64) -> Option<f64> {
         .then(|| MARSHALL_PALMER_SLOPE_PER_M * rate_mm_h.powf(MARSHALL_PALMER_RATE_EXPONENT))
 }
 
-/// Marshall–Palmer (seed eq. 2): N(a) = 8×10⁶ · exp(−8200 · h^−0.21 · a) drops per m³ per m of radius, for radius
+/// Marshall–Palmer (seed eq. 2, corrected): N(a) = 1.6×10⁷ · exp(−8200 · h^−0.21 · a) drops per m³ per m of radius, for radius
 /// a = `radius_m` in m and rain rate h = `rate_mm_h` in mm/h. Zero for a negative radius, or a rate or radius
 /// that is not a finite number (a rate must also be positive).
 #[must_use]
@@ -60,7 +57,7 @@ pub fn marshall_palmer_density(radius_m: f64, rate_mm_h: f64) -> f64 {
 }
 
 /// Drops per m³ with radius in [`a_min_m`, `a_max_m`] (metres) at rain rate `rate_mm_h`: the closed-form integral
-/// of [`marshall_palmer_density`], (8×10⁶/Λ) e^−Λa_min (1 − e^−Λ(a_max − a_min)). A negative `a_min_m` counts from
+/// of [`marshall_palmer_density`], (1.6×10⁷/Λ) e^−Λa_min (1 − e^−Λ(a_max − a_min)). A negative `a_min_m` counts from
 /// zero; an empty range, a NaN bound or a rate that is not positive and finite gives zero. `a_max_m` may be +∞.
 #[must_use]
 pub fn drops_per_cubic_metre(rate_mm_h: f64, a_min_m: f64, a_max_m: f64) -> f64 {
@@ -75,14 +72,67 @@ pub fn drops_per_cubic_metre(rate_mm_h: f64, a_min_m: f64, a_max_m: f64) -> f64 
     MARSHALL_PALMER_INTERCEPT_PER_M4 / slope * (-slope * a_min).exp() * -(-slope * (a_max_m - a_min)).exp_m1()
 }
 
-/// Terminal velocity (seed eq. 3, attributed to Gunn & Kinzer): v = 9.40 (1 − exp(−3.45×10³ · a^1.31)) m/s for
-/// radius a = `radius_m` in m; zero for a radius that is not positive (or NaN), 9.40 m/s for +∞.
-///
-/// As printed this is about half of what Gunn & Kinzer (1949) measured: 3.13 m/s at 1 mm radius where they
-/// measured 6.49 m/s, 1.42 m/s at 0.5 mm (4.03 m/s measured). See [`terminal_velocity_atlas`] for a fit to
-/// their data.
+/// Which terminal-velocity law drops fall at.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VelocityLaw {
+    /// [`terminal_velocity`]: Atlas, Srivastava & Sekhon (1973) from D = 0.1 mm, Stokes' law below.
+    #[default]
+    Atlas,
+    /// [`terminal_velocity_seed`]: the seed's eq. 3 as printed (about half the measured speeds).
+    Seed,
+}
+
+impl VelocityLaw {
+    /// The terminal velocity of a drop of radius `radius_m` (m) under this law, m/s.
+    #[must_use]
+    pub fn speed(self, radius_m: f64) -> f64 {
+        match self {
+            Self::Atlas => terminal_velocity(radius_m),
+            Self::Seed => terminal_velocity_seed(radius_m),
+        }
+    }
+}
+
+/// Diameter below which [`terminal_velocity`] uses Stokes' law, mm (`PHYSICS.md` section 8).
+const STOKES_BELOW_DIAMETER_MM: f64 = 0.1;
+
+/// Terminal velocity, the default law (`PHYSICS.md` section 8): [`terminal_velocity_atlas`] for diameters from
+/// 0.1 mm, [`terminal_velocity_stokes`] below, for radius `radius_m` in m; zero for a radius that is not
+/// positive (or NaN). Atlas's fit crosses zero at D = 0.11 mm and is clamped there, so the law jumps from
+/// Stokes's 0.30 m/s to 0 at D = 0.1 mm: rain scenes sample radii from 0.1 mm (D = 0.2 mm, 0.52 m/s, where
+/// Gunn & Kinzer measured 0.72 m/s) and never meet it.
 #[must_use]
 pub fn terminal_velocity(radius_m: f64) -> f64 {
+    if radius_m * 2.0e3 < STOKES_BELOW_DIAMETER_MM {
+        terminal_velocity_stokes(radius_m)
+    } else {
+        terminal_velocity_atlas(radius_m)
+    }
+}
+
+/// Stokes' law for a water sphere of radius `radius_m` (m) falling in air at 20 °C: v = 2 Δρ g a² / (9 η) m/s
+/// with Δρ = 998.2 − 1.204 kg/m³, g = 9.81 m/s² and η = 1.81×10⁻⁵ Pa s; zero for a radius that is not
+/// positive (or NaN). Valid while the Reynolds number is small: drops under 0.1 mm in diameter.
+#[must_use]
+pub fn terminal_velocity_stokes(radius_m: f64) -> f64 {
+    const DENSITY_DIFFERENCE_KG_M3: f64 = 998.2 - 1.204;
+    const GRAVITY_M_S2: f64 = 9.81;
+    const AIR_VISCOSITY_PA_S: f64 = 1.81e-5;
+    if !(radius_m > 0.0) {
+        return 0.0;
+    }
+    2.0 * DENSITY_DIFFERENCE_KG_M3 * GRAVITY_M_S2 * radius_m * radius_m / (9.0 * AIR_VISCOSITY_PA_S)
+}
+
+/// Terminal velocity of the seed's eq. 3 (attributed to Gunn & Kinzer), kept to reproduce the seed:
+/// v = 9.40 (1 − exp(−3.45×10³ · a^1.31)) m/s for radius a = `radius_m` in m; zero for a radius that is not
+/// positive (or NaN), 9.40 m/s for +∞.
+///
+/// As printed this is about half of what Gunn & Kinzer (1949) measured: 3.13 m/s at 1 mm radius where they
+/// measured 6.49 m/s, 1.42 m/s at 0.5 mm (4.03 m/s measured). Never the default ([`terminal_velocity`]).
+#[must_use]
+pub fn terminal_velocity_seed(radius_m: f64) -> f64 {
     if !(radius_m > 0.0) {
         return 0.0;
     }
@@ -130,6 +180,8 @@ pub struct RainConfig {
     pub seed: u64,
     /// Most drops returned: a region that holds more is refused (default 1 000 000).
     pub max_drops: usize,
+    /// How fast the drops fall (default Atlas et al.; [`VelocityLaw::Seed`] reproduces the seed).
+    pub velocity_law: VelocityLaw,
 }
 
 impl Default for RainConfig {
@@ -141,6 +193,7 @@ impl Default for RainConfig {
             max_radius_mm: 3.0,
             seed: 0,
             max_drops: 1_000_000,
+            velocity_law: VelocityLaw::Atlas,
         }
     }
 }
@@ -148,8 +201,9 @@ impl Default for RainConfig {
 /// Samples the drops of `config.region_mm` as a Poisson process: the count is Poisson with mean
 /// [`drops_per_cubic_metre`] × volume (drawn exactly, as the arrivals of unit-rate exponential gaps in
 /// [0, mean]), each radius by inverse-CDF sampling of the Marshall–Palmer exponential truncated to
-/// [`min_radius_mm`, `max_radius_mm`], each centre uniform in the box, each velocity the seed's
-/// [`terminal_velocity`] along +y. Drops may overlap each other (at 25 mm/h they are ~9 cm apart on average).
+/// [`min_radius_mm`, `max_radius_mm`], each centre uniform in the box, each velocity the terminal velocity
+/// of `config.velocity_law` along +y. Drops may overlap each other (at 25 mm/h they are ~7 cm apart on
+/// average).
 ///
 /// Deterministic: one [`Rng`] seeded with `config.seed`, drawing per drop the gap, the radius, then x, y, z.
 ///
@@ -219,7 +273,7 @@ pub fn sample_rain(config: &RainConfig) -> Result<Vec<RainDrop>> {
         drops.push(RainDrop {
             center_mm: (lo + extent_mm * unit).clamp(lo, hi),
             radius_mm,
-            velocity_m_s: DVec3::new(0.0, terminal_velocity(radius_mm * 1e-3), 0.0),
+            velocity_m_s: DVec3::new(0.0, config.velocity_law.speed(radius_mm * 1e-3), 0.0),
         });
     }
 }
@@ -300,9 +354,13 @@ mod tests {
     #[test]
     fn density_at_zero_radius_is_the_intercept_and_falls_by_e_over_one_slope() {
         for rate in [0.5, 1.0, 25.0, 150.0] {
-            assert_eq!(marshall_palmer_density(0.0, rate), 8.0e6, "N(0) at {rate} mm/h");
+            assert_eq!(
+                marshall_palmer_density(0.0, rate),
+                1.6e7,
+                "N(0) at {rate} mm/h: 0.08 cm⁻⁴ per diameter, doubled"
+            );
             let slope = 8200.0 * rate.powf(-0.21);
-            assert_close(marshall_palmer_density(1.0 / slope, rate), 8.0e6 / std::f64::consts::E, 1e-8, "N(1/Λ)");
+            assert_close(marshall_palmer_density(1.0 / slope, rate), 1.6e7 / std::f64::consts::E, 1e-7, "N(1/Λ)");
         }
         // 25^−0.21 = 0.508 68: Λ = 4171.06 m⁻¹ at 25 mm/h.
         assert_close(slope_per_m(25.0).unwrap_or(0.0), 4_171.060_128_873, 1e-6, "Λ at 25 mm/h");
@@ -329,10 +387,11 @@ mod tests {
                 assert_close(closed, simpson, bound + 1e-12 * closed, &format!("drops/m³ {a1}..{a2} m at {rate} mm/h"));
             }
         }
-        // The renderer's default range at 25 mm/h (reported in the module docs).
-        assert_close(drops_per_cubic_metre(25.0, 1e-4, 3e-3), 1_263.846_333, 1e-5, "drops/m³, 0.1–3 mm, 25 mm/h");
-        // All radii: 8×10⁶/Λ.
-        assert_close(drops_per_cubic_metre(25.0, 0.0, f64::INFINITY), 8.0e6 / 4_171.060_128_873, 1e-6, "all radii");
+        // The renderer's default range at 25 mm/h (reported in the module docs): Marshall & Palmer's count,
+        // twice the seed's eq. 2 as printed (1263.846).
+        assert_close(drops_per_cubic_metre(25.0, 1e-4, 3e-3), 2_527.692_666, 1e-5, "drops/m³, 0.1–3 mm, 25 mm/h");
+        // All radii: 1.6×10⁷/Λ.
+        assert_close(drops_per_cubic_metre(25.0, 0.0, f64::INFINITY), 1.6e7 / 4_171.060_128_873, 1e-6, "all radii");
         for (h, a1, a2) in [(0.0, 0.0, 1e-3), (25.0, 1e-3, 1e-3), (25.0, 2e-3, 1e-3), (25.0, f64::NAN, 1e-3)] {
             assert_eq!(drops_per_cubic_metre(h, a1, a2), 0.0, "{h} mm/h over {a1}..{a2}");
         }
@@ -341,6 +400,8 @@ mod tests {
 
     #[test]
     fn seed_terminal_velocity_values_and_limits() {
+        let terminal_velocity = terminal_velocity_seed;
+        assert_eq!(VelocityLaw::Seed.speed(1e-3), terminal_velocity_seed(1e-3), "available by name");
         // 0.001^1.31 = exp(1.31 ln 0.001) = 1.175 1e-4; 3450 × that = 0.4054; 9.40 (1 − e^−0.4054) = 3.1325 m/s.
         let want = 9.40 * (1.0 - (-3.45e3 * 0.001f64.powf(1.31)).exp());
         assert_close(terminal_velocity(1e-3), want, 1e-12, "seed eq. 3 at 1 mm");
@@ -359,6 +420,25 @@ mod tests {
         for bad in [0.0, -1e-3, f64::NAN, f64::NEG_INFINITY] {
             assert_eq!(terminal_velocity(bad), 0.0, "v({bad})");
             assert_eq!(terminal_velocity_atlas(bad), 0.0, "Atlas v({bad})");
+        }
+    }
+
+    #[test]
+    fn the_default_law_is_atlas_from_a_tenth_of_a_millimetre_and_stokes_below() {
+        // PHYSICS.md section 8: D = 1, 2, 4 mm fall at 4.00, 6.55, 8.72 m/s (Gunn & Kinzer: 4.03, 6.49, 8.83).
+        for (diameter_mm, want) in [(1.0, 4.00), (2.0, 6.55), (4.0, 8.72)] {
+            assert_close(terminal_velocity(diameter_mm * 0.5e-3), want, 0.005, &format!("v at D = {diameter_mm} mm"));
+            assert_eq!(VelocityLaw::default().speed(diameter_mm * 0.5e-3), terminal_velocity(diameter_mm * 0.5e-3));
+        }
+        // Stokes below D = 0.1 mm: quadratic in the radius, 2 Δρ g a² / 9η = 0.300 m/s at a = 0.05 mm (just
+        // below the switch); Gunn & Kinzer measured 0.27 m/s at D = 0.1 mm.
+        let a = 0.049_999e-3;
+        assert_close(terminal_velocity(a), 2.0 * 996.996 * 9.81 * a * a / (9.0 * 1.81e-5), 1e-12, "Stokes");
+        assert_close(terminal_velocity(a), 0.300, 0.001, "Stokes at D = 0.1 mm");
+        assert_close(terminal_velocity(a / 2.0), terminal_velocity(a) / 4.0, 1e-12, "∝ a²");
+        assert_eq!(terminal_velocity(0.05e-3), terminal_velocity_atlas(0.05e-3), "Atlas from D = 0.1 mm on");
+        for bad in [0.0, -1e-3, f64::NAN, f64::NEG_INFINITY] {
+            assert_eq!(terminal_velocity(bad), 0.0, "v({bad})");
         }
     }
 
@@ -394,13 +474,13 @@ mod tests {
 
     #[test]
     fn counts_are_poisson_with_the_density_integral_as_mean() {
-        // 25 mm/h in 1 m³: mean 1263.8, σ = √mean = 35.6; each seed within 4σ.
+        // 25 mm/h in 1 m³: mean 2527.7, σ = √mean = 50.3; each seed within 4σ.
         let mean = drops_per_cubic_metre(25.0, 1e-4, 3e-3);
         for seed in 0..5 {
             let n = sample_rain(&small_box_config(1000.0, seed)).expect("valid config").len() as f64;
             assert_close(n, mean, 4.0 * mean.sqrt(), &format!("drops in 1 m³, seed {seed}"));
         }
-        // Over many small boxes (0.2 m side: mean 10.1), sample mean and variance both ≈ the mean. For Poisson,
+        // Over many small boxes (0.2 m side: mean 20.2), sample mean and variance both ≈ the mean. For Poisson,
         // Var(sample mean) = λ/k and Var(sample variance) ≈ (λ + 2λ²)/k.
         const K: usize = 2000;
         let lambda = mean * 0.2f64.powi(3);
@@ -455,9 +535,9 @@ mod tests {
             RainConfig { min_radius_mm: 0.0, ..good.clone() },
             RainConfig { min_radius_mm: f64::NAN, ..good.clone() },
             RainConfig { max_radius_mm: f64::INFINITY, ..good.clone() },
-            // 1264 expected in 1 m³: the count exceeds 1000 while sampling.
+            // 2528 expected in 1 m³, more than 8σ above 1000: refused before sampling.
             RainConfig { max_drops: 1000, ..good.clone() },
-            // 1.3×10¹² expected in 1 km³: refused before sampling.
+            // 2.5×10¹² expected in 1 km³: refused before sampling.
             RainConfig { region_mm: [DVec3::ZERO, DVec3::splat(1e6)], ..good.clone() },
         ];
         for config in &bad {

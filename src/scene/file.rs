@@ -15,7 +15,7 @@ use crate::image_buf::LinearImage;
 use crate::io::decode_image;
 use crate::optics::{Material, Sphere};
 use crate::render::effects::{Effect, EffectChoice};
-use crate::render::rain::{sample_rain, terminal_velocity, RainConfig};
+use crate::render::rain::{sample_rain, terminal_velocity, RainConfig, VelocityLaw};
 use crate::render::{DropSpec, EnvironmentMap, Plane, PlaneTexture, RenderDrop, SunLight, ThinLens, World};
 use glam::{DVec2, DVec3};
 use serde::de::IntoDeserializer;
@@ -124,6 +124,7 @@ struct RainTable {
     min_radius_mm: Option<f64>,
     max_radius_mm: Option<f64>,
     max_drops: Option<usize>,
+    terminal_velocity: Option<VelocityLaw>,
 }
 
 /// Where a drop of a scene comes from.
@@ -317,7 +318,7 @@ fn with_lights(environment: EnvironmentMap, lights: Vec<SunLight>) -> Environmen
     }
 }
 
-/// `[[drop]]`: spheres with an index (or a material), a velocity (default: the seed's terminal velocity,
+/// `[[drop]]`: spheres with an index (or a material), a velocity (default: the terminal velocity,
 /// falling along +y) and dispersion.
 fn listed_drops(src: &Source<'_>, tables: &[Spanned<DropTable>]) -> Result<Vec<SceneDrop>> {
     let drop = |(k, d): (usize, &Spanned<DropTable>)| {
@@ -438,6 +439,7 @@ fn rain_drops(src: &Source<'_>, table: &Spanned<RainTable>, seed: u64) -> Result
         max_radius_mm: r.max_radius_mm.unwrap_or(defaults.max_radius_mm),
         seed,
         max_drops: r.max_drops.unwrap_or(100_000),
+        velocity_law: r.terminal_velocity.unwrap_or_default(),
     };
     let sampled = sample_rain(&config).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
     // Drops around or behind the camera are not imaged.
@@ -528,7 +530,7 @@ mod tests {
         assert_eq!((s.camera.cx, s.camera.cy), (31.5, 23.5));
         assert_eq!(s.drops.len(), 1);
         assert_eq!(s.drops[0].drop.spec.ior, 1.333);
-        // A 2-mm drop falls at the seed's terminal velocity (eq. 3), along +y, in mm/s.
+        // A 2-mm drop falls at the terminal velocity (Atlas et al., PHYSICS.md section 8), along +y, in mm/s.
         let v = s.drops[0].drop.velocity_mm_s;
         assert!((v.y - terminal_velocity(2e-3) * 1e3).abs() < 1e-9 && v.x == 0.0 && v.z == 0.0);
         assert!(!s.drops[0].drop.disperses);
@@ -567,6 +569,12 @@ mod tests {
         // 25 mm/h over 0.016 m³ holds a few drops; all from the rain, all falling.
         assert!(s.drops.len() > 1 && s.drops[1..].iter().all(|d| d.source == DropSource::Rain));
         assert!(s.drops[1..].iter().all(|d| d.drop.velocity_mm_s.y > 0.0));
+        let speed = |s: &Scene| s.drops[1].drop.velocity_mm_s.y * 1e-3;
+        let radius = s.drops[1].drop.spec.sphere.radius * 1e-3;
+        assert_eq!(speed(&s), terminal_velocity(radius), "rain falls by the default law");
+        let seed_law = parse(&text.replace("rate_mm_h = 25.0", "rate_mm_h = 25.0\nterminal_velocity = \"seed\""));
+        let seed_law = seed_law.unwrap();
+        assert_eq!(speed(&seed_law), crate::render::rain::terminal_velocity_seed(radius), "the seed's, by name");
         let e = parse(&text.replace("\"defocus\"", "\"bloom\"")).unwrap_err().to_string();
         assert!(e.contains("render.effects") && e.contains("bloom") && e.contains("motion_blur"), "{e}");
         let e = parse(&text.replace("focus_mm = 80.0", "focus_mm = 0.0")).unwrap_err().to_string();
