@@ -490,8 +490,8 @@ impl OrderPlan {
     fn new(iors: &[(f64, f64)], world: &World, exposure: f64) -> Self {
         let brightest = brightest_radiance(world);
         let sun = suns(&world.environment).iter().fold([0.0; 3], |m, s| max3(m, s.radiance.map(f64::from)));
-        let glints = if sun == [0.0; 3] { 0 } else { orders_needed(&iors, sun, exposure) };
-        Self { pilot: orders_needed(&iors, brightest, exposure), glints, brightest }
+        let glints = if sun == [0.0; 3] { 0 } else { orders_needed(iors, sun, exposure) };
+        Self { pilot: orders_needed(iors, brightest, exposure), glints, brightest }
     }
 
     /// The orders estimated: the larger of the two.
