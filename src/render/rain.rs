@@ -1,11 +1,11 @@
 //! Rain for scene simulation: how many drops a volume of air holds, how big they are, how fast they fall, and
-//! how far from spherical they are (`PHYSICS.md` section 8; the seed's section 2).
+//! how far from spherical they are (`docs/PHYSICS.md` section 8; the seed's section 2).
 //!
 //! Units: SI inside (radii in metres, speeds in m/s, densities per m³), millimetres and mm/h at the boundary as
 //! the names say (`radius_mm`, `rate_mm_h`); positions are in the camera frame (OpenCV: x right, y down,
 //! z forward, millimetres), so rain falls along +y.
 //!
-//! The seed's equations with `PHYSICS.md` section 8's errata:
+//! The seed's equations with `docs/PHYSICS.md` section 8's errata:
 //! - eq. 2, Marshall–Palmer: N(a) = N₀ exp(−Λ a) drops per m³ per m of radius, Λ = 8200 h^−0.21 m⁻¹, a the
 //!   radius in m and h the rain rate in mm/h. The count over [a₁, a₂] is (N₀/Λ)(e^−Λa₁ − e^−Λa₂). *Erratum*:
 //!   the seed's N₀ = 8×10⁶ m⁻⁴ is Marshall & Palmer's 0.08 cm⁻⁴ per unit *diameter*; the exponent was
@@ -22,7 +22,7 @@ use crate::render::random::Rng;
 use glam::DVec3;
 
 /// Marshall–Palmer intercept per metre of radius, drops per m³ per m (0.08 cm⁻⁴ per unit diameter, doubled:
-/// `PHYSICS.md` section 8's erratum of the seed's 8×10⁶).
+/// `docs/PHYSICS.md` section 8's erratum of the seed's 8×10⁶).
 const MARSHALL_PALMER_INTERCEPT_PER_M4: f64 = 1.6e7;
 
 /// Marshall–Palmer slope at 1 mm/h for the radius, m⁻¹ (the seed's 8200; 41 cm⁻¹ per diameter).
@@ -94,10 +94,10 @@ impl VelocityLaw {
     }
 }
 
-/// Diameter below which [`terminal_velocity`] uses Stokes' law, mm (`PHYSICS.md` section 8).
+/// Diameter below which [`terminal_velocity`] uses Stokes' law, mm (`docs/PHYSICS.md` section 8).
 const STOKES_BELOW_DIAMETER_MM: f64 = 0.1;
 
-/// Terminal velocity, the default law (`PHYSICS.md` section 8): [`terminal_velocity_atlas`] for diameters from
+/// Terminal velocity, the default law (`docs/PHYSICS.md` section 8): [`terminal_velocity_atlas`] for diameters from
 /// 0.1 mm, [`terminal_velocity_stokes`] below, for radius `radius_m` in m; zero for a radius that is not
 /// positive (or NaN). Atlas's fit crosses zero at D = 0.11 mm and is clamped there, so the law jumps from
 /// Stokes's 0.30 m/s to 0 at D = 0.1 mm: rain scenes sample radii from 0.1 mm (D = 0.2 mm, 0.52 m/s, where
@@ -278,9 +278,9 @@ pub fn sample_rain(config: &RainConfig) -> Result<Vec<RainDrop>> {
     }
 }
 
-/// Pixels a drop at depth `depth_mm` moves during the exposure (`PHYSICS.md` section 8): f·v·T/Z, for focal
+/// Pixels a drop at depth `depth_mm` moves during the exposure (`docs/PHYSICS.md` section 8): f·v·T/Z, for focal
 /// length f = `focal_px` in pixels, speed v = `speed_m_s` (its magnitude), exposure T = `exposure_s` and depth
-/// Z along the optical axis. Exact for motion parallel to the image plane; PHYSICS's streak decision is "below
+/// Z along the optical axis. Exact for motion parallel to the image plane; docs/PHYSICS.md's streak decision is "below
 /// 0.5 px, no streak". Zero when an input is not finite, f or T is negative, or Z ≤ 0 (nothing imaged).
 #[must_use]
 pub fn streak_length_px(focal_px: f64, speed_m_s: f64, exposure_s: f64, depth_mm: f64) -> f64 {
@@ -425,7 +425,7 @@ mod tests {
 
     #[test]
     fn the_default_law_is_atlas_from_a_tenth_of_a_millimetre_and_stokes_below() {
-        // PHYSICS.md section 8: D = 1, 2, 4 mm fall at 4.00, 6.55, 8.72 m/s (Gunn & Kinzer: 4.03, 6.49, 8.83).
+        // docs/PHYSICS.md section 8: D = 1, 2, 4 mm fall at 4.00, 6.55, 8.72 m/s (Gunn & Kinzer: 4.03, 6.49, 8.83).
         for (diameter_mm, want) in [(1.0, 4.00), (2.0, 6.55), (4.0, 8.72)] {
             assert_close(terminal_velocity(diameter_mm * 0.5e-3), want, 0.005, &format!("v at D = {diameter_mm} mm"));
             assert_eq!(VelocityLaw::default().speed(diameter_mm * 0.5e-3), terminal_velocity(diameter_mm * 0.5e-3));

@@ -530,7 +530,7 @@ mod tests {
         assert_eq!((s.camera.cx, s.camera.cy), (31.5, 23.5));
         assert_eq!(s.drops.len(), 1);
         assert_eq!(s.drops[0].drop.spec.ior, 1.333);
-        // A 2-mm drop falls at the terminal velocity (Atlas et al., PHYSICS.md section 8), along +y, in mm/s.
+        // A 2-mm drop falls at the terminal velocity (Atlas et al., docs/PHYSICS.md section 8), along +y, in mm/s.
         let v = s.drops[0].drop.velocity_mm_s;
         assert!((v.y - terminal_velocity(2e-3) * 1e3).abs() < 1e-9 && v.x == 0.0 && v.z == 0.0);
         assert!(!s.drops[0].drop.disperses);

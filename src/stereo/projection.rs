@@ -1,4 +1,4 @@
-//! A 3D point through a drop into the photo (`PHYSICS.md` section 5).
+//! A 3D point through a drop into the photo (`docs/PHYSICS.md` section 5).
 //!
 //! Exact: the whole light path lies in the plane through the camera centre O, the drop centre C and the
 //! point X. A camera ray in that plane at signed angle t from the drop axis (|t| < β) is traced exactly
@@ -24,8 +24,9 @@ use std::fmt;
 /// Samples of f(t) across the drop, before the bisections (`numeric::scan_roots`, to the last bit of t).
 const SAMPLES: usize = 2048;
 
-/// Which model projects points.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which model projects points (`exact` or `central` on the command line).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum ProjectionModel {
     /// Exact non-central exit rays.
     Exact,
