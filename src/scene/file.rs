@@ -15,7 +15,7 @@ use crate::image_buf::LinearImage;
 use crate::io::decode_image;
 use crate::optics::{Material, Sphere};
 use crate::render::effects::{Effect, EffectChoice};
-use crate::render::rain::{sample_rain, terminal_velocity, RainConfig};
+use crate::render::rain::{sample_rain, terminal_velocity, RainConfig, VelocityLaw};
 use crate::render::{DropSpec, EnvironmentMap, Plane, PlaneTexture, RenderDrop, SunLight, ThinLens, World};
 use glam::{DVec2, DVec3};
 use serde::de::IntoDeserializer;
@@ -124,6 +124,7 @@ struct RainTable {
     min_radius_mm: Option<f64>,
     max_radius_mm: Option<f64>,
     max_drops: Option<usize>,
+    terminal_velocity: Option<VelocityLaw>,
 }
 
 /// Where a drop of a scene comes from.
@@ -167,8 +168,9 @@ pub struct Scene {
     pub samples: u32,
     /// Seed of the per-pixel aperture and time samples and of the rain.
     pub seed: u64,
-    /// Internal reflections that may be simulated, N = 1..=max_internal.
-    pub max_internal: u32,
+    /// `max_internal`: the most internal reflections simulated, N = 1..=max_internal. `None`: under `auto`
+    /// the scene's own estimates choose, with a list 2 ([`Scene::full_config`]).
+    pub max_internal: Option<u32>,
     /// How the effects are chosen.
     pub effects: EffectChoice,
 }
@@ -316,7 +318,7 @@ fn with_lights(environment: EnvironmentMap, lights: Vec<SunLight>) -> Environmen
     }
 }
 
-/// `[[drop]]`: spheres with an index (or a material), a velocity (default: the seed's terminal velocity,
+/// `[[drop]]`: spheres with an index (or a material), a velocity (default: the terminal velocity,
 /// falling along +y) and dispersion.
 fn listed_drops(src: &Source<'_>, tables: &[Spanned<DropTable>]) -> Result<Vec<SceneDrop>> {
     let drop = |(k, d): (usize, &Spanned<DropTable>)| {
@@ -388,11 +390,11 @@ fn background(
 struct RenderSettings {
     samples: u32,
     seed: u64,
-    max_internal: u32,
+    max_internal: Option<u32>,
     effects: EffectChoice,
 }
 
-/// `[render]`, with its defaults: 16 samples, seed 1, N ≤ 2, `auto` at 0.5 code values.
+/// `[render]`, with its defaults: 16 samples, seed 1, no cap on the internal orders, `auto` at 0.5 code values.
 fn render_settings(src: &Source<'_>, table: Option<&RenderTable>) -> Result<RenderSettings> {
     let threshold = table.and_then(|r| r.auto_threshold).map_or(0.5, |t| t.0);
     let effects = match table.and_then(|r| r.effects.as_ref()) {
@@ -402,7 +404,7 @@ fn render_settings(src: &Source<'_>, table: Option<&RenderTable>) -> Result<Rend
     Ok(RenderSettings {
         samples: table.and_then(|r| r.samples).map_or(16, |s| s.0),
         seed: table.and_then(|r| r.seed).unwrap_or(1),
-        max_internal: table.and_then(|r| r.max_internal).map_or(2, |m| m.0),
+        max_internal: table.and_then(|r| r.max_internal).map(|m| m.0),
         effects,
     })
 }
@@ -437,6 +439,7 @@ fn rain_drops(src: &Source<'_>, table: &Spanned<RainTable>, seed: u64) -> Result
         max_radius_mm: r.max_radius_mm.unwrap_or(defaults.max_radius_mm),
         seed,
         max_drops: r.max_drops.unwrap_or(100_000),
+        velocity_law: r.terminal_velocity.unwrap_or_default(),
     };
     let sampled = sample_rain(&config).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
     // Drops around or behind the camera are not imaged.
@@ -521,13 +524,13 @@ mod tests {
     #[test]
     fn a_minimal_scene_parses_with_its_defaults() {
         let s = parse(GOOD).unwrap();
-        assert_eq!((s.width, s.height, s.samples, s.max_internal, s.seed), (64, 48, 16, 2, 1));
+        assert_eq!((s.width, s.height, s.samples, s.max_internal, s.seed), (64, 48, 16, None, 1));
         assert_eq!(s.effects, EffectChoice::Auto { threshold: 0.5 });
         assert!(s.lens.is_none() && s.exposure_s == 0.0 && s.background.is_none() && s.world.planes.is_empty());
         assert_eq!((s.camera.cx, s.camera.cy), (31.5, 23.5));
         assert_eq!(s.drops.len(), 1);
         assert_eq!(s.drops[0].drop.spec.ior, 1.333);
-        // A 2-mm drop falls at the seed's terminal velocity (eq. 3), along +y, in mm/s.
+        // A 2-mm drop falls at the terminal velocity (Atlas et al., docs/PHYSICS.md section 8), along +y, in mm/s.
         let v = s.drops[0].drop.velocity_mm_s;
         assert!((v.y - terminal_velocity(2e-3) * 1e3).abs() < 1e-9 && v.x == 0.0 && v.z == 0.0);
         assert!(!s.drops[0].drop.disperses);
@@ -566,6 +569,12 @@ mod tests {
         // 25 mm/h over 0.016 m³ holds a few drops; all from the rain, all falling.
         assert!(s.drops.len() > 1 && s.drops[1..].iter().all(|d| d.source == DropSource::Rain));
         assert!(s.drops[1..].iter().all(|d| d.drop.velocity_mm_s.y > 0.0));
+        let speed = |s: &Scene| s.drops[1].drop.velocity_mm_s.y * 1e-3;
+        let radius = s.drops[1].drop.spec.sphere.radius * 1e-3;
+        assert_eq!(speed(&s), terminal_velocity(radius), "rain falls by the default law");
+        let seed_law = parse(&text.replace("rate_mm_h = 25.0", "rate_mm_h = 25.0\nterminal_velocity = \"seed\""));
+        let seed_law = seed_law.unwrap();
+        assert_eq!(speed(&seed_law), crate::render::rain::terminal_velocity_seed(radius), "the seed's, by name");
         let e = parse(&text.replace("\"defocus\"", "\"bloom\"")).unwrap_err().to_string();
         assert!(e.contains("render.effects") && e.contains("bloom") && e.contains("motion_blur"), "{e}");
         let e = parse(&text.replace("focus_mm = 80.0", "focus_mm = 0.0")).unwrap_err().to_string();
