@@ -33,6 +33,7 @@ pub mod radiometry;
 pub mod render;
 pub mod resample;
 pub mod scene;
+pub mod shape;
 pub mod stereo;
 pub mod view;
 

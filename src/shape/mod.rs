@@ -1,0 +1,22 @@
+//! Drops that are not spheres: surfaces of revolution about a symmetry axis k (`PHYSICS.md` section 10).
+//!
+//! - [`Shape`]: sphere, spheroid, Chuang–Beard raindrop, measured profile, pendant drop; [`Profile`]: its
+//!   surface normalised to unit equal-volume radius about the volume centroid.
+//! - `chuang_beard`, `pendant`: the raindrop's coefficients and the Young–Laplace integration.
+//! - [`ShapedDrop`]: a profile placed in the camera frame, and the robust ray–surface intersection.
+//! - [`trace_shaped_paths`]: the exact tracer of every path with polarized Fresnel transfers.
+
+pub mod chuang_beard;
+pub mod pendant;
+mod polar;
+pub mod profile;
+mod stokes;
+pub mod surface;
+pub mod tracer;
+
+pub use profile::{Profile, Shape};
+pub use surface::{EntryHit, ShapedDrop, SurfaceHit};
+pub use tracer::{trace_shaped, trace_shaped_paths, Budget, PathSet, ShapedPath};
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,164 @@
+//! A drop's meridian as a polar function r(θ) about a "star centre" on the symmetry axis: θ from the axis
+//! **k** (θ = 0 up), r the distance of the surface from the star centre. Every shape here is star-shaped
+//! about a point of its axis (the sphere, the spheroid, Chuang–Beard's series origin, a pendant drop's
+//! centroid), so one polar form serves them all, with its exact derivative for the normals.
+//!
+//! Evaluation returns r and w = (dr/dθ)/sin θ, which stays finite at both poles and turns the gradient of
+//! F(q) = |q| − r(θ) into q̂ − (w/|q|)(cos θ q̂ − k) without dividing by sin θ.
+
+/// r(θ) in one of the closed forms, or tabulated with cubic Hermite interpolation.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Polar {
+    /// r = radius.
+    Sphere { radius: f64 },
+    /// ρ²/A² + ζ²/C² = 1 about its centre: r = (sin²θ/A² + cos²θ/C²)^(-1/2).
+    Spheroid { inv_a2: f64, inv_c2: f64 },
+    /// r = scale (1 + Σ cₙ cos nθ) (Chuang & Beard's generalized Chebyshev form; cos nθ = Tₙ(cos θ)).
+    Chebyshev { scale: f64, coeffs: Vec<f64> },
+    /// Knots in θ with r and dr/dθ, and optionally a flat disc about θ = 0 (a needle's end).
+    Table(PolarTable),
+}
+
+/// Tabulated r(θ): knots strictly increasing in θ over [cap, π].
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct PolarTable {
+    pub theta: Vec<f64>,
+    pub r: Vec<f64>,
+    pub dr: Vec<f64>,
+    /// A flat disc perpendicular to the axis at `height` above the star centre for θ < `theta[0]`
+    /// (r = height / cos θ); `None` when the first knot is at θ = 0.
+    pub cap_height: Option<f64>,
+}
+
+impl Polar {
+    /// r and w = (dr/dθ)/sin θ at the direction with cos θ = `c`, sin θ = `s` (s ≥ 0).
+    pub(crate) fn eval(&self, c: f64, s: f64) -> (f64, f64) {
+        match self {
+            Self::Sphere { radius } => (*radius, 0.0),
+            Self::Spheroid { inv_a2, inv_c2 } => {
+                let r = (s * s * inv_a2 + c * c * inv_c2).sqrt().recip();
+                (r, -r * r * r * c * (inv_a2 - inv_c2))
+            }
+            Self::Chebyshev { scale, coeffs } => chebyshev(*scale, coeffs, c),
+            Self::Table(table) => table.eval(c, s),
+        }
+    }
+
+    /// The same shape scaled by `factor` about the star centre.
+    pub(crate) fn scaled(&self, factor: f64) -> Self {
+        match self {
+            Self::Sphere { radius } => Self::Sphere { radius: radius * factor },
+            Self::Spheroid { inv_a2, inv_c2 } => {
+                Self::Spheroid { inv_a2: inv_a2 / (factor * factor), inv_c2: inv_c2 / (factor * factor) }
+            }
+            Self::Chebyshev { scale, coeffs } => Self::Chebyshev { scale: scale * factor, coeffs: coeffs.clone() },
+            Self::Table(t) => Self::Table(PolarTable {
+                theta: t.theta.clone(),
+                r: t.r.iter().map(|r| r * factor).collect(),
+                dr: t.dr.iter().map(|d| d * factor).collect(),
+                cap_height: t.cap_height.map(|h| h * factor),
+            }),
+        }
+    }
+
+    /// The polar angle below which the surface is a needle's end (0 when there is none).
+    pub(crate) fn cap_theta(&self) -> f64 {
+        match self {
+            Self::Table(t) if t.cap_height.is_some() => t.theta[0],
+            _ => 0.0,
+        }
+    }
+}
+
+/// r and w of the Chebyshev form by the recurrences of Tₙ and Uₙ: d(cos nθ)/dθ = −n sin θ Uₙ₋₁(cos θ).
+fn chebyshev(scale: f64, coeffs: &[f64], x: f64) -> (f64, f64) {
+    let (mut t_prev, mut t) = (1.0, x);
+    let (mut u_prev, mut u) = (0.0, 1.0);
+    let mut sum = coeffs.first().copied().unwrap_or(0.0);
+    let mut dsum = 0.0;
+    for (n, c) in coeffs.iter().enumerate().skip(1) {
+        sum += c * t;
+        dsum += c * n as f64 * u;
+        (t_prev, t) = (t, 2.0 * x * t - t_prev);
+        (u_prev, u) = (u, 2.0 * x * u - u_prev);
+    }
+    (scale * (1.0 + sum), -scale * dsum)
+}
+
+impl PolarTable {
+    fn eval(&self, c: f64, s: f64) -> (f64, f64) {
+        let theta = s.atan2(c);
+        if theta < self.theta[0] {
+            if let Some(h) = self.cap_height {
+                // The flat disc: r = h / cos θ, dr/dθ = h sin θ / cos² θ.
+                return (h / c, h / (c * c));
+            }
+        }
+        let last = self.theta.len() - 1;
+        let k = self.theta.partition_point(|&t| t <= theta).clamp(1, last);
+        let (t0, t1) = (self.theta[k - 1], self.theta[k]);
+        let h = t1 - t0;
+        let x = ((theta - t0) / h).clamp(0.0, 1.0);
+        // Cubic Hermite basis and its derivative.
+        let (x2, x3) = (x * x, x * x * x);
+        let (h00, h10, h01, h11) = (2.0 * x3 - 3.0 * x2 + 1.0, x3 - 2.0 * x2 + x, -2.0 * x3 + 3.0 * x2, x3 - x2);
+        let (d00, d10, d01, d11) =
+            (6.0 * x2 - 6.0 * x, 3.0 * x2 - 4.0 * x + 1.0, -6.0 * x2 + 6.0 * x, 3.0 * x2 - 2.0 * x);
+        let (r0, r1, m0, m1) = (self.r[k - 1], self.r[k], self.dr[k - 1] * h, self.dr[k] * h);
+        let r = h00 * r0 + h10 * m0 + h01 * r1 + h11 * m1;
+        let dr = (d00 * r0 + d10 * m0 + d01 * r1 + d11 * m1) / h;
+        // At the poles dr/dθ → 0 with sin θ: the ratio is the second derivative there.
+        let w = if s > 1e-9 { dr / s } else { 0.0 };
+        (r, w)
+    }
+}
+
+/// Volume and first moment along the axis (about the star centre) of the solid bounded by `polar`:
+/// V = (2π/3) ∫ r³ sin θ dθ, M = (π/2) ∫ r⁴ cos θ sin θ dθ, by Simpson's rule split at the cap's edge.
+pub(crate) fn volume_and_moment(polar: &Polar) -> (f64, f64) {
+    let cap = polar.cap_theta();
+    let mut pieces = vec![(cap, std::f64::consts::PI)];
+    if cap > 0.0 {
+        pieces.insert(0, (0.0, cap));
+    }
+    let (mut v, mut m) = (0.0, 0.0);
+    for (a, b) in pieces {
+        for (theta, w) in crate::numeric::simpson_nodes(a, b, 4096) {
+            let (c, s) = (theta.cos(), theta.sin());
+            let r = polar.eval(c, s).0;
+            v += w * r.powi(3) * s;
+            m += w * r.powi(4) * c * s;
+        }
+    }
+    (2.0 * std::f64::consts::PI / 3.0 * v, std::f64::consts::PI / 2.0 * m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// w·sin θ against a central difference of r, for every closed form.
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let forms = [
+            Polar::Spheroid { inv_a2: 1.0 / 1.2f64.powi(2), inv_c2: 1.0 / 0.8f64.powi(2) },
+            Polar::Chebyshev { scale: 1.0, coeffs: vec![-0.05, 0.03, -0.12, 0.02, 0.01, -0.01] },
+        ];
+        for polar in forms {
+            for k in 1..100 {
+                let theta = k as f64 / 100.0 * std::f64::consts::PI;
+                let r_at = |t: f64| polar.eval(t.cos(), t.sin()).0;
+                let fd = (r_at(theta + 1e-6) - r_at(theta - 1e-6)) / 2e-6;
+                let (_, w) = polar.eval(theta.cos(), theta.sin());
+                assert!((w * theta.sin() - fd).abs() < 1e-8, "{polar:?} at θ = {theta}: {} vs {fd}", w * theta.sin());
+            }
+        }
+    }
+
+    #[test]
+    fn sphere_volume_and_moment() {
+        let (v, m) = volume_and_moment(&Polar::Sphere { radius: 2.0 });
+        assert!((v - 4.0 / 3.0 * std::f64::consts::PI * 8.0).abs() < 1e-12);
+        assert!(m.abs() < 1e-12);
+    }
+}

@@ -1,0 +1,212 @@
+//! A shaped drop in the camera frame ([`ShapedDrop`]: profile, centroid, axis, size) and the robust
+//! intersection of a ray with its surface of revolution.
+//!
+//! Along a ray, F(τ) = |q(τ)| − r(θ(q(τ))) (negative inside) is sampled over the chord of the profile's
+//! bounding sphere, the chord measured from the ray's closest approach to the star centre so that distant
+//! cameras lose no digits (as the sphere's stable intersection does). A crossing is bracketed where F
+//! changes sign, or where its slope F' = ∇F·d changes sign and the extremum between (found by bisecting F')
+//! crosses zero: a grazing ray that dips inside between two samples is not missed. The root is polished by
+//! Newton's method kept inside the bracket, and the normal is the exact gradient of F.
+
+use super::profile::Profile;
+use crate::optics::Ray;
+use glam::DVec3;
+use std::sync::Arc;
+
+/// Intervals the bounding chord is sampled in (F and F' at each end).
+const SAMPLES: usize = 24;
+
+/// A drop with a shape, placed in the camera frame (millimetres).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShapedDrop {
+    /// The normalised profile.
+    pub profile: Arc<Profile>,
+    /// The volume centroid (the drop's centre).
+    pub center: DVec3,
+    /// Unit symmetry axis k (the profile's θ = 0, "up" for a falling or hanging drop).
+    pub axis: DVec3,
+    /// Equal-volume radius a.
+    pub radius: f64,
+}
+
+/// Where a ray meets the drop's surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceHit {
+    /// The point, relative to the drop's star centre, in units of a.
+    pub(crate) q: DVec3,
+    /// Outward unit normal.
+    pub normal: DVec3,
+    /// Whether the point is on a needle's end (light there is lost to the needle).
+    pub on_cap: bool,
+}
+
+/// Where a ray from outside first meets the drop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EntryHit {
+    /// Ray parameter of the entry point, mm.
+    pub t: f64,
+    /// The surface there.
+    pub surface: SurfaceHit,
+}
+
+impl ShapedDrop {
+    /// The star centre of the profile, camera frame.
+    #[must_use]
+    pub fn star_center(&self) -> DVec3 {
+        self.center + self.radius * self.profile.star_height * self.axis
+    }
+
+    /// A camera-frame point of the surface from its `q`.
+    #[must_use]
+    pub fn point(&self, hit: &SurfaceHit) -> DVec3 {
+        self.star_center() + self.radius * hit.q
+    }
+
+    /// The radius of a sphere about the centroid that contains the drop, mm.
+    #[must_use]
+    pub fn bounding_radius(&self) -> f64 {
+        self.radius * (self.profile.bound + self.profile.star_height.abs())
+    }
+
+    /// The first point where `ray` (from outside) enters the drop; `None` for a miss or a ray that starts
+    /// inside the bounding sphere.
+    #[must_use]
+    pub fn intersect(&self, ray: &Ray) -> Option<EntryHit> {
+        let to_origin = (ray.origin - self.star_center()) / self.radius;
+        let moment = crate::geometry::cross_accurate(ray.dir, to_origin);
+        let bound = self.profile.bound;
+        let miss = moment.length();
+        if !(miss < bound) || to_origin.length_squared() <= bound * bound {
+            return None;
+        }
+        let closest = moment.cross(ray.dir);
+        let half_chord = ((bound - miss) * (bound + miss)).sqrt();
+        let along = to_origin.dot(ray.dir);
+        if along > 0.0 {
+            return None;
+        }
+        let tau = first_crossing(
+            |tau| self.signed_field(closest + tau * ray.dir, ray.dir, 1.0),
+            -half_chord,
+            half_chord,
+            None,
+        )?;
+        let surface = self.surface_at(closest + tau * ray.dir);
+        Some(EntryHit { t: (tau - along) * self.radius, surface })
+    }
+
+    /// The next point of the surface along `dir` from the surface point `from` (a ray inside the drop).
+    #[must_use]
+    pub fn exit(&self, from: &SurfaceHit, dir: DVec3) -> Option<SurfaceHit> {
+        let bound = self.profile.bound;
+        let q0 = from.q;
+        let b = q0.dot(dir);
+        let disc = b * b - (q0.length_squared() - bound * bound);
+        let end = -b + disc.max(0.0).sqrt();
+        let start = self.signed_field(q0, dir, -1.0);
+        if !(start.1 < 0.0) {
+            return None;
+        }
+        let tau = first_crossing(|tau| self.signed_field(q0 + tau * dir, dir, -1.0), 0.0, end, Some(start.1))?;
+        Some(self.surface_at(q0 + tau * dir))
+    }
+
+    /// G = sign·F and its slope along `dir`: the search always runs from G < 0 to G > 0.
+    fn signed_field(&self, q: DVec3, dir: DVec3, sign: f64) -> (f64, f64) {
+        let (f, grad) = self.profile.field(q, self.axis);
+        (-sign * f, -sign * grad.dot(dir))
+    }
+
+    fn surface_at(&self, q: DVec3) -> SurfaceHit {
+        let (_, grad) = self.profile.field(q, self.axis);
+        SurfaceHit { q, normal: grad.normalize(), on_cap: self.profile.on_cap(q, self.axis) }
+    }
+}
+
+/// The first τ in [lo, hi] where G (with its slope, from `g`) crosses from negative to positive. `start_slope`:
+/// the search starts on the surface (G(lo) = 0 up to rounding, counted as negative) with this slope (< 0).
+fn first_crossing(g: impl Fn(f64) -> (f64, f64), lo: f64, hi: f64, start_slope: Option<f64>) -> Option<f64> {
+    let step = (hi - lo) / SAMPLES as f64;
+    // On the surface G is zero up to rounding: count it as just below.
+    let mut a = (lo, start_slope.map_or_else(|| g(lo), |s| (-f64::MIN_POSITIVE, s)));
+    for k in 1..=SAMPLES {
+        let tb = if k == SAMPLES { hi } else { lo + step * k as f64 };
+        let b = (tb, g(tb));
+        if let Some(bracket) = bracket_in(&g, a, b) {
+            return Some(polish(&g, bracket));
+        }
+        a = b;
+    }
+    None
+}
+
+/// A bracket [τ₋, τ₊] (G < 0 at τ₋, G ≥ 0 at τ₊) of the first crossing in [a, b], if there is one.
+fn bracket_in(
+    g: &impl Fn(f64) -> (f64, f64),
+    (ta, (ga, sa)): (f64, (f64, f64)),
+    (tb, (gb, sb)): (f64, (f64, f64)),
+) -> Option<(f64, f64)> {
+    // A minimum inside (slope − → +) lowers G first: start from there when it is below zero.
+    let mut low = ta;
+    if sa < 0.0 && sb > 0.0 {
+        let tm = slope_zero(g, ta, tb);
+        if g(tm).0 < 0.0 {
+            low = tm;
+        }
+    }
+    let g_low = if low == ta { ga } else { g(low).0 };
+    if g_low < 0.0 {
+        if gb >= 0.0 {
+            return Some((low, tb));
+        }
+        // A maximum inside (slope + → −) that pokes above zero.
+        if sa > 0.0 && sb < 0.0 {
+            let tm = slope_zero(g, ta, tb);
+            if g(tm).0 >= 0.0 {
+                return Some((low, tm));
+            }
+        }
+    }
+    None
+}
+
+/// Where the slope of G changes sign in [a, b] (bisection to the last bit, at most 64 halvings).
+fn slope_zero(g: &impl Fn(f64) -> (f64, f64), mut a: f64, mut b: f64) -> f64 {
+    let rising = g(b).1 > 0.0;
+    for _ in 0..64 {
+        let m = 0.5 * (a + b);
+        if !(m > a && m < b) {
+            break;
+        }
+        if (g(m).1 > 0.0) == rising {
+            b = m;
+        } else {
+            a = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// Newton's method on G kept inside the bracket, bisecting whenever a step would leave it; stops when the
+/// bracket is a few ulps wide or G is exactly zero.
+fn polish(g: &impl Fn(f64) -> (f64, f64), (mut neg, mut pos): (f64, f64)) -> f64 {
+    let mut t = 0.5 * (neg + pos);
+    for _ in 0..100 {
+        let (v, slope) = g(t);
+        if v == 0.0 {
+            return t;
+        }
+        if v < 0.0 {
+            neg = t;
+        } else {
+            pos = t;
+        }
+        let (lo, hi) = (neg, pos);
+        if hi - lo <= 4.0 * f64::EPSILON * hi.abs().max(lo.abs()).max(1.0) {
+            break;
+        }
+        let newton = t - v / slope;
+        t = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+    }
+    t
+}
