@@ -39,6 +39,8 @@ pub enum DropModel {
     Ortho(OrthoModel),
     /// The exact central model.
     Perspective(PerspectiveModel),
+    /// A drop that is not a sphere: the exact tracer forward, an interpolated and polished inverse.
+    Shaped(Box<crate::shape::ShapedDropModel>),
 }
 
 impl DropModel {
@@ -47,6 +49,7 @@ impl DropModel {
         match self {
             Self::Ortho(m) => m.pixel_to_scene(pixel),
             Self::Perspective(m) => m.pixel_to_scene(pixel),
+            Self::Shaped(m) => m.pixel_to_scene(pixel),
         }
     }
 
@@ -55,6 +58,7 @@ impl DropModel {
         match self {
             Self::Ortho(m) => m.scene_to_pixel(dir_cam),
             Self::Perspective(m) => m.scene_to_pixel(dir_cam),
+            Self::Shaped(m) => m.scene_to_pixel(dir_cam),
         }
     }
 
@@ -64,6 +68,7 @@ impl DropModel {
         match self {
             Self::Ortho(m) => [m.scene_to_pixel(dir_cam).ok(), None, None],
             Self::Perspective(m) => m.scene_to_pixels(dir_cam),
+            Self::Shaped(m) => [m.scene_to_pixel(dir_cam).ok(), None, None],
         }
     }
 
@@ -73,6 +78,7 @@ impl DropModel {
         match self {
             Self::Ortho(m) => &m.frame,
             Self::Perspective(m) => &m.frame,
+            Self::Shaped(m) => &m.frame,
         }
     }
 
@@ -82,6 +88,7 @@ impl DropModel {
         match self {
             Self::Ortho(m) => m.half_fov(),
             Self::Perspective(m) => m.half_fov(),
+            Self::Shaped(m) => m.half_fov(),
         }
     }
 
@@ -91,6 +98,7 @@ impl DropModel {
         match self {
             Self::Ortho(m) => m.ior,
             Self::Perspective(m) => m.ior,
+            Self::Shaped(m) => m.ior,
         }
     }
 
@@ -100,25 +108,28 @@ impl DropModel {
         match self {
             Self::Ortho(m) => m.center_resolution(),
             Self::Perspective(m) => m.center_resolution(),
+            Self::Shaped(m) => m.center_resolution(),
         }
     }
 
     /// The drop's radius in photo pixels (the circle's for the orthographic model, f·tan β for the central
-    /// one).
+    /// one and for a shaped drop's equal-volume sphere).
     #[must_use]
     pub fn radius_px(&self) -> f64 {
         match self {
             Self::Ortho(m) => m.circle.radius_px,
             Self::Perspective(m) => m.camera.fx * m.frame.beta.tan(),
+            Self::Shaped(m) => m.radius_px(),
         }
     }
 
-    /// `"ortho"` or `"perspective"`.
+    /// `"ortho"`, `"perspective"` or `"shaped"`.
     #[must_use]
     pub fn name(&self) -> &'static str {
         match self {
             Self::Ortho(_) => "ortho",
             Self::Perspective(_) => "perspective",
+            Self::Shaped(_) => "shaped",
         }
     }
 }

@@ -7,6 +7,8 @@
 //! - [`trace_shaped_paths`]: the exact tracer of every path with polarized Fresnel transfers.
 
 pub mod chuang_beard;
+pub mod inverse;
+pub mod model;
 pub mod pendant;
 mod polar;
 pub mod profile;
@@ -14,6 +16,7 @@ mod stokes;
 pub mod surface;
 pub mod tracer;
 
+pub use model::{SamplingConfig, ShapedDropModel};
 pub use profile::{Profile, Shape};
 pub use surface::{EntryHit, ShapedDrop, SurfaceHit};
 pub use tracer::{trace_shaped, trace_shaped_paths, Budget, PathSet, ShapedPath};

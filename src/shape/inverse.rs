@@ -1,0 +1,101 @@
+//! The inverse of a shaped drop's refraction map, direction → photo pixel. The map is no longer radially
+//! symmetric about the line of sight, so its inverse is 2D: forward-traced samples (pixel, direction) are
+//! triangulated in a chart of directions (azimuthal equidistant about the drop axis z_d: w = θ (cos φ, sin φ)),
+//! and a direction's pixel is first interpolated between its natural neighbours (spade), then polished by
+//! Newton's method against the exact tracer.
+
+use glam::{DVec2, DVec3};
+use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+
+/// A forward sample: the chart position of a direction and the pixel that sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Sample {
+    chart: DVec2,
+    pixel: DVec2,
+}
+
+impl HasPosition for Sample {
+    type Scalar = f64;
+    fn position(&self) -> Point2<f64> {
+        Point2::new(self.chart.x, self.chart.y)
+    }
+}
+
+/// The chart position of a unit direction given in the drop frame.
+#[must_use]
+pub fn chart(dir_drop: DVec3) -> DVec2 {
+    let side = dir_drop.x.hypot(dir_drop.y);
+    let theta = side.atan2(dir_drop.z);
+    if side > 0.0 {
+        DVec2::new(dir_drop.x, dir_drop.y) * (theta / side)
+    } else {
+        DVec2::ZERO
+    }
+}
+
+/// Natural-neighbour interpolation of pixels over the chart of directions.
+#[derive(Debug)]
+pub struct DirectionTable {
+    triangulation: DelaunayTriangulation<Sample>,
+}
+
+impl DirectionTable {
+    /// Triangulates the samples (chart position, pixel); non-finite ones are skipped.
+    #[must_use]
+    pub fn new(samples: impl IntoIterator<Item = (DVec2, DVec2)>) -> Option<Self> {
+        let vertices: Vec<Sample> = samples
+            .into_iter()
+            .filter(|(c, p)| c.is_finite() && p.is_finite())
+            .map(|(chart, pixel)| Sample { chart, pixel })
+            .collect();
+        let triangulation = DelaunayTriangulation::bulk_load(vertices).ok()?;
+        (triangulation.num_vertices() >= 3).then_some(Self { triangulation })
+    }
+
+    /// The interpolated pixel at chart position `chart`; `None` outside the samples' convex hull.
+    #[must_use]
+    pub fn pixel(&self, chart: DVec2) -> Option<DVec2> {
+        let nn = self.triangulation.natural_neighbor();
+        let at = Point2::new(chart.x, chart.y);
+        let x = nn.interpolate(|v| v.data().pixel.x, at)?;
+        let y = nn.interpolate(|v| v.data().pixel.y, at)?;
+        Some(DVec2::new(x, y)).filter(|p| p.is_finite())
+    }
+
+    /// Number of samples.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.triangulation.num_vertices()
+    }
+
+    /// Whether there are no samples.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chart_is_azimuthal_equidistant() {
+        assert_eq!(chart(DVec3::Z), DVec2::ZERO);
+        let t = 1.2f64;
+        let c = chart(DVec3::new(t.sin() * 0.6, t.sin() * 0.8, t.cos()));
+        assert!((c - DVec2::new(0.6, 0.8) * t).length() < 1e-15);
+    }
+
+    #[test]
+    fn interpolation_reproduces_a_linear_map_and_refuses_outside() {
+        let samples = (0..400).map(|k| {
+            let c = DVec2::new((k % 20) as f64 * 0.1, (k / 20) as f64 * 0.1);
+            (c, DVec2::new(3.0 * c.x - c.y + 1.0, 2.0 * c.y))
+        });
+        let table = DirectionTable::new(samples).unwrap();
+        let p = table.pixel(DVec2::new(0.53, 1.21)).unwrap();
+        assert!((p - DVec2::new(3.0 * 0.53 - 1.21 + 1.0, 2.42)).length() < 1e-12, "{p}");
+        assert!(table.pixel(DVec2::new(-0.5, 0.5)).is_none());
+    }
+}

@@ -1,0 +1,312 @@
+//! The mapping model of a shaped drop seen by a pinhole camera, both ways, for undistortion: a pixel's
+//! scene direction is the exact tracer's refraction path; a direction's pixel comes from a natural-neighbour
+//! interpolant of forward-traced samples (denser towards the rim, where the map stretches), polished by
+//! Newton's method on the exact tracer until the direction is met to [`POLISH_TOLERANCE_RAD`].
+//!
+//! Views are from the volume centroid: the drop frame's z_d runs from the camera through it.
+
+use super::inverse::{chart, DirectionTable};
+use super::surface::ShapedDrop;
+use super::tracer::trace_shaped;
+use crate::camera::Intrinsics;
+use crate::drop::{DropFrame, Miss, PixelSample, SceneSample};
+use crate::error::{Error, Result};
+use crate::optics::{PathKind, Ray};
+use glam::{DMat2, DVec2, DVec3};
+use std::sync::Arc;
+
+/// The angle by which a polished direction may miss its target, radians. A direction whose polish does not
+/// reach [`ACCEPT_TOLERANCE_RAD`] is reported as outside the field of view.
+pub const POLISH_TOLERANCE_RAD: f64 = 1e-10;
+
+/// The largest residual accepted when Newton stalls (at the very rim, where the map is singular), radians.
+pub const ACCEPT_TOLERANCE_RAD: f64 = 1e-7;
+
+/// Newton steps of the polish at most.
+const POLISH_ITERATIONS: usize = 12;
+
+/// How densely the forward samples cover the drop's image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SamplingConfig {
+    /// Azimuths around the drop's image.
+    pub azimuths: usize,
+    /// Samples along each azimuth from the centre to the rim (spaced as sin(π/2 · k/n): denser at the rim).
+    pub radial: usize,
+}
+
+impl Default for SamplingConfig {
+    fn default() -> Self {
+        Self { azimuths: 256, radial: 48 }
+    }
+}
+
+/// The mapping of one shaped drop photographed by `camera`.
+#[derive(Clone, Debug)]
+pub struct ShapedDropModel {
+    /// The photo's camera.
+    pub camera: Intrinsics,
+    /// The drop in the camera frame (mm; the camera at the origin).
+    pub drop: ShapedDrop,
+    /// The drop frame: z_d from the camera through the centroid; β of the equal-volume sphere.
+    pub frame: DropFrame,
+    /// Index of refraction μ.
+    pub ior: f64,
+    /// Largest angle from z_d of any sampled direction, radians.
+    half_fov: f64,
+    inverse: Arc<DirectionTable>,
+}
+
+impl ShapedDropModel {
+    /// The model of `drop` (index `ior`) photographed by `camera`, with its inverse sampled per `sampling`.
+    pub fn new(camera: Intrinsics, drop: ShapedDrop, ior: f64, sampling: SamplingConfig) -> Result<Self> {
+        crate::drop::model::validate_ior(ior)?;
+        if drop.center.length() <= drop.bounding_radius() {
+            return Err(Error::invalid("drop position", drop.center, "the camera must be outside the drop"));
+        }
+        let frame = DropFrame::from_sphere(drop.center, drop.radius)?;
+        let forward = Forward { camera: &camera, drop: &drop, frame: &frame, ior };
+        let samples = forward.samples(sampling)?;
+        let half_fov = samples.iter().map(|(c, _)| c.length()).fold(0.0, f64::max);
+        let inverse = DirectionTable::new(samples)
+            .ok_or_else(|| Error::invalid("drop shape", &drop.profile.name, "too few pixels see through the drop"))?;
+        Ok(Self { camera, drop, frame, ior, half_fov, inverse: Arc::new(inverse) })
+    }
+
+    fn forward(&self) -> Forward<'_> {
+        Forward { camera: &self.camera, drop: &self.drop, frame: &self.frame, ior: self.ior }
+    }
+
+    /// The scene direction that `pixel` sees through the drop (the exact refraction path).
+    pub fn pixel_to_scene(&self, pixel: DVec2) -> Result<SceneSample, Miss> {
+        self.forward().scene(pixel)
+    }
+
+    /// The pixel that sees the camera-frame direction `dir_cam` (unit): interpolated, then polished.
+    pub fn scene_to_pixel(&self, dir_cam: DVec3) -> Result<PixelSample, Miss> {
+        let target = chart(self.frame.drop_from_cam() * dir_cam);
+        let guess = self.inverse.pixel(target).ok_or(Miss::OutsideFieldOfView)?;
+        self.polish(guess, target)
+    }
+
+    /// The interpolated pixel alone, without the polish (for measuring the interpolant).
+    #[must_use]
+    pub fn interpolated_pixel(&self, dir_cam: DVec3) -> Option<DVec2> {
+        self.inverse.pixel(chart(self.frame.drop_from_cam() * dir_cam))
+    }
+
+    fn chart_of(&self, pixel: DVec2) -> Option<(DVec2, f64)> {
+        self.forward().chart_of(pixel)
+    }
+
+    /// Newton's method on the chart position, with a forward-difference Jacobian and step halving when a
+    /// step leaves the drop or does not reduce the residual.
+    fn polish(&self, mut pixel: DVec2, target: DVec2) -> Result<PixelSample, Miss> {
+        let (mut at, mut impact) = self.chart_of(pixel).ok_or(Miss::OutsideFieldOfView)?;
+        let h = 1e-5 * self.radius_px().max(1.0);
+        for _ in 0..POLISH_ITERATIONS {
+            let residual = target - at;
+            if residual.length() <= POLISH_TOLERANCE_RAD {
+                return Ok(PixelSample { pixel, impact });
+            }
+            // A Jacobian step inwards, towards the drop's centre, stays on the drop near the rim.
+            let inward = |d: DVec2| {
+                if (pixel + d - self.center_px()).length() < (pixel - self.center_px()).length() {
+                    d
+                } else {
+                    -d
+                }
+            };
+            let (dx, dy) = (inward(DVec2::new(h, 0.0)), inward(DVec2::new(0.0, h)));
+            let (cx, _) = self.chart_of(pixel + dx).ok_or(Miss::OutsideFieldOfView)?;
+            let (cy, _) = self.chart_of(pixel + dy).ok_or(Miss::OutsideFieldOfView)?;
+            let jacobian = DMat2::from_cols((cx - at) / dx.x, (cy - at) / dy.y);
+            if !(jacobian.determinant().abs() > 0.0) {
+                break;
+            }
+            let mut step = jacobian.inverse() * residual;
+            let mut improved = false;
+            for _ in 0..30 {
+                if let Some((c, s)) =
+                    self.chart_of(pixel + step).filter(|(c, _)| (target - *c).length() < residual.length())
+                {
+                    (pixel, at, impact) = (pixel + step, c, s);
+                    improved = true;
+                    break;
+                }
+                step *= 0.5;
+            }
+            if !improved {
+                break;
+            }
+        }
+        if (target - at).length() <= ACCEPT_TOLERANCE_RAD {
+            Ok(PixelSample { pixel, impact })
+        } else {
+            Err(Miss::OutsideFieldOfView)
+        }
+    }
+
+    /// The photo pixel of the drop's centroid.
+    fn center_px(&self) -> DVec2 {
+        self.camera.pixel_of_ray(self.drop.center).unwrap_or(DVec2::new(self.camera.cx, self.camera.cy))
+    }
+
+    /// Largest angle from z_d that any sampled pixel sees, radians.
+    #[must_use]
+    pub fn half_fov(&self) -> f64 {
+        self.half_fov
+    }
+
+    /// The equal-volume sphere's radius in photo pixels, f·tan β.
+    #[must_use]
+    pub fn radius_px(&self) -> f64 {
+        self.camera.fx * self.frame.beta.tan()
+    }
+
+    /// Scene angle per photo pixel at the centroid's pixel, radians per pixel.
+    #[must_use]
+    pub fn center_resolution(&self) -> f64 {
+        let c = self.center_px();
+        match (self.pixel_to_scene(c), self.pixel_to_scene(c + DVec2::X)) {
+            (Ok(a), Ok(b)) => crate::geometry::angle_between(a.dir_cam, b.dir_cam),
+            _ => 2.0 * (1.0 - 1.0 / self.ior) / self.radius_px(),
+        }
+    }
+}
+
+/// What the forward map needs: the camera, the drop, its frame and index.
+struct Forward<'a> {
+    camera: &'a Intrinsics,
+    drop: &'a ShapedDrop,
+    frame: &'a DropFrame,
+    ior: f64,
+}
+
+impl Forward<'_> {
+    /// The exact refraction path's scene direction of `pixel`, with the entry's sin i (the sphere's impact
+    /// parameter, used for the T(s) correction and the rim's trust).
+    fn scene(&self, pixel: DVec2) -> Result<SceneSample, Miss> {
+        let ray = Ray { origin: DVec3::ZERO, dir: self.camera.ray_of_pixel(pixel) };
+        let path = trace_shaped(&ray, self.drop, self.ior, PathKind::Refraction).ok_or(Miss::OutsideDrop)?;
+        let impact = ray.dir.cross(path.entry_normal).length().min(1.0);
+        Ok(SceneSample { dir_cam: path.exit_dir, impact })
+    }
+
+    /// The chart position of `pixel`'s direction and its sin i.
+    fn chart_of(&self, pixel: DVec2) -> Option<(DVec2, f64)> {
+        let s = self.scene(pixel).ok()?;
+        Some((chart(self.frame.drop_from_cam() * s.dir_cam), s.impact))
+    }
+
+    /// Forward samples (chart position, pixel) on rays about z_d: along each azimuth the rim is found by
+    /// bisection, then samples are spaced as sin(π/2 · k/n) of the rim's distance, plus two just inside it.
+    fn samples(&self, sampling: SamplingConfig) -> Result<Vec<(DVec2, DVec2)>> {
+        let m = self.frame.cam_from_drop;
+        let reach = (self.drop.bounding_radius() / self.drop.center.length()).asin().tan() * 1.01;
+        let pixel_at = |rho: f64, t: f64| {
+            let ray = m * DVec3::new(rho * t.cos(), rho * t.sin(), 1.0);
+            self.camera.pixel_of_ray(ray.normalize())
+        };
+        let sees = |rho: f64, t: f64| pixel_at(rho, t).and_then(|p| self.chart_of(p).map(|c| (c.0, p)));
+        if sees(0.0, 0.0).is_none() {
+            return Err(Error::invalid(
+                "drop shape",
+                &self.drop.profile.name,
+                "the ray through the centroid does not see through the drop",
+            ));
+        }
+        let mut samples = vec![sees(0.0, 0.0).unwrap_or_default()];
+        for a in 0..sampling.azimuths {
+            let t = a as f64 / sampling.azimuths as f64 * std::f64::consts::TAU;
+            let (mut lo, mut hi) = (0.0, reach);
+            for _ in 0..48 {
+                let mid = 0.5 * (lo + hi);
+                if sees(mid, t).is_some() {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let n = sampling.radial.max(2);
+            let spacing = (1..n).map(|k| (std::f64::consts::FRAC_PI_2 * k as f64 / n as f64).sin());
+            for u in spacing.chain([1.0 - 1e-5, 1.0 - 1e-8, 1.0]) {
+                samples.extend(sees(lo * u, t));
+            }
+        }
+        Ok(samples)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::drop::PerspectiveModel;
+    use crate::shape::Shape;
+
+    const CAMERA: Intrinsics = Intrinsics { fx: 2000.0, fy: 2000.0, cx: 255.5, cy: 255.5 };
+
+    fn model(shape: Shape, center: DVec3, axis: DVec3) -> ShapedDropModel {
+        let profile = Arc::new(shape.profile(2.0).unwrap());
+        let drop = ShapedDrop { profile, center, axis: axis.normalize(), radius: 2.0 };
+        ShapedDropModel::new(CAMERA, drop, 1.333, SamplingConfig::default()).unwrap()
+    }
+
+    /// Pixels over the drop's image around `centre`, `radius` px: a sunflower pattern.
+    fn pixels(centre: DVec2, radius: f64, n: usize) -> impl Iterator<Item = DVec2> {
+        (0..n).map(move |k| {
+            let (r, t) = (radius * ((k as f64 + 0.5) / n as f64).sqrt(), k as f64 * 2.399_963);
+            centre + r * DVec2::new(t.cos(), t.sin())
+        })
+    }
+
+    #[test]
+    fn a_sphere_maps_as_the_exact_central_model() {
+        let center = DVec3::new(3.0, -2.0, 40.0);
+        let shaped = model(Shape::Sphere, center, -DVec3::Y);
+        let exact = PerspectiveModel::new(CAMERA, DropFrame::from_sphere(center, 2.0).unwrap(), 1.333).unwrap();
+        let c = CAMERA.pixel_of_ray(center).unwrap();
+        for p in pixels(c, 0.999 * shaped.radius_px(), 300) {
+            let (a, b) = (shaped.pixel_to_scene(p).unwrap(), exact.pixel_to_scene(p).unwrap());
+            assert!(crate::geometry::angle_between(a.dir_cam, b.dir_cam) < 1e-12, "pixel {p}");
+            assert!((a.impact - b.impact).abs() < 1e-9);
+            let back = shaped.scene_to_pixel(b.dir_cam).unwrap();
+            let want = exact.scene_to_pixel(b.dir_cam).unwrap();
+            assert!((back.pixel - want.pixel).length() < 1e-6, "inverse at {p}: {} vs {}", back.pixel, want.pixel);
+        }
+    }
+
+    #[test]
+    fn raindrop_seen_from_the_side_round_trips_and_the_interpolant_is_close() {
+        let center = DVec3::new(0.0, 0.0, 40.0);
+        let m = model(Shape::Raindrop { diameter_mm: Some(4.0) }, center, -DVec3::Y);
+        let c = CAMERA.pixel_of_ray(center).unwrap();
+        let (mut worst, mut guess_errors) = (0.0f64, Vec::new());
+        let mut count = 0;
+        for p in pixels(c, 1.2 * m.radius_px(), 2000) {
+            let Ok(s) = m.pixel_to_scene(p) else { continue };
+            if s.impact > 0.99 {
+                continue; // the outermost 1 % of sin i: a pixel there moves directions by degrees
+            }
+            let back = m.scene_to_pixel(s.dir_cam).unwrap_or_else(|e| panic!("{e:?} at {p} (sin i {})", s.impact));
+            worst = worst.max((back.pixel - p).length());
+            guess_errors.push((m.interpolated_pixel(s.dir_cam).unwrap() - p).length());
+            count += 1;
+        }
+        guess_errors.sort_by(f64::total_cmp);
+        let median = guess_errors[guess_errors.len() / 2];
+        eprintln!(
+            "{count} pixels: polished worst {worst:.2e} px; interpolant median {median:.2e}, max {:.2e} px",
+            guess_errors.last().unwrap()
+        );
+        assert!(count > 1000, "{count} pixels on the drop");
+        assert!(worst < 1e-6, "polished round trip off by {worst} px");
+        assert!(median < 0.05, "interpolant's median error {median} px");
+    }
+
+    #[test]
+    fn the_camera_inside_the_drop_is_an_error() {
+        let profile = Arc::new(Shape::Spheroid { q: 0.5 }.profile(2.0).unwrap());
+        let drop = ShapedDrop { profile, center: DVec3::new(0.0, 0.0, 1.5), axis: -DVec3::Y, radius: 2.0 };
+        assert!(ShapedDropModel::new(CAMERA, drop, 1.333, SamplingConfig::default()).is_err());
+    }
+}
