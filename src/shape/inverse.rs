@@ -5,7 +5,7 @@
 //! Newton's method against the exact tracer.
 
 use glam::{DVec2, DVec3};
-use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+use spade::{DelaunayTriangulation, HasPosition, HierarchyHintGenerator, Point2, Triangulation};
 
 /// A forward sample: the chart position of a direction and the pixel that sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,7 +36,8 @@ pub fn chart(dir_drop: DVec3) -> DVec2 {
 /// Natural-neighbour interpolation of pixels over the chart of directions.
 #[derive(Debug)]
 pub struct DirectionTable {
-    triangulation: DelaunayTriangulation<Sample>,
+    /// With a hierarchy of hints: locating a query costs O(log n) rather than a walk across the mesh.
+    triangulation: DelaunayTriangulation<Sample, (), (), (), HierarchyHintGenerator<f64>>,
 }
 
 impl DirectionTable {
@@ -55,11 +56,13 @@ impl DirectionTable {
     /// The interpolated pixel at chart position `chart`; `None` outside the samples' convex hull.
     #[must_use]
     pub fn pixel(&self, chart: DVec2) -> Option<DVec2> {
-        let nn = self.triangulation.natural_neighbor();
-        let at = Point2::new(chart.x, chart.y);
-        let x = nn.interpolate(|v| v.data().pixel.x, at)?;
-        let y = nn.interpolate(|v| v.data().pixel.y, at)?;
-        Some(DVec2::new(x, y)).filter(|p| p.is_finite())
+        let mut weights = Vec::with_capacity(12);
+        self.triangulation.natural_neighbor().get_weights(Point2::new(chart.x, chart.y), &mut weights);
+        if weights.is_empty() {
+            return None;
+        }
+        let pixel = weights.iter().map(|&(v, w)| w * self.triangulation.vertex(v).data().pixel).sum::<DVec2>();
+        Some(pixel).filter(|p| p.is_finite())
     }
 
     /// Number of samples.

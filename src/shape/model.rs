@@ -23,7 +23,7 @@ pub const POLISH_TOLERANCE_RAD: f64 = 1e-10;
 pub const ACCEPT_TOLERANCE_RAD: f64 = 1e-7;
 
 /// Newton steps of the polish at most.
-const POLISH_ITERATIONS: usize = 12;
+const POLISH_ITERATIONS: usize = 24;
 
 /// How densely the forward samples cover the drop's image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,52 +98,60 @@ impl ShapedDropModel {
         self.forward().chart_of(pixel)
     }
 
-    /// Newton's method on the chart position, with a forward-difference Jacobian and step halving when a
-    /// step leaves the drop or does not reduce the residual.
+    /// Newton's method on the chart position with a forward-difference Jacobian, kept while it reduces the
+    /// residual (the chord method: one trace per step) and renewed when it does not; steps are halved when
+    /// they leave the drop.
     fn polish(&self, mut pixel: DVec2, target: DVec2) -> Result<PixelSample, Miss> {
         let (mut at, mut impact) = self.chart_of(pixel).ok_or(Miss::OutsideFieldOfView)?;
-        let h = 1e-5 * self.radius_px().max(1.0);
+        let mut jacobian = None;
         for _ in 0..POLISH_ITERATIONS {
             let residual = target - at;
             if residual.length() <= POLISH_TOLERANCE_RAD {
                 return Ok(PixelSample { pixel, impact });
             }
-            // A Jacobian step inwards, towards the drop's centre, stays on the drop near the rim.
-            let inward = |d: DVec2| {
-                if (pixel + d - self.center_px()).length() < (pixel - self.center_px()).length() {
-                    d
-                } else {
-                    -d
-                }
+            let inverse = match jacobian {
+                Some(j) => j,
+                None => self.inverse_jacobian(pixel, at).ok_or(Miss::OutsideFieldOfView)?,
             };
-            let (dx, dy) = (inward(DVec2::new(h, 0.0)), inward(DVec2::new(0.0, h)));
-            let (cx, _) = self.chart_of(pixel + dx).ok_or(Miss::OutsideFieldOfView)?;
-            let (cy, _) = self.chart_of(pixel + dy).ok_or(Miss::OutsideFieldOfView)?;
-            let jacobian = DMat2::from_cols((cx - at) / dx.x, (cy - at) / dy.y);
-            if !(jacobian.determinant().abs() > 0.0) {
-                break;
-            }
-            let mut step = jacobian.inverse() * residual;
+            let mut step = inverse * residual;
             let mut improved = false;
             for _ in 0..30 {
-                if let Some((c, s)) =
-                    self.chart_of(pixel + step).filter(|(c, _)| (target - *c).length() < residual.length())
-                {
+                let next = self.chart_of(pixel + step).filter(|(c, _)| (target - *c).length() < residual.length());
+                if let Some((c, s)) = next {
                     (pixel, at, impact) = (pixel + step, c, s);
                     improved = true;
                     break;
                 }
                 step *= 0.5;
+                if jacobian.is_some() {
+                    break;
+                }
             }
-            if !improved {
-                break;
-            }
+            // A stale Jacobian that did not help is renewed; a fresh one that did not help ends the polish.
+            jacobian = match (improved, jacobian) {
+                (true, _) => Some(inverse),
+                (false, Some(_)) => None,
+                (false, None) => break,
+            };
         }
         if (target - at).length() <= ACCEPT_TOLERANCE_RAD {
             Ok(PixelSample { pixel, impact })
         } else {
             Err(Miss::OutsideFieldOfView)
         }
+    }
+
+    /// The inverse of the chart's Jacobian with respect to the pixel, by forward differences taken towards
+    /// the drop's centre (which stays on the drop near the rim).
+    fn inverse_jacobian(&self, pixel: DVec2, at: DVec2) -> Option<DMat2> {
+        let h = 1e-5 * self.radius_px().max(1.0);
+        let centre = self.center_px();
+        let inward = |d: DVec2| if (pixel + d - centre).length() < (pixel - centre).length() { d } else { -d };
+        let (dx, dy) = (inward(DVec2::new(h, 0.0)), inward(DVec2::new(0.0, h)));
+        let (cx, _) = self.chart_of(pixel + dx)?;
+        let (cy, _) = self.chart_of(pixel + dy)?;
+        let jacobian = DMat2::from_cols((cx - at) / dx.x, (cy - at) / dy.y);
+        (jacobian.determinant().abs() > 0.0).then(|| jacobian.inverse())
     }
 
     /// The photo pixel of the drop's centroid.

@@ -73,7 +73,9 @@ impl Shape {
             Self::Raindrop { diameter_mm: Some(d) } if !(d > 0.0 && d <= chuang_beard::MAX_DIAMETER_MM) => {
                 Err(Error::invalid(what, d, "the raindrop's diameter must be in (0, 9] mm"))
             }
-            Self::Pendant { bond, needle } => pendant::integrate(bond, needle, pendant::STEP).map(|_| ()),
+            Self::Pendant { bond, needle } => pendant::integrate(bond, needle, pendant::STEP)
+                .map(|_| ())
+                .map_err(|e| Error::invalid(what, self.name(0.0), e.to_string())),
             _ => Ok(()),
         }
     }
@@ -188,7 +190,8 @@ impl Profile {
         }
         let dir = q / len;
         let c = dir.dot(k).clamp(-1.0, 1.0);
-        let s = crate::geometry::cross_accurate(dir, k).length();
+        // Plain products: q is measured from the star centre (|q| ≈ 1), so nothing cancels here.
+        let s = dir.cross(k).length();
         let (r, w) = self.polar.eval(c, s);
         (len - r, dir - (w / len) * (c * dir - k))
     }

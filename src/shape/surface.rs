@@ -13,8 +13,9 @@ use crate::optics::Ray;
 use glam::DVec3;
 use std::sync::Arc;
 
-/// Intervals the bounding chord is sampled in (F and F' at each end).
-const SAMPLES: usize = 24;
+/// Intervals the bounding chord is sampled in (F and F' at each end): a twelfth of at most 2.4 radii, finer
+/// than any feature of the profiles here; a single extremum within an interval is found from the slopes.
+const SAMPLES: usize = 12;
 
 /// A drop with a shape, placed in the camera frame (millimetres).
 #[derive(Clone, Debug, PartialEq)]
@@ -140,31 +141,20 @@ fn first_crossing(g: impl Fn(f64) -> (f64, f64), lo: f64, hi: f64, start_slope: 
     None
 }
 
-/// A bracket [τ₋, τ₊] (G < 0 at τ₋, G ≥ 0 at τ₊) of the first crossing in [a, b], if there is one.
+/// A bracket [τ₋, τ₊] (G < 0 at τ₋, G ≥ 0 at τ₊) of the first crossing in [a, b], G(a) < 0, if there is one.
 fn bracket_in(
     g: &impl Fn(f64) -> (f64, f64),
-    (ta, (ga, sa)): (f64, (f64, f64)),
+    (ta, (_, sa)): (f64, (f64, f64)),
     (tb, (gb, sb)): (f64, (f64, f64)),
 ) -> Option<(f64, f64)> {
-    // A minimum inside (slope − → +) lowers G first: start from there when it is below zero.
-    let mut low = ta;
-    if sa < 0.0 && sb > 0.0 {
-        let tm = slope_zero(g, ta, tb);
-        if g(tm).0 < 0.0 {
-            low = tm;
-        }
+    if gb >= 0.0 {
+        return Some((ta, tb));
     }
-    let g_low = if low == ta { ga } else { g(low).0 };
-    if g_low < 0.0 {
-        if gb >= 0.0 {
-            return Some((low, tb));
-        }
-        // A maximum inside (slope + → −) that pokes above zero.
-        if sa > 0.0 && sb < 0.0 {
-            let tm = slope_zero(g, ta, tb);
-            if g(tm).0 >= 0.0 {
-                return Some((low, tm));
-            }
+    // Both ends below zero: a maximum inside (slope + → −) may poke above it (a grazing ray).
+    if sa > 0.0 && sb < 0.0 {
+        let tm = slope_zero(g, ta, tb);
+        if g(tm).0 >= 0.0 {
+            return Some((ta, tm));
         }
     }
     None
@@ -188,7 +178,7 @@ fn slope_zero(g: &impl Fn(f64) -> (f64, f64), mut a: f64, mut b: f64) -> f64 {
 }
 
 /// Newton's method on G kept inside the bracket, bisecting whenever a step would leave it; stops when the
-/// bracket is a few ulps wide or G is exactly zero.
+/// bracket is a few ulps wide, a Newton step is down to rounding, or G is exactly zero.
 fn polish(g: &impl Fn(f64) -> (f64, f64), (mut neg, mut pos): (f64, f64)) -> f64 {
     let mut t = 0.5 * (neg + pos);
     for _ in 0..100 {
@@ -206,7 +196,15 @@ fn polish(g: &impl Fn(f64) -> (f64, f64), (mut neg, mut pos): (f64, f64)) -> f64
             break;
         }
         let newton = t - v / slope;
-        t = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        if newton > lo && newton < hi {
+            // Newton converges from one side, so the bracket need not close: stop when the step is rounding.
+            if (newton - t).abs() <= 4.0 * f64::EPSILON * t.abs().max(1.0) {
+                return newton;
+            }
+            t = newton;
+        } else {
+            t = 0.5 * (lo + hi);
+        }
     }
     t
 }

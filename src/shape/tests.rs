@@ -295,3 +295,47 @@ fn disc_shares_of_a_sphere_match_the_check_values() {
         assert_close(*got, want, 0.01, "share, %");
     }
 }
+
+#[test]
+fn shapes_parse_and_bad_ones_name_the_value() {
+    assert_eq!(Shape::parse("sphere", "--shape").unwrap(), Shape::Sphere);
+    assert_eq!(Shape::parse("spheroid:0.8", "--shape").unwrap(), Shape::Spheroid { q: 0.8 });
+    assert_eq!(Shape::parse("raindrop", "--shape").unwrap(), Shape::Raindrop { diameter_mm: None });
+    assert_eq!(Shape::parse("raindrop:4", "--shape").unwrap(), Shape::Raindrop { diameter_mm: Some(4.0) });
+    assert_eq!(Shape::parse("pendant:0.3:0.5", "--shape").unwrap(), Shape::Pendant { bond: 0.3, needle: Some(0.5) });
+    for bad in [
+        "cube",
+        "spheroid:",
+        "spheroid:x",
+        "spheroid:-1",
+        "raindrop:12",
+        "pendant:2",
+        "pendant:0.3:0.1",
+        "profile:/nonexistent.csv",
+    ] {
+        let message = Shape::parse(bad, "--shape").unwrap_err().to_string();
+        assert!(message.starts_with("--shape") && !message.contains('\n'), "{bad}: {message}");
+    }
+}
+
+#[test]
+fn a_measured_profile_reproduces_the_shape_it_was_measured_from() {
+    // A CSV of a 0.7 spheroid's meridian, 200 points from pole to pole (with a header and a comment).
+    let (a, c) = (3.0, 2.1);
+    let mut text = String::from("rho,zeta\n# a spheroid\n");
+    for k in 0..=200 {
+        let t = k as f64 / 200.0 * PI;
+        text += &format!("{},{}\n", a * t.sin(), c * t.cos() + 5.0);
+    }
+    let file = std::env::temp_dir().join(format!("drop-undistort-profile-{}.csv", std::process::id()));
+    std::fs::write(&file, text).unwrap();
+    let shape = Shape::parse(&format!("profile:{}", file.display()), "--shape").unwrap();
+    std::fs::remove_file(&file).unwrap();
+    let (measured, want) = (shape.profile(1.0).unwrap(), Shape::Spheroid { q: 0.7 }.profile(1.0).unwrap());
+    assert!(measured.star_height.abs() < 1e-12, "a symmetric profile's centroid is its centre");
+    for k in 0..=100 {
+        let theta = k as f64 / 100.0 * PI;
+        // Three-point slopes on 200 knots: the Hermite interpolant is within 1e-5 of the ellipse.
+        assert_close(measured.star_radius(theta), want.star_radius(theta), 1e-5, &format!("r at θ = {theta:.3}"));
+    }
+}
