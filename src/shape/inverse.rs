@@ -65,6 +65,12 @@ impl DirectionTable {
         Some(pixel).filter(|p| p.is_finite())
     }
 
+    /// The pixel of the sample nearest to `chart`.
+    #[must_use]
+    pub fn nearest_pixel(&self, chart: DVec2) -> Option<DVec2> {
+        self.triangulation.nearest_neighbor(Point2::new(chart.x, chart.y)).map(|v| v.data().pixel)
+    }
+
     /// Number of samples.
     #[must_use]
     pub fn len(&self) -> usize {

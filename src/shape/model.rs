@@ -81,11 +81,15 @@ impl ShapedDropModel {
         self.forward().scene(pixel)
     }
 
-    /// The pixel that sees the camera-frame direction `dir_cam` (unit): interpolated, then polished.
+    /// The pixel that sees the camera-frame direction `dir_cam` (unit): interpolated, then polished. Where
+    /// several pixels see it (a fold of the map), the one the polish reaches.
     pub fn scene_to_pixel(&self, dir_cam: DVec3) -> Result<PixelSample, Miss> {
         let target = chart(self.frame.drop_from_cam() * dir_cam);
         let guess = self.inverse.pixel(target).ok_or(Miss::OutsideFieldOfView)?;
+        // Where the interpolant spans a hole of the image (a pixel without a refraction path: total internal
+        // reflection at a tilted flat base), start again from the nearest sample, which has one.
         self.polish(guess, target)
+            .or_else(|miss| self.inverse.nearest_pixel(target).map_or(Err(miss), |p| self.polish(p, target)))
     }
 
     /// The interpolated pixel alone, without the polish (for measuring the interpolant).
@@ -206,8 +210,8 @@ impl Forward<'_> {
         Some((chart(self.frame.drop_from_cam() * s.dir_cam), s.impact))
     }
 
-    /// Forward samples (chart position, pixel) on rays about z_d: along each azimuth the rim is found by
-    /// bisection, then samples are spaced as sin(π/2 · k/n) of the rim's distance, plus two just inside it.
+    /// Forward samples (chart position, pixel) on rays about z_d: along each azimuth the rim is found by a
+    /// scan and bisection, then samples are spaced as sin(π/2 · k/n) of the rim's distance, plus two just inside it.
     fn samples(&self, sampling: SamplingConfig) -> Result<Vec<(DVec2, DVec2)>> {
         let m = self.frame.cam_from_drop;
         let reach = (self.drop.bounding_radius() / self.drop.center.length()).asin().tan() * 1.01;
@@ -226,8 +230,14 @@ impl Forward<'_> {
         let mut samples = vec![sees(0.0, 0.0).unwrap_or_default()];
         for a in 0..sampling.azimuths {
             let t = a as f64 / sampling.azimuths as f64 * std::f64::consts::TAU;
-            let (mut lo, mut hi) = (0.0, reach);
-            for _ in 0..48 {
+            // The outermost pixel that sees through: scanned inwards first, since a tilted, flattened drop
+            // can refuse a refraction path (total internal reflection) inside its image too.
+            let scan = 64;
+            let Some(k) = (0..scan).rev().find(|&k| sees(reach * k as f64 / scan as f64, t).is_some()) else {
+                continue;
+            };
+            let (mut lo, mut hi) = (reach * k as f64 / scan as f64, reach * (k + 1) as f64 / scan as f64);
+            for _ in 0..40 {
                 let mid = 0.5 * (lo + hi);
                 if sees(mid, t).is_some() {
                     lo = mid;
@@ -309,6 +319,45 @@ mod tests {
         assert!(count > 1000, "{count} pixels on the drop");
         assert!(worst < 1e-6, "polished round trip off by {worst} px");
         assert!(median < 0.05, "interpolant's median error {median} px");
+    }
+
+    #[test]
+    fn tilted_and_hanging_drops_round_trip() {
+        let cases = [
+            // A 6 mm drop tilted towards the camera: its flat base reflects totally inside part of its image
+            // (holes without a refraction path). Measured: 1 direction in 187 (6 mm), 1 in 313 (pendant), 0 in
+            // the spheroid fail to invert (reported as outside the field of view).
+            (Shape::Raindrop { diameter_mm: Some(6.0) }, DVec3::new(0.5, -1.0, -0.4), 3),
+            (Shape::Pendant { bond: 0.3, needle: Some(0.5) }, -DVec3::Y, 3),
+            (Shape::Spheroid { q: 1.4 }, DVec3::new(1.0, 0.2, 0.3), 3),
+        ];
+        for (shape, axis, max_failed) in cases {
+            let center = DVec3::new(1.0, -0.5, 40.0);
+            let m = model(shape, center, axis);
+            let c = CAMERA.pixel_of_ray(center).unwrap();
+            let (mut count, mut failed) = (0, 0);
+            for p in pixels(c, 1.4 * m.radius_px(), 600) {
+                let Ok(s) = m.pixel_to_scene(p) else { continue };
+                if s.impact > 0.99 {
+                    continue;
+                }
+                // Where the map folds (a concave base, a neck) another pixel may see the same direction.
+                count += 1;
+                let Ok(back) = m.scene_to_pixel(s.dir_cam) else {
+                    failed += 1;
+                    continue;
+                };
+                let seen = m.pixel_to_scene(back.pixel).unwrap().dir_cam;
+                assert!(
+                    crate::geometry::angle_between(seen, s.dir_cam) <= ACCEPT_TOLERANCE_RAD,
+                    "{} at {p}",
+                    m.drop.profile.name
+                );
+            }
+            eprintln!("{}: {failed} of {count} directions not inverted", m.drop.profile.name);
+            assert!(count > 150, "{count} pixels of {}", m.drop.profile.name);
+            assert!(failed <= max_failed, "{failed} of {count} directions of {} not inverted", m.drop.profile.name);
+        }
     }
 
     #[test]
