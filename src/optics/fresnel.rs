@@ -1,5 +1,5 @@
 //! Fresnel reflectance of a dielectric interface and the radiance transfer factor of each path through a
-//! sphere (`PHYSICS.md` section 7; the seed's eqs. 11, 15, 17 with footnote 2 corrected: unpolarized
+//! sphere (`docs/PHYSICS.md` section 7; the seed's eqs. 11, 15, 17 with footnote 2 corrected: unpolarized
 //! reflectance is the mean of Rs and Rp, not their root-sum-square).
 //!
 //! Every factor is a function of the impact parameter s and the index μ alone: all interfaces of one path
@@ -7,7 +7,7 @@
 //! entry and exit cancel.
 
 /// How polarization is treated along a path with several interfaces.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Polarization {
     /// s and p light carried separately through every interface, then averaged (exact for unpolarized light).

@@ -4,7 +4,7 @@
 //! Every match (dense or sparse) becomes two exact exit rays: the rectified pixel's direction, the photo
 //! pixel that sees it through the drop (central model, exact for directions), and that pixel's camera ray
 //! traced through the sphere. The predicted uncertainty of a point is how far it moves when its right match
-//! moves by the matching precision along the row: PHYSICS.md section 5's δZ ≈ Z² (dθ/dρ) δρ / B, evaluated
+//! moves by the matching precision along the row: docs/PHYSICS.md section 5's δZ ≈ Z² (dθ/dρ) δρ / B, evaluated
 //! through the exact geometry instead of at the drop centre (so it grows towards the rim).
 
 use super::matching::{match_corners, match_dense, DisparityMap, Gray, Match, MatchConfig};
@@ -264,20 +264,4 @@ fn point_of_match(
     })
 }
 
-/// The median of `values` (NaN-free), `None` when empty.
-#[must_use]
-pub fn median(values: impl IntoIterator<Item = f64>) -> Option<f64> {
-    percentile(values, 0.5)
-}
-
-/// The `q`-quantile (nearest rank) of `values`, `None` when empty.
-#[must_use]
-pub fn percentile(values: impl IntoIterator<Item = f64>, q: f64) -> Option<f64> {
-    let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let k = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
-    Some(v[k])
-}
+pub use crate::numeric::{median, percentile};
