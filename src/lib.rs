@@ -21,6 +21,7 @@
 pub mod accuracy;
 pub mod camera;
 pub mod cli;
+pub mod detect;
 pub mod drop;
 pub mod error;
 pub mod geometry;

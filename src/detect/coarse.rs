@@ -1,0 +1,229 @@
+//! From a rough circle to the drop's rim within about a pixel: the strongest radial edges along rays from
+//! the rough centre, and the circle (or, when the camera is known, the predicted silhouette ellipse moved
+//! and scaled) that the most rays agree on (RANSAC), then ellipses fitted to the nearest edges with a
+//! shrinking tolerance.
+//!
+//! The search reaches ±(`MAX_OFFSET` · r + 3) px around the rough circle in centre and radius, so a circle
+//! clicked 10 % off still finds its rim; a busy background costs only votes that do not line up.
+
+use super::ellipse::Ellipse;
+use crate::image_buf::LinearImage;
+use crate::render::random::Rng;
+use glam::{DMat2, DVec2};
+use std::f64::consts::TAU;
+
+/// How far the rim may be from the rough circle, as a share of its radius (centre and radius each).
+pub const MAX_OFFSET: f64 = 0.12;
+
+/// Edge candidates kept per ray.
+const PEAKS_PER_RAY: usize = 3;
+/// RANSAC hypotheses.
+const HYPOTHESES: usize = 400;
+
+/// An edge candidate: the ray it lies on and its position in the shape frame.
+#[derive(Clone, Copy, Debug)]
+struct Candidate {
+    ray: usize,
+    point: DVec2,
+}
+
+/// The affine frame in which `shape` is a circle of radius r̄ = √(ab) about the origin.
+struct ShapeFrame {
+    center: DVec2,
+    /// x_frame = to_frame · (x − centre).
+    to_frame: DMat2,
+    from_frame: DMat2,
+    radius: f64,
+}
+
+impl ShapeFrame {
+    fn new(shape: &Ellipse) -> Self {
+        let (a, b, angle) = shape.axes();
+        let radius = (a * b).sqrt();
+        let rot = DMat2::from_angle(angle);
+        let scale = DMat2::from_diagonal(DVec2::new(radius / a, radius / b));
+        let to_frame = rot * scale * rot.transpose();
+        Self { center: shape.center, to_frame, from_frame: to_frame.inverse(), radius }
+    }
+
+    fn to_image(&self, p: DVec2) -> DVec2 {
+        self.center + self.from_frame * p
+    }
+
+    /// The image ellipse of the frame circle of centre `c` and radius `r`.
+    fn ellipse_of(&self, c: DVec2, r: f64) -> Ellipse {
+        let m = self.to_frame.transpose() * self.to_frame / (r * r);
+        Ellipse { center: self.to_image(c), shape: m }
+    }
+}
+
+/// The rim near `shape` (the rough circle, or the silhouette ellipse it predicts), within about a pixel;
+/// `None` when no closed rim lines up.
+#[must_use]
+pub fn locate(image: &LinearImage, shape: &Ellipse) -> Option<Ellipse> {
+    let frame = ShapeFrame::new(shape);
+    let r0 = frame.radius;
+    let rays = ((TAU * r0 / 3.0).round() as usize).clamp(24, 360);
+    let reach = MAX_OFFSET * 2.0 * r0 + 3.0;
+    let candidates = radial_peaks(image, &frame, rays, (r0 - reach).max(1.0), r0 + reach);
+    let (c, r) = ransac_circle(&candidates, rays, r0)?;
+    let mut ellipse = frame.ellipse_of(c, r);
+    // Shrinking tolerance: the nearest edge of each ray to the current ellipse, then a fit to them.
+    let image_points: Vec<(usize, DVec2)> = candidates.iter().map(|c| (c.ray, frame.to_image(c.point))).collect();
+    for tol in [0.06 * r0 + 1.5, 0.03 * r0 + 1.5, 2.0, 1.5] {
+        let chosen = nearest_per_ray(&image_points, rays, &ellipse, tol);
+        if chosen.len() < 8 {
+            return None;
+        }
+        ellipse = ellipse.fitted_to(&chosen, &vec![1.0; chosen.len()])?;
+    }
+    Some(ellipse)
+}
+
+/// Per ray, the candidate nearest to `ellipse` if within `tol` px.
+fn nearest_per_ray(points: &[(usize, DVec2)], rays: usize, ellipse: &Ellipse, tol: f64) -> Vec<DVec2> {
+    let mut best: Vec<Option<(f64, DVec2)>> = vec![None; rays];
+    for &(ray, p) in points {
+        let d = ellipse.signed_distance(p).abs();
+        if d <= tol && best[ray].is_none_or(|(bd, _)| d < bd) {
+            best[ray] = Some((d, p));
+        }
+    }
+    best.into_iter().flatten().map(|(_, p)| p).collect()
+}
+
+/// The strongest local maxima of the radial derivative along `rays` rays of the shape frame, between
+/// radii `lo` and `hi` (frame px).
+fn radial_peaks(image: &LinearImage, frame: &ShapeFrame, rays: usize, lo: f64, hi: f64) -> Vec<Candidate> {
+    let step = 0.5;
+    let n = ((hi - lo) / step).ceil() as usize + 1;
+    let mut out = Vec::new();
+    for ray in 0..rays {
+        let dir = DVec2::from_angle(TAU * ray as f64 / rays as f64);
+        let samples: Vec<Option<[f64; 3]>> =
+            (0..n).map(|i| smoothed_at(image, frame.to_image(dir * (lo + step * i as f64)))).collect();
+        let mut peaks: Vec<(f64, usize)> = Vec::new();
+        let strength = |i: usize| -> Option<f64> {
+            let (a, b) = (samples.get(i.wrapping_sub(1))?.as_ref()?, samples.get(i + 1)?.as_ref()?);
+            Some((0..3).map(|c| (b[c] - a[c]).abs()).sum())
+        };
+        let s: Vec<Option<f64>> = (0..n).map(strength).collect();
+        for i in 1..n.saturating_sub(1) {
+            if let (Some(a), Some(b), Some(c)) = (s[i - 1], s[i], s[i + 1]) {
+                if b > a && b >= c {
+                    peaks.push((b, i));
+                }
+            }
+        }
+        peaks.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let top = peaks.first().map_or(0.0, |p| p.0);
+        for &(v, i) in peaks.iter().take(PEAKS_PER_RAY) {
+            if v > 0.2 * top && v > 0.0 {
+                out.push(Candidate { ray, point: dir * (lo + step * i as f64) });
+            }
+        }
+    }
+    out
+}
+
+/// The √-compressed colour at `p`, bilinear over a 3 × 3 binomial blur; `None` outside the photo or on
+/// invalid pixels.
+fn smoothed_at(image: &LinearImage, p: DVec2) -> Option<[f64; 3]> {
+    const W: [f64; 3] = [0.25, 0.5, 0.25];
+    let (x0, y0) = (p.x.floor(), p.y.floor());
+    let (fx, fy) = (p.x - x0, p.y - y0);
+    let mut out = [0.0; 3];
+    for (dy, wy) in [(0.0, 1.0 - fy), (1.0, fy)] {
+        for (dx, wx) in [(0.0, 1.0 - fx), (1.0, fx)] {
+            for (ky, kwy) in W.iter().enumerate() {
+                for (kx, kwx) in W.iter().enumerate() {
+                    let (x, y) = (x0 + dx + kx as f64 - 1.0, y0 + dy + ky as f64 - 1.0);
+                    if x < 0.0 || y < 0.0 || x >= f64::from(image.width) || y >= f64::from(image.height) {
+                        return None;
+                    }
+                    let px = image.get(x as u32, y as u32);
+                    if !(px[3] >= 0.999) {
+                        return None;
+                    }
+                    let w = wy * wx * kwy * kwx;
+                    for c in 0..3 {
+                        out[c] += w * f64::from(px[c]).max(0.0).sqrt();
+                    }
+                }
+            }
+        }
+    }
+    out.iter().all(|v| v.is_finite()).then_some(out)
+}
+
+/// The circle (frame coordinates) through the most rays' candidates, centre and radius within the search
+/// reach of the rough circle (centre 0, radius `r0`).
+fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec2, f64)> {
+    if candidates.len() < 3 {
+        return None;
+    }
+    let reach = MAX_OFFSET * r0 + 2.0;
+    let tol = 1.0 + 0.02 * r0;
+    let mut rng = Rng::new(0x5eed_d509);
+    let mut best: Option<(usize, DVec2, f64)> = None;
+    let pick = |rng: &mut Rng| candidates[(rng.next_f64() * candidates.len() as f64) as usize % candidates.len()];
+    for _ in 0..HYPOTHESES {
+        let (a, b, c) = (pick(&mut rng), pick(&mut rng), pick(&mut rng));
+        let min_gap = (rays / 8).max(1);
+        let gap = |i: usize, j: usize| {
+            let d = i.abs_diff(j);
+            d.min(rays - d)
+        };
+        if gap(a.ray, b.ray) < min_gap || gap(b.ray, c.ray) < min_gap || gap(a.ray, c.ray) < min_gap {
+            continue;
+        }
+        let Some((centre, r)) = circle_through(a.point, b.point, c.point) else { continue };
+        if centre.length() > reach || (r - r0).abs() > reach {
+            continue;
+        }
+        let mut hit = vec![false; rays];
+        for cand in candidates {
+            if ((cand.point - centre).length() - r).abs() <= tol {
+                hit[cand.ray] = true;
+            }
+        }
+        let count = hit.iter().filter(|h| **h).count();
+        if best.is_none_or(|(n, _, _)| count > n) {
+            best = Some((count, centre, r));
+        }
+    }
+    let (count, centre, r) = best?;
+    (count >= (rays / 4).max(6)).then_some((centre, r))
+}
+
+/// The circle through three points; `None` when they are collinear.
+fn circle_through(a: DVec2, b: DVec2, c: DVec2) -> Option<(DVec2, f64)> {
+    let (ab, ac) = (b - a, c - a);
+    let d = 2.0 * ab.perp_dot(ac);
+    if d.abs() < 1e-12 {
+        return None;
+    }
+    let (ab2, ac2) = (ab.length_squared(), ac.length_squared());
+    let centre = a + DVec2::new(ac.y * ab2 - ab.y * ac2, ab.x * ac2 - ac.x * ab2) / d;
+    Some((centre, (a - centre).length()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_circle_through_three_points_passes_through_them() {
+        let (c, r) = circle_through(DVec2::new(5.0, 0.0), DVec2::new(0.0, 5.0), DVec2::new(-5.0, 0.0)).unwrap();
+        assert!(c.length() < 1e-12 && (r - 5.0).abs() < 1e-12);
+        assert!(circle_through(DVec2::ZERO, DVec2::X, DVec2::X * 2.0).is_none());
+    }
+
+    #[test]
+    fn the_shape_frame_maps_its_ellipse_to_a_circle() {
+        let e = Ellipse::from_axes(DVec2::new(40.0, 30.0), 20.0, 15.0, 0.3);
+        let frame = ShapeFrame::new(&e);
+        let back = frame.ellipse_of(DVec2::ZERO, frame.radius);
+        assert!(back.distance_to(&e) < 1e-9);
+    }
+}

@@ -1,0 +1,20 @@
+//! Finding the drop: from a rough circle to the exact silhouette (`refine`), and every drop in a photo
+//! (`detect`), reported in the circle convention of `PHYSICS.md` section 4 that `--center/--radius` take.
+//!
+//! - [`ellipse`]: the silhouette as an ellipse, its signed distance and a robust geometric fit;
+//! - [`coarse`]: the rim within a pixel from a circle off by up to 10 % (radial edges, RANSAC);
+//! - [`profile`]: the edge to a fraction of a pixel from the edge pixels' partial coverage;
+//! - [`cone`]: the silhouette cone fitted to the edge, the circle it implies;
+//! - [`refine`]: the whole refinement, with its report.
+
+pub mod coarse;
+pub mod cone;
+pub mod ellipse;
+pub mod profile;
+pub mod refine;
+pub mod synthetic;
+
+pub use cone::ConeFit;
+pub use ellipse::{Ellipse, EllipseAxes};
+pub use profile::SectorEdge;
+pub use refine::{refine, Refined};

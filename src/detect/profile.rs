@@ -1,0 +1,411 @@
+//! The drop's edge to a fraction of a pixel, from the edge pixels' partial coverage.
+//!
+//! A pixel on the silhouette records c·D + (1 − c)·B: c the share of it the drop covers, D the drop's
+//! radiance, B the background's. Near a sphere's rim D is not a constant: towards the silhouette the
+//! refracted and internally reflected light vanish with T ∝ cos i and the front reflection turns into a
+//! grazing mirror of what lies just beyond the drop, so D → B at the silhouette and D − B grows as
+//! cos i ∝ √δ at a depth δ inside it (PHYSICS.md sections 4 and 7). That is why the gradient peak lands
+//! 0.4–1.4 px inside the silhouette. The model here, per narrow sector of the rim and per colour channel, is
+//! that physics, integrated exactly over each pixel's square (the distribution of t over a pixel is the
+//! trapezoid of two boxes |∂t/∂x| and |∂t/∂y| wide, so the pixel's mean of f is a second difference of
+//! f's second antiderivative, tabulated per sector and interpolated by cubic Hermite) and over an optional
+//! Gaussian blur across the edge (3-point Gauss–Hermite). At a depth δ = −u inside the edge (u = t − e, t from the current ellipse,
+//! [`super::ellipse`]; e the edge offset) the impact parameter is s = 1 − δ/r and x = cos i = √(1 − s²):
+//!
+//!     outside (u > 0): b₀ + b₁ u + c s'
+//!     inside  (u < 0): R(s) (r₀ + r₁ x) + (1 − R(s)) (d₀ + d₁ x) + c s'
+//!
+//! the front reflection R(s) (Fresnel, unpolarized) of the world at an angle 2x from grazing (already
+//! hundreds of pixels of background away 0.05 px inside the rim, so r₀ is free, not b₀) and the light
+//! through the drop (refraction and internal reflections, weighted by 1 − R), each changing linearly with x;
+//! s' is the position along the rim. The coefficients are linear (solved exactly for every e); the edge offset e is found by a
+//! scan and a golden-section search of the residual. Its variance comes from the residual's curvature, its
+//! significance from the residual of the same pixels without an edge.
+
+use super::ellipse::{solve_in_place, Ellipse};
+use crate::image_buf::LinearImage;
+use crate::optics::reflectance_unpolarized;
+use glam::DVec2;
+use std::f64::consts::TAU;
+
+/// Gauss–Hermite nodes and weights for a unit Gaussian (exact for polynomials up to degree 5).
+const BLUR_NODES: [(f64, f64); 3] =
+    [(0.0, 2.0 / 3.0), (1.732_050_807_568_877_2, 1.0 / 6.0), (-1.732_050_807_568_877_2, 1.0 / 6.0)];
+/// Scan step of the edge offset, px.
+const SCAN_STEP: f64 = 0.2;
+/// Node spacing of the antiderivative tables, px.
+const TABLE_STEP: f64 = 1.0 / 32.0;
+/// Profile functions of u whose pixel means are tabulated (the sixth basis function, s', is constant).
+const FUNCTIONS: usize = 6;
+
+/// One pixel of the band around the ellipse.
+#[derive(Clone, Debug)]
+pub struct BandPixel {
+    /// Position along the rim within its sector, in (−1, 1).
+    tangential: f64,
+    /// Linear RGB.
+    rgb: [f64; 3],
+    /// Signed distance t of the pixel's centre, px.
+    t: f64,
+    /// |∂t/∂x| and |∂t/∂y| (each at least 0.05 for a well-conditioned difference).
+    widths: (f64, f64),
+}
+
+/// One sector of the band: its pixels and the antiderivative tables of its profile functions.
+#[derive(Clone, Debug)]
+pub struct Sector {
+    pixels: Vec<BandPixel>,
+    tables: Tables,
+}
+
+/// The band's pixels, by sector of the rim.
+#[derive(Clone, Debug)]
+pub struct Band {
+    /// The ellipse the distances are measured from.
+    pub ellipse: Ellipse,
+    /// Sector k spans polar angles [k, k + 1) · 2π / n about the centre.
+    pub sectors: Vec<Sector>,
+}
+
+/// What one sector says about the edge.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SectorEdge {
+    /// Polar angle of the sector's centre about the ellipse centre, radians.
+    pub theta: f64,
+    /// The edge point, pixels.
+    pub point: DVec2,
+    /// Offset of the edge from the ellipse along its outward normal, px.
+    pub offset_px: f64,
+    /// Standard error of the offset from the residual's curvature, px.
+    pub std_err_px: f64,
+    /// Residual drop from the no-edge model to the edge model, in units of the noise variance.
+    pub significance: f64,
+    /// Residual of the edge model per value (RMS, linear units).
+    pub rms: f64,
+}
+
+impl Band {
+    /// The pixels of `image` whose signed distance from `ellipse` lies in [−`inner`, `outer`] px, by
+    /// `sectors` sectors, for a drop of index `ior`. Pixels that are not valid (alpha < 1) or outside the
+    /// photo are left out.
+    #[must_use]
+    pub fn collect(
+        image: &LinearImage,
+        ellipse: &Ellipse,
+        (inner, outer): (f64, f64),
+        sectors: usize,
+        ior: f64,
+    ) -> Self {
+        let mut pixels = vec![Vec::new(); sectors];
+        let width = TAU / sectors as f64;
+        let (a, _, _) = ellipse.axes();
+        let reach = a + outer + 1.0;
+        let (x0, x1) = ((ellipse.center.x - reach).floor().max(0.0), (ellipse.center.x + reach).ceil());
+        let (y0, y1) = ((ellipse.center.y - reach).floor().max(0.0), (ellipse.center.y + reach).ceil());
+        let (x1, y1) = (x1.min(f64::from(image.width) - 1.0), y1.min(f64::from(image.height) - 1.0));
+        if x0 <= x1 && y0 <= y1 {
+            for y in y0 as u32..=y1 as u32 {
+                for x in x0 as u32..=x1 as u32 {
+                    if let Some((k, pixel)) = band_pixel(image, ellipse, (x, y), (inner, outer), width) {
+                        pixels[k.min(sectors - 1)].push(pixel);
+                    }
+                }
+            }
+        }
+        let span = (-(inner + 8.0), outer + 8.0);
+        let sectors = pixels
+            .into_iter()
+            .enumerate()
+            .map(|(k, pixels)| {
+                let theta = width * (k as f64 + 0.5);
+                Sector { pixels, tables: Tables::new(1.0 / ellipse.polar_radius(theta), ior, span) }
+            })
+            .collect();
+        Self { ellipse: *ellipse, sectors }
+    }
+
+    /// The edge of every sector that has one (pixels on both sides, a minimum of the residual inside
+    /// ±`search` px), for a blur of `sigma` px across the edge.
+    #[must_use]
+    pub fn edges(&self, sigma: f64, search: f64) -> Vec<SectorEdge> {
+        let n = self.sectors.len();
+        self.sectors
+            .iter()
+            .enumerate()
+            .filter_map(|(k, sector)| {
+                let fit = fit_sector(sector, sigma, search)?;
+                let theta = TAU * (k as f64 + 0.5) / n as f64;
+                let point = self.ellipse.point_at_polar(theta) + fit.0 * self.ellipse.normal_at_polar(theta);
+                Some(SectorEdge { theta, point, offset_px: fit.0, std_err_px: fit.1, significance: fit.2, rms: fit.3 })
+            })
+            .collect()
+    }
+
+    /// The sum over sectors of each sector's smallest residual for a blur `sigma` (for choosing the blur).
+    #[must_use]
+    pub fn total_residual(&self, sigma: f64, search: f64) -> f64 {
+        self.sectors.iter().filter_map(|p| best_offset(p, sigma, search).map(|(_, s)| s)).sum()
+    }
+}
+
+/// Offset, standard error, significance and RMS of one sector's edge; `None` without one.
+fn fit_sector(sector: &Sector, sigma: f64, search: f64) -> Option<(f64, f64, f64, f64)> {
+    let pixels = &sector.pixels;
+    let inside = pixels.iter().filter(|p| p.t < -0.75).count();
+    let outside = pixels.iter().filter(|p| p.t > 0.75).count();
+    if pixels.len() < 8 || inside < 2 || outside < 2 {
+        return None;
+    }
+    let (e, s) = best_offset(sector, sigma, search)?;
+    if e.abs() > search - 0.5 * SCAN_STEP {
+        return None;
+    }
+    let h = 0.05;
+    let curvature = (residual(sector, e + h, sigma) + residual(sector, e - h, sigma) - 2.0 * s) / (h * h);
+    let values = 3 * pixels.len();
+    let dof = values.saturating_sub(3 * BASIS).max(1) as f64;
+    let level = pixels.iter().map(|p| p.rgb.iter().sum::<f64>()).sum::<f64>() / values as f64;
+    // Noise variance: the residual's, but never below a floor of 8-bit quantisation of a mid level.
+    let noise = (s / dof).max((1e-3 * level.abs() + 1e-5).powi(2));
+    let significance = (flat_residual(pixels) - s) / noise;
+    if !(curvature > 0.0) {
+        return None;
+    }
+    let std_err = (2.0 * noise / curvature).sqrt();
+    Some((e, std_err, significance, (s / values as f64).sqrt()))
+}
+
+/// The offset with the smallest residual in ±`search` px and that residual.
+fn best_offset(sector: &Sector, sigma: f64, search: f64) -> Option<(f64, f64)> {
+    if sector.pixels.len() < 8 {
+        return None;
+    }
+    let steps = (search / SCAN_STEP).round() as i32;
+    let (mut best_e, mut best_s) = (0.0, f64::INFINITY);
+    for k in -steps..=steps {
+        let e = f64::from(k) * SCAN_STEP;
+        let s = residual(sector, e, sigma);
+        if s < best_s {
+            (best_e, best_s) = (e, s);
+        }
+    }
+    if !best_s.is_finite() {
+        return None;
+    }
+    // Golden-section search in the scan's bracket.
+    let ratio = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut lo, mut hi) = (best_e - SCAN_STEP, best_e + SCAN_STEP);
+    let (mut x1, mut x2) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
+    let (mut f1, mut f2) = (residual(sector, x1, sigma), residual(sector, x2, sigma));
+    while hi - lo > 1e-4 {
+        if f1 < f2 {
+            (hi, x2, f2) = (x2, x1, f1);
+            x1 = hi - ratio * (hi - lo);
+            f1 = residual(sector, x1, sigma);
+        } else {
+            (lo, x1, f1) = (x1, x2, f2);
+            x2 = lo + ratio * (hi - lo);
+            f2 = residual(sector, x2, sigma);
+        }
+    }
+    let e = 0.5 * (lo + hi);
+    Some((e, residual(sector, e, sigma)))
+}
+
+/// Linear coefficients of the edge model per channel.
+const BASIS: usize = 7;
+
+/// The edge model's basis for one pixel (module docs): the pixel means of the profile functions, and s'.
+fn edge_basis(p: &BandPixel, tables: &Tables, e: f64, sigma: f64) -> [f64; BASIS] {
+    let mut sum = [0.0; FUNCTIONS];
+    let nodes: &[(f64, f64)] = if sigma > 0.0 { &BLUR_NODES } else { &[(0.0, 1.0)] };
+    for &(g, w) in nodes {
+        let m = tables.pixel_mean(p.t + sigma * g - e, p.widths);
+        for (s, v) in sum.iter_mut().zip(m) {
+            *s += w * v;
+        }
+    }
+    [sum[0], sum[1], sum[2], sum[3], sum[4], sum[5] * p.tangential, p.tangential]
+}
+
+/// Residual sum of squares over all channels of the edge model at offset `e`.
+fn residual(sector: &Sector, e: f64, sigma: f64) -> f64 {
+    let basis: Vec<[f64; BASIS]> = sector.pixels.iter().map(|p| edge_basis(p, &sector.tables, e, sigma)).collect();
+    least_squares(&sector.pixels, &basis)
+}
+
+/// Residual of the no-edge model: a quadratic across the rim and a slope along it.
+fn flat_residual(pixels: &[BandPixel]) -> f64 {
+    let basis: Vec<[f64; 4]> = pixels
+        .iter()
+        .map(|p| {
+            let t = p.t;
+            [1.0, t, t * t, p.tangential]
+        })
+        .collect();
+    least_squares(pixels, &basis)
+}
+
+/// Residual sum of squares of the linear least-squares fit of each channel of `pixels` on `basis`.
+#[allow(clippy::needless_range_loop)] // Index notation mirrors the normal equations.
+fn least_squares<const N: usize>(pixels: &[BandPixel], basis: &[[f64; N]]) -> f64 {
+    let mut ata = [[0.0; N]; N];
+    let mut atb = [[0.0; N]; 3];
+    for (p, b) in pixels.iter().zip(basis) {
+        for i in 0..N {
+            for k in 0..N {
+                ata[i][k] += b[i] * b[k];
+            }
+            for c in 0..3 {
+                atb[c][i] += b[i] * p.rgb[c];
+            }
+        }
+    }
+    // A tiny ridge keeps the solve defined when a basis function vanishes on this sector.
+    let ridge = 1e-12 * (0..N).map(|i| ata[i][i]).sum::<f64>().max(1e-300);
+    for (i, row) in ata.iter_mut().enumerate() {
+        row[i] += ridge;
+    }
+    let mut total = 0.0;
+    for (c, rhs) in atb.iter().enumerate() {
+        let (mut a, mut x) = (ata, *rhs);
+        if solve_in_place(&mut a, &mut x).is_none() {
+            return f64::INFINITY;
+        }
+        total += pixels
+            .iter()
+            .zip(basis)
+            .map(|(p, b)| (p.rgb[c] - b.iter().zip(&x).map(|(u, v)| u * v).sum::<f64>()).powi(2))
+            .sum::<f64>();
+    }
+    total
+}
+
+/// The band pixel (x, y) of `ellipse` and its sector, if it lies in the band and is valid.
+fn band_pixel(
+    image: &LinearImage,
+    ellipse: &Ellipse,
+    (x, y): (u32, u32),
+    (inner, outer): (f64, f64),
+    sector_width: f64,
+) -> Option<(usize, BandPixel)> {
+    let p = DVec2::new(f64::from(x), f64::from(y));
+    let t = ellipse.signed_distance(p);
+    if !(t > -inner - 0.75 && t < outer + 0.75) {
+        return None;
+    }
+    let px = image.get(x, y);
+    if !(px[3] >= 0.999) || !px[..3].iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let d = p - ellipse.center;
+    let theta = d.y.atan2(d.x).rem_euclid(TAU);
+    let k = (theta / sector_width) as usize;
+    let tangential = 2.0 * (theta / sector_width - k as f64) - 1.0;
+    let h = 1e-3;
+    let gx = (ellipse.signed_distance(p + DVec2::X * h) - ellipse.signed_distance(p - DVec2::X * h)) / (2.0 * h);
+    let gy = (ellipse.signed_distance(p + DVec2::Y * h) - ellipse.signed_distance(p - DVec2::Y * h)) / (2.0 * h);
+    let rgb = [f64::from(px[0]), f64::from(px[1]), f64::from(px[2])];
+    Some((k, BandPixel { tangential, rgb, t, widths: (gx.abs().max(0.05), gy.abs().max(0.05)) }))
+}
+
+/// The profile functions of the module docs at u (px from the edge, outward) for a rim of curvature
+/// `inv_radius` and index `ior`, outside | inside: 1 | 0, u | 0, 0 | R, 0 | R x, 0 | 1 − R, 0 | (1 − R) x.
+fn profile_functions(u: f64, inv_radius: f64, ior: f64) -> [f64; FUNCTIONS] {
+    if u >= 0.0 {
+        return [1.0, u, 0.0, 0.0, 0.0, 0.0];
+    }
+    // Inside: the reflection continues the background (b₀), the sixth function marks the inside for s'.
+    let s = (1.0 + u * inv_radius).max(0.0);
+    let x = (1.0 - s * s).max(0.0).sqrt();
+    let r = reflectance_unpolarized(s, ior);
+    [r, 0.0, r * x, 1.0 - r, (1.0 - r) * x, 1.0]
+}
+
+/// First and second antiderivatives of the profile functions on a grid, for exact pixel means.
+#[derive(Clone, Debug)]
+struct Tables {
+    start: f64,
+    /// Per node: (F₁, F₂) of each function.
+    nodes: Vec<([f64; FUNCTIONS], [f64; FUNCTIONS])>,
+}
+
+impl Tables {
+    /// Tables over `span` (px of u), a node at u = 0 where the functions' slopes are singular.
+    fn new(inv_radius: f64, ior: f64, span: (f64, f64)) -> Self {
+        let start = (span.0 / TABLE_STEP).floor() * TABLE_STEP;
+        let count = ((span.1 - start) / TABLE_STEP).ceil() as usize + 1;
+        let mut nodes = Vec::with_capacity(count);
+        let (mut f1, mut f2) = ([0.0; FUNCTIONS], [0.0; FUNCTIONS]);
+        nodes.push((f1, f2));
+        // Simpson on 8 sub-steps per node interval: F₁ from f, F₂ from F₁ (trapezoid-exact with F₁ cubic).
+        const SUBSTEPS: usize = 8;
+        let h = TABLE_STEP / SUBSTEPS as f64;
+        for i in 1..count {
+            let a = start + TABLE_STEP * (i - 1) as f64;
+            for k in 0..SUBSTEPS {
+                let u0 = a + h * k as f64;
+                let (fa, fm, fb) = (
+                    profile_functions(u0, inv_radius, ior),
+                    profile_functions(u0 + 0.5 * h, inv_radius, ior),
+                    profile_functions(u0 + h, inv_radius, ior),
+                );
+                for j in 0..FUNCTIONS {
+                    let full = h / 6.0 * (fa[j] + 4.0 * fm[j] + fb[j]);
+                    // F₂ over the sub-step: ∫ F₁ = h F₁(a) + ∫∫ f, with ∫∫ f ≈ h²/6 (f_a + 2 f_m).
+                    f2[j] += h * f1[j] + h * h / 6.0 * (fa[j] + 2.0 * fm[j]);
+                    f1[j] += full;
+                }
+            }
+            nodes.push((f1, f2));
+        }
+        Self { start, nodes }
+    }
+
+    /// F₂ at u by cubic Hermite interpolation (F₁ is its derivative), clamped to the table.
+    fn f2(&self, u: f64) -> [f64; FUNCTIONS] {
+        let pos = ((u - self.start) / TABLE_STEP).clamp(0.0, (self.nodes.len() - 2) as f64);
+        let i = (pos as usize).min(self.nodes.len() - 2);
+        let t = pos - i as f64;
+        let (a, b) = (&self.nodes[i], &self.nodes[i + 1]);
+        let (t2, t3) = (t * t, t * t * t);
+        let (h00, h10, h01, h11) = (2.0 * t3 - 3.0 * t2 + 1.0, t3 - 2.0 * t2 + t, -2.0 * t3 + 3.0 * t2, t3 - t2);
+        std::array::from_fn(|j| h00 * a.1[j] + h10 * TABLE_STEP * a.0[j] + h01 * b.1[j] + h11 * TABLE_STEP * b.0[j])
+    }
+
+    /// The mean of each function over a pixel whose centre is at u = `c` and whose t spans the trapezoid of
+    /// boxes `widths` wide.
+    fn pixel_mean(&self, c: f64, (wx, wy): (f64, f64)) -> [f64; FUNCTIONS] {
+        let (p, q) = (0.5 * (wx + wy), 0.5 * (wx - wy));
+        let (a, b, cc, d) = (self.f2(c + p), self.f2(c + q), self.f2(c - q), self.f2(c - p));
+        std::array::from_fn(|j| (a[j] - b[j] - cc[j] + d[j]) / (wx * wy))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tabulated_pixel_means_match_brute_force_integration() {
+        let tables = Tables::new(1.0 / 12.0, 1.333, (-10.0, 10.0));
+        for (c, wx, wy) in [(0.1, 0.8, 0.6), (-0.3, 1.0, 0.05), (-2.2, 0.71, 0.71), (0.6, 0.9, 0.44)] {
+            let n = 400;
+            let mut brute = [0.0; FUNCTIONS];
+            for i in 0..n {
+                for k in 0..n {
+                    let x = ((i as f64 + 0.5) / n as f64 - 0.5) * wx;
+                    let y = ((k as f64 + 0.5) / n as f64 - 0.5) * wy;
+                    let f = profile_functions(c + x + y, 1.0 / 12.0, 1.333);
+                    for j in 0..FUNCTIONS {
+                        brute[j] += f[j] / (n * n) as f64;
+                    }
+                }
+            }
+            let table = tables.pixel_mean(c, (wx, wy));
+            for j in 0..FUNCTIONS {
+                assert!((table[j] - brute[j]).abs() < 2e-4, "c {c} function {j}: {} vs {}", table[j], brute[j]);
+            }
+        }
+    }
+}

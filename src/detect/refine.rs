@@ -1,0 +1,251 @@
+//! From a rough circle to the drop's exact silhouette: locate the rim ([`super::coarse`]), then alternate
+//! the subpixel edge of every sector of it ([`super::profile`]) with a robust ellipse fit to those edges,
+//! estimating the blur across the edge once on the way. The circle is reported in the convention of
+//! `PHYSICS.md` section 4: from the fitted silhouette cone when the camera is known ([`super::cone`]), else
+//! the ellipse's centroid and mean radius.
+
+use super::coarse;
+use super::cone::{silhouette_ellipse, ConeFit};
+use super::ellipse::Ellipse;
+use super::profile::{Band, SectorEdge};
+use crate::camera::Intrinsics;
+use crate::drop::{DropCircle, DropFrame};
+use crate::error::{Error, Result};
+use crate::image_buf::LinearImage;
+use glam::DVec2;
+
+/// A sector's edge counts only when the edge model explains this many noise variances more than no edge.
+const MIN_SIGNIFICANCE: f64 = 40.0;
+/// A refined circle needs edges on at least this share of its rim.
+pub const MIN_COVERAGE: f64 = 0.4;
+/// Pixels used inside the edge, px (plus twice the blur): the drop's rim holds a compressed image of half
+/// the world, which no smooth model follows far in (measured: 1 px gives the smallest sector errors).
+const INNER_WINDOW: f64 = 1.0;
+/// Pixels used outside the edge, px (plus twice the blur).
+const OUTER_WINDOW: f64 = 3.0;
+/// Water's index, for the rim's reflection (TODO ior from config).
+const WATER: f64 = 1.333;
+/// Blurs across the edge tried (Gaussian σ, px); the best is polished by a parabola.
+const BLUR_GRID: [f64; 6] = [0.0, 0.5, 1.0, 1.5, 2.0, 3.0];
+
+/// The refined drop.
+#[derive(Clone, Debug)]
+pub struct Refined {
+    /// The circle in the convention of `--center/--radius` (`PHYSICS.md` section 4).
+    pub circle: DropCircle,
+    /// The silhouette ellipse fitted to the edge points.
+    pub ellipse: Ellipse,
+    /// The silhouette cone fitted to the edge points (with a camera).
+    pub cone: Option<ConeFit>,
+    /// The edge points the fit used.
+    pub used: Vec<SectorEdge>,
+    /// Edge points left out as outliers (glints, a busy background, a hidden rim).
+    pub rejected: Vec<SectorEdge>,
+    /// RMS distance of the used points from the ellipse, px.
+    pub rms_px: f64,
+    /// Share of the rim's sectors with a used edge point.
+    pub coverage: f64,
+    /// The blur across the edge the model chose (Gaussian σ, px).
+    pub blur_sigma_px: f64,
+    /// Largest distance between the ellipse the cone predicts and the measured one, px (with a camera).
+    pub cone_ellipse_difference_px: Option<f64>,
+}
+
+impl Refined {
+    /// The likeliest cause of a disagreement of more than 0.5 px between the cone's ellipse and the measured
+    /// one, `None` when they agree.
+    #[must_use]
+    pub fn likely_cause(&self) -> Option<&'static str> {
+        let d = self.cone_ellipse_difference_px?;
+        if d <= 0.5 {
+            None
+        } else if self.coverage < 0.75 {
+            Some("a partly hidden rim")
+        } else if self.ellipse.axes().0 / self.ellipse.axes().1 > 1.02 && self.cone_ellipse_difference_px > Some(2.0) {
+            Some("a wrong focal length")
+        } else {
+            Some("a drop that is not a sphere")
+        }
+    }
+}
+
+/// Refines `rough` (centre and radius within about 10 % of the radius) on `image` (linear light); with
+/// `camera`, the circle comes from the fitted cone. An error when no drop edge lines up under it.
+pub fn refine(image: &LinearImage, rough: &DropCircle, camera: Option<&Intrinsics>) -> Result<Refined> {
+    let no_edge = |why: &str| {
+        Error::invalid(
+            "drop circle",
+            format!("{:.2},{:.2} r {:.2}", rough.center.x, rough.center.y, rough.radius_px),
+            format!("no drop edge found under it ({why})"),
+        )
+    };
+    let prior = camera
+        .and_then(|c| DropFrame::from_circle(rough, c).ok().and_then(|f| silhouette_ellipse(&f, c)))
+        .unwrap_or_else(|| Ellipse::circle(rough.center, rough.radius_px));
+    let mut ellipse = coarse::locate(image, &prior).ok_or_else(|| no_edge("no closed rim lines up"))?;
+    let sectors = sector_count(&ellipse);
+    let mut fit =
+        robust_fit(&ellipse, &edges(image, &ellipse, 0.0, 2.5, sectors)).ok_or_else(|| no_edge("too few edges"))?;
+    ellipse = fit.0;
+    let blur = estimate_blur(image, &ellipse, sectors);
+    for search in [1.5, 1.0, 1.0, 1.0] {
+        let next = robust_fit(&ellipse, &edges(image, &ellipse, blur, search, sectors))
+            .ok_or_else(|| no_edge("too few edges"))?;
+        let moved = next.0.distance_to(&ellipse);
+        (ellipse, fit) = (next.0, next);
+        if moved < 1e-4 {
+            break;
+        }
+    }
+    let (_, used, rejected) = fit;
+    let coverage = used.iter().map(|e| sector_of(e.theta, sectors)).collect::<std::collections::BTreeSet<_>>().len()
+        as f64
+        / sectors as f64;
+    if coverage < MIN_COVERAGE {
+        return Err(no_edge(&format!("edges on {:.0} % of the rim", 100.0 * coverage)));
+    }
+    check_plausible(&ellipse, rough).map_err(|why| no_edge(&why))?;
+    let rms_px =
+        (used.iter().map(|e| ellipse.signed_distance(e.point).powi(2)).sum::<f64>() / used.len() as f64).sqrt();
+    let (circle, cone, difference) = report_circle(&ellipse, &used, camera, rough)?;
+    Ok(Refined {
+        circle,
+        ellipse,
+        cone,
+        used,
+        rejected,
+        rms_px,
+        coverage,
+        blur_sigma_px: blur,
+        cone_ellipse_difference_px: difference,
+    })
+}
+
+/// The circle of the convention, the cone and its ellipse's difference from the measured one.
+fn report_circle(
+    ellipse: &Ellipse,
+    used: &[SectorEdge],
+    camera: Option<&Intrinsics>,
+    rough: &DropCircle,
+) -> Result<(DropCircle, Option<ConeFit>, Option<f64>)> {
+    let (centre, radius) = ellipse.mean_circle();
+    let plain = DropCircle::new(centre, radius)?;
+    let Some(camera) = camera else { return Ok((plain, None, None)) };
+    let points: Vec<DVec2> = used.iter().map(|e| e.point).collect();
+    let weights = edge_weights(used);
+    let Some(cone) =
+        ConeFit::fit(&points, &weights, camera, &plain).or_else(|| ConeFit::fit(&points, &weights, camera, rough))
+    else {
+        return Ok((plain, None, None));
+    };
+    let difference =
+        silhouette_ellipse(&cone.frame, camera).map(|e| e.distance_to(ellipse).max(ellipse.distance_to(&e)));
+    match cone.circle(camera) {
+        Some(circle) => Ok((circle, Some(cone), difference)),
+        None => Ok((plain, Some(cone), difference)),
+    }
+}
+
+/// A refined ellipse must stay near the rough circle (within the coarse search's reach).
+fn check_plausible(ellipse: &Ellipse, rough: &DropCircle) -> std::result::Result<(), String> {
+    let (a, b, _) = ellipse.axes();
+    let r = rough.radius_px;
+    let reach = 1.5 * coarse::MAX_OFFSET * r + 3.0;
+    if (ellipse.center - rough.center).length() > reach || (a * b).sqrt() > r + reach || (a * b).sqrt() < r - reach {
+        return Err(format!(
+            "the nearest rim, centre {:.1},{:.1} r {:.1}, is too far from it",
+            ellipse.center.x,
+            ellipse.center.y,
+            (a * b).sqrt()
+        ));
+    }
+    if a / b > 3.0 {
+        return Err(format!("the edges make an ellipse of axis ratio {:.2}", a / b));
+    }
+    Ok(())
+}
+
+/// Sectors of the rim: about 4 px of arc each.
+fn sector_count(ellipse: &Ellipse) -> usize {
+    let (a, b, _) = ellipse.axes();
+    let perimeter = std::f64::consts::PI * (3.0 * (a + b) - ((3.0 * a + b) * (a + 3.0 * b)).sqrt());
+    ((perimeter / 4.0).round() as usize).clamp(8, 720)
+}
+
+fn sector_of(theta: f64, sectors: usize) -> usize {
+    ((theta / std::f64::consts::TAU * sectors as f64) as usize).min(sectors - 1)
+}
+
+/// The significant sector edges within ±`search` px of `ellipse`, for blur `sigma`.
+fn edges(image: &LinearImage, ellipse: &Ellipse, sigma: f64, search: f64, sectors: usize) -> Vec<SectorEdge> {
+    let (_, b, _) = ellipse.axes();
+    let (inner, outer) = ((INNER_WINDOW + 2.0 * sigma).min(0.6 * b), OUTER_WINDOW + 2.0 * sigma);
+    let band = Band::collect(image, ellipse, (inner + search, outer + search), sectors, WATER);
+    band.edges(sigma, search).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect()
+}
+
+/// The blur σ across the edge that explains the band best, by a grid and a parabola through the best three.
+fn estimate_blur(image: &LinearImage, ellipse: &Ellipse, sectors: usize) -> f64 {
+    let (_, b, _) = ellipse.axes();
+    let blur = 2.0 * BLUR_GRID[BLUR_GRID.len() - 1];
+    let (inner, outer) = ((INNER_WINDOW + blur).min(0.6 * b), OUTER_WINDOW + blur);
+    let band = Band::collect(image, ellipse, (inner + 1.0, outer + 1.0), sectors, WATER);
+    let costs: Vec<f64> = BLUR_GRID.iter().map(|&s| band.total_residual(s, 1.0)).collect();
+    let best = (0..costs.len()).min_by(|&i, &j| costs[i].total_cmp(&costs[j])).unwrap_or(0);
+    if best == 0 || best + 1 == costs.len() {
+        return BLUR_GRID[best];
+    }
+    let (x0, x1, x2) = (BLUR_GRID[best - 1], BLUR_GRID[best], BLUR_GRID[best + 1]);
+    let (f0, f1, f2) = (costs[best - 1], costs[best], costs[best + 1]);
+    let num = (x1 - x0).powi(2) * (f1 - f2) - (x1 - x2).powi(2) * (f1 - f0);
+    let den = (x1 - x0) * (f1 - f2) - (x1 - x2) * (f1 - f0);
+    if den.abs() > 0.0 {
+        (x1 - 0.5 * num / den).clamp(x0, x2)
+    } else {
+        x1
+    }
+}
+
+/// Fit weights: inverse variances, capped at twice their median: the sectors' errors are mostly the model's,
+/// not noise, so a few very significant sectors must not dominate.
+fn edge_weights(edges: &[SectorEdge]) -> Vec<f64> {
+    let mut w: Vec<f64> = edges.iter().map(|e| 1.0 / e.std_err_px.max(1e-6).powi(2)).collect();
+    let mut sorted = w.clone();
+    sorted.sort_by(f64::total_cmp);
+    let cap = 2.0 * sorted.get(sorted.len() / 2).copied().unwrap_or(1.0);
+    for v in &mut w {
+        *v = v.min(cap);
+    }
+    w
+}
+
+/// The ellipse through `edges` with outliers left out (3.5 robust standard deviations, iterated), the used
+/// and the rejected edges; `None` with fewer than 8 edges.
+fn robust_fit(start: &Ellipse, edges: &[SectorEdge]) -> Option<(Ellipse, Vec<SectorEdge>, Vec<SectorEdge>)> {
+    if edges.len() < 8 {
+        return None;
+    }
+    let points: Vec<DVec2> = edges.iter().map(|e| e.point).collect();
+    let weights = edge_weights(edges);
+    let mut keep = vec![true; edges.len()];
+    let mut ellipse = *start;
+    for _ in 0..4 {
+        let w: Vec<f64> = weights.iter().zip(&keep).map(|(w, k)| if *k { *w } else { 0.0 }).collect();
+        ellipse = ellipse.fitted_to(&points, &w)?;
+        let residuals: Vec<f64> = points.iter().map(|p| ellipse.signed_distance(*p).abs()).collect();
+        let mut sorted: Vec<f64> = residuals.iter().zip(&keep).filter(|(_, k)| **k).map(|(r, _)| *r).collect();
+        sorted.sort_by(f64::total_cmp);
+        let scale = 1.4826 * sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+        let limit = (3.5 * scale).max(0.05);
+        let next: Vec<bool> = residuals.iter().map(|r| *r <= limit).collect();
+        if next == keep {
+            break;
+        }
+        keep = next;
+        if keep.iter().filter(|k| **k).count() < 8 {
+            return None;
+        }
+    }
+    let (used, rejected): (Vec<_>, Vec<_>) = edges.iter().zip(&keep).partition(|(_, k)| **k);
+    Some((ellipse, used.into_iter().map(|(e, _)| *e).collect(), rejected.into_iter().map(|(e, _)| *e).collect()))
+}
