@@ -1,8 +1,8 @@
 //! `refine` on rendered drops: from rough circles to the exact silhouette circle of the renderer's truth.
 
 use drop_undistort::camera::Intrinsics;
-use drop_undistort::detect::refine;
 use drop_undistort::detect::synthetic::{render_photo, sphere_at_pixel, Shot, SyntheticPhoto};
+use drop_undistort::detect::{refine, RefineConfig};
 use drop_undistort::drop::DropCircle;
 use drop_undistort::io::decode_image;
 use drop_undistort::render::EnvironmentMap;
@@ -24,6 +24,10 @@ fn drop_photo(radius_px: f64, shot: Shot) -> SyntheticPhoto {
     render_photo(camera, size, &[sphere], &city(), shot).unwrap()
 }
 
+fn config(photo: &SyntheticPhoto, camera: bool) -> RefineConfig {
+    RefineConfig { camera: camera.then_some(photo.camera), ..RefineConfig::default() }
+}
+
 /// Rough circles off by `share` of the radius in centre and radius, in eight directions.
 fn rough_circles(exact: &DropCircle, share: f64) -> Vec<DropCircle> {
     (0..8)
@@ -40,7 +44,7 @@ fn worst_error(photo: &SyntheticPhoto, share: f64, camera: bool) -> f64 {
     let exact = photo.circles[0];
     let mut worst: f64 = 0.0;
     for rough in rough_circles(&exact, share).into_iter().step_by(2) {
-        let r = refine(&photo.image, &rough, camera.then_some(&photo.camera)).unwrap();
+        let r = refine(&photo.image, &rough, &config(&photo, camera)).unwrap();
         let e = (r.circle.center - exact.center).length().max((r.circle.radius_px - exact.radius_px).abs());
         println!(
             "r {:.1}: centre {:+.3},{:+.3} radius {:+.3} blur {:.2} coverage {:.2} rms {:.3} used {} rejected {}",
@@ -77,7 +81,7 @@ fn refine_fails_where_there_is_no_drop() {
     let exact = photo.circles[0];
     // Far from the drop, on the plain background.
     let elsewhere = DropCircle::new(exact.center + DVec2::new(-exact.radius_px * 1.6, 0.0), 12.0).unwrap();
-    let e = refine(&photo.image, &elsewhere, Some(&photo.camera)).unwrap_err().to_string();
+    let e = refine(&photo.image, &elsewhere, &config(&photo, true)).unwrap_err().to_string();
     assert!(e.contains("no drop edge"), "{e}");
 }
 

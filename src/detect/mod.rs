@@ -5,16 +5,22 @@
 //! - [`coarse`]: the rim within a pixel from a circle off by up to 10 % (radial edges, RANSAC);
 //! - [`profile`]: the edge to a fraction of a pixel from the edge pixels' partial coverage;
 //! - [`cone`]: the silhouette cone fitted to the edge, the circle it implies;
-//! - [`refine`]: the whole refinement, with its report.
+//! - [`refine`]: the whole refinement, with its report;
+//! - [`candidates`]: where drops may be (a circular Hough transform on a pyramid);
+//! - [`search`]: every drop in a photo, refined and scored;
+//! - [`synthetic`]: rendered test photos with exact circles, noise, blur and JPEG.
 
+pub mod candidates;
 pub mod coarse;
 pub mod cone;
 pub mod ellipse;
 pub mod profile;
 pub mod refine;
+pub mod search;
 pub mod synthetic;
 
 pub use cone::ConeFit;
 pub use ellipse::{Ellipse, EllipseAxes};
 pub use profile::SectorEdge;
-pub use refine::{refine, Refined};
+pub use refine::{refine, RefineConfig, Refined};
+pub use search::{detect, DetectConfig, Detection};

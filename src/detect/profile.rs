@@ -24,7 +24,7 @@
 
 use super::ellipse::{solve_in_place, Ellipse};
 use crate::image_buf::LinearImage;
-use crate::optics::reflectance_unpolarized;
+use crate::optics::{reflectance_unpolarized, transmittance, Polarization};
 use glam::DVec2;
 use std::f64::consts::TAU;
 
@@ -318,8 +318,8 @@ fn profile_functions(u: f64, inv_radius: f64, ior: f64) -> [f64; FUNCTIONS] {
     // Inside: the reflection continues the background (b₀), the sixth function marks the inside for s'.
     let s = (1.0 + u * inv_radius).max(0.0);
     let x = (1.0 - s * s).max(0.0).sqrt();
-    let r = reflectance_unpolarized(s, ior);
-    [r, 0.0, r * x, 1.0 - r, (1.0 - r) * x, 1.0]
+    let (r, through) = (reflectance_unpolarized(s, ior), transmittance(s, ior, Polarization::Exact));
+    [r, 0.0, r * x, through, through * x, 1.0]
 }
 
 /// First and second antiderivatives of the profile functions on a grid, for exact pixel means.

@@ -23,8 +23,6 @@ pub const MIN_COVERAGE: f64 = 0.4;
 const INNER_WINDOW: f64 = 1.0;
 /// Pixels used outside the edge, px (plus twice the blur).
 const OUTER_WINDOW: f64 = 3.0;
-/// Water's index, for the rim's reflection (TODO ior from config).
-const WATER: f64 = 1.333;
 /// Blurs across the edge tried (Gaussian σ, px); the best is polished by a parabola.
 const BLUR_GRID: [f64; 6] = [0.0, 0.5, 1.0, 1.5, 2.0, 3.0];
 
@@ -69,9 +67,26 @@ impl Refined {
     }
 }
 
-/// Refines `rough` (centre and radius within about 10 % of the radius) on `image` (linear light); with
-/// `camera`, the circle comes from the fitted cone. An error when no drop edge lines up under it.
-pub fn refine(image: &LinearImage, rough: &DropCircle, camera: Option<&Intrinsics>) -> Result<Refined> {
+/// What the refinement knows besides the photo.
+#[derive(Clone, Copy, Debug)]
+pub struct RefineConfig {
+    /// The photo's camera: with it the circle comes from the fitted silhouette cone.
+    pub camera: Option<Intrinsics>,
+    /// The drop's refractive index (its rim's Fresnel reflection), water 1.333 by default.
+    pub ior: f64,
+}
+
+impl Default for RefineConfig {
+    fn default() -> Self {
+        Self { camera: None, ior: 1.333 }
+    }
+}
+
+/// Refines `rough` (centre and radius within about 10 % of the radius) on `image` (linear light). An error
+/// when no drop edge lines up under it.
+pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) -> Result<Refined> {
+    let camera = config.camera.as_ref();
+    let ior = config.ior;
     let no_edge = |why: &str| {
         Error::invalid(
             "drop circle",
@@ -84,12 +99,12 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, camera: Option<&Intrinsic
         .unwrap_or_else(|| Ellipse::circle(rough.center, rough.radius_px));
     let mut ellipse = coarse::locate(image, &prior).ok_or_else(|| no_edge("no closed rim lines up"))?;
     let sectors = sector_count(&ellipse);
-    let mut fit =
-        robust_fit(&ellipse, &edges(image, &ellipse, 0.0, 2.5, sectors)).ok_or_else(|| no_edge("too few edges"))?;
+    let mut fit = robust_fit(&ellipse, &edges(image, &ellipse, (0.0, 2.5), sectors, ior))
+        .ok_or_else(|| no_edge("too few edges"))?;
     ellipse = fit.0;
-    let blur = estimate_blur(image, &ellipse, sectors);
+    let blur = estimate_blur(image, &ellipse, sectors, ior);
     for search in [1.5, 1.0, 1.0, 1.0] {
-        let next = robust_fit(&ellipse, &edges(image, &ellipse, blur, search, sectors))
+        let next = robust_fit(&ellipse, &edges(image, &ellipse, (blur, search), sectors, ior))
             .ok_or_else(|| no_edge("too few edges"))?;
         let moved = next.0.distance_to(&ellipse);
         (ellipse, fit) = (next.0, next);
@@ -177,19 +192,25 @@ fn sector_of(theta: f64, sectors: usize) -> usize {
 }
 
 /// The significant sector edges within ±`search` px of `ellipse`, for blur `sigma`.
-fn edges(image: &LinearImage, ellipse: &Ellipse, sigma: f64, search: f64, sectors: usize) -> Vec<SectorEdge> {
+fn edges(
+    image: &LinearImage,
+    ellipse: &Ellipse,
+    (sigma, search): (f64, f64),
+    sectors: usize,
+    ior: f64,
+) -> Vec<SectorEdge> {
     let (_, b, _) = ellipse.axes();
     let (inner, outer) = ((INNER_WINDOW + 2.0 * sigma).min(0.6 * b), OUTER_WINDOW + 2.0 * sigma);
-    let band = Band::collect(image, ellipse, (inner + search, outer + search), sectors, WATER);
+    let band = Band::collect(image, ellipse, (inner + search, outer + search), sectors, ior);
     band.edges(sigma, search).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect()
 }
 
 /// The blur σ across the edge that explains the band best, by a grid and a parabola through the best three.
-fn estimate_blur(image: &LinearImage, ellipse: &Ellipse, sectors: usize) -> f64 {
+fn estimate_blur(image: &LinearImage, ellipse: &Ellipse, sectors: usize, ior: f64) -> f64 {
     let (_, b, _) = ellipse.axes();
     let blur = 2.0 * BLUR_GRID[BLUR_GRID.len() - 1];
     let (inner, outer) = ((INNER_WINDOW + blur).min(0.6 * b), OUTER_WINDOW + blur);
-    let band = Band::collect(image, ellipse, (inner + 1.0, outer + 1.0), sectors, WATER);
+    let band = Band::collect(image, ellipse, (inner + 1.0, outer + 1.0), sectors, ior);
     let costs: Vec<f64> = BLUR_GRID.iter().map(|&s| band.total_residual(s, 1.0)).collect();
     let best = (0..costs.len()).min_by(|&i, &j| costs[i].total_cmp(&costs[j])).unwrap_or(0);
     if best == 0 || best + 1 == costs.len() {

@@ -114,3 +114,35 @@ pub fn jpeg_round_trip(image: &LinearImage, quality: u8) -> Result<LinearImage> 
         .map_err(|e| Error::invalid("jpeg quality", quality, e.to_string()))?;
     Ok(decode_image_bytes(&bytes, Path::new("round-trip.jpg"))?.image)
 }
+
+/// A rain frame: `count` drops with radii log-uniform in `radii` px (3–60 in the README's measurement) at
+/// random places that do not overlap, 400 mm from a camera of 60° horizontal field of view, before `env`.
+pub fn rain_frame(
+    size: (u32, u32),
+    count: usize,
+    radii: (f64, f64),
+    env: &EnvironmentMap,
+    seed: u64,
+    shot: Shot,
+) -> Result<SyntheticPhoto> {
+    let camera = Intrinsics::from_hfov(60f64.to_radians(), size.0, size.1, None)?;
+    let mut rng = Rng::new(seed);
+    let mut placed: Vec<(glam::DVec2, f64)> = Vec::new();
+    let z = 400.0;
+    for _ in 0..count * 200 {
+        if placed.len() == count {
+            break;
+        }
+        let r = radii.0 * (radii.1 / radii.0).powf(rng.next_f64());
+        let margin = r + 4.0;
+        let p = glam::DVec2::new(
+            margin + rng.next_f64() * (f64::from(size.0) - 2.0 * margin),
+            margin + rng.next_f64() * (f64::from(size.1) - 2.0 * margin),
+        );
+        if placed.iter().all(|(q, s)| (p - *q).length() > r + s + 10.0) {
+            placed.push((p, r));
+        }
+    }
+    let spheres: Vec<Sphere> = placed.iter().map(|(p, r)| sphere_at_pixel(&camera, *p, z, r * z / camera.fx)).collect();
+    render_photo(camera, size, &spheres, env, shot)
+}

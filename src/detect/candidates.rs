@@ -1,0 +1,224 @@
+//! Where drops may be: a circular Hough transform on an image pyramid. Every edge pixel (a local maximum of
+//! the Scharr gradient across the edge) votes along its gradient, both ways, for centres at each radius of
+//! its pyramid level's range; a drop's rim, whatever its polarity or what it shows, points at its centre
+//! from all around. Each octave of radii is searched at the pyramid level where it spans 6–12 px, so the
+//! whole range costs about as much as one octave at full resolution.
+
+use crate::image_buf::LinearImage;
+use glam::DVec2;
+use image::{ImageBuffer, Luma};
+use imageproc::filter::{filter3x3, gaussian_blur_f32};
+
+/// A rough circle in full-resolution pixels and its Hough support (share of the rim that voted, ≈ 0–1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    /// Centre, pixels.
+    pub center: DVec2,
+    /// Radius, pixels.
+    pub radius_px: f64,
+    /// Share of the circumference whose edge pixels point at the centre.
+    pub support: f64,
+}
+
+type Grey = ImageBuffer<Luma<f32>, Vec<f32>>;
+
+/// Smallest radius searched at a pyramid level above the first, level pixels (the level spans 6–12 px).
+const LEVEL_RADIUS: f64 = 6.0;
+/// Hough peaks weaker than this share of a full rim are not candidates.
+const MIN_VOTES: f64 = 0.2;
+/// A candidate needs edge pixels on this share of its circumference at its radius.
+const MIN_SUPPORT: f64 = 0.25;
+
+/// Candidates with radii in [`min_radius`, `max_radius`] px, strongest first.
+#[must_use]
+pub fn find_candidates(image: &LinearImage, min_radius: f64, max_radius: f64) -> Vec<Candidate> {
+    let mut level_image = grey(image);
+    let mut out = Vec::new();
+    let mut scale = 1.0;
+    let mut lo = min_radius;
+    while level_image.width() >= 16 && level_image.height() >= 16 {
+        let hi = (2.0 * LEVEL_RADIUS * scale).max(lo * 2.0).min(max_radius).max(lo);
+        let found = level_candidates(&level_image, lo / scale, hi / scale);
+        let offset = 0.5 * (scale - 1.0);
+        out.extend(found.into_iter().map(|c| Candidate {
+            center: c.center * scale + DVec2::splat(offset),
+            radius_px: c.radius_px * scale,
+            support: c.support,
+        }));
+        if hi >= max_radius {
+            break;
+        }
+        lo = hi;
+        if lo >= LEVEL_RADIUS * scale * 2.0 {
+            level_image = half(&level_image);
+            scale *= 2.0;
+        }
+    }
+    out.sort_by(|a, b| b.support.total_cmp(&a.support));
+    out
+}
+
+/// √ of the luminance (compresses highlights so a glint does not outvote a rim); invalid pixels are 0.
+fn grey(image: &LinearImage) -> Grey {
+    ImageBuffer::from_fn(image.width, image.height, |x, y| {
+        let p = image.get(x, y);
+        let l = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+        Luma([if p[3] >= 0.999 && l.is_finite() { l.max(0.0).sqrt() } else { 0.0 }])
+    })
+}
+
+/// The 2 × 2 box average (pixel i of the result covers pixels 2i, 2i + 1).
+fn half(image: &Grey) -> Grey {
+    let (w, h) = (image.width() / 2, image.height() / 2);
+    ImageBuffer::from_fn(w, h, |x, y| {
+        let s: f32 =
+            [(0, 0), (1, 0), (0, 1), (1, 1)].iter().map(|(dx, dy)| image.get_pixel(2 * x + dx, 2 * y + dy)[0]).sum();
+        Luma([0.25 * s])
+    })
+}
+
+/// Edge pixels of one level: position and unit gradient, thinned to local maxima across the edge.
+fn edge_pixels(image: &Grey) -> Vec<(DVec2, DVec2)> {
+    const SCHARR_X: [f32; 9] = [-3.0, 0.0, 3.0, -10.0, 0.0, 10.0, -3.0, 0.0, 3.0];
+    const SCHARR_Y: [f32; 9] = [-3.0, -10.0, -3.0, 0.0, 0.0, 0.0, 3.0, 10.0, 3.0];
+    let smooth = gaussian_blur_f32(image, 0.8);
+    let gx: Grey = filter3x3(&smooth, &SCHARR_X);
+    let gy: Grey = filter3x3(&smooth, &SCHARR_Y);
+    let (w, h) = (image.width(), image.height());
+    let mag = |x: u32, y: u32| gx.get_pixel(x, y)[0].hypot(gy.get_pixel(x, y)[0]);
+    let mut all: Vec<f32> = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| mag(x, y)).collect();
+    let k = all.len() / 2;
+    let median = *all.select_nth_unstable_by(k, f32::total_cmp).1;
+    let threshold = (4.0 * median).max(0.02 * 32.0);
+    let mut out = Vec::new();
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let m = mag(x, y);
+            if m < threshold {
+                continue;
+            }
+            let g = DVec2::new(f64::from(gx.get_pixel(x, y)[0]), f64::from(gy.get_pixel(x, y)[0])) / f64::from(m);
+            // Non-maximum suppression along the gradient (nearest of the eight neighbours).
+            let (dx, dy) = (g.x.round() as i32, g.y.round() as i32);
+            let (ax, ay) = ((x as i32 + dx) as u32, (y as i32 + dy) as u32);
+            let (bx, by) = ((x as i32 - dx) as u32, (y as i32 - dy) as u32);
+            if m >= mag(ax, ay) && m > mag(bx, by) {
+                out.push((DVec2::new(f64::from(x), f64::from(y)), g));
+            }
+        }
+    }
+    out
+}
+
+/// Candidates of radii [`lo`, `hi`) level pixels in one level.
+fn level_candidates(image: &Grey, lo: f64, hi: f64) -> Vec<Candidate> {
+    let edges = edge_pixels(image);
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let mut votes = vec![0f32; w * h];
+    let steps = ((hi - lo) / 0.5).ceil().max(1.0) as usize;
+    for (p, g) in &edges {
+        for sign in [-1.0, 1.0] {
+            for k in 0..=steps {
+                let d = lo + (hi - lo) * k as f64 / steps as f64;
+                let c = *p + sign * d * *g;
+                let (x, y) = (c.x.round(), c.y.round());
+                if x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h {
+                    // A full rim of radius d casts 2πd votes over (hi − lo)/0.5 + 1 radii: normalise to ≈ 1.
+                    votes[y as usize * w + x as usize] += (0.5 / (std::f64::consts::TAU * d)) as f32;
+                }
+            }
+        }
+    }
+    let votes = ImageBuffer::<Luma<f32>, _>::from_raw(w as u32, h as u32, votes).map(|v| gaussian_blur_f32(&v, 1.0));
+    let Some(votes) = votes else { return Vec::new() };
+    let window = lo.max(2.0) as i64;
+    let grid = EdgeGrid::new(&edges, (w, h), hi + 2.0);
+    let mut out = Vec::new();
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            let v = votes.get_pixel(x as u32, y as u32)[0];
+            if f64::from(v) < MIN_VOTES * 0.5 || !is_peak(&votes, x, y, window) {
+                continue;
+            }
+            let centre = DVec2::new(x as f64, y as f64);
+            if let Some((radius, support)) = best_radius(&grid.near(centre), centre, lo, hi) {
+                out.push(Candidate { center: centre, radius_px: radius, support });
+            }
+        }
+    }
+    out
+}
+
+/// Whether (x, y) holds the largest vote within `window` px (ties broken by position).
+fn is_peak(votes: &Grey, x: i64, y: i64, window: i64) -> bool {
+    let v = votes.get_pixel(x as u32, y as u32)[0];
+    let (w, h) = (i64::from(votes.width()), i64::from(votes.height()));
+    for yy in (y - window).max(0)..=(y + window).min(h - 1) {
+        for xx in (x - window).max(0)..=(x + window).min(w - 1) {
+            let o = votes.get_pixel(xx as u32, yy as u32)[0];
+            if o > v || (o == v && (yy, xx) < (y, x)) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// The radius in [`lo`, `hi`] at which the most of the circumference has edge pixels pointing at `centre`,
+/// and that share.
+fn best_radius(edges: &[&(DVec2, DVec2)], centre: DVec2, lo: f64, hi: f64) -> Option<(f64, f64)> {
+    let bins = ((hi - lo).ceil() as usize + 3).max(3);
+    let mut hist = vec![0.0f64; bins];
+    for (p, g) in edges {
+        let d = *p - centre;
+        let r = d.length();
+        if r < lo - 1.0 || r >= hi + 1.0 || r == 0.0 {
+            continue;
+        }
+        if (d.dot(*g) / r).abs() > 0.85 {
+            let bin = ((r - lo + 1.0).floor() as usize).min(bins - 1);
+            hist[bin] += 1.0;
+        }
+    }
+    let (best, share) = (1..bins - 1)
+        .map(|i| {
+            let r = lo - 1.0 + i as f64 + 0.5;
+            (i, (hist[i - 1] * 0.5 + hist[i] + hist[i + 1] * 0.5) / (std::f64::consts::TAU * r.max(1.0)))
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let r = lo - 1.0 + best as f64 + 0.5;
+    (share >= MIN_SUPPORT).then_some((r.clamp(lo, hi), share.min(1.0)))
+}
+
+/// Edge pixels binned in square cells, for the ones near a point.
+struct EdgeGrid<'a> {
+    cell: f64,
+    columns: usize,
+    rows: usize,
+    cells: Vec<Vec<&'a (DVec2, DVec2)>>,
+}
+
+impl<'a> EdgeGrid<'a> {
+    fn new(edges: &'a [(DVec2, DVec2)], (w, h): (usize, usize), cell: f64) -> Self {
+        let columns = (w as f64 / cell).ceil() as usize + 1;
+        let rows = (h as f64 / cell).ceil() as usize + 1;
+        let mut cells = vec![Vec::new(); columns * rows];
+        for e in edges {
+            let (cx, cy) = ((e.0.x / cell) as usize, (e.0.y / cell) as usize);
+            cells[cy.min(rows - 1) * columns + cx.min(columns - 1)].push(e);
+        }
+        Self { cell, columns, rows, cells }
+    }
+
+    /// The edge pixels within one cell size of `p` (and some farther).
+    fn near(&self, p: DVec2) -> Vec<&'a (DVec2, DVec2)> {
+        let (cx, cy) = ((p.x / self.cell) as i64, (p.y / self.cell) as i64);
+        let mut out = Vec::new();
+        for y in (cy - 1).max(0)..=(cy + 1).min(self.rows as i64 - 1) {
+            for x in (cx - 1).max(0)..=(cx + 1).min(self.columns as i64 - 1) {
+                out.extend_from_slice(&self.cells[y as usize * self.columns + x as usize]);
+            }
+        }
+        out
+    }
+}
