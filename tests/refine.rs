@@ -44,7 +44,7 @@ fn worst_error(photo: &SyntheticPhoto, share: f64, camera: bool) -> f64 {
     let exact = photo.circles[0];
     let mut worst: f64 = 0.0;
     for rough in rough_circles(&exact, share).into_iter().step_by(2) {
-        let r = refine(&photo.image, &rough, &config(&photo, camera)).unwrap();
+        let r = refine(&photo.image, &rough, &config(photo, camera)).unwrap();
         let e = (r.circle.center - exact.center).length().max((r.circle.radius_px - exact.radius_px).abs());
         println!(
             "r {:.1}: centre {:+.3},{:+.3} radius {:+.3} blur {:.2} coverage {:.2} rms {:.3} used {} rejected {}",
@@ -83,50 +83,4 @@ fn refine_fails_where_there_is_no_drop() {
     let elsewhere = DropCircle::new(exact.center + DVec2::new(-exact.radius_px * 1.6, 0.0), 12.0).unwrap();
     let e = refine(&photo.image, &elsewhere, &config(&photo, true)).unwrap_err().to_string();
     assert!(e.contains("no drop edge"), "{e}");
-}
-
-#[test]
-#[ignore]
-fn debug_profile() {
-    let photo = drop_photo(40.0, Shot { samples_per_axis: 12, blur_px: 0.0 });
-    let exact = photo.circles[0];
-    let truth = drop_undistort::detect::Ellipse::circle(exact.center, exact.radius_px);
-    for inner in [1.0f64, 1.5, 2.0, 3.0] {
-        let band = drop_undistort::detect::profile::Band::collect(&photo.image, &truth, (inner + 1.0, 4.0), 60, 1.333);
-        let edges = band.edges(0.0, 1.0);
-        let mut offs: Vec<f64> = edges.iter().map(|e| e.offset_px.abs()).collect();
-        offs.sort_by(f64::total_cmp);
-        println!(
-            "inner {inner}: median |off| {:.3} p90 {:.3} mean {:.3}",
-            offs[offs.len() / 2],
-            offs[offs.len() * 9 / 10],
-            edges.iter().map(|e| e.offset_px).sum::<f64>() / edges.len() as f64
-        );
-    }
-    let band = drop_undistort::detect::profile::Band::collect(&photo.image, &truth, (2.0, 4.0), 60, 1.333);
-    for e in band.edges(0.0, 1.0) {
-        println!(
-            "theta {:6.1} off {:+.3} sig {:.0} se {:.4} rms {:.4}",
-            e.theta.to_degrees(),
-            e.offset_px,
-            e.significance,
-            e.std_err_px,
-            e.rms
-        );
-    }
-}
-
-#[test]
-#[ignore]
-fn debug_column() {
-    let photo = drop_photo(40.0, Shot { samples_per_axis: 8, blur_px: 0.0 });
-    let exact = photo.circles[0];
-    let x = exact.center.x.round() as u32;
-    for y in 0..photo.image.height {
-        let t = (DVec2::new(x as f64, y as f64) - exact.center).length() - exact.radius_px;
-        if t.abs() < 7.0 {
-            let p = photo.image.get(x, y);
-            println!("y {y} t {t:+.3} rgb {:.4} {:.4} {:.4}", p[0], p[1], p[2]);
-        }
-    }
 }

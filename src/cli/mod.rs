@@ -4,9 +4,11 @@
 
 pub mod accuracy;
 pub mod args;
+pub mod detect;
 pub mod output;
 pub mod output_plan;
 pub mod project;
+pub mod refine;
 pub mod render;
 pub mod report;
 pub mod stereo;
@@ -70,6 +72,10 @@ pub enum Command {
     Stereo(stereo::StereoArgs),
     /// Stereo experiments on a rendered two-drop scene, one parameter swept at a time.
     StereoExperiment(stereo_experiment::ExperimentArgs),
+    /// Refine a rough drop circle to the drop's silhouette; prints `x y r` for --center/--radius.
+    Refine(refine::RefineArgs),
+    /// Find every drop in a photo; prints `x y r score` per drop, best first.
+    Detect(detect::DetectArgs),
 }
 
 const AFTER_HELP: &str = "\
@@ -133,6 +139,8 @@ fn run(cli: Cli) -> crate::error::Result<()> {
         (Some(Command::Project(a)), _) => project::run(&a),
         (Some(Command::Stereo(a)), _) => with_threads(a.threads, || stereo::run(&a)),
         (Some(Command::StereoExperiment(a)), _) => with_threads(a.threads, || stereo_experiment::run(&a)),
+        (Some(Command::Refine(a)), _) => refine::run(&a),
+        (Some(Command::Detect(a)), _) => with_threads(a.threads, || detect::run(&a)),
         (None, Some(a)) => with_threads(a.threads, || undistort::run(&a)),
         (None, None) => Err(crate::error::Error::invalid(
             "PHOTO",

@@ -193,7 +193,25 @@ fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec
         }
     }
     let (count, centre, r) = best?;
-    (count >= (rays / 4).max(6)).then_some((centre, r))
+    if count < (rays / 4).max(6) {
+        return None;
+    }
+    // The silhouette is the outermost closed edge: the rim's own reflection makes a ring a few px inside it
+    // that can outvote it. Take the largest radius about the same centre that most rays still agree on.
+    let count_at = |radius: f64| {
+        let mut hit = vec![false; rays];
+        for cand in candidates {
+            if ((cand.point - centre).length() - radius).abs() <= tol {
+                hit[cand.ray] = true;
+            }
+        }
+        hit.iter().filter(|h| **h).count()
+    };
+    let outer = (1..=((0.06 * r0 + 3.0) / 0.5) as usize)
+        .map(|k| r + 0.5 * k as f64)
+        .filter(|&radius| count_at(radius) * 5 >= count * 3)
+        .fold(r, f64::max);
+    Some((centre, outer))
 }
 
 /// The circle through three points; `None` when they are collinear.

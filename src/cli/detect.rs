@@ -1,0 +1,160 @@
+//! `drop-undistort detect PHOTO [--min-radius PX] [--max-radius PX] [--max N] [--json FILE] [--overlay
+//! OUT.png]`: every drop in the photo, refined, one line per drop, best first: `x y r score`.
+
+use super::args::{positive, radius_px, CameraArgs};
+use super::refine::{refine_config, report};
+use crate::detect::{detect, DetectConfig, Detection};
+use crate::error::{Error, Result};
+use crate::image_buf::LinearImage;
+use crate::io::{decode_image, encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
+use clap::Parser;
+use std::path::PathBuf;
+
+/// Find every drop in a photo.
+#[derive(Debug, Parser)]
+#[command(name = "drop-undistort detect", version, args_override_self = true)]
+pub struct DetectArgs {
+    /// The photo.
+    pub photo: PathBuf,
+
+    /// Smallest drop radius searched, px (at least 2) [default: 4].
+    #[arg(long, value_name = "PX", allow_hyphen_values = true, value_parser = radius_px)]
+    pub min_radius: Option<f64>,
+
+    /// Largest drop radius searched, px [default: half the photo's shorter side].
+    #[arg(long, value_name = "PX", allow_hyphen_values = true, value_parser = positive)]
+    pub max_radius: Option<f64>,
+
+    /// Most drops reported.
+    #[arg(long = "max", value_name = "N")]
+    pub max_drops: Option<usize>,
+
+    /// The camera (for the silhouette cones) and the drops' material.
+    #[command(flatten)]
+    pub camera: CameraArgs,
+
+    /// Write every drop's fit (as `refine --json`) here.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+
+    /// Write the photo with the circles drawn and numbered here (.png).
+    #[arg(long, value_name = "OUT.png")]
+    pub overlay: Option<PathBuf>,
+
+    /// Worker threads [default: all cores].
+    #[arg(long, value_name = "N", value_parser = super::args::threads)]
+    pub threads: Option<usize>,
+}
+
+pub fn run(args: &DetectArgs) -> Result<()> {
+    if let Some(path) = &args.overlay {
+        if OutputFormat::from_path(path)? != OutputFormat::Png {
+            return Err(Error::invalid("--overlay", path.display(), "must be a .png file"));
+        }
+    }
+    let input = decode_image(&args.photo)?;
+    let photo = &input.image;
+    let mut config = DetectConfig::for_photo(photo.width, photo.height, refine_config(&args.camera, &input)?);
+    if let Some(r) = args.min_radius {
+        config.min_radius_px = r;
+    }
+    if let Some(r) = args.max_radius {
+        if !(r >= config.min_radius_px) {
+            return Err(Error::invalid(
+                "--max-radius",
+                r,
+                format!("must be at least --min-radius ({})", config.min_radius_px),
+            ));
+        }
+        config.max_radius_px = r;
+    }
+    if let Some(n) = args.max_drops {
+        if n == 0 {
+            return Err(Error::invalid("--max", n, "must be at least 1"));
+        }
+        config.max_drops = n;
+    }
+    let found = detect(photo, &config);
+    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    if let Some(path) = &args.json {
+        let drops: Vec<serde_json::Value> = found
+            .iter()
+            .map(|d| {
+                let rough = d.refined.circle;
+                let mut v = report(&rough, &d.refined, &config.refine);
+                v["score"] = serde_json::json!(d.score);
+                v
+            })
+            .collect();
+        let text = serde_json::to_string_pretty(&serde_json::json!({ "drops": drops }))
+            .map_err(|e| Error::ImageWrite { path: path.clone(), reason: e.to_string() })?;
+        files.push((path.clone(), (text + "\n").into_bytes()));
+    }
+    if let Some(path) = &args.overlay {
+        files.push((path.clone(), encode_image_bytes(&overlay(photo, &found), OutputFormat::Png, BitDepth::Eight)?));
+    }
+    for (path, bytes) in &files {
+        write_file_atomically(path, bytes)?;
+    }
+    if found.is_empty() {
+        eprintln!("drop-undistort: no drop found");
+    }
+    for d in &found {
+        let c = d.refined.circle;
+        println!("{:.3} {:.3} {:.3} {:.3}", c.center.x, c.center.y, c.radius_px, d.score);
+    }
+    Ok(())
+}
+
+/// The photo with each detection's circle drawn (green, 1 px) and its rank written beside it.
+fn overlay(photo: &LinearImage, found: &[Detection]) -> LinearImage {
+    let mut out = photo.clone();
+    for (rank, d) in found.iter().enumerate() {
+        let c = d.refined.circle;
+        let steps = ((std::f64::consts::TAU * c.radius_px * 2.0) as usize).max(64);
+        for k in 0..steps {
+            let p = c.point_at(std::f64::consts::TAU * k as f64 / steps as f64);
+            let (x, y) = (p.x.round(), p.y.round());
+            if x >= 0.0 && y >= 0.0 && x < f64::from(out.width) && y < f64::from(out.height) {
+                out.set(x as u32, y as u32, [0.1, 1.0, 0.1, 1.0]);
+            }
+        }
+        draw_number(&mut out, rank + 1, (c.center.x + c.radius_px * 0.75 + 2.0, c.center.y - c.radius_px * 0.75 - 9.0));
+    }
+    out
+}
+
+/// Draws `n` with a 3 × 5 pixel font scaled ×2 at `(x, y)` (top-left), in green on a dark box.
+fn draw_number(image: &mut LinearImage, n: usize, (x, y): (f64, f64)) {
+    const DIGITS: [u16; 10] = [
+        0b111_101_101_101_111,
+        0b010_110_010_010_111,
+        0b111_001_111_100_111,
+        0b111_001_111_001_111,
+        0b101_101_111_001_001,
+        0b111_100_111_001_111,
+        0b111_100_111_101_111,
+        0b111_001_010_010_010,
+        0b111_101_111_101_111,
+        0b111_101_111_001_111,
+    ];
+    let text = n.to_string();
+    for (i, ch) in text.bytes().enumerate() {
+        let glyph = DIGITS[usize::from(ch - b'0')];
+        for row in 0..7i64 {
+            for col in 0..5i64 {
+                let on = (1..6).contains(&row)
+                    && (1..4).contains(&col)
+                    && glyph >> (14 - ((row - 1) * 3 + (col - 1))) & 1 == 1;
+                let colour = if on { [0.1, 1.0, 0.1, 1.0] } else { [0.0, 0.0, 0.0, 1.0] };
+                for (dy, dx) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                    let px = x.round() as i64 + (i as i64 * 5 + col) * 2 + dx;
+                    let py = y.round() as i64 + row * 2 + dy;
+                    if px >= 0 && py >= 0 && px < i64::from(image.width) && py < i64::from(image.height) {
+                        image.set(px as u32, py as u32, colour);
+                    }
+                }
+            }
+        }
+    }
+}
