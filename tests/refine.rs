@@ -91,8 +91,11 @@ fn refine_fails_where_there_is_no_drop() {
 fn error_table() {
     use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
     for radius in [12.0, 40.0, 100.0] {
-        for (name, blur, noisy) in [("sharp", 0.0, false), ("2 px defocus", 2.0, false), ("noise 0.012 + JPEG 80", 0.0, true)] {
-            let mut photo = drop_photo(radius, Shot { samples_per_axis: if blur > 0.0 { 10 } else { 8 }, blur_px: blur });
+        for (name, blur, noisy) in
+            [("sharp", 0.0, false), ("2 px defocus", 2.0, false), ("noise 0.012 + JPEG 80", 0.0, true)]
+        {
+            let mut photo =
+                drop_photo(radius, Shot { samples_per_axis: if blur > 0.0 { 10 } else { 8 }, blur_px: blur });
             if noisy {
                 add_noise(&mut photo.image, 0.012, 7);
                 photo.image = jpeg_round_trip(&photo.image, 80).unwrap();

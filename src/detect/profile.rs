@@ -348,7 +348,8 @@ impl Tables {
                 let (fa, fm, fb) = (
                     profile_functions(u0, inv_radius, ior),
                     profile_functions(u0 + 0.5 * h, inv_radius, ior),
-                    profile_functions(u0 + h, inv_radius, ior),
+                    // The inside's limit at the edge, not the outside's value there.
+                    profile_functions(if u0 < 0.0 { (u0 + h).min(-1e-300) } else { u0 + h }, inv_radius, ior),
                 );
                 for j in 0..FUNCTIONS {
                     let full = h / 6.0 * (fa[j] + 4.0 * fm[j] + fb[j]);

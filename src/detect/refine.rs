@@ -12,6 +12,7 @@ use crate::camera::Intrinsics;
 use crate::drop::{DropCircle, DropFrame};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
+use crate::numeric::median;
 use glam::DVec2;
 
 /// A sector's edge counts only when the edge model explains this many noise variances more than no edge.
@@ -231,9 +232,7 @@ fn estimate_blur(image: &LinearImage, ellipse: &Ellipse, sectors: usize, ior: f6
 /// not noise, so a few very significant sectors must not dominate.
 fn edge_weights(edges: &[SectorEdge]) -> Vec<f64> {
     let mut w: Vec<f64> = edges.iter().map(|e| 1.0 / e.std_err_px.max(1e-6).powi(2)).collect();
-    let mut sorted = w.clone();
-    sorted.sort_by(f64::total_cmp);
-    let cap = 2.0 * sorted.get(sorted.len() / 2).copied().unwrap_or(1.0);
+    let cap = 2.0 * median(w.iter().copied()).unwrap_or(1.0);
     for v in &mut w {
         *v = v.min(cap);
     }
@@ -254,9 +253,7 @@ fn robust_fit(start: &Ellipse, edges: &[SectorEdge]) -> Option<(Ellipse, Vec<Sec
         let w: Vec<f64> = weights.iter().zip(&keep).map(|(w, k)| if *k { *w } else { 0.0 }).collect();
         ellipse = ellipse.fitted_to(&points, &w)?;
         let residuals: Vec<f64> = points.iter().map(|p| ellipse.signed_distance(*p).abs()).collect();
-        let mut sorted: Vec<f64> = residuals.iter().zip(&keep).filter(|(_, k)| **k).map(|(r, _)| *r).collect();
-        sorted.sort_by(f64::total_cmp);
-        let scale = 1.4826 * sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+        let scale = 1.4826 * median(residuals.iter().zip(&keep).filter(|(_, k)| **k).map(|(r, _)| *r)).unwrap_or(0.0);
         let limit = (3.5 * scale).max(0.05);
         let next: Vec<bool> = residuals.iter().map(|r| *r <= limit).collect();
         if next == keep {
