@@ -72,7 +72,7 @@ pub fn report(rough: &DropCircle, r: &Refined, config: &RefineConfig) -> serde_j
     serde_json::json!({
         "rough": [rough.center.x, rough.center.y, rough.radius_px],
         "circle": [r.circle.center.x, r.circle.center.y, r.circle.radius_px],
-        "circle_from": if r.cone.is_some() { "the fitted silhouette cone (PHYSICS.md section 4)" } else { "the ellipse's centroid and mean radius (no focal length)" },
+        "circle_from": if r.cone.is_some() { "the fitted silhouette cone (docs/PHYSICS.md section 4)" } else { "the ellipse's centroid and mean radius (no focal length)" },
         "ellipse": r.ellipse.report(),
         "cone": cone,
         "focal_px": config.camera.map(|c| c.fx),

@@ -1,4 +1,4 @@
-//! The silhouette cone fitted to edge points, and the circle of `PHYSICS.md` section 4 it implies.
+//! The silhouette cone fitted to edge points, and the circle of `docs/PHYSICS.md` section 4 it implies.
 //!
 //! The rays through a sphere's silhouette form a circular cone about the drop axis z_d with half-angle β;
 //! fitting that cone directly (three parameters) uses what the camera knows, where an ellipse (five) does
@@ -64,7 +64,7 @@ impl ConeFit {
         (beta > 0.0 && beta < std::f64::consts::FRAC_PI_2).then_some(Self { frame, rms_rad: (ss / total).sqrt() })
     }
 
-    /// The circle of `PHYSICS.md` section 4 of this cone in `camera`'s photo.
+    /// The circle of `docs/PHYSICS.md` section 4 of this cone in `camera`'s photo.
     #[must_use]
     pub fn circle(&self, camera: &Intrinsics) -> Option<DropCircle> {
         self.frame.silhouette_circle(camera)

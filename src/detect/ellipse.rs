@@ -126,7 +126,7 @@ impl Ellipse {
     }
 
     /// The centroid and mean distance from it of 360 points equally spaced in the parametric angle: the
-    /// circle of `PHYSICS.md` section 4 when the cone's azimuth is the parametric angle (orthographic camera).
+    /// circle of `docs/PHYSICS.md` section 4 when the cone's azimuth is the parametric angle (orthographic camera).
     #[must_use]
     pub fn mean_circle(&self) -> (DVec2, f64) {
         let points = self.sample(360);

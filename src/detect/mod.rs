@@ -1,5 +1,5 @@
 //! Finding the drop: from a rough circle to the exact silhouette (`refine`), and every drop in a photo
-//! (`detect`), reported in the circle convention of `PHYSICS.md` section 4 that `--center/--radius` take.
+//! (`detect`), reported in the circle convention of `docs/PHYSICS.md` section 4 that `--center/--radius` take.
 //!
 //! - [`ellipse`]: the silhouette as an ellipse, its signed distance and a robust geometric fit;
 //! - [`coarse`]: the rim within a pixel from a circle off by up to 10 % (radial edges, RANSAC);

@@ -4,7 +4,7 @@
 //! radiance, B the background's. Near a sphere's rim D is not a constant: towards the silhouette the
 //! refracted and internally reflected light vanish with T ∝ cos i and the front reflection turns into a
 //! grazing mirror of what lies just beyond the drop, so D → B at the silhouette and D − B grows as
-//! cos i ∝ √δ at a depth δ inside it (PHYSICS.md sections 4 and 7). That is why the gradient peak lands
+//! cos i ∝ √δ at a depth δ inside it (docs/PHYSICS.md sections 4 and 7). That is why the gradient peak lands
 //! 0.4–1.4 px inside the silhouette. The model here, per narrow sector of the rim and per colour channel, is
 //! that physics, integrated exactly over each pixel's square (the distribution of t over a pixel is the
 //! trapezoid of two boxes |∂t/∂x| and |∂t/∂y| wide, so the pixel's mean of f is a second difference of

@@ -1,7 +1,7 @@
 //! From a rough circle to the drop's exact silhouette: locate the rim ([`super::coarse`]), then alternate
 //! the subpixel edge of every sector of it ([`super::profile`]) with a robust ellipse fit to those edges,
 //! estimating the blur across the edge once on the way. The circle is reported in the convention of
-//! `PHYSICS.md` section 4: from the fitted silhouette cone when the camera is known ([`super::cone`]), else
+//! `docs/PHYSICS.md` section 4: from the fitted silhouette cone when the camera is known ([`super::cone`]), else
 //! the ellipse's centroid and mean radius.
 
 use super::coarse;
@@ -30,7 +30,7 @@ const BLUR_GRID: [f64; 6] = [0.0, 0.5, 1.0, 1.5, 2.0, 3.0];
 /// The refined drop.
 #[derive(Clone, Debug)]
 pub struct Refined {
-    /// The circle in the convention of `--center/--radius` (`PHYSICS.md` section 4).
+    /// The circle in the convention of `--center/--radius` (`docs/PHYSICS.md` section 4).
     pub circle: DropCircle,
     /// The silhouette ellipse fitted to the edge points.
     pub ellipse: Ellipse,

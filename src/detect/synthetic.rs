@@ -22,7 +22,7 @@ pub struct SyntheticPhoto {
     pub image: LinearImage,
     /// Its camera.
     pub camera: Intrinsics,
-    /// Each drop's exact silhouette circle (`PHYSICS.md` section 4), in the order of the spheres.
+    /// Each drop's exact silhouette circle (`docs/PHYSICS.md` section 4), in the order of the spheres.
     pub circles: Vec<DropCircle>,
 }
 
