@@ -12,8 +12,10 @@
 //! Gaussian blur across the edge (3-point Gauss–Hermite). At a depth δ = −u inside the edge (u = t − e, t from the current ellipse,
 //! [`super::ellipse`]; e the edge offset) the impact parameter is s = 1 − δ/r and x = cos i = √(1 − s²):
 //!
-//!     outside (u > 0): b₀ + b₁ u + c s'
-//!     inside  (u < 0): R(s) (r₀ + r₁ x) + (1 − R(s)) (d₀ + d₁ x) + c s'
+//! ```text
+//! outside (u > 0): b₀ + b₁ u + c s'
+//! inside  (u < 0): R(s) (r₀ + r₁ x) + (1 − R(s)) (d₀ + d₁ x) + c s'
+//! ```
 //!
 //! the front reflection R(s) (Fresnel, unpolarized) of the world at an angle 2x from grazing (already
 //! hundreds of pixels of background away 0.05 px inside the rim, so r₀ is free, not b₀) and the light

@@ -2,7 +2,9 @@
 //! Figure 9c), `docs/PHYSICS.md` section 10. In units of the apex's radius of curvature b, with arc length s
 //! from the apex (at the bottom), z up, x from the axis and φ the tangent's angle:
 //!
-//!     dx/ds = cos φ,  dz/ds = sin φ,  dφ/ds = 2 − Bo z − sin φ / x      (dφ/ds = 1 at the apex)
+//! ```text
+//! dx/ds = cos φ,  dz/ds = sin φ,  dφ/ds = 2 − Bo z − sin φ / x      (dφ/ds = 1 at the apex)
+//! ```
 //!
 //! with the Bond number Bo = Δρ g b²/γ. Integrated by classical RK4 with a fixed step together with the
 //! volume ∫π x² dz and its first moment, past the equator (the first vertical tangent) up to where the
