@@ -178,7 +178,7 @@ fn undistortion_rows(settings: &Settings, scene: &TestScene) -> Result<Vec<Row>>
         Variant { group: "model", option: "perspective".into(), model: exact.clone(), config: base, mapping: true },
     ];
     let sizes: &[u32] = if settings.quick { &[256, 4096] } else { &[256, 1024, 4096, 16384, 65536] };
-    let mut methods = vec![InverseMethod::ClosedForm, InverseMethod::Newton];
+    let mut methods = vec![InverseMethod::ClosedForm, InverseMethod::Newton, InverseMethod::Hermite];
     for &entries in sizes {
         methods.push(InverseMethod::Table { entries, polish: false });
         methods.push(InverseMethod::Table { entries, polish: true });

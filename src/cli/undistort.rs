@@ -19,7 +19,6 @@ use crate::view::{EquirectView, FisheyeView, Orientation, PerspectiveView, View,
 use glam::DVec2;
 use std::time::Instant;
 
-
 /// What the user asked for, validated into the library's types, before the photo is read: the one place
 /// where the main job's arguments are checked.
 struct Request {
@@ -264,10 +263,10 @@ fn build_model(
     Ok(DropModel::Perspective(model))
 }
 
-/// How the command inverts the central model's radial map: a 4096-entry table and one Newton step, as exact
-/// as bracketed Newton (position error ≤ 4.3e-13 px, views identical to f32 rounding) and 3.4 times
-/// faster to build maps with (`drop-undistort accuracy`, README). Folded drops use bracketed Newton.
-const CLI_INVERSE: InverseMethod = InverseMethod::Table { entries: 4096, polish: true };
+/// How the command inverts the central model's radial map: a cubic Hermite table, within 1e-9
+/// photo px of bracketed Newton over the whole field (`drop::perspective` tests; `drop-undistort accuracy`)
+/// with no evaluation of the forward map per pixel. Folded drops use bracketed Newton.
+const CLI_INVERSE: InverseMethod = InverseMethod::Hermite;
 
 /// The images asked for; with none asked, a forward view and a 3×3 grid (only the view when `--out` names
 /// one file).

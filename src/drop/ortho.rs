@@ -47,6 +47,13 @@ impl OrthoModel {
                     impact_of_refraction_deflection(d, ior).unwrap_or(1.0)
                 })))
             }
+            InverseMethod::Hermite => Some(Arc::new(RadialTable::hermite(
+                0.0,
+                max_refraction_deflection(ior),
+                4096,
+                |d| impact_of_refraction_deflection(d, ior).unwrap_or(1.0),
+                |s| if s >= 1.0 { 0.0 } else { 1.0 / deflection_refraction_ds(s, ior) },
+            ))),
             _ => None,
         };
         self.inverse = method;
@@ -75,6 +82,7 @@ impl OrthoModel {
                 let s = table.lookup(d)?;
                 Some(if polish { newton_step(s, d, 0.0, 1.0, d0, slope) } else { s })
             }
+            (InverseMethod::Hermite, Some(table)) => table.lookup(d),
             // Start from the centre's slope: D0 ≈ D0'(0) s.
             (InverseMethod::Newton, _) => solve_increasing(d, (0.0, 1.0), d / slope(0.0), d0, slope),
             _ => impact_of_refraction_deflection(d, ior),

@@ -17,7 +17,7 @@
 
 use super::frame::DropFrame;
 use super::model::{validate_ior, Miss, PixelSample, SceneSample};
-use super::radial_inverse::{newton_step, solve_increasing, InverseMethod, RadialTable};
+use super::radial_inverse::{newton_step, solve_increasing, InverseMethod, RadialTable, HERMITE_TOLERANCE_PX};
 use crate::camera::Intrinsics;
 use crate::error::Result;
 use crate::geometry::{angle_between, cross_accurate};
@@ -70,17 +70,43 @@ impl PerspectiveModel {
     /// Newton at every node). A folded drop keeps bracketed Newton on all its branches.
     #[must_use]
     pub fn with_inverse(mut self, method: InverseMethod) -> Self {
+        let beta = self.frame.beta;
         self.table = match method {
             InverseMethod::Table { entries, .. } if !self.is_folded() => {
-                let beta = self.frame.beta;
                 Some(Arc::new(RadialTable::new(0.0, self.g_max, entries, |theta| {
                     self.solve_gamma(0.0, beta, true, theta).unwrap_or(beta)
                 })))
             }
+            InverseMethod::Hermite if !self.is_folded() => Some(Arc::new(self.hermite_table())),
             _ => None,
         };
         self.inverse = method;
         self
+    }
+
+    /// The cubic Hermite table of γ(θ) on [0, g_max], doubled from 1024 entries until its error at every
+    /// interval's middle is at most [`HERMITE_TOLERANCE_PX`] photo pixels (γ's error times the largest
+    /// pixels per radian over the drop, f / cos²(α + β) for a drop α off the optical axis).
+    fn hermite_table(&self) -> RadialTable {
+        let beta = self.frame.beta;
+        let inverse = |theta: f64| self.solve_gamma(0.0, beta, true, theta).unwrap_or(beta);
+        // dγ/dθ = 1/g'(γ): 0 at the rim, where g' is infinite.
+        let slope = |gamma: f64| if gamma >= beta { 0.0 } else { 1.0 / self.g_prime(gamma) };
+        let off_axis = self.frame.axis().z.clamp(-1.0, 1.0).acos();
+        let cos = (off_axis + beta).min(1.5).cos();
+        let px_per_rad = self.camera.fx.max(self.camera.fy) / (cos * cos);
+        let mut entries = 1024u32;
+        loop {
+            let table = RadialTable::hermite(0.0, self.g_max, entries, inverse, slope);
+            let worst = table
+                .midpoints()
+                .map(|theta| table.lookup(theta).map_or(f64::INFINITY, |g| (g - inverse(theta)).abs()))
+                .fold(0.0f64, f64::max);
+            if worst * px_per_rad <= HERMITE_TOLERANCE_PX || entries >= 1 << 20 {
+                return table;
+            }
+            entries *= 2;
+        }
     }
 
     /// How g is inverted.
@@ -107,6 +133,7 @@ impl PerspectiveModel {
                     gamma
                 })
             }
+            (InverseMethod::Hermite, Some(table)) => table.lookup(theta),
             // The orthographic closed form: D0(s) = θ, ignoring the −γ term.
             _ => crate::optics::impact_of_refraction_deflection(theta, self.ior)
                 .map(|s| (s * self.frame.sin_beta).asin().min(beta)),
@@ -235,5 +262,68 @@ impl PerspectiveModel {
     #[must_use]
     pub fn center_resolution(&self) -> f64 {
         2.0 * (1.0 - 1.0 / self.ior) / (self.camera.fx * self.frame.beta.tan())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The largest distance, in photo pixels, between the pixels that `method` and bracketed Newton give for
+    /// directions over the whole field of view (every 1/4000 of it, at 7 azimuths), and the count compared.
+    fn worst_against_newton(camera: Intrinsics, center: DVec3, ior: f64, method: InverseMethod) -> (f64, usize) {
+        let frame = DropFrame::from_sphere(center, 1.0).unwrap();
+        let exact = PerspectiveModel::new(camera, frame, ior).unwrap();
+        let fast = exact.clone().with_inverse(method);
+        let (axis, x, y) = (frame.axis(), frame.cam_from_drop.x_axis, frame.cam_from_drop.y_axis);
+        let (mut worst, mut compared) = (0.0f64, 0);
+        for k in 0..=4000 {
+            let theta = exact.half_fov() * f64::from(k) / 4000.0;
+            for a in 0..7 {
+                let phi = f64::from(a) * 0.9;
+                let dir = axis * theta.cos() + (x * phi.cos() + y * phi.sin()) * theta.sin();
+                for (e, f) in exact.scene_to_pixels(dir).iter().zip(fast.scene_to_pixels(dir)) {
+                    match (e, f) {
+                        (Some(e), Some(f)) => {
+                            worst = worst.max(e.pixel.distance(f.pixel));
+                            let bound = if method == InverseMethod::Hermite { 1e-9 } else { 1.0 };
+                            assert!((e.impact - f.impact).abs() < bound, "θ {theta}: {e:?} against {f:?}");
+                            compared += 1;
+                        }
+                        (None, None) => {}
+                        _ => panic!("θ {theta}: {e:?} against {f:?}"),
+                    }
+                }
+            }
+        }
+        (worst, compared)
+    }
+
+    #[test]
+    fn the_hermite_table_is_within_1e_9_px_of_newton_over_the_whole_field() {
+        let camera = Intrinsics::from_focal_px(3200.0, 640, 480, None).unwrap();
+        let hermite = InverseMethod::Hermite;
+        // The sample drop (β ≈ 2.9°), one off the optical axis, a near one (β ≈ 24.6°, just unfolded for
+        // water), a folded one (Z/a = 2, which keeps bracketed Newton) and glass-like and μ → 1 drops.
+        for (center, ior) in [
+            (DVec3::new(0.4, -0.2, 20.0), 1.333),
+            (DVec3::new(3.0, 2.0, 20.0), 1.333),
+            (DVec3::new(0.0, 0.0, 2.4), 1.333),
+            (DVec3::new(0.0, 0.0, 2.0), 1.333),
+            (DVec3::new(0.1, 0.0, 20.0), 1.49),
+            (DVec3::new(0.1, 0.0, 20.0), 1.0001),
+        ] {
+            let folded =
+                PerspectiveModel::new(camera, DropFrame::from_sphere(center, 1.0).unwrap(), ior).unwrap().is_folded();
+            let (worst, compared) = worst_against_newton(camera, center, ior, hermite);
+            println!("C {center}, μ {ior}, folded {folded}: {compared} directions, worst {worst:e} px");
+            assert!(worst <= 1e-9 && compared > 20000, "C {center}, μ {ior}: {worst:e} px");
+            // A linear table of the same size is far off: the bound is not met by accident.
+            if !folded {
+                let (linear, _) =
+                    worst_against_newton(camera, center, ior, InverseMethod::Table { entries: 1024, polish: false });
+                assert!(linear > 100.0 * worst.max(1e-12), "linear {linear:e} vs Hermite {worst:e}");
+            }
+        }
     }
 }

@@ -27,6 +27,13 @@ pub enum InverseMethod {
         /// One Newton step after the lookup.
         polish: bool,
     },
+    /// Cubic Hermite interpolation in a table of exact inverses and their exact slopes (1 over the forward
+    /// map's), uniform in the scene angle: the error falls as h⁴, with no evaluation of the forward map per
+    /// lookup. The central model doubles the table from 1024 entries until its error at every interval's
+    /// middle (where a cubic Hermite's error peaks) is at most [`HERMITE_TOLERANCE_PX`] photo pixels, so
+    /// that it is within 1e-9 px of bracketed Newton over the whole field (asserted in `drop::perspective`);
+    /// the orthographic model uses 4096 entries. The command's default.
+    Hermite,
 }
 
 impl InverseMethod {
@@ -38,9 +45,14 @@ impl InverseMethod {
             Self::Newton => "newton".into(),
             Self::Table { entries, polish: false } => format!("table{entries}"),
             Self::Table { entries, polish: true } => format!("table{entries}+polish"),
+            Self::Hermite => "hermite".into(),
         }
     }
 }
+
+/// The largest error, in photo pixels, that the central model's Hermite table may make at the middle of
+/// any interval (a quarter of the 1e-9 px asserted over the whole field).
+pub const HERMITE_TOLERANCE_PX: f64 = 2.5e-10;
 
 /// An increasing function's inverse tabulated at equal steps of its value, linearly interpolated.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,6 +65,8 @@ pub struct RadialTable {
     inv_step: f64,
     /// x at each node.
     xs: Vec<f64>,
+    /// dx/dy at each node, times the node spacing (cubic Hermite), or empty (linear).
+    slopes: Vec<f64>,
 }
 
 impl RadialTable {
@@ -62,7 +76,17 @@ impl RadialTable {
         let n = entries.max(2) as usize;
         let step = (y1 - y0) / (n - 1) as f64;
         let xs = (0..n).map(|k| inverse(if k == n - 1 { y1 } else { y0 + step * k as f64 })).collect();
-        Self { y0, y1, inv_step: if step > 0.0 { 1.0 / step } else { 0.0 }, xs }
+        Self { y0, y1, inv_step: if step > 0.0 { 1.0 / step } else { 0.0 }, xs, slopes: Vec::new() }
+    }
+
+    /// Tabulates `inverse` (y → x) and its derivative `slope` (dx/dy at x, finite) at `entries` (≥ 2) equal
+    /// steps of y over [`y0`, `y1`], for cubic Hermite interpolation.
+    #[must_use]
+    pub fn hermite(y0: f64, y1: f64, entries: u32, inverse: impl Fn(f64) -> f64, slope: impl Fn(f64) -> f64) -> Self {
+        let mut table = Self::new(y0, y1, entries, inverse);
+        let step = (y1 - y0) / (table.xs.len() - 1) as f64;
+        table.slopes = table.xs.iter().map(|&x| slope(x) * step).collect();
+        table
     }
 
     /// The interpolated inverse at `y`; `None` outside [y0, y1] (or NaN).
@@ -78,7 +102,21 @@ impl RadialTable {
         let last = self.xs.len() - 1;
         let k = (t as usize).min(last - 1);
         let f = t - k as f64;
-        Some(self.xs[k] + f * (self.xs[k + 1] - self.xs[k]))
+        let (a, b) = (self.xs[k], self.xs[k + 1]);
+        if self.slopes.is_empty() {
+            return Some(a + f * (b - a));
+        }
+        // Cubic Hermite in the Bernstein-like form a + f(m0 + f(c2 + f c3)).
+        let (m0, m1) = (self.slopes[k], self.slopes[k + 1]);
+        let c2 = 3.0 * (b - a) - 2.0 * m0 - m1;
+        let c3 = 2.0 * (a - b) + m0 + m1;
+        Some(a + f * (m0 + f * (c2 + f * c3)))
+    }
+
+    /// The middles of the table's intervals, in y.
+    pub fn midpoints(&self) -> impl Iterator<Item = f64> + '_ {
+        let step = (self.y1 - self.y0) / (self.xs.len() - 1) as f64;
+        (0..self.xs.len() - 1).map(move |k| self.y0 + step * (k as f64 + 0.5))
     }
 
     /// Number of nodes.
@@ -163,6 +201,27 @@ mod tests {
     }
 
     #[test]
+    fn a_hermite_table_converges_as_h_to_the_fourth() {
+        let ior = 1.333;
+        let max = crate::optics::max_refraction_deflection(ior);
+        let exact = |d: f64| impact_of_refraction_deflection(d, ior).unwrap();
+        let slope = |s: f64| 1.0 / deflection_refraction_ds(s, ior);
+        let worst = |entries: u32| {
+            let table = RadialTable::hermite(0.0, max, entries, exact, slope);
+            (0..=20000)
+                .map(|k| max * f64::from(k) / 20000.0)
+                .map(|d| (table.lookup(d).unwrap() - exact(d)).abs())
+                .fold(0.0f64, f64::max)
+        };
+        let (e256, e1024) = (worst(256), worst(1024));
+        // Quadrupling the entries divides the error by about 256, and it beats a linear table by far.
+        assert!(e1024 < e256 / 100.0 && e1024 < 1e-10, "{e256:e} → {e1024:e}");
+        let table = RadialTable::hermite(0.0, max, 2, exact, slope);
+        assert_eq!(table.lookup(max), Some(1.0));
+        assert_eq!(table.lookup(0.0), Some(0.0));
+    }
+
+    #[test]
     fn names_are_short_and_distinct() {
         let names: Vec<String> = [
             InverseMethod::ClosedForm,
@@ -174,5 +233,6 @@ mod tests {
         .map(InverseMethod::name)
         .collect();
         assert_eq!(names, ["closed_form", "newton", "table256", "table256+polish"]);
+        assert_eq!(InverseMethod::Hermite.name(), "hermite");
     }
 }

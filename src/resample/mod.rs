@@ -6,6 +6,7 @@
 //! input pixel the map supersamples it adaptively (footprint-aware filtering); `supersample` sets a minimum.
 
 pub mod kernel;
+mod trust_profile;
 pub mod warp_map;
 
 pub use kernel::Interpolation;

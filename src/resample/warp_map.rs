@@ -9,6 +9,7 @@
 //! threads.
 
 use super::kernel::Interpolation;
+use super::trust_profile::TrustProfile;
 use crate::drop::DropModel;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
@@ -126,7 +127,9 @@ impl WarpMap {
     #[must_use]
     pub fn build(model: &DropModel, view: &View, input_size: (u32, u32), config: &MapConfig) -> Self {
         let (width, height) = view.size();
-        let sampler = Sampler { model, view, input_size, config };
+        let reach = config.interpolation.support_radius() / model.radius_px();
+        let trust = TrustProfile::new(&config.correction, model.ior(), reach);
+        let sampler = Sampler { model, view, input_size, config, trust };
         // Pass 1: photo positions of the output pixel centres.
         let centres: Vec<Option<(DVec2, f64)>> = (0..height)
             .into_par_iter()
@@ -242,12 +245,20 @@ struct Row {
     taps: Vec<Tap>,
 }
 
-/// What a map's passes share: the geometry, the photo's extent and the configuration.
+/// The largest footprint, in photo pixels per axis, that one sample may cover: an output pixel spanning up to
+/// 1.1 photo pixels takes one sample, up to 2.2 two per axis, and so on. A 10 % minification aliases only
+/// the top tenth of the photo's band, which its interpolation kernel already attenuates; with a span of 1 the
+/// default view (1.03 photo px per output px at the drop's centre) took 2 × 2 samples everywhere near the
+/// centre, four times the work for no visible change.
+pub const SAMPLE_SPAN: f64 = 1.1;
+
+/// What a map's passes share: the geometry, the photo's extent, the configuration and its trust profile.
 struct Sampler<'a> {
     model: &'a DropModel,
     view: &'a View,
     input_size: (u32, u32),
     config: &'a MapConfig,
+    trust: TrustProfile,
 }
 
 impl Sampler<'_> {
@@ -265,18 +276,18 @@ impl Sampler<'_> {
     /// support radius measured against the drop's radius.
     fn tap(&self, pos: DVec2, impact: f64) -> Tap {
         let ior = self.model.ior();
-        let reach = self.config.interpolation.support_radius() / self.model.radius_px();
         let correction = &self.config.correction;
-        Tap { pos, gain: correction.gain(impact, ior), weight: correction.trust(impact, ior, reach) }
+        Tap { pos, gain: correction.gain(impact, ior), weight: self.trust.weight(impact) }
     }
 
-    /// Samples per axis of an output pixel whose centre maps to `centre` with footprint `footprint`.
+    /// Samples per axis of an output pixel whose centre maps to `centre` with footprint `footprint`: one
+    /// per [`SAMPLE_SPAN`] photo pixels of footprint, rounded up.
     fn samples_per_axis(&self, centre: Option<(DVec2, f64)>, footprint: f64) -> u32 {
         let least = self.config.supersample.max(1);
         if centre.is_none() && footprint <= 1.0 {
             least
         } else {
-            (footprint.ceil() as u32).clamp(least, self.config.max_supersample.max(least))
+            ((footprint / SAMPLE_SPAN).ceil() as u32).clamp(least, self.config.max_supersample.max(least))
         }
     }
 
@@ -367,7 +378,7 @@ mod tests {
         let circle = DropCircle::new(DVec2::new(383.6, 207.5), 160.2).unwrap();
         let frame = DropFrame::from_circle(&circle, &camera).unwrap();
         let model = PerspectiveModel::new(camera, frame, WATER).unwrap();
-        DropModel::Perspective(model.with_inverse(InverseMethod::Table { entries: 4096, polish: true }))
+        DropModel::Perspective(model.with_inverse(InverseMethod::Hermite))
     }
 
     fn forward(fov_deg: f64, width: u32, height: u32) -> View {
