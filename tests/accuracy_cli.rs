@@ -67,6 +67,7 @@ fn quick_accuracy_writes_a_table_a_csv_and_pareto_plots_that_parse() {
         ("inverse", "newton"),
         ("inverse", "table256"),
         ("inverse", "table4096+polish"),
+        ("inverse", "hermite"),
         ("precision", "f32"),
         ("interpolation", "nearest"),
         ("interpolation", "lanczos3"),
@@ -89,6 +90,8 @@ fn quick_accuracy_writes_a_table_a_csv_and_pareto_plots_that_parse() {
     assert!(get("model", "ortho", "angle_max_deg") > 1.0 && get("inverse", "closed_form", "angle_max_deg") > 1.0);
     assert!(get("inverse", "table4096", "angle_max_deg") < get("inverse", "table256", "angle_max_deg") / 50.0);
     assert!(get("inverse", "table4096+polish", "position_max_px") < 1e-9);
+    // The command's default, the Hermite table, is within its stated 1e-9 px and cheaper than Newton.
+    assert!(get("inverse", "hermite", "position_max_px") < 1e-9);
     // Views: Lanczos3 is the reference's own kernel, nearest the worst; more samples per pixel render better.
     assert!(get("interpolation", "lanczos3", "psnr_db") > get("interpolation", "nearest", "psnr_db"));
     assert!(get("render_spp", "16 spp", "psnr_db") > get("render_spp", "1 spp", "psnr_db") + 10.0);

@@ -12,6 +12,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use image::{DynamicImage, ImageBuffer, ImageFormat};
+use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
@@ -119,8 +120,10 @@ pub fn encode_image_bytes(image: &LinearImage, format: OutputFormat, depth: BitD
         return Err(fail(format!("a {w}×{h} image cannot hold {} pixels", image.pixels.len())));
     }
 
+    // Rows in parallel (the sRGB transfer function per channel is most of an integer encode's time); the
+    // order is kept, so the bytes do not depend on the number of threads.
     let codes = |max: f32| {
-        image.pixels.iter().flat_map(move |&[r, g, b, a]| {
+        image.pixels.par_iter().flat_map_iter(move |&[r, g, b, a]| {
             [srgb_code(r, max), srgb_code(g, max), srgb_code(b, max), alpha_code(a, max)]
         })
     };
