@@ -18,9 +18,9 @@ use glam::DVec2;
 use numpy::{IntoPyArray, PyArray2, PyArray3};
 use pyo3::prelude::*;
 
-/// The CLI's inverse of the central model's radial map (`cli::undistort`): a 4096-entry table and one
-/// Newton step, as exact as bracketed Newton. The tests compare views with the CLI's to 1e-6.
-const VIEW_INVERSE: InverseMethod = InverseMethod::Table { entries: 4096, polish: true };
+/// The CLI's inverse of the central model's radial map (`InverseMethod::RECOMMENDED`, as `cli::undistort`
+/// uses). The tests compare views with the CLI's to 1e-6.
+const VIEW_INVERSE: InverseMethod = InverseMethod::RECOMMENDED;
 
 /// A drop in a photo.
 #[pyclass(frozen, name = "Drop", module = "drop_undistort")]

@@ -263,10 +263,8 @@ fn build_model(
     Ok(DropModel::Perspective(model))
 }
 
-/// How the command inverts the central model's radial map: a cubic Hermite table, within 1e-9
-/// photo px of bracketed Newton over the whole field (`drop::perspective` tests; `drop-undistort accuracy`)
-/// with no evaluation of the forward map per pixel. Folded drops use bracketed Newton.
-const CLI_INVERSE: InverseMethod = InverseMethod::Hermite;
+/// How the command inverts the central model's radial map (shared with the Python package).
+const CLI_INVERSE: InverseMethod = InverseMethod::RECOMMENDED;
 
 /// The images asked for; with none asked, a forward view and a 3×3 grid (only the view when `--out` names
 /// one file).

@@ -37,6 +37,11 @@ pub enum InverseMethod {
 }
 
 impl InverseMethod {
+    /// What the command line and the Python package use: a cubic Hermite table, within 1e-9 photo px of
+    /// bracketed Newton over the whole field (`drop::perspective` tests; `drop-undistort accuracy`), with no
+    /// evaluation of the forward map per pixel. Folded drops use bracketed Newton.
+    pub const RECOMMENDED: Self = Self::Hermite;
+
     /// A short name for tables: `closed_form`, `newton`, `table256`, `table256+polish`.
     #[must_use]
     pub fn name(&self) -> String {
