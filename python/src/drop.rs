@@ -12,15 +12,11 @@ use crate::errors::{invalid, to_py, warn_all};
 use crate::options::{map_config, size_arg, ViewSpec};
 use crate::warp::WarpMap;
 use drop_undistort::camera::Intrinsics;
-use drop_undistort::drop::{DropCircle, DropFrame, DropModel, InverseMethod, OrthoModel, PerspectiveModel};
+use drop_undistort::drop::{DropCircle, DropModel, OrthoModel, PerspectiveModel};
 use drop_undistort::resample::{MapConfig, WarpMap as LibWarpMap};
 use glam::DVec2;
 use numpy::{IntoPyArray, PyArray2, PyArray3};
 use pyo3::prelude::*;
-
-/// The CLI's inverse of the central model's radial map (`InverseMethod::RECOMMENDED`, as `cli::undistort`
-/// uses). The tests compare views with the CLI's to 1e-6.
-const VIEW_INVERSE: InverseMethod = InverseMethod::RECOMMENDED;
 
 /// A drop in a photo.
 #[pyclass(frozen, name = "Drop", module = "drop_undistort")]
@@ -290,24 +286,8 @@ impl PyDrop {
             return Ok((DropModel::Ortho(OrthoModel::new(self.circle, self.ior).map_err(to_py)?), warnings));
         }
         let camera = self.camera(photo_size)?;
-        let frame = DropFrame::from_circle(&self.circle, &camera).map_err(|_| {
-            let c = &self.circle;
-            invalid(
-                "center/radius",
-                format!("{},{} r {}", c.center.x, c.center.y, c.radius_px),
-                format!(
-                    "with fx {:.6} px and principal point ({}, {}) this circle is not a drop in front of the camera",
-                    camera.fx, camera.cx, camera.cy
-                ),
-            )
-        })?;
-        let model = PerspectiveModel::new(camera, frame, self.ior).map_err(to_py)?.with_inverse(VIEW_INVERSE);
-        if model.is_folded() {
-            warnings.push(format!(
-                "the camera is only {:.2} drop radii from the drop: directions near its axis are seen twice, and views use the outer image",
-                frame.distance_over_radius()
-            ));
-        }
+        let model = PerspectiveModel::from_circle(&self.circle, camera, self.ior, "center/radius").map_err(to_py)?;
+        warnings.extend(model.fold_warning());
         Ok((DropModel::Perspective(model), warnings))
     }
 

@@ -9,7 +9,7 @@ use super::output::{Coverage, EncodedImage, PendingFile, Writer};
 use super::output_plan::{names_an_image_file, OutputPlan};
 use super::report::{CameraReport, DropReport, InputReport, Report, TileReport, Timings, ViewReport};
 use crate::camera::{FocalSource, Intrinsics};
-use crate::drop::{DropCircle, DropFrame, DropModel, InverseMethod, OrthoModel, PerspectiveModel};
+use crate::drop::{DropCircle, DropModel, OrthoModel, PerspectiveModel};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::io::{decode_image, BitDepth, Decoded, OutputFormat, SourceInfo};
@@ -243,28 +243,10 @@ fn build_model(
             "needs the camera's focal length: give --focal-px, --hfov or --focal-35mm",
         ));
     };
-    let frame = DropFrame::from_circle(&circle, k).map_err(|_| {
-        Error::invalid(
-            "--center/--radius",
-            format!("{},{} r {}", circle.center.x, circle.center.y, circle.radius_px),
-            format!(
-                "with fx {:.6} px and principal point ({}, {}) this circle is not a drop in front of the camera",
-                k.fx, k.cx, k.cy
-            ),
-        )
-    })?;
-    let model = PerspectiveModel::new(*k, frame, request.ior)?.with_inverse(CLI_INVERSE);
-    if model.is_folded() {
-        messages.warnings.push(format!(
-            "the camera is only {:.2} drop radii from the drop: directions near its axis are seen twice, and views use the outer image",
-            frame.distance_over_radius()
-        ));
-    }
+    let model = PerspectiveModel::from_circle(&circle, *k, request.ior, "--center/--radius")?;
+    messages.warnings.extend(model.fold_warning());
     Ok(DropModel::Perspective(model))
 }
-
-/// How the command inverts the central model's radial map (shared with the Python package).
-const CLI_INVERSE: InverseMethod = InverseMethod::RECOMMENDED;
 
 /// The images asked for; with none asked, a forward view and a 3×3 grid (only the view when `--out` names
 /// one file).

@@ -47,6 +47,33 @@ pub struct PerspectiveModel {
 }
 
 impl PerspectiveModel {
+    /// The model of the drop whose silhouette is `circle` in `camera`'s photo, with the recommended inverse
+    /// ([`InverseMethod::RECOMMENDED`]), as the command line and the Python package build it; `circle_arg`
+    /// names the circle's argument in the error when no drop in front of the camera has that silhouette.
+    pub fn from_circle(circle: &super::DropCircle, camera: Intrinsics, ior: f64, circle_arg: &str) -> Result<Self> {
+        let frame = DropFrame::from_circle(circle, &camera).map_err(|_| {
+            crate::error::Error::invalid(
+                circle_arg,
+                format!("{},{} r {}", circle.center.x, circle.center.y, circle.radius_px),
+                format!(
+                    "with fx {:.6} px and principal point ({}, {}) this circle is not a drop in front of the camera",
+                    camera.fx, camera.cx, camera.cy
+                ),
+            )
+        })?;
+        Ok(Self::new(camera, frame, ior)?.with_inverse(InverseMethod::RECOMMENDED))
+    }
+
+    /// The warning a folded drop deserves (the camera closer than 2.24 radii for water), if it is folded.
+    #[must_use]
+    pub fn fold_warning(&self) -> Option<String> {
+        self.is_folded().then(|| {
+            format!(
+                "the camera is only {:.2} drop radii from the drop: directions near its axis are seen twice, and views use the outer image",
+                self.frame.distance_over_radius()
+            )
+        })
+    }
     /// The model of the drop at `frame`, of index `ior`, photographed by `camera`.
     pub fn new(camera: Intrinsics, frame: DropFrame, ior: f64) -> Result<Self> {
         validate_ior(ior)?;
