@@ -7,7 +7,7 @@
 
 use crate::camera::{camera_from_exif, FocalSource, Intrinsics};
 use crate::error::{Error, Result};
-use crate::io::{ExifCamera, OutputFormat};
+use crate::io::{Compression, ExifCamera, OutputFormat};
 use crate::optics::material::{ior_of, validate_ior, Material};
 use crate::optics::Polarization;
 use crate::resample::Interpolation;
@@ -220,6 +220,11 @@ pub struct UndistortArgs {
     /// Format of the images written into a folder [default: exr for EXR/HDR photos, else png].
     #[arg(long, value_name = "FORMAT", value_enum)]
     pub format: Option<OutputFormat>,
+
+    /// PNG compression: fast (fdeflate, the Up filter), default (zlib 6, adaptive filters) or best (zlib 9,
+    /// adaptive filters); the pixels are the same, only size and time differ.
+    #[arg(long, value_name = "LEVEL", value_enum, default_value_t = Compression::Fast)]
+    pub compression: Compression,
 
     /// Write a machine-readable JSON report here (missing parent folders are created).
     #[arg(long, value_name = "PATH")]

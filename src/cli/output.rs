@@ -6,11 +6,15 @@
 //! leaves the disk as it found it (except files it replaced, which cannot be brought back).
 //!
 //! Images are encoded with [`EncodedImage::encode`], which also measures the coverage a user sees in the file:
-//! the share of pixels whose written alpha is above 0 and the share whose written alpha is 1.
+//! the share of pixels whose written alpha is above 0 and the share whose written alpha is 1. PNGs are
+//! compressed at [`Compression::Fast`] unless a command passes its `--compression` to
+//! [`EncodedImage::encode_with`].
 
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
-use crate::io::{alpha_as_written, encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
+use crate::io::{
+    alpha_as_written, encode_image_bytes_with, write_file_atomically, BitDepth, Compression, OutputFormat,
+};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -86,14 +90,25 @@ pub struct EncodedImage {
 }
 
 impl EncodedImage {
-    /// Encodes `image` for `path` in `format` at `depth`.
+    /// Encodes `image` for `path` in `format` at `depth`, PNGs at the fast default level.
     pub fn encode(
         image: &LinearImage,
         path: impl Into<PathBuf>,
         format: OutputFormat,
         depth: BitDepth,
     ) -> Result<Self> {
-        let bytes = encode_image_bytes(image, format, depth)?;
+        Self::encode_with(image, path, format, depth, Compression::default())
+    }
+
+    /// Encodes `image` for `path` in `format` at `depth`, PNGs at `compression` (`--compression`).
+    pub fn encode_with(
+        image: &LinearImage,
+        path: impl Into<PathBuf>,
+        format: OutputFormat,
+        depth: BitDepth,
+        compression: Compression,
+    ) -> Result<Self> {
+        let bytes = encode_image_bytes_with(image, format, depth, compression)?;
         Ok(Self {
             file: PendingFile { path: path.into(), bytes },
             width: image.width,

@@ -12,7 +12,7 @@ use crate::camera::{FocalSource, Intrinsics};
 use crate::drop::{DropCircle, DropModel, OrthoModel, PerspectiveModel};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
-use crate::io::{decode_image, BitDepth, Decoded, OutputFormat, SourceInfo};
+use crate::io::{decode_image, BitDepth, Compression, Decoded, OutputFormat, SourceInfo};
 use crate::radiometry::Correction;
 use crate::resample::{MapConfig, MapStats, WarpMap};
 use crate::view::{EquirectView, FisheyeView, Orientation, PerspectiveView, View, ViewGrid};
@@ -33,6 +33,7 @@ struct Request {
     panoramas: Vec<PanoramaKind>,
     map: MapConfig,
     format: Option<OutputFormat>,
+    compression: Compression,
 }
 
 /// One image to produce.
@@ -151,7 +152,8 @@ fn render_all(
     for (planned, target) in planned.iter().zip(plan.files()) {
         let (image, report) = render_output(planned, model, request, &input.photo, timings)?;
         let t = Instant::now();
-        let encoded = EncodedImage::encode(&image, &target.path, target.format, plan.depth())?;
+        let encoded =
+            EncodedImage::encode_with(&image, &target.path, target.format, plan.depth(), request.compression)?;
         timings.encode += ms(t);
         let report = ViewReport { file: target.path.display().to_string(), coverage: encoded.coverage, ..report };
         images.push((encoded, report));
@@ -219,6 +221,7 @@ fn validate(args: &UndistortArgs) -> Result<Request> {
             ..MapConfig::default()
         },
         format: args.format,
+        compression: args.compression,
     })
 }
 

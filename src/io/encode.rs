@@ -14,6 +14,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use image::{DynamicImage, ImageBuffer, ImageFormat};
 use rayon::prelude::*;
 
+use super::srgb_codes::srgb8_code;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::radiometry::srgb::linear_to_srgb;
@@ -104,45 +105,128 @@ pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
-/// Encodes `image` in memory as a complete file of the given format.
+/// Encodes `image` in memory as a complete file of the given format, PNGs at [`Compression::Fast`].
 ///
 /// Fails with [`Error::ImageWrite`] (naming the in-memory format, not a file) when the image is empty, its
 /// pixel count does not match its size, or the encoder refuses it.
 pub fn encode_image_bytes(image: &LinearImage, format: OutputFormat, depth: BitDepth) -> Result<Vec<u8>> {
-    let (container, label) = match format {
-        OutputFormat::Png => (ImageFormat::Png, "<in-memory png>"),
-        OutputFormat::Tiff => (ImageFormat::Tiff, "<in-memory tiff>"),
-        OutputFormat::Exr => (ImageFormat::OpenExr, "<in-memory exr>"),
+    encode_image_bytes_with(image, format, depth, Compression::Fast)
+}
+
+/// Encodes `image` in memory as a complete file of the given format; `compression` applies to PNG (TIFF is
+/// written uncompressed, EXR with the `image` crate's default).
+///
+/// Fails as [`encode_image_bytes`] does.
+pub fn encode_image_bytes_with(
+    image: &LinearImage,
+    format: OutputFormat,
+    depth: BitDepth,
+    compression: Compression,
+) -> Result<Vec<u8>> {
+    let label = match format {
+        OutputFormat::Png => "<in-memory png>",
+        OutputFormat::Tiff => "<in-memory tiff>",
+        OutputFormat::Exr => "<in-memory exr>",
     };
     let fail = |reason: String| write_error(Path::new(label), reason);
     let (w, h) = (image.width, image.height);
     if w == 0 || h == 0 || image.pixels.len() as u64 != u64::from(w) * u64::from(h) {
         return Err(fail(format!("a {w}×{h} image cannot hold {} pixels", image.pixels.len())));
     }
+    match format {
+        OutputFormat::Png => encode_png(image, depth, compression).map_err(fail),
+        OutputFormat::Tiff => encode_with_image(integer_buffer(image, depth), ImageFormat::Tiff).map_err(fail),
+        OutputFormat::Exr => {
+            let linear = image.pixels.iter().flatten().map(|&v| if v.is_nan() { 0.0 } else { v }).collect();
+            let buffer = ImageBuffer::from_raw(w, h, linear).map(DynamicImage::ImageRgba32F);
+            encode_with_image(buffer, ImageFormat::OpenExr).map_err(fail)
+        }
+    }
+}
 
-    // Rows in parallel (the sRGB transfer function per channel is most of an integer encode's time); the
-    // order is kept, so the bytes do not depend on the number of threads.
-    let codes = |max: f32| {
-        image.pixels.par_iter().flat_map_iter(move |&[r, g, b, a]| {
-            [srgb_code(r, max), srgb_code(g, max), srgb_code(b, max), alpha_code(a, max)]
-        })
-    };
-    let buffer = match (format, depth) {
-        (OutputFormat::Exr, _) => {
-            let linear = image.pixels.iter().flatten().map(|&v| if v.is_nan() { 0.0 } else { v });
-            ImageBuffer::from_raw(w, h, linear.collect()).map(DynamicImage::ImageRgba32F)
-        }
-        (_, BitDepth::Eight) => {
-            ImageBuffer::from_raw(w, h, codes(255.0).map(|c| c as u8).collect()).map(DynamicImage::ImageRgba8)
-        }
-        (_, BitDepth::Sixteen) => {
-            ImageBuffer::from_raw(w, h, codes(65535.0).map(|c| c as u16).collect()).map(DynamicImage::ImageRgba16)
-        }
-    };
-    let buffer = buffer.ok_or_else(|| fail("pixel buffer does not match the image size".into()))?;
+/// The PNG encoder's effort: the DEFLATE level and the row filter, set on the `png` crate directly.
+///
+/// The `image` crate's `DynamicImage::write_to` always uses its default (`fdeflate` and adaptive filters), so
+/// a level chosen there never reached the file; here each level is a distinct setting of the `png` crate.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Compression {
+    /// `fdeflate` (a DEFLATE tuned for PNG) with the Up filter on every row: the fastest, largest files.
+    #[default]
+    Fast,
+    /// zlib level 6 with adaptive per-row filters.
+    Default,
+    /// zlib level 9 with adaptive per-row filters: the smallest files, the slowest.
+    Best,
+}
 
+impl Compression {
+    /// The `png` crate's DEFLATE setting and row filter for this level.
+    fn png_settings(self) -> (png::DeflateCompression, png::Filter) {
+        match self {
+            Self::Fast => (png::DeflateCompression::FdeflateUltraFast, png::Filter::Up),
+            Self::Default => (png::DeflateCompression::Level(6), png::Filter::Adaptive),
+            Self::Best => (png::DeflateCompression::Level(9), png::Filter::Adaptive),
+        }
+    }
+}
+
+/// An 8- or 16-bit sRGB RGBA PNG: the codes are written straight into the PNG's byte order (big-endian for
+/// 16 bits), rows in parallel, with no intermediate image.
+fn encode_png(image: &LinearImage, depth: BitDepth, compression: Compression) -> std::result::Result<Vec<u8>, String> {
+    let (bits, data) = match depth {
+        BitDepth::Eight => (png::BitDepth::Eight, integer_codes::<1>(image)),
+        BitDepth::Sixteen => (png::BitDepth::Sixteen, integer_codes::<2>(image)),
+    };
+    let mut out = Vec::with_capacity(data.len() / 2 + 1024);
+    let mut encoder = png::Encoder::new(&mut out, image.width, image.height);
+    encoder.set_color(png::ColorType::Rgba);
+    encoder.set_depth(bits);
+    let (deflate, filter) = compression.png_settings();
+    encoder.set_deflate_compression(deflate);
+    encoder.set_filter(filter);
+    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+    writer.write_image_data(&data).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+/// The sRGB RGBA codes of `image`, `BYTES` = 1 (8-bit) or 2 (16-bit, big-endian) per channel, pixels in
+/// parallel; the order is kept, so the bytes do not depend on the number of threads.
+fn integer_codes<const BYTES: usize>(image: &LinearImage) -> Vec<u8> {
+    let mut data = vec![0u8; image.pixels.len() * 4 * BYTES];
+    data.par_chunks_mut(4 * BYTES * 1024).zip(image.pixels.par_chunks(1024)).for_each(|(bytes, pixels)| {
+        for (out, &[r, g, b, a]) in bytes.chunks_exact_mut(4 * BYTES).zip(pixels) {
+            if BYTES == 1 {
+                out.copy_from_slice(&[srgb8_code(r), srgb8_code(g), srgb8_code(b), alpha_code(a, 255.0) as u8]);
+                continue;
+            }
+            let max = 65535.0;
+            let codes = [srgb_code(r, max), srgb_code(g, max), srgb_code(b, max), alpha_code(a, max)];
+            for (o, c) in out.chunks_exact_mut(2).zip(codes) {
+                o.copy_from_slice(&(c as u16).to_be_bytes());
+            }
+        }
+    });
+    data
+}
+
+/// The sRGB codes of `image` as an `image` crate buffer (for TIFF).
+fn integer_buffer(image: &LinearImage, depth: BitDepth) -> Option<DynamicImage> {
+    let (w, h) = (image.width, image.height);
+    match depth {
+        BitDepth::Eight => ImageBuffer::from_raw(w, h, integer_codes::<1>(image)).map(DynamicImage::ImageRgba8),
+        BitDepth::Sixteen => {
+            let codes = integer_codes::<2>(image).chunks_exact(2).map(|b| u16::from_be_bytes([b[0], b[1]])).collect();
+            ImageBuffer::from_raw(w, h, codes).map(DynamicImage::ImageRgba16)
+        }
+    }
+}
+
+/// `buffer` encoded by the `image` crate as `container`.
+fn encode_with_image(buffer: Option<DynamicImage>, container: ImageFormat) -> std::result::Result<Vec<u8>, String> {
+    let buffer = buffer.ok_or_else(|| "pixel buffer does not match the image size".to_owned())?;
     let mut out = Cursor::new(Vec::new());
-    buffer.write_to(&mut out, container).map_err(|e| fail(e.to_string()))?;
+    buffer.write_to(&mut out, container).map_err(|e| e.to_string())?;
     Ok(out.into_inner())
 }
 
@@ -222,6 +306,52 @@ pub(crate) mod tests {
                 }
             }
         }
+    }
+
+    /// A smooth image with texture: compressible, unlike [`test_image`]'s noise, which every level stores.
+    fn smooth_image(width: u32, height: u32) -> LinearImage {
+        let mut image = LinearImage::filled(width, height, [0.0; 4]);
+        for (i, p) in image.pixels.iter_mut().enumerate() {
+            let (x, y) = ((i as u32 % width) as f32, (i as u32 / width) as f32);
+            let wave = 0.5 + 0.4 * (0.11 * x + 0.07 * y).sin() * (0.05 * x * y / (1.0 + x)).cos();
+            *p = [wave, x / width as f32, y / height as f32, if (x + y) as u32 % 7 == 0 { 0.5 } else { 1.0 }];
+        }
+        image
+    }
+
+    #[test]
+    fn png_compression_levels_write_different_bytes_of_the_same_pixels() {
+        let image = smooth_image(160, 120);
+        for depth in [BitDepth::Eight, BitDepth::Sixteen] {
+            let files: Vec<Vec<u8>> = [Compression::Fast, Compression::Default, Compression::Best]
+                .into_iter()
+                .map(|c| encode_image_bytes_with(&image, OutputFormat::Png, depth, c).unwrap())
+                .collect();
+            assert_ne!(files[0], files[1], "{depth:?}");
+            assert_ne!(files[1], files[2], "{depth:?}");
+            assert!(files[2].len() < files[0].len(), "{depth:?}: best {} vs fast {}", files[2].len(), files[0].len());
+            let pixels: Vec<LinearImage> = files.iter().map(|f| decode(f)).collect();
+            assert_eq!(pixels[0], pixels[1]);
+            assert_eq!(pixels[1], pixels[2]);
+        }
+    }
+
+    #[test]
+    fn png_codes_match_the_image_crates_encoding_of_the_direct_formula() {
+        // The table-driven 8-bit codes in the file, read back by `image`, are the direct formula's codes.
+        let image = smooth_image(64, 48);
+        let direct: Vec<u8> = image
+            .pixels
+            .iter()
+            .flat_map(|&[r, g, b, a]| {
+                [srgb_code(r, 255.0), srgb_code(g, 255.0), srgb_code(b, 255.0), alpha_code(a, 255.0)]
+            })
+            .map(|c| c as u8)
+            .collect();
+        let ours = image::load_from_memory(&encode_image_bytes(&image, OutputFormat::Png, BitDepth::Eight).unwrap())
+            .unwrap()
+            .into_rgba8();
+        assert_eq!(ours.as_raw(), &direct);
     }
 
     #[test]

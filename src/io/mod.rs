@@ -10,9 +10,11 @@
 mod decode;
 mod encode;
 mod exif;
+mod srgb_codes;
 
 pub use self::decode::{decode_image, decode_image_bytes, linear_from_samples, Decoded, Samples, SourceInfo};
 pub use self::encode::{
-    alpha_as_written, encode_image, encode_image_bytes, write_file_atomically, BitDepth, OutputFormat,
+    alpha_as_written, encode_image, encode_image_bytes, encode_image_bytes_with, write_file_atomically, BitDepth,
+    Compression, OutputFormat,
 };
 pub use self::exif::ExifCamera;

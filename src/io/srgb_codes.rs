@@ -1,0 +1,84 @@
+//! 8-bit sRGB codes of linear values by a threshold table: the same code as rounding
+//! [`linear_to_srgb`]`(x) · 255`, without its `powf`.
+//!
+//! The code of x is the number of thresholds at or below x, where threshold k (1 ≤ k ≤ 255) is the smallest
+//! f32 whose rounded code is k, found by bisecting the f32 bit patterns of [0, 1] (which are ordered like the
+//! values) over the direct formula, which is monotone. The tests compare both ways at every threshold, its
+//! neighbour below, and a sweep over f32 bit patterns in [0, 1].
+
+use crate::radiometry::srgb::linear_to_srgb;
+use std::sync::OnceLock;
+
+/// The direct 8-bit code: `linear_to_srgb(x)` (clamped, NaN as 0) times 255, rounded.
+#[must_use]
+pub fn srgb8_code_direct(linear: f32) -> u8 {
+    (linear_to_srgb(linear) * 255.0).round() as u8
+}
+
+/// The 8-bit sRGB code of `linear`, equal to [`srgb8_code_direct`] for every f32 (NaN and values below 0 give
+/// 0, values above 1 give 255).
+#[must_use]
+pub fn srgb8_code(linear: f32) -> u8 {
+    // NaN compares false with every threshold and so gets code 0, as the direct formula gives it.
+    thresholds().partition_point(|&t| t <= linear) as u8
+}
+
+/// Thresholds 1 to 255, ascending.
+fn thresholds() -> &'static [f32; 255] {
+    static TABLE: OnceLock<[f32; 255]> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut table = [0.0; 255];
+        for (i, t) in table.iter_mut().enumerate() {
+            *t = first_with_code(i as u8 + 1);
+        }
+        table
+    })
+}
+
+/// The smallest f32 in [0, 1] whose direct code is at least `code` (≥ 1).
+fn first_with_code(code: u8) -> f32 {
+    // Non-negative f32s are ordered like their bit patterns.
+    let (mut below, mut at) = (0u32, 1.0f32.to_bits());
+    while at - below > 1 {
+        let mid = below + (at - below) / 2;
+        if srgb8_code_direct(f32::from_bits(mid)) >= code {
+            at = mid;
+        } else {
+            below = mid;
+        }
+    }
+    f32::from_bits(at)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_threshold_and_the_value_below_it_get_the_direct_code() {
+        for (i, &t) in thresholds().iter().enumerate() {
+            let code = i as u8 + 1;
+            assert_eq!(srgb8_code_direct(t), code, "threshold {t}");
+            assert_eq!(srgb8_code(t), code, "threshold {t}");
+            let below = f32::from_bits(t.to_bits() - 1);
+            assert_eq!(srgb8_code_direct(below), code - 1, "below {t}");
+            assert_eq!(srgb8_code(below), code - 1, "below {t}");
+        }
+    }
+
+    #[test]
+    fn a_sweep_over_f32_bit_patterns_agrees_with_the_direct_code() {
+        // Every 997th pattern of [0, 1] (about a million values) and the out-of-range cases.
+        let mut checked = 0;
+        for bits in (0..=1.0f32.to_bits()).step_by(997) {
+            let x = f32::from_bits(bits);
+            assert_eq!(srgb8_code(x), srgb8_code_direct(x), "{x}");
+            checked += 1;
+        }
+        assert!(checked > 1_000_000);
+        for x in [f32::NAN, -1.0, -0.0, 1.0, 1.5, f32::INFINITY, f32::NEG_INFINITY] {
+            assert_eq!(srgb8_code(x), srgb8_code_direct(x), "{x}");
+        }
+        assert_eq!((srgb8_code(0.0), srgb8_code(1.0), srgb8_code(f32::NAN)), (0, 255, 0));
+    }
+}
