@@ -157,8 +157,10 @@ pub struct Dims {
 /// The main job: `drop-undistort PHOTO --center X,Y --radius R [options]`.
 #[derive(Clone, Debug, Args)]
 pub struct UndistortArgs {
-    /// The photo with the drop (.png 8/16-bit, .jpg, .tif, .exr, .hdr).
-    pub photo: PathBuf,
+    /// The photo with the drop (.png 8/16-bit, .jpg, .tif, .exr, .hdr); or an image sequence: several
+    /// photos, a folder, or a quoted pattern with `*`/`?` in the file name ('frames/*.png').
+    #[arg(value_name = "PHOTO", required = true, num_args = 1..)]
+    pub photos: Vec<PathBuf>,
 
     /// The drop's circle.
     #[command(flatten)]

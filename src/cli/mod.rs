@@ -7,10 +7,12 @@ pub mod args;
 pub mod detect;
 pub mod output;
 pub mod output_plan;
+pub mod progress;
 pub mod project;
 pub mod refine;
 pub mod render;
 pub mod report;
+pub mod sequence;
 pub mod stereo;
 pub mod stereo_experiment;
 pub mod undistort;
@@ -110,7 +112,8 @@ where
 }
 
 /// Runs the command line `argv` (including the program name) and returns the process exit code: 0 on
-/// success, 2 on bad input or failure (after one line on stderr), 0 after --help/--version.
+/// success, 2 on bad input or failure (after one line on stderr), 3 when some frames of an image sequence
+/// failed and were skipped (the others written), 0 after --help/--version.
 pub fn main_with_args<I, T>(argv: I) -> ExitCode
 where
     I: IntoIterator<Item = T>,
@@ -131,16 +134,17 @@ where
     }
 }
 
-/// Runs a parsed command line.
-fn run(cli: Cli) -> crate::error::Result<()> {
+/// Runs a parsed command line; the main job's outcome says whether frames of a sequence were skipped.
+fn run(cli: Cli) -> crate::error::Result<undistort::Outcome> {
+    let done = |r: crate::error::Result<()>| r.map(|()| undistort::Outcome::default());
     match (cli.command, cli.undistort) {
-        (Some(Command::Accuracy(a)), _) => with_threads(a.threads, || accuracy::run(&a)),
-        (Some(Command::Render(a)), _) => with_threads(a.threads, || render::run(&a)),
-        (Some(Command::Project(a)), _) => project::run(&a),
-        (Some(Command::Stereo(a)), _) => with_threads(a.threads, || stereo::run(&a)),
-        (Some(Command::StereoExperiment(a)), _) => with_threads(a.threads, || stereo_experiment::run(&a)),
-        (Some(Command::Refine(a)), _) => refine::run(&a),
-        (Some(Command::Detect(a)), _) => with_threads(a.threads, || detect::run(&a)),
+        (Some(Command::Accuracy(a)), _) => done(with_threads(a.threads, || accuracy::run(&a))),
+        (Some(Command::Render(a)), _) => done(with_threads(a.threads, || render::run(&a))),
+        (Some(Command::Project(a)), _) => done(project::run(&a)),
+        (Some(Command::Stereo(a)), _) => done(with_threads(a.threads, || stereo::run(&a))),
+        (Some(Command::StereoExperiment(a)), _) => done(with_threads(a.threads, || stereo_experiment::run(&a))),
+        (Some(Command::Refine(a)), _) => done(refine::run(&a)),
+        (Some(Command::Detect(a)), _) => done(with_threads(a.threads, || detect::run(&a))),
         (None, Some(a)) => with_threads(a.threads, || undistort::run(&a)),
         (None, None) => Err(crate::error::Error::invalid(
             "PHOTO",
@@ -151,10 +155,10 @@ fn run(cli: Cli) -> crate::error::Result<()> {
 }
 
 /// Runs `job` on a pool of `threads` workers (all cores when `None`; 0 is refused at parse time).
-fn with_threads(
+fn with_threads<T: Send>(
     threads: Option<usize>,
-    job: impl FnOnce() -> crate::error::Result<()> + Send,
-) -> crate::error::Result<()> {
+    job: impl FnOnce() -> crate::error::Result<T> + Send,
+) -> crate::error::Result<T> {
     match threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -165,10 +169,11 @@ fn with_threads(
     }
 }
 
-/// The exit code of a run: 0, or 2 after one error line.
-fn finish(result: crate::error::Result<()>) -> ExitCode {
+/// The exit code of a run: 0, 2 after one error line, or 3 when frames of a sequence were skipped (the
+/// others written).
+fn finish(result: crate::error::Result<undistort::Outcome>) -> ExitCode {
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(outcome) => ExitCode::from(outcome.exit_code()),
         Err(e) => {
             eprintln!("drop-undistort: error: {e}");
             ExitCode::from(2)

@@ -1,9 +1,14 @@
 //! Where the main job's images go: one file or a folder, decided (and checked) before anything is computed.
 //! The writing itself is [`super::output`]'s.
+//!
+//! An image sequence's rule ([`SequencePlan`]): `OUT/<image name>/<frame stem>.<ext>`, e.g.
+//! `frames-undistort/view_yaw0_pitch0/frame_0001.png`, so that each folder is itself a frame sequence (what a
+//! video tool reads back); OUT defaults to `<name of the first frame's folder>-undistort`.
 
 use super::output::{check_folder, check_parents, same_path};
 use crate::error::{Error, Result};
 use crate::io::{BitDepth, OutputFormat};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// One image file to write.
@@ -124,4 +129,131 @@ fn extension(path: &Path) -> Option<String> {
 fn default_folder(photo: &Path) -> PathBuf {
     let stem = photo.file_stem().map_or_else(|| "photo".into(), |s| s.to_string_lossy().into_owned());
     PathBuf::from(format!("{stem}-undistort"))
+}
+
+/// Where every frame's images go: `root/<image name>/<frame stem>.<ext>`.
+#[derive(Debug)]
+pub struct SequencePlan {
+    root: PathBuf,
+    names: Vec<String>,
+    format: OutputFormat,
+    depth: BitDepth,
+}
+
+impl SequencePlan {
+    /// Plans the images `names` of every frame in `frames` under `--out` = `out` (a folder; default
+    /// `<first frame's folder name>-undistort`). Refuses, before anything is computed, an `out` that names an
+    /// image file, two frames with the same file stem (their images would collide), and any image that would
+    /// overwrite a frame.
+    pub fn new(
+        out: Option<&Path>,
+        frames: &[PathBuf],
+        names: &[String],
+        format: OutputFormat,
+        depth: BitDepth,
+    ) -> Result<Self> {
+        if let Some(path) = out.filter(|p| names_an_image_file(p) || has_unwritable_extension(p)) {
+            return Err(Error::invalid(
+                "--out",
+                path.display(),
+                format!("names one file but {} frames are given; give a folder", frames.len()),
+            ));
+        }
+        let root = out.map_or_else(|| sequence_folder(frames), Path::to_path_buf);
+        check_folder("--out", &root)?;
+        let plan = Self { root, names: names.to_vec(), format, depth };
+        let mut stems: HashMap<String, &Path> = HashMap::new();
+        for frame in frames {
+            if let Some(first) = stems.insert(stem(frame), frame) {
+                return Err(Error::invalid(
+                    "PHOTO",
+                    frame.display(),
+                    format!("has the same file stem as '{}': their images would collide; rename one", first.display()),
+                ));
+            }
+            if let Some(f) = plan.frame(frame).files.iter().find(|f| frame.exists() && same_path(&f.path, frame)) {
+                return Err(Error::invalid("--out", f.path.display(), "would overwrite an input frame"));
+            }
+        }
+        Ok(plan)
+    }
+
+    /// The files of `frame`'s images, in the order of the names.
+    #[must_use]
+    pub fn frame(&self, frame: &Path) -> OutputPlan {
+        let (stem, ext) = (stem(frame), self.format.extension());
+        let files = self
+            .names
+            .iter()
+            .map(|n| TargetFile { path: self.root.join(n).join(format!("{stem}.{ext}")), format: self.format })
+            .collect();
+        OutputPlan { files, depth: self.depth }
+    }
+
+    /// The folder that holds every image.
+    #[must_use]
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+}
+
+/// A frame's file stem (`frame_0001` of `frames/frame_0001.png`).
+fn stem(frame: &Path) -> String {
+    frame.file_stem().map_or_else(|| "frame".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// `<name of the folder holding the first frame>-undistort` in the current folder (`frames-undistort`).
+fn sequence_folder(frames: &[PathBuf]) -> PathBuf {
+    let folder =
+        frames.first().and_then(|f| f.parent()).filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = folder
+        .canonicalize()
+        .ok()
+        .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| "frames".into());
+    PathBuf::from(format!("{name}-undistort"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names() -> Vec<String> {
+        vec!["view_yaw0_pitch0".into(), "grid_3x3".into()]
+    }
+
+    #[test]
+    fn a_sequence_writes_one_folder_per_image_named_after_each_frame() {
+        let dir = tempfile::tempdir().unwrap();
+        let frames_dir = dir.path().join("shots");
+        std::fs::create_dir(&frames_dir).unwrap();
+        let frames = vec![frames_dir.join("f_01.png"), frames_dir.join("f_02.jpg")];
+        let out = dir.path().join("out");
+        let plan = SequencePlan::new(Some(&out), &frames, &names(), OutputFormat::Png, BitDepth::Eight).unwrap();
+        let files: Vec<PathBuf> = plan.frame(&frames[1]).files().iter().map(|f| f.path.clone()).collect();
+        assert_eq!(files, [out.join("view_yaw0_pitch0/f_02.png"), out.join("grid_3x3/f_02.png")]);
+        assert_eq!(sequence_folder(&frames), PathBuf::from("shots-undistort"));
+    }
+
+    #[test]
+    fn frames_whose_images_would_collide_or_overwrite_a_frame_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+        let same_stem = vec![a.join("f.png"), b.join("f.png")];
+        let err = SequencePlan::new(Some(dir.path()), &same_stem, &names(), OutputFormat::Png, BitDepth::Eight);
+        assert!(err.unwrap_err().to_string().contains("same file stem"));
+        std::fs::create_dir(dir.path().join("grid_3x3")).unwrap();
+        let frame = dir.path().join("grid_3x3/f.png");
+        std::fs::write(&frame, b"x").unwrap();
+        let err = SequencePlan::new(Some(dir.path()), &[frame], &names(), OutputFormat::Png, BitDepth::Eight);
+        assert!(err.unwrap_err().to_string().contains("would overwrite an input frame"));
+        let err = SequencePlan::new(
+            Some(&dir.path().join("x.png")),
+            &same_stem,
+            &names(),
+            OutputFormat::Png,
+            BitDepth::Eight,
+        );
+        assert!(err.unwrap_err().to_string().contains("give a folder"));
+    }
 }

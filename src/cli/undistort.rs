@@ -8,6 +8,7 @@ use super::args::{describe_camera, within_limits, ModelChoice, PanoramaKind, Und
 use super::output::{Coverage, EncodedImage, PendingFile, Writer};
 use super::output_plan::{names_an_image_file, OutputPlan};
 use super::report::{CameraReport, DropReport, InputReport, Report, TileReport, Timings, ViewReport};
+use super::sequence::Photos;
 use crate::camera::{FocalSource, Intrinsics};
 use crate::drop::{DropCircle, DropModel, OrthoModel, PerspectiveModel};
 use crate::error::{Error, Result};
@@ -17,23 +18,24 @@ use crate::radiometry::Correction;
 use crate::resample::{MapConfig, MapStats, WarpMap};
 use crate::view::{EquirectView, FisheyeView, Orientation, PerspectiveView, View, ViewGrid};
 use glam::DVec2;
+use std::path::Path;
 use std::time::Instant;
 
 /// What the user asked for, validated into the library's types, before the photo is read: the one place
 /// where the main job's arguments are checked.
-struct Request {
+pub(super) struct Request {
     center: DVec2,
     radius_px: f64,
-    ior: f64,
+    pub(super) ior: f64,
     model: Option<ModelChoice>,
     views: Vec<Orientation>,
     fov: f64,
     size: Option<(u32, u32)>,
     grid: Option<(u32, u32)>,
     panoramas: Vec<PanoramaKind>,
-    map: MapConfig,
+    pub(super) map: MapConfig,
     format: Option<OutputFormat>,
-    compression: Compression,
+    pub(super) compression: Compression,
 }
 
 /// One image to produce.
@@ -44,60 +46,181 @@ enum Output {
 }
 
 /// The photo, decoded, with what decoding and the drop's circle had to say.
-struct Input {
-    photo: LinearImage,
-    info: SourceInfo,
-    notes: Vec<String>,
-    circle: DropCircle,
+pub(super) struct Input {
+    pub(super) photo: LinearImage,
+    pub(super) info: SourceInfo,
+    pub(super) notes: Vec<String>,
+    pub(super) circle: DropCircle,
 }
 
 /// Messages that wait until every input has been checked, so that bad input gets its one error line alone.
 #[derive(Default)]
-struct Messages {
-    log: Vec<String>,
-    warnings: Vec<String>,
+pub(super) struct Messages {
+    pub(super) log: Vec<String>,
+    pub(super) warnings: Vec<String>,
 }
 
-/// Runs the command; returns after writing everything or having written nothing.
-pub fn run(args: &UndistortArgs) -> Result<()> {
+/// Everything that depends on the drop and the views but not on a photo's pixels, built once from the first
+/// photo: the camera, the model, and each output image's maps.
+pub(super) struct Job {
+    pub(super) camera: Option<(Intrinsics, FocalSource)>,
+    pub(super) model: DropModel,
+    pub(super) outputs: Vec<PreparedOutput>,
+    pub(super) messages: Messages,
+    pub(super) timings: Timings,
+}
+
+/// One output image: its name, its views' maps and where each goes in it, and its report (without a file).
+pub(super) struct PreparedOutput {
+    pub(super) name: String,
+    width: u32,
+    height: u32,
+    maps: Vec<(WarpMap, [u32; 4])>,
+    pub(super) report: ViewReport,
+}
+
+/// Runs the command: one photo, or an image sequence (`super::sequence`). Returns after writing everything
+/// or having written nothing for one photo; a sequence skips the frames that fail.
+pub fn run(args: &UndistortArgs) -> Result<Outcome> {
     let request = validate(args)?;
-    let mut timings = Timings::default();
+    match Photos::expand(&args.photos)? {
+        Photos::One(path) => run_photo(args, &request, &path).map(|()| Outcome::default()),
+        Photos::Sequence(frames) => super::sequence::run(args, &request, &frames),
+    }
+}
+
+/// One photo: decode, prepare the maps, render, encode, then write all or nothing.
+fn run_photo(args: &UndistortArgs, request: &Request, path: &Path) -> Result<()> {
     let mut messages = Messages::default();
     let t = Instant::now();
-    let input = decode(args, &request, &mut messages)?;
-    timings.decode = ms(t);
+    let input = decode(args, path, request, &mut messages)?;
+    let decode_ms = ms(t);
+    let single_file = args.out.as_deref().is_some_and(names_an_image_file);
+    let mut job = prepare(args, request, &input, single_file, messages)?;
+    job.timings.decode = decode_ms;
+    let plan = plan_files(args, request, path, &input.info, &job)?;
+    let mut timings = job.timings.clone();
+    let images = encode_all(&job, &job.render(&input.photo, &mut timings)?, &plan, request.compression, &mut timings)?;
+    let (width, height) = (input.info.width, input.info.height);
+    let report = Report {
+        tool: tool_name(),
+        input: InputReport::new(&path.display().to_string(), &input.info, &input.notes),
+        camera: camera_report(job.camera.as_ref(), width),
+        model: job.model.name().to_owned(),
+        ior: request.ior,
+        drop: drop_report(&job.model, &input.circle, width, height),
+        resampling: request.map,
+        views: images.iter().map(|(_, v)| v.clone()).collect(),
+        timings_ms: timings,
+        warnings: job.messages.warnings.clone(),
+    };
+    let report = write_outputs(args, &images, report)?;
+    print_messages(&job.messages, &images, args.timing.then_some(&report.timings_ms));
+    Ok(())
+}
+
+/// How a run ended when it did not fail as a whole.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Outcome {
+    /// Frames of a sequence that failed and were skipped.
+    pub frames_failed: usize,
+}
+
+impl Outcome {
+    /// The exit code of a run that ended this way: 0, or [`FRAMES_FAILED_EXIT`] when frames were skipped.
+    #[must_use]
+    pub fn exit_code(self) -> u8 {
+        if self.frames_failed == 0 {
+            0
+        } else {
+            FRAMES_FAILED_EXIT
+        }
+    }
+}
+
+/// The exit code when some frames of a sequence failed and the others were written.
+pub const FRAMES_FAILED_EXIT: u8 = 3;
+
+/// `drop-undistort 0.1.0`.
+pub(super) fn tool_name() -> String {
+    format!("drop-undistort {}", env!("CARGO_PKG_VERSION"))
+}
+
+/// The camera as the report shows it.
+pub(super) fn camera_report(camera: Option<&(Intrinsics, FocalSource)>, width: u32) -> Option<CameraReport> {
+    camera.map(|(k, source)| CameraReport {
+        intrinsics: *k,
+        source: source.clone(),
+        hfov_deg: k.hfov(width).to_degrees(),
+    })
+}
+
+/// The camera, the model and every output's maps, from the first photo (`single_file`: `--out` names one
+/// image file, so only the forward view is made by default).
+pub(super) fn prepare(
+    args: &UndistortArgs,
+    request: &Request,
+    input: &Input,
+    single_file: bool,
+    mut messages: Messages,
+) -> Result<Job> {
     let (width, height) = (input.info.width, input.info.height);
     let camera = args.camera.camera(width, height, Some((&input.info.exif, input.info.orientation)))?;
     if let Some((k, source)) = &camera {
         messages.log.push(describe_camera(k, source));
     }
-    let model = build_model(&request, input.circle, camera.as_ref(), &mut messages)?;
-    let (plan, planned) = plan_files(args, &request, &input.info, &model)?;
-    let images = render_all(&planned, &plan, &model, &request, &input, &mut timings)?;
-    let report = Report {
-        tool: format!("drop-undistort {}", env!("CARGO_PKG_VERSION")),
-        input: InputReport::new(&args.photo.display().to_string(), &input.info, &input.notes),
-        camera: camera.as_ref().map(|(k, source)| CameraReport {
-            intrinsics: *k,
-            source: source.clone(),
-            hfov_deg: k.hfov(width).to_degrees(),
-        }),
-        model: model.name().to_owned(),
-        ior: request.ior,
-        drop: drop_report(&model, &input.circle, width, height),
-        resampling: request.map,
-        views: images.iter().map(|(_, v)| v.clone()).collect(),
-        timings_ms: timings,
-        warnings: messages.warnings.clone(),
-    };
-    let report = write_outputs(args, &images, report)?;
-    print_messages(&messages, &images, args.timing.then_some(&report.timings_ms));
-    Ok(())
+    let model = build_model(request, input.circle, camera.as_ref(), &mut messages)?;
+    let planned = plan_outputs(request, single_file)
+        .iter()
+        .map(|o| Ok((output_name(o), plan_output(o, &model, request)?)))
+        .collect::<Result<Vec<_>>>()?;
+    let mut timings = Timings::default();
+    let t = Instant::now();
+    let outputs = planned
+        .into_iter()
+        .map(|(name, planned)| prepare_output(name, &planned, &model, request, (width, height)))
+        .collect();
+    timings.map = ms(t);
+    Ok(Job { camera, model, outputs, messages, timings })
 }
 
-/// Decodes the photo and checks the drop's circle against it.
-fn decode(args: &UndistortArgs, request: &Request, messages: &mut Messages) -> Result<Input> {
-    let Decoded { image: photo, info, notes } = decode_image(&args.photo)?;
+impl Job {
+    /// Every output image of `photo`, resampled through the prepared maps.
+    pub(super) fn render(&self, photo: &LinearImage, timings: &mut Timings) -> Result<Vec<LinearImage>> {
+        let t = Instant::now();
+        let images = self.outputs.iter().map(|o| o.render(photo)).collect::<Result<Vec<_>>>()?;
+        timings.resample += ms(t);
+        Ok(images)
+    }
+
+    /// The output names, in order (`view_yaw0_pitch0`, `grid_3x3`, ...).
+    pub(super) fn names(&self) -> Vec<String> {
+        self.outputs.iter().map(|o| o.name.clone()).collect()
+    }
+}
+
+impl PreparedOutput {
+    /// The image of `photo`: each map applied and pasted at its place.
+    fn render(&self, photo: &LinearImage) -> Result<LinearImage> {
+        let mut sheet = LinearImage::filled(self.width, self.height, [0.0; 4]);
+        for (map, rect) in &self.maps {
+            sheet.paste(&map.apply(photo)?, rect[0], rect[1]);
+        }
+        Ok(sheet)
+    }
+}
+
+/// The one place where the main job's format and bit depth follow the photo: EXR for linear photos, else PNG;
+/// 16 bits for 16-bit photos, else 8.
+pub(super) fn default_encoding(request: &Request, info: &SourceInfo) -> (OutputFormat, BitDepth) {
+    let format = request.format.unwrap_or(if info.linear { OutputFormat::Exr } else { OutputFormat::Png });
+    let depth = if info.bits_per_channel >= 16 { BitDepth::Sixteen } else { BitDepth::Eight };
+    (format, depth)
+}
+
+/// Decodes the photo at `path` and checks the drop's circle against it.
+pub(super) fn decode(_args: &UndistortArgs, path: &Path, request: &Request, messages: &mut Messages) -> Result<Input> {
+    let Decoded { image: photo, info, notes } = decode_image(path)?;
     messages.log.extend(notes.iter().map(|n| format!("note: {n}")));
     let (width, height) = (info.width, info.height);
     let c = request.center;
@@ -119,46 +242,45 @@ fn decode(args: &UndistortArgs, request: &Request, messages: &mut Messages) -> R
     Ok(Input { photo, info, notes, circle })
 }
 
-/// Where each image goes and what it holds, every size checked before anything is computed.
+/// Where each image of `photo` goes, checked before anything is computed.
 fn plan_files(
     args: &UndistortArgs,
     request: &Request,
+    photo: &Path,
     info: &SourceInfo,
-    model: &DropModel,
-) -> Result<(OutputPlan, Vec<Planned>)> {
-    let single_file = args.out.as_deref().is_some_and(names_an_image_file);
-    let outputs = plan_outputs(request, single_file);
-    let default_format = request.format.unwrap_or(if info.linear { OutputFormat::Exr } else { OutputFormat::Png });
-    let names: Vec<String> = outputs.iter().map(output_name).collect();
-    let depth = if info.bits_per_channel >= 16 { BitDepth::Sixteen } else { BitDepth::Eight };
-    let plan = OutputPlan::new(args.out.as_deref(), &args.photo, &names, default_format, depth)?;
+    job: &Job,
+) -> Result<OutputPlan> {
+    let (format, depth) = default_encoding(request, info);
+    let plan = OutputPlan::new(args.out.as_deref(), photo, &job.names(), format, depth)?;
     if let Some(json) = &args.json {
-        plan.check_report_path(json, &args.photo)?;
+        plan.check_report_path(json, photo)?;
     }
-    let planned = outputs.iter().map(|o| plan_output(o, model, request)).collect::<Result<Vec<_>>>()?;
-    Ok((plan, planned))
+    Ok(plan)
 }
 
-/// Builds each map, resamples and encodes each image in memory.
-fn render_all(
-    planned: &[Planned],
+/// Encodes each image in memory for its file in `plan`, with its report.
+pub(super) fn encode_all(
+    job: &Job,
+    images: &[LinearImage],
     plan: &OutputPlan,
-    model: &DropModel,
-    request: &Request,
-    input: &Input,
+    compression: Compression,
     timings: &mut Timings,
 ) -> Result<Vec<(EncodedImage, ViewReport)>> {
-    let mut images = Vec::new();
-    for (planned, target) in planned.iter().zip(plan.files()) {
-        let (image, report) = render_output(planned, model, request, &input.photo, timings)?;
-        let t = Instant::now();
-        let encoded =
-            EncodedImage::encode_with(&image, &target.path, target.format, plan.depth(), request.compression)?;
-        timings.encode += ms(t);
-        let report = ViewReport { file: target.path.display().to_string(), coverage: encoded.coverage, ..report };
-        images.push((encoded, report));
-    }
-    Ok(images)
+    let t = Instant::now();
+    let encoded = job
+        .outputs
+        .iter()
+        .zip(images)
+        .zip(plan.files())
+        .map(|((output, image), target)| {
+            let encoded = EncodedImage::encode_with(image, &target.path, target.format, plan.depth(), compression)?;
+            let file = target.path.display().to_string();
+            let report = ViewReport { file, coverage: encoded.coverage, ..output.report.clone() };
+            Ok((encoded, report))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    timings.encode += ms(t);
+    Ok(encoded)
 }
 
 /// Writes the images, then the report (with the time the writes took), all or nothing.
@@ -175,7 +297,7 @@ fn write_outputs(args: &UndistortArgs, images: &[(EncodedImage, ViewReport)], mu
 }
 
 /// The log, the warnings, one line per image written (with its coverage) and the stage times.
-fn print_messages(messages: &Messages, images: &[(EncodedImage, ViewReport)], timings: Option<&Timings>) {
+pub(super) fn print_messages(messages: &Messages, images: &[(EncodedImage, ViewReport)], timings: Option<&Timings>) {
     for line in &messages.log {
         eprintln!("{line}");
     }
@@ -193,12 +315,12 @@ fn print_messages(messages: &Messages, images: &[(EncodedImage, ViewReport)], ti
     }
 }
 
-fn ms(t: Instant) -> f64 {
+pub(super) fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
 /// Turns the parsed arguments into a [`Request`]; every check that does not need the photo.
-fn validate(args: &UndistortArgs) -> Result<Request> {
+pub(super) fn validate(args: &UndistortArgs) -> Result<Request> {
     let ior = args.camera.ior()?;
     let correction =
         Correction { transmittance: (!args.no_radiometric).then_some(args.transmittance), ..Correction::default() };
@@ -399,31 +521,26 @@ fn check_samples(planned: &Planned, supersample: u32) -> Result<()> {
 /// The most samples one view's map may hold (24 bytes each).
 const MAX_SAMPLES: u64 = 1 << 28;
 
-fn render_output(
+/// The maps of one output image and its report (without a file): built once, applied to every photo.
+fn prepare_output(
+    name: String,
     planned: &Planned,
     model: &DropModel,
     request: &Request,
-    photo: &LinearImage,
-    timings: &mut Timings,
-) -> Result<(LinearImage, ViewReport)> {
-    let input_size = (photo.width, photo.height);
-    let mut sheet = LinearImage::filled(planned.width, planned.height, [0.0; 4]);
+    input_size: (u32, u32),
+) -> PreparedOutput {
+    let mut maps = Vec::new();
     let mut tiles = Vec::new();
     let mut sums = [0.0f64; 3];
     let mut max_ss = 1;
     for (view, rect) in &planned.tiles {
-        let t = Instant::now();
         let map = WarpMap::build(model, view, input_size, &request.map);
-        timings.map += ms(t);
-        let t = Instant::now();
-        let image = map.apply(photo)?;
-        timings.resample += ms(t);
-        sheet.paste(&image, rect[0], rect[1]);
         let stats = map.stats();
         sums[0] += stats.valid_fraction;
         sums[1] += stats.trusted_fraction;
         sums[2] += stats.mean_samples;
         max_ss = max_ss.max(stats.max_supersample);
+        maps.push((map, *rect));
         if let View::Perspective(v) = view {
             tiles.push(TileReport {
                 yaw_deg: v.orientation.yaw.to_degrees(),
@@ -448,17 +565,17 @@ fn render_output(
     let report = ViewReport {
         kind: planned.kind.into(),
         file: String::new(),
-        width: sheet.width,
-        height: sheet.height,
+        width: planned.width,
+        height: planned.height,
         tiles,
         half_fov_deg,
         stats,
         coverage: Coverage::default(),
     };
-    Ok((sheet, report))
+    PreparedOutput { name, width: planned.width, height: planned.height, maps, report }
 }
 
-fn drop_report(model: &DropModel, circle: &DropCircle, width: u32, height: u32) -> DropReport {
+pub(super) fn drop_report(model: &DropModel, circle: &DropCircle, width: u32, height: u32) -> DropReport {
     let frame = model.frame();
     let v = |a: glam::DVec3| [a.x, a.y, a.z];
     let ortho = matches!(model, DropModel::Ortho(_));

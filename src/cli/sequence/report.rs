@@ -1,0 +1,74 @@
+//! The `--json` report of an image sequence: one per run, the shared geometry once and one entry per frame.
+
+use crate::cli::output::Coverage;
+use crate::cli::report::{CameraReport, DropReport, ViewReport};
+use crate::resample::MapConfig;
+use serde::Serialize;
+
+/// The whole report.
+#[derive(Debug, Serialize)]
+pub struct SequenceReport {
+    /// Tool name and version.
+    pub tool: String,
+    /// The frame the camera, the circle check and the maps came from.
+    pub reference_frame: String,
+    /// The camera, if known.
+    pub camera: Option<CameraReport>,
+    /// The mapping model: `ortho` or `perspective`.
+    pub model: String,
+    /// Index of refraction used.
+    pub ior: f64,
+    /// The drop (checked against the reference frame).
+    pub drop: DropReport,
+    /// How views were resampled.
+    pub resampling: MapConfig,
+    /// The images made of every frame; `file` is the pattern `OUT/<name>/{frame}.<ext>`, `coverage` the
+    /// reference frame's.
+    pub views: Vec<ViewReport>,
+    /// Frames given.
+    pub frames_total: usize,
+    /// Frames whose images were all written.
+    pub frames_written: usize,
+    /// Frames that failed and were skipped.
+    pub frames_failed: usize,
+    /// One entry per frame, in the order given.
+    pub frames: Vec<FrameReport>,
+    /// Times in milliseconds.
+    pub timings_ms: SequenceTimings,
+    /// Warnings printed on stderr.
+    pub warnings: Vec<String>,
+}
+
+/// One frame.
+#[derive(Debug, Serialize)]
+pub struct FrameReport {
+    /// Path as given or found.
+    pub path: String,
+    /// `written` or `failed`.
+    pub status: &'static str,
+    /// Why it failed.
+    pub error: Option<String>,
+    /// The images written, in the order of `views`.
+    pub files: Vec<String>,
+    /// What each image's alpha shows.
+    pub coverage: Vec<Coverage>,
+    /// What decoding changed.
+    pub notes: Vec<String>,
+}
+
+/// Stage times of a sequence, milliseconds.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct SequenceTimings {
+    /// Building the maps, once.
+    pub map: f64,
+    /// Decoding, summed over frames (frames run in parallel, so the sums exceed the wall time).
+    pub decode: f64,
+    /// Resampling, summed over frames.
+    pub resample: f64,
+    /// Encoding and writing, summed over frames.
+    pub encode: f64,
+    /// The whole run, wall clock, from the first decode to the last write.
+    pub wall: f64,
+    /// Frames written per second of `wall`.
+    pub frames_per_second: f64,
+}
