@@ -15,6 +15,7 @@ use crate::image_buf::LinearImage;
 use crate::io::{
     alpha_as_written, encode_image_bytes_with, write_file_atomically, BitDepth, Compression, OutputFormat,
 };
+use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -56,12 +57,14 @@ impl Coverage {
     #[must_use]
     pub fn of(image: &LinearImage, format: OutputFormat, depth: BitDepth) -> Self {
         let n = image.pixels.len().max(1) as f64;
-        let (mut any, mut full) = (0usize, 0usize);
-        for p in &image.pixels {
-            let a = alpha_as_written(p[3], format, depth);
-            any += usize::from(a > 0.0);
-            full += usize::from(a >= 1.0);
-        }
+        let (any, full) = image
+            .pixels
+            .par_iter()
+            .map(|p| {
+                let a = alpha_as_written(p[3], format, depth);
+                (usize::from(a > 0.0), usize::from(a >= 1.0))
+            })
+            .reduce(|| (0, 0), |x, y| (x.0 + y.0, x.1 + y.1));
         Self { has_data: any as f64 / n, fully_trusted: full as f64 / n }
     }
 

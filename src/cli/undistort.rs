@@ -202,6 +202,11 @@ impl Job {
 impl PreparedOutput {
     /// The image of `photo`: each map applied and pasted at its place.
     fn render(&self, photo: &LinearImage) -> Result<LinearImage> {
+        if let [(map, [0, 0, w, h])] = self.maps.as_slice() {
+            if (*w, *h) == (self.width, self.height) {
+                return map.apply(photo);
+            }
+        }
         let mut sheet = LinearImage::filled(self.width, self.height, [0.0; 4]);
         for (map, rect) in &self.maps {
             sheet.paste(&map.apply(photo)?, rect[0], rect[1]);

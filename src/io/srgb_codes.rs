@@ -3,8 +3,9 @@
 //!
 //! The code of x is the number of thresholds at or below x, where threshold k (1 ≤ k ≤ 255) is the smallest
 //! f32 whose rounded code is k, found by bisecting the f32 bit patterns of [0, 1] (which are ordered like the
-//! values) over the direct formula, which is monotone. The tests compare both ways at every threshold, its
-//! neighbour below, and a sweep over f32 bit patterns in [0, 1].
+//! values) over the direct formula, which is monotone. A lookup by x's top bits gives the code at the start of
+//! its bucket, and one comparison with the next threshold the code. The tests compare both ways at every
+//! threshold, its neighbour below, and a sweep over f32 bit patterns in [0, 1].
 
 use crate::radiometry::srgb::linear_to_srgb;
 use std::sync::OnceLock;
@@ -19,8 +20,36 @@ pub fn srgb8_code_direct(linear: f32) -> u8 {
 /// 0, values above 1 give 255).
 #[must_use]
 pub fn srgb8_code(linear: f32) -> u8 {
-    // NaN compares false with every threshold and so gets code 0, as the direct formula gives it.
-    thresholds().partition_point(|&t| t <= linear) as u8
+    // NaN, −0 and negatives fail `> 0` and get code 0, as the direct formula gives them.
+    if !(linear > 0.0) {
+        return 0;
+    }
+    if linear >= 1.0 {
+        return 255;
+    }
+    let code = buckets()[(linear.to_bits() >> BUCKET_SHIFT) as usize];
+    code + u8::from(code < 255 && linear >= thresholds()[usize::from(code)])
+}
+
+/// The f32 bit patterns of [0, 1) fall into 2¹⁵ buckets by their top bits; each holds at most one threshold
+/// (the widest bucket, [1 − 2⁻⁸, 1), spans under a quarter of a code; asserted when the table is built).
+const BUCKET_SHIFT: u32 = 15;
+
+/// The code at the start of each bucket.
+fn buckets() -> &'static [u8] {
+    static TABLE: OnceLock<Vec<u8>> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        let count = (1.0f32.to_bits() >> BUCKET_SHIFT) as usize;
+        let code_at = |bits: u32| thresholds().partition_point(|&t| t <= f32::from_bits(bits)) as u8;
+        (0..count)
+            .map(|b| {
+                let (first, last) = ((b as u32) << BUCKET_SHIFT, (((b as u32) + 1) << BUCKET_SHIFT) - 1);
+                let code = code_at(first);
+                assert!(code_at(last) <= code.saturating_add(1), "bucket {b} holds two thresholds");
+                code
+            })
+            .collect()
+    })
 }
 
 /// Thresholds 1 to 255, ascending.
