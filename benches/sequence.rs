@@ -14,7 +14,8 @@ fn main() {
     let dir = tempfile::tempdir().expect("temporary folder");
     let folder = dir.path().join("frames");
     std::fs::create_dir(&folder).expect("frames folder");
-    let photo = decode_image(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png")).expect("sample").image;
+    let photo =
+        decode_image(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png")).expect("sample").image;
     for k in 0..frames {
         let mut frame = photo.clone();
         let gain = 0.5 + 0.5 * (k as f32 / frames as f32);

@@ -133,11 +133,18 @@ struct Variant {
 
 /// Runs the whole measurement.
 pub fn measure(settings: &Settings) -> Result<Report> {
+    measure_with_progress(settings, &|_| ())
+}
+
+/// [`measure`], calling `row_done` with each row's group and option as it is measured (the stereo rows
+/// together, as "stereo").
+pub fn measure_with_progress(settings: &Settings, row_done: &(dyn Fn(&str) + Sync)) -> Result<Report> {
     let threads = rayon::current_num_threads();
     let scene = test_scene(settings.drop_radius_px)?;
-    let mut rows = undistortion_rows(settings, &scene)?;
-    rows.extend(render_rows(settings)?);
+    let mut rows = undistortion_rows(settings, &scene, row_done)?;
+    rows.extend(render_rows(settings, row_done)?);
     rows.extend(stereo::rows(settings)?);
+    row_done("stereo");
     let references = vec![
         ("mapping".into(), "the exact vector ray trace through each returned photo position".into()),
         ("views".into(), "exact central model, bracketed Newton, f64, Lanczos3, ≥ 4 × 4 samples per pixel".into()),
@@ -152,7 +159,7 @@ pub fn measure(settings: &Settings) -> Result<Report> {
     Ok(Report { settings: *settings, threads, references, rows })
 }
 
-fn undistortion_rows(settings: &Settings, scene: &TestScene) -> Result<Vec<Row>> {
+fn undistortion_rows(settings: &Settings, scene: &TestScene, row_done: &(dyn Fn(&str) + Sync)) -> Result<Vec<Row>> {
     let exact_model = PerspectiveModel::new(scene.camera, scene.frame, scene::IOR)?;
     let exact = DropModel::Perspective(exact_model.clone());
     let view = View::Perspective(PerspectiveView::new(
@@ -232,6 +239,7 @@ fn undistortion_rows(settings: &Settings, scene: &TestScene) -> Result<Vec<Row>>
             }
         }
         rows.push(row);
+        row_done(&format!("{} {}", v.group, v.option));
     }
     Ok(rows)
 }
@@ -308,7 +316,7 @@ fn image_error(image: &LinearImage, reference: &LinearImage, trusted_only: bool)
 }
 
 /// The renderer's options against a many-sample render with every path.
-fn render_rows(settings: &Settings) -> Result<Vec<Row>> {
+fn render_rows(settings: &Settings, row_done: &(dyn Fn(&str) + Sync)) -> Result<Vec<Row>> {
     let r = settings.render_radius_px;
     let size = (2.2 * r).ceil() as u32;
     let sphere = crate::optics::Sphere { center: DVec3::new(0.0, 0.0, 40.0), radius: 2.0 };
@@ -356,6 +364,7 @@ fn render_rows(settings: &Settings) -> Result<Vec<Row>> {
             },
             ..Row::default()
         });
+        row_done(group);
     }
     Ok(rows)
 }

@@ -2,7 +2,8 @@
 //! (the library's [`crate::accuracy`]); writes accuracy.md, accuracy.csv and the Pareto plots into DIR.
 
 use super::output::{check_folder, write_all_or_nothing, PendingFile};
-use crate::accuracy::{measure, report_files, Settings};
+use super::progress::Progress;
+use crate::accuracy::{measure_with_progress, report_files, Settings};
 use crate::error::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -28,7 +29,10 @@ pub struct AccuracyArgs {
 pub fn run(args: &AccuracyArgs) -> Result<()> {
     check_folder("--out", &args.out)?;
     let settings = if args.quick { Settings::quick() } else { Settings::full() };
-    let report = measure(&settings)?;
+    let progress = Progress::open_ended("measurements");
+    let report = measure_with_progress(&settings, &|what| progress.step(what));
+    drop(progress);
+    let report = report?;
     let files: Vec<PendingFile> =
         report_files(&report, &args.out)?.into_iter().map(|(path, bytes)| PendingFile::new(path, bytes)).collect();
     write_all_or_nothing(&files)?;

@@ -53,6 +53,35 @@ impl Progress {
         }
     }
 
+    /// A bar with no known total (a count and the time), when stderr is a terminal.
+    #[must_use]
+    pub fn open_ended(unit: &str) -> Self {
+        if !std::io::stderr().is_terminal() {
+            return Self { bar: None };
+        }
+        let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+        if let Ok(style) = ProgressStyle::with_template(&format!("{{elapsed_precise}} {{pos}} {unit} {{msg}}")) {
+            bar.set_style(style);
+        }
+        Self { bar: Some(bar) }
+    }
+
+    /// Prints `line` on stderr, above the bar when one is drawn.
+    pub fn println(&self, line: &str) {
+        match &self.bar {
+            Some(bar) => bar.println(line),
+            None => eprintln!("{line}"),
+        }
+    }
+
+    /// One more unit done, named `what` beside the bar.
+    pub fn step(&self, what: &str) {
+        if let Some(bar) = &self.bar {
+            bar.set_message(what.to_owned());
+            bar.inc(1);
+        }
+    }
+
     /// A callback for library loops: the units done so far.
     #[must_use]
     pub fn callback(&self) -> impl Fn(usize) + Sync + '_ {

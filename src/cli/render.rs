@@ -6,6 +6,7 @@
 //! photo's pixel convention), centre, radius and index.
 
 use super::output::{check_parents, write_all_or_nothing, Coverage, EncodedImage, PendingFile};
+use super::progress::Progress;
 use crate::camera::Intrinsics;
 use crate::drop::DropFrame;
 use crate::error::{Error, Result};
@@ -81,7 +82,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let exposure = args.exposure as f32;
     let scene = load_scene(&args.scene)?;
     let RenderPlan { config, report, .. } = scene.plan(args.exposure);
-    let rendered = scene.render(&config);
+    let progress = Progress::new(u64::from(config.height), "rows");
+    let rendered = scene.render_with_progress(&config, &progress.callback());
+    drop(progress);
     let mut image = rendered.image;
     if format != OutputFormat::Exr {
         for p in &mut image.pixels {

@@ -5,6 +5,7 @@
 
 use super::args::numbers;
 use super::output::{check_folder, write_all_or_nothing, PendingFile};
+use super::progress::Progress;
 use crate::error::{Error, Result};
 use crate::plot::{encode_png, Axis, Chart, Series, Stroke};
 use crate::scene::load_scene;
@@ -78,10 +79,12 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         plans.push((None, 0.0, vary(&scene, Parameter::Noise, 0.0)?));
     }
     let mut rows: Vec<Row> = Vec::new();
+    let progress = Progress::new(plans.len() as u64, "trials");
     for (parameter, value, s) in &plans {
         let noise = if *parameter == Some(Parameter::Noise) { *value } else { 0.0 };
         let trial = run_trial(s, noise, &config)?;
-        eprintln!(
+        progress.inc(1);
+        progress.println(&format!(
             "{} = {value}: {} points, coverage {:.1} %, depth error median {:.2} mm, p90 {:.2} mm, predicted {:.2} mm",
             parameter.map_or("scene", |p| p.name()),
             trial.points,
@@ -89,9 +92,10 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
             trial.median_error_mm,
             trial.p90_error_mm,
             trial.median_predicted_mm
-        );
+        ));
         rows.push((*parameter, *value, trial));
     }
+    drop(progress);
     let mut files = vec![PendingFile::new(args.out.join("experiment.csv"), csv(&rows))];
     for s in &args.sweep {
         files.extend(plots(args, s.parameter, &rows)?);

@@ -138,6 +138,20 @@ pub fn render_scene(
     world: &World,
     background: Option<&LinearImage>,
 ) -> Rendered {
+    render_scene_with_progress(config, drops, world, background, &|_| ())
+}
+
+/// [`render_scene`], calling `rows_done` with the number of image rows finished so far after each row (from
+/// any thread; the count only grows). The image does not depend on it.
+#[must_use]
+pub fn render_scene_with_progress(
+    config: &RenderConfig,
+    drops: &[RenderDrop],
+    world: &World,
+    background: Option<&LinearImage>,
+    rows_done: &(dyn Fn(usize) + Sync),
+) -> Rendered {
+    let finished = std::sync::atomic::AtomicUsize::new(0);
     let n = config.samples_per_axis.max(1);
     let n2 = n * n;
     let w = config.width as usize;
@@ -188,6 +202,7 @@ pub fn render_scene(
             let inv = 1.0 / f64::from(n2);
             *px = [(sum[0] * inv) as f32, (sum[1] * inv) as f32, (sum[2] * inv) as f32, 1.0];
         }
+        rows_done(finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
     });
     Rendered { image, depth }
 }

@@ -17,7 +17,9 @@ pub mod spectrum;
 pub mod tiles;
 pub mod world;
 
-pub use drop_image::{drop_radiance, render_drops, render_scene, DropSpec, RenderConfig, RenderDrop, Rendered};
+pub use drop_image::{
+    drop_radiance, render_drops, render_scene, render_scene_with_progress, DropSpec, RenderConfig, RenderDrop, Rendered,
+};
 pub use environment::{EnvironmentMap, SunLight};
 pub use lens::ThinLens;
 pub use spectrum::{ior_at, visible_samples, SpectralSample};

@@ -2,7 +2,7 @@
 //! estimates, and the configuration cut down to the effects the scene calls for.
 
 use crate::render::effects::{choose, estimate, EffectChoice, EffectReport, Estimates, MAX_ORDERS};
-use crate::render::{render_scene, visible_samples, RenderConfig, RenderDrop, Rendered};
+use crate::render::{render_scene_with_progress, visible_samples, RenderConfig, RenderDrop, Rendered};
 use crate::scene::Scene;
 
 /// What a scene renders with, and why.
@@ -62,6 +62,12 @@ impl Scene {
     /// Renders the scene with `config` (from [`Scene::plan`], possibly adjusted).
     #[must_use]
     pub fn render(&self, config: &RenderConfig) -> Rendered {
-        render_scene(config, &self.render_drops(), &self.world, self.background.as_ref())
+        self.render_with_progress(config, &|_| ())
+    }
+
+    /// [`Scene::render`], calling `rows_done` with the image rows finished so far.
+    #[must_use]
+    pub fn render_with_progress(&self, config: &RenderConfig, rows_done: &(dyn Fn(usize) + Sync)) -> Rendered {
+        render_scene_with_progress(config, &self.render_drops(), &self.world, self.background.as_ref(), rows_done)
     }
 }
