@@ -83,7 +83,6 @@ impl Progress {
     }
 
     /// A callback for library loops: the units done so far.
-    #[must_use]
     pub fn callback(&self) -> impl Fn(usize) + Sync + '_ {
         move |done| self.set(done as u64)
     }
