@@ -11,6 +11,7 @@
 //! Both map both ways; failures ([`Miss`]) are values. Scene directions are unit vectors in the camera frame
 //! pointing from the drop towards the scene point whose light reaches the pixel.
 
+pub mod angle_profile;
 pub mod circle;
 pub mod frame;
 pub mod model;
@@ -18,6 +19,7 @@ pub mod ortho;
 pub mod perspective;
 pub mod radial_inverse;
 
+pub use angle_profile::AngleProfile;
 pub use circle::DropCircle;
 pub use frame::DropFrame;
 pub use model::{DropModel, Miss, PixelSample, SceneSample};

@@ -15,6 +15,7 @@
 //! solve for a table (± one Newton step) or the orthographic closed form where g is one-to-one
 //! (`drop::radial_inverse`; their cost and error are measured by `drop-undistort accuracy`).
 
+use super::angle_profile::AngleProfile;
 use super::frame::DropFrame;
 use super::model::{validate_ior, Miss, PixelSample, SceneSample};
 use super::radial_inverse::{newton_step, solve_increasing, InverseMethod, RadialTable, HERMITE_TOLERANCE_PX};
@@ -44,6 +45,9 @@ pub struct PerspectiveModel {
     inverse: InverseMethod,
     /// The tabulated inverse γ(θ) on [0, g_max] for [`InverseMethod::Table`].
     table: Option<Arc<RadialTable>>,
+    /// The whole mapping as 1D functions of the scene angle, for map builds (with the Hermite inverse on a
+    /// one-to-one drop).
+    profile: Option<Arc<AngleProfile>>,
 }
 
 impl PerspectiveModel {
@@ -86,6 +90,7 @@ impl PerspectiveModel {
             g_max: 0.0,
             inverse: InverseMethod::Newton,
             table: None,
+            profile: None,
         };
         model.branch_start = model.find_branch_start();
         model.g_min = model.g(model.branch_start);
@@ -107,8 +112,42 @@ impl PerspectiveModel {
             InverseMethod::Hermite if !self.is_folded() => Some(Arc::new(self.hermite_table())),
             _ => None,
         };
+        self.profile = (method == InverseMethod::Hermite && !self.is_folded())
+            .then(|| {
+                let w_max = (0.5 * self.g_max).sin();
+                let (axis, sin_beta) = (self.frame.axis(), self.frame.sin_beta);
+                AngleProfile::build(axis, self.camera, sin_beta, w_max, self.px_per_rad(), |w| self.profile_node(w))
+            })
+            .flatten()
+            .map(Arc::new);
         self.inverse = method;
         self
+    }
+
+    /// The 1D profile a map builds from ([`AngleProfile`]): present with the Hermite inverse on a one-to-one
+    /// drop whose profile meets its bound; folded drops, and the other inverses, map pixel by pixel.
+    #[must_use]
+    pub fn angle_profile(&self) -> Option<&AngleProfile> {
+        self.profile.as_deref()
+    }
+
+    /// The exact [cos γ, sin γ / sin θ, s] at w = sin(θ/2) (bracketed Newton), θ ≤ g_max.
+    fn profile_node(&self, w: f64) -> [f64; 3] {
+        let theta = (2.0 * w.asin()).min(self.g_max);
+        let beta = self.frame.beta;
+        if theta <= 0.0 {
+            return [1.0, 1.0 / self.g_prime(0.0), 0.0];
+        }
+        let gamma = self.solve_gamma(0.0, beta, true, theta).unwrap_or(beta);
+        [gamma.cos(), gamma.sin() / theta.sin(), self.impact_of_gamma(gamma)]
+    }
+
+    /// The most photo pixels per radian of ray over the drop, f / cos²(α + β) for a drop α off the optical
+    /// axis: what turns an error of a ray's direction into one of its pixel.
+    fn px_per_rad(&self) -> f64 {
+        let off_axis = self.frame.axis().z.clamp(-1.0, 1.0).acos();
+        let cos = (off_axis + self.frame.beta).min(1.5).cos();
+        self.camera.fx.max(self.camera.fy) / (cos * cos)
     }
 
     /// The cubic Hermite table of γ(θ) on [0, g_max], doubled from 1024 entries until its error at every
@@ -119,9 +158,7 @@ impl PerspectiveModel {
         let inverse = |theta: f64| self.solve_gamma(0.0, beta, true, theta).unwrap_or(beta);
         // dγ/dθ = 1/g'(γ): 0 at the rim, where g' is infinite.
         let slope = |gamma: f64| if gamma >= beta { 0.0 } else { 1.0 / self.g_prime(gamma) };
-        let off_axis = self.frame.axis().z.clamp(-1.0, 1.0).acos();
-        let cos = (off_axis + beta).min(1.5).cos();
-        let px_per_rad = self.camera.fx.max(self.camera.fy) / (cos * cos);
+        let px_per_rad = self.px_per_rad();
         let mut entries = 1024u32;
         loop {
             let table = RadialTable::hermite(0.0, self.g_max, entries, inverse, slope);
@@ -350,6 +387,85 @@ mod tests {
                 let (linear, _) =
                     worst_against_newton(camera, center, ior, InverseMethod::Table { entries: 1024, polish: false });
                 assert!(linear > 100.0 * worst.max(1e-12), "linear {linear:e} vs Hermite {worst:e}");
+            }
+        }
+    }
+
+    /// The largest distances (pixels, impacts) between the profile's answers and bracketed Newton's over the
+    /// whole field of view (every 1/4000 of it, at 7 azimuths, and within 1e-7 of its edge), the number of
+    /// directions compared and the profile's size; `None` when the drop has no profile.
+    fn profile_against_newton(camera: Intrinsics, center: DVec3, ior: f64) -> Option<(f64, f64, usize, usize)> {
+        let frame = DropFrame::from_sphere(center, 1.0).unwrap();
+        let exact = PerspectiveModel::new(camera, frame, ior).unwrap();
+        let fast = exact.clone().with_inverse(InverseMethod::Hermite);
+        let profile = fast.angle_profile()?;
+        let (axis, x, y) = (frame.axis(), frame.cam_from_drop.x_axis, frame.cam_from_drop.y_axis);
+        let (mut worst, mut worst_impact, mut compared) = (0.0f64, 0.0f64, 0);
+        let fov = exact.half_fov();
+        let thetas = (0..=4000).map(|k| fov * f64::from(k) / 4000.0).chain((1..=50).map(|k| fov - 2e-9 * f64::from(k)));
+        for theta in thetas {
+            for a in 0..7 {
+                let phi = f64::from(a) * 0.9;
+                let dir = axis * theta.cos() + (x * phi.cos() + y * phi.sin()) * theta.sin();
+                match (exact.scene_to_pixel(dir), profile.locate(dir, None)) {
+                    (Ok(e), Some(f)) => {
+                        worst = worst.max(e.pixel.distance(f.pixel));
+                        worst_impact = worst_impact.max((e.impact - f.impact).abs());
+                        compared += 1;
+                    }
+                    (Err(_), None) => {}
+                    (e, f) => panic!("θ {theta}: {e:?} against {f:?}"),
+                }
+            }
+        }
+        Some((worst, worst_impact, compared, profile.intervals()))
+    }
+
+    #[test]
+    fn the_angle_profile_is_within_1e_9_px_of_newton_over_the_whole_field() {
+        let camera = Intrinsics::from_focal_px(3200.0, 640, 480, None).unwrap();
+        // The sample drop, one off axis, near water drops (Z/a 3 and 2.4; the fold is at 2.24), a glass-like
+        // drop, μ → 1 far enough away to stay unfolded (sin β < 2(1 − 1/μ)), and a drop seen at 50°.
+        for (center, ior) in [
+            (DVec3::new(0.4, -0.2, 20.0), 1.333),
+            (DVec3::new(3.0, 2.0, 20.0), 1.333),
+            (DVec3::new(0.0, 0.0, 3.0), 1.333),
+            (DVec3::new(0.0, 0.0, 2.4), 1.333),
+            (DVec3::new(0.1, 0.0, 20.0), 1.49),
+            (DVec3::new(0.0, 0.1, 8000.0), 1.0001),
+            (DVec3::new(12.0, 0.0, 10.0), 1.333),
+        ] {
+            let (worst, impact, compared, intervals) =
+                profile_against_newton(camera, center, ior).expect("an unfolded drop has a profile");
+            println!("C {center}, μ {ior}: {intervals} intervals, {compared} directions, worst {worst:e} px, impact {impact:e}");
+            assert!(worst <= 1e-9 && impact <= 1e-9 && compared > 20000, "C {center}, μ {ior}: {worst:e} px");
+        }
+        // Folded drops (Z/a 2; μ → 1 at Z/a 20) have none: their maps solve every pixel exactly.
+        for (center, ior) in [(DVec3::new(0.0, 0.0, 2.0), 1.333), (DVec3::new(0.1, 0.0, 20.0), 1.0001)] {
+            assert!(profile_against_newton(camera, center, ior).is_none(), "C {center}, μ {ior}");
+        }
+    }
+
+    #[test]
+    fn the_profiles_jacobian_is_the_derivative_of_its_positions() {
+        let camera = Intrinsics::from_focal_px(3200.0, 640, 480, None).unwrap();
+        let frame = DropFrame::from_sphere(DVec3::new(0.4, -0.2, 20.0), 1.0).unwrap();
+        let model = PerspectiveModel::new(camera, frame, 1.333).unwrap().with_inverse(InverseMethod::Hermite);
+        let profile = model.angle_profile().unwrap();
+        let (axis, x, y) = (frame.axis(), frame.cam_from_drop.x_axis, frame.cam_from_drop.y_axis);
+        for k in 0..40 {
+            let theta = model.half_fov() * (f64::from(k) + 0.3) / 41.0;
+            let phi = f64::from(k) * 2.1;
+            let dir = axis * theta.cos() + (x * phi.cos() + y * phi.sin()) * theta.sin();
+            // Two tangents of unit length 1e-3 rad per output pixel.
+            let t1 = dir.cross(DVec3::new(0.3, 1.0, 0.2)).normalize() * 1e-3;
+            let t2 = dir.cross(t1).normalize() * 1e-3;
+            let hit = profile.locate(dir, Some([t1, t2])).unwrap();
+            for (t, j) in [t1, t2].into_iter().zip(hit.jacobian.unwrap()) {
+                let h = 1e-3;
+                let at = |e: f64| profile.locate((dir + e * t).normalize(), None).unwrap().pixel;
+                let numeric = (at(h) - at(-h)) / (2.0 * h);
+                assert!((numeric - j).length() <= 1e-5 * j.length().max(1e-3), "θ {theta}: {j} vs {numeric}");
             }
         }
     }

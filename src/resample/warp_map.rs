@@ -1,16 +1,20 @@
 //! The inverse map of a view: for every output pixel, where in the photo its samples come from.
 //!
-//! Built in two passes, both row-parallel: first the photo position of every output pixel centre; then, from
-//! the spacing of neighbouring centres (the map's Jacobian), the pixel's footprint in photo pixels, which sets
-//! its supersampling n × n (at least `supersample`, at most `max_supersample`), and the n² samples with their
-//! gains and trust weights ([`Correction::trust`]: the ramps of its criteria and of the kernel's support
+//! For the central model with its 1D profile (`drop::AngleProfile`, the command's case) the map is built in
+//! one row-parallel pass: per output pixel the view's direction and its derivatives, one profile lookup and a
+//! projection give the photo position and the map's Jacobian analytically; the Jacobian's columns give the
+//! pixel's footprint in photo pixels, which sets its supersampling n × n (at least `supersample`, at most
+//! `max_supersample`); gains come from T(s) tabulated at the profile's nodes. Other models take two passes:
+//! first the photo position of every output pixel centre, then the footprint from the spacing of
+//! neighbouring centres. Either way each pixel gets n² samples with their gains and trust weights ([`Correction::trust`]: the ramps of its criteria and of the kernel's support
 //! inside the drop's rim). Applying the map averages each pixel's samples; alpha is the mean of their trust
 //! weights times the photo's alpha. Everything is per pixel, so the output does not depend on the number of
 //! threads.
 
 use super::kernel::Interpolation;
 use super::trust_profile::TrustProfile;
-use crate::drop::DropModel;
+use crate::drop::angle_profile::ProfileHit;
+use crate::drop::{AngleProfile, DropModel};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::radiometry::Correction;
@@ -129,15 +133,25 @@ impl WarpMap {
         let (width, height) = view.size();
         let reach = config.interpolation.support_radius() / model.radius_px();
         let trust = TrustProfile::new(&config.correction, model.ior(), reach);
+        let profiled = match model {
+            DropModel::Perspective(m) => m.angle_profile().map(|p| ProfiledMap::new(p, &config.correction, m.ior)),
+            _ => None,
+        };
         let sampler = Sampler { model, view, input_size, config, trust };
-        // Pass 1: photo positions of the output pixel centres.
-        let centres: Vec<Option<(DVec2, f64)>> = (0..height)
-            .into_par_iter()
-            .flat_map_iter(|y| (0..width).map(move |x| (x, y)).collect::<Vec<_>>())
-            .map(|(x, y)| sampler.locate(DVec2::new(f64::from(x), f64::from(y))))
-            .collect();
-        // Pass 2: footprints, supersampling and taps, row by row, each row into one flat buffer.
-        let rows: Vec<Row> = (0..height).into_par_iter().map(|y| sampler.row(y, &centres)).collect();
+        let rows: Vec<Row> = match &profiled {
+            // One pass: every pixel's position, Jacobian, supersampling and taps from the 1D profile.
+            Some(fast) => (0..height).into_par_iter().map(|y| sampler.row_profiled(y, fast)).collect(),
+            None => {
+                // Pass 1: photo positions of the output pixel centres.
+                let centres: Vec<Option<(DVec2, f64)>> = (0..height)
+                    .into_par_iter()
+                    .flat_map_iter(|y| (0..width).map(move |x| (x, y)).collect::<Vec<_>>())
+                    .map(|(x, y)| sampler.locate(DVec2::new(f64::from(x), f64::from(y))))
+                    .collect();
+                // Pass 2: footprints from the neighbours, supersampling and taps, row by row.
+                (0..height).into_par_iter().map(|y| sampler.row(y, &centres)).collect()
+            }
+        };
         let mut starts = Vec::with_capacity(width as usize * height as usize + 1);
         let mut subsamples = Vec::with_capacity(width as usize * height as usize);
         let mut taps = Vec::with_capacity(rows.iter().map(|r| r.taps.len()).sum());
@@ -265,11 +279,40 @@ impl Sampler<'_> {
     /// The outermost photo position inside the photo that sees output position `p`'s direction (a folded
     /// drop offers several), and its impact parameter.
     fn locate(&self, p: DVec2) -> Option<(DVec2, f64)> {
-        let (w, h) = (f64::from(self.input_size.0), f64::from(self.input_size.1));
-        let inside = |q: DVec2| q.x >= -0.5 && q.y >= -0.5 && q.x <= w - 0.5 && q.y <= h - 0.5;
         let dir = self.view.dir_cam(p, self.model.frame())?;
-        let hit = self.model.scene_to_pixels(dir).into_iter().flatten().find(|h| inside(h.pixel))?;
+        let hit = self.model.scene_to_pixels(dir).into_iter().flatten().find(|h| self.inside(h.pixel))?;
         Some((hit.pixel, hit.impact))
+    }
+
+    /// Whether photo position `q` is on the photo (within its outer pixels' squares).
+    #[inline(always)]
+    fn inside(&self, q: DVec2) -> bool {
+        let (w, h) = (f64::from(self.input_size.0), f64::from(self.input_size.1));
+        q.x >= -0.5 && q.y >= -0.5 && q.x <= w - 0.5 && q.y <= h - 0.5
+    }
+
+    /// Output row `y` from the drop's profile: positions and Jacobians by lookup, the footprint the longer
+    /// of the Jacobian's two columns (photo pixels per output pixel along x and along y).
+    fn row_profiled(&self, y: u32, fast: &ProfiledMap) -> Row {
+        let (width, _) = self.view.size();
+        let frame = self.model.frame();
+        let mut row = Row::with_capacity(width);
+        for x in 0..width {
+            let p = DVec2::new(f64::from(x), f64::from(y));
+            let centre = self
+                .view
+                .dir_cam_with_tangents(p, frame)
+                .and_then(|(dir, tangents)| fast.profile.locate(dir, tangents))
+                .filter(|h| self.inside(h.pixel));
+            let footprint = centre.and_then(|h| h.jacobian).map_or(1.0, |[a, b]| finite_or_one(a.length().max(b.length())));
+            let n = self.samples_per_axis(centre.is_some(), footprint);
+            let sample = |q: DVec2| {
+                let hit = fast.profile.locate(self.view.dir_cam(q, frame)?, None).filter(|h| self.inside(h.pixel))?;
+                Some(fast.tap(&hit, self))
+            };
+            row.push_pixel(p, n, centre.map(|h| fast.tap(&h, self)), sample);
+        }
+        row
     }
 
     /// The tap of a sample at photo position `pos` and impact `impact`: its gain and its trust, the kernel's
@@ -282,9 +325,9 @@ impl Sampler<'_> {
 
     /// Samples per axis of an output pixel whose centre maps to `centre` with footprint `footprint`: one
     /// per [`SAMPLE_SPAN`] photo pixels of footprint, rounded up.
-    fn samples_per_axis(&self, centre: Option<(DVec2, f64)>, footprint: f64) -> u32 {
+    fn samples_per_axis(&self, centre: bool, footprint: f64) -> u32 {
         let least = self.config.supersample.max(1);
-        if centre.is_none() && footprint <= 1.0 {
+        if !centre && footprint <= 1.0 {
             least
         } else {
             ((footprint / SAMPLE_SPAN).ceil() as u32).clamp(least, self.config.max_supersample.max(least))
@@ -300,11 +343,7 @@ impl Sampler<'_> {
             }
             centres[(y as usize) * width as usize + x as usize].map(|c| c.0)
         };
-        let mut row = Row {
-            subsamples: Vec::with_capacity(width as usize),
-            tap_counts: Vec::with_capacity(width as usize),
-            taps: Vec::new(),
-        };
+        let mut row = Row::with_capacity(width);
         for x in 0..width {
             let (xi, yi) = (i64::from(x), i64::from(y));
             let centre = centres[y as usize * width as usize + x as usize];
@@ -313,28 +352,78 @@ impl Sampler<'_> {
                 [centre_at(xi - 1, yi), centre_at(xi + 1, yi)],
                 [centre_at(xi, yi - 1), centre_at(xi, yi + 1)],
             );
-            let n = self.samples_per_axis(centre, footprint);
-            let before = row.taps.len();
-            for j in 0..n {
-                for i in 0..n {
-                    let sample = if n == 1 {
-                        centre
-                    } else {
-                        let offset = DVec2::new(
-                            (f64::from(i) + 0.5) / f64::from(n) - 0.5,
-                            (f64::from(j) + 0.5) / f64::from(n) - 0.5,
-                        );
-                        self.locate(DVec2::new(f64::from(x), f64::from(y)) + offset)
-                    };
-                    if let Some((pos, impact)) = sample {
-                        row.taps.push(self.tap(pos, impact));
-                    }
-                }
-            }
-            row.subsamples.push((n * n) as u16);
-            row.tap_counts.push((row.taps.len() - before) as u32);
+            let n = self.samples_per_axis(centre.is_some(), footprint);
+            let tap = |(pos, impact): (DVec2, f64)| self.tap(pos, impact);
+            row.push_pixel(DVec2::new(f64::from(x), f64::from(y)), n, centre.map(tap), |q| self.locate(q).map(tap));
         }
         row
+    }
+}
+
+impl Row {
+    fn with_capacity(width: u32) -> Self {
+        let n = width as usize;
+        Self { subsamples: Vec::with_capacity(n), tap_counts: Vec::with_capacity(n), taps: Vec::with_capacity(n) }
+    }
+
+    /// Appends the output pixel at `p` with n × n samples: the `centre` tap when n is 1, else `sample` at
+    /// the n² sub-pixel positions (missing ones still counted in `subsamples`).
+    #[inline]
+    fn push_pixel(&mut self, p: DVec2, n: u32, centre: Option<Tap>, sample: impl Fn(DVec2) -> Option<Tap>) {
+        let before = self.taps.len();
+        if n == 1 {
+            self.taps.extend(centre);
+        } else {
+            for j in 0..n {
+                for i in 0..n {
+                    let offset = DVec2::new(
+                        (f64::from(i) + 0.5) / f64::from(n) - 0.5,
+                        (f64::from(j) + 0.5) / f64::from(n) - 0.5,
+                    );
+                    self.taps.extend(sample(p + offset));
+                }
+            }
+        }
+        self.subsamples.push((n * n) as u16);
+        self.tap_counts.push((self.taps.len() - before) as u32);
+    }
+}
+
+/// What a profiled map build shares: the drop's profile and T(s) at its nodes.
+struct ProfiledMap<'a> {
+    profile: &'a AngleProfile,
+    /// T(s) at the profile's nodes when the correction divides by it.
+    transmittance: Option<Vec<f64>>,
+    min_transmittance: f64,
+}
+
+impl<'a> ProfiledMap<'a> {
+    fn new(profile: &'a AngleProfile, correction: &Correction, ior: f64) -> Self {
+        let transmittance = correction.transmittance.map(|p| {
+            let impacts: Vec<f64> = profile.impacts().collect();
+            impacts.par_iter().map(|&s| crate::optics::transmittance(s, ior, p)).collect()
+        });
+        Self { profile, transmittance, min_transmittance: correction.min_transmittance }
+    }
+
+    /// The tap of a profile hit: the gain 1/T capped as [`Correction::gain`] caps it, T interpolated at
+    /// the profile's nodes; the trust weight from the exact function at the interpolated impact.
+    #[inline(always)]
+    fn tap(&self, hit: &ProfileHit, sampler: &Sampler) -> Tap {
+        let gain = match &self.transmittance {
+            Some(t) => (1.0 / hit.stencil.value(t).max(self.min_transmittance)) as f32,
+            None => 1.0,
+        };
+        Tap { pos: hit.pixel, gain, weight: sampler.trust.weight(hit.impact) }
+    }
+}
+
+/// `x` when finite, else 1 (a footprint that cannot be told).
+fn finite_or_one(x: f64) -> f64 {
+    if x.is_finite() {
+        x
+    } else {
+        1.0
     }
 }
 
@@ -348,16 +437,11 @@ fn footprint(centre: Option<DVec2>, along_x: [Option<DVec2>; 2], along_y: [Optio
         [None, Some(b)] => Some((b - c).length()),
         [None, None] => None,
     };
-    let fp = match (step(along_x), step(along_y)) {
+    finite_or_one(match (step(along_x), step(along_y)) {
         (Some(a), Some(b)) => a.max(b),
         (Some(a), None) | (None, Some(a)) => a,
         (None, None) => 1.0,
-    };
-    if fp.is_finite() {
-        fp
-    } else {
-        1.0
-    }
+    })
 }
 
 #[cfg(test)]
@@ -434,9 +518,13 @@ mod tests {
                 }
                 match (taps_of(&map, i), exact) {
                     ([tap], Ok(hit)) => {
-                        assert_eq!(tap.pos, hit.pixel, "pixel ({x}, {y})");
-                        assert_eq!(tap.gain, config.correction.gain(hit.impact, WATER));
-                        assert_eq!(tap.weight, config.correction.trust(hit.impact, WATER, reach));
+                        // The profile's bound (1e-9 px), T interpolated to within an f32 rounding of the
+                        // gain, the exact trust at an impact within 1e-9.
+                        assert!(tap.pos.distance(hit.pixel) <= 1e-9, "pixel ({x}, {y}): {} vs {}", tap.pos, hit.pixel);
+                        let gain = config.correction.gain(hit.impact, WATER);
+                        assert!((tap.gain - gain).abs() <= 2.0 * f32::EPSILON * gain, "gain {} vs {gain}", tap.gain);
+                        let weight = config.correction.trust(hit.impact, WATER, reach);
+                        assert!((tap.weight - weight).abs() <= 1e-6, "weight {} vs {weight}", tap.weight);
                         checked += 1;
                         fading += usize::from(tap.weight > 0.0 && tap.weight < 1.0);
                     }
@@ -468,6 +556,46 @@ mod tests {
     }
 
     #[test]
+    fn the_profiled_map_equals_the_exact_per_pixel_map_within_its_bounds() {
+        // The README's drop and the exact model solving every pixel by bracketed Newton, with footprints from
+        // neighbouring pixels: same samples per pixel except where a footprint sits on a multiple of
+        // SAMPLE_SPAN (central differences and the analytic Jacobian differ by second-order terms), positions
+        // within the profile's 1e-9 px, the same views to f32 rounding where the samples agree (measured: 0 of
+        // 30000 pixels differ at 60°, 19 of 10800 at 150°, all minified).
+        let fast = readme_model();
+        let DropModel::Perspective(m) = &fast else { unreachable!() };
+        let exact = DropModel::Perspective(m.clone().with_inverse(InverseMethod::Newton));
+        let photo = textured(640, 480);
+        for (view, supersample) in [(forward(60.0, 200, 150), 1), (forward(150.0, 120, 90), 1), (forward(100.0, 60, 45), 2)] {
+            let config = MapConfig { supersample, ..MapConfig::default() };
+            let (a, b) = (WarpMap::build(&fast, &view, (640, 480), &config), WarpMap::build(&exact, &view, (640, 480), &config));
+            let (oa, ob) = (a.apply(&photo).unwrap(), b.apply(&photo).unwrap());
+            let (mut differ, mut worst_pos, mut worst_px) = (0, 0.0f64, 0.0f32);
+            for i in 0..a.subsamples.len() {
+                if a.subsamples[i] != b.subsamples[i] {
+                    // Only in minified pixels (≥ 2 samples per axis), by one sample per axis: there a central
+                    // difference over one output pixel sees the map's curvature.
+                    let (na, nb) = (f64::from(a.subsamples[i]).sqrt(), f64::from(b.subsamples[i]).sqrt());
+                    assert!((na - nb).abs() == 1.0 && na.min(nb) >= 2.0, "pixel {i}: {na} vs {nb} per axis");
+                    differ += 1;
+                    continue;
+                }
+                let (ta, tb) = (taps_of(&a, i), taps_of(&b, i));
+                assert_eq!(ta.len(), tb.len(), "pixel {i}");
+                for (p, q) in ta.iter().zip(tb) {
+                    worst_pos = worst_pos.max(p.pos.distance(q.pos));
+                }
+                for c in 0..4 {
+                    worst_px = worst_px.max((oa.pixels[i][c] - ob.pixels[i][c]).abs());
+                }
+            }
+            println!("{view:?}: {differ} of {} pixels sample differently; positions within {worst_pos:e} px, values within {worst_px:e}", a.subsamples.len());
+            assert!(worst_pos <= 1e-9 && worst_px <= 1e-5, "{worst_pos:e} px, {worst_px:e}");
+            assert!(differ * 200 <= a.subsamples.len(), "{differ} pixels sample differently");
+        }
+    }
+
+    #[test]
     fn a_minifying_view_supersamples_its_footprint_at_the_models_positions() {
         // 24 × 18 output pixels for 60° where the default is 370 wide: each output pixel covers about 15 photo
         // pixels, so it takes the most samples allowed, each the model's pixel at its sub-pixel offset.
@@ -482,7 +610,8 @@ mod tests {
             let offset =
                 DVec2::new((f64::from(k) + 0.5) / f64::from(want) - 0.5, (f64::from(j) + 0.5) / f64::from(want) - 0.5);
             let dir = view.dir_cam(DVec2::new(12.0, 9.0) + offset, model.frame()).unwrap();
-            assert_eq!(taps_of(&map, i)[(j * want + k) as usize].pos, model.scene_to_pixel(dir).unwrap().pixel);
+            let exact = model.scene_to_pixel(dir).unwrap().pixel;
+            assert!(taps_of(&map, i)[(j * want + k) as usize].pos.distance(exact) <= 1e-9);
             assert_eq!(map.stats().max_supersample, u32::from(want));
         }
         // Finer than one output pixel per photo pixel at the centre (0.93 photo px per output px at 440 px

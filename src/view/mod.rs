@@ -51,6 +51,22 @@ impl View {
         }
     }
 
+    /// [`Self::dir_cam`] and its derivatives along the output pixel's x and y: exact for a perspective
+    /// view, central differences 1e-4 px either side for the panoramas (relative error about 1e-8; none
+    /// where a neighbour falls outside a fisheye's circle).
+    #[must_use]
+    pub fn dir_cam_with_tangents(&self, pixel: DVec2, frame: &DropFrame) -> Option<(DVec3, Option<[DVec3; 2]>)> {
+        if let Self::Perspective(v) = self {
+            let (d, [tx, ty]) = v.dir_drop_with_tangents(pixel);
+            let m = frame.cam_from_drop;
+            return Some((m * d, Some([m * tx, m * ty])));
+        }
+        let h = 1e-4;
+        let d = self.dir_cam(pixel, frame)?;
+        let along = |e: DVec2| Some((self.dir_cam(pixel + h * e, frame)? - self.dir_cam(pixel - h * e, frame)?) / (2.0 * h));
+        Some((d, along(DVec2::X).zip(along(DVec2::Y)).map(|(x, y)| [x, y])))
+    }
+
     /// A short name for reports: `perspective`, `equirect` or `fisheye`.
     #[must_use]
     pub fn kind(&self) -> &'static str {

@@ -56,6 +56,19 @@ impl PerspectiveView {
         let y = (pixel.y - 0.5 * (f64::from(self.height) - 1.0)) / self.focal_px;
         (self.drop_from_view * DVec3::new(x, y, 1.0)).normalize()
     }
+
+    /// [`Self::dir_drop`] and its derivatives along the output pixel's x and y (exact: the derivative of
+    /// n/|n| is (dn − d (d·dn))/|n|, with dn a column of the rotation over f').
+    #[must_use]
+    pub fn dir_drop_with_tangents(&self, pixel: DVec2) -> (DVec3, [DVec3; 2]) {
+        let x = (pixel.x - 0.5 * (f64::from(self.width) - 1.0)) / self.focal_px;
+        let y = (pixel.y - 0.5 * (f64::from(self.height) - 1.0)) / self.focal_px;
+        let n = self.drop_from_view * DVec3::new(x, y, 1.0);
+        let len = n.length();
+        let d = n / len;
+        let tangent = |dn: DVec3| (dn - d * d.dot(dn)) / (len * self.focal_px);
+        (d, [tangent(self.drop_from_view.x_axis), tangent(self.drop_from_view.y_axis)])
+    }
 }
 
 #[cfg(test)]
@@ -69,6 +82,18 @@ mod tests {
         let right_edge = v.dir_drop(DVec2::new(100.5, 25.0));
         assert!((right_edge.x.atan2(right_edge.z).to_degrees() - 45.0).abs() < 1e-12, "right edge at +h/2");
         assert!(v.dir_drop(DVec2::new(50.0, 0.0)).y < 0.0, "top row looks up");
+    }
+
+    #[test]
+    fn tangents_are_the_derivatives_of_the_direction() {
+        let v = PerspectiveView::new(Orientation::from_degrees(30.0, -20.0, 10.0), 1.5, 90, 70).unwrap();
+        let p = DVec2::new(13.2, 61.7);
+        let (d, [tx, ty]) = v.dir_drop_with_tangents(p);
+        assert!((d - v.dir_drop(p)).length() < 1e-15);
+        let h = 1e-4;
+        let nx = (v.dir_drop(p + DVec2::X * h) - v.dir_drop(p - DVec2::X * h)) / (2.0 * h);
+        let ny = (v.dir_drop(p + DVec2::Y * h) - v.dir_drop(p - DVec2::Y * h)) / (2.0 * h);
+        assert!((nx - tx).length() < 1e-9 * tx.length() + 1e-14 && (ny - ty).length() < 1e-9 * ty.length() + 1e-14);
     }
 
     #[test]

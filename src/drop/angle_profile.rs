@@ -1,0 +1,194 @@
+//! The central model's mapping as 1D functions of the scene angle, tabulated once per drop: per output pixel
+//! a map then needs one dot product, one table lookup and a pinhole projection, with no transcendental
+//! function and no solve.
+//!
+//! A scene direction `dir` at angle θ from the drop axis z_d is seen along the ray
+//! z_d cos γ(θ) − side sin γ(θ), `side` the unit vector of dir's offset from the axis (`docs/PHYSICS.md`
+//! section 4). With perp = dir − (dir·z_d) z_d (length sin θ) that ray is z_d C − perp S, where C = cos γ and
+//! S = sin γ / sin θ. γ is odd in θ, so C and S are even; they are tabulated in w = sin(θ/2), with
+//! 2w² = 1 − cos θ = |perp|² / (1 + cos θ): a square root per pixel and no arc-tangent. (They are smooth in
+//! 1 − cos θ too, but a complex singularity of γ(θ) at ±iθ_c, where g' vanishes for an imaginary γ, comes
+//! within θ_c²/2 of that table's start: 0.002 for a drop 3 radii away, which needed 2¹⁶ intervals.) The
+//! impact, odd in θ, is S |perp| / sin β. All is smooth up to the edge of the field (there γ → β with a zero
+//! slope). The profile holds C, S and s at equal steps of w, each an exact bracketed-Newton solution,
+//! interpolated by the four-point Lagrange cubic (error ∝ h⁴); the step is halved from 1024 intervals until
+//! the position error at every interval's middle (where it peaks) is at most [`PROFILE_TOLERANCE_PX`]. The
+//! derivative of the same cubic gives the map's Jacobian for the supersampling decision.
+
+use crate::camera::Intrinsics;
+use crate::numeric::lagrange4_weights;
+use glam::{DVec2, DVec3};
+use rayon::prelude::*;
+
+/// The largest position error, photo pixels, the profile may make at the middle of any interval (a quarter
+/// of the 1e-9 px asserted over the whole field in `drop::perspective`).
+pub const PROFILE_TOLERANCE_PX: f64 = 2.5e-10;
+
+/// The most intervals a profile may have (1.5 MiB); a drop that needs more keeps the exact per-pixel solve.
+const MAX_INTERVALS: usize = 1 << 16;
+
+/// C = cos γ, S = sin γ / sin θ and the impact s at equal steps of w = sin(θ/2) over [0, w_max].
+#[derive(Clone, Debug)]
+pub struct AngleProfile {
+    axis: DVec3,
+    camera: Intrinsics,
+    /// 1 / sin β: the impact is s = S sin θ / sin β (s itself is odd in θ).
+    inv_sin_beta: f64,
+    w_max: f64,
+    inv_step: f64,
+    nodes: Vec<[f64; 3]>,
+}
+
+/// Where a lookup falls in a profile: its first node and the four Lagrange weights, with those of the
+/// derivative per unit of w. [`Stencil::value`] interpolates any other quantity tabulated at the same nodes.
+#[derive(Clone, Copy, Debug)]
+pub struct Stencil {
+    first: usize,
+    w: [f64; 4],
+    dw: [f64; 4],
+}
+
+impl Stencil {
+    /// The cubic through `nodes[first..first + 4]` at the lookup's w.
+    #[inline(always)]
+    #[must_use]
+    pub fn value(&self, nodes: &[f64]) -> f64 {
+        let n = &nodes[self.first..self.first + 4];
+        self.w[0] * n[0] + self.w[1] * n[1] + self.w[2] * n[2] + self.w[3] * n[3]
+    }
+}
+
+/// What a profile says about one scene direction.
+#[derive(Clone, Copy, Debug)]
+pub struct ProfileHit {
+    /// The photo pixel that sees it.
+    pub pixel: DVec2,
+    /// The impact parameter of that pixel's ray, in [0, 1].
+    pub impact: f64,
+    /// The lookup, for quantities a map tabulates at the profile's nodes.
+    pub stencil: Stencil,
+    /// d pixel / d output pixel along the two tangents given to [`AngleProfile::locate`].
+    pub jacobian: Option<[DVec2; 2]>,
+}
+
+impl AngleProfile {
+    /// The profile over [0, `w_max`] of the drop with axis `axis` and angular radius asin(`sin_beta`) in
+    /// `camera`'s photo, from the exact `node(w)` = [C, S, s]; positions are bounded through `px_per_rad`, photo pixels per radian of ray at
+    /// most over the drop. `None` when the bound would need more than 2¹⁶ intervals.
+    pub fn build(
+        axis: DVec3,
+        camera: Intrinsics,
+        sin_beta: f64,
+        w_max: f64,
+        px_per_rad: f64,
+        node: impl Fn(f64) -> [f64; 3] + Sync,
+    ) -> Option<Self> {
+        let mut intervals = 1024usize;
+        let at = |k: usize, intervals: usize| if k == intervals { w_max } else { w_max * k as f64 / intervals as f64 };
+        let mut nodes: Vec<[f64; 3]> = (0..=intervals).into_par_iter().map(|k| node(at(k, intervals))).collect();
+        loop {
+            let step = w_max / intervals as f64;
+            let mids: Vec<[f64; 3]> =
+                (0..intervals).into_par_iter().map(|k| node((k as f64 + 0.5) * step)).collect();
+            let profile = Self { axis, camera, inv_sin_beta: 1.0 / sin_beta, w_max, inv_step: 1.0 / step, nodes };
+            let worst = mids
+                .iter()
+                .enumerate()
+                .map(|(k, exact)| profile.ray_error((k as f64 + 0.5) * step, exact))
+                .fold(0.0f64, f64::max);
+            let worst_px = worst * px_per_rad;
+            if worst_px <= PROFILE_TOLERANCE_PX {
+                return Some(profile);
+            }
+            // The error falls 16-fold per halving: give up as soon as the bound is out of reach.
+            let needed = intervals as f64 * (worst_px / PROFILE_TOLERANCE_PX).powf(0.25);
+            if intervals >= MAX_INTERVALS || !(needed <= 2.0 * MAX_INTERVALS as f64) {
+                return None;
+            }
+            nodes = profile.nodes.iter().zip(&mids).flat_map(|(&a, &m)| [a, m]).collect();
+            nodes.push(*profile.nodes.last()?);
+            intervals *= 2;
+        }
+    }
+
+    /// How far the interpolated ray at `w` is from the exact one of `exact` = [C, S, s], radians.
+    fn ray_error(&self, w: f64, exact: &[f64; 3]) -> f64 {
+        let Some(st) = self.stencil(w) else { return f64::INFINITY };
+        let sin_theta = 2.0 * w * (1.0 - w * w).max(0.0).sqrt();
+        let (c, s) = (self.interpolate(&st, 0), self.interpolate(&st, 1));
+        (c - exact[0]).hypot((s - exact[1]) * sin_theta)
+    }
+
+    #[inline(always)]
+    fn interpolate(&self, st: &Stencil, i: usize) -> f64 {
+        let n = &self.nodes[st.first..st.first + 4];
+        st.w[0] * n[0][i] + st.w[1] * n[1][i] + st.w[2] * n[2][i] + st.w[3] * n[3][i]
+    }
+
+    #[inline(always)]
+    fn derivative(&self, st: &Stencil, i: usize) -> f64 {
+        let n = &self.nodes[st.first..st.first + 4];
+        st.dw[0] * n[0][i] + st.dw[1] * n[1][i] + st.dw[2] * n[2][i] + st.dw[3] * n[3][i]
+    }
+
+    /// The lookup at `w`; `None` beyond the field of view (or NaN).
+    #[inline(always)]
+    fn stencil(&self, w: f64) -> Option<Stencil> {
+        if !(w >= 0.0 && w <= self.w_max * (1.0 + 4.0 * f64::EPSILON)) {
+            return None;
+        }
+        let x = w.min(self.w_max) * self.inv_step;
+        let last = self.nodes.len() - 1;
+        let first = (x as usize).min(last - 1).saturating_sub(1).min(last - 3);
+        let (w, dw) = lagrange4_weights(x - first as f64);
+        Some(Stencil { first, w, dw: dw.map(|d| d * self.inv_step) })
+    }
+
+    /// The impacts s at the nodes, for tabulating what depends on s alone and is even in it (the map's
+    /// transmittance).
+    pub fn impacts(&self) -> impl Iterator<Item = f64> + '_ {
+        self.nodes.iter().map(|n| n[2])
+    }
+
+    /// Number of intervals.
+    #[must_use]
+    pub fn intervals(&self) -> usize {
+        self.nodes.len() - 1
+    }
+
+    /// The photo pixel that sees the unit camera-frame direction `dir`, and, given the derivatives of `dir`
+    /// along the two axes of an output pixel, the derivatives of that pixel. `None` outside the field of
+    /// view or behind the camera.
+    #[inline]
+    #[must_use]
+    pub fn locate(&self, dir: DVec3, tangents: Option<[DVec3; 2]>) -> Option<ProfileHit> {
+        let c = dir.dot(self.axis);
+        let perp = dir - c * self.axis;
+        // 2w² = 1 − cos θ, without cancellation near the axis.
+        let w = (0.5 * if c > 0.0 { perp.length_squared() / (1.0 + c) } else { 1.0 - c }).sqrt();
+        let st = self.stencil(w)?;
+        let (cos_g, ratio) = (self.interpolate(&st, 0), self.interpolate(&st, 1));
+        let ray = self.axis * cos_g - perp * ratio;
+        let pixel = self.camera.pixel_of_ray(ray)?;
+        let jacobian = tangents.map(|ts| {
+            // d/d(cos θ) = −(1/4w) d/dw; C and S are even in w, so their slopes vanish with w (on the axis
+            // itself every tangent is perpendicular to it).
+            let per_cos = if w > 0.0 { -0.25 / w } else { 0.0 };
+            let (dc, ds) = (self.derivative(&st, 0) * per_cos, self.derivative(&st, 1) * per_cos);
+            ts.map(|t| {
+                let along = t.dot(self.axis);
+                let dray = self.axis * (dc * along) - (t - along * self.axis) * ratio - perp * (ds * along);
+                self.projection_derivative(ray, dray)
+            })
+        });
+        let impact = (ratio * perp.length() * self.inv_sin_beta).clamp(0.0, 1.0);
+        Some(ProfileHit { pixel, impact, stencil: st, jacobian })
+    }
+
+    /// d pixel for a change `dray` of the ray `ray` (pinhole projection).
+    #[inline(always)]
+    fn projection_derivative(&self, ray: DVec3, dray: DVec3) -> DVec2 {
+        let r = dray.z / ray.z;
+        DVec2::new(self.camera.fx * (dray.x - ray.x * r) / ray.z, self.camera.fy * (dray.y - ray.y * r) / ray.z)
+    }
+}
