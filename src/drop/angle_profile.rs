@@ -9,14 +9,14 @@
 //! 2w² = 1 − cos θ = |perp|² / (1 + cos θ): a square root per pixel and no arc-tangent. (They are smooth in
 //! 1 − cos θ too, but a complex singularity of γ(θ) at ±iθ_c, where g' vanishes for an imaginary γ, comes
 //! within θ_c²/2 of that table's start: 0.002 for a drop 3 radii away, which needed 2¹⁶ intervals.) The
-//! impact, odd in θ, is S |perp| / sin β. All is smooth up to the edge of the field (there γ → β with a zero
+//! impact is odd in θ, as w is, so smooth in w as well. All is smooth up to the edge of the field (there γ → β with a zero
 //! slope). The profile holds C, S and s at equal steps of w, each an exact bracketed-Newton solution,
 //! interpolated by the four-point Lagrange cubic (error ∝ h⁴); the step is halved from 1024 intervals until
 //! the position error at every interval's middle (where it peaks) is at most [`PROFILE_TOLERANCE_PX`]. The
 //! derivative of the same cubic gives the map's Jacobian for the supersampling decision.
 
 use crate::camera::Intrinsics;
-use crate::numeric::lagrange4_weights;
+use crate::numeric::{lagrange4_slope_weights, lagrange4_weights};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
@@ -32,20 +32,18 @@ const MAX_INTERVALS: usize = 1 << 16;
 pub struct AngleProfile {
     axis: DVec3,
     camera: Intrinsics,
-    /// 1 / sin β: the impact is s = S sin θ / sin β (s itself is odd in θ).
-    inv_sin_beta: f64,
     w_max: f64,
     inv_step: f64,
     nodes: Vec<[f64; 3]>,
 }
 
-/// Where a lookup falls in a profile: its first node and the four Lagrange weights, with those of the
-/// derivative per unit of w. [`Stencil::value`] interpolates any other quantity tabulated at the same nodes.
+/// Where a lookup falls in a profile: its first node, its position from it in node spacings and the four
+/// Lagrange weights. [`Stencil::value`] interpolates any other quantity tabulated at the same nodes.
 #[derive(Clone, Copy, Debug)]
 pub struct Stencil {
     first: usize,
+    t: f64,
     w: [f64; 4],
-    dw: [f64; 4],
 }
 
 impl Stencil {
@@ -72,13 +70,11 @@ pub struct ProfileHit {
 }
 
 impl AngleProfile {
-    /// The profile over [0, `w_max`] of the drop with axis `axis` and angular radius asin(`sin_beta`) in
-    /// `camera`'s photo, from the exact `node(w)` = [C, S, s]; positions are bounded through `px_per_rad`, photo pixels per radian of ray at
+    /// The profile over [0, `w_max`] of the drop with axis `axis` in `camera`'s photo, from the exact `node(w)` = [C, S, s]; positions are bounded through `px_per_rad`, photo pixels per radian of ray at
     /// most over the drop. `None` when the bound would need more than 2¹⁶ intervals.
     pub fn build(
         axis: DVec3,
         camera: Intrinsics,
-        sin_beta: f64,
         w_max: f64,
         px_per_rad: f64,
         node: impl Fn(f64) -> [f64; 3] + Sync,
@@ -90,7 +86,7 @@ impl AngleProfile {
             let step = w_max / intervals as f64;
             let mids: Vec<[f64; 3]> =
                 (0..intervals).into_par_iter().map(|k| node((k as f64 + 0.5) * step)).collect();
-            let profile = Self { axis, camera, inv_sin_beta: 1.0 / sin_beta, w_max, inv_step: 1.0 / step, nodes };
+            let profile = Self { axis, camera, w_max, inv_step: 1.0 / step, nodes };
             let worst = mids
                 .iter()
                 .enumerate()
@@ -125,10 +121,13 @@ impl AngleProfile {
         st.w[0] * n[0][i] + st.w[1] * n[1][i] + st.w[2] * n[2][i] + st.w[3] * n[3][i]
     }
 
+    /// d/dw of columns 0 and 1 at the stencil's position.
     #[inline(always)]
-    fn derivative(&self, st: &Stencil, i: usize) -> f64 {
+    fn slopes(&self, st: &Stencil) -> (f64, f64) {
         let n = &self.nodes[st.first..st.first + 4];
-        st.dw[0] * n[0][i] + st.dw[1] * n[1][i] + st.dw[2] * n[2][i] + st.dw[3] * n[3][i]
+        let dw = lagrange4_slope_weights(st.t).map(|d| d * self.inv_step);
+        let slope = |i: usize| dw[0] * n[0][i] + dw[1] * n[1][i] + dw[2] * n[2][i] + dw[3] * n[3][i];
+        (slope(0), slope(1))
     }
 
     /// The lookup at `w`; `None` beyond the field of view (or NaN).
@@ -140,12 +139,11 @@ impl AngleProfile {
         let x = w.min(self.w_max) * self.inv_step;
         let last = self.nodes.len() - 1;
         let first = (x as usize).min(last - 1).saturating_sub(1).min(last - 3);
-        let (w, dw) = lagrange4_weights(x - first as f64);
-        Some(Stencil { first, w, dw: dw.map(|d| d * self.inv_step) })
+        let t = x - first as f64;
+        Some(Stencil { first, t, w: lagrange4_weights(t) })
     }
 
-    /// The impacts s at the nodes, for tabulating what depends on s alone and is even in it (the map's
-    /// transmittance).
+    /// The impacts s at the nodes, for tabulating what depends on s alone (the map's transmittance).
     pub fn impacts(&self) -> impl Iterator<Item = f64> + '_ {
         self.nodes.iter().map(|n| n[2])
     }
@@ -169,26 +167,25 @@ impl AngleProfile {
         let st = self.stencil(w)?;
         let (cos_g, ratio) = (self.interpolate(&st, 0), self.interpolate(&st, 1));
         let ray = self.axis * cos_g - perp * ratio;
-        let pixel = self.camera.pixel_of_ray(ray)?;
+        if !(ray.z > 0.0) {
+            return None;
+        }
+        let inv_z = 1.0 / ray.z;
+        let cam = &self.camera;
+        let pixel = DVec2::new(cam.fx * ray.x * inv_z + cam.cx, cam.fy * ray.y * inv_z + cam.cy);
         let jacobian = tangents.map(|ts| {
             // d/d(cos θ) = −(1/4w) d/dw; C and S are even in w, so their slopes vanish with w (on the axis
             // itself every tangent is perpendicular to it).
             let per_cos = if w > 0.0 { -0.25 / w } else { 0.0 };
-            let (dc, ds) = (self.derivative(&st, 0) * per_cos, self.derivative(&st, 1) * per_cos);
+            let (dc, ds) = self.slopes(&st);
+            let (dc, ds) = (dc * per_cos, ds * per_cos);
             ts.map(|t| {
                 let along = t.dot(self.axis);
                 let dray = self.axis * (dc * along) - (t - along * self.axis) * ratio - perp * (ds * along);
-                self.projection_derivative(ray, dray)
+                let r = dray.z * inv_z;
+                DVec2::new(cam.fx * (dray.x - ray.x * r) * inv_z, cam.fy * (dray.y - ray.y * r) * inv_z)
             })
         });
-        let impact = (ratio * perp.length() * self.inv_sin_beta).clamp(0.0, 1.0);
-        Some(ProfileHit { pixel, impact, stencil: st, jacobian })
-    }
-
-    /// d pixel for a change `dray` of the ray `ray` (pinhole projection).
-    #[inline(always)]
-    fn projection_derivative(&self, ray: DVec3, dray: DVec3) -> DVec2 {
-        let r = dray.z / ray.z;
-        DVec2::new(self.camera.fx * (dray.x - ray.x * r) / ray.z, self.camera.fy * (dray.y - ray.y * r) / ray.z)
+        Some(ProfileHit { pixel, impact: self.interpolate(&st, 2).clamp(0.0, 1.0), stencil: st, jacobian })
     }
 }

@@ -115,8 +115,7 @@ impl PerspectiveModel {
         self.profile = (method == InverseMethod::Hermite && !self.is_folded())
             .then(|| {
                 let w_max = (0.5 * self.g_max).sin();
-                let (axis, sin_beta) = (self.frame.axis(), self.frame.sin_beta);
-                AngleProfile::build(axis, self.camera, sin_beta, w_max, self.px_per_rad(), |w| self.profile_node(w))
+                AngleProfile::build(self.frame.axis(), self.camera, w_max, self.px_per_rad(), |w| self.profile_node(w))
             })
             .flatten()
             .map(Arc::new);

@@ -3,19 +3,27 @@
 //! 1D profile (`drop::angle_profile`), where slopes are not known in closed form at every node.
 
 /// The weights of the samples at nodes 0, 1, 2, 3 for the position `t` (in node spacings from node 0;
-/// `t` ∈ [0, 3], best in [1, 2]), and the weights of the interpolant's derivative d/dt.
+/// `t` ∈ [0, 3], best in [1, 2]).
 #[inline(always)]
 #[must_use]
-pub fn lagrange4_weights(t: f64) -> ([f64; 4], [f64; 4]) {
+pub fn lagrange4_weights(t: f64) -> [f64; 4] {
     let (a, b, c, d) = (t, t - 1.0, t - 2.0, t - 3.0);
-    let w = [-b * c * d / 6.0, a * c * d / 2.0, -a * b * d / 2.0, a * b * c / 6.0];
-    let dw = [
-        -(c * d + b * d + b * c) / 6.0,
-        (c * d + a * d + a * c) / 2.0,
-        -(b * d + a * d + a * b) / 2.0,
-        (b * c + a * c + a * b) / 6.0,
-    ];
-    (w, dw)
+    let (sixth, half) = (1.0 / 6.0, 0.5);
+    [-sixth * (b * c * d), half * (a * c * d), -half * (a * b * d), sixth * (a * b * c)]
+}
+
+/// The weights of the derivative d/dt of the cubic of [`lagrange4_weights`] at `t`.
+#[inline(always)]
+#[must_use]
+pub fn lagrange4_slope_weights(t: f64) -> [f64; 4] {
+    let (a, b, c, d) = (t, t - 1.0, t - 2.0, t - 3.0);
+    let (sixth, half) = (1.0 / 6.0, 0.5);
+    [
+        -sixth * (c * d + b * d + b * c),
+        half * (c * d + a * d + a * c),
+        -half * (b * d + a * d + a * b),
+        sixth * (b * c + a * c + a * b),
+    ]
 }
 
 #[cfg(test)]
@@ -29,12 +37,12 @@ mod tests {
         let samples = [f(0.0), f(1.0), f(2.0), f(3.0)];
         for k in 0..=60 {
             let t = f64::from(k) / 20.0;
-            let (w, dw) = lagrange4_weights(t);
+            let (w, dw) = (lagrange4_weights(t), lagrange4_slope_weights(t));
             let v: f64 = w.iter().zip(samples).map(|(w, s)| w * s).sum();
             let dv: f64 = dw.iter().zip(samples).map(|(w, s)| w * s).sum();
             assert!((v - f(t)).abs() < 1e-12 && (dv - df(t)).abs() < 1e-12, "t {t}: {v} {dv}");
         }
-        assert_eq!(lagrange4_weights(1.0).0, [0.0, 1.0, 0.0, 0.0]);
-        assert_eq!(lagrange4_weights(2.0).0, [0.0, 0.0, 1.0, 0.0]);
+        assert_eq!(lagrange4_weights(1.0), [0.0, 1.0, 0.0, 0.0]);
+        assert_eq!(lagrange4_weights(2.0), [0.0, 0.0, 1.0, 0.0]);
     }
 }

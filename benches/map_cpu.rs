@@ -1,0 +1,63 @@
+//! CPU time of one map build on one thread, for a machine shared with other work (where wall-clock
+//! benchmarks swing with the load): the default 512 × 512 60° view of the bundled sample, bracketed Newton
+//! per pixel (the library's default inverse) against the angle profile (the command's), and a 1024 × 1024
+//! view with the profile.
+//!
+//!     cargo bench --bench map_cpu
+//!
+//! Each build is repeated until it has used 2 s of CPU time on its thread (read from
+//! /proc/thread-self/stat, Linux only); prints the CPU time per build and the ratio.
+
+use drop_undistort::camera::Intrinsics;
+use drop_undistort::drop::{DropCircle, DropFrame, DropModel, InverseMethod, PerspectiveModel};
+use drop_undistort::resample::{MapConfig, WarpMap};
+use drop_undistort::view::{Orientation, PerspectiveView, View};
+use glam::DVec2;
+
+/// This thread's CPU time (user + system), seconds; `None` off Linux.
+fn thread_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    // Fields after the command name (which is in parentheses): state is field 3, utime 14, stime 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// CPU seconds per call of `build`, over calls adding up to at least 2 s.
+fn cpu_per_call(mut build: impl FnMut()) -> Option<f64> {
+    build();
+    let start = thread_cpu_seconds()?;
+    let mut calls = 0u32;
+    loop {
+        build();
+        calls += 1;
+        let used = thread_cpu_seconds()? - start;
+        if used >= 2.0 {
+            return Some(used / f64::from(calls));
+        }
+    }
+}
+
+fn main() {
+    let camera = Intrinsics::from_focal_px(3200.0, 640, 480, None).unwrap();
+    let circle = DropCircle::new(DVec2::new(383.6, 207.5), 160.2).unwrap();
+    let frame = DropFrame::from_circle(&circle, &camera).unwrap();
+    let exact = PerspectiveModel::new(camera, frame, 1.333).unwrap();
+    let newton = DropModel::Perspective(exact.clone());
+    let profiled = DropModel::Perspective(exact.with_inverse(InverseMethod::Hermite));
+    let view = |size| View::Perspective(PerspectiveView::new(Orientation::default(), 60f64.to_radians(), size, size).unwrap());
+    let config = MapConfig::default();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    pool.install(|| {
+        let run = |model: &DropModel, size| cpu_per_call(|| drop(WarpMap::build(model, &view(size), (640, 480), &config)));
+        let (Some(n), Some(p), Some(p1024)) = (run(&newton, 512), run(&profiled, 512), run(&profiled, 1024)) else {
+            println!("skipped: no /proc/thread-self/stat on this system");
+            return;
+        };
+        println!("map build, 1 thread, CPU time per build (load {}):", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
+        println!("  512x512 bracketed Newton per pixel: {:8.2} ms", 1e3 * n);
+        println!("  512x512 angle profile:              {:8.2} ms  ({:.1}x faster)", 1e3 * p, n / p);
+        println!("  1024x1024 angle profile:            {:8.2} ms", 1e3 * p1024);
+    });
+}
