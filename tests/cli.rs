@@ -54,8 +54,9 @@ fn the_readme_command_writes_a_forward_view_and_a_grid_into_a_folder_named_after
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(files_in(dir.path()), ["drop-undistort/grid_3x3.png", "drop-undistort/view_yaw0_pitch0.png"]);
     let view = decode_image(&dir.path().join("drop-undistort/view_yaw0_pitch0.png")).unwrap();
-    // Default size: one output pixel per photo pixel at the drop centre, 4:3.
-    assert_eq!((view.info.width, view.info.height), (370, 278));
+    // Default size: one output pixel per photo pixel at the drop centre (its exact pitch, with the −γ
+    // term: 10 % finer than the deflection alone), 4:3.
+    assert_eq!((view.info.width, view.info.height), (411, 308));
     assert_eq!(view.info.bits_per_channel, 8);
     let opaque = view.image.pixels.iter().filter(|p| p[3] > 0.99).count();
     assert!(opaque as f64 > 0.95 * view.image.pixels.len() as f64, "the forward view is trusted almost everywhere");

@@ -320,11 +320,31 @@ impl PerspectiveModel {
         self.g_max.max(-self.g_min)
     }
 
-    /// Scene angle per photo pixel at the drop centre, from the deflection alone: 2(1 − 1/μ) / r_px with
-    /// r_px = f tan β the drop's radius in pixels.
+    /// Scene angle per photo pixel at the drop's centre pixel (where the axis images) in the photo's
+    /// direction of finest pitch, radians per pixel. A ray at a small angle γ from the axis sees the scene
+    /// at |g(γ)| ≈ |g'(0)| γ from it, in the plane of ray and axis, whatever the azimuth, with
+    /// g'(0) = D0'(0)/sin β − 1 = 2(1 − 1/μ)/sin β − 1 (the −1 is the −γ term); and a pixel step e at the
+    /// centre pixel turns the ray by |(a − r (r·a))| / |w|, a = (e_x/fx, e_y/fy, 0), r = w/|w| the axis,
+    /// w = ((u − cx)/fx, (v − cy)/fy, 1): smallest along the eigenvector of the 2 × 2 form
+    /// D (I − r₂ r₂ᵀ) D, D = diag(1/fx, 1/fy), r₂ = (r_x, r_y) (the radial direction, cos²α/f for a drop α
+    /// off axis and fx = fy). Folded drops (g'(0) < 0: the centre shows the inner branch, which views do not
+    /// use) keep the deflection-only 2(1 − 1/μ)/(fx tan β).
     #[must_use]
     pub fn center_resolution(&self) -> f64 {
-        2.0 * (1.0 - 1.0 / self.ior) / (self.camera.fx * self.frame.beta.tan())
+        let slope = self.g_prime(0.0);
+        if self.is_folded() || !(slope > 0.0) {
+            return 2.0 * (1.0 - 1.0 / self.ior) / (self.camera.fx * self.frame.beta.tan());
+        }
+        let r = self.frame.axis();
+        let (dx, dy) = (1.0 / self.camera.fx, 1.0 / self.camera.fy);
+        // The form's entries, and its smallest eigenvalue in the stable closed form.
+        let (a, b, c) = (dx * dx * (1.0 - r.x * r.x), -dx * dy * r.x * r.y, dy * dy * (1.0 - r.y * r.y));
+        let half_trace = 0.5 * (a + c);
+        let radius = (0.5 * (a - c)).hypot(b);
+        let largest = half_trace + radius;
+        let smallest = if largest > 0.0 { (a * c - b * b) / largest } else { 0.0 };
+        // |w| = 1/r_z at the pixel where the axis images.
+        slope * smallest.max(0.0).sqrt() * r.z
     }
 }
 
@@ -465,6 +485,38 @@ mod tests {
                 let at = |e: f64| profile.locate((dir + e * t).normalize(), None).unwrap().pixel;
                 let numeric = (at(h) - at(-h)) / (2.0 * h);
                 assert!((numeric - j).length() <= 1e-5 * j.length().max(1e-3), "θ {theta}: {j} vs {numeric}");
+            }
+        }
+    }
+
+    #[test]
+    fn center_resolution_is_the_finest_pitch_of_the_exact_model_at_the_centre() {
+        // Finite differences of the exact model at the pixel where the axis images, in 720 directions: the
+        // smallest angle per pixel. For the sample drop the −γ term makes it 10 % finer than the deflection
+        // alone says (2(1 − 1/μ)/(f tan β)).
+        for (fx, fy, center) in [
+            (3200.0, 3200.0, DVec3::new(0.4, -0.2, 20.0)),
+            (3200.0, 3200.0, DVec3::new(6.0, 4.0, 20.0)),
+            (900.0, 1000.0, DVec3::new(-1.5, 2.5, 8.0)),
+        ] {
+            let camera = Intrinsics { fx, fy, cx: 320.0, cy: 240.0 };
+            let frame = DropFrame::from_sphere(center, 1.0).unwrap();
+            let model = PerspectiveModel::new(camera, frame, 1.333).unwrap();
+            let c = camera.pixel_of_ray(frame.axis()).unwrap();
+            let h = 1e-3;
+            let finest = (0..720)
+                .map(|k| {
+                    let e = DVec2::from_angle(f64::from(k) * std::f64::consts::PI / 720.0);
+                    let at = |p: DVec2| model.pixel_to_scene(p).unwrap().dir_cam;
+                    angle_between(at(c + h * e), at(c - h * e)) / (2.0 * h)
+                })
+                .fold(f64::INFINITY, f64::min);
+            let exact = model.center_resolution();
+            assert!((finest - exact).abs() <= 1e-6 * exact, "fx {fx}, C {center}: {finest:e} vs {exact:e}");
+            let deflection_only = 2.0 * (1.0 - 1.0 / 1.333) / (fx * frame.beta.tan());
+            if center.z == 20.0 && center.x < 1.0 {
+                let ratio = exact / deflection_only;
+                assert!((ratio - 0.901).abs() < 0.002, "ratio {ratio}");
             }
         }
     }

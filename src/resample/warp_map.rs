@@ -615,8 +615,8 @@ mod tests {
             assert_eq!(map.stats().max_supersample, u32::from(want));
         }
         // Finer than one output pixel per photo pixel at the centre (0.93 photo px per output px at 440 px
-        // wide; at the default 370 it is 1.03, since the default size ignores the −γ term of the model's
-        // centre pitch): one sample, or `supersample` at least.
+        // wide; the default size, with the −γ term of the model's centre pitch, is 411 wide: 1.00): one
+        // sample, or `supersample` at least.
         let view = forward(60.0, 440, 330);
         let map = WarpMap::build(&model, &view, (640, 480), &MapConfig::default());
         assert_eq!(map.subsamples[165 * 440 + 220], 1);
@@ -698,13 +698,15 @@ mod tests {
         // Trust ends where the drop's relative sampling density falls to 1/8 (radially D0'(0)/D0'(s)). The exact
         // model's radial pitch, angle per photo pixel, is (D0'(s) cos γ − sin β)/(f tan β) (times the pinhole's
         // pixel-to-ray factor, within 0.5 % over this drop), so at most D0'(s)/(f tan β) ≤ 8 D0'(0)/(f tan β),
-        // 8 times the model's `center_resolution`. A tile of the default size has f' = 1/center_resolution
-        // and cos²φ/f' radians per pixel at φ from its axis, so it stretches a photo pixel over at most
-        // 8·1.005/cos²φ output pixels. Both are checked, the first with the model's own derivative.
+        // 8 times the deflection-only centre pitch p0 = D0'(0)/(f tan β) (the density criterion's reference;
+        // the model's `center_resolution`, with the −γ term, is 10 % finer). A tile of f' output pixels has
+        // cos²φ/f' radians per pixel at φ from its axis, so it stretches a photo pixel over at most
+        // 8·1.005·p0·f'/cos²φ output pixels. Both are checked, the first with the model's own derivative.
         let model = readme_model();
         let frame = *model.frame();
         assert!(deflection_refraction_ds(0.0, WATER) > 0.0);
         let bound = 8.0 * 1.005;
+        let pitch0 = deflection_refraction_ds(0.0, WATER) / model.radius_px();
         let grid = ViewGrid::new(3, 3, model.half_fov(), 1, 1).unwrap();
         let hfov = grid.views[0].hfov;
         let side = (2.0 * (0.5 * hfov).tan() / model.center_resolution()).round() as u32;
@@ -726,7 +728,7 @@ mod tests {
                     let radial = (tap.pos - DVec2::new(383.6, 207.5)).normalize();
                     let seen = |p: DVec2| model.pixel_to_scene(p).unwrap().dir_cam;
                     let pitch = seen(tap.pos + 0.5 * radial).angle_between(seen(tap.pos - 0.5 * radial));
-                    worst_pitch = worst_pitch.max(pitch / model.center_resolution());
+                    worst_pitch = worst_pitch.max(pitch / pitch0);
                     // The view's stretch: output pixels per photo pixel in the worst direction, from the map's
                     // Jacobian (photo pixels per output pixel) by central differences.
                     let p = DVec2::new(f64::from(x), f64::from(y));
@@ -743,7 +745,7 @@ mod tests {
                     let (tr, det) = (m.x_axis.x + m.y_axis.y, m.determinant());
                     let stretch = (0.5 * (tr + (tr * tr - 4.0 * det).max(0.0).sqrt())).sqrt();
                     let cos_phi = tile.dir_drop(p).dot(tile.orientation.drop_from_view().z_axis);
-                    let view_factor = tile.focal_px() * model.center_resolution() / (cos_phi * cos_phi);
+                    let view_factor = tile.focal_px() * pitch0 / (cos_phi * cos_phi);
                     worst_stretch = worst_stretch.max(stretch);
                     assert!(
                         stretch <= bound * view_factor,
