@@ -4,12 +4,17 @@
     python3 benches/cv2_remap.py
 
 Runs `cargo run --release --example export_map` (the default view: the bundled sample, perspective model,
-1024 x 1024, 60 deg) and times cv2.remap with INTER_CUBIC and INTER_NEAREST on the 8-bit RGB photo and on the
-linear float RGBA photo (what WarpMap::apply resamples), median of 20 runs, on OpenCV's default threads.
+1024 x 1024, 60 deg) and times cv2.remap with INTER_CUBIC, INTER_LINEAR and INTER_NEAREST on the 8-bit RGB
+photo and on the linear float RGBA photo (what WarpMap::apply resamples), median of 20 runs, on OpenCV's
+default threads. In the same run it times the command on the same view (target/release/drop-undistort, built
+by `cargo build --release`; median of 7 runs of its JSON report's timings_ms) and prints issue 11's judged
+ratios: map + resample against cv2.remap bilinear, and resample (the apply alone) against INTER_CUBIC.
 cv2.remap does no radiometric gain, no trust and no adaptive supersampling: it is a floor, not an equal.
 Exits 0 with a message when OpenCV (or numpy) is not installed: it is not a dependency of the project.
 """
+import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -32,7 +37,7 @@ rgb8 = np.fromfile(os.path.join(out, "photo_rgb8.u8"), dtype=np.uint8).reshape(p
 rgba = np.fromfile(os.path.join(out, "photo_rgba.f32"), dtype=np.float32).reshape(ph, pw, 4)
 
 
-def median_ns_per_pixel(src, interpolation, runs=20):
+def median_ms(src, interpolation, runs=20):
     cv2.remap(src, map_x, map_y, interpolation)  # warm up
     times = []
     for _ in range(runs):
@@ -40,10 +45,38 @@ def median_ns_per_pixel(src, interpolation, runs=20):
         cv2.remap(src, map_x, map_y, interpolation, borderMode=cv2.BORDER_CONSTANT)
         times.append(time.perf_counter() - t)
     times.sort()
-    return times[len(times) // 2] * 1e9 / (w * h)
+    return times[len(times) // 2] * 1e3
 
 
-print(f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} threads, {w}x{h} output from a {pw}x{ph} photo")
+def command_timings(runs=7):
+    """Median map and resample times (ms) of the command's JSON report for the same view."""
+    binary = os.path.join(root, "target", "release", "drop-undistort")
+    photo = os.path.join(root, "examples", "data", "drop.png")
+    maps, resamples = [], []
+    with tempfile.TemporaryDirectory() as work:
+        report = os.path.join(work, "report.json")
+        for _ in range(runs):
+            subprocess.run([binary, photo, "--center", "383.6,207.5", "--radius", "160.2", "--focal-px", "3200",
+                            "--view", "0,0", "--size", f"{w}x{h}", "--json", report, "-o", work],
+                           check=True, capture_output=True)
+            t = json.load(open(report))["timings_ms"]
+            maps.append(t["map"])
+            resamples.append(t["resample"])
+    return statistics.median(maps), statistics.median(resamples)
+
+
+print(f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} threads, {w}x{h} output from a {pw}x{ph} photo; "
+      f"load {open('/proc/loadavg').read().split()[0] if os.path.exists('/proc/loadavg') else '?'}")
+cv = {}
 for name, src in [("RGB8", rgb8), ("linear f32 RGBA", rgba)]:
-    for iname, interp in [("bicubic", cv2.INTER_CUBIC), ("nearest", cv2.INTER_NEAREST)]:
-        print(f"cv2.remap {iname:8s} {name:16s}: {median_ns_per_pixel(src, interp):6.1f} ns per output pixel")
+    for iname, interp in [("bicubic", cv2.INTER_CUBIC), ("bilinear", cv2.INTER_LINEAR), ("nearest", cv2.INTER_NEAREST)]:
+        cv[(name, iname)] = median_ms(src, interp)
+        print(f"cv2.remap {iname:8s} {name:16s}: {cv[(name, iname)]:7.2f} ms")
+if os.path.exists(os.path.join(root, "target", "release", "drop-undistort")):
+    m, r = command_timings()
+    print(f"drop-undistort, same view, bicubic: map {m:.1f} ms, resample {r:.1f} ms (medians of 7)")
+    for name in ["RGB8", "linear f32 RGBA"]:
+        print(f"  vs {name}: (map + resample) / cv2 bilinear = {(m + r) / cv[(name, 'bilinear')]:.2f}; "
+              f"resample / cv2 INTER_CUBIC = {r / cv[(name, 'bicubic')]:.2f}")
+else:
+    print("target/release/drop-undistort not built: run cargo build --release for the command's timings")
