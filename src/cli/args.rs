@@ -119,6 +119,30 @@ pub struct DropArgs {
     pub radius: f64,
 }
 
+/// The main job's drop: a circle given (both flags or neither), refined on request, or else the drop
+/// `detect` finds ([`super::locate`]).
+#[derive(Clone, Debug, Default, Args)]
+pub struct DropChoice {
+    /// Centre of the drop's circle in photo pixels, X,Y (the centre of the top-left pixel is 0,0); with
+    /// --radius [default: the best drop `detect` finds].
+    #[arg(long, value_name = "X,Y", allow_hyphen_values = true, value_parser = xy, requires = "radius")]
+    pub center: Option<DVec2>,
+
+    /// Radius of the drop's circle in photo pixels (at least 2); with --center.
+    #[arg(long, value_name = "R", allow_hyphen_values = true, value_parser = radius_px, requires = "center")]
+    pub radius: Option<f64>,
+
+    /// Refine the given circle to the drop's silhouette (as `refine` does) and use the refined one; a
+    /// detected circle is always refined.
+    #[arg(long)]
+    pub refine: bool,
+
+    /// Without --center/--radius: use the N-th drop of `detect`'s list, 1-based as `detect` prints them
+    /// (1 is the best) [default: 1].
+    #[arg(long = "drop", value_name = "N", conflicts_with = "center", value_parser = one_based)]
+    pub drop_rank: Option<usize>,
+}
+
 /// The mapping model of the main job.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum ModelChoice {
@@ -154,15 +178,15 @@ pub struct Dims {
     pub height: u32,
 }
 
-/// The main job: `drop-undistort PHOTO --center X,Y --radius R [options]`.
+/// The main job: `drop-undistort PHOTO [--center X,Y --radius R] [options]`.
 #[derive(Clone, Debug, Args)]
 pub struct UndistortArgs {
     /// The photo with the drop (.png 8/16-bit, .jpg, .tif, .exr, .hdr).
     pub photo: PathBuf,
 
-    /// The drop's circle.
+    /// The drop's circle, or which detected drop.
     #[command(flatten)]
-    pub drop: DropArgs,
+    pub drop: DropChoice,
 
     /// The camera and the drop's material.
     #[command(flatten)]
@@ -240,6 +264,11 @@ pub fn threads(text: &str) -> Result<usize, String> {
         Ok(n) if n >= 1 => Ok(n),
         _ => Err("must be a whole number of at least 1".into()),
     }
+}
+
+/// A 1-based rank (`--drop N`): a whole number of at least 1.
+pub fn one_based(text: &str) -> Result<usize, String> {
+    threads(text)
 }
 
 /// A finite number.
@@ -378,11 +407,11 @@ mod tests {
             [Orientation::from_degrees(-20.0, 25.0, 0.0), Orientation::from_degrees(-5.0, -6.0, 7.0)]
         );
         assert_eq!(args.camera.principal, Some(DVec2::new(-1837.5, 1120.0)));
-        assert_eq!(args.drop.center, DVec2::new(-3.0, 4.0));
+        assert_eq!(args.drop.center, Some(DVec2::new(-3.0, 4.0)));
         let args = main_job(&["p.png", "--center=-3,4", "--radius=9", "--principal=-1837.5,1120"]).unwrap();
         assert_eq!(
             (args.drop.center, args.camera.principal),
-            (DVec2::new(-3.0, 4.0), Some(DVec2::new(-1837.5, 1120.0)))
+            (Some(DVec2::new(-3.0, 4.0)), Some(DVec2::new(-1837.5, 1120.0)))
         );
     }
 
@@ -403,6 +432,18 @@ mod tests {
         assert!(r.is_err());
         let r = main_job(&["p.png", "--center", "1,1", "--radius", "9", "--ior", "1.4", "--material", "glass"]);
         assert!(r.is_err());
+    }
+
+    #[test]
+    fn center_and_radius_come_together_or_not_at_all() {
+        let e = main_job(&["p.png", "--center", "1,1"]).unwrap_err().to_string();
+        assert!(e.contains("--radius"), "{e}");
+        let e = main_job(&["p.png", "--radius", "9"]).unwrap_err().to_string();
+        assert!(e.contains("--center"), "{e}");
+        let args = main_job(&["p.png", "--drop", "2"]).unwrap();
+        assert_eq!((args.drop.center, args.drop.radius, args.drop.drop_rank), (None, None, Some(2)));
+        assert!(main_job(&["p.png", "--center", "1,1", "--radius", "9", "--drop", "2"]).is_err());
+        assert!(main_job(&["p.png", "--drop", "0"]).unwrap_err().to_string().contains("--drop"));
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! OUT.png]`: every drop in the photo, refined, one line per drop, best first: `x y r score`.
 
 use super::args::{positive, radius_px, CameraArgs};
-use super::refine::{refine_config, report};
+use super::locate::refine_config;
+use super::refine::report;
 use crate::detect::{detect, DetectConfig, Detection};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
@@ -54,7 +55,8 @@ pub fn run(args: &DetectArgs) -> Result<()> {
     }
     let input = decode_image(&args.photo)?;
     let photo = &input.image;
-    let mut config = DetectConfig::for_photo(photo.width, photo.height, refine_config(&args.camera, &input)?);
+    let mut config =
+        DetectConfig::for_photo(photo.width, photo.height, refine_config(&args.camera, &input.image, &input.info)?);
     if let Some(r) = args.min_radius {
         config.min_radius_px = r;
     }

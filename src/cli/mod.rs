@@ -5,6 +5,7 @@
 pub mod accuracy;
 pub mod args;
 pub mod detect;
+pub mod locate;
 pub mod output;
 pub mod output_plan;
 pub mod project;
@@ -23,7 +24,8 @@ use std::process::ExitCode;
 /// arguments flattened for when none is named. [`parse`] turns its matches into a [`Cli`] (the main job's
 /// required arguments are required only without a subcommand, so the two are read apart).
 ///
-/// The main job needs no subcommand word: `drop-undistort PHOTO --center X,Y --radius R [options]`. Without
+/// The main job needs no subcommand word: `drop-undistort PHOTO [--center X,Y --radius R] [options]` (without
+/// a circle it uses the best drop `detect` finds). Without
 /// --view, --grid or --panorama it writes the forward view and a 3×3 grid into a folder named after the
 /// photo (only the forward view when -o names one file).
 #[derive(Debug, Parser)]
@@ -38,7 +40,7 @@ use std::process::ExitCode;
     propagate_version = true,
     subcommand_negates_reqs = true,
     subcommand_value_name = "COMMAND",
-    override_usage = "drop-undistort PHOTO --center X,Y --radius R [OPTIONS]\n       drop-undistort <COMMAND> [ARGS]"
+    override_usage = "drop-undistort PHOTO [--center X,Y --radius R] [OPTIONS]\n       drop-undistort <COMMAND> [ARGS]"
 )]
 struct Definition {
     /// A subcommand; none for the main job.
@@ -145,7 +147,7 @@ fn run(cli: Cli) -> crate::error::Result<()> {
         (None, None) => Err(crate::error::Error::invalid(
             "PHOTO",
             "(none)",
-            "give a photo with --center and --radius, or a command (see --help)",
+            "give a photo (with --center and --radius, or without to detect the drop), or a command (see --help)",
         )),
     }
 }

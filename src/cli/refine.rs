@@ -3,19 +3,13 @@
 //! cone, the edge points used and rejected, the fit's RMS, the rim's coverage and the cone/ellipse check.
 
 use super::args::{CameraArgs, DropArgs};
+use super::locate::refine_config;
 use crate::detect::{refine, RefineConfig, Refined};
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
-use crate::io::{decode_image, write_file_atomically, Decoded};
+use crate::io::{decode_image, write_file_atomically};
 use clap::Parser;
 use std::path::PathBuf;
-
-/// The refinement's configuration from the shared camera flags (EXIF when none is given) for `input`.
-pub fn refine_config(camera: &CameraArgs, input: &Decoded) -> Result<RefineConfig> {
-    let (w, h) = (input.image.width, input.image.height);
-    let camera_k = camera.camera(w, h, Some((&input.info.exif, input.info.orientation)))?.map(|(k, _)| k);
-    Ok(RefineConfig { camera: camera_k, ior: camera.ior()? })
-}
 
 /// Refine a rough drop circle to the drop's silhouette.
 #[derive(Debug, Parser)]
@@ -42,7 +36,7 @@ pub fn run(args: &RefineArgs) -> Result<()> {
     let rough = DropCircle::new(args.drop.center, args.drop.radius)
         .map_err(|e| Error::invalid("--radius", args.drop.radius, e.to_string()))?;
     let input = decode_image(&args.photo)?;
-    let config = refine_config(&args.camera, &input)?;
+    let config = refine_config(&args.camera, &input.image, &input.info)?;
     let refined = refine(&input.image, &rough, &config)?;
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report(&rough, &refined, &config))

@@ -21,6 +21,8 @@ pub struct Report {
     pub ior: f64,
     /// The drop.
     pub drop: DropReport,
+    /// Where the drop's circle came from: given (and checked against the photo's edge), refined or detected.
+    pub circle_source: super::locate::CircleSource,
     /// How views were resampled.
     pub resampling: MapConfig,
     /// One entry per image written.

@@ -29,6 +29,10 @@ pub struct StereoArgs {
     #[arg(long, value_name = "X,Y,R", allow_hyphen_values = true, value_parser = drop_circle)]
     pub drop: Vec<DropCircle>,
 
+    /// Refine both circles to the drops' silhouettes (as `refine` does) before anything else.
+    #[arg(long)]
+    pub refine: bool,
+
     /// The camera (the focal length is needed) and the drops' material.
     #[command(flatten)]
     pub camera: CameraArgs,
@@ -91,7 +95,8 @@ pub fn run(args: &StereoArgs) -> Result<()> {
         match_precision_px: args.match_precision_px,
         ..StereoConfig::default()
     };
-    let result = run_stereo(photo, &args.drop, &camera, &scales, ior, &config)?;
+    let circles = refined_circles(args, photo, &camera, ior)?;
+    let result = run_stereo(photo, &circles, &camera, &scales, ior, &config)?;
     if result.points.is_empty() {
         return Err(Error::invalid(
             "photo",
@@ -104,6 +109,21 @@ pub fn run(args: &StereoArgs) -> Result<()> {
     write_all_or_nothing(&files)?;
     print_summary(args, &result, &images, metric);
     Ok(())
+}
+
+/// The drops' circles: as given, or refined with `--refine` (a line on stderr for each).
+fn refined_circles(args: &StereoArgs, photo: &LinearImage, camera: &Intrinsics, ior: f64) -> Result<Vec<DropCircle>> {
+    if !args.refine {
+        return Ok(args.drop.clone());
+    }
+    let config = crate::detect::RefineConfig { camera: Some(*camera), ior };
+    let mut circles = Vec::new();
+    for (k, given) in args.drop.iter().enumerate() {
+        let (circle, line) = super::locate::refine_given(photo, *given, &config, &format!("drop {}", k + 1))?;
+        eprintln!("{line}");
+        circles.push(circle);
+    }
+    Ok(circles)
 }
 
 /// Every file of OUTDIR, encoded in memory, in [`OUTPUT_FILES`]' order; the images also on their own, for

@@ -1,4 +1,4 @@
-//! The main job: `drop-undistort photo.png --center x,y --radius r [options]`.
+//! The main job: `drop-undistort photo.png [--center x,y --radius r] [options]`.
 //!
 //! Arguments are parsed and validated first, then the photo is decoded, the drop model and the views are
 //! set up, every image is resampled and encoded in memory, and only then is anything written. Any error
@@ -16,14 +16,11 @@ use crate::io::{decode_image, BitDepth, Decoded, OutputFormat, SourceInfo};
 use crate::radiometry::Correction;
 use crate::resample::{MapConfig, MapStats, WarpMap};
 use crate::view::{EquirectView, FisheyeView, Orientation, PerspectiveView, View, ViewGrid};
-use glam::DVec2;
 use std::time::Instant;
 
 /// What the user asked for, validated into the library's types, before the photo is read: the one place
 /// where the main job's arguments are checked.
 struct Request {
-    center: DVec2,
-    radius_px: f64,
     ior: f64,
     model: Option<ModelChoice>,
     views: Vec<Orientation>,
@@ -48,6 +45,7 @@ struct Input {
     info: SourceInfo,
     notes: Vec<String>,
     circle: DropCircle,
+    circle_source: super::locate::CircleSource,
 }
 
 /// Messages that wait until every input has been checked, so that bad input gets its one error line alone.
@@ -63,7 +61,7 @@ pub fn run(args: &UndistortArgs) -> Result<()> {
     let mut timings = Timings::default();
     let mut messages = Messages::default();
     let t = Instant::now();
-    let input = decode(args, &request, &mut messages)?;
+    let input = decode(args, &mut messages)?;
     timings.decode = ms(t);
     let (width, height) = (input.info.width, input.info.height);
     let camera = args.camera.camera(width, height, Some((&input.info.exif, input.info.orientation)))?;
@@ -84,6 +82,7 @@ pub fn run(args: &UndistortArgs) -> Result<()> {
         model: model.name().to_owned(),
         ior: request.ior,
         drop: drop_report(&model, &input.circle, width, height),
+        circle_source: input.circle_source.clone(),
         resampling: request.map,
         views: images.iter().map(|(_, v)| v.clone()).collect(),
         timings_ms: timings,
@@ -94,28 +93,14 @@ pub fn run(args: &UndistortArgs) -> Result<()> {
     Ok(())
 }
 
-/// Decodes the photo and checks the drop's circle against it.
-fn decode(args: &UndistortArgs, request: &Request, messages: &mut Messages) -> Result<Input> {
+/// Decodes the photo and finds the drop's circle on it (given and checked, refined, or detected).
+fn decode(args: &UndistortArgs, messages: &mut Messages) -> Result<Input> {
     let Decoded { image: photo, info, notes } = decode_image(&args.photo)?;
     messages.log.extend(notes.iter().map(|n| format!("note: {n}")));
-    let (width, height) = (info.width, info.height);
-    let c = request.center;
-    let inside = c.x >= -0.5 && c.y >= -0.5 && c.x <= f64::from(width) - 0.5 && c.y <= f64::from(height) - 0.5;
-    if !inside {
-        return Err(Error::invalid(
-            "--center",
-            format!("{},{}", c.x, c.y),
-            format!("must lie inside the {width}x{height} photo"),
-        ));
-    }
-    let circle = DropCircle::new(request.center, request.radius_px)
-        .map_err(|e| Error::invalid("--radius", request.radius_px, e.to_string()))?;
-    if !circle.is_inside(width, height) {
-        messages
-            .warnings
-            .push("the drop's circle extends beyond the photo; views are invalid (alpha 0) where it is cut off".into());
-    }
-    Ok(Input { photo, info, notes, circle })
+    let located = super::locate::locate(&args.drop, &args.camera, &photo, &info)?;
+    messages.log.extend(located.log);
+    messages.warnings.extend(located.warnings);
+    Ok(Input { photo, info, notes, circle: located.circle, circle_source: located.source })
 }
 
 /// Where each image goes and what it holds, every size checked before anything is computed.
@@ -202,8 +187,6 @@ fn validate(args: &UndistortArgs) -> Result<Request> {
         Correction { transmittance: (!args.no_radiometric).then_some(args.transmittance), ..Correction::default() };
     let supersample = args.supersample;
     Ok(Request {
-        center: args.drop.center,
-        radius_px: args.drop.radius,
         ior,
         model: args.model,
         views: args.view.clone(),

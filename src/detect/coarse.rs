@@ -1,5 +1,5 @@
 //! From a rough circle to the drop's rim within about a pixel: the strongest radial edges along rays from
-//! the rough centre, and the circle (or, when the camera is known, the predicted silhouette ellipse moved
+//! the rough centre (and each ray's outermost clear edge, for a rim fainter than a ring inside it), and the circle (or, when the camera is known, the predicted silhouette ellipse moved
 //! and scaled) that the most rays agree on (RANSAC), then ellipses fitted to the nearest edges with a
 //! shrinking tolerance.
 //!
@@ -26,6 +26,11 @@ struct Candidate {
     ray: usize,
     point: DVec2,
 }
+
+/// The outermost peak of a ray is kept when at least this share of the median ray's strongest peak: a rim
+/// that barely differs from the background (the grazing reflection continues it, docs/PHYSICS.md section 7)
+/// can be several times weaker than a bright ring of reflected sky just inside it.
+const OUTERMOST_FLOOR: f64 = 0.08;
 
 /// The affine frame in which `shape` is a circle of radius r̄ = √(ab) about the origin.
 struct ShapeFrame {
@@ -93,37 +98,58 @@ fn nearest_per_ray(points: &[(usize, DVec2)], rays: usize, ellipse: &Ellipse, to
 }
 
 /// The strongest local maxima of the radial derivative along `rays` rays of the shape frame, between
-/// radii `lo` and `hi` (frame px).
+/// radii `lo` and `hi` (frame px), and the outermost one above [`OUTERMOST_FLOOR`].
 fn radial_peaks(image: &LinearImage, frame: &ShapeFrame, rays: usize, lo: f64, hi: f64) -> Vec<Candidate> {
     let step = 0.5;
-    let n = ((hi - lo) / step).ceil() as usize + 1;
+    let per_ray: Vec<Vec<(f64, usize)>> = (0..rays)
+        .map(|ray| {
+            let dir = DVec2::from_angle(TAU * ray as f64 / rays as f64);
+            ray_peaks(image, frame, dir, (lo, hi, step))
+        })
+        .collect();
+    let tops = per_ray.iter().filter_map(|p| p.first().map(|t| t.0));
+    let floor = OUTERMOST_FLOOR * crate::numeric::median(tops).unwrap_or(0.0);
     let mut out = Vec::new();
-    for ray in 0..rays {
+    for (ray, peaks) in per_ray.iter().enumerate() {
         let dir = DVec2::from_angle(TAU * ray as f64 / rays as f64);
-        let samples: Vec<Option<[f64; 3]>> =
-            (0..n).map(|i| smoothed_at(image, frame.to_image(dir * (lo + step * i as f64)))).collect();
-        let mut peaks: Vec<(f64, usize)> = Vec::new();
-        let strength = |i: usize| -> Option<f64> {
-            let (a, b) = (samples.get(i.wrapping_sub(1))?.as_ref()?, samples.get(i + 1)?.as_ref()?);
-            Some((0..3).map(|c| (b[c] - a[c]).abs()).sum())
-        };
-        let s: Vec<Option<f64>> = (0..n).map(strength).collect();
-        for i in 1..n.saturating_sub(1) {
-            if let (Some(a), Some(b), Some(c)) = (s[i - 1], s[i], s[i + 1]) {
-                if b > a && b >= c {
-                    peaks.push((b, i));
-                }
-            }
-        }
-        peaks.sort_by(|a, b| b.0.total_cmp(&a.0));
         let top = peaks.first().map_or(0.0, |p| p.0);
-        for &(v, i) in peaks.iter().take(PEAKS_PER_RAY) {
-            if v > 0.2 * top && v > 0.0 {
-                out.push(Candidate { ray, point: dir * (lo + step * i as f64) });
+        let mut kept: Vec<usize> =
+            peaks.iter().take(PEAKS_PER_RAY).filter(|(v, _)| *v > 0.2 * top && *v > 0.0).map(|p| p.1).collect();
+        if let Some(&(_, i)) = peaks.iter().filter(|(v, _)| *v >= floor && *v > 0.0).max_by_key(|p| p.1) {
+            kept.push(i);
+        }
+        kept.sort_unstable();
+        kept.dedup();
+        out.extend(kept.iter().map(|&i| Candidate { ray, point: dir * (lo + step * i as f64) }));
+    }
+    out
+}
+
+/// The local maxima (strength, sample index) of the radial derivative along `dir`, strongest first.
+fn ray_peaks(
+    image: &LinearImage,
+    frame: &ShapeFrame,
+    dir: DVec2,
+    (lo, hi, step): (f64, f64, f64),
+) -> Vec<(f64, usize)> {
+    let n = ((hi - lo) / step).ceil() as usize + 1;
+    let samples: Vec<Option<[f64; 3]>> =
+        (0..n).map(|i| smoothed_at(image, frame.to_image(dir * (lo + step * i as f64)))).collect();
+    let strength = |i: usize| -> Option<f64> {
+        let (a, b) = (samples.get(i.wrapping_sub(1))?.as_ref()?, samples.get(i + 1)?.as_ref()?);
+        Some((0..3).map(|c| (b[c] - a[c]).abs()).sum())
+    };
+    let s: Vec<Option<f64>> = (0..n).map(strength).collect();
+    let mut peaks: Vec<(f64, usize)> = Vec::new();
+    for i in 1..n.saturating_sub(1) {
+        if let (Some(a), Some(b), Some(c)) = (s[i - 1], s[i], s[i + 1]) {
+            if b > a && b >= c {
+                peaks.push((b, i));
             }
         }
     }
-    out
+    peaks.sort_by(|a, b| b.0.total_cmp(&a.0));
+    peaks
 }
 
 /// The √-compressed colour at `p`, bilinear over a 3 × 3 binomial blur; `None` outside the photo or on
@@ -181,13 +207,7 @@ fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec
         if centre.length() > reach || (r - r0).abs() > reach {
             continue;
         }
-        let mut hit = vec![false; rays];
-        for cand in candidates {
-            if ((cand.point - centre).length() - r).abs() <= tol {
-                hit[cand.ray] = true;
-            }
-        }
-        let count = hit.iter().filter(|h| **h).count();
+        let count = hits(candidates, rays, centre, r, tol);
         if best.is_none_or(|(n, _, _)| count > n) {
             best = Some((count, centre, r));
         }
@@ -198,20 +218,23 @@ fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec
     }
     // The silhouette is the outermost closed edge: the rim's own reflection makes a ring a few px inside it
     // that can outvote it. Take the largest radius about the same centre that most rays still agree on.
-    let count_at = |radius: f64| {
-        let mut hit = vec![false; rays];
-        for cand in candidates {
-            if ((cand.point - centre).length() - radius).abs() <= tol {
-                hit[cand.ray] = true;
-            }
-        }
-        hit.iter().filter(|h| **h).count()
-    };
+    let count_at = |radius: f64| hits(candidates, rays, centre, radius, tol);
     let outer = (1..=((0.06 * r0 + 3.0) / 0.5) as usize)
         .map(|k| r + 0.5 * k as f64)
         .filter(|&radius| count_at(radius) * 5 >= count * 3)
         .fold(r, f64::max);
     Some((centre, outer))
+}
+
+/// How many rays have a candidate within `tol` of the circle (`centre`, `r`).
+fn hits(candidates: &[Candidate], rays: usize, centre: DVec2, r: f64, tol: f64) -> usize {
+    let mut hit = vec![false; rays];
+    for cand in candidates {
+        if ((cand.point - centre).length() - r).abs() <= tol {
+            hit[cand.ray] = true;
+        }
+    }
+    hit.iter().filter(|h| **h).count()
 }
 
 /// The circle through three points; `None` when they are collinear.

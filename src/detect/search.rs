@@ -65,21 +65,32 @@ pub fn detect(image: &LinearImage, config: &DetectConfig) -> Vec<Detection> {
     found.sort_by(|a, b| b.score.total_cmp(&a.score));
     let mut kept: Vec<Detection> = Vec::new();
     for d in found {
-        let (c, r) = (d.refined.circle.center, d.refined.circle.radius_px);
-        let clash = kept.iter().any(|k| {
-            let (kc, kr) = (k.refined.circle.center, k.refined.circle.radius_px);
-            let gap = (c - kc).length();
-            // The same drop found twice, or a circle inside (or around) a better drop.
-            gap < 0.5 * r.max(kr) || gap + r.min(kr) < 1.05 * r.max(kr)
-        });
-        if !clash {
+        // The same drop found twice: the better one stays.
+        if !kept.iter().any(|k| same_drop(&k.refined.circle, &d.refined.circle)) {
             kept.push(d);
         }
-        if kept.len() >= config.max_drops {
-            break;
-        }
     }
+    // A circle inside a drop is an image in the drop (a reflected window, the ring of the sky), not a drop:
+    // the enclosing drop stays unless it scores less than half as well.
+    let enclosed =
+        |d: &Detection| kept.iter().any(|k| encloses(&k.refined.circle, &d.refined.circle) && k.score >= 0.5 * d.score);
+    let drop_out: Vec<bool> = kept.iter().map(enclosed).collect();
+    let mut kept: Vec<Detection> = kept.into_iter().zip(drop_out).filter(|(_, out)| !out).map(|(d, _)| d).collect();
+    kept.truncate(config.max_drops);
     kept
+}
+
+/// Whether two circles are the same drop found twice: centres within half the larger radius, radii within
+/// a factor 1.5.
+fn same_drop(a: &DropCircle, b: &DropCircle) -> bool {
+    let (small, large) = (a.radius_px.min(b.radius_px), a.radius_px.max(b.radius_px));
+    (a.center - b.center).length() < 0.5 * large && large < 1.5 * small
+}
+
+/// Whether `outer` holds `inner` (to 5 % of its radius) and is the larger.
+fn encloses(outer: &DropCircle, inner: &DropCircle) -> bool {
+    outer.radius_px > inner.radius_px
+        && (outer.center - inner.center).length() + inner.radius_px < 1.05 * outer.radius_px
 }
 
 /// Coverage of the rim times a penalty for a fit worse than the model's typical 0.3 px.

@@ -1,0 +1,211 @@
+//! The circle the main job uses, and what it says about it: the circle given (checked against the photo's
+//! drop edge, with a `warning:` when the edge says otherwise), the given circle refined (`--refine`), or,
+//! with no circle, the drop `detect` ranks N-th (`--drop N`, 1-based as `detect` prints them). `stereo`
+//! shares [`refine_given`].
+
+use super::args::{CameraArgs, DropChoice};
+use crate::detect::{detect, refine, DetectConfig, RefineConfig};
+use crate::drop::DropCircle;
+use crate::error::{Error, Result};
+use crate::image_buf::LinearImage;
+use crate::io::SourceInfo;
+use serde::Serialize;
+
+/// A given circle whose refined circle differs by more than this (centre or radius, px) gets a warning.
+pub const CHECK_TOLERANCE_PX: f64 = 0.5;
+
+/// Where the circle came from, for the `--json` report.
+#[derive(Clone, Debug, Serialize)]
+pub struct CircleSource {
+    /// `given` (used as is), `refined` (`--refine`) or `detected` (no circle given).
+    pub method: &'static str,
+    /// The circle given with --center/--radius, [x, y, r] px.
+    pub given: Option<[f64; 3]>,
+    /// The drop's refined circle, [x, y, r] px: from the given circle (null when no drop edge was found
+    /// under it), or the detected drop's.
+    pub refined: Option<[f64; 3]>,
+    /// The largest difference in centre or radius between the given and the refined circle, px.
+    pub difference_px: Option<f64>,
+    /// The detected drop's rank (1-based, as `detect` prints them), when detected.
+    pub rank: Option<usize>,
+    /// The detected drop's score, in [0, 1].
+    pub score: Option<f64>,
+    /// How many drops `detect` found, when it ran.
+    pub drops_found: Option<usize>,
+}
+
+/// The circle to use, the lines for stderr and the report's record.
+pub struct Located {
+    /// The circle the run uses.
+    pub circle: DropCircle,
+    /// Lines for stderr (what was used).
+    pub log: Vec<String>,
+    /// Warnings (without the `warning: ` prefix).
+    pub warnings: Vec<String>,
+    /// Where the circle came from.
+    pub source: CircleSource,
+}
+
+/// The refinement's configuration from the camera flags (EXIF when none is given) for a decoded photo.
+pub fn refine_config(camera: &CameraArgs, image: &LinearImage, info: &SourceInfo) -> Result<RefineConfig> {
+    let camera_k = camera.camera(image.width, image.height, Some((&info.exif, info.orientation)))?.map(|(k, _)| k);
+    Ok(RefineConfig { camera: camera_k, ior: camera.ior()? })
+}
+
+/// The circle of `choice` on `photo`: given, refined or detected.
+pub fn locate(choice: &DropChoice, camera: &CameraArgs, photo: &LinearImage, info: &SourceInfo) -> Result<Located> {
+    let config = refine_config(camera, photo, info)?;
+    let mut located = match (choice.center, choice.radius) {
+        (Some(center), Some(radius)) => {
+            let given = given_circle(center, radius, photo)?;
+            if choice.refine {
+                refined(photo, given, &config)?
+            } else {
+                checked(photo, given, &config)
+            }
+        }
+        _ => detected(photo, choice.drop_rank.unwrap_or(1), &config, info)?,
+    };
+    if !located.circle.is_inside(photo.width, photo.height) {
+        located
+            .warnings
+            .push("the drop's circle extends beyond the photo; views are invalid (alpha 0) where it is cut off".into());
+    }
+    Ok(located)
+}
+
+/// The circle given, checked: its centre inside the photo, its radius valid.
+fn given_circle(c: glam::DVec2, radius: f64, photo: &LinearImage) -> Result<DropCircle> {
+    let (width, height) = (photo.width, photo.height);
+    let inside = c.x >= -0.5 && c.y >= -0.5 && c.x <= f64::from(width) - 0.5 && c.y <= f64::from(height) - 0.5;
+    if !inside {
+        return Err(Error::invalid(
+            "--center",
+            format!("{},{}", c.x, c.y),
+            format!("must lie inside the {width}x{height} photo"),
+        ));
+    }
+    DropCircle::new(c, radius).map_err(|e| Error::invalid("--radius", radius, e.to_string()))
+}
+
+/// `x,y r R` with two decimals, as the messages print circles.
+fn show(c: &DropCircle) -> String {
+    format!("{:.2},{:.2} r {:.2}", c.center.x, c.center.y, c.radius_px)
+}
+
+fn triple(c: &DropCircle) -> [f64; 3] {
+    [c.center.x, c.center.y, c.radius_px]
+}
+
+/// The largest difference in centre or radius between two circles, px.
+#[must_use]
+pub fn difference_px(a: &DropCircle, b: &DropCircle) -> f64 {
+    (a.center - b.center).length().max((a.radius_px - b.radius_px).abs())
+}
+
+/// `given` refined on `photo` and the stderr line saying so (`what` names the circle, e.g. `drop 1`); an
+/// error (exit 2) when no drop edge lies under it.
+pub fn refine_given(
+    photo: &LinearImage,
+    given: DropCircle,
+    config: &RefineConfig,
+    what: &str,
+) -> Result<(DropCircle, String)> {
+    let r = refine(photo, &given, config)?.circle;
+    let line = format!(
+        "{what}: refined {} to {} (differs by {:.2} px); used the refined circle",
+        show(&given),
+        show(&r),
+        difference_px(&given, &r)
+    );
+    Ok((r, line))
+}
+
+/// `--refine`: the refined circle, both reported.
+fn refined(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Result<Located> {
+    let (circle, line) = refine_given(photo, given, config, "drop")?;
+    let source = CircleSource {
+        method: "refined",
+        given: Some(triple(&given)),
+        refined: Some(triple(&circle)),
+        difference_px: Some(difference_px(&given, &circle)),
+        rank: None,
+        score: None,
+        drops_found: None,
+    };
+    Ok(Located { circle, log: vec![line], warnings: Vec::new(), source })
+}
+
+/// The given circle used as is, checked against the drop edge under it.
+fn checked(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Located {
+    let mut source = CircleSource {
+        method: "given",
+        given: Some(triple(&given)),
+        refined: None,
+        difference_px: None,
+        rank: None,
+        score: None,
+        drops_found: None,
+    };
+    let mut warnings = Vec::new();
+    match refine(photo, &given, config) {
+        Ok(r) => {
+            let d = difference_px(&given, &r.circle);
+            (source.refined, source.difference_px) = (Some(triple(&r.circle)), Some(d));
+            if d > CHECK_TOLERANCE_PX {
+                warnings.push(format!(
+                    "the drop's edge under --center/--radius {} gives the circle {} ({d:.2} px away); \
+                     --refine uses it, or pass it as --center {:.2},{:.2} --radius {:.2}",
+                    show(&given),
+                    show(&r.circle),
+                    r.circle.center.x,
+                    r.circle.center.y,
+                    r.circle.radius_px
+                ));
+            }
+        }
+        Err(e) => {
+            let why = match e {
+                Error::InvalidParameter { reason, .. } => reason,
+                other => other.to_string(),
+            };
+            warnings.push(format!("--center/--radius {}: {why}; is there a drop there?", show(&given)));
+        }
+    }
+    Located { circle: given, log: Vec::new(), warnings, source }
+}
+
+/// No circle given: the `rank`-th drop `detect` finds (1-based).
+fn detected(photo: &LinearImage, rank: usize, config: &RefineConfig, info: &SourceInfo) -> Result<Located> {
+    let found = detect(photo, &DetectConfig::for_photo(info.width, info.height, *config));
+    let size = format!("{}x{} photo", info.width, info.height);
+    if found.is_empty() {
+        return Err(Error::invalid(
+            "--center/--radius",
+            "(none)",
+            format!("detect found no drop in the {size}; give the drop's circle with --center and --radius"),
+        ));
+    }
+    let Some(d) = found.get(rank - 1) else {
+        return Err(Error::invalid("--drop", rank, format!("detect found only {} drops in the {size}", found.len())));
+    };
+    let circle = d.refined.circle;
+    let line = format!(
+        "drop: detected {} drop{}; using #{rank}, {} (score {:.2}){}",
+        found.len(),
+        if found.len() == 1 { "" } else { "s" },
+        show(&circle),
+        d.score,
+        if found.len() > 1 { "; --drop N picks the N-th as `detect` lists them" } else { "" }
+    );
+    let source = CircleSource {
+        method: "detected",
+        given: None,
+        refined: Some(triple(&circle)),
+        difference_px: None,
+        rank: Some(rank),
+        score: Some(d.score),
+        drops_found: Some(found.len()),
+    };
+    Ok(Located { circle, log: vec![line], warnings: Vec::new(), source })
+}
