@@ -13,8 +13,8 @@ fn city() -> EnvironmentMap {
 }
 
 /// Measured at commit time (`cargo test --release --test detect -- --ignored --nocapture`, 960 × 540, 16 drops
-/// of 3–30 px, 2 cores under load): recall 0.75 of the drops ≥ 6 px, precision 0.75, median circle error
-/// 0.15 px, detect 22 s. Below the 90 % / 90 % and far too slow for CI, hence ignored.
+/// of 3–30 px, 2 cores at load 8): recall 0.92 of the drops ≥ 6 px, precision 0.73, median circle error
+/// 0.17 px, detect 24 s. Below the 90 % precision and far too slow for CI, hence ignored.
 #[test]
 #[ignore]
 fn detect_finds_the_drops_of_a_rain_frame() {

@@ -1,0 +1,75 @@
+//! The issue's off-axis case: a drop 36° off a wide-angle lens's axis (an elliptical silhouette), rendered;
+//! a rough circle 5 % off refined; the views of the refined circle's model compared with the views of the
+//! exact circle's model, in photo pixels (issue 10's target: within 0.15 px median).
+
+use drop_undistort::camera::Intrinsics;
+use drop_undistort::detect::synthetic::{render_photo, sphere_at_pixel, Shot};
+use drop_undistort::detect::{refine, RefineConfig};
+use drop_undistort::drop::{DropCircle, PerspectiveModel};
+use drop_undistort::io::decode_image;
+use drop_undistort::render::EnvironmentMap;
+use glam::{DVec2, DVec3};
+use std::path::Path;
+
+/// The median distance, photo px, between where the two models put the same scene directions, over
+/// directions up to 30° from the drop's forward axis (inside the trusted field, alpha 1 out to 36°).
+fn median_mapping_error(a: &PerspectiveModel, b: &PerspectiveModel) -> f64 {
+    let basis = a.frame.cam_from_drop;
+    let mut errors = Vec::new();
+    for theta_deg in [0.0f64, 7.5, 15.0, 22.5, 30.0] {
+        for k in 0..24 {
+            let (theta, phi) = (theta_deg.to_radians(), std::f64::consts::TAU * f64::from(k) / 24.0);
+            let dir_drop = DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+            let dir_cam = basis * dir_drop;
+            if let (Ok(pa), Ok(pb)) = (a.scene_to_pixel(dir_cam), b.scene_to_pixel(dir_cam)) {
+                errors.push((pa.pixel - pb.pixel).length());
+            }
+        }
+    }
+    assert!(errors.len() > 100, "the directions map through both models");
+    errors.sort_by(f64::total_cmp);
+    errors[errors.len() / 2]
+}
+
+/// Fails today, hence ignored (`cargo test --release --test off_axis_refine -- --ignored --nocapture`,
+/// 12 s): the refined circle is 0.27 px off and its views 0.32 px median from the exact circle's (the rough
+/// circles, 1.8 px off: 2.1–2.4 px), against the issue's 0.15 px; the subpixel stage's bias (README).
+#[test]
+#[ignore]
+fn a_drop_36_degrees_off_axis_is_refined_to_views_within_the_issues_target() {
+    // A 100° lens on a 640 × 480 photo; the drop's centre seen 36° off the axis, towards the upper right.
+    let camera = Intrinsics::from_hfov(100f64.to_radians(), 640, 480, None).unwrap();
+    let off = camera.fx * 36f64.to_radians().tan();
+    let pixel = DVec2::new(camera.cx, camera.cy) + off * DVec2::from_angle(-0.5);
+    let z = 60.0;
+    let sphere = sphere_at_pixel(&camera, pixel, z, 32.0 * z / camera.fx);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/city.exr");
+    let env = EnvironmentMap::Equirect { map: decode_image(&path).unwrap().image, yaw: 0.5, scale: 1.0 };
+    let photo = render_photo(camera, (640, 480), &[sphere], &env, Shot { samples_per_axis: 6, blur_px: 0.0 }).unwrap();
+    let exact = photo.circles[0];
+    let angle = (sphere.center.z / sphere.center.length()).acos().to_degrees();
+    assert!((angle - 36.0).abs() < 1.0, "the drop is {angle:.1}° off the axis");
+    let config = RefineConfig { camera: Some(camera), ..RefineConfig::default() };
+    let exact_model = PerspectiveModel::from_circle(&exact, camera, 1.333, "exact").unwrap();
+    let mut worst: f64 = 0.0;
+    for k in 0..4 {
+        let a = std::f64::consts::FRAC_PI_2 * f64::from(k) + 0.4;
+        let scale = if k % 2 == 0 { 1.05 } else { 0.95 };
+        let rough =
+            DropCircle::new(exact.center + 0.05 * exact.radius_px * DVec2::from_angle(a), exact.radius_px * scale)
+                .unwrap();
+        let refined = refine(&photo.image, &rough, &config).unwrap();
+        let model = PerspectiveModel::from_circle(&refined.circle, camera, 1.333, "refined").unwrap();
+        let rough_model = PerspectiveModel::from_circle(&rough, camera, 1.333, "rough").unwrap();
+        let (e, e_rough) =
+            (median_mapping_error(&exact_model, &model), median_mapping_error(&exact_model, &rough_model));
+        println!(
+            "rough {k}: circle off by {:.3} px, views off by {e_rough:.3} px median; refined circle off by {:.3} px, \
+             views {e:.3} px median",
+            (rough.center - exact.center).length().max((rough.radius_px - exact.radius_px).abs()),
+            (refined.circle.center - exact.center).length().max((refined.circle.radius_px - exact.radius_px).abs()),
+        );
+        worst = worst.max(e);
+    }
+    assert!(worst <= 0.15, "views of the refined circle within {worst:.3} px median of the exact circle's");
+}
