@@ -25,11 +25,22 @@ from typing import Any, Optional
 import numpy as np
 
 from . import _native
-from ._native import Drop, WarpMap, read_image, render, stereo, write_image
+from ._native import Drop, WarpMap, detect, read_image, refine, render, stereo, write_image
 
 __version__: str = _native.__version__
 
-__all__ = ["Drop", "WarpMap", "project", "read_image", "render", "stereo", "write_image", "__version__"]
+__all__ = [
+    "Drop",
+    "WarpMap",
+    "detect",
+    "project",
+    "read_image",
+    "refine",
+    "render",
+    "stereo",
+    "write_image",
+    "__version__",
+]
 
 
 def project(

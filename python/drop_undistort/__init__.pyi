@@ -22,7 +22,18 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
-__all__ = ["Drop", "WarpMap", "project", "read_image", "render", "stereo", "write_image", "__version__"]
+__all__ = [
+    "Drop",
+    "WarpMap",
+    "detect",
+    "project",
+    "read_image",
+    "refine",
+    "render",
+    "stereo",
+    "write_image",
+    "__version__",
+]
 
 _ImageArray = Union[npt.NDArray[np.float32], npt.NDArray[np.uint8], npt.NDArray[np.uint16]]
 _Image = npt.NDArray[np.float32]
@@ -219,3 +230,33 @@ def stereo(
     Returns the points, N x 3 float64 in the camera frame, mm (in drop radii when neither
     ``drop_radius_mm`` nor ``drop_distance_mm`` is given). Both drops must share one camera and ior, have
     radii of at least 16 px, lie inside the photo and not overlap."""
+
+def refine(
+    photo: _ImageArray,
+    center: _Point,
+    radius: float,
+    *,
+    focal_px: Optional[float] = None,
+    principal: Optional[_Point] = None,
+    ior: float = 1.333,
+) -> Dict[str, Any]:
+    """The drop's circle refined from a rough one (centre and radius within about 10 % of the radius), as
+    ``drop-undistort refine --json`` reports it: "circle" [x, y, r] (what ``Drop(center, radius)`` takes:
+    from the fitted silhouette cone when ``focal_px`` is given, else the ellipse's centroid and mean radius),
+    "ellipse", "cone", "edge_points" {"used", "rejected"}, "rms_px", "coverage", "blur_sigma_px",
+    "consistency". ``principal`` defaults to the photo's centre. Raises ValueError when no drop edge lies
+    under the circle."""
+
+def detect(
+    photo: _ImageArray,
+    *,
+    min_radius: Optional[float] = None,
+    max_radius: Optional[float] = None,
+    max_drops: Optional[int] = None,
+    focal_px: Optional[float] = None,
+    principal: Optional[_Point] = None,
+    ior: float = 1.333,
+) -> List[Dict[str, Any]]:
+    """Every drop in ``photo``, best first, as ``drop-undistort detect --json`` lists them: each as
+    ``refine`` reports it, with its "score" in [0, 1]. Radii from ``min_radius`` (default 4 px, at least 2)
+    to ``max_radius`` (default half the photo's shorter side), at most ``max_drops`` (default 1000)."""

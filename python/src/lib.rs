@@ -10,6 +10,7 @@
 //! Panics cannot cross into Python: PyO3 turns any that escaped validation into an exception.
 
 mod arrays;
+mod detect;
 mod drop;
 mod errors;
 mod image_io;
@@ -32,5 +33,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(project::project, m)?)?;
     m.add_function(wrap_pyfunction!(render::render, m)?)?;
     m.add_function(wrap_pyfunction!(stereo::stereo, m)?)?;
+    m.add_function(wrap_pyfunction!(detect::refine, m)?)?;
+    m.add_function(wrap_pyfunction!(detect::detect, m)?)?;
     Ok(())
 }
