@@ -1,4 +1,4 @@
-//! The main job: `drop-undistort photo.png --center x,y --radius r [options]`.
+//! The main job: `drop-undistort photo.png [--center x,y --radius r] [options]`.
 //!
 //! Arguments are parsed and validated first, then the photo is decoded, the drop model and the views are
 //! set up, every image is resampled and encoded in memory, and only then is anything written. Any error
@@ -17,15 +17,12 @@ use crate::io::{decode_image, BitDepth, Compression, Decoded, OutputFormat, Sour
 use crate::radiometry::Correction;
 use crate::resample::{MapConfig, MapStats, WarpMap};
 use crate::view::{EquirectView, FisheyeView, Orientation, PerspectiveView, View, ViewGrid};
-use glam::DVec2;
 use std::path::Path;
 use std::time::Instant;
 
 /// What the user asked for, validated into the library's types, before the photo is read: the one place
 /// where the main job's arguments are checked.
 pub(super) struct Request {
-    center: DVec2,
-    radius_px: f64,
     pub(super) ior: f64,
     model: Option<ModelChoice>,
     views: Vec<Orientation>,
@@ -51,6 +48,7 @@ pub(super) struct Input {
     pub(super) info: SourceInfo,
     pub(super) notes: Vec<String>,
     pub(super) circle: DropCircle,
+    pub(super) circle_source: super::locate::CircleSource,
 }
 
 /// Messages that wait until every input has been checked, so that bad input gets its one error line alone.
@@ -93,7 +91,7 @@ pub fn run(args: &UndistortArgs) -> Result<Outcome> {
 fn run_photo(args: &UndistortArgs, request: &Request, path: &Path) -> Result<()> {
     let mut messages = Messages::default();
     let t = Instant::now();
-    let input = decode(args, path, request, &mut messages)?;
+    let input = decode(args, path, &mut messages)?;
     let decode_ms = ms(t);
     let single_file = args.out.as_deref().is_some_and(names_an_image_file);
     let mut job = prepare(args, request, &input, single_file, messages)?;
@@ -109,6 +107,7 @@ fn run_photo(args: &UndistortArgs, request: &Request, path: &Path) -> Result<()>
         model: job.model.name().to_owned(),
         ior: request.ior,
         drop: drop_report(&job.model, &input.circle, width, height),
+        circle_source: input.circle_source.clone(),
         resampling: request.map,
         views: images.iter().map(|(_, v)| v.clone()).collect(),
         timings_ms: timings,
@@ -223,28 +222,14 @@ pub(super) fn default_encoding(request: &Request, info: &SourceInfo) -> (OutputF
     (format, depth)
 }
 
-/// Decodes the photo at `path` and checks the drop's circle against it.
-pub(super) fn decode(_args: &UndistortArgs, path: &Path, request: &Request, messages: &mut Messages) -> Result<Input> {
+/// Decodes the photo at `path` and finds the drop's circle on it (given and checked, refined, or detected).
+pub(super) fn decode(args: &UndistortArgs, path: &Path, messages: &mut Messages) -> Result<Input> {
     let Decoded { image: photo, info, notes } = decode_image(path)?;
     messages.log.extend(notes.iter().map(|n| format!("note: {n}")));
-    let (width, height) = (info.width, info.height);
-    let c = request.center;
-    let inside = c.x >= -0.5 && c.y >= -0.5 && c.x <= f64::from(width) - 0.5 && c.y <= f64::from(height) - 0.5;
-    if !inside {
-        return Err(Error::invalid(
-            "--center",
-            format!("{},{}", c.x, c.y),
-            format!("must lie inside the {width}x{height} photo"),
-        ));
-    }
-    let circle = DropCircle::new(request.center, request.radius_px)
-        .map_err(|e| Error::invalid("--radius", request.radius_px, e.to_string()))?;
-    if !circle.is_inside(width, height) {
-        messages
-            .warnings
-            .push("the drop's circle extends beyond the photo; views are invalid (alpha 0) where it is cut off".into());
-    }
-    Ok(Input { photo, info, notes, circle })
+    let located = super::locate::locate(&args.drop, &args.camera, &photo, &info)?;
+    messages.log.extend(located.log);
+    messages.warnings.extend(located.warnings);
+    Ok(Input { photo, info, notes, circle: located.circle, circle_source: located.source })
 }
 
 /// Where each image of `photo` goes, checked before anything is computed.
@@ -331,8 +316,6 @@ pub(super) fn validate(args: &UndistortArgs) -> Result<Request> {
         Correction { transmittance: (!args.no_radiometric).then_some(args.transmittance), ..Correction::default() };
     let supersample = args.supersample;
     Ok(Request {
-        center: args.drop.center,
-        radius_px: args.drop.radius,
         ior,
         model: args.model,
         views: args.view.clone(),

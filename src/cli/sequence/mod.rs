@@ -32,7 +32,7 @@ use std::time::Instant;
 pub(super) fn run(args: &UndistortArgs, request: &Request, frames: &[PathBuf]) -> Result<Outcome> {
     let t = Instant::now();
     let mut failed_early = Vec::new();
-    let (index, reference, messages) = reference_frame(args, request, frames, &mut failed_early)?;
+    let (index, reference, messages) = reference_frame(args, frames, &mut failed_early)?;
     let job = undistort::prepare(args, request, &reference, false, messages)?;
     let (format, depth) = undistort::default_encoding(request, &reference.info);
     let plan = SequencePlan::new(args.out.as_deref(), frames, &job.names(), format, depth)?;
@@ -66,13 +66,12 @@ pub(super) fn run(args: &UndistortArgs, request: &Request, frames: &[PathBuf]) -
 /// it that failed to decode; bad arguments (a centre outside the photo) fail the run.
 fn reference_frame(
     args: &UndistortArgs,
-    request: &Request,
     frames: &[PathBuf],
     failed: &mut Vec<(usize, String)>,
 ) -> Result<(usize, Input, Messages)> {
     for (i, path) in frames.iter().enumerate() {
         let mut messages = Messages::default();
-        match undistort::decode(args, path, request, &mut messages) {
+        match undistort::decode(args, path, &mut messages) {
             Ok(input) => return Ok((i, input, messages)),
             Err(e @ Error::ImageRead { .. }) => failed.push((i, e.to_string())),
             Err(e) => return Err(e),
@@ -209,6 +208,7 @@ fn sequence_report(
         model: job.model.name().to_owned(),
         ior: request.ior,
         drop: undistort::drop_report(&job.model, &reference.circle, width, height),
+        circle_source: reference.circle_source.clone(),
         resampling: request.map,
         views,
         frames_total: frames.len(),

@@ -20,6 +20,8 @@ pub struct SequenceReport {
     pub ior: f64,
     /// The drop (checked against the reference frame).
     pub drop: DropReport,
+    /// Where the drop's circle came from (found on the reference frame): given and checked, refined or detected.
+    pub circle_source: crate::cli::locate::CircleSource,
     /// How views were resampled.
     pub resampling: MapConfig,
     /// The images made of every frame; `file` is the pattern `OUT/<name>/{frame}.<ext>`, `coverage` the
