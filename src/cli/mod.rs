@@ -86,6 +86,10 @@ forward view when -o names one file). -o names a file or a folder; missing paren
 removed again if the run fails. Each image written is reported as `wrote FILE (WxH): P% has data (alpha>0),
 Q% fully trusted (alpha=1)`.
 
+PHOTO may also be an image sequence: several files, a folder, or a quoted pattern ('frames/*.png'). One map
+is built and every frame goes through it; images go to OUT/<image>/<frame stem>.png; frames that fail are
+skipped (exit code 3, the others written).
+
 Conventions: OpenCV pixels (x right, y down, the centre of the top-left pixel is 0,0); views in the drop
 frame (forward = from the camera through the drop); alpha = validity (0 no data, 1 trusted, fading between).
 

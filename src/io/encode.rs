@@ -314,7 +314,8 @@ pub(crate) mod tests {
         for (i, p) in image.pixels.iter_mut().enumerate() {
             let (x, y) = ((i as u32 % width) as f32, (i as u32 / width) as f32);
             let wave = 0.5 + 0.4 * (0.11 * x + 0.07 * y).sin() * (0.05 * x * y / (1.0 + x)).cos();
-            *p = [wave, x / width as f32, y / height as f32, if ((x + y) as u32).is_multiple_of(7) { 0.5 } else { 1.0 }];
+            *p =
+                [wave, x / width as f32, y / height as f32, if ((x + y) as u32).is_multiple_of(7) { 0.5 } else { 1.0 }];
         }
         image
     }

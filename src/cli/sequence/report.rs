@@ -22,8 +22,8 @@ pub struct SequenceReport {
     pub drop: DropReport,
     /// How views were resampled.
     pub resampling: MapConfig,
-    /// The images made of every frame; `file` is the pattern `OUT/<name>/{frame}.<ext>`, `coverage` the
-    /// reference frame's.
+    /// The images made of every frame; `file` is the pattern `OUT/<name>/{frame}.<ext>`; `coverage` is
+    /// zero here, each frame's is in `frames[].coverage`.
     pub views: Vec<ViewReport>,
     /// Frames given.
     pub frames_total: usize,
