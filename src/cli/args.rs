@@ -223,7 +223,7 @@ pub struct UndistortArgs {
     #[arg(long, value_name = "FORMAT", value_enum)]
     pub format: Option<OutputFormat>,
 
-    /// PNG compression: fast (fdeflate, the Up filter), default (zlib 6, adaptive filters) or best (zlib 9,
+    /// PNG compression: fast (fdeflate, the Paeth filter), default (zlib 6, adaptive filters) or best (zlib 9,
     /// adaptive filters); the pixels are the same, only size and time differ.
     #[arg(long, value_name = "LEVEL", value_enum, default_value_t = Compression::Fast)]
     pub compression: Compression,

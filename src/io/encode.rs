@@ -150,7 +150,9 @@ pub fn encode_image_bytes_with(
 /// a level chosen there never reached the file; here each level is a distinct setting of the `png` crate.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Compression {
-    /// `fdeflate` (a DEFLATE tuned for PNG) with the Up filter on every row: the fastest, largest files.
+    /// `fdeflate` (a DEFLATE tuned for PNG) with the Paeth filter on every row: the fastest, largest files.
+    /// On the README command's grid Paeth was both faster and smaller than Up or adaptive filters with
+    /// `fdeflate` (15–16 ms and 984,921 bytes against 18 ms / 1,156,687 and 19.7 ms / 987,618, load 9).
     #[default]
     Fast,
     /// zlib level 6 with adaptive per-row filters.
@@ -163,7 +165,7 @@ impl Compression {
     /// The `png` crate's DEFLATE setting and row filter for this level.
     fn png_settings(self) -> (png::DeflateCompression, png::Filter) {
         match self {
-            Self::Fast => (png::DeflateCompression::FdeflateUltraFast, png::Filter::Up),
+            Self::Fast => (png::DeflateCompression::FdeflateUltraFast, png::Filter::Paeth),
             Self::Default => (png::DeflateCompression::Level(6), png::Filter::Adaptive),
             Self::Best => (png::DeflateCompression::Level(9), png::Filter::Adaptive),
         }
