@@ -27,14 +27,15 @@ pub const PROFILE_TOLERANCE_PX: f64 = 2.5e-10;
 /// The most intervals a profile may have (1.5 MiB); a drop that needs more keeps the exact per-pixel solve.
 const MAX_INTERVALS: usize = 1 << 16;
 
-/// C = cos γ, S = sin γ / sin θ and the impact s at equal steps of w = sin(θ/2) over [0, w_max].
+/// C = cos γ, S = sin γ / sin θ, the impact s and the scale max(dγ/dθ, S) at equal steps of w = sin(θ/2)
+/// over [0, w_max].
 #[derive(Clone, Debug)]
 pub struct AngleProfile {
     axis: DVec3,
     camera: Intrinsics,
     w_max: f64,
     inv_step: f64,
-    nodes: Vec<[f64; 3]>,
+    nodes: Vec<[f64; 4]>,
 }
 
 /// Where a lookup falls in a profile: its first node, its position from it in node spacings and the four
@@ -65,8 +66,11 @@ pub struct ProfileHit {
     pub impact: f64,
     /// The lookup, for quantities a map tabulates at the profile's nodes.
     pub stencil: Stencil,
-    /// d pixel / d output pixel along the two tangents given to [`AngleProfile::locate`].
-    pub jacobian: Option<[DVec2; 2]>,
+    /// An upper bound on the photo pixels per radian of scene direction here, in any direction: the larger
+    /// of the drop's radial and tangential scales (dγ/dθ and sin γ / sin θ, ray radians per scene radian)
+    /// times the pinhole's largest scale at the ray, max(fx, fy)/cos² of its angle from the optical axis,
+    /// with 1 % to spare for the interpolation of the scales' maximum (which has a kink where they cross).
+    pub px_per_rad: f64,
 }
 
 impl AngleProfile {
@@ -77,14 +81,14 @@ impl AngleProfile {
         camera: Intrinsics,
         w_max: f64,
         px_per_rad: f64,
-        node: impl Fn(f64) -> [f64; 3] + Sync,
+        node: impl Fn(f64) -> [f64; 4] + Sync,
     ) -> Option<Self> {
         let mut intervals = 1024usize;
         let at = |k: usize, intervals: usize| if k == intervals { w_max } else { w_max * k as f64 / intervals as f64 };
-        let mut nodes: Vec<[f64; 3]> = (0..=intervals).into_par_iter().map(|k| node(at(k, intervals))).collect();
+        let mut nodes: Vec<[f64; 4]> = (0..=intervals).into_par_iter().map(|k| node(at(k, intervals))).collect();
         loop {
             let step = w_max / intervals as f64;
-            let mids: Vec<[f64; 3]> =
+            let mids: Vec<[f64; 4]> =
                 (0..intervals).into_par_iter().map(|k| node((k as f64 + 0.5) * step)).collect();
             let profile = Self { axis, camera, w_max, inv_step: 1.0 / step, nodes };
             let worst = mids
@@ -107,8 +111,8 @@ impl AngleProfile {
         }
     }
 
-    /// How far the interpolated ray at `w` is from the exact one of `exact` = [C, S, s], radians.
-    fn ray_error(&self, w: f64, exact: &[f64; 3]) -> f64 {
+    /// How far the interpolated ray at `w` is from the exact one of `exact` = [C, S, ..], radians.
+    fn ray_error(&self, w: f64, exact: &[f64; 4]) -> f64 {
         let Some(st) = self.stencil(w) else { return f64::INFINITY };
         let sin_theta = 2.0 * w * (1.0 - w * w).max(0.0).sqrt();
         let (c, s) = (self.interpolate(&st, 0), self.interpolate(&st, 1));
@@ -154,38 +158,57 @@ impl AngleProfile {
         self.nodes.len() - 1
     }
 
-    /// The photo pixel that sees the unit camera-frame direction `dir`, and, given the derivatives of `dir`
-    /// along the two axes of an output pixel, the derivatives of that pixel. `None` outside the field of
-    /// view or behind the camera.
-    #[inline]
-    #[must_use]
-    pub fn locate(&self, dir: DVec3, tangents: Option<[DVec3; 2]>) -> Option<ProfileHit> {
+    /// w = sin(θ/2) of the unit direction `dir`, and its offset from the axis.
+    #[inline(always)]
+    fn angle_of(&self, dir: DVec3) -> (f64, DVec3) {
         let c = dir.dot(self.axis);
         let perp = dir - c * self.axis;
         // 2w² = 1 − cos θ, without cancellation near the axis.
-        let w = (0.5 * if c > 0.0 { perp.length_squared() / (1.0 + c) } else { 1.0 - c }).sqrt();
+        ((0.5 * if c > 0.0 { perp.length_squared() / (1.0 + c) } else { 1.0 - c }).sqrt(), perp)
+    }
+
+    /// The ray z_d C − perp S at the stencil, and 1 over its z; `None` behind the camera.
+    #[inline(always)]
+    fn ray(&self, st: &Stencil, perp: DVec3) -> Option<(DVec3, f64, f64)> {
+        let ratio = self.interpolate(st, 1);
+        let ray = self.axis * self.interpolate(st, 0) - perp * ratio;
+        (ray.z > 0.0).then(|| (ray, 1.0 / ray.z, ratio))
+    }
+
+    /// The photo pixel that sees the unit camera-frame direction `dir`; `None` outside the field of view
+    /// or behind the camera.
+    #[inline]
+    #[must_use]
+    pub fn locate(&self, dir: DVec3) -> Option<ProfileHit> {
+        let (w, perp) = self.angle_of(dir);
         let st = self.stencil(w)?;
-        let (cos_g, ratio) = (self.interpolate(&st, 0), self.interpolate(&st, 1));
-        let ray = self.axis * cos_g - perp * ratio;
-        if !(ray.z > 0.0) {
-            return None;
-        }
-        let inv_z = 1.0 / ray.z;
+        let (ray, inv_z, _) = self.ray(&st, perp)?;
         let cam = &self.camera;
         let pixel = DVec2::new(cam.fx * ray.x * inv_z + cam.cx, cam.fy * ray.y * inv_z + cam.cy);
-        let jacobian = tangents.map(|ts| {
-            // d/d(cos θ) = −(1/4w) d/dw; C and S are even in w, so their slopes vanish with w (on the axis
-            // itself every tangent is perpendicular to it).
-            let per_cos = if w > 0.0 { -0.25 / w } else { 0.0 };
-            let (dc, ds) = self.slopes(&st);
-            let (dc, ds) = (dc * per_cos, ds * per_cos);
-            ts.map(|t| {
-                let along = t.dot(self.axis);
-                let dray = self.axis * (dc * along) - (t - along * self.axis) * ratio - perp * (ds * along);
-                let r = dray.z * inv_z;
-                DVec2::new(cam.fx * (dray.x - ray.x * r) * inv_z, cam.fy * (dray.y - ray.y * r) * inv_z)
-            })
-        });
-        Some(ProfileHit { pixel, impact: self.interpolate(&st, 2).clamp(0.0, 1.0), stencil: st, jacobian })
+        let pinhole = cam.fx.max(cam.fy) * ray.length_squared() * inv_z * inv_z;
+        let px_per_rad = 1.01 * self.interpolate(&st, 3) * pinhole;
+        Some(ProfileHit { pixel, impact: self.interpolate(&st, 2).clamp(0.0, 1.0), stencil: st, px_per_rad })
+    }
+
+    /// The derivatives of the pixel that sees `dir` along `tangents`, the derivatives of `dir` (unit) along
+    /// the two axes of an output pixel: the derivative of the interpolating cubic, chained through the ray
+    /// and the projection. `None` where [`Self::locate`] has none.
+    #[must_use]
+    pub fn jacobian(&self, dir: DVec3, tangents: [DVec3; 2]) -> Option<[DVec2; 2]> {
+        let (w, perp) = self.angle_of(dir);
+        let st = self.stencil(w)?;
+        let (ray, inv_z, ratio) = self.ray(&st, perp)?;
+        // d/d(cos θ) = −(1/4w) d/dw; C and S are even in w, so their slopes vanish with w (on the axis
+        // itself every tangent is perpendicular to it).
+        let per_cos = if w > 0.0 { -0.25 / w } else { 0.0 };
+        let (dc, ds) = self.slopes(&st);
+        let (dc, ds) = (dc * per_cos, ds * per_cos);
+        let cam = &self.camera;
+        Some(tangents.map(|t| {
+            let along = t.dot(self.axis);
+            let dray = self.axis * (dc * along) - (t - along * self.axis) * ratio - perp * (ds * along);
+            let r = dray.z * inv_z;
+            DVec2::new(cam.fx * (dray.x - ray.x * r) * inv_z, cam.fy * (dray.y - ray.y * r) * inv_z)
+        }))
     }
 }

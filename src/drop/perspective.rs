@@ -130,15 +130,19 @@ impl PerspectiveModel {
         self.profile.as_deref()
     }
 
-    /// The exact [cos γ, sin γ / sin θ, s] at w = sin(θ/2) (bracketed Newton), θ ≤ g_max.
-    fn profile_node(&self, w: f64) -> [f64; 3] {
+    /// The exact [cos γ, sin γ / sin θ, s, max(dγ/dθ, sin γ / sin θ)] at w = sin(θ/2) (bracketed Newton),
+    /// θ ≤ g_max; dγ/dθ = 1/g'(γ), 0 at the rim.
+    fn profile_node(&self, w: f64) -> [f64; 4] {
         let theta = (2.0 * w.asin()).min(self.g_max);
         let beta = self.frame.beta;
         if theta <= 0.0 {
-            return [1.0, 1.0 / self.g_prime(0.0), 0.0];
+            let slope = 1.0 / self.g_prime(0.0);
+            return [1.0, slope, 0.0, slope];
         }
         let gamma = self.solve_gamma(0.0, beta, true, theta).unwrap_or(beta);
-        [gamma.cos(), gamma.sin() / theta.sin(), self.impact_of_gamma(gamma)]
+        let ratio = gamma.sin() / theta.sin();
+        let radial = if gamma >= beta { 0.0 } else { 1.0 / self.g_prime(gamma) };
+        [gamma.cos(), ratio, self.impact_of_gamma(gamma), radial.max(ratio)]
     }
 
     /// The most photo pixels per radian of ray over the drop, f / cos²(α + β) for a drop α off the optical
@@ -426,7 +430,7 @@ mod tests {
             for a in 0..7 {
                 let phi = f64::from(a) * 0.9;
                 let dir = axis * theta.cos() + (x * phi.cos() + y * phi.sin()) * theta.sin();
-                match (exact.scene_to_pixel(dir), profile.locate(dir, None)) {
+                match (exact.scene_to_pixel(dir), profile.locate(dir)) {
                     (Ok(e), Some(f)) => {
                         worst = worst.max(e.pixel.distance(f.pixel));
                         worst_impact = worst_impact.max((e.impact - f.impact).abs());
@@ -479,13 +483,23 @@ mod tests {
             // Two tangents of unit length 1e-3 rad per output pixel.
             let t1 = dir.cross(DVec3::new(0.3, 1.0, 0.2)).normalize() * 1e-3;
             let t2 = dir.cross(t1).normalize() * 1e-3;
-            let hit = profile.locate(dir, Some([t1, t2])).unwrap();
-            for (t, j) in [t1, t2].into_iter().zip(hit.jacobian.unwrap()) {
+            let bound = profile.locate(dir).unwrap().px_per_rad;
+            for (t, j) in [t1, t2].into_iter().zip(profile.jacobian(dir, [t1, t2]).unwrap()) {
                 let h = 1e-3;
-                let at = |e: f64| profile.locate((dir + e * t).normalize(), None).unwrap().pixel;
+                let at = |e: f64| profile.locate((dir + e * t).normalize()).unwrap().pixel;
                 let numeric = (at(h) - at(-h)) / (2.0 * h);
                 assert!((numeric - j).length() <= 1e-5 * j.length().max(1e-3), "θ {theta}: {j} vs {numeric}");
+                // The scale bound holds, and is tight in the direction of the larger scale (within 2 %).
+                assert!(j.length() <= bound * t.length(), "θ {theta}: {} > {}", j.length(), bound * t.length());
             }
+            let tightest = [0.0f64, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0]
+                .map(|a| {
+                    let t = (t1 * f64::cos(a) + t2 * f64::sin(a)).normalize() * 1e-3;
+                    profile.jacobian(dir, [t, t]).unwrap()[0].length() / (bound * t.length())
+                })
+                .into_iter()
+                .fold(0.0f64, f64::max);
+            assert!(tightest > 0.95, "θ {theta}: the bound is loose ({tightest})");
         }
     }
 

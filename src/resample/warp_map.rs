@@ -291,26 +291,34 @@ impl Sampler<'_> {
         q.x >= -0.5 && q.y >= -0.5 && q.x <= w - 0.5 && q.y <= h - 0.5
     }
 
-    /// Output row `y` from the drop's profile: positions and Jacobians by lookup, the footprint the longer
-    /// of the Jacobian's two columns (photo pixels per output pixel along x and along y).
+    /// Output row `y` from the drop's profile: positions by lookup; the footprint (photo pixels per output
+    /// pixel along x and along y, the longer) from the profile's scale bound where that already proves one
+    /// sample per axis suffices, else from the exact Jacobian.
     fn row_profiled(&self, y: u32, fast: &ProfiledMap) -> Row {
         let (width, _) = self.view.size();
         let frame = self.model.frame();
+        let least = f64::from(self.config.supersample.max(1));
         let mut row = Row::with_capacity(width);
         for x in 0..width {
             let p = DVec2::new(f64::from(x), f64::from(y));
-            let centre = self
-                .view
-                .dir_cam_with_tangents(p, frame)
-                .and_then(|(dir, tangents)| fast.profile.locate(dir, tangents))
-                .filter(|h| self.inside(h.pixel));
-            let footprint = centre.and_then(|h| h.jacobian).map_or(1.0, |[a, b]| finite_or_one(a.length().max(b.length())));
-            let n = self.samples_per_axis(centre.is_some(), footprint);
+            let looked = self.view.dir_cam_with_tangents(p, frame).and_then(|(dir, tangents)| {
+                let hit = fast.profile.locate(dir).filter(|h| self.inside(h.pixel))?;
+                Some((dir, tangents, hit))
+            });
+            let footprint = looked.map_or(1.0, |(dir, tangents, hit)| {
+                let Some(t) = tangents else { return 1.0 };
+                let pitch = t[0].length_squared().max(t[1].length_squared()).sqrt();
+                if hit.px_per_rad * pitch <= SAMPLE_SPAN * least {
+                    return hit.px_per_rad * pitch;
+                }
+                fast.profile.jacobian(dir, t).map_or(1.0, |[a, b]| finite_or_one(a.length().max(b.length())))
+            });
+            let n = self.samples_per_axis(looked.is_some(), footprint);
             let sample = |q: DVec2| {
-                let hit = fast.profile.locate(self.view.dir_cam(q, frame)?, None).filter(|h| self.inside(h.pixel))?;
+                let hit = fast.profile.locate(self.view.dir_cam(q, frame)?).filter(|h| self.inside(h.pixel))?;
                 Some(fast.tap(&hit, self))
             };
-            row.push_pixel(p, n, centre.map(|h| fast.tap(&h, self)), sample);
+            row.push_pixel(p, n, looked.map(|(_, _, h)| fast.tap(&h, self)), sample);
         }
         row
     }
