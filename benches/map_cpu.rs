@@ -46,16 +46,21 @@ fn main() {
     let exact = PerspectiveModel::new(camera, frame, 1.333).unwrap();
     let newton = DropModel::Perspective(exact.clone());
     let profiled = DropModel::Perspective(exact.with_inverse(InverseMethod::Hermite));
-    let view = |size| View::Perspective(PerspectiveView::new(Orientation::default(), 60f64.to_radians(), size, size).unwrap());
+    let view =
+        |size| View::Perspective(PerspectiveView::new(Orientation::default(), 60f64.to_radians(), size, size).unwrap());
     let config = MapConfig::default();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     pool.install(|| {
-        let run = |model: &DropModel, size| cpu_per_call(|| drop(WarpMap::build(model, &view(size), (640, 480), &config)));
+        let run =
+            |model: &DropModel, size| cpu_per_call(|| drop(WarpMap::build(model, &view(size), (640, 480), &config)));
         let (Some(n), Some(p), Some(p1024)) = (run(&newton, 512), run(&profiled, 512), run(&profiled, 1024)) else {
             println!("skipped: no /proc/thread-self/stat on this system");
             return;
         };
-        println!("map build, 1 thread, CPU time per build (load {}):", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
+        println!(
+            "map build, 1 thread, CPU time per build (load {}):",
+            std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim()
+        );
         println!("  512x512 bracketed Newton per pixel: {:8.2} ms", 1e3 * n);
         println!("  512x512 angle profile:              {:8.2} ms  ({:.1}x faster)", 1e3 * p, n / p);
         println!("  1024x1024 angle profile:            {:8.2} ms", 1e3 * p1024);

@@ -88,8 +88,7 @@ impl AngleProfile {
         let mut nodes: Vec<[f64; 4]> = (0..=intervals).into_par_iter().map(|k| node(at(k, intervals))).collect();
         loop {
             let step = w_max / intervals as f64;
-            let mids: Vec<[f64; 4]> =
-                (0..intervals).into_par_iter().map(|k| node((k as f64 + 0.5) * step)).collect();
+            let mids: Vec<[f64; 4]> = (0..intervals).into_par_iter().map(|k| node((k as f64 + 0.5) * step)).collect();
             let profile = Self { axis, camera, w_max, inv_step: 1.0 / step, nodes };
             let worst = mids
                 .iter()

@@ -574,9 +574,12 @@ mod tests {
         let DropModel::Perspective(m) = &fast else { unreachable!() };
         let exact = DropModel::Perspective(m.clone().with_inverse(InverseMethod::Newton));
         let photo = textured(640, 480);
-        for (view, supersample) in [(forward(60.0, 200, 150), 1), (forward(150.0, 120, 90), 1), (forward(100.0, 60, 45), 2)] {
+        for (view, supersample) in
+            [(forward(60.0, 200, 150), 1), (forward(150.0, 120, 90), 1), (forward(100.0, 60, 45), 2)]
+        {
             let config = MapConfig { supersample, ..MapConfig::default() };
-            let (a, b) = (WarpMap::build(&fast, &view, (640, 480), &config), WarpMap::build(&exact, &view, (640, 480), &config));
+            let (a, b) =
+                (WarpMap::build(&fast, &view, (640, 480), &config), WarpMap::build(&exact, &view, (640, 480), &config));
             let (oa, ob) = (a.apply(&photo).unwrap(), b.apply(&photo).unwrap());
             let (mut differ, mut worst_pos, mut worst_px) = (0, 0.0f64, 0.0f32);
             for i in 0..a.subsamples.len() {

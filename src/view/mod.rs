@@ -63,7 +63,8 @@ impl View {
         }
         let h = 1e-4;
         let d = self.dir_cam(pixel, frame)?;
-        let along = |e: DVec2| Some((self.dir_cam(pixel + h * e, frame)? - self.dir_cam(pixel - h * e, frame)?) / (2.0 * h));
+        let along =
+            |e: DVec2| Some((self.dir_cam(pixel + h * e, frame)? - self.dir_cam(pixel - h * e, frame)?) / (2.0 * h));
         Some((d, along(DVec2::X).zip(along(DVec2::Y)).map(|(x, y)| [x, y])))
     }
 
