@@ -17,7 +17,11 @@ fn main() {
     let drop = ShapedDrop { profile, center: DVec3::new(0.0, 0.0, 40.0), axis: -DVec3::Y, radius: 2.0 };
     let t = Instant::now();
     let m = ShapedDropModel::new(camera, drop, 1.333, SamplingConfig::default()).unwrap();
-    println!("model (forward samples, triangulation): {:?}", t.elapsed());
+    println!(
+        "model (forward samples, triangulation, Hermite grid): {:?}; {:.1} % of the grid's cells certified",
+        t.elapsed(),
+        100.0 * m.grid_certified_fraction()
+    );
     let pixels: Vec<DVec2> = (0..20000)
         .map(|k| DVec2::new(255.5 + 80.0 * ((k as f64) * 0.37).sin(), 255.5 + 80.0 * ((k as f64) * 0.91).cos()))
         .collect();
@@ -29,7 +33,10 @@ fn main() {
     println!("natural-neighbour guess: {:?} per direction ({n})", t.elapsed() / dirs.len() as u32);
     let t = Instant::now();
     let n = dirs.iter().filter_map(|d| m.scene_to_pixel(*d).ok()).count();
-    println!("inverse, polished: {:?} per direction ({n})", t.elapsed() / dirs.len() as u32);
+    println!("inverse (grid, else polished): {:?} per direction ({n})", t.elapsed() / dirs.len() as u32);
+    let t = Instant::now();
+    let n = dirs.iter().filter_map(|d| m.scene_to_pixel_polished(*d).ok()).count();
+    println!("inverse, always polished: {:?} per direction ({n})", t.elapsed() / dirs.len() as u32);
     let model = DropModel::Shaped(Box::new(m));
     let view = View::Perspective(PerspectiveView::new(Orientation::default(), 100f64.to_radians(), 512, 512).unwrap());
     let t = Instant::now();

@@ -33,11 +33,20 @@ pub fn chart(dir_drop: DVec3) -> DVec2 {
     }
 }
 
+/// Azimuth bins of the field's reach.
+const REACH_BINS: usize = 256;
+
+/// Relative margin of the reach beyond the farthest sample of a bin and its neighbours: the true edge bulges
+/// past the samples between two azimuths by about (π/256)²/2 = 7.5e-5 of its radius.
+const REACH_MARGIN: f64 = 1e-3;
+
 /// Natural-neighbour interpolation of pixels over the chart of directions.
 #[derive(Debug)]
 pub struct DirectionTable {
     /// With a hierarchy of hints: locating a query costs O(log n) rather than a walk across the mesh.
     triangulation: DelaunayTriangulation<Sample, (), (), (), HierarchyHintGenerator<f64>>,
+    /// The farthest chart radius any sample reaches, per azimuth bin (with its neighbours and the margin).
+    reach: Vec<f64>,
 }
 
 impl DirectionTable {
@@ -49,8 +58,16 @@ impl DirectionTable {
             .filter(|(c, p)| c.is_finite() && p.is_finite())
             .map(|(chart, pixel)| Sample { chart, pixel })
             .collect();
+        let reach = reach_by_azimuth(vertices.iter().map(|v| v.chart));
         let triangulation = DelaunayTriangulation::bulk_load(vertices).ok()?;
-        (triangulation.num_vertices() >= 3).then_some(Self { triangulation })
+        (triangulation.num_vertices() >= 3).then_some(Self { triangulation, reach })
+    }
+
+    /// Whether chart position `chart` may be seen: within the farthest sample's reach in its azimuth (and
+    /// its neighbours', plus [`REACH_MARGIN`]). Farther out no sampled pixel sees it.
+    #[must_use]
+    pub fn within_reach(&self, chart: DVec2) -> bool {
+        chart.length() <= self.reach[azimuth_bin(chart)]
     }
 
     /// The interpolated pixel at chart position `chart`; `None` outside the samples' convex hull.
@@ -82,6 +99,33 @@ impl DirectionTable {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+}
+
+fn azimuth_bin(c: DVec2) -> usize {
+    let turn = c.y.atan2(c.x) / std::f64::consts::TAU + 0.5;
+    ((turn * REACH_BINS as f64) as usize).min(REACH_BINS - 1)
+}
+
+/// The farthest radius of the charts in each azimuth bin, widened to its neighbours (a bin without samples
+/// takes the larger of its nearest filled bins on either side) and by [`REACH_MARGIN`].
+fn reach_by_azimuth(charts: impl Iterator<Item = DVec2>) -> Vec<f64> {
+    let mut far = vec![f64::NAN; REACH_BINS];
+    for c in charts {
+        let b = azimuth_bin(c);
+        far[b] = if far[b].is_nan() { c.length() } else { far[b].max(c.length()) };
+    }
+    let filled = |b: usize, step: usize| {
+        (1..REACH_BINS).map(|k| far[(b + k * step) % REACH_BINS]).find(|r| !r.is_nan()).unwrap_or(0.0)
+    };
+    let far: Vec<f64> = (0..REACH_BINS)
+        .map(|b| if far[b].is_nan() { filled(b, 1).max(filled(b, REACH_BINS - 1)) } else { far[b] })
+        .collect();
+    (0..REACH_BINS)
+        .map(|b| {
+            let (l, r) = (far[(b + REACH_BINS - 1) % REACH_BINS], far[(b + 1) % REACH_BINS]);
+            far[b].max(l).max(r) * (1.0 + REACH_MARGIN)
+        })
+        .collect()
 }
 
 #[cfg(test)]

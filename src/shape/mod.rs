@@ -8,6 +8,7 @@
 
 pub mod chuang_beard;
 pub mod inverse;
+pub mod inverse_grid;
 pub mod model;
 pub mod pendant;
 mod polar;

@@ -1,11 +1,14 @@
 //! The mapping model of a shaped drop seen by a pinhole camera, both ways, for undistortion: a pixel's
 //! scene direction is the exact tracer's refraction path; a direction's pixel comes from a natural-neighbour
-//! interpolant of forward-traced samples (denser towards the rim, where the map stretches), polished by
-//! Newton's method on the exact tracer until the direction is met to [`POLISH_TOLERANCE_RAD`].
+//! bicubic Hermite grid of exact inverses over the chart of directions (`inverse_grid`), used alone in the
+//! cells where it meets the exact tracer to [`GRID_TOLERANCE_PX`] and otherwise polished by Newton's method
+//! on the exact tracer, from the grid's guess or a natural-neighbour interpolant of forward-traced samples
+//! (denser towards the rim, where the map stretches), until the direction is met to [`POLISH_TOLERANCE_RAD`].
 //!
 //! Views are from the volume centroid: the drop frame's z_d runs from the camera through it.
 
 use super::inverse::{chart, DirectionTable};
+use super::inverse_grid::{GridGuess, InverseGrid, NodeSample};
 use super::surface::ShapedDrop;
 use super::tracer::trace_shaped;
 use crate::camera::Intrinsics;
@@ -22,6 +25,17 @@ pub const POLISH_TOLERANCE_RAD: f64 = 1e-10;
 /// The largest residual accepted when Newton stalls (at the very rim, where the map is singular), radians.
 pub const ACCEPT_TOLERANCE_RAD: f64 = 1e-7;
 
+/// The largest error of a grid-refined pixel, photo pixels, against the exact tracer at the middles of its
+/// cell and edges (estimated as the Jacobian times the direction's residual); cells that miss it are polished.
+pub const GRID_TOLERANCE_PX: f64 = 1e-7;
+
+/// The largest error of a grid-refined sin i at the middles of its cell and edges.
+pub const GRID_TOLERANCE_IMPACT: f64 = 1e-7;
+
+/// Traces the polish may spend on a direction in the grid's outermost cells (those missing a node: the
+/// field's edge, where the map is singular) before it reports the direction outside the field.
+pub const RIM_TRACES: usize = 16;
+
 /// Newton steps of the polish at most.
 const POLISH_ITERATIONS: usize = 24;
 
@@ -32,11 +46,14 @@ pub struct SamplingConfig {
     pub azimuths: usize,
     /// Samples along each azimuth from the centre to the rim (spaced as sin(π/2 · k/n): denser at the rim).
     pub radial: usize,
+    /// Nodes per side of the Hermite grid of exact inverses over the field (0: none; every direction is
+    /// polished).
+    pub grid_nodes: usize,
 }
 
 impl Default for SamplingConfig {
     fn default() -> Self {
-        Self { azimuths: 256, radial: 48 }
+        Self { azimuths: 256, radial: 48, grid_nodes: 97 }
     }
 }
 
@@ -54,6 +71,7 @@ pub struct ShapedDropModel {
     /// Largest angle from z_d of any sampled direction, radians.
     half_fov: f64,
     inverse: Arc<DirectionTable>,
+    grid: Option<Arc<InverseGrid>>,
 }
 
 impl ShapedDropModel {
@@ -69,7 +87,61 @@ impl ShapedDropModel {
         let half_fov = samples.iter().map(|(c, _)| c.length()).fold(0.0, f64::max);
         let inverse = DirectionTable::new(samples)
             .ok_or_else(|| Error::invalid("drop shape", &drop.profile.name, "too few pixels see through the drop"))?;
-        Ok(Self { camera, drop, frame, ior, half_fov, inverse: Arc::new(inverse) })
+        let mut model = Self { camera, drop, frame, ior, half_fov, inverse: Arc::new(inverse), grid: None };
+        if sampling.grid_nodes >= 2 {
+            let grid = InverseGrid::build(sampling.grid_nodes, half_fov, |c| model.node(c), |c, g| model.meets(c, g));
+            model.grid = Some(Arc::new(grid));
+        }
+        Ok(model)
+    }
+
+    /// The exact inverse at chart position `target` with its derivatives, for a node of the grid.
+    fn node(&self, target: DVec2) -> Option<NodeSample> {
+        let found = self.polished(target).ok()?;
+        let (chart_from_pixel, impact2_from_pixel) = self.central_jacobian(found.pixel)?;
+        (chart_from_pixel.determinant().abs() > 0.0).then(|| {
+            let pixel_from_chart = chart_from_pixel.inverse();
+            NodeSample {
+                pixel: found.pixel,
+                impact2: found.impact * found.impact,
+                pixel_from_chart,
+                impact2_gradient: pixel_from_chart.transpose() * impact2_from_pixel,
+            }
+        })
+    }
+
+    /// The grid's guess at chart position `target` refined by one Newton step on the exact tracer, with the
+    /// interpolant's Jacobian; sin² i carried along the step to first order.
+    fn refine(&self, target: DVec2, guess: &GridGuess) -> Option<PixelSample> {
+        let (seen, impact) = self.chart_of(guess.pixel)?;
+        let step = target - seen;
+        let impact2 = impact * impact + guess.impact2_gradient.dot(step);
+        Some(PixelSample {
+            pixel: guess.pixel + guess.pixel_from_chart * step,
+            impact: impact2.max(0.0).sqrt().min(1.0),
+        })
+    }
+
+    /// Whether the refined guess at `target` meets the exact tracer to the grid's tolerances.
+    fn meets(&self, target: DVec2, guess: &GridGuess) -> bool {
+        let Some(found) = self.refine(target, guess) else { return false };
+        let Some((seen, impact)) = self.chart_of(found.pixel) else { return false };
+        let error_px = (guess.pixel_from_chart * (target - seen)).length();
+        error_px <= GRID_TOLERANCE_PX && (impact - found.impact).abs() <= GRID_TOLERANCE_IMPACT
+    }
+
+    /// d chart / d pixel and d sin² i / d pixel at `pixel` by central differences of the tracer (steps of
+    /// 1e-5 drop radii: truncation and rounding both near 1e-9 relative).
+    fn central_jacobian(&self, pixel: DVec2) -> Option<(DMat2, DVec2)> {
+        let h = 1e-5 * self.radius_px().max(1.0);
+        let diff = |d: DVec2| -> Option<(DVec2, f64)> {
+            let (a, sa) = self.chart_of(pixel + d)?;
+            let (b, sb) = self.chart_of(pixel - d)?;
+            Some(((a - b) / (2.0 * h), (sa * sa - sb * sb) / (2.0 * h)))
+        };
+        let (cx, sx) = diff(DVec2::new(h, 0.0))?;
+        let (cy, sy) = diff(DVec2::new(0.0, h))?;
+        Some((DMat2::from_cols(cx, cy), DVec2::new(sx, sy)))
     }
 
     fn forward(&self) -> Forward<'_> {
@@ -81,15 +153,49 @@ impl ShapedDropModel {
         self.forward().scene(pixel)
     }
 
-    /// The pixel that sees the camera-frame direction `dir_cam` (unit): interpolated, then polished. Where
-    /// several pixels see it (a fold of the map), the one the polish reaches.
+    /// The pixel that sees the camera-frame direction `dir_cam` (unit): the Hermite grid's guess refined by
+    /// one Newton step where its cell is certified (within [`GRID_TOLERANCE_PX`]), else polished to
+    /// [`POLISH_TOLERANCE_RAD`] (next to the field's edge within [`RIM_TRACES`] traces). Where several pixels
+    /// see it (a fold of the map), the one the polish reaches.
     pub fn scene_to_pixel(&self, dir_cam: DVec3) -> Result<PixelSample, Miss> {
         let target = chart(self.frame.drop_from_cam() * dir_cam);
+        let Some(grid) = &self.grid else { return self.polished(target) };
+        let Some(guess) = grid.lookup(target) else {
+            // Next to the edge of the field: from the nearest exact node, with its Jacobian, within a budget.
+            if !self.inverse.within_reach(target) {
+                return Err(Miss::OutsideFieldOfView);
+            }
+            let near = grid.nearest_node(target);
+            return near
+                .and_then(|(p, jac)| self.polish_within(p, target, Some(jac), RIM_TRACES).ok())
+                .map_or_else(|| self.polished(target), Ok);
+        };
+        if guess.certified {
+            if let Some(found) = self.refine(target, &guess) {
+                return Ok(found);
+            }
+        }
+        self.polish(guess.pixel, target, Some(guess.pixel_from_chart)).or_else(|_| self.polished(target))
+    }
+
+    /// The pixel that sees `dir_cam`, always polished against the tracer (the reference of the grid).
+    pub fn scene_to_pixel_polished(&self, dir_cam: DVec3) -> Result<PixelSample, Miss> {
+        self.polished(chart(self.frame.drop_from_cam() * dir_cam))
+    }
+
+    /// The natural-neighbour guess at chart position `target`, polished.
+    fn polished(&self, target: DVec2) -> Result<PixelSample, Miss> {
         let guess = self.inverse.pixel(target).ok_or(Miss::OutsideFieldOfView)?;
         // Where the interpolant spans a hole of the image (a pixel without a refraction path: total internal
         // reflection at a tilted flat base), start again from the nearest sample, which has one.
-        self.polish(guess, target)
-            .or_else(|miss| self.inverse.nearest_pixel(target).map_or(Err(miss), |p| self.polish(p, target)))
+        self.polish(guess, target, None)
+            .or_else(|miss| self.inverse.nearest_pixel(target).map_or(Err(miss), |p| self.polish(p, target, None)))
+    }
+
+    /// The share of the grid's cells (with four nodes) that the interpolant answers alone.
+    #[must_use]
+    pub fn grid_certified_fraction(&self) -> f64 {
+        self.grid.as_ref().map_or(0.0, |g| g.certified_fraction())
     }
 
     /// The interpolated pixel alone, without the polish (for measuring the interpolant).
@@ -102,12 +208,27 @@ impl ShapedDropModel {
         self.forward().chart_of(pixel)
     }
 
-    /// Newton's method on the chart position with a forward-difference Jacobian, kept while it reduces the
-    /// residual (the chord method: one trace per step) and renewed when it does not; steps are halved when
-    /// they leave the drop.
-    fn polish(&self, mut pixel: DVec2, target: DVec2) -> Result<PixelSample, Miss> {
-        let (mut at, mut impact) = self.chart_of(pixel).ok_or(Miss::OutsideFieldOfView)?;
-        let mut jacobian = None;
+    /// Newton's method on the chart position with the inverse Jacobian `jacobian` (the grid's) or else a
+    /// forward-difference one, kept while it reduces the residual (the chord method: one trace per step) and
+    /// renewed when it does not; steps are halved when they leave the drop.
+    fn polish(&self, pixel: DVec2, target: DVec2, jacobian: Option<DMat2>) -> Result<PixelSample, Miss> {
+        self.polish_within(pixel, target, jacobian, usize::MAX)
+    }
+
+    /// [`Self::polish`] giving up after `traces` traces of the tracer.
+    fn polish_within(
+        &self,
+        mut pixel: DVec2,
+        target: DVec2,
+        mut jacobian: Option<DMat2>,
+        traces: usize,
+    ) -> Result<PixelSample, Miss> {
+        let budget = std::cell::Cell::new(traces);
+        let chart_of = |p: DVec2| {
+            budget.set(budget.get().checked_sub(1)?);
+            self.chart_of(p)
+        };
+        let (mut at, mut impact) = chart_of(pixel).ok_or(Miss::OutsideFieldOfView)?;
         for _ in 0..POLISH_ITERATIONS {
             let residual = target - at;
             if residual.length() <= POLISH_TOLERANCE_RAD {
@@ -120,7 +241,10 @@ impl ShapedDropModel {
             let mut step = inverse * residual;
             let mut improved = false;
             for _ in 0..30 {
-                let next = self.chart_of(pixel + step).filter(|(c, _)| (target - *c).length() < residual.length());
+                if budget.get() == 0 {
+                    break;
+                }
+                let next = chart_of(pixel + step).filter(|(c, _)| (target - *c).length() < residual.length());
                 if let Some((c, s)) = next {
                     (pixel, at, impact) = (pixel + step, c, s);
                     improved = true;
@@ -319,6 +443,35 @@ mod tests {
         assert!(count > 1000, "{count} pixels on the drop");
         assert!(worst < 1e-6, "polished round trip off by {worst} px");
         assert!(median < 0.05, "interpolant's median error {median} px");
+    }
+
+    /// The grid's answers (one Newton step from the Hermite interpolant in certified cells) against the pixel
+    /// each direction came from: within the bound the cells were certified to at their middles (where a
+    /// cubic Hermite's error peaks), doubled for the Jacobian's estimate of the pixel error; sin i likewise.
+    #[test]
+    fn the_grid_inverse_is_within_its_certified_bound_of_the_exact_tracer() {
+        let center = DVec3::new(0.0, 0.0, 40.0);
+        let m = model(Shape::Raindrop { diameter_mm: Some(4.0) }, center, -DVec3::Y);
+        let c = CAMERA.pixel_of_ray(center).unwrap();
+        let (mut worst_px, mut worst_s, mut count) = (0.0f64, 0.0f64, 0);
+        for p in pixels(c, 1.2 * m.radius_px(), 4000) {
+            let Ok(s) = m.pixel_to_scene(p) else { continue };
+            if s.impact > 0.99 {
+                continue;
+            }
+            let back = m.scene_to_pixel(s.dir_cam).unwrap_or_else(|e| panic!("{e:?} at {p} (sin i {})", s.impact));
+            worst_px = worst_px.max((back.pixel - p).length());
+            worst_s = worst_s.max((back.impact - s.impact).abs());
+            count += 1;
+        }
+        eprintln!(
+            "{count} directions: worst {worst_px:.2e} px, sin i {worst_s:.2e}; {:.1} % of cells certified",
+            100.0 * m.grid_certified_fraction()
+        );
+        assert!(count > 2000, "{count}");
+        assert!(m.grid_certified_fraction() > 0.9, "{}", m.grid_certified_fraction());
+        assert!(worst_px <= 2.0 * GRID_TOLERANCE_PX, "{worst_px} px");
+        assert!(worst_s <= 2.0 * GRID_TOLERANCE_IMPACT, "sin i off by {worst_s}");
     }
 
     #[test]
