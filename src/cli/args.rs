@@ -168,6 +168,9 @@ pub struct UndistortArgs {
     #[command(flatten)]
     pub camera: CameraArgs,
 
+    #[command(flatten)]
+    pub shape: super::shape_args::ShapeArgs,
+
     /// Mapping model [default: perspective when the focal length is known, else ortho].
     #[arg(long, value_name = "MODEL", value_enum)]
     pub model: Option<ModelChoice>,

@@ -11,6 +11,7 @@ pub mod project;
 pub mod refine;
 pub mod render;
 pub mod report;
+pub mod shape_args;
 pub mod stereo;
 pub mod stereo_experiment;
 pub mod undistort;

@@ -26,6 +26,7 @@ struct Request {
     radius_px: f64,
     ior: f64,
     model: Option<ModelChoice>,
+    shape: super::shape_args::ShapeArgs,
     views: Vec<Orientation>,
     fov: f64,
     size: Option<(u32, u32)>,
@@ -206,6 +207,7 @@ fn validate(args: &UndistortArgs) -> Result<Request> {
         radius_px: args.drop.radius,
         ior,
         model: args.model,
+        shape: args.shape.clone(),
         views: args.view.clone(),
         fov: args.fov.to_radians(),
         size: args.size.map(|d| (d.width, d.height)),
@@ -229,6 +231,15 @@ fn build_model(
     camera: Option<&(Intrinsics, FocalSource)>,
     messages: &mut Messages,
 ) -> Result<DropModel> {
+    if request.shape.is_shaped() {
+        if request.model == Some(ModelChoice::Ortho) {
+            return Err(Error::invalid("--model", "ortho", "is for spheres; a --shape needs the exact model"));
+        }
+        let (model, warnings) = request.shape.model(circle, camera.map(|(k, _)| k), request.ior)?;
+        messages.warnings.extend(warnings);
+        return Ok(model);
+    }
+    messages.warnings.extend(request.shape.sphere_warnings());
     let default = if camera.is_some() { ModelChoice::Perspective } else { ModelChoice::Ortho };
     if request.model.unwrap_or(default) == ModelChoice::Ortho {
         if camera.is_none() && request.model.is_none() {

@@ -11,6 +11,7 @@ pub mod inverse;
 pub mod inverse_grid;
 pub mod model;
 pub mod pendant;
+pub mod placement;
 mod polar;
 pub mod profile;
 mod stokes;
@@ -18,6 +19,7 @@ pub mod surface;
 pub mod tracer;
 
 pub use model::{SamplingConfig, ShapedDropModel};
+pub use placement::{place, Outline, Placement};
 pub use profile::{Profile, Shape};
 pub use surface::{EntryHit, ShapedDrop, SurfaceHit};
 pub use tracer::{trace_shaped, trace_shaped_paths, Budget, PathSet, ShapedPath};

@@ -1,0 +1,183 @@
+//! Issue 12's judged case: a Chuang–Beard raindrop of 4 mm equal-volume diameter seen from the side before a
+//! direction-coded world (each direction d has the radiance (d + 1)/2, so a pixel's colour says what it
+//! sees), rendered by the exact shaped tracer at the pixel centres, then undistorted: with `raindrop:4` each
+//! trusted view pixel must show its own direction (≤ 0.05° median, ≤ 0.2° p95); as a sphere it does not.
+//! The outline given is the drop's centre and its half-width across the axis (the `--radius` of a shaped
+//! drop), measured on the render by bisection on the tracer.
+
+use assert_cmd::Command;
+use drop_undistort::camera::Intrinsics;
+use drop_undistort::drop::{DropCircle, DropModel, PerspectiveModel};
+use drop_undistort::geometry::angle_between;
+use drop_undistort::image_buf::LinearImage;
+use drop_undistort::io::{decode_image, encode_image, BitDepth};
+use drop_undistort::numeric::percentile;
+use drop_undistort::optics::{PathKind, Ray};
+use drop_undistort::radiometry::Correction;
+use drop_undistort::resample::{MapConfig, WarpMap};
+use drop_undistort::shape::{place, trace_shaped, Outline, Placement, Shape, ShapedDrop};
+use drop_undistort::view::{Orientation, PerspectiveView, View};
+use glam::{DVec2, DVec3};
+use std::sync::Arc;
+
+const SIZE: u32 = 256;
+const IOR: f64 = 1.333;
+
+fn camera() -> Intrinsics {
+    Intrinsics::from_focal_px(2000.0, SIZE, SIZE, None).unwrap()
+}
+
+fn drop() -> ShapedDrop {
+    let profile = Arc::new(Shape::Raindrop { diameter_mm: Some(4.0) }.profile(2.0).unwrap());
+    ShapedDrop { profile, center: DVec3::new(0.0, 0.0, 40.0), axis: -DVec3::Y, radius: 2.0 }
+}
+
+fn code(d: DVec3) -> [f32; 4] {
+    [(0.5 * (d.x + 1.0)) as f32, (0.5 * (d.y + 1.0)) as f32, (0.5 * (d.z + 1.0)) as f32, 1.0]
+}
+
+/// The photo: each pixel centre's refraction path through the drop, else the world straight ahead.
+fn photo() -> LinearImage {
+    let (k, d) = (camera(), drop());
+    let mut image = LinearImage::filled(SIZE, SIZE, [0.0; 4]);
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let ray = Ray { origin: DVec3::ZERO, dir: k.ray_of_pixel(DVec2::new(f64::from(x), f64::from(y))) };
+            let seen = trace_shaped(&ray, &d, IOR, PathKind::Refraction).map_or(ray.dir, |p| p.exit_dir);
+            image.set(x, y, code(seen));
+        }
+    }
+    image
+}
+
+/// The outline: its middle (the image of the silhouette's middle along the axis) and its largest half-width
+/// across the axis (rows 0.25 px apart, each by bisection on whether a pixel's ray meets the drop).
+fn outline() -> DropCircle {
+    let (k, d) = (camera(), drop());
+    let (top, base, _) = d.profile.extents();
+    let middle = k.pixel_of_ray(d.center + 0.5 * (top - base) * d.radius * d.axis).unwrap();
+    let hits = |p: DVec2| d.intersect(&Ray { origin: DVec3::ZERO, dir: k.ray_of_pixel(p) }).is_some();
+    let half_width = |row: f64| {
+        let (mut lo, mut hi) = (0.0, 400.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if hits(DVec2::new(middle.x + mid, row)) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    };
+    let widest = (-200..=200).map(|k| half_width(middle.y + 0.25 * f64::from(k))).fold(0.0, f64::max);
+    DropCircle::new(middle, widest).unwrap()
+}
+
+/// Angular errors (degrees) of the fully trusted pixels of `view` (alpha = 1) of `image`, an undistorted view
+/// of the direction-coded world through `model`.
+fn errors(image: &LinearImage, view: &View, model: &DropModel) -> Vec<f64> {
+    let mut out = Vec::new();
+    for y in 0..image.height {
+        for x in 0..image.width {
+            let px = image.get(x, y);
+            if px[3] < 1.0 {
+                continue;
+            }
+            let shown =
+                DVec3::new(2.0 * f64::from(px[0]) - 1.0, 2.0 * f64::from(px[1]) - 1.0, 2.0 * f64::from(px[2]) - 1.0);
+            let want = view.dir_cam(DVec2::new(f64::from(x), f64::from(y)), model.frame()).unwrap();
+            out.push(angle_between(shown.normalize(), want).to_degrees());
+        }
+    }
+    out
+}
+
+fn forward_view() -> View {
+    View::Perspective(PerspectiveView::new(Orientation::default(), 90f64.to_radians(), 160, 160).unwrap())
+}
+
+fn stats(errors: &[f64]) -> (f64, f64) {
+    (percentile(errors.iter().copied(), 0.5).unwrap(), percentile(errors.iter().copied(), 0.95).unwrap())
+}
+
+#[test]
+fn a_raindrop_undistorted_as_a_raindrop_shows_each_pixels_true_direction() {
+    let (photo, circle, k) = (photo(), outline(), camera());
+    let placement =
+        Placement { shape: Shape::Raindrop { diameter_mm: Some(4.0) }, axis_cam: None, radius_mm: None, ior: IOR };
+    let (shaped, _) = place(&placement, &Outline::Circle(circle), &k).unwrap();
+    eprintln!("placed at {} mm (truth {})", shaped.drop.center, drop().center);
+    let shaped = DropModel::Shaped(Box::new(shaped));
+    let sphere = DropModel::Perspective(PerspectiveModel::from_circle(&circle, k, IOR, "circle").unwrap());
+    let config =
+        MapConfig { correction: Correction { transmittance: None, ..Correction::default() }, ..MapConfig::default() };
+    let view = forward_view();
+    let mut results = Vec::new();
+    for (name, model) in [("raindrop:4", &shaped), ("sphere", &sphere)] {
+        let image = WarpMap::build(model, &view, (SIZE, SIZE), &config).apply(&photo).unwrap();
+        let e = errors(&image, &view, model);
+        let (median, p95) = stats(&e);
+        eprintln!("{name}: {} trusted pixels, median {median:.4}°, p95 {p95:.4}°", e.len());
+        results.push((e.len(), median, p95));
+    }
+    let (count, median, p95) = results[0];
+    assert!(count > 5000, "{count} trusted pixels");
+    assert!(median <= 0.05 && p95 <= 0.2, "raindrop: median {median}°, p95 {p95}°");
+    assert!(results[1].1 > 1.0, "the sphere's median {}° should be degrees off", results[1].1);
+}
+
+#[test]
+fn the_command_undistorts_a_raindrop_with_its_shape() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("raindrop.exr");
+    encode_image(&photo(), &input, BitDepth::Sixteen).unwrap();
+    let circle = outline();
+    let out = dir.path().join("view.exr");
+    let assert = Command::cargo_bin("drop-undistort")
+        .unwrap()
+        .arg(&input)
+        .args(["--focal-px", "2000", "--center", &format!("{},{}", circle.center.x, circle.center.y)])
+        .args(["--radius", &circle.radius_px.to_string(), "--shape", "raindrop:4", "--drop-radius-mm", "2"])
+        .args(["--view", "0,0", "--fov", "90", "--size", "160x160", "--no-radiometric", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
+    assert!(stderr.contains("wrote"), "{stderr}");
+    let image = decode_image(&out).unwrap().image;
+    let placement =
+        Placement { shape: Shape::Raindrop { diameter_mm: Some(4.0) }, axis_cam: None, radius_mm: None, ior: IOR };
+    let model = DropModel::Shaped(Box::new(place(&placement, &Outline::Circle(circle), &camera()).unwrap().0));
+    let e = errors(&image, &forward_view(), &model);
+    let (median, p95) = stats(&e);
+    eprintln!("through the command: {} trusted pixels, median {median:.4}°, p95 {p95:.4}°", e.len());
+    assert!(e.len() > 5000 && median <= 0.05 && p95 <= 0.2, "median {median}°, p95 {p95}°");
+}
+
+#[test]
+fn a_shape_without_a_focal_length_or_with_a_bad_value_is_refused_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("raindrop.exr");
+    encode_image(&LinearImage::filled(64, 64, [0.5; 4]), &input, BitDepth::Sixteen).unwrap();
+    let run = |args: &[&str]| {
+        let out = Command::cargo_bin("drop-undistort")
+            .unwrap()
+            .arg(&input)
+            .args(args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(std::fs::read_dir(dir.path()).unwrap().count() == 1, "{args:?} wrote files");
+        String::from_utf8_lossy(&out.stderr).to_string()
+    };
+    let base = ["--center", "32,32", "--radius", "20"];
+    let e = run(&[&base[..], &["--shape", "raindrop:4"]].concat());
+    assert!(e.contains("--shape") && e.contains("focal"), "{e}");
+    let e = run(&[&base[..], &["--shape", "spheroid:-1", "--focal-px", "500"]].concat());
+    assert!(e.contains("--shape") && e.contains("spheroid:-1"), "{e}");
+    let e = run(&[&base[..], &["--shape", "raindrop", "--drop-axis", "0,0,0", "--focal-px", "500"]].concat());
+    assert!(e.contains("--drop-axis") && e.contains("0,0,0"), "{e}");
+    let e = run(&[&base[..], &["--shape", "raindrop", "--focal-px", "500"]].concat());
+    assert!(e.contains("--shape") && e.contains("raindrop"), "{e}");
+}
