@@ -147,7 +147,7 @@ impl InverseGrid {
         let corners = self.corners(cell)?;
         let (a, b) = (hermite(u), hermite(v));
         let (da, db) = (hermite_slope(u), hermite_slope(v));
-        let mut out = [[0.0; 3]; 3];
+        let (mut value, mut along_x, mut along_y) = ([0.0; 3], [0.0; 3], [0.0; 3]);
         for (k, node) in corners.iter().enumerate() {
             let (ia, ib) = (k % 2, k / 2);
             let term = |a: &[f64; 4], b: &[f64; 4], q: usize| {
@@ -156,13 +156,13 @@ impl InverseGrid {
                     + a[ia] * b[2 + ib] * node.dv[q]
                     + a[2 + ia] * b[2 + ib] * node.duv[q]
             };
-            for q in 0..3 {
-                out[0][q] += term(&a, &b, q);
-                out[1][q] += term(&da, &b, q) / self.h;
-                out[2][q] += term(&a, &db, q) / self.h;
+            let sums = value.iter_mut().zip(along_x.iter_mut()).zip(along_y.iter_mut());
+            for (q, ((v, x), y)) in sums.enumerate() {
+                *v += term(&a, &b, q);
+                *x += term(&da, &b, q) / self.h;
+                *y += term(&a, &db, q) / self.h;
             }
         }
-        let [value, along_x, along_y] = out;
         Some(GridGuess {
             pixel: DVec2::new(value[0], value[1]),
             pixel_from_chart: DMat2::from_cols(DVec2::new(along_x[0], along_x[1]), DVec2::new(along_y[0], along_y[1])),
