@@ -14,6 +14,7 @@ pub mod refine;
 pub mod render;
 pub mod report;
 pub mod sequence;
+pub mod shape_args;
 pub mod stereo;
 pub mod stereo_experiment;
 pub mod undistort;
