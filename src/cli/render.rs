@@ -13,6 +13,7 @@ use crate::io::{BitDepth, OutputFormat};
 use crate::optics::Polarization;
 use crate::render::effects::{EffectChoice, EffectReport};
 use crate::render::lens::ThinLens;
+use crate::render::shaped::silhouette_ellipse;
 use crate::render::RenderConfig;
 use crate::scene::{load_scene, DropSource, RenderPlan, Scene, SceneDrop};
 use clap::Args;
@@ -196,6 +197,13 @@ pub struct TruthDrop {
     pub dispersion: bool,
     /// `drop[K]` for the scene's K-th listed drop, `rain` for a generated one.
     pub source: String,
+    /// The drop's shape (`sphere`, or its profile's name, e.g. `raindrop:4`); a shaped drop's centre is its
+    /// volume centroid and its radius the equal-volume radius.
+    pub shape: String,
+    /// A shaped drop's unit symmetry axis, camera frame (null for a sphere).
+    pub axis: Option<[f64; 3]>,
+    /// A shaped drop's outline: the ellipse fitted to its predicted silhouette (null for a sphere or unseen).
+    pub ellipse: Option<crate::detect::EllipseAxes>,
 }
 
 /// One textured plane of a render.
@@ -286,10 +294,15 @@ fn truth(
 fn truth_drop(scene: &Scene) -> impl Fn(&SceneDrop) -> TruthDrop + '_ {
     |d| {
         let s = d.drop.spec.sphere;
-        let circle = DropFrame::from_sphere(s.center, s.radius)
-            .ok()
-            .and_then(|f| f.silhouette_circle(&scene.camera))
-            .map(|c| [c.center.x, c.center.y, c.radius_px]);
+        let ellipse = d.drop.shaped_at(0.0).and_then(|shaped| silhouette_ellipse(&scene.camera, &shaped));
+        // A shaped drop's circle: the ellipse's mean circle (the equal-volume sphere's when it has none).
+        let circle = match ellipse.map(|e| e.mean_circle()) {
+            Some((c, r)) => Some([c.x, c.y, r]),
+            None => DropFrame::from_sphere(s.center, s.radius)
+                .ok()
+                .and_then(|f| f.silhouette_circle(&scene.camera))
+                .map(|c| [c.center.x, c.center.y, c.radius_px]),
+        };
         TruthDrop {
             circle,
             center_mm: s.center.to_array(),
@@ -301,6 +314,9 @@ fn truth_drop(scene: &Scene) -> impl Fn(&SceneDrop) -> TruthDrop + '_ {
                 DropSource::Listed(k) => format!("drop[{k}]"),
                 DropSource::Rain => "rain".to_owned(),
             },
+            shape: d.drop.shape.as_ref().map_or_else(|| "sphere".to_owned(), |s| s.profile.name.clone()),
+            axis: d.drop.shape.as_ref().map(|s| s.axis.to_array()),
+            ellipse: ellipse.map(|e| e.report()),
         }
     }
 }

@@ -1,5 +1,5 @@
-//! A photo of spherical drops in front of a world (planes at finite distance, an environment at infinity),
-//! traced exactly.
+//! A photo of drops (spheres, or shaped drops through `shaped`) in front of a world (planes at finite
+//! distance, an environment at infinity), traced exactly.
 //!
 //! Each output pixel averages n × n sub-pixel rays at the centres of an n × n grid of strata. A ray that meets
 //! no drop sees the world directly (or the given background photo); one that meets a drop carries
@@ -15,9 +15,11 @@ use crate::optics::{internal_transfer, specular_transfer, trace, trace_paths, Pa
 use crate::render::environment::EnvironmentMap;
 use crate::render::lens::ThinLens;
 use crate::render::random::{stratified_2d, Rng};
+use crate::render::shaped::{needle_hit, shaped_radiance, shaped_seen_z, DropShape};
 use crate::render::spectrum::{ior_at, SpectralSample};
 use crate::render::tiles::TileBins;
 use crate::render::world::World;
+use crate::shape::ShapedDrop;
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
@@ -30,22 +32,55 @@ pub struct DropSpec {
     pub ior: f64,
 }
 
-/// A drop in a scene: where it is at mid-exposure, how it moves, and whether its index depends on wavelength.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// A drop in a scene: where it is at mid-exposure, how it moves, whether its index depends on wavelength,
+/// and its shape when it is not a sphere.
+#[derive(Clone, Debug, PartialEq)]
 pub struct RenderDrop {
-    /// The sphere at mid-exposure and its index (at 589 nm when it disperses).
+    /// The sphere at mid-exposure and its index (at 589 nm when it disperses); for a shaped drop the centre
+    /// is the volume centroid and the radius the equal-volume radius.
     pub spec: DropSpec,
     /// Velocity in the camera frame, mm/s (m/s × 1000).
     pub velocity_mm_s: DVec3,
     /// Whether its index follows water's dispersion ([`ior_at`]) when the render traces wavelengths.
     pub disperses: bool,
+    /// The drop's shape; `None`: a sphere, traced by the sphere's tracer.
+    pub shape: Option<DropShape>,
 }
 
 impl RenderDrop {
     /// A drop that stands still and disperses when the render traces wavelengths.
     #[must_use]
     pub fn still(spec: DropSpec) -> Self {
-        Self { spec, velocity_mm_s: DVec3::ZERO, disperses: true }
+        Self { spec, velocity_mm_s: DVec3::ZERO, disperses: true, shape: None }
+    }
+
+    /// The shaped drop at time `t` seconds from mid-exposure (`None` for a sphere).
+    #[must_use]
+    pub fn shaped_at(&self, t: f64) -> Option<ShapedDrop> {
+        self.shape.as_ref().map(|s| s.placed(self.sphere_at(t).center, self.spec.sphere.radius))
+    }
+
+    /// The radius of a sphere about the centre holding the drop (and its needle), mm.
+    #[must_use]
+    pub fn reach(&self) -> f64 {
+        self.shape.as_ref().map_or(self.spec.sphere.radius, |s| s.reach(self.spec.sphere.radius))
+    }
+
+    /// What `ray` meets first of this drop at time `t`, and the ray parameter there.
+    fn meet(&self, ray: &Ray, t: f64) -> Option<(Front, f64)> {
+        let sphere = self.sphere_at(t);
+        let Some(shape) = &self.shape else {
+            return sphere.intersect(ray).map(|hit| (Front::Sphere(sphere), hit.t));
+        };
+        let body = shape.placed(sphere.center, sphere.radius);
+        let entry = body.intersect(ray);
+        let needle = needle_hit(ray, shape, sphere.center, sphere.radius).filter(|&tn| entry.is_none_or(|e| tn < e.t));
+        match (entry, needle) {
+            (_, Some(tn)) => Some((Front::Needle, tn)),
+            (Some(e), None) if e.surface.on_cap => Some((Front::Needle, e.t)),
+            (Some(e), None) => Some((Front::Shaped(body), e.t)),
+            (None, None) => None,
+        }
     }
 
     /// The sphere at time `t` seconds from mid-exposure.
@@ -53,6 +88,14 @@ impl RenderDrop {
     pub fn sphere_at(&self, t: f64) -> Sphere {
         Sphere { center: self.spec.sphere.center + self.velocity_mm_s * t, radius: self.spec.sphere.radius }
     }
+}
+
+/// The part of a drop a camera ray meets first.
+enum Front {
+    Sphere(Sphere),
+    Shaped(ShapedDrop),
+    /// A pendant drop's opaque needle (or its cap).
+    Needle,
 }
 
 /// What to render and how finely.
@@ -200,14 +243,12 @@ fn shuffle(order: &mut [u32], rng: &mut Rng) {
     }
 }
 
-/// The nearest of the candidate drops (at time `t`) that `ray` meets: its index, sphere and ray parameter.
-fn nearest_drop(ray: &Ray, t: f64, candidates: &[u32], drops: &[RenderDrop]) -> Option<(usize, Sphere, f64)> {
+/// The nearest of the candidate drops (at time `t`) that `ray` meets: its index, what it meets there and the
+/// ray parameter.
+fn nearest_drop(ray: &Ray, t: f64, candidates: &[u32], drops: &[RenderDrop]) -> Option<(usize, Front, f64)> {
     candidates
         .iter()
-        .filter_map(|&i| {
-            let sphere = drops[i as usize].sphere_at(t);
-            sphere.intersect(ray).map(|hit| (i as usize, sphere, hit.t))
-        })
+        .filter_map(|&i| drops[i as usize].meet(ray, t).map(|(front, t)| (i as usize, front, t)))
         .min_by(|a, b| a.2.total_cmp(&b.2))
 }
 
@@ -223,11 +264,16 @@ fn depth_of_pixel(
     let drop = nearest_drop(&ray, 0.0, candidates, drops);
     let plane = world.nearest_plane(ray.origin, ray.dir).map(|(t, _)| t);
     match drop {
-        Some((i, sphere, t)) if plane.is_none_or(|p| t < p) => {
+        Some((i, body, t)) if plane.is_none_or(|p| t < p) => {
             let front = ray.dir.z * t;
-            let seen = trace(&ray, &sphere, drops[i].spec.ior, PathKind::Refraction)
-                .and_then(|p| world.trace(p.exit, p.exit_dir).point)
-                .map_or(0.0, |p| p.z);
+            let ior = drops[i].spec.ior;
+            let seen = match body {
+                Front::Sphere(sphere) => trace(&ray, &sphere, ior, PathKind::Refraction)
+                    .and_then(|p| world.trace(p.exit, p.exit_dir).point)
+                    .map_or(0.0, |p| p.z),
+                Front::Shaped(shaped) => shaped_seen_z(&ray, &shaped, ior, world),
+                Front::Needle => front,
+            };
             [front as f32, seen as f32, (i + 1) as f32, 1.0]
         }
         _ => {
@@ -254,14 +300,18 @@ fn radiance_along(
             None => world.trace(ray.origin, ray.dir).radiance.map(f64::from),
         }
     };
-    let Some((i, sphere, t_drop)) = drop else {
+    let Some((i, body, t_drop)) = drop else {
         return direct();
     };
     if background.is_none() && world.nearest_plane(ray.origin, ray.dir).is_some_and(|(tp, _)| tp < t_drop) {
         return direct();
     }
     let drop = &drops[i];
-    drop_radiance(ray, &sphere, drop.spec.ior, drop.disperses, config, world)
+    match body {
+        Front::Sphere(sphere) => drop_radiance(ray, &sphere, drop.spec.ior, drop.disperses, config, world),
+        Front::Shaped(shaped) => shaped_radiance(ray, &shaped, drop.spec.ior, drop.disperses, config, world),
+        Front::Needle => drop.shape.as_ref().and_then(|s| s.needle).map_or([0.0; 3], |n| n.radiance),
+    }
 }
 
 /// Radiance leaving a drop (sphere `sphere`, index `ior`) back along `ray`, over the paths `config` selects.

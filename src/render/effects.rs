@@ -35,8 +35,10 @@ use crate::optics::{
 use crate::radiometry::srgb::linear_to_srgb;
 use crate::render::drop_image::{RenderConfig, RenderDrop};
 use crate::render::environment::{EnvironmentMap, SunLight};
+use crate::render::pilot_shaped::{shaped_pilot_ray, PilotRay};
 use crate::render::spectrum::{ior_at, visible_samples};
 use crate::render::world::{PlaneTexture, World};
+use crate::shape::ShapedDrop;
 use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -239,15 +241,18 @@ fn scaled(a: [f32; 3], k: f64) -> [f64; 3] {
 
 /// Per-path radiance of one pilot pixel (averaged over its rays).
 #[derive(Clone, Default)]
-struct PilotPixel {
-    refraction: [f64; 3],
-    refraction_scalar: [f64; 3],
-    specular: [f64; 3],
-    internal: Vec<[f64; 3]>,
-    internal_scalar: Vec<[f64; 3]>,
+pub(crate) struct PilotPixel {
+    pub(crate) refraction: [f64; 3],
+    pub(crate) refraction_scalar: [f64; 3],
+    pub(crate) specular: [f64; 3],
+    pub(crate) internal: Vec<[f64; 3]>,
+    pub(crate) internal_scalar: Vec<[f64; 3]>,
     /// Bound on the orders past the traced ones (their tail times the brightest radiance but suns).
-    tail: [f64; 3],
-    dispersed: [f64; 3],
+    pub(crate) tail: [f64; 3],
+    pub(crate) dispersed: [f64; 3],
+    /// Shaped drops: how many of the pixel's rays met the drop, and the least refraction transfer among them.
+    pub(crate) hits: u32,
+    pub(crate) min_refraction_transfer: f64,
 }
 
 impl PilotPixel {
@@ -259,8 +264,8 @@ impl PilotPixel {
     }
 }
 
-/// Adds `weight · k · l` into `dst`.
-fn accumulate(dst: &mut [f64; 3], l: [f64; 3], k: f64) {
+/// Adds `k · l` into `dst`.
+pub(crate) fn accumulate(dst: &mut [f64; 3], l: [f64; 3], k: f64) {
     for (d, v) in dst.iter_mut().zip(l) {
         *d += k * v;
     }
@@ -517,12 +522,15 @@ fn pilot_visits(full: &RenderConfig, drops: &[RenderDrop]) -> Vec<PilotVisit> {
         .enumerate()
         .filter_map(|(index, d)| {
             let frame = DropFrame::from_sphere(d.spec.sphere.center, d.spec.sphere.radius).ok()?;
-            let disc = image_disc(&frame, camera)?;
+            // A shaped drop's pixels lie in the image of its bounding sphere.
+            let reach = DropFrame::from_sphere(d.spec.sphere.center, d.reach()).ok()?;
+            let disc = image_disc(&reach, camera)?;
             let inside = disc.center.x + disc.radius_px >= 0.0
                 && disc.center.y + disc.radius_px >= 0.0
                 && disc.center.x - disc.radius_px <= f64::from(full.width)
                 && disc.center.y - disc.radius_px <= f64::from(full.height);
-            let trusted_impact = trusted_impact(d.spec.ior, disc.radius_px);
+            let sphere_px = if d.shape.is_some() { image_disc(&frame, camera)?.radius_px } else { disc.radius_px };
+            let trusted_impact = trusted_impact(d.spec.ior, sphere_px);
             inside.then_some(PilotVisit { index, disc, frame, trusted_impact })
         })
         .collect();
@@ -545,6 +553,10 @@ struct DropPilot<'a> {
     stride: i64,
     /// The internal orders estimated.
     orders: &'a OrderPlan,
+    /// A shaped drop's surface (traced by the shaped tracer; its interior is where all of a pixel's rays
+    /// refract with at least `trust_transfer`, the sphere's T(s_trust)).
+    shaped: Option<ShapedDrop>,
+    trust_transfer: f64,
 }
 
 impl<'a> DropPilot<'a> {
@@ -558,19 +570,33 @@ impl<'a> DropPilot<'a> {
         let r = visit.disc.radius_px;
         let interior_radius = visit.trusted_impact * r - std::f64::consts::FRAC_1_SQRT_2;
         let stride = ((PI * r * r / MAX_PILOT_PIXELS).sqrt().ceil()).max(1.0) as i64;
-        Self { drop, disc: &visit.disc, frame: &visit.frame, full, world, interior_radius, stride, orders }
+        let shaped = drop.shaped_at(0.0);
+        let trust_transfer = internal_transfer(visit.trusted_impact, drop.spec.ior, 0, Polarization::Exact);
+        let (disc, frame) = (&visit.disc, &visit.frame);
+        Self { drop, disc, frame, full, world, interior_radius, stride, orders, shaped, trust_transfer }
     }
 
     /// The pilot pixel at `p`: 3 × 3 rays, every path kept apart.
     fn pixel_at(&self, p: DVec2) -> PilotPixel {
         let n = self.orders.pilot as usize;
-        let mut acc =
-            PilotPixel { internal: vec![[0.0; 3]; n], internal_scalar: vec![[0.0; 3]; n], ..PilotPixel::default() };
+        let mut acc = PilotPixel {
+            internal: vec![[0.0; 3]; n],
+            internal_scalar: vec![[0.0; 3]; n],
+            min_refraction_transfer: f64::INFINITY,
+            ..PilotPixel::default()
+        };
+        let (orders, brightest) = (self.orders.pilot, self.orders.brightest);
+        let shaped_ray = PilotRay { orders, world: self.world, brightest, weight: 1.0 / 9.0 };
         for j in 0..3 {
             for k in 0..3 {
                 let offset = DVec2::new(f64::from(k) - 1.0, f64::from(j) - 1.0) / 3.0;
                 let ray = Ray { origin: DVec3::ZERO, dir: self.full.camera.ray_of_pixel(p + offset) };
-                pilot_ray(&ray, self.drop, self.orders.pilot, self.world, self.orders.brightest, 1.0 / 9.0, &mut acc);
+                match &self.shaped {
+                    Some(s) => {
+                        shaped_pilot_ray(&ray, s, self.drop.spec.ior, self.drop.disperses, &shaped_ray, &mut acc)
+                    }
+                    None => pilot_ray(&ray, self.drop, orders, self.world, brightest, 1.0 / 9.0, &mut acc),
+                }
             }
         }
         acc
@@ -592,11 +618,7 @@ impl<'a> DropPilot<'a> {
                 if d - std::f64::consts::FRAC_1_SQRT_2 >= r {
                     continue; // off the drop
                 }
-                let interior = d <= self.interior_radius;
-                if interior && (x % self.stride != 0 || y % self.stride != 0) {
-                    continue;
-                }
-                let px = self.pixel_at(p);
+                let Some((px, interior)) = self.classified_pixel(p, d, (x, y)) else { continue };
                 if interior {
                     base_sum = add(base_sum, px.refraction);
                     count += 1.0;
@@ -612,16 +634,48 @@ impl<'a> DropPilot<'a> {
         }
     }
 
+    /// The pilot pixel at `p` (`d` from the disc's centre, at `xy`) and whether it is interior; `None` when
+    /// the stride skips it or (shaped drops) no ray of it meets the drop. A sphere's interior is the disc of
+    /// trusted impacts (decided before tracing, so the stride applies to it only); a shaped drop's is where
+    /// every ray refracts with at least the trusted transfer (the stride applies everywhere).
+    fn classified_pixel(&self, p: DVec2, d: f64, (x, y): (i64, i64)) -> Option<(PilotPixel, bool)> {
+        let skipped = x % self.stride != 0 || y % self.stride != 0;
+        if self.shaped.is_some() {
+            if skipped {
+                return None;
+            }
+            let px = self.pixel_at(p);
+            let interior = px.hits == 9 && px.min_refraction_transfer >= self.trust_transfer;
+            return (px.hits > 0).then_some((px, interior));
+        }
+        let interior = d <= self.interior_radius;
+        (!(interior && skipped)).then(|| (self.pixel_at(p), interior))
+    }
+
+    /// Where the silhouette crosses the ray from the disc's centre along `dir`: the radius in pixels (the
+    /// disc's for a sphere; a shaped drop's by half-pixel steps of the central rays out to the first miss).
+    fn silhouette_radius(&self, dir: DVec2) -> f64 {
+        let (c, r) = (self.disc.center, self.disc.radius_px);
+        let Some(shaped) = &self.shaped else { return r };
+        let meets = |t: f64| {
+            let ray = Ray { origin: DVec3::ZERO, dir: self.full.camera.ray_of_pixel(c + dir * t) };
+            shaped.intersect(&ray).is_some()
+        };
+        let steps = (2.0 * r).ceil() as u32;
+        (0..=steps).map(|k| f64::from(k) * 0.5).take_while(|&t| meets(t)).last().unwrap_or(0.0)
+    }
+
     /// The largest code change across the drop's silhouette: just inside against just outside, at 32
     /// points around it (outside: the background photo when given, else the world).
     fn edge_contrast(&self, background: Option<&LinearImage>, exposure: f64) -> f64 {
-        let (c, r) = (self.disc.center, self.disc.radius_px);
+        let c = self.disc.center;
         let mut contrast: f64 = 0.0;
         for k in 0..32 {
             let t = f64::from(k) / 32.0 * 2.0 * PI;
             let dir = DVec2::new(t.cos(), t.sin());
-            let p_in = c + dir * (r - 1.0).max(0.0);
-            let p_out = c + dir * (r + 1.5);
+            let edge = self.silhouette_radius(dir);
+            let p_in = c + dir * (edge - 1.0).max(0.0);
+            let p_out = c + dir * (edge + 1.5);
             let inside = self.pixel_at(p_in).all_exact();
             let outside = match background {
                 Some(b) if p_out.x >= 0.0 && p_out.y >= 0.0 => {

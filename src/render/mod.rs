@@ -11,14 +11,20 @@ pub mod drop_image;
 pub mod effects;
 pub mod environment;
 pub mod lens;
+mod pilot_shaped;
 pub mod rain;
 pub mod random;
+pub mod shaped;
 pub mod spectrum;
 pub mod tiles;
 pub mod world;
 
+#[cfg(test)]
+mod shaped_tests;
+
 pub use drop_image::{drop_radiance, render_drops, render_scene, DropSpec, RenderConfig, RenderDrop, Rendered};
 pub use environment::{EnvironmentMap, SunLight};
 pub use lens::ThinLens;
+pub use shaped::{DropShape, Needle};
 pub use spectrum::{ior_at, visible_samples, SpectralSample};
 pub use world::{Plane, PlaneTexture, World, WorldHit};

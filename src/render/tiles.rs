@@ -47,12 +47,12 @@ impl TileBins {
 }
 
 /// A box [x0, y0, x1, y1] of pixels holding the drop's image at every moment of the exposure through every
-/// point of the aperture; `None` when it is off the image. Spheres reaching z ≤ the aperture's size cover
+/// point of the aperture; `None` when it is off the image (a shaped drop: its bounding sphere). Spheres reaching z ≤ the aperture's size cover
 /// the whole image (no bound).
 fn pixel_bounds(config: &RenderConfig, drop: &RenderDrop) -> Option<[f64; 4]> {
     let whole = [0.0, 0.0, f64::from(config.width), f64::from(config.height)];
     let half = config.exposure_s / 2.0;
-    let a = drop.spec.sphere.radius;
+    let a = drop.reach();
     let mut bound = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
     let aperture = config.lens.map_or(0.0, |l| l.aperture_radius_mm);
     for t in [-half, half] {

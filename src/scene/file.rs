@@ -8,6 +8,7 @@
 //! function per table checks what spans several keys and builds the scene. Every error names the file, line,
 //! column and key; unknown keys are refused.
 
+use super::shape::{drop_shape, ShapeKeys};
 use super::values::{Count, FieldOfViewDeg, Finite3, InFront, Index, NonNegative, Positive, Radiance};
 use crate::camera::Intrinsics;
 use crate::error::{Error, Result};
@@ -79,7 +80,11 @@ struct EnvironmentTable {
 #[serde(deny_unknown_fields)]
 struct DropTable {
     center_mm: Spanned<InFront>,
-    radius_mm: Positive,
+    radius_mm: Option<Positive>,
+    shape: Option<Spanned<String>>,
+    axis: Option<Spanned<Finite3>>,
+    needle_mm: Option<Spanned<Positive>>,
+    needle_radiance: Option<Radiance>,
     ior: Option<Spanned<Index>>,
     material: Option<Spanned<String>>,
     #[serde(default)]
@@ -215,14 +220,22 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
 }
 
 /// The scene text and its file: turns spans into file:line:column and keys, and resolves relative paths.
-struct Source<'a> {
+pub(super) struct Source<'a> {
     text: &'a str,
     path: &'a Path,
 }
 
 impl Source<'_> {
+    /// `shape` text with a `profile:FILE` made relative to the scene's folder.
+    pub(super) fn resolve_profile(&self, shape: &str) -> String {
+        match shape.split_once(':') {
+            Some(("profile", file)) if !file.is_empty() => format!("profile:{}", resolve(self.path, file).display()),
+            _ => shape.to_owned(),
+        }
+    }
+
     /// The error at `span` for `key`.
-    fn error(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> Error {
+    pub(super) fn error(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> Error {
         let (line, col) = line_col(self.text, span.start);
         Error::Scene {
             location: format!("{}:{line}:{col}", self.path.display()),
@@ -318,14 +331,22 @@ fn with_lights(environment: EnvironmentMap, lights: Vec<SunLight>) -> Environmen
     }
 }
 
-/// `[[drop]]`: spheres with an index (or a material), a velocity (default: the terminal velocity,
-/// falling along +y) and dispersion.
+/// `[[drop]]`: drops with an index (or a material), a velocity (default: the terminal velocity,
+/// falling along +y), dispersion, and a shape (`scene::shape`).
 fn listed_drops(src: &Source<'_>, tables: &[Spanned<DropTable>]) -> Result<Vec<SceneDrop>> {
     let drop = |(k, d): (usize, &Spanned<DropTable>)| {
         let t = d.get_ref();
         let key = |field: &str| format!("drop[{k}].{field}");
-        let (center, radius) = (DVec3::from_array(t.center_mm.get_ref().0), t.radius_mm.0);
-        if center.length() <= radius {
+        let keys = ShapeKeys {
+            shape: t.shape.as_ref(),
+            axis: t.axis.as_ref(),
+            needle_mm: t.needle_mm.as_ref(),
+            needle_radiance: t.needle_radiance,
+        };
+        let (shape, radius) = drop_shape(src, k, &keys, t.radius_mm.map(|r| r.0), d.span())?;
+        let center = DVec3::from_array(t.center_mm.get_ref().0);
+        let reach = shape.as_ref().map_or(radius, |s| s.reach(radius));
+        if center.length() <= reach {
             return Err(src.error(t.center_mm.span(), &key("center_mm"), "puts the camera inside the drop"));
         }
         let ior = match (&t.ior, &t.material) {
@@ -342,6 +363,7 @@ fn listed_drops(src: &Source<'_>, tables: &[Spanned<DropTable>]) -> Result<Vec<S
             spec: DropSpec { sphere: Sphere { center, radius }, ior },
             velocity_mm_s: velocity_m_s * 1e3,
             disperses: t.dispersion,
+            shape,
         };
         Ok(SceneDrop { drop, source: DropSource::Listed(k) })
     };
@@ -453,6 +475,7 @@ fn rain_drops(src: &Source<'_>, table: &Spanned<RainTable>, seed: u64) -> Result
                 },
                 velocity_mm_s: d.velocity_m_s * 1e3,
                 disperses: false,
+                shape: None,
             },
             source: DropSource::Rain,
         })

@@ -6,6 +6,7 @@
 pub mod file;
 
 pub mod plan;
+mod shape;
 mod values;
 
 pub use file::{load_scene, parse_scene, DropSource, Scene, SceneDrop};

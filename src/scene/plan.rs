@@ -22,7 +22,7 @@ impl Scene {
     /// The drops as the renderer takes them.
     #[must_use]
     pub fn render_drops(&self) -> Vec<RenderDrop> {
-        self.drops.iter().map(|d| d.drop).collect()
+        self.drops.iter().map(|d| d.drop.clone()).collect()
     }
 
     /// The configuration with every effect the scene allows: its samples (rounded up to a square), seed,

@@ -45,6 +45,7 @@ pub fn two_drop_scene(focal_px: f64) -> Result<Scene> {
         drop: RenderDrop {
             spec: DropSpec { sphere: Sphere { center: DVec3::new(x, y, z), radius: RADIUS_MM }, ior: IOR },
             velocity_mm_s: DVec3::ZERO,
+            shape: None,
             disperses: false,
         },
         source: DropSource::Rain,

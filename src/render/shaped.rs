@@ -1,0 +1,173 @@
+//! Drops that are not spheres in a render: a [`DropShape`] (a normalised profile and its symmetry axis in the
+//! camera frame) gives a [`RenderDrop`](crate::render::RenderDrop) its surface, and the radiance leaving it
+//! comes from the exact shaped tracer ([`crate::shape::trace_shaped_paths`]) with every path, polarized or
+//! scalar Fresnel transfers, and water's dispersion, as for a sphere.
+//!
+//! A pendant drop's needle is drawn as an opaque cylinder of the needle's radius standing on the profile's
+//! cap along the axis, `needle_mm` long: camera rays that meet it show its `needle_radiance`; light inside
+//! the drop that reaches the cap is lost (the tracer's budget). Exit rays are not tested against the needle.
+
+use crate::detect::Ellipse;
+use crate::optics::{PathKind, Ray};
+use crate::render::drop_image::RenderConfig;
+use crate::render::spectrum::ior_at;
+use crate::render::world::World;
+use crate::shape::{trace_shaped, trace_shaped_paths, PathSet, Profile, ShapedDrop};
+use glam::{DVec2, DVec3};
+use std::sync::Arc;
+
+/// The shape of a drop that is not a sphere.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DropShape {
+    /// The profile, unit equal-volume radius about the volume centroid.
+    pub profile: Arc<Profile>,
+    /// Unit symmetry axis in the camera frame (the profile's "up").
+    pub axis: DVec3,
+    /// An opaque needle above the cap (pendant drops with a needle), if drawn.
+    pub needle: Option<Needle>,
+}
+
+/// An opaque cylinder standing on a pendant drop's cap.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Needle {
+    /// Length above the cap, mm.
+    pub length_mm: f64,
+    /// What the camera sees on it (linear RGB).
+    pub radiance: [f64; 3],
+}
+
+impl DropShape {
+    /// The drop of this shape with centroid `center` and equal-volume radius `radius` (camera frame, mm).
+    #[must_use]
+    pub fn placed(&self, center: DVec3, radius: f64) -> ShapedDrop {
+        ShapedDrop { profile: Arc::clone(&self.profile), center, axis: self.axis, radius }
+    }
+
+    /// The cap's radius and height above the centroid (units of the equal-volume radius), if it has one.
+    #[must_use]
+    pub fn cap(&self) -> Option<(f64, f64)> {
+        let cap_cos = self.profile.cap_cos;
+        (cap_cos < 1.0).then(|| self.profile.meridian(cap_cos.acos()))
+    }
+
+    /// The radius of a sphere about the centroid that holds the drop and its needle, mm, for radius `a`.
+    #[must_use]
+    pub fn reach(&self, radius: f64) -> f64 {
+        let body = radius * (self.profile.bound + self.profile.star_height.abs());
+        match (self.needle, self.cap()) {
+            (Some(n), Some((rho, z))) => body.max((radius * rho).hypot(radius * z + n.length_mm)),
+            _ => body,
+        }
+    }
+}
+
+/// The ray parameter where `ray` meets the needle of `shape` on the drop at `center`, radius `radius`.
+#[must_use]
+pub fn needle_hit(ray: &Ray, shape: &DropShape, center: DVec3, radius: f64) -> Option<f64> {
+    let (needle, (rho, z)) = (shape.needle?, shape.cap()?);
+    let (k, base) = (shape.axis, center + radius * z * shape.axis);
+    let r = radius * rho;
+    // The cylinder |(p − base) × k| = r, 0 ≤ (p − base)·k ≤ length: a quadratic in t on the components ⟂ k.
+    let o = ray.origin - base;
+    let (op, dp) = (o - o.dot(k) * k, ray.dir - ray.dir.dot(k) * k);
+    let (a, b, c) = (dp.length_squared(), op.dot(dp), op.length_squared() - r * r);
+    let disc = b * b - a * c;
+    if !(a > 0.0 && disc >= 0.0) {
+        return None;
+    }
+    let root = disc.sqrt();
+    [(-b - root) / a, (-b + root) / a].into_iter().find(|&t| {
+        let h = (o + t * ray.dir).dot(k);
+        t > 0.0 && (0.0..=needle.length_mm).contains(&h)
+    })
+}
+
+/// Radiance leaving the shaped drop `drop` (index `ior`) back along `ray`, over the paths `config` selects,
+/// with water's dispersion when `disperses` and the render traces wavelengths.
+#[must_use]
+pub fn shaped_radiance(
+    ray: &Ray,
+    drop: &ShapedDrop,
+    ior: f64,
+    disperses: bool,
+    config: &RenderConfig,
+    world: &World,
+) -> [f64; 3] {
+    let paths = PathSet { specular: config.specular, refraction: config.refraction, max_internal: config.max_internal };
+    let mut total = [0.0f64; 3];
+    let mut pass = |ior: f64, colour: [f64; 3]| {
+        trace_shaped_paths(ray, drop, ior, config.polarization, paths, |path| {
+            if path.transfer <= 0.0 {
+                return;
+            }
+            let l = world.trace(path.exit, path.exit_dir).radiance;
+            for c in 0..3 {
+                total[c] += path.transfer * colour[c] * f64::from(l[c]);
+            }
+        });
+    };
+    if disperses && !config.wavelengths.is_empty() {
+        for w in &config.wavelengths {
+            pass(ior_at(ior, w.wavelength_nm), w.rgb_weight);
+        }
+    } else {
+        pass(ior, [1.0; 3]);
+    }
+    total
+}
+
+/// The scene point's z that the central ray `ray` shows through the shaped drop (0 at infinity or none).
+#[must_use]
+pub fn shaped_seen_z(ray: &Ray, drop: &ShapedDrop, ior: f64, world: &World) -> f64 {
+    trace_shaped(ray, drop, ior, PathKind::Refraction)
+        .and_then(|p| world.trace(p.exit, p.exit_dir).point)
+        .map_or(0.0, |p| p.z)
+}
+
+/// The predicted silhouette of `drop` through `camera` (pinhole at the origin): `n` points, one per azimuth
+/// about the centroid's image, each where the ray from that image outward leaves the drop's image for the
+/// last time (half-pixel steps inwards from beyond its bounding sphere, then bisection to 10⁻⁶ px). `None`
+/// when the centroid is not in front of the camera or its ray misses the drop.
+#[must_use]
+pub fn silhouette_outline(camera: &crate::camera::Intrinsics, drop: &ShapedDrop, n: usize) -> Option<Vec<DVec2>> {
+    let c = drop.center;
+    let bound = drop.bounding_radius();
+    if !(c.z > bound) {
+        return None;
+    }
+    let centre = DVec2::new(camera.fx * c.x / c.z + camera.cx, camera.fy * c.y / c.z + camera.cy);
+    let meets = |p: DVec2| drop.intersect(&Ray { origin: DVec3::ZERO, dir: camera.ray_of_pixel(p) }).is_some();
+    if !meets(centre) {
+        return None;
+    }
+    let reach_px = camera.fx.max(camera.fy) * (bound / (c.length() - bound)).asin().tan() * 1.05 + 2.0;
+    let point = |k: usize| {
+        let phi = k as f64 / n as f64 * std::f64::consts::TAU;
+        let dir = DVec2::new(phi.cos(), phi.sin());
+        let mut out = reach_px;
+        while out > 0.0 && !meets(centre + dir * (out - 0.5)) {
+            out -= 0.5;
+        }
+        let (mut inside, mut outside) = ((out - 0.5).max(0.0), out);
+        while outside - inside > 1e-6 {
+            let m = 0.5 * (inside + outside);
+            if meets(centre + dir * m) {
+                inside = m;
+            } else {
+                outside = m;
+            }
+        }
+        centre + dir * (0.5 * (inside + outside))
+    };
+    Some((0..n).map(point).collect())
+}
+
+/// The ellipse fitted to the predicted silhouette (`silhouette_outline`, 128 points): the outline a shaped
+/// drop's truth reports.
+#[must_use]
+pub fn silhouette_ellipse(camera: &crate::camera::Intrinsics, drop: &ShapedDrop) -> Option<Ellipse> {
+    let points = silhouette_outline(camera, drop, 128)?;
+    let centre = points.iter().copied().sum::<DVec2>() / points.len() as f64;
+    let r = points.iter().map(|p| (*p - centre).length()).sum::<f64>() / points.len() as f64;
+    Ellipse::circle(centre, r).fitted_to(&points, &vec![1.0; points.len()])
+}

@@ -1,0 +1,77 @@
+//! A `[[drop]]`'s shape keys: `shape` (as the command line's `--shape`: sphere, spheroid:Q,
+//! raindrop[:D_MM], pendant:BOND[:NEEDLE], profile:FILE.csv relative to the scene's folder), `axis` (the
+//! symmetry axis, camera frame like every vector of a scene file; default up, −y: gravity down the image),
+//! and a pendant drop's opaque needle (`needle_mm` long above the cap, showing `needle_radiance`).
+
+use super::file::Source;
+use super::values::{Finite3, Positive, Radiance};
+use crate::error::Result;
+use crate::render::{DropShape, Needle};
+use crate::shape::Shape;
+use glam::DVec3;
+use std::sync::Arc;
+use toml::Spanned;
+
+/// The shape keys of one `[[drop]]` table, as read.
+pub(super) struct ShapeKeys<'a> {
+    pub shape: Option<&'a Spanned<String>>,
+    pub axis: Option<&'a Spanned<Finite3>>,
+    pub needle_mm: Option<&'a Spanned<Positive>>,
+    pub needle_radiance: Option<Radiance>,
+}
+
+/// The drop's shape and its equal-volume radius: `None` for a sphere (also `shape = "sphere"`, which renders
+/// bit-identically to no shape); the radius is `radius_mm`, or the shape's own (a pendant drop's is set by
+/// its Bond number) when `radius_mm` is not given.
+pub(super) fn drop_shape(
+    src: &Source<'_>,
+    k: usize,
+    keys: &ShapeKeys<'_>,
+    radius_mm: Option<f64>,
+    table_span: std::ops::Range<usize>,
+) -> Result<(Option<DropShape>, f64)> {
+    let key = |field: &str| format!("drop[{k}].{field}");
+    let shape = match keys.shape {
+        Some(text) => Shape::parse(&src.resolve_profile(text.get_ref()), &key("shape"))
+            .map_err(|e| src.error(text.span(), &key("shape"), e.to_string()))?,
+        None => Shape::Sphere,
+    };
+    if shape == Shape::Sphere {
+        if let Some(extra) = keys.axis.map(Spanned::span).or(keys.needle_mm.map(Spanned::span)) {
+            return Err(src.error(extra, &key("shape"), "axis and needle_mm need a shape other than a sphere"));
+        }
+        let radius = radius_mm.ok_or_else(|| src.error(table_span, &key("radius_mm"), "is missing"))?;
+        return Ok((None, radius));
+    }
+    let shape_span = keys.shape.map_or(table_span.clone(), Spanned::span);
+    let probe = shape
+        .profile(radius_mm.unwrap_or(1.0))
+        .map_err(|e| src.error(shape_span.clone(), &key("shape"), e.to_string()))?;
+    let radius = radius_mm.or(probe.natural_radius_mm).ok_or_else(|| {
+        src.error(table_span.clone(), &key("radius_mm"), "is missing (only a pendant drop has a size of its own)")
+    })?;
+    let profile = if radius_mm.is_some() { shape.profile(radius) } else { Ok(probe) }
+        .map_err(|e| src.error(shape_span.clone(), &key("shape"), e.to_string()))?;
+    let axis = match keys.axis {
+        Some(a) => DVec3::from_array(a.get_ref().0)
+            .try_normalize()
+            .ok_or_else(|| src.error(a.span(), &key("axis"), "must not be zero"))?,
+        None => -DVec3::Y,
+    };
+    let drop_shape = DropShape { profile: Arc::new(profile), axis, needle: None };
+    let needle = match keys.needle_mm {
+        Some(n) if drop_shape.cap().is_none() => {
+            return Err(src.error(
+                n.span(),
+                &key("needle_mm"),
+                "needs a pendant drop with a needle (pendant:BOND:NEEDLE)",
+            ))
+        }
+        Some(n) => Some(Needle {
+            length_mm: n.get_ref().0,
+            radiance: keys.needle_radiance.map_or([0.02; 3], |r| r.0.map(f64::from)),
+        }),
+        None => None,
+    };
+    Ok((Some(DropShape { needle, ..drop_shape }), radius))
+}
