@@ -252,3 +252,36 @@ fn scene_files_name_the_line_and_key_of_a_bad_shape() {
     assert_eq!(ok.drops[0].drop.spec.sphere.radius, natural);
     assert!(shape.needle.is_some_and(|n| n.length_mm == 4.0));
 }
+
+const RAIN: &str = "[camera]\nwidth = 96\nheight = 64\nfocal_px = 400.0\nexposure_s = 0.01\n\n\
+    [environment]\nradiance = [0.5, 0.5, 0.5]\n\n[rain]\nrate_mm_h = 50.0\n\
+    region_mm = [[-300.0, -300.0, 300.0], [300.0, 300.0, 900.0]]\nmin_radius_mm = 0.3\n";
+
+#[test]
+fn rain_drops_get_their_chuang_beard_shapes_along_their_velocity() {
+    let scene = parse_scene(RAIN, Path::new("r.toml")).unwrap();
+    let (mut shaped, mut spheres) = (0, 0);
+    for d in &scene.drops {
+        let a = d.drop.spec.sphere.radius;
+        match &d.drop.shape {
+            Some(s) => {
+                shaped += 1;
+                assert!(a >= 0.5, "drops under 1 mm diameter are spheres");
+                assert!((s.axis + d.drop.velocity_mm_s.normalize()).length() < 1e-12, "the axis is against the fall");
+                let expected = Shape::Raindrop { diameter_mm: Some(2.0 * a) }.profile(a).unwrap().axis_ratio();
+                assert!((s.profile.axis_ratio() - expected).abs() < 1e-12 && expected < 1.0);
+            }
+            None => {
+                spheres += 1;
+                assert!(a < 0.5);
+            }
+        }
+    }
+    assert!(shaped > 0 && spheres > 0, "{shaped} shaped, {spheres} spheres");
+    let plain = parse_scene(&format!("{RAIN}shapes = \"sphere\"\n"), Path::new("r.toml")).unwrap();
+    assert!(plain.drops.iter().all(|d| d.drop.shape.is_none()) && plain.drops.len() == scene.drops.len());
+    let e = parse_scene(&format!("{RAIN}shapes = \"cubes\"\n"), Path::new("r.toml")).unwrap_err().to_string();
+    assert!(e.contains("rain.shapes") && e.contains("r.toml:"), "{e}");
+    let e = parse_scene(&format!("{RAIN}max_radius_mm = 5.0\n"), Path::new("r.toml")).unwrap_err().to_string();
+    assert!(e.contains("rain.max_radius_mm"), "{e}");
+}

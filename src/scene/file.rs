@@ -8,7 +8,7 @@
 //! function per table checks what spans several keys and builds the scene. Every error names the file, line,
 //! column and key; unknown keys are refused.
 
-use super::shape::{drop_shape, ShapeKeys};
+use super::shape::{drop_shape, rain_shapes, raindrop_shape, ShapeKeys};
 use super::values::{Count, FieldOfViewDeg, Finite3, InFront, Index, NonNegative, Positive, Radiance};
 use crate::camera::Intrinsics;
 use crate::error::{Error, Result};
@@ -16,7 +16,7 @@ use crate::image_buf::LinearImage;
 use crate::io::decode_image;
 use crate::optics::{Material, Sphere};
 use crate::render::effects::{Effect, EffectChoice};
-use crate::render::rain::{sample_rain, terminal_velocity, RainConfig, VelocityLaw};
+use crate::render::rain::{sample_rain, terminal_velocity, RainConfig, RainDrop, VelocityLaw};
 use crate::render::{DropSpec, EnvironmentMap, Plane, PlaneTexture, RenderDrop, SunLight, ThinLens, World};
 use glam::{DVec2, DVec3};
 use serde::de::IntoDeserializer;
@@ -130,6 +130,7 @@ struct RainTable {
     max_radius_mm: Option<f64>,
     max_drops: Option<usize>,
     terminal_velocity: Option<VelocityLaw>,
+    shapes: Option<Spanned<String>>,
 }
 
 /// Where a drop of a scene comes from.
@@ -450,7 +451,8 @@ fn effect_choice(src: &Source<'_>, value: &Spanned<EffectsValue>, threshold: f64
     }
 }
 
-/// `[rain]`: Marshall–Palmer drops in a volume, the ones in front of the camera.
+/// `[rain]`: Marshall–Palmer drops in a volume, the ones in front of the camera, each with its Chuang–Beard
+/// shape by size and axis against its velocity (`shapes = "chuang-beard"`, the default) or a sphere.
 fn rain_drops(src: &Source<'_>, table: &Spanned<RainTable>, seed: u64) -> Result<Vec<SceneDrop>> {
     let r = table.get_ref();
     let defaults = RainConfig::default();
@@ -463,23 +465,28 @@ fn rain_drops(src: &Source<'_>, table: &Spanned<RainTable>, seed: u64) -> Result
         max_drops: r.max_drops.unwrap_or(100_000),
         velocity_law: r.terminal_velocity.unwrap_or_default(),
     };
+    let shaped = rain_shapes(src, r.shapes.as_ref(), config.max_radius_mm)?;
     let sampled = sample_rain(&config).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
     // Drops around or behind the camera are not imaged.
     let imaged = sampled.into_iter().filter(|d| d.center_mm.z > d.radius_mm && d.center_mm.length() > d.radius_mm);
-    Ok(imaged
-        .map(|d| SceneDrop {
-            drop: RenderDrop {
-                spec: DropSpec {
-                    sphere: Sphere { center: d.center_mm, radius: d.radius_mm },
-                    ior: Material::Water.ior(),
+    let shape = |d: &RainDrop| if shaped { raindrop_shape(d.radius_mm, d.velocity_m_s) } else { Ok(None) };
+    imaged
+        .map(|d| {
+            let shape = shape(&d).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
+            Ok(SceneDrop {
+                drop: RenderDrop {
+                    spec: DropSpec {
+                        sphere: Sphere { center: d.center_mm, radius: d.radius_mm },
+                        ior: Material::Water.ior(),
+                    },
+                    velocity_mm_s: d.velocity_m_s * 1e3,
+                    disperses: false,
+                    shape,
                 },
-                velocity_mm_s: d.velocity_m_s * 1e3,
-                disperses: false,
-                shape: None,
-            },
-            source: DropSource::Rain,
+                source: DropSource::Rain,
+            })
         })
-        .collect())
+        .collect()
 }
 
 /// 1-based line and column of byte `offset` in `text`.

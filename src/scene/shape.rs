@@ -1,13 +1,14 @@
 //! A `[[drop]]`'s shape keys: `shape` (as the command line's `--shape`: sphere, spheroid:Q,
 //! raindrop[:D_MM], pendant:BOND[:NEEDLE], profile:FILE.csv relative to the scene's folder), `axis` (the
 //! symmetry axis, camera frame like every vector of a scene file; default up, −y: gravity down the image),
-//! and a pendant drop's opaque needle (`needle_mm` long above the cap, showing `needle_radiance`).
+//! and a pendant drop's opaque needle (`needle_mm` long above the cap, showing `needle_radiance`); and
+//! `[rain] shapes`: each rain drop's Chuang–Beard shape by size, its axis against its velocity.
 
 use super::file::Source;
 use super::values::{Finite3, Positive, Radiance};
 use crate::error::Result;
 use crate::render::{DropShape, Needle};
-use crate::shape::Shape;
+use crate::shape::{chuang_beard, Shape};
 use glam::DVec3;
 use std::sync::Arc;
 use toml::Spanned;
@@ -19,6 +20,9 @@ pub(super) struct ShapeKeys<'a> {
     pub needle_mm: Option<&'a Spanned<Positive>>,
     pub needle_radiance: Option<Radiance>,
 }
+
+/// Chuang–Beard drops under this equal-volume diameter are spheres (`shape::chuang_beard`), mm.
+const SPHERE_BELOW_MM: f64 = 1.0;
 
 /// The drop's shape and its equal-volume radius: `None` for a sphere (also `shape = "sphere"`, which renders
 /// bit-identically to no shape); the radius is `radius_mm`, or the shape's own (a pendant drop's is set by
@@ -74,4 +78,33 @@ pub(super) fn drop_shape(
         None => None,
     };
     Ok((Some(DropShape { needle, ..drop_shape }), radius))
+}
+
+/// `[rain] shapes`: whether rain drops get their Chuang–Beard shapes (`"chuang-beard"`, the default) or stay
+/// spheres (`"sphere"`); the shapes' table ends at 9 mm equal-volume diameter, so `max_radius_mm` ≤ 4.5.
+pub(super) fn rain_shapes(src: &Source<'_>, value: Option<&Spanned<String>>, max_radius_mm: f64) -> Result<bool> {
+    let shaped = match value.map(|v| (v.get_ref().as_str(), v.span())) {
+        None | Some(("chuang-beard", _)) => true,
+        Some(("sphere", _)) => false,
+        Some((_, span)) => return Err(src.error(span, "rain.shapes", "must be \"chuang-beard\" or \"sphere\"")),
+    };
+    let limit = chuang_beard::MAX_DIAMETER_MM / 2.0;
+    if shaped && max_radius_mm > limit {
+        let span = value.map_or(0..0, Spanned::span);
+        let message =
+            format!("Chuang–Beard shapes end at {limit} mm radius: lower max_radius_mm or use shapes = \"sphere\"");
+        return Err(src.error(span, "rain.max_radius_mm", message));
+    }
+    Ok(shaped)
+}
+
+/// A falling drop's shape: Chuang–Beard for its equal-volume radius, the axis against its velocity (up when
+/// it stands still); `None` (a sphere, the sphere's tracer) below 1 mm diameter, where the shape is one.
+pub(super) fn raindrop_shape(radius_mm: f64, velocity_m_s: DVec3) -> Result<Option<DropShape>> {
+    if 2.0 * radius_mm < SPHERE_BELOW_MM {
+        return Ok(None);
+    }
+    let profile = Shape::Raindrop { diameter_mm: Some(2.0 * radius_mm) }.profile(radius_mm)?;
+    let axis = (-velocity_m_s).try_normalize().unwrap_or(-DVec3::Y);
+    Ok(Some(DropShape { profile: Arc::new(profile), axis, needle: None }))
 }
