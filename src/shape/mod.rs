@@ -12,14 +12,18 @@ pub mod model;
 pub mod pendant;
 mod polar;
 pub mod profile;
+pub mod silhouette;
 mod stokes;
 pub mod surface;
 pub mod tracer;
 
 pub use model::{SamplingConfig, ShapedDropModel};
 pub use profile::{Profile, Shape};
+pub use silhouette::{measure_silhouette, MeasuredDrop, SilhouetteInput, SilhouetteReport};
 pub use surface::{EntryHit, ShapedDrop, SurfaceHit};
 pub use tracer::{trace_shaped, trace_shaped_paths, Budget, PathSet, ShapedPath};
 
+#[cfg(test)]
+mod silhouette_tests;
 #[cfg(test)]
 mod tests;

@@ -203,14 +203,9 @@ impl Profile {
     }
 }
 
-/// The polar table of a measured meridian (ρ, ζ) about its polygon's centroid: r and dr/dθ by three-point
-/// differences on the knots, which must be star-shaped about that centroid.
-fn meridian_table(points: &[(f64, f64)]) -> Result<PolarTable> {
-    let bad = |reason: &str| Error::invalid("profile", format!("{} points", points.len()), reason);
-    if points.len() < 8 {
-        return Err(bad("needs at least 8 points"));
-    }
-    // Volume and moment of the polygon's solid of revolution (frustums), for its centroid.
+/// Volume and first moment along the axis of the solid of revolution of the meridian polygon (ρ, ζ)
+/// (frustums); its centroid is at ζ = moment / volume. Signed: a meridian run from bottom to top is positive.
+pub(crate) fn meridian_volume_moment(points: &[(f64, f64)]) -> (f64, f64) {
     let (mut v, mut m) = (0.0, 0.0);
     for w in points.windows(2) {
         let ((r0, z0), (r1, z1)) = (w[0], w[1]);
@@ -218,6 +213,17 @@ fn meridian_table(points: &[(f64, f64)]) -> Result<PolarTable> {
         v += dv;
         m += dv * 0.5 * (z0 + z1);
     }
+    (v, m)
+}
+
+/// The polar table of a measured meridian (ρ, ζ) about its polygon's centroid: r and dr/dθ by three-point
+/// differences on the knots, which must be star-shaped about that centroid.
+fn meridian_table(points: &[(f64, f64)]) -> Result<PolarTable> {
+    let bad = |reason: &str| Error::invalid("profile", format!("{} points", points.len()), reason);
+    if points.len() < 8 {
+        return Err(bad("needs at least 8 points"));
+    }
+    let (v, m) = meridian_volume_moment(points);
     let zc = m / v;
     let mut knots: Vec<(f64, f64)> = points.iter().map(|&(rho, z)| (rho.atan2(z - zc), rho.hypot(z - zc))).collect();
     if knots[0].0 > knots[knots.len() - 1].0 {
