@@ -67,7 +67,7 @@ fn a_raindrop_in_a_white_world_is_as_bright_as_the_world() {
     let config = RenderConfig { samples_per_axis: 2, max_internal: 40, ..RenderConfig::new(camera, 48, 48) };
     let drop = shaped_drop(&Shape::Raindrop { diameter_mm: Some(4.0) }, DVec3::new(0.0, 0.0, 70.0), 2.0, -DVec3::Y);
     let world = World::at_infinity(EnvironmentMap::Constant([1.0; 3]));
-    let r = render_scene(&config, &[drop.clone()], &world, None);
+    let r = render_scene(&config, std::slice::from_ref(&drop), &world, None);
     let on_drop = r.depth.pixels.iter().filter(|d| d[2] > 0.0).count();
     assert!(on_drop > 600, "the drop covers {on_drop} pixels");
     // Each pixel's deficit is the light its rays leave in the drop (what a raindrop traps by total internal
@@ -127,7 +127,12 @@ fn a_spheroids_rendered_silhouette_is_the_analytic_ellipsoids() {
         RenderConfig { samples_per_axis: 1, specular: false, max_internal: 0, ..RenderConfig::new(camera, 80, 64) };
     let (q, radius, centre, axis) = (0.6, 1.5, DVec3::new(2.0, -1.0, 50.0), DVec3::new(0.3, -1.0, 0.2).normalize());
     let drop = shaped_drop(&Shape::Spheroid { q }, centre, radius, axis);
-    let r = render_scene(&config, &[drop.clone()], &World::at_infinity(EnvironmentMap::Constant([1.0; 3])), None);
+    let r = render_scene(
+        &config,
+        std::slice::from_ref(&drop),
+        &World::at_infinity(EnvironmentMap::Constant([1.0; 3])),
+        None,
+    );
     let a = radius * q.powf(-1.0 / 3.0);
     let conic = ellipsoid_conic(&camera, centre, axis, a, q * a);
     let value = |p: DVec2| p.extend(1.0).dot(conic * p.extend(1.0));
@@ -172,7 +177,12 @@ fn rendered_silhouettes_are_the_predicted_ones() {
     ];
     for (shape, radius, axis) in shapes {
         let drop = shaped_drop(&shape, DVec3::new(0.5, 0.2, 70.0), radius, axis);
-        let r = render_scene(&config, &[drop.clone()], &World::at_infinity(EnvironmentMap::Constant([1.0; 3])), None);
+        let r = render_scene(
+            &config,
+            std::slice::from_ref(&drop),
+            &World::at_infinity(EnvironmentMap::Constant([1.0; 3])),
+            None,
+        );
         let outline = silhouette_outline(&camera, &drop.shaped_at(0.0).unwrap(), 720).unwrap();
         let mut mismatched = 0;
         for y in 0..72 {
