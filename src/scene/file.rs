@@ -8,6 +8,7 @@
 //! function per table checks what spans several keys and builds the scene. Every error names the file, line,
 //! column and key; unknown keys are refused.
 
+use super::shape::{drop_shape, rain_shapes, raindrop_shape, ShapeKeys};
 use super::values::{Count, FieldOfViewDeg, Finite3, InFront, Index, NonNegative, Positive, Radiance};
 use crate::camera::Intrinsics;
 use crate::error::{Error, Result};
@@ -15,7 +16,7 @@ use crate::image_buf::LinearImage;
 use crate::io::decode_image;
 use crate::optics::{Material, Sphere};
 use crate::render::effects::{Effect, EffectChoice};
-use crate::render::rain::{sample_rain, terminal_velocity, RainConfig, VelocityLaw};
+use crate::render::rain::{sample_rain, terminal_velocity, RainConfig, RainDrop, VelocityLaw};
 use crate::render::{DropSpec, EnvironmentMap, Plane, PlaneTexture, RenderDrop, SunLight, ThinLens, World};
 use glam::{DVec2, DVec3};
 use serde::de::IntoDeserializer;
@@ -79,7 +80,11 @@ struct EnvironmentTable {
 #[serde(deny_unknown_fields)]
 struct DropTable {
     center_mm: Spanned<InFront>,
-    radius_mm: Positive,
+    radius_mm: Option<Positive>,
+    shape: Option<Spanned<String>>,
+    axis: Option<Spanned<Finite3>>,
+    needle_mm: Option<Spanned<Positive>>,
+    needle_radiance: Option<Radiance>,
     ior: Option<Spanned<Index>>,
     material: Option<Spanned<String>>,
     #[serde(default)]
@@ -125,6 +130,7 @@ struct RainTable {
     max_radius_mm: Option<f64>,
     max_drops: Option<usize>,
     terminal_velocity: Option<VelocityLaw>,
+    shapes: Option<Spanned<String>>,
 }
 
 /// Where a drop of a scene comes from.
@@ -215,14 +221,22 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
 }
 
 /// The scene text and its file: turns spans into file:line:column and keys, and resolves relative paths.
-struct Source<'a> {
+pub(super) struct Source<'a> {
     text: &'a str,
     path: &'a Path,
 }
 
 impl Source<'_> {
+    /// `shape` text with a `profile:FILE` made relative to the scene's folder.
+    pub(super) fn resolve_profile(&self, shape: &str) -> String {
+        match shape.split_once(':') {
+            Some(("profile", file)) if !file.is_empty() => format!("profile:{}", resolve(self.path, file).display()),
+            _ => shape.to_owned(),
+        }
+    }
+
     /// The error at `span` for `key`.
-    fn error(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> Error {
+    pub(super) fn error(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> Error {
         let (line, col) = line_col(self.text, span.start);
         Error::Scene {
             location: format!("{}:{line}:{col}", self.path.display()),
@@ -318,14 +332,22 @@ fn with_lights(environment: EnvironmentMap, lights: Vec<SunLight>) -> Environmen
     }
 }
 
-/// `[[drop]]`: spheres with an index (or a material), a velocity (default: the terminal velocity,
-/// falling along +y) and dispersion.
+/// `[[drop]]`: drops with an index (or a material), a velocity (default: the terminal velocity,
+/// falling along +y), dispersion, and a shape (`scene::shape`).
 fn listed_drops(src: &Source<'_>, tables: &[Spanned<DropTable>]) -> Result<Vec<SceneDrop>> {
     let drop = |(k, d): (usize, &Spanned<DropTable>)| {
         let t = d.get_ref();
         let key = |field: &str| format!("drop[{k}].{field}");
-        let (center, radius) = (DVec3::from_array(t.center_mm.get_ref().0), t.radius_mm.0);
-        if center.length() <= radius {
+        let keys = ShapeKeys {
+            shape: t.shape.as_ref(),
+            axis: t.axis.as_ref(),
+            needle_mm: t.needle_mm.as_ref(),
+            needle_radiance: t.needle_radiance,
+        };
+        let (shape, radius) = drop_shape(src, k, &keys, t.radius_mm.map(|r| r.0), d.span())?;
+        let center = DVec3::from_array(t.center_mm.get_ref().0);
+        let reach = shape.as_ref().map_or(radius, |s| s.reach(radius));
+        if center.length() <= reach {
             return Err(src.error(t.center_mm.span(), &key("center_mm"), "puts the camera inside the drop"));
         }
         let ior = match (&t.ior, &t.material) {
@@ -342,6 +364,7 @@ fn listed_drops(src: &Source<'_>, tables: &[Spanned<DropTable>]) -> Result<Vec<S
             spec: DropSpec { sphere: Sphere { center, radius }, ior },
             velocity_mm_s: velocity_m_s * 1e3,
             disperses: t.dispersion,
+            shape,
         };
         Ok(SceneDrop { drop, source: DropSource::Listed(k) })
     };
@@ -428,7 +451,8 @@ fn effect_choice(src: &Source<'_>, value: &Spanned<EffectsValue>, threshold: f64
     }
 }
 
-/// `[rain]`: Marshall–Palmer drops in a volume, the ones in front of the camera.
+/// `[rain]`: Marshall–Palmer drops in a volume, the ones in front of the camera, each with its Chuang–Beard
+/// shape by size and axis against its velocity (`shapes = "chuang-beard"`, the default) or a sphere.
 fn rain_drops(src: &Source<'_>, table: &Spanned<RainTable>, seed: u64) -> Result<Vec<SceneDrop>> {
     let r = table.get_ref();
     let defaults = RainConfig::default();
@@ -441,22 +465,28 @@ fn rain_drops(src: &Source<'_>, table: &Spanned<RainTable>, seed: u64) -> Result
         max_drops: r.max_drops.unwrap_or(100_000),
         velocity_law: r.terminal_velocity.unwrap_or_default(),
     };
+    let shaped = rain_shapes(src, r.shapes.as_ref(), config.max_radius_mm)?;
     let sampled = sample_rain(&config).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
     // Drops around or behind the camera are not imaged.
     let imaged = sampled.into_iter().filter(|d| d.center_mm.z > d.radius_mm && d.center_mm.length() > d.radius_mm);
-    Ok(imaged
-        .map(|d| SceneDrop {
-            drop: RenderDrop {
-                spec: DropSpec {
-                    sphere: Sphere { center: d.center_mm, radius: d.radius_mm },
-                    ior: Material::Water.ior(),
+    let shape = |d: &RainDrop| if shaped { raindrop_shape(d.radius_mm, d.velocity_m_s) } else { Ok(None) };
+    imaged
+        .map(|d| {
+            let shape = shape(&d).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
+            Ok(SceneDrop {
+                drop: RenderDrop {
+                    spec: DropSpec {
+                        sphere: Sphere { center: d.center_mm, radius: d.radius_mm },
+                        ior: Material::Water.ior(),
+                    },
+                    velocity_mm_s: d.velocity_m_s * 1e3,
+                    disperses: false,
+                    shape,
                 },
-                velocity_mm_s: d.velocity_m_s * 1e3,
-                disperses: false,
-            },
-            source: DropSource::Rain,
+                source: DropSource::Rain,
+            })
         })
-        .collect())
+        .collect()
 }
 
 /// 1-based line and column of byte `offset` in `text`.

@@ -14,6 +14,7 @@ pub mod pendant;
 pub mod placement;
 mod polar;
 pub mod profile;
+pub mod silhouette;
 mod stokes;
 pub mod surface;
 pub mod tracer;
@@ -21,8 +22,11 @@ pub mod tracer;
 pub use model::{SamplingConfig, ShapedDropModel};
 pub use placement::{place, Outline, Placement};
 pub use profile::{Profile, Shape};
+pub use silhouette::{measure_silhouette, MeasuredDrop, SilhouetteInput, SilhouetteReport};
 pub use surface::{EntryHit, ShapedDrop, SurfaceHit};
 pub use tracer::{trace_shaped, trace_shaped_paths, Budget, PathSet, ShapedPath};
 
+#[cfg(test)]
+mod silhouette_tests;
 #[cfg(test)]
 mod tests;
