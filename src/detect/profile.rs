@@ -28,6 +28,7 @@ use super::ellipse::{solve_in_place, Ellipse};
 use crate::image_buf::LinearImage;
 use crate::optics::{reflectance_unpolarized, transmittance, Polarization};
 use glam::DVec2;
+use rayon::prelude::*;
 use std::f64::consts::TAU;
 
 /// Gauss–Hermite nodes and weights for a unit Gaussian (exact for polynomials up to degree 5).
@@ -35,6 +36,8 @@ const BLUR_NODES: [(f64, f64); 3] =
     [(0.0, 2.0 / 3.0), (1.732_050_807_568_877_2, 1.0 / 6.0), (-1.732_050_807_568_877_2, 1.0 / 6.0)];
 /// Scan step of the edge offset, px.
 const SCAN_STEP: f64 = 0.2;
+/// Step of the residual's curvature at its minimum, px.
+const POLISH_STEP: f64 = 0.05;
 /// Node spacing of the antiderivative tables, px.
 const TABLE_STEP: f64 = 1.0 / 32.0;
 /// Profile functions of u whose pixel means are tabulated (the sixth basis function, s', is constant).
@@ -116,7 +119,7 @@ impl Band {
         }
         let span = (-(inner + 8.0), outer + 8.0);
         let sectors = pixels
-            .into_iter()
+            .into_par_iter()
             .enumerate()
             .map(|(k, pixels)| {
                 let theta = width * (k as f64 + 0.5);
@@ -132,7 +135,7 @@ impl Band {
     pub fn edges(&self, sigma: f64, search: f64) -> Vec<SectorEdge> {
         let n = self.sectors.len();
         self.sectors
-            .iter()
+            .par_iter()
             .enumerate()
             .filter_map(|(k, sector)| {
                 let fit = fit_sector(sector, sigma, search)?;
@@ -146,7 +149,10 @@ impl Band {
     /// The sum over sectors of each sector's smallest residual for a blur `sigma` (for choosing the blur).
     #[must_use]
     pub fn total_residual(&self, sigma: f64, search: f64) -> f64 {
-        self.sectors.iter().filter_map(|p| best_offset(p, sigma, search).map(|(_, s)| s)).sum()
+        // Summed in sector order, so the result does not depend on the thread count.
+        let each: Vec<Option<f64>> =
+            self.sectors.par_iter().map(|p| best_offset(p, sigma, search).map(|(_, s, _)| s)).collect();
+        each.into_iter().flatten().sum()
     }
 }
 
@@ -158,12 +164,10 @@ fn fit_sector(sector: &Sector, sigma: f64, search: f64) -> Option<(f64, f64, f64
     if pixels.len() < 8 || inside < 2 || outside < 2 {
         return None;
     }
-    let (e, s) = best_offset(sector, sigma, search)?;
+    let (e, s, curvature) = best_offset(sector, sigma, search)?;
     if e.abs() > search - 0.5 * SCAN_STEP {
         return None;
     }
-    let h = 0.05;
-    let curvature = (residual(sector, e + h, sigma) + residual(sector, e - h, sigma) - 2.0 * s) / (h * h);
     let values = 3 * pixels.len();
     let dof = values.saturating_sub(3 * BASIS).max(1) as f64;
     let level = pixels.iter().map(|p| p.rgb.iter().sum::<f64>()).sum::<f64>() / values as f64;
@@ -177,20 +181,22 @@ fn fit_sector(sector: &Sector, sigma: f64, search: f64) -> Option<(f64, f64, f64
     Some((e, std_err, significance, (s / values as f64).sqrt()))
 }
 
-/// The offset with the smallest residual in ±`search` px and that residual.
-fn best_offset(sector: &Sector, sigma: f64, search: f64) -> Option<(f64, f64)> {
+/// The offset with the smallest residual in ±`search` px, that residual, and the residual's curvature there
+/// (from residuals `POLISH_STEP` either side). A golden-section search polishes the scan's minimum: two
+/// parabolic steps instead (4 residuals, not 19) moved the error table's worst errors by up to +0.2 px.
+fn best_offset(sector: &Sector, sigma: f64, search: f64) -> Option<(f64, f64, f64)> {
     if sector.pixels.len() < 8 {
         return None;
     }
     let steps = (search / SCAN_STEP).round() as i32;
-    let (mut best_e, mut best_s) = (0.0, f64::INFINITY);
-    for k in -steps..=steps {
-        let e = f64::from(k) * SCAN_STEP;
-        let s = residual(sector, e, sigma);
-        if s < best_s {
-            (best_e, best_s) = (e, s);
-        }
-    }
+    let scan: Vec<(f64, f64)> = (-steps..=steps)
+        .map(|k| {
+            let e = f64::from(k) * SCAN_STEP;
+            (e, residual(sector, e, sigma))
+        })
+        .collect();
+    let best = (0..scan.len()).min_by(|&i, &j| scan[i].1.total_cmp(&scan[j].1))?;
+    let (best_e, best_s) = scan[best];
     if !best_s.is_finite() {
         return None;
     }
@@ -211,7 +217,10 @@ fn best_offset(sector: &Sector, sigma: f64, search: f64) -> Option<(f64, f64)> {
         }
     }
     let e = 0.5 * (lo + hi);
-    Some((e, residual(sector, e, sigma)))
+    let s = residual(sector, e, sigma);
+    let h = POLISH_STEP;
+    let curvature = (residual(sector, e + h, sigma) + residual(sector, e - h, sigma) - 2.0 * s) / (h * h);
+    Some((e, s, curvature))
 }
 
 /// Linear coefficients of the edge model per channel.
@@ -248,19 +257,27 @@ fn flat_residual(pixels: &[BandPixel]) -> f64 {
     least_squares(pixels, &basis)
 }
 
-/// Residual sum of squares of the linear least-squares fit of each channel of `pixels` on `basis`.
+/// Residual sum of squares of the linear least-squares fit of each channel of `pixels` on `basis`, from the
+/// normal equations alone: with the ridge λ, ‖b − A x‖² = bᵀb − xᵀAᵀb − λ‖x‖² for (AᵀA + λ) x = Aᵀb.
 #[allow(clippy::needless_range_loop)] // Index notation mirrors the normal equations.
 fn least_squares<const N: usize>(pixels: &[BandPixel], basis: &[[f64; N]]) -> f64 {
     let mut ata = [[0.0; N]; N];
     let mut atb = [[0.0; N]; 3];
+    let mut btb = 0.0;
     for (p, b) in pixels.iter().zip(basis) {
         for i in 0..N {
-            for k in 0..N {
+            for k in i..N {
                 ata[i][k] += b[i] * b[k];
             }
             for c in 0..3 {
                 atb[c][i] += b[i] * p.rgb[c];
             }
+        }
+        btb += p.rgb.iter().map(|v| v * v).sum::<f64>();
+    }
+    for i in 0..N {
+        for k in 0..i {
+            ata[i][k] = ata[k][i];
         }
     }
     // A tiny ridge keeps the solve defined when a basis function vanishes on this sector.
@@ -268,19 +285,15 @@ fn least_squares<const N: usize>(pixels: &[BandPixel], basis: &[[f64; N]]) -> f6
     for (i, row) in ata.iter_mut().enumerate() {
         row[i] += ridge;
     }
-    let mut total = 0.0;
-    for (c, rhs) in atb.iter().enumerate() {
+    let mut total = btb;
+    for rhs in &atb {
         let (mut a, mut x) = (ata, *rhs);
         if solve_in_place(&mut a, &mut x).is_none() {
             return f64::INFINITY;
         }
-        total += pixels
-            .iter()
-            .zip(basis)
-            .map(|(p, b)| (p.rgb[c] - b.iter().zip(&x).map(|(u, v)| u * v).sum::<f64>()).powi(2))
-            .sum::<f64>();
+        total -= (0..N).map(|i| x[i] * (rhs[i] + ridge * x[i])).sum::<f64>();
     }
-    total
+    total.max(0.0)
 }
 
 /// The band pixel (x, y) of `ellipse` and its sector, if it lies in the band and is valid.
@@ -340,25 +353,27 @@ impl Tables {
         let mut nodes = Vec::with_capacity(count);
         let (mut f1, mut f2) = ([0.0; FUNCTIONS], [0.0; FUNCTIONS]);
         nodes.push((f1, f2));
-        // Simpson on 8 sub-steps per node interval: F₁ from f, F₂ from F₁ (trapezoid-exact with F₁ cubic).
-        const SUBSTEPS: usize = 8;
-        let h = TABLE_STEP / SUBSTEPS as f64;
+        // Simpson on sub-steps of each node interval (8 within 1 px of the edge, where x = cos i has its
+        // square-root slope; 2 elsewhere, where the functions vary on the scale of the radius): F₁ from f,
+        // F₂ from F₁ (trapezoid-exact with F₁ cubic).
+        let inside_limit = |u: f64| if u <= 0.0 { u.min(-1e-300) } else { u };
         for i in 1..count {
             let a = start + TABLE_STEP * (i - 1) as f64;
-            for k in 0..SUBSTEPS {
-                let u0 = a + h * k as f64;
-                let (fa, fm, fb) = (
-                    profile_functions(u0, inv_radius, ior),
-                    profile_functions(u0 + 0.5 * h, inv_radius, ior),
-                    // The inside's limit at the edge, not the outside's value there.
-                    profile_functions(if u0 < 0.0 { (u0 + h).min(-1e-300) } else { u0 + h }, inv_radius, ior),
-                );
+            let substeps = if (-1.0..0.0).contains(&a) { 8 } else { 2 };
+            let h = TABLE_STEP / f64::from(substeps);
+            let mut fa = profile_functions(a, inv_radius, ior);
+            for k in 0..substeps {
+                let u0 = a + h * f64::from(k);
+                let fm = profile_functions(u0 + 0.5 * h, inv_radius, ior);
+                // The inside's limit at the edge, not the outside's value there.
+                let fb = profile_functions(if u0 < 0.0 { inside_limit(u0 + h) } else { u0 + h }, inv_radius, ior);
                 for j in 0..FUNCTIONS {
                     let full = h / 6.0 * (fa[j] + 4.0 * fm[j] + fb[j]);
                     // F₂ over the sub-step: ∫ F₁ = h F₁(a) + ∫∫ f, with ∫∫ f ≈ h²/6 (f_a + 2 f_m).
                     f2[j] += h * f1[j] + h * h / 6.0 * (fa[j] + 2.0 * fm[j]);
                     f1[j] += full;
                 }
+                fa = if u0 + h >= 0.0 && u0 < 0.0 { profile_functions(u0 + h, inv_radius, ior) } else { fb };
             }
             nodes.push((f1, f2));
         }
