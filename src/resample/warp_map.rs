@@ -211,6 +211,13 @@ impl WarpMap {
         for (x, px) in row.iter_mut().enumerate() {
             let i = first + x;
             let taps = &taps[self.starts[i] as usize..self.starts[i + 1] as usize];
+            if let ([tap], 1) = (taps, self.subsamples[i]) {
+                // One sample (most pixels): the loop below with its sums of one term and its divisions by 1,
+                // written out as one product per channel, bit for bit the same (0 + x keeps x's sign of 0).
+                let (v, gain, weight) = sample(tap);
+                *px = [0.0 + gain * v[0], 0.0 + gain * v[1], 0.0 + gain * v[2], 0.0 + weight * v[3]];
+                continue;
+            }
             if taps.is_empty() {
                 continue;
             }
@@ -542,6 +549,49 @@ mod tests {
             }
         }
         assert!(checked > 5000 && fading > 1000 && checked < 110 * 147, "checked {checked}, {fading} of them fading");
+    }
+
+    #[test]
+    fn apply_equals_the_plain_mean_of_every_pixels_samples_bit_for_bit() {
+        // The reference is apply's general loop for every pixel (gain-weighted mean of the taps, alpha over
+        // the sub-samples), without the one-sample shortcut: both paths must give the same bits, for f64 and
+        // f32 taps, on a view with one-sample pixels, supersampled pixels and empty ones.
+        let model = readme_model();
+        let photo = textured(640, 480);
+        let (mut single, mut several) = (0, 0);
+        for (view, precision) in [
+            (forward(60.0, 440, 330), Precision::F64),
+            (forward(150.0, 96, 72), Precision::F64),
+            (forward(60.0, 440, 330), Precision::F32),
+        ] {
+            let map = WarpMap::build(&model, &view, (640, 480), &MapConfig { precision, ..MapConfig::default() });
+            let out = map.apply(&photo).unwrap();
+            for (i, px) in out.pixels.iter().enumerate() {
+                let (a, b) = (map.starts[i] as usize, map.starts[i + 1] as usize);
+                let samples: Vec<([f32; 4], f32, f32)> = (a..b)
+                    .map(|k| match &map.taps {
+                        Taps::F64(t) => {
+                            (map.interpolation.sample(&photo, t[k].pos.x, t[k].pos.y), t[k].gain, t[k].weight)
+                        }
+                        Taps::F32(t) => (map.interpolation.sample_f32(&photo, t[k].x, t[k].y), t[k].gain, t[k].weight),
+                    })
+                    .collect();
+                let mut want = [0.0f32; 4];
+                if !samples.is_empty() {
+                    let (mut rgb, mut alpha) = ([0.0f32; 3], 0.0f32);
+                    for (v, gain, weight) in &samples {
+                        (0..3).for_each(|c| rgb[c] += gain * v[c]);
+                        alpha += weight * v[3];
+                    }
+                    let inv = 1.0 / samples.len() as f32;
+                    want = [rgb[0] * inv, rgb[1] * inv, rgb[2] * inv, alpha / f32::from(map.subsamples[i])];
+                }
+                assert_eq!(px.map(f32::to_bits), want.map(f32::to_bits), "pixel {i} ({precision:?})");
+                single += usize::from(samples.len() == 1 && map.subsamples[i] == 1);
+                several += usize::from(samples.len() > 1);
+            }
+        }
+        assert!(single > 100_000 && several > 5000, "{single} one-sample and {several} supersampled pixels");
     }
 
     #[test]
