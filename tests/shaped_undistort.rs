@@ -181,3 +181,38 @@ fn a_shape_without_a_focal_length_or_with_a_bad_value_is_refused_naming_the_flag
     let e = run(&[&base[..], &["--shape", "raindrop", "--focal-px", "500"]].concat());
     assert!(e.contains("--shape") && e.contains("raindrop"), "{e}");
 }
+
+/// The equal-volume diameter the command's stderr line `drop: ... equal-volume diameter D mm` reports.
+fn reported_diameter(stderr: &str) -> Option<f64> {
+    let line = stderr.lines().find(|l| l.starts_with("drop: raindrop"))?;
+    let tail = line.split("equal-volume diameter ").nth(1)?;
+    tail.split_whitespace().next()?.parse().ok()
+}
+
+/// Ignored: it fails today, and is the acceptance test for the fix. `detect::refine` searches the edge in a
+/// band about the sphere's silhouette of the rough circle and fits a robust ellipse, so the flattened top and
+/// base of a 4 mm raindrop (83.6 px from the middle against 108.8 px across, axis ratio Q = 0.769) are missed:
+/// the fitted ellipse is 108.84 x 97.30 px (ratio 0.894) and the diameter comes out 2.41 mm, not 4.
+#[test]
+#[ignore = "detect::refine's ellipse is biased towards a circle on a flattened drop: 2.41 mm found for 4 mm"]
+fn a_raindrop_without_a_size_is_sized_by_its_refined_outline() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("raindrop.exr");
+    encode_image(&photo(), &input, BitDepth::Sixteen).unwrap();
+    let circle = outline();
+    // A rough guess: 3 px off in centre and radius; --refine fits the drop's edge.
+    let (x, y, r) = (circle.center.x + 1.0, circle.center.y - 1.0, circle.radius_px + 1.0);
+    let out = dir.path().join("view.exr");
+    let assert = Command::cargo_bin("drop-undistort")
+        .unwrap()
+        .arg(&input)
+        .args(["--focal-px", "2000", "--center", &format!("{x},{y}"), "--radius", &r.to_string()])
+        .args(["--refine", "--shape", "raindrop", "--view", "0,0", "--fov", "90", "--size", "160x160", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
+    let diameter = reported_diameter(&stderr).unwrap_or_else(|| panic!("no diameter in {stderr}"));
+    eprintln!("{stderr}diameter from the outline: {diameter} mm (truth 4)");
+    assert!((diameter - 4.0).abs() < 0.1, "diameter {diameter} mm");
+}

@@ -4,7 +4,7 @@
 //! shares [`refine_given`].
 
 use super::args::{CameraArgs, DropChoice};
-use crate::detect::{detect, refine, DetectConfig, RefineConfig};
+use crate::detect::{detect, refine, DetectConfig, Ellipse, RefineConfig, Refined};
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
@@ -44,6 +44,9 @@ pub struct Located {
     pub warnings: Vec<String>,
     /// Where the circle came from.
     pub source: CircleSource,
+    /// The silhouette ellipse fitted to the drop's edge when the circle came from it (refined or detected),
+    /// the outline a shaped drop is placed by; `None` for a given circle, which is used as is.
+    pub ellipse: Option<Ellipse>,
 }
 
 /// The refinement's configuration from the camera flags (EXIF when none is given) for a decoded photo.
@@ -110,20 +113,22 @@ pub fn refine_given(
     given: DropCircle,
     config: &RefineConfig,
     what: &str,
-) -> Result<(DropCircle, String)> {
-    let r = refine(photo, &given, config)?.circle;
+) -> Result<(Refined, String)> {
+    let refined = refine(photo, &given, config)?;
+    let r = &refined.circle;
     let line = format!(
         "{what}: refined {} to {} (differs by {:.2} px); used the refined circle",
         show(&given),
-        show(&r),
-        difference_px(&given, &r)
+        show(r),
+        difference_px(&given, r)
     );
-    Ok((r, line))
+    Ok((refined, line))
 }
 
 /// `--refine`: the refined circle, both reported.
 fn refined(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Result<Located> {
-    let (circle, line) = refine_given(photo, given, config, "drop")?;
+    let (fit, line) = refine_given(photo, given, config, "drop")?;
+    let circle = fit.circle;
     let source = CircleSource {
         method: "refined",
         given: Some(triple(&given)),
@@ -133,7 +138,7 @@ fn refined(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Res
         score: None,
         drops_found: None,
     };
-    Ok(Located { circle, log: vec![line], warnings: Vec::new(), source })
+    Ok(Located { circle, log: vec![line], warnings: Vec::new(), source, ellipse: Some(fit.ellipse) })
 }
 
 /// The given circle used as is, checked against the drop edge under it.
@@ -172,7 +177,7 @@ fn checked(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Loc
             warnings.push(format!("--center/--radius {}: {why}; is there a drop there?", show(&given)));
         }
     }
-    Located { circle: given, log: Vec::new(), warnings, source }
+    Located { circle: given, log: Vec::new(), warnings, source, ellipse: None }
 }
 
 /// No circle given: the `rank`-th drop `detect` finds (1-based).
@@ -207,5 +212,5 @@ fn detected(photo: &LinearImage, rank: usize, config: &RefineConfig, info: &Sour
         score: Some(d.score),
         drops_found: Some(found.len()),
     };
-    Ok(Located { circle, log: vec![line], warnings: Vec::new(), source })
+    Ok(Located { circle, log: vec![line], warnings: Vec::new(), source, ellipse: Some(d.refined.ellipse) })
 }

@@ -4,7 +4,7 @@
 
 use super::args::{positive, xyz};
 use crate::camera::Intrinsics;
-use crate::drop::{DropCircle, DropModel};
+use crate::drop::DropModel;
 use crate::error::{Error, Result};
 use crate::shape::{place, Outline, Placement, Shape};
 use clap::Args;
@@ -35,9 +35,14 @@ impl ShapeArgs {
         self.shape.as_ref().is_some_and(|s| *s != Shape::Sphere)
     }
 
-    /// The model of the shaped drop outlined by `circle` in a photo from `camera` (required), with the
-    /// warnings of its placement.
-    pub fn model(&self, circle: DropCircle, camera: Option<&Intrinsics>, ior: f64) -> Result<(DropModel, Vec<String>)> {
+    /// The model of the shaped drop outlined by `outline` in a photo from `camera` (required), the warnings
+    /// of its placement and a line for stderr saying what was placed and by what.
+    pub fn model(
+        &self,
+        outline: &Outline,
+        camera: Option<&Intrinsics>,
+        ior: f64,
+    ) -> Result<(DropModel, Vec<String>, String)> {
         let shape = self.shape.clone().unwrap_or(Shape::Sphere);
         let Some(camera) = camera else {
             return Err(Error::invalid(
@@ -46,9 +51,29 @@ impl ShapeArgs {
                 "needs the camera's focal length: give --focal-px, --hfov or --focal-35mm",
             ));
         };
-        let placement = Placement { shape, axis_cam: self.drop_axis, radius_mm: self.drop_radius_mm, ior };
-        let (model, warnings) = place(&placement, &Outline::Circle(circle), camera)?;
-        Ok((DropModel::Shaped(Box::new(model)), warnings))
+        let placement =
+            Placement { shape: shape.clone(), axis_cam: self.drop_axis, radius_mm: self.drop_radius_mm, ior };
+        let (model, mut warnings) = place(&placement, outline, camera)?;
+        if shape == (Shape::Raindrop { diameter_mm: None }) && self.drop_radius_mm.is_none() {
+            warnings.push(format!(
+                "the raindrop's diameter {:.2} mm comes from the fitted outline's axis ratio, which the edge fit \
+                 biases towards a circle on flattened drops (2.41 mm found for a 4 mm drop); give raindrop:D_MM or \
+                 --drop-radius-mm when the size is known",
+                2.0 * model.drop.radius
+            ));
+        }
+        let by = match outline {
+            Outline::Circle(_) => "the given circle (--refine fits the drop's outline)".to_owned(),
+            Outline::Ellipse(e) => {
+                let (a, b, angle) = e.axes();
+                format!("the fitted outline ellipse {a:.2} x {b:.2} px at {:.1}°", angle.to_degrees())
+            }
+        };
+        let (d, r) = (model.drop.center.length(), model.drop.radius);
+        let scale_free = self.drop_radius_mm.is_none() && matches!(shape, Shape::Spheroid { .. } | Shape::Profile(_));
+        let size = if scale_free { String::new() } else { format!(", equal-volume diameter {:.4} mm", 2.0 * r) };
+        let line = format!("drop: {} placed by {by}: centroid at {:.3} equal-volume radii{size}", shape.name(r), d / r);
+        Ok((DropModel::Shaped(Box::new(model)), warnings, line))
     }
 
     /// Warnings for flags that a sphere does not use.

@@ -119,7 +119,8 @@ fn refined_circles(args: &StereoArgs, photo: &LinearImage, camera: &Intrinsics, 
     let config = crate::detect::RefineConfig { camera: Some(*camera), ior };
     let mut circles = Vec::new();
     for (k, given) in args.drop.iter().enumerate() {
-        let (circle, line) = super::locate::refine_given(photo, *given, &config, &format!("drop {}", k + 1))?;
+        let (fit, line) = super::locate::refine_given(photo, *given, &config, &format!("drop {}", k + 1))?;
+        let circle = fit.circle;
         eprintln!("{line}");
         circles.push(circle);
     }

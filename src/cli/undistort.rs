@@ -16,6 +16,7 @@ use crate::image_buf::LinearImage;
 use crate::io::{decode_image, BitDepth, Compression, Decoded, OutputFormat, SourceInfo};
 use crate::radiometry::Correction;
 use crate::resample::{MapConfig, MapStats, WarpMap};
+use crate::shape::Outline;
 use crate::view::{EquirectView, FisheyeView, Orientation, PerspectiveView, View, ViewGrid};
 use std::path::Path;
 use std::time::Instant;
@@ -50,6 +51,8 @@ pub(super) struct Input {
     pub(super) notes: Vec<String>,
     pub(super) circle: DropCircle,
     pub(super) circle_source: super::locate::CircleSource,
+    /// The fitted silhouette ellipse when the circle came from the drop's edge (refined or detected).
+    pub(super) ellipse: Option<crate::detect::Ellipse>,
 }
 
 /// Messages that wait until every input has been checked, so that bad input gets its one error line alone.
@@ -169,7 +172,7 @@ pub(super) fn prepare(
     if let Some((k, source)) = &camera {
         messages.log.push(describe_camera(k, source));
     }
-    let model = build_model(request, input.circle, camera.as_ref(), &mut messages)?;
+    let model = build_model(request, input, camera.as_ref(), &mut messages)?;
     let planned = plan_outputs(request, single_file)
         .iter()
         .map(|o| Ok((output_name(o), plan_output(o, &model, request)?)))
@@ -230,7 +233,7 @@ pub(super) fn decode(args: &UndistortArgs, path: &Path, messages: &mut Messages)
     let located = super::locate::locate(&args.drop, &args.camera, &photo, &info)?;
     messages.log.extend(located.log);
     messages.warnings.extend(located.warnings);
-    Ok(Input { photo, info, notes, circle: located.circle, circle_source: located.source })
+    Ok(Input { photo, info, notes, circle: located.circle, circle_source: located.source, ellipse: located.ellipse })
 }
 
 /// Where each image of `photo` goes, checked before anything is computed.
@@ -340,7 +343,7 @@ pub(super) fn validate(args: &UndistortArgs) -> Result<Request> {
 /// The drop model asked for (or the default for what is known about the camera).
 fn build_model(
     request: &Request,
-    circle: DropCircle,
+    input: &Input,
     camera: Option<&(Intrinsics, FocalSource)>,
     messages: &mut Messages,
 ) -> Result<DropModel> {
@@ -348,10 +351,13 @@ fn build_model(
         if request.model == Some(ModelChoice::Ortho) {
             return Err(Error::invalid("--model", "ortho", "is for spheres; a --shape needs the exact model"));
         }
-        let (model, warnings) = request.shape.model(circle, camera.map(|(k, _)| k), request.ior)?;
+        let outline = input.ellipse.map_or(Outline::Circle(input.circle), Outline::Ellipse);
+        let (model, warnings, line) = request.shape.model(&outline, camera.map(|(k, _)| k), request.ior)?;
+        messages.log.push(line);
         messages.warnings.extend(warnings);
         return Ok(model);
     }
+    let circle = input.circle;
     messages.warnings.extend(request.shape.sphere_warnings());
     let default = if camera.is_some() { ModelChoice::Perspective } else { ModelChoice::Ortho };
     if request.model.unwrap_or(default) == ModelChoice::Ortho {

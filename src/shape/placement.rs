@@ -52,6 +52,14 @@ pub fn place(placement: &Placement, outline: &Outline, camera: &Intrinsics) -> R
     let axis = axis.try_normalize().filter(|a| a.is_finite()).ok_or_else(|| {
         Error::invalid("--drop-axis", format!("{},{},{}", axis.x, axis.y, axis.z), "must be a non-zero vector")
     })?;
+    let sizeless = placement.shape == Shape::Raindrop { diameter_mm: None } && placement.radius_mm.is_none();
+    if sizeless && matches!(outline, Outline::Circle(_)) {
+        return Err(Error::invalid(
+            "--shape",
+            "raindrop",
+            "a circle has no axis ratio to size the raindrop by: give raindrop:D_MM or --drop-radius-mm, or fit the drop's outline (--refine, or no --center/--radius)",
+        ));
+    }
     let (centre_px, along, across) = outline_extents(outline, camera, axis)?;
     let mut warnings = Vec::new();
     let radius_mm = equal_volume_radius(placement, along / across, tilt(camera, centre_px, axis), &mut warnings)?;
