@@ -216,3 +216,60 @@ fn a_raindrop_without_a_size_is_sized_by_its_refined_outline() {
     eprintln!("{stderr}diameter from the outline: {diameter} mm (truth 4)");
     assert!((diameter - 4.0).abs() < 0.1, "diameter {diameter} mm");
 }
+
+/// A spheroid:0.75 drop (equal-volume radius 1.5 mm, 60 mm away, axis up) rendered by the renderer before a
+/// smooth sky through a 2400 px lens, 160 × 176 px; with the rough circle of its equal-volume sphere.
+fn rendered_spheroid() -> (LinearImage, DropCircle) {
+    use drop_undistort::optics::Sphere;
+    use drop_undistort::render::{render_scene, DropShape, DropSpec, EnvironmentMap, RenderConfig, RenderDrop, World};
+    let (w, h, f, a) = (160, 176, 2400.0, 1.5);
+    let camera = Intrinsics::from_focal_px(f, w, h, None).unwrap();
+    let mut map = LinearImage::filled(64, 32, [0.0; 4]);
+    for (i, p) in map.pixels.iter_mut().enumerate() {
+        let (u, v) = ((i % 64) as f32 / 64.0, (i / 64) as f32 / 32.0);
+        *p = [0.9 - 0.6 * v, 0.8 - 0.5 * v + 0.1 * u, 0.7 - 0.3 * v, 1.0];
+    }
+    let sky = EnvironmentMap::Equirect { map, yaw: 0.0, scale: 1.0 };
+    let profile = Arc::new(Shape::Spheroid { q: 0.75 }.profile(a).unwrap());
+    let centre = DVec3::new(0.0, 0.6, 60.0);
+    let spec = DropSpec { sphere: Sphere { center: centre, radius: a }, ior: IOR };
+    let shape = DropShape { profile, axis: -DVec3::Y, needle: None };
+    let drop = RenderDrop { shape: Some(shape), ..RenderDrop::still(spec) };
+    let config = RenderConfig { samples_per_axis: 3, ..RenderConfig::new(camera, w, h) };
+    let image = render_scene(&config, &[drop], &World::at_infinity(sky), None).image;
+    let px = DVec2::new(camera.fx * centre.x / centre.z + camera.cx, camera.fy * centre.y / centre.z + camera.cy);
+    (image, DropCircle::new(px, f * a / centre.z).unwrap())
+}
+
+#[test]
+fn the_command_measures_a_drops_profile_from_its_outline() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("spheroid.exr");
+    let (photo, rough) = rendered_spheroid();
+    encode_image(&photo, &input, BitDepth::Sixteen).unwrap();
+    let out = dir.path().join("view.exr");
+    let assert = Command::cargo_bin("drop-undistort")
+        .unwrap()
+        .arg(&input)
+        .args(["--focal-px", "2400", "--center", &format!("{},{}", rough.center.x, rough.center.y)])
+        .args(["--radius", &rough.radius_px.to_string(), "--shape", "silhouette"])
+        .args(["--view", "0,0", "--fov", "60", "--size", "96x96", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
+    eprintln!("{stderr}");
+    let line = stderr.lines().find(|l| l.contains("profile measured from the photo's outline")).expect(&stderr);
+    let number_after = |key: &str| -> f64 {
+        let rest = &line[line.find(key).unwrap() + key.len()..];
+        rest.split_whitespace().next().unwrap().trim_end_matches(',').parse().unwrap()
+    };
+    // The measured drop predicts its outline to a fraction of a pixel and has the spheroid's axis ratio.
+    let (residual, ratio) = (number_after("predicts the outline to"), number_after("axis ratio"));
+    assert!(residual < 0.2, "outline residual {residual} px");
+    assert!((ratio - 0.75).abs() < 0.01, "axis ratio {ratio}");
+    assert!(!stderr.contains("measured profile predicts the drop's outline only"), "{stderr}");
+    let view = decode_image(&out).unwrap().image;
+    let trusted = view.pixels.iter().filter(|p| p[3] >= 1.0).count();
+    assert!(trusted > 96 * 96 / 2, "{trusted} trusted pixels");
+}

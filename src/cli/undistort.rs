@@ -352,7 +352,8 @@ fn build_model(
             return Err(Error::invalid("--model", "ortho", "is for spheres; a --shape needs the exact model"));
         }
         let outline = input.ellipse.map_or(Outline::Circle(input.circle), Outline::Ellipse);
-        let (model, warnings, line) = request.shape.model(&outline, camera.map(|(k, _)| k), request.ior)?;
+        let (model, warnings, line) =
+            request.shape.model(&outline, &input.photo, camera.map(|(k, _)| k), request.ior)?;
         messages.log.push(line);
         messages.warnings.extend(warnings);
         return Ok(model);
