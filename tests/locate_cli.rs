@@ -198,6 +198,21 @@ fn a_circle_with_no_drop_under_it_warns_and_still_runs() {
 }
 
 #[test]
+fn no_check_uses_the_given_circle_unchecked_and_refuses_refine_beside_it() {
+    let (_, path, _) = two_drops();
+    let (out, dir, report) = main_job(path, &["--center", "60,40", "--radius", "25", "--no-check"]);
+    let err = text(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(dir.path().join("v.png").exists());
+    assert!(!err.contains("warning:") && err.contains("not checked"), "{err}");
+    let report = report.unwrap();
+    assert!(report["circle_source"]["refined"].is_null(), "no refinement ran");
+    let (out, dir, _) = main_job(path, &["--center", "60,40", "--radius", "25", "--no-check", "--refine"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(!dir.path().join("v.png").exists());
+}
+
+#[test]
 fn with_no_drop_in_the_photo_the_main_job_exits_2_and_writes_nothing() {
     let dir = TempDir::new().unwrap();
     let path = dir.path().join("plain.exr");

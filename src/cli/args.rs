@@ -137,6 +137,11 @@ pub struct DropChoice {
     #[arg(long)]
     pub refine: bool,
 
+    /// Use the given circle without checking it against the photo's drop edge (the check refines it, which
+    /// costs about 1 s of CPU for a 160 px drop; for a circle already refined, or a sequence).
+    #[arg(long = "no-check", requires = "center", conflicts_with = "refine")]
+    pub no_check: bool,
+
     /// Without --center/--radius: use the N-th drop of `detect`'s list, 1-based as `detect` prints them
     /// (1 is the best) [default: 1].
     #[arg(long = "drop", value_name = "N", conflicts_with = "center", value_parser = one_based)]

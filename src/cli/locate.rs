@@ -63,6 +63,8 @@ pub fn locate(choice: &DropChoice, camera: &CameraArgs, photo: &LinearImage, inf
             let given = given_circle(center, radius, photo)?;
             if choice.refine {
                 refined(photo, given, &config)?
+            } else if choice.no_check {
+                unchecked(given)
             } else {
                 checked(photo, given, &config)
             }
@@ -142,6 +144,21 @@ fn refined(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Res
 }
 
 /// The given circle used as is, checked against the drop edge under it.
+/// The circle given, used as is without a check (`--no-check`).
+fn unchecked(given: DropCircle) -> Located {
+    let source = CircleSource {
+        method: "given",
+        given: Some(triple(&given)),
+        refined: None,
+        difference_px: None,
+        rank: None,
+        score: None,
+        drops_found: None,
+    };
+    let log = vec![format!("drop: using {} as given, not checked against the photo (--no-check)", show(&given))];
+    Located { circle: given, log, warnings: Vec::new(), source, ellipse: None }
+}
+
 fn checked(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Located {
     let mut source = CircleSource {
         method: "given",
