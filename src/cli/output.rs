@@ -192,11 +192,18 @@ impl Writer {
             parent.ancestors().take_while(|a| !a.as_os_str().is_empty() && !a.exists()).collect();
         missing.reverse();
         for dir in missing {
-            std::fs::create_dir(dir).map_err(|e| Error::ImageWrite {
-                path: path.to_path_buf(),
-                reason: format!("cannot create folder '{}': {e}", dir.display()),
-            })?;
-            self.created_dirs.push(dir.to_path_buf());
+            match std::fs::create_dir(dir) {
+                Ok(()) => self.created_dirs.push(dir.to_path_buf()),
+                // Another writer (a frame of the same sequence, in parallel) made it first: it is not ours to
+                // remove, and a roll-back of theirs leaves it while it holds our files.
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && dir.is_dir() => {}
+                Err(e) => {
+                    return Err(Error::ImageWrite {
+                        path: path.to_path_buf(),
+                        reason: format!("cannot create folder '{}': {e}", dir.display()),
+                    })
+                }
+            }
         }
         Ok(())
     }
@@ -295,6 +302,23 @@ mod tests {
         assert!(err.contains("blocker"), "{err}");
         assert_eq!(listing(root), before, "the run's files and folders are gone, the others untouched");
         assert_eq!(std::fs::read(root.join("keep.txt")).unwrap(), b"old");
+    }
+
+    #[test]
+    fn writers_in_parallel_share_the_folders_they_create() {
+        // Frames of a sequence write into the same new folders at once; each must succeed, whoever makes a
+        // folder first (run many rounds: the race is between `exists` and `create_dir`).
+        use rayon::prelude::*;
+        for round in 0..20 {
+            let dir = tempfile::TempDir::new().unwrap();
+            let root = dir.path().join(format!("r{round}"));
+            let results: Vec<Result<()>> = (0..8)
+                .into_par_iter()
+                .map(|i| write_all_or_nothing(&[PendingFile::new(root.join(format!("v/f{i}.png")), vec![i as u8])]))
+                .collect();
+            assert!(results.iter().all(Result::is_ok), "round {round}: {:?}", results);
+            assert_eq!(std::fs::read_dir(root.join("v")).unwrap().count(), 8);
+        }
     }
 
     #[test]
