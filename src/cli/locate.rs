@@ -34,6 +34,21 @@ pub struct CircleSource {
     pub drops_found: Option<usize>,
 }
 
+impl CircleSource {
+    /// A circle given with --center/--radius, before any check.
+    fn given(c: &DropCircle) -> Self {
+        Self {
+            method: "given",
+            given: Some(triple(c)),
+            refined: None,
+            difference_px: None,
+            rank: None,
+            score: None,
+            drops_found: None,
+        }
+    }
+}
+
 /// The circle to use, the lines for stderr and the report's record.
 pub struct Located {
     /// The circle the run uses.
@@ -143,32 +158,16 @@ fn refined(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Res
     Ok(Located { circle, log: vec![line], warnings: Vec::new(), source, ellipse: Some(fit.ellipse) })
 }
 
-/// The given circle used as is, checked against the drop edge under it.
 /// The circle given, used as is without a check (`--no-check`).
 fn unchecked(given: DropCircle) -> Located {
-    let source = CircleSource {
-        method: "given",
-        given: Some(triple(&given)),
-        refined: None,
-        difference_px: None,
-        rank: None,
-        score: None,
-        drops_found: None,
-    };
+    let source = CircleSource::given(&given);
     let log = vec![format!("drop: using {} as given, not checked against the photo (--no-check)", show(&given))];
     Located { circle: given, log, warnings: Vec::new(), source, ellipse: None }
 }
 
+/// The given circle used as is, checked against the drop edge under it.
 fn checked(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Located {
-    let mut source = CircleSource {
-        method: "given",
-        given: Some(triple(&given)),
-        refined: None,
-        difference_px: None,
-        rank: None,
-        score: None,
-        drops_found: None,
-    };
+    let mut source = CircleSource::given(&given);
     let mut warnings = Vec::new();
     match refine(photo, &given, config) {
         Ok(r) => {
