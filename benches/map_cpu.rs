@@ -1,7 +1,8 @@
 //! CPU time of one map build on one thread, for a machine shared with other work (where wall-clock
 //! benchmarks swing with the load): the default 512 × 512 60° view of the bundled sample, bracketed Newton
 //! per pixel (the library's default inverse) against the angle profile (the command's), and a 1024 × 1024
-//! view with the profile.
+//! view with the profile; then `WarpMap::apply` of that 1024 × 1024 bicubic map to the sample photo with
+//! f64 and f32 taps.
 //!
 //!     cargo bench --bench map_cpu
 //!
@@ -10,7 +11,8 @@
 
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::drop::{DropCircle, DropFrame, DropModel, InverseMethod, PerspectiveModel};
-use drop_undistort::resample::{MapConfig, WarpMap};
+use drop_undistort::io::decode_image;
+use drop_undistort::resample::{MapConfig, Precision, WarpMap};
 use drop_undistort::view::{Orientation, PerspectiveView, View};
 use glam::DVec2;
 
@@ -64,5 +66,13 @@ fn main() {
         println!("  512x512 bracketed Newton per pixel: {:8.2} ms", 1e3 * n);
         println!("  512x512 angle profile:              {:8.2} ms  ({:.1}x faster)", 1e3 * p, n / p);
         println!("  1024x1024 angle profile:            {:8.2} ms", 1e3 * p1024);
+        let sample = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
+        let photo = decode_image(&sample).unwrap().image;
+        for precision in [Precision::F64, Precision::F32] {
+            let config = MapConfig { precision, ..MapConfig::default() };
+            let map = WarpMap::build(&profiled, &view(1024), (640, 480), &config);
+            let t = cpu_per_call(|| drop(map.apply(&photo).unwrap())).unwrap_or(f64::NAN);
+            println!("  apply 1024x1024 bicubic, {precision:?} taps: {:8.2} ms", 1e3 * t);
+        }
     });
 }

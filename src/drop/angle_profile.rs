@@ -180,6 +180,20 @@ impl AngleProfile {
     #[must_use]
     pub fn locate(&self, dir: DVec3) -> Option<ProfileHit> {
         let (w, perp) = self.angle_of(dir);
+        self.hit(w, perp)
+    }
+
+    /// [`Self::locate`] of every direction of `dirs` (`None` stays `None`), appended to `hits`: the same
+    /// results, in two passes over the directions (first their angles, then the lookups) so that the
+    /// divisions and square roots of neighbouring directions overlap instead of forming one long chain.
+    pub fn locate_all(&self, dirs: &[Option<DVec3>], hits: &mut Vec<Option<ProfileHit>>) {
+        let angles: Vec<Option<(f64, DVec3)>> = dirs.iter().map(|d| d.map(|d| self.angle_of(d))).collect();
+        hits.extend(angles.iter().map(|a| a.and_then(|(w, perp)| self.hit(w, perp))));
+    }
+
+    /// The lookup at angle `w` of a direction with offset `perp` from the axis.
+    #[inline(always)]
+    fn hit(&self, w: f64, perp: DVec3) -> Option<ProfileHit> {
         let st = self.stencil(w)?;
         let (ray, inv_z, _) = self.ray(&st, perp)?;
         let cam = &self.camera;
@@ -209,5 +223,40 @@ impl AngleProfile {
             let r = dray.z * inv_z;
             DVec2::new(cam.fx * (dray.x - ray.x * r) * inv_z, cam.fy * (dray.y - ray.y * r) * inv_z)
         }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::camera::Intrinsics;
+    use crate::drop::{DropFrame, InverseMethod, PerspectiveModel};
+    use glam::DVec3;
+
+    #[test]
+    fn locating_many_directions_at_once_gives_each_ones_own_lookup_bit_for_bit() {
+        let camera = Intrinsics::from_focal_px(3200.0, 640, 480, None).unwrap();
+        let frame = DropFrame::from_sphere(DVec3::new(0.4, -0.2, 20.0), 1.0).unwrap();
+        let model = PerspectiveModel::new(camera, frame, 1.333).unwrap().with_inverse(InverseMethod::Hermite);
+        let profile = model.angle_profile().unwrap();
+        let (axis, x, y) = (frame.axis(), frame.cam_from_drop.x_axis, frame.cam_from_drop.y_axis);
+        // Out to 1.2 times the field of view (beyond it: no hit), the axis itself, and a missing direction.
+        let mut dirs: Vec<Option<DVec3>> = (0..200)
+            .map(|k| {
+                let theta = 1.2 * model.half_fov() * f64::from(k) / 199.0;
+                let phi = f64::from(k) * 2.1;
+                Some(axis * theta.cos() + (x * phi.cos() + y * phi.sin()) * theta.sin())
+            })
+            .collect();
+        dirs.push(None);
+        let mut hits = Vec::new();
+        profile.locate_all(&dirs, &mut hits);
+        assert_eq!(hits.len(), dirs.len());
+        let key =
+            |h: Option<super::ProfileHit>| h.map(|h| [h.pixel.x, h.pixel.y, h.impact, h.px_per_rad].map(f64::to_bits));
+        for (d, h) in dirs.iter().zip(&hits) {
+            assert_eq!(key(*h), key(d.and_then(|d| profile.locate(d))), "{d:?}");
+        }
+        let found = hits.iter().filter(|h| h.is_some()).count();
+        assert!(found > 120 && found < 200, "{found} of 201 directions inside the field");
     }
 }

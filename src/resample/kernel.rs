@@ -6,6 +6,7 @@
 
 use crate::image_buf::LinearImage;
 use crate::numeric::catmull_rom_weights;
+use glam::Vec4;
 
 /// Which interpolation kernel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, clap::ValueEnum)]
@@ -120,17 +121,17 @@ impl Interpolation {
         match self {
             Self::Nearest => {
                 w[0] = 1.0;
-                (floor_i64(f64::from(x + 0.5)), w)
+                (floor_f32(x + 0.5) as i64, w)
             }
             Self::Bilinear => {
-                let base = floor_i64(f64::from(x)) as f32;
+                let base = floor_f32(x);
                 let f = x - base;
                 w[0] = 1.0 - f;
                 w[1] = f;
                 (base as i64, w)
             }
             Self::Bicubic => {
-                let base = floor_i64(f64::from(x)) as f32;
+                let base = floor_f32(x);
                 w[..4].copy_from_slice(&catmull_rom_weights(x - base));
                 (base as i64 - 1, w)
             }
@@ -161,31 +162,63 @@ impl Interpolation {
     #[must_use]
     #[inline]
     pub fn sample(self, image: &LinearImage, x: f64, y: f64) -> [f32; 4] {
-        let (x0, wx) = self.weights(x);
-        let (y0, wy) = self.weights(y);
-        self.gather(image, (x0, y0), &wx, &wy)
+        match self {
+            Self::Nearest => sample_n::<1>(image, x, y),
+            Self::Bilinear => sample_n::<2>(image, x, y),
+            Self::Bicubic => sample_n::<4>(image, x, y),
+            Self::Lanczos3 => sample_n::<6>(image, x, y),
+        }
     }
 
     /// [`Self::sample`] with the position and the kernel weights in f32 (the f32 inner loop).
     #[must_use]
     #[inline]
     pub fn sample_f32(self, image: &LinearImage, x: f32, y: f32) -> [f32; 4] {
-        let (x0, wx) = self.weights_f32(x);
-        let (y0, wy) = self.weights_f32(y);
-        self.gather(image, (x0, y0), &wx, &wy)
+        match self {
+            Self::Nearest => sample_n_f32::<1>(image, x, y),
+            Self::Bilinear => sample_n_f32::<2>(image, x, y),
+            Self::Bicubic => sample_n_f32::<4>(image, x, y),
+            Self::Lanczos3 => sample_n_f32::<6>(image, x, y),
+        }
     }
 
-    /// The weighted sum of the n × n taps from (x0, y0), clamped as [`Self::sample`] says.
+    /// The kernel with `n` taps per axis (1, 2, 4 or 6).
     #[inline(always)]
-    fn gather(self, image: &LinearImage, origin: (i64, i64), wx: &[f32; 6], wy: &[f32; 6]) -> [f32; 4] {
-        let acc = match self {
-            Self::Nearest => gather_n::<1>(image, origin, wx, wy),
-            Self::Bilinear => gather_n::<2>(image, origin, wx, wy),
-            Self::Bicubic => gather_n::<4>(image, origin, wx, wy),
-            Self::Lanczos3 => gather_n::<6>(image, origin, wx, wy),
-        };
-        [acc[0].max(0.0), acc[1].max(0.0), acc[2].max(0.0), acc[3].clamp(0.0, 1.0)]
+    const fn with_taps(n: usize) -> Self {
+        match n {
+            1 => Self::Nearest,
+            2 => Self::Bilinear,
+            4 => Self::Bicubic,
+            _ => Self::Lanczos3,
+        }
     }
+}
+
+/// [`Interpolation::sample`] for the kernel with `N` taps per axis, chosen at compile time (what a map's
+/// inner loop calls, with no dispatch per sample).
+#[must_use]
+#[inline(always)]
+pub(super) fn sample_n<const N: usize>(image: &LinearImage, x: f64, y: f64) -> [f32; 4] {
+    let kernel = const { Interpolation::with_taps(N) };
+    let (x0, wx) = kernel.weights(x);
+    let (y0, wy) = kernel.weights(y);
+    clamped(gather_n::<N>(image, (x0, y0), &wx, &wy))
+}
+
+/// [`Interpolation::sample_f32`] for the kernel with `N` taps per axis.
+#[must_use]
+#[inline(always)]
+pub(super) fn sample_n_f32<const N: usize>(image: &LinearImage, x: f32, y: f32) -> [f32; 4] {
+    let kernel = const { Interpolation::with_taps(N) };
+    let (x0, wx) = kernel.weights_f32(x);
+    let (y0, wy) = kernel.weights_f32(y);
+    clamped(gather_n::<N>(image, (x0, y0), &wx, &wy))
+}
+
+/// Colour clamped at 0, alpha to [0, 1].
+#[inline(always)]
+fn clamped(acc: Vec4) -> [f32; 4] {
+    [acc.x.max(0.0), acc.y.max(0.0), acc.z.max(0.0), acc.w.clamp(0.0, 1.0)]
 }
 
 /// ⌊x⌋ as an integer without the libm call `f64::floor` compiles to on baseline x86-64 (8 % of `apply` for
@@ -201,35 +234,46 @@ fn floor_i64(x: f64) -> i64 {
     }
 }
 
-/// Σ_j wy[j] Σ_i wx[i] p(x0 + i, y0 + j) over N × N taps: straight slices inside the image, clamped indices
-/// at its border (the same sums in the same order either way, so both give identical results).
+/// ⌊x⌋ in f32 by a truncating conversion to i32 (no libm `floorf` call on baseline x86-64, and no detour
+/// through f64 and i64, which made f32 taps slower than f64 ones): exact for every f32, since those of
+/// magnitude ≥ 2²³ are integers already; NaN stays NaN.
 #[inline(always)]
-fn gather_n<const N: usize>(image: &LinearImage, (x0, y0): (i64, i64), wx: &[f32; 6], wy: &[f32; 6]) -> [f32; 4] {
+fn floor_f32(x: f32) -> f32 {
+    if !(x.abs() < 8_388_608.0) {
+        return x;
+    }
+    let t = (x as i32) as f32;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// Σ_j wy[j] Σ_i wx[i] p(x0 + i, y0 + j) over N × N taps: straight slices inside the image, clamped indices
+/// at its border (the same sums in the same order either way, so both give identical results). A texel is
+/// one 4-lane vector (glam's `Vec4`, SSE2 on x86-64): one multiply and one add per tap, no fused multiply-add,
+/// so the sums are the same bits on every machine.
+#[inline(always)]
+fn gather_n<const N: usize>(image: &LinearImage, (x0, y0): (i64, i64), wx: &[f32; 6], wy: &[f32; 6]) -> Vec4 {
     let (w, h) = (i64::from(image.width), i64::from(image.height));
-    let mut acc = [0.0f32; 4];
+    let mut acc = Vec4::ZERO;
     let interior = x0 >= 0 && y0 >= 0 && x0 + N as i64 <= w && y0 + N as i64 <= h;
     for (j, &wyj) in wy.iter().enumerate().take(N) {
-        let mut row_acc = [0.0f32; 4];
+        let mut row_acc = Vec4::ZERO;
         if interior {
             let start = (y0 as usize + j) * w as usize + x0 as usize;
             let taps: &[[f32; 4]; N] = image.pixels[start..start + N].try_into().expect("N taps");
             for (p, &wxi) in taps.iter().zip(wx.iter()) {
-                for c in 0..4 {
-                    row_acc[c] += wxi * p[c];
-                }
+                row_acc += Vec4::from_array(*p) * wxi;
             }
         } else {
             let row = image.row((y0 + j as i64).clamp(0, h - 1) as u32);
             for (i, &wxi) in wx.iter().enumerate().take(N) {
-                let p = row[(x0 + i as i64).clamp(0, w - 1) as usize];
-                for c in 0..4 {
-                    row_acc[c] += wxi * p[c];
-                }
+                row_acc += Vec4::from_array(row[(x0 + i as i64).clamp(0, w - 1) as usize]) * wxi;
             }
         }
-        for c in 0..4 {
-            acc[c] += wyj * row_acc[c];
-        }
+        acc += row_acc * wyj;
     }
     acc
 }
@@ -282,7 +326,14 @@ mod tests {
     }
 
     #[test]
-    fn the_fast_floor_equals_floor() {
+    fn the_fast_floors_equal_floor() {
+        for x in [0.0f32, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999_999, -2.000_001, 4095.75, -7.0, 8_388_607.5, -8_388_607.5] {
+            assert_eq!(floor_f32(x), x.floor(), "{x}");
+        }
+        for x in [16_777_216.0f32, -3e9, 1e30, f32::INFINITY, f32::NEG_INFINITY] {
+            assert_eq!(floor_f32(x), x.floor(), "{x}");
+        }
+        assert!(floor_f32(f32::NAN).is_nan());
         for x in [0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999_999, -2.000_001, 1e15 + 0.5, -1e15 - 0.5, 4095.75, -7.0] {
             assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
         }

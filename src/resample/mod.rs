@@ -7,6 +7,7 @@
 
 pub mod kernel;
 mod trust_profile;
+mod view_rays;
 pub mod warp_map;
 
 pub use kernel::Interpolation;

@@ -11,15 +11,16 @@
 //! weights times the photo's alpha. Everything is per pixel, so the output does not depend on the number of
 //! threads.
 
-use super::kernel::Interpolation;
+use super::kernel::{sample_n, sample_n_f32, Interpolation};
 use super::trust_profile::TrustProfile;
+use super::view_rays::ViewRays;
 use crate::drop::angle_profile::ProfileHit;
 use crate::drop::{AngleProfile, DropModel};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::radiometry::Correction;
 use crate::view::View;
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -140,7 +141,10 @@ impl WarpMap {
         let sampler = Sampler { model, view, input_size, config, trust };
         let rows: Vec<Row> = match &profiled {
             // One pass: every pixel's position, Jacobian, supersampling and taps from the 1D profile.
-            Some(fast) => (0..height).into_par_iter().map(|y| sampler.row_profiled(y, fast)).collect(),
+            Some(fast) => {
+                let rays = ViewRays::new(view, model.frame());
+                (0..height).into_par_iter().map(|y| sampler.row_profiled(y, fast, &rays)).collect()
+            }
             None => {
                 // Pass 1: photo positions of the output pixel centres.
                 let centres: Vec<Option<(DVec2, f64)>> = (0..height)
@@ -185,17 +189,27 @@ impl WarpMap {
                 format!("the map was built for {}x{}", self.input_size.0, self.input_size.1),
             ));
         }
-        let w = self.width as usize;
         let mut out = LinearImage::filled(self.width, self.height, [0.0; 4]);
-        out.pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| match &self.taps {
-            Taps::F64(taps) => self.apply_row(y * w, row, taps, |t| {
-                (self.interpolation.sample(photo, t.pos.x, t.pos.y), t.gain, t.weight)
-            }),
+        match self.interpolation {
+            Interpolation::Nearest => self.apply_n::<1>(photo, &mut out.pixels),
+            Interpolation::Bilinear => self.apply_n::<2>(photo, &mut out.pixels),
+            Interpolation::Bicubic => self.apply_n::<4>(photo, &mut out.pixels),
+            Interpolation::Lanczos3 => self.apply_n::<6>(photo, &mut out.pixels),
+        }
+        Ok(out)
+    }
+
+    /// [`Self::apply`] with the kernel of `N` taps per axis fixed at compile time, rows in parallel.
+    fn apply_n<const N: usize>(&self, photo: &LinearImage, pixels: &mut [[f32; 4]]) {
+        let w = self.width as usize;
+        pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| match &self.taps {
+            Taps::F64(taps) => {
+                self.apply_row(y * w, row, taps, |t| (sample_n::<N>(photo, t.pos.x, t.pos.y), t.gain, t.weight))
+            }
             Taps::F32(taps) => {
-                self.apply_row(y * w, row, taps, |t| (self.interpolation.sample_f32(photo, t.x, t.y), t.gain, t.weight))
+                self.apply_row(y * w, row, taps, |t| (sample_n_f32::<N>(photo, t.x, t.y), t.gain, t.weight))
             }
         });
-        Ok(out)
     }
 
     /// One output row from its first pixel's index `first`: each pixel the gain-weighted mean of its taps,
@@ -208,10 +222,11 @@ impl WarpMap {
         taps: &[T],
         sample: impl Fn(&T) -> ([f32; 4], f32, f32),
     ) {
-        for (x, px) in row.iter_mut().enumerate() {
-            let i = first + x;
-            let taps = &taps[self.starts[i] as usize..self.starts[i + 1] as usize];
-            if let ([tap], 1) = (taps, self.subsamples[i]) {
+        let starts = &self.starts[first..=first + row.len()];
+        let subsamples = &self.subsamples[first..first + row.len()];
+        for ((px, range), &n) in row.iter_mut().zip(starts.windows(2)).zip(subsamples) {
+            let taps = &taps[range[0] as usize..range[1] as usize];
+            if let ([tap], 1) = (taps, n) {
                 // One sample (most pixels): the loop below with its sums of one term and its divisions by 1,
                 // written out as one product per channel, bit for bit the same (0 + x keeps x's sign of 0).
                 let (v, gain, weight) = sample(tap);
@@ -231,7 +246,7 @@ impl WarpMap {
                 alpha += weight * v[3];
             }
             let inv = 1.0 / taps.len() as f32;
-            *px = [rgb[0] * inv, rgb[1] * inv, rgb[2] * inv, alpha / f32::from(self.subsamples[i])];
+            *px = [rgb[0] * inv, rgb[1] * inv, rgb[2] * inv, alpha / f32::from(n)];
         }
     }
 
@@ -298,34 +313,38 @@ impl Sampler<'_> {
         q.x >= -0.5 && q.y >= -0.5 && q.x <= w - 0.5 && q.y <= h - 0.5
     }
 
-    /// Output row `y` from the drop's profile: positions by lookup; the footprint (photo pixels per output
-    /// pixel along x and along y, the longer) from the profile's scale bound where that already proves one
-    /// sample per axis suffices, else from the exact Jacobian.
-    fn row_profiled(&self, y: u32, fast: &ProfiledMap) -> Row {
+    /// Output row `y` from the drop's profile: positions by lookup; one sample per axis (or `supersample`)
+    /// where the profile's scale bound times the view's pitch proves the footprint small enough, else the
+    /// footprint (photo pixels per output pixel along x and along y, the longer) from the exact Jacobian.
+    /// In three passes over the row (directions, lookups, taps), each short enough for the processor to
+    /// overlap neighbouring pixels' divisions and square roots.
+    fn row_profiled(&self, y: u32, fast: &ProfiledMap, rays: &ViewRays) -> Row {
         let (width, _) = self.view.size();
-        let frame = self.model.frame();
-        let least = f64::from(self.config.supersample.max(1));
+        let least = self.config.supersample.max(1);
+        let span2 = (SAMPLE_SPAN * f64::from(least)).powi(2);
+        let at = |x: u32| DVec2::new(f64::from(x), f64::from(y));
+        let looks: Vec<Option<(DVec3, Option<f64>)>> = (0..width).map(|x| rays.dir_and_pitch2(at(x))).collect();
+        let dirs: Vec<Option<DVec3>> = looks.iter().map(|l| l.map(|(dir, _)| dir)).collect();
+        let mut hits = Vec::with_capacity(width as usize);
+        fast.profile.locate_all(&dirs, &mut hits);
         let mut row = Row::with_capacity(width);
-        for x in 0..width {
-            let p = DVec2::new(f64::from(x), f64::from(y));
-            let looked = self.view.dir_cam_with_tangents(p, frame).and_then(|(dir, tangents)| {
-                let hit = fast.profile.locate(dir).filter(|h| self.inside(h.pixel))?;
-                Some((dir, tangents, hit))
-            });
-            let footprint = looked.map_or(1.0, |(dir, tangents, hit)| {
-                let Some(t) = tangents else { return 1.0 };
-                let pitch = t[0].length_squared().max(t[1].length_squared()).sqrt();
-                if hit.px_per_rad * pitch <= SAMPLE_SPAN * least {
-                    return hit.px_per_rad * pitch;
+        for (x, (look, hit)) in (0..width).zip(looks.into_iter().zip(hits)) {
+            let p = at(x);
+            let looked = look.zip(hit.filter(|h| self.inside(h.pixel)));
+            let n = match looked {
+                None => least,
+                Some(((_, Some(pitch2)), hit)) if hit.px_per_rad * hit.px_per_rad * pitch2 <= span2 => least,
+                Some(((dir, _), _)) => {
+                    let jacobian = rays.tangents(p, dir).and_then(|t| fast.profile.jacobian(dir, t));
+                    let footprint = jacobian.map_or(1.0, |[a, b]| finite_or_one(a.length().max(b.length())));
+                    self.samples_per_axis(true, footprint)
                 }
-                fast.profile.jacobian(dir, t).map_or(1.0, |[a, b]| finite_or_one(a.length().max(b.length())))
-            });
-            let n = self.samples_per_axis(looked.is_some(), footprint);
+            };
             let sample = |q: DVec2| {
-                let hit = fast.profile.locate(self.view.dir_cam(q, frame)?).filter(|h| self.inside(h.pixel))?;
+                let hit = fast.profile.locate(rays.dir(q)?).filter(|h| self.inside(h.pixel))?;
                 Some(fast.tap(&hit, self))
             };
-            row.push_pixel(p, n, looked.map(|(_, _, h)| fast.tap(&h, self)), sample);
+            row.push_pixel(p, n, looked.map(|(_, h)| fast.tap(&h, self)), sample);
         }
         row
     }
@@ -592,6 +611,39 @@ mod tests {
             }
         }
         assert!(single > 100_000 && several > 5000, "{single} one-sample and {several} supersampled pixels");
+    }
+
+    #[test]
+    fn f32_taps_are_the_f64_taps_within_half_an_f32_ulp_of_the_position() {
+        // The f32 fast path's bound: each position rounded to the nearest f32, |Δ| ≤ 2⁻²⁴ |x| (3.05e-5 px at
+        // x = 512 in a 640 px photo, 2.4e-4 px at 4096), gains and weights the same bits; the views then
+        // differ by the gradient times that (measured here on a textured photo).
+        let model = readme_model();
+        let view = forward(100.0, 300, 225);
+        let config = MapConfig { supersample: 2, ..MapConfig::default() };
+        let exact = WarpMap::build(&model, &view, (640, 480), &config);
+        let fast = WarpMap::build(&model, &view, (640, 480), &MapConfig { precision: Precision::F32, ..config });
+        let Taps::F32(t32) = &fast.taps else { panic!("f32 map expected") };
+        assert_eq!((&exact.starts, &exact.subsamples), (&fast.starts, &fast.subsamples));
+        let mut worst = 0.0f64;
+        for (a, b) in taps(&exact).iter().zip(t32) {
+            for (x, x32) in [(a.pos.x, b.x), (a.pos.y, b.y)] {
+                let err = (f64::from(x32) - x).abs();
+                assert!(err <= x.abs() * 2f64.powi(-24), "{x} stored as {x32}");
+                worst = worst.max(err);
+            }
+            assert_eq!((a.gain.to_bits(), a.weight.to_bits()), (b.gain.to_bits(), b.weight.to_bits()));
+        }
+        let photo = textured(640, 480);
+        let (oa, ob) = (exact.apply(&photo).unwrap(), fast.apply(&photo).unwrap());
+        let diff = oa.pixels.iter().zip(&ob.pixels).flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs()));
+        let worst_value = diff.fold(0.0f32, f32::max);
+        println!("f32 taps: positions within {worst:e} px, view values within {worst_value:e}");
+        assert!(worst > 1e-6 && worst <= 3.1e-5, "{worst:e} px");
+        // Bound: the photo's steepest slope, 0.4 (0.37 + 0.23) = 0.24 per px, times 3.05e-5 px, times 1.25 for
+        // the bicubic interpolant's slope over its samples' and 4 for the largest gain (1/min_transmittance):
+        // 3.7e-5 (measured 5.4e-6).
+        assert!(worst_value <= 3.7e-5, "{worst_value:e}");
     }
 
     #[test]
