@@ -10,6 +10,9 @@ default threads. In the same run it times the command on the same view (target/r
 by `cargo build --release`; median of 7 runs of its JSON report's timings_ms) and prints issue 11's judged
 ratios: map + resample against cv2.remap bilinear, and resample (the apply alone) against INTER_CUBIC.
 cv2.remap does no radiometric gain, no trust and no adaptive supersampling: it is a floor, not an equal.
+On a shared machine wall-clock times follow the load, so it then also compares CPU time on one thread:
+cv2.remap with cv2.setNumThreads(1) (time.process_time, median of 20) against `cargo bench --bench map_cpu`
+(the same view's map build and apply, CPU time of one thread), both in this run.
 Exits 0 with a message when OpenCV (or numpy) is not installed: it is not a dependency of the project.
 """
 import json
@@ -80,3 +83,32 @@ if os.path.exists(os.path.join(root, "target", "release", "drop-undistort")):
               f"resample / cv2 INTER_CUBIC = {r / cv[(name, 'bicubic')]:.2f}")
 else:
     print("target/release/drop-undistort not built: run cargo build --release for the command's timings")
+
+
+def cpu_ms(src, interpolation, runs=20):
+    """Median CPU time (ms) of cv2.remap on the calling thread."""
+    cv2.remap(src, map_x, map_y, interpolation)
+    times = []
+    for _ in range(runs):
+        t = time.process_time()
+        cv2.remap(src, map_x, map_y, interpolation, borderMode=cv2.BORDER_CONSTANT)
+        times.append(time.process_time() - t)
+    return statistics.median(times) * 1e3
+
+
+cv2.setNumThreads(1)
+one = {(n, i): cpu_ms(src, interp) for n, src in [("RGB8", rgb8), ("linear f32 RGBA", rgba)]
+       for i, interp in [("bicubic", cv2.INTER_CUBIC), ("bilinear", cv2.INTER_LINEAR)]}
+bench = subprocess.run(["cargo", "bench", "--quiet", "--bench", "map_cpu"], cwd=root, check=True,
+                       capture_output=True, text=True).stdout
+ours = {}
+for line in bench.splitlines():
+    if "1024x1024 angle profile" in line:
+        ours["map"] = float(line.split(":")[1].split()[0])
+    if "apply 1024x1024 bicubic, F64" in line:
+        ours["apply"] = float(line.split(":")[1].split()[0])
+print(f"one thread, CPU time: map {ours['map']:.1f} ms, apply {ours['apply']:.1f} ms (cargo bench --bench map_cpu)")
+for name in ["RGB8", "linear f32 RGBA"]:
+    print(f"  cv2 {name}: bilinear {one[(name, 'bilinear')]:.2f} ms, INTER_CUBIC {one[(name, 'bicubic')]:.2f} ms; "
+          f"(map + apply) / bilinear = {(ours['map'] + ours['apply']) / one[(name, 'bilinear')]:.2f}; "
+          f"apply / INTER_CUBIC = {ours['apply'] / one[(name, 'bicubic')]:.2f}")
