@@ -7,13 +7,12 @@
 //! cap along the axis, `needle_mm` long: camera rays that meet it show its `needle_radiance`; light inside
 //! the drop that reaches the cap is lost (the tracer's budget). Exit rays are not tested against the needle.
 
-use crate::detect::Ellipse;
 use crate::optics::{PathKind, Ray};
 use crate::render::drop_image::RenderConfig;
 use crate::render::spectrum::ior_at;
 use crate::render::world::World;
 use crate::shape::{trace_shaped, trace_shaped_paths, PathSet, Profile, ShapedDrop};
-use glam::{DVec2, DVec3};
+use glam::DVec3;
 use std::sync::Arc;
 
 /// The shape of a drop that is not a sphere.
@@ -124,50 +123,6 @@ pub fn shaped_seen_z(ray: &Ray, drop: &ShapedDrop, ior: f64, world: &World) -> f
         .map_or(0.0, |p| p.z)
 }
 
-/// The predicted silhouette of `drop` through `camera` (pinhole at the origin): `n` points, one per azimuth
-/// about the centroid's image, each where the ray from that image outward leaves the drop's image for the
-/// last time (half-pixel steps inwards from beyond its bounding sphere, then bisection to 10⁻⁶ px). `None`
-/// when the centroid is not in front of the camera or its ray misses the drop.
-#[must_use]
-pub fn silhouette_outline(camera: &crate::camera::Intrinsics, drop: &ShapedDrop, n: usize) -> Option<Vec<DVec2>> {
-    let c = drop.center;
-    let bound = drop.bounding_radius();
-    if !(c.z > bound) {
-        return None;
-    }
-    let centre = DVec2::new(camera.fx * c.x / c.z + camera.cx, camera.fy * c.y / c.z + camera.cy);
-    let meets = |p: DVec2| drop.intersect(&Ray { origin: DVec3::ZERO, dir: camera.ray_of_pixel(p) }).is_some();
-    if !meets(centre) {
-        return None;
-    }
-    let reach_px = camera.fx.max(camera.fy) * (bound / (c.length() - bound)).asin().tan() * 1.05 + 2.0;
-    let point = |k: usize| {
-        let phi = k as f64 / n as f64 * std::f64::consts::TAU;
-        let dir = DVec2::new(phi.cos(), phi.sin());
-        let mut out = reach_px;
-        while out > 0.0 && !meets(centre + dir * (out - 0.5)) {
-            out -= 0.5;
-        }
-        let (mut inside, mut outside) = ((out - 0.5).max(0.0), out);
-        while outside - inside > 1e-6 {
-            let m = 0.5 * (inside + outside);
-            if meets(centre + dir * m) {
-                inside = m;
-            } else {
-                outside = m;
-            }
-        }
-        centre + dir * (0.5 * (inside + outside))
-    };
-    Some((0..n).map(point).collect())
-}
-
-/// The ellipse fitted to the predicted silhouette (`silhouette_outline`, 128 points): the outline a shaped
-/// drop's truth reports.
-#[must_use]
-pub fn silhouette_ellipse(camera: &crate::camera::Intrinsics, drop: &ShapedDrop) -> Option<Ellipse> {
-    let points = silhouette_outline(camera, drop, 128)?;
-    let centre = points.iter().copied().sum::<DVec2>() / points.len() as f64;
-    let r = points.iter().map(|p| (*p - centre).length()).sum::<f64>() / points.len() as f64;
-    Ellipse::circle(centre, r).fitted_to(&points, &vec![1.0; points.len()])
-}
+/// The predicted silhouette outline and its ellipse live with the optics of shaped drops (`shape::outline`);
+/// the render's truth and its tests use them from here too.
+pub use crate::shape::outline::{silhouette_ellipse, silhouette_outline};

@@ -5,11 +5,13 @@
 //! - `chuang_beard`, `pendant`: the raindrop's coefficients and the Young–Laplace integration.
 //! - [`ShapedDrop`]: a profile placed in the camera frame, and the robust ray–surface intersection.
 //! - [`trace_shaped_paths`]: the exact tracer of every path with polarized Fresnel transfers.
+//! - `outline`: the silhouette a placed drop casts through a pinhole camera, and its ellipse.
 
 pub mod chuang_beard;
 pub mod inverse;
 pub mod inverse_grid;
 pub mod model;
+pub mod outline;
 pub mod pendant;
 pub mod placement;
 mod polar;
@@ -20,7 +22,7 @@ pub mod surface;
 pub mod tracer;
 
 pub use model::{SamplingConfig, ShapedDropModel};
-pub use placement::{place, Outline, Placement};
+pub use placement::{place, raindrop_diameter_for_axis_ratio, raindrop_diameter_from_photo, Outline, Placement};
 pub use profile::{Profile, Shape};
 pub use silhouette::{measure_silhouette, MeasuredDrop, SilhouetteInput, SilhouetteReport};
 pub use surface::{EntryHit, ShapedDrop, SurfaceHit};

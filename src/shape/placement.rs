@@ -11,6 +11,7 @@
 use super::chuang_beard::MAX_DIAMETER_MM;
 use super::model::{SamplingConfig, ShapedDropModel};
 use super::profile::Shape;
+use super::silhouette::{measure_silhouette, SilhouetteInput, SilhouetteReport};
 use super::surface::ShapedDrop;
 use crate::camera::Intrinsics;
 use crate::detect::Ellipse;
@@ -144,19 +145,24 @@ fn equal_volume_radius(
 }
 
 /// The equal-volume radius of the Chuang–Beard raindrop whose axis ratio Q, seen at sin² ψ of the angle
-/// between k and the line of sight, shows the outline's ratio ρ: ρ² = Q² sin² ψ + cos² ψ; Q falls
-/// monotonically with the diameter over the table (docs/PHYSICS.md section 10), so bisection finds it.
+/// between k and the line of sight, shows the outline's ratio ρ: ρ² = Q² sin² ψ + cos² ψ.
 fn raindrop_radius_from_ratio(apparent: f64, sin2: f64) -> Result<f64> {
-    let bad = |why: String| Error::invalid("--shape", "raindrop", why);
     if sin2 < 0.25 {
-        return Err(bad("the axis is within 30° of the line of sight, so the outline cannot tell the size: give raindrop:D_MM or --drop-radius-mm".into()));
+        return Err(Error::invalid("--shape", "raindrop", "the axis is within 30° of the line of sight, so the outline cannot tell the size: give raindrop:D_MM or --drop-radius-mm"));
     }
     let q = ((apparent * apparent - (1.0 - sin2)) / sin2).max(0.0).sqrt();
+    Ok(0.5 * raindrop_diameter_for_axis_ratio(q)?)
+}
+
+/// The equal-volume diameter (mm) of the Chuang–Beard raindrop whose profile has axis ratio `q` (polar over
+/// equatorial extent): Q falls monotonically with the diameter over the table (docs/PHYSICS.md section 10),
+/// so bisection finds it. An error names `--shape` when `q` is outside the table's range (1 to 9 mm).
+pub fn raindrop_diameter_for_axis_ratio(q: f64) -> Result<f64> {
     let ratio = |d: f64| Shape::Raindrop { diameter_mm: Some(d) }.profile(0.5 * d).map(|p| p.axis_ratio());
     let (mut lo, mut hi) = (1.0, MAX_DIAMETER_MM);
     let (q_lo, q_hi) = (ratio(lo)?, ratio(hi)?);
     if !(q <= q_lo && q >= q_hi) {
-        return Err(bad(format!(
+        return Err(Error::invalid("--shape", "raindrop", format!(
             "the outline's axis ratio {q:.4} is outside the raindrop table's {q_hi:.4}..{q_lo:.4} (1 to 9 mm): give raindrop:D_MM or --drop-radius-mm"
         )));
     }
@@ -168,7 +174,16 @@ fn raindrop_radius_from_ratio(apparent: f64, sin2: f64) -> Result<f64> {
             hi = mid;
         }
     }
-    Ok(0.25 * (lo + hi))
+    Ok(0.5 * (lo + hi))
+}
+
+/// A raindrop's equal-volume diameter (mm) from the photo's own outline of it: the profile measured by
+/// [`measure_silhouette`] (which finds the edge in a band wide enough for the flattened base and top, and
+/// undoes the perspective of the silhouette), then the diameter whose Chuang–Beard axis ratio it has. With
+/// the measurement's report.
+pub fn raindrop_diameter_from_photo(input: &SilhouetteInput<'_>) -> Result<(f64, SilhouetteReport)> {
+    let measured = measure_silhouette(input)?;
+    Ok((raindrop_diameter_for_axis_ratio(measured.profile.axis_ratio())?, measured.report))
 }
 
 #[cfg(test)]

@@ -22,6 +22,7 @@
 //! frame (a [`ShapedDrop`]), with a report: the edge points used, the residual of the outline the measured
 //! drop predicts against them, and the share of the rim's sectors where an edge was found.
 
+use super::outline::silhouette_outline;
 use super::profile::{meridian_volume_moment, Profile, Shape};
 use super::surface::ShapedDrop;
 use crate::camera::Intrinsics;
@@ -30,7 +31,6 @@ use crate::detect::{refine, RefineConfig, SectorEdge};
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
-use crate::render::shaped::silhouette_outline;
 use glam::{DMat3, DVec2, DVec3};
 use std::f64::consts::PI;
 use std::sync::Arc;

@@ -144,37 +144,59 @@ fn first_crossing(g: impl Fn(f64) -> (f64, f64), lo: f64, hi: f64, start_slope: 
 /// A bracket [τ₋, τ₊] (G < 0 at τ₋, G ≥ 0 at τ₊) of the first crossing in [a, b], G(a) < 0, if there is one.
 fn bracket_in(
     g: &impl Fn(f64) -> (f64, f64),
-    (ta, (_, sa)): (f64, (f64, f64)),
+    a: (f64, (f64, f64)),
     (tb, (gb, sb)): (f64, (f64, f64)),
 ) -> Option<(f64, f64)> {
     if gb >= 0.0 {
-        return Some((ta, tb));
+        return Some((a.0, tb));
     }
     // Both ends below zero: a maximum inside (slope + → −) may poke above it (a grazing ray).
-    if sa > 0.0 && sb < 0.0 {
-        let tm = slope_zero(g, ta, tb);
-        if g(tm).0 >= 0.0 {
-            return Some((ta, tm));
-        }
+    if a.1 .1 > 0.0 && sb < 0.0 {
+        return peak_above_zero(g, (a.0, a.1 .1), (tb, sb)).map(|tm| (a.0, tm));
     }
     None
 }
 
-/// Where the slope of G changes sign in [a, b] (bisection to the last bit, at most 64 halvings).
-fn slope_zero(g: &impl Fn(f64) -> (f64, f64), mut a: f64, mut b: f64) -> f64 {
-    let rising = g(b).1 > 0.0;
-    for _ in 0..64 {
-        let m = 0.5 * (a + b);
+/// A point of [a, b] where G ≥ 0, if G's maximum there (where its slope, + at a and − at b, changes sign)
+/// reaches zero. The slope's sign change is bracketed by the Illinois variant of regula falsi (superlinear,
+/// the bracket always shrinking) down to the last bit, as bisection would find it; the search stops early
+/// at the first point with G ≥ 0.
+fn peak_above_zero(
+    g: &impl Fn(f64) -> (f64, f64),
+    (mut a, mut sa): (f64, f64),
+    (mut b, mut sb): (f64, f64),
+) -> Option<f64> {
+    // Which end was kept last (−1: a, +1: b): kept twice, its slope is halved (Illinois).
+    let mut kept = 0i8;
+    for _ in 0..200 {
+        let mut m = a + (b - a) * (sa / (sa - sb));
         if !(m > a && m < b) {
+            m = 0.5 * (a + b);
+            if !(m > a && m < b) {
+                break;
+            }
+        }
+        let (gm, sm) = g(m);
+        if gm >= 0.0 {
+            return Some(m);
+        }
+        if sm > 0.0 {
+            (a, sa) = (m, sm);
+            if kept == 1 {
+                sb *= 0.5;
+            }
+            kept = 1;
+        } else if sm < 0.0 {
+            (b, sb) = (m, sm);
+            if kept == -1 {
+                sa *= 0.5;
+            }
+            kept = -1;
+        } else {
             break;
         }
-        if (g(m).1 > 0.0) == rising {
-            b = m;
-        } else {
-            a = m;
-        }
     }
-    0.5 * (a + b)
+    None
 }
 
 /// Newton's method on G kept inside the bracket, bisecting whenever a step would leave it; stops when the
