@@ -16,6 +16,7 @@ use crate::drop::{DropFrame, Miss, PixelSample, SceneSample};
 use crate::error::{Error, Result};
 use crate::optics::{PathKind, Ray};
 use glam::{DMat2, DVec2, DVec3};
+use rayon::prelude::*;
 use std::sync::Arc;
 
 /// The angle by which a polished direction may miss its target, radians. A direction whose polish does not
@@ -33,7 +34,10 @@ pub const GRID_TOLERANCE_PX: f64 = 1e-7;
 pub const GRID_TOLERANCE_IMPACT: f64 = 1e-7;
 
 /// Traces the polish may spend on a direction in the grid's outermost cells (those missing a node: the
-/// field's edge, where the map is singular) before it reports the direction outside the field.
+/// field's edge, where the map is singular) from each of its two starts (the nearest node with its Jacobian,
+/// then the natural-neighbour guess) before it reports the direction outside the field. Measured on the
+/// `shaped_map` example's 512² view: 0.63 % of its pixels (all untrusted, at the field's edge) lose their
+/// sample against an unbudgeted polish; the trusted pixels are the same.
 pub const RIM_TRACES: usize = 16;
 
 /// Newton steps of the polish at most.
@@ -166,9 +170,11 @@ impl ShapedDropModel {
                 return Err(Miss::OutsideFieldOfView);
             }
             let near = grid.nearest_node(target);
+            let guess = || self.inverse.pixel(target);
             return near
                 .and_then(|(p, jac)| self.polish_within(p, target, Some(jac), RIM_TRACES).ok())
-                .map_or_else(|| self.polished(target), Ok);
+                .or_else(|| guess().and_then(|p| self.polish_within(p, target, None, RIM_TRACES).ok()))
+                .ok_or(Miss::OutsideFieldOfView);
         };
         if guess.certified {
             if let Some(found) = self.refine(target, &guess) {
@@ -351,14 +357,14 @@ impl Forward<'_> {
                 "the ray through the centroid does not see through the drop",
             ));
         }
-        let mut samples = vec![sees(0.0, 0.0).unwrap_or_default()];
-        for a in 0..sampling.azimuths {
+        // The azimuths in parallel, collected in order: the samples do not depend on the thread count.
+        let along = |a: usize| -> Vec<(DVec2, DVec2)> {
             let t = a as f64 / sampling.azimuths as f64 * std::f64::consts::TAU;
             // The outermost pixel that sees through: scanned inwards first, since a tilted, flattened drop
             // can refuse a refraction path (total internal reflection) inside its image too.
             let scan = 64;
             let Some(k) = (0..scan).rev().find(|&k| sees(reach * k as f64 / scan as f64, t).is_some()) else {
-                continue;
+                return Vec::new();
             };
             let (mut lo, mut hi) = (reach * k as f64 / scan as f64, reach * (k + 1) as f64 / scan as f64);
             for _ in 0..40 {
@@ -371,10 +377,11 @@ impl Forward<'_> {
             }
             let n = sampling.radial.max(2);
             let spacing = (1..n).map(|k| (std::f64::consts::FRAC_PI_2 * k as f64 / n as f64).sin());
-            for u in spacing.chain([1.0 - 1e-5, 1.0 - 1e-8, 1.0]) {
-                samples.extend(sees(lo * u, t));
-            }
-        }
+            spacing.chain([1.0 - 1e-5, 1.0 - 1e-8, 1.0]).filter_map(|u| sees(lo * u, t)).collect()
+        };
+        let mut samples = vec![sees(0.0, 0.0).unwrap_or_default()];
+        let rings: Vec<Vec<(DVec2, DVec2)>> = (0..sampling.azimuths).into_par_iter().map(along).collect();
+        samples.extend(rings.into_iter().flatten());
         Ok(samples)
     }
 }
