@@ -192,7 +192,10 @@ fn reported_diameter(stderr: &str) -> Option<f64> {
 /// Ignored: it fails today, and is the acceptance test for the fix. `detect::refine` searches the edge in a
 /// band about the sphere's silhouette of the rough circle and fits a robust ellipse, so the flattened top and
 /// base of a 4 mm raindrop (83.6 px from the middle against 108.8 px across, axis ratio Q = 0.769) are missed:
-/// the fitted ellipse is 108.84 x 97.30 px (ratio 0.894) and the diameter comes out 2.41 mm, not 4.
+/// the fitted ellipse is 108.84 x 97.30 px (ratio 0.894) and the diameter comes out 2.41 mm, not 4. Measuring
+/// the outline with `shape::raindrop_diameter_from_photo` (measure_silhouette's ±24 px band about that ellipse,
+/// whose bottom is 27.7 px below the true base) gives 3.22 mm; one more band about the significance-weighted
+/// refit of its edges 3.45 mm (1.5 px RMS); repeating the refit diverges (axis ratio 0.41).
 #[test]
 #[ignore = "detect::refine's ellipse is biased towards a circle on a flattened drop: 2.41 mm found for 4 mm"]
 fn a_raindrop_without_a_size_is_sized_by_its_refined_outline() {
