@@ -193,7 +193,7 @@ fn reported_diameter(stderr: &str) -> Option<f64> {
 /// band about the sphere's silhouette of the rough circle and fits a robust ellipse, so the flattened top and
 /// base of a 4 mm raindrop (83.6 px from the middle against 108.8 px across, axis ratio Q = 0.769) are missed:
 /// the fitted ellipse is 108.84 x 97.30 px (ratio 0.894) and the diameter comes out 2.41 mm, not 4. Measuring
-/// the outline with `shape::raindrop_diameter_from_photo` (measure_silhouette's ±24 px band about that ellipse,
+/// the outline with `shape::measure_silhouette` (its ±24 px band about that ellipse,
 /// whose bottom is 27.7 px below the true base) gives 3.22 mm; one more band about the significance-weighted
 /// refit of its edges 3.45 mm (1.5 px RMS); repeating the refit diverges (axis ratio 0.41).
 #[test]

@@ -22,7 +22,7 @@ pub mod surface;
 pub mod tracer;
 
 pub use model::{SamplingConfig, ShapedDropModel};
-pub use placement::{place, raindrop_diameter_for_axis_ratio, raindrop_diameter_from_photo, Outline, Placement};
+pub use placement::{place, Outline, Placement};
 pub use profile::{Profile, Shape};
 pub use silhouette::{measure_silhouette, MeasuredDrop, SilhouetteInput, SilhouetteReport};
 pub use surface::{EntryHit, ShapedDrop, SurfaceHit};

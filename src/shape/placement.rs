@@ -11,7 +11,6 @@
 use super::chuang_beard::MAX_DIAMETER_MM;
 use super::model::{SamplingConfig, ShapedDropModel};
 use super::profile::Shape;
-use super::silhouette::{measure_silhouette, SilhouetteInput, SilhouetteReport};
 use super::surface::ShapedDrop;
 use crate::camera::Intrinsics;
 use crate::detect::Ellipse;
@@ -157,7 +156,7 @@ fn raindrop_radius_from_ratio(apparent: f64, sin2: f64) -> Result<f64> {
 /// The equal-volume diameter (mm) of the Chuang–Beard raindrop whose profile has axis ratio `q` (polar over
 /// equatorial extent): Q falls monotonically with the diameter over the table (docs/PHYSICS.md section 10),
 /// so bisection finds it. An error names `--shape` when `q` is outside the table's range (1 to 9 mm).
-pub fn raindrop_diameter_for_axis_ratio(q: f64) -> Result<f64> {
+fn raindrop_diameter_for_axis_ratio(q: f64) -> Result<f64> {
     let ratio = |d: f64| Shape::Raindrop { diameter_mm: Some(d) }.profile(0.5 * d).map(|p| p.axis_ratio());
     let (mut lo, mut hi) = (1.0, MAX_DIAMETER_MM);
     let (q_lo, q_hi) = (ratio(lo)?, ratio(hi)?);
@@ -175,15 +174,6 @@ pub fn raindrop_diameter_for_axis_ratio(q: f64) -> Result<f64> {
         }
     }
     Ok(0.5 * (lo + hi))
-}
-
-/// A raindrop's equal-volume diameter (mm) from the photo's own outline of it: the profile measured by
-/// [`measure_silhouette`] (which finds the edge in a band wide enough for the flattened base and top, and
-/// undoes the perspective of the silhouette), then the diameter whose Chuang–Beard axis ratio it has. With
-/// the measurement's report.
-pub fn raindrop_diameter_from_photo(input: &SilhouetteInput<'_>) -> Result<(f64, SilhouetteReport)> {
-    let measured = measure_silhouette(input)?;
-    Ok((raindrop_diameter_for_axis_ratio(measured.profile.axis_ratio())?, measured.report))
 }
 
 #[cfg(test)]
