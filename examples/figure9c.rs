@@ -1,13 +1,21 @@
 //! Figure 9(c) of the seed, reproduced: a pendant water drop under a pipette (examples/scenes/figure9c.toml)
 //! rendered in front of a city panorama, then undistorted through the library twice: with the profile
-//! measured from the render's own outline (`shape::measure_silhouette`) and with a sphere of the same
-//! equal-volume radius at the same centroid. Writes docs/figure9c.png (photo | silhouette view | sphere
-//! view) and the three pictures apart, and prints each model's mapping error against the exact tracer of
-//! the true drop over the photo pixels all three models map.
+//! measured from the render's own outline (`--shape silhouette`: `shape::measure_silhouette`, its meridian
+//! smoothed by `cli::meridian_fit` as the command does) and with a sphere of the same equal-volume radius
+//! at the same centroid. Writes docs/figure9c.png (photo | silhouette view | sphere view, labelled) and the
+//! three pictures apart, and prints each model's mapping error against the exact tracer of the true drop:
+//! over the fully trusted pixels of its view (alpha 1), the angle between the view pixel's direction and
+//! the direction the true drop shows at the photo pixel the model samples for it. The raw measured meridian
+//! (before smoothing) is measured the same way, for the record.
 //!
 //!     cargo run --release --example figure9c
 
 use drop_undistort::camera::Intrinsics;
+use drop_undistort::cli::meridian_fit::smoothed;
+use drop_undistort::geometry::angle_between;
+use drop_undistort::radiometry::srgb::linear_to_srgb;
+use plotters::prelude::*;
+use rayon::prelude::*;
 use drop_undistort::drop::{DropCircle, DropModel};
 use drop_undistort::image_buf::LinearImage;
 use drop_undistort::io::{encode_image, BitDepth};
@@ -23,6 +31,8 @@ use std::sync::Arc;
 
 const VIEW_PX: u32 = 360;
 const IOR: f64 = 1.333;
+/// The charts' font (assets/fonts, DejaVu Sans under its licence beside it).
+const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -32,51 +42,67 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let truth_drop = scene.drops[0].drop.shaped_at(0.0).ok_or("the scene's drop has no shape")?;
     let camera = scene.camera;
     let measured = measure(&photo, &camera, &truth_drop)?;
+    let smooth = smoothed(&measured)?;
     println!("silhouette: {:?}", measured.report);
-    let a = truth_drop.radius;
-    let sphere_profile = Arc::new(Shape::Sphere.profile(a)?);
-    let sphere = ShapedDrop { profile: sphere_profile, axis: -DVec3::Y, ..measured.drop.clone() };
+    println!(
+        "smoothed: cosine series of order {}, {:.4} a RMS, {} of {} meridian points left out, axis ratio {:.4} (truth {:.4})",
+        smooth.order,
+        smooth.rms,
+        smooth.outliers,
+        smooth.points,
+        smooth.drop.profile.axis_ratio(),
+        truth_drop.profile.axis_ratio()
+    );
+    let sphere_profile = Arc::new(Shape::Sphere.profile(truth_drop.radius)?);
+    let sphere = ShapedDrop { profile: sphere_profile, axis: -DVec3::Y, ..smooth.drop.clone() };
     let model = |drop: ShapedDrop| ShapedDropModel::new(camera, drop, IOR, SamplingConfig::default());
-    let (truth, silhouette, sphere) = (model(truth_drop.clone())?, model(measured.drop.clone())?, model(sphere)?);
-    println!("{:<22} {:>8} {:>8} {:>8} {:>8} {:>8}", "model", "pixels", "med °", "p95 °", "med px", "p95 px");
-    for (name, m) in [("silhouette-measured", &silhouette), ("sphere", &sphere)] {
-        let e = mapping_error(&truth, m, &photo);
-        println!("{name:<22} {:>8} {:>8.3} {:>8.3} {:>8.3} {:>8.3}", e.0, e.1, e.2, e.3, e.4);
-    }
+    let truth = model(truth_drop.clone())?;
+    let (silhouette, raw, sphere) = (model(smooth.drop.clone())?, model(measured.drop.clone())?, model(sphere)?);
     let view = View::Perspective(PerspectiveView::new(Orientation::default(), 90f64.to_radians(), VIEW_PX, VIEW_PX)?);
     let undistort = |m: &ShapedDropModel| {
         let model = DropModel::Shaped(Box::new(m.clone()));
         WarpMap::build(&model, &view, (photo.width, photo.height), &MapConfig::default()).apply(&photo)
     };
-    let (v_sil, v_sph) = (undistort(&silhouette)?, undistort(&sphere)?);
+    println!("photo pixels (every 3rd) that the true drop and the model map: the models' directions there\n");
+    println!("| model | photo pixels | median ° | p95 ° |\n|---|---|---|---|");
+    for (name, m) in [("silhouette, raw meridian", &raw), ("silhouette", &silhouette), ("sphere", &sphere)] {
+        let (n, median, p95) = mapping_error(&truth, m, &photo);
+        println!("| {name} | {n} | {median:.2} | {p95:.2} |");
+    }
+    println!("\nthe views' fully trusted pixels: each pixel's direction against the true drop's\n");
+    println!("| model | trusted pixels | median ° | p95 ° |\n|---|---|---|---|");
+    let mut views = Vec::new();
+    for (name, m) in [("silhouette", &silhouette), ("sphere", &sphere)] {
+        let image = undistort(m)?;
+        let (n, median, p95) = view_errors(&truth, m, &view, &image);
+        println!("| {name} | {n} | {median:.2} | {p95:.2} |");
+        views.push((image, format!("--shape {name}: {median:.2}° median")));
+    }
     let crop = photo_crop(&photo, &truth_drop, &camera);
     let docs = root.join("docs");
     std::fs::create_dir_all(&docs)?;
     encode_image(&photo, &docs.join("figure9c_photo.png"), BitDepth::Eight)?;
-    encode_image(&v_sil, &docs.join("figure9c_silhouette.png"), BitDepth::Eight)?;
-    encode_image(&v_sph, &docs.join("figure9c_sphere.png"), BitDepth::Eight)?;
-    encode_image(&side_by_side(&[&crop, &v_sil, &v_sph]), &docs.join("figure9c.png"), BitDepth::Eight)?;
+    encode_image(&views[0].0, &docs.join("figure9c_silhouette.png"), BitDepth::Eight)?;
+    encode_image(&views[1].0, &docs.join("figure9c_sphere.png"), BitDepth::Eight)?;
+    let panels = [(&crop, "photo (rendered)".to_owned()), (&views[0].0, views[0].1.clone()), (&views[1].0, views[1].1.clone())];
+    labelled(&panels, &docs.join("figure9c.png"))?;
     println!(
         "wrote docs/figure9c.png, docs/figure9c_photo.png, docs/figure9c_silhouette.png, docs/figure9c_sphere.png"
     );
     Ok(())
 }
 
-/// The silhouette measurement, from a rough circle about the drop's image (the mean circle of its outline,
-/// as a user would click it) and a cut line 5 % of the drop's height below the needle's end (set by hand in
-/// pendant-drop tensiometry).
+/// The silhouette measurement as `--shape silhouette` makes it (no cut line), from a rough circle about the
+/// drop's image (the mean circle of its outline, as a user would click it).
 fn measure(
     photo: &LinearImage,
     camera: &Intrinsics,
     truth: &ShapedDrop,
 ) -> drop_undistort::Result<drop_undistort::shape::MeasuredDrop> {
-    let c = truth.center;
     let outline = silhouette_ellipse(camera, truth)
         .ok_or_else(|| drop_undistort::Error::invalid("drop", "figure9c", "is not seen"))?;
     let (pixel, radius_px) = outline.mean_circle();
     let rough = DropCircle::new(pixel, radius_px)?;
-    let (top, base, _) = truth.profile.extents();
-    let top_cut_px = Some(0.95 * (top + base) * truth.radius * camera.fx / c.z);
     let input = SilhouetteInput {
         image: photo,
         rough,
@@ -84,33 +110,50 @@ fn measure(
         axis: -DVec3::Y,
         ior: IOR,
         radius_mm: truth.radius,
-        top_cut_px,
+        top_cut_px: None,
     };
     measure_silhouette(&input)
 }
 
-/// Over every 3rd photo pixel (in x and y) of the drop's image that the true drop and the model map: the count, then the median and 95th
-/// percentile of the angle between the model's scene direction and the exact tracer's (degrees), and of the
-/// distance between the pixel and the model's pixel for the exact direction (photo px).
-fn mapping_error(truth: &ShapedDropModel, model: &ShapedDropModel, photo: &LinearImage) -> (usize, f64, f64, f64, f64) {
-    let (mut angles, mut pixels) = (Vec::new(), Vec::new());
+/// Over the fully trusted pixels of `image` (alpha 1), `model`'s undistorted `view`: their count, and the
+/// median and 95th percentile (degrees) of the angle between each pixel's direction and the direction the
+/// true drop shows at the photo pixel `model` samples for it.
+fn view_errors(truth: &ShapedDropModel, model: &ShapedDropModel, view: &View, image: &LinearImage) -> (usize, f64, f64) {
+    let angles: Vec<f64> = (0..image.height)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            (0..image.width).filter_map(move |x| {
+                if image.get(x, y)[3] < 1.0 {
+                    return None;
+                }
+                let want = view.dir_cam(DVec2::new(f64::from(x), f64::from(y)), &model.frame)?;
+                let pixel = model.scene_to_pixel(want).ok()?.pixel;
+                let shown = truth.pixel_to_scene(pixel).ok()?.dir_cam;
+                Some(angle_between(want, shown).to_degrees())
+            })
+        })
+        .collect();
+    let q = |q: f64| percentile(angles.iter().copied(), q).unwrap_or(f64::NAN);
+    (angles.len(), q(0.5), q(0.95))
+}
+
+/// Over every 3rd photo pixel (in x and y) near the drop's image that the true drop and `model` both map:
+/// their count, and the median and 95th percentile (degrees) of the angle between their directions. Only
+/// forward traces: cheap where a view of a rough profile is not (the raw meridian's polish is slow).
+fn mapping_error(truth: &ShapedDropModel, model: &ShapedDropModel, photo: &LinearImage) -> (usize, f64, f64) {
     let c = truth.drop.center;
-    let centre =
-        DVec2::new(truth.camera.fx * c.x / c.z + truth.camera.cx, truth.camera.fy * c.y / c.z + truth.camera.cy);
+    let centre = truth.camera.pixel_of_ray(c).unwrap_or_default();
     let reach = truth.drop.bounding_radius() * truth.camera.fx / c.z + 2.0;
     let range = |v: f64, n: u32| ((v - reach).max(0.0) as u32, ((v + reach) as u32).min(n - 1));
     let ((x0, x1), (y0, y1)) = (range(centre.x, photo.width), range(centre.y, photo.height));
-    for y in (y0..=y1).step_by(3) {
-        for x in (x0..=x1).step_by(3) {
-            let p = DVec2::new(f64::from(x), f64::from(y));
-            let (Ok(t), Ok(m)) = (truth.pixel_to_scene(p), model.pixel_to_scene(p)) else { continue };
-            let Ok(back) = model.scene_to_pixel(t.dir_cam) else { continue };
-            angles.push(t.dir_cam.angle_between(m.dir_cam).to_degrees());
-            pixels.push((back.pixel - p).length());
-        }
-    }
-    let q = |v: &[f64], q: f64| percentile(v.iter().copied(), q).unwrap_or(f64::NAN);
-    (angles.len(), q(&angles, 0.5), q(&angles, 0.95), q(&pixels, 0.5), q(&pixels, 0.95))
+    let angles: Vec<f64> = (y0..=y1)
+        .step_by(3)
+        .flat_map(|y| (x0..=x1).step_by(3).map(move |x| DVec2::new(f64::from(x), f64::from(y))))
+        .filter_map(|p| Some(truth.pixel_to_scene(p).ok()?.dir_cam.angle_between(model.pixel_to_scene(p).ok()?.dir_cam)))
+        .map(f64::to_degrees)
+        .collect();
+    let q = |q: f64| percentile(angles.iter().copied(), q).unwrap_or(f64::NAN);
+    (angles.len(), q(0.5), q(0.95))
 }
 
 /// The photo around the drop, the views' size (nearest pixel, magnified).
@@ -132,22 +175,38 @@ fn photo_crop(photo: &LinearImage, drop: &ShapedDrop, camera: &Intrinsics) -> Li
     out
 }
 
-/// The pictures next to each other with an 8-pixel white gap.
-fn side_by_side(images: &[&LinearImage]) -> LinearImage {
-    let gap = 8;
-    let width = images.iter().map(|i| i.width).sum::<u32>() + gap * (images.len() as u32 - 1);
-    let height = images.iter().map(|i| i.height).max().unwrap_or(0);
-    let mut out = LinearImage::filled(width, height, [1.0, 1.0, 1.0, 1.0]);
+/// The pictures next to each other with an 8-pixel white gap under a white band with each one's label
+/// (DejaVu Sans, the charts' font), written as an 8-bit sRGB PNG.
+fn labelled(panels: &[(&LinearImage, String)], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    const GAP: u32 = 8;
+    const BAND: u32 = 30;
+    let width = panels.iter().map(|(i, _)| i.width).sum::<u32>() + GAP * (panels.len() as u32 - 1);
+    let height = BAND + panels.iter().map(|(i, _)| i.height).max().unwrap_or(0);
+    let mut rgb = vec![255u8; (width * height * 3) as usize];
     let mut x0 = 0;
-    for image in images {
+    for (image, _) in panels {
         for y in 0..image.height {
             for x in 0..image.width {
-                let mut p = image.get(x, y);
-                p[3] = 1.0;
-                out.set(x0 + x, y, p);
+                let at = (((BAND + y) * width + x0 + x) * 3) as usize;
+                let p = image.get(x, y);
+                for c in 0..3 {
+                    rgb[at + c] = (linear_to_srgb(p[c].clamp(0.0, 1.0)) * 255.0).round() as u8;
+                }
             }
         }
-        x0 += image.width + gap;
+        x0 += image.width + GAP;
     }
-    out
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).map_err(|_| "font")?;
+    {
+        let area = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+        let style = ("sans-serif", 17).into_font().color(&BLACK);
+        let mut x0 = 0;
+        for (image, label) in panels {
+            area.draw(&Text::new(label.clone(), (x0 as i32 + 6, 7), style.clone()))?;
+            x0 += image.width + GAP;
+        }
+        area.present()?;
+    }
+    image::save_buffer(path, &rgb, width, height, image::ColorType::Rgb8)?;
+    Ok(())
 }

@@ -6,6 +6,7 @@ pub mod accuracy;
 pub mod args;
 pub mod detect;
 pub mod locate;
+pub mod meridian_fit;
 pub mod output;
 pub mod output_plan;
 pub mod progress;

@@ -293,8 +293,8 @@ fn truth(
     }
 }
 
-/// One drop's truth.
-fn truth_drop(scene: &Scene) -> impl Fn(&SceneDrop) -> TruthDrop + '_ {
+/// One drop's truth (also Python's `render`).
+pub fn truth_drop(scene: &Scene) -> impl Fn(&SceneDrop) -> TruthDrop + '_ {
     |d| {
         let s = d.drop.spec.sphere;
         let ellipse = d.drop.shaped_at(0.0).and_then(|shaped| silhouette_ellipse(&scene.camera, &shaped));

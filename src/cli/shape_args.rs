@@ -4,6 +4,7 @@
 //! the profile from the photo's own outline of the drop ([`crate::shape::silhouette::measure_silhouette`]).
 
 use super::args::{positive, xyz};
+use super::meridian_fit::smoothed;
 use crate::camera::Intrinsics;
 use crate::drop::{DropCircle, DropModel};
 use crate::error::{Error, Result};
@@ -30,6 +31,48 @@ pub struct ShapeArgs {
     /// The drop's equal-volume radius in mm, for a raindrop without a size of its own.
     #[arg(long = "drop-radius-mm", value_name = "MM", allow_hyphen_values = true, value_parser = positive)]
     pub drop_radius_mm: Option<f64>,
+}
+
+/// `stereo`'s drop shapes and symmetry axes: each flag once (both drops) or twice (one per drop, in the
+/// order of `--drop`).
+#[derive(Clone, Debug, Default, Args)]
+pub struct PairShapeArgs {
+    /// The drops' shape, once for both or twice (one per --drop): sphere, spheroid:Q, raindrop[:D_MM],
+    /// pendant:BOND[:NEEDLE], profile:FILE.csv, or silhouette (measured from the photo's outline of each drop)
+    /// [default: sphere]. --drop-radius-mm is then each drop's equal-volume radius.
+    #[arg(long, value_name = "SHAPE", value_parser = shape)]
+    pub shape: Vec<ShapeFlag>,
+
+    /// The drops' symmetry axis in the camera frame X,Y,Z, once for both or twice (one per --drop)
+    /// [default: 0,-1,0, the camera's up].
+    #[arg(long = "drop-axis", value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = axis)]
+    pub drop_axis: Vec<DVec3>,
+}
+
+impl PairShapeArgs {
+    /// Each of the two drops' shape (`None`: a sphere) and axis; a flag given more than twice is an error,
+    /// and `--drop-axis` for two spheres a warning.
+    pub fn per_drop(&self) -> Result<([(Option<ShapeFlag>, Option<DVec3>); 2], Vec<String>)> {
+        let pick = |flag: &str, n: usize, k: usize| -> Result<Option<usize>> {
+            match n {
+                0 => Ok(None),
+                1 => Ok(Some(0)),
+                2 => Ok(Some(k)),
+                _ => Err(Error::invalid(flag, format!("{n} values"), "give it once (both drops) or twice (one per --drop)")),
+            }
+        };
+        let mut out: [(Option<ShapeFlag>, Option<DVec3>); 2] = [(None, None), (None, None)];
+        for (k, slot) in out.iter_mut().enumerate() {
+            let shape = pick("--shape", self.shape.len(), k)?.map(|i| self.shape[i].clone());
+            let shape = shape.filter(|s| *s != ShapeFlag::Named(Shape::Sphere));
+            *slot = (shape, pick("--drop-axis", self.drop_axis.len(), k)?.map(|i| self.drop_axis[i]));
+        }
+        let mut warnings = Vec::new();
+        if out.iter().all(|(s, _)| s.is_none()) && !self.drop_axis.is_empty() {
+            warnings.push("--drop-axis is ignored for spheres".to_owned());
+        }
+        Ok((out, warnings))
+    }
 }
 
 /// What `--shape` names: a shape, or `silhouette` (measured from the photo).
@@ -110,43 +153,9 @@ impl ShapeArgs {
         camera: &Intrinsics,
         ior: f64,
     ) -> Result<(DropModel, Vec<String>, String)> {
-        let rough = match outline {
-            Outline::Circle(c) => *c,
-            Outline::Ellipse(e) => {
-                let (center, radius) = e.mean_circle();
-                DropCircle::new(center, radius)?
-            }
-        };
-        let input = SilhouetteInput {
-            image: photo,
-            rough,
-            camera: *camera,
-            axis: self.drop_axis.unwrap_or(DVec3::NEG_Y),
-            ior,
-            radius_mm: self.drop_radius_mm.unwrap_or(1.0),
-            top_cut_px: None,
-        };
-        let measured = measure_silhouette(&input)?;
-        let r = measured.report;
-        let line = format!(
-            "drop: profile measured from the photo's outline: {} of {} edge points used, {:.0} % of the rim, the \
-             measured drop predicts the outline to {:.2} px RMS ({:.2} px worst), axis ratio {:.3}",
-            r.points_used,
-            r.points_found,
-            100.0 * r.coverage,
-            r.residual_rms_px,
-            r.residual_max_px,
-            measured.profile.axis_ratio()
-        );
-        let mut warnings = Vec::new();
-        if r.residual_rms_px > 0.5 {
-            warnings.push(format!(
-                "the measured profile predicts the drop's outline only to {:.2} px RMS: the outline may be partly \
-                 hidden or cluttered, or not that of a drop of revolution about --drop-axis; check the views",
-                r.residual_rms_px
-            ));
-        }
-        let model = ShapedDropModel::new(*camera, measured.drop, ior, SamplingConfig::default())?;
+        let axis = self.drop_axis.unwrap_or(DVec3::NEG_Y);
+        let (model, warnings, line) =
+            measured_model(outline, photo, camera, axis, ior, self.drop_radius_mm.unwrap_or(1.0))?;
         Ok((DropModel::Shaped(Box::new(model)), warnings, line))
     }
 
@@ -164,19 +173,77 @@ impl ShapeArgs {
     }
 }
 
-/// `silhouette`, or a shape as [`Shape::parse`] reads it.
-fn shape(text: &str) -> std::result::Result<ShapeFlag, String> {
-    if text.trim() == "silhouette" {
-        return Ok(ShapeFlag::Silhouette);
+/// The model of the drop whose profile is measured from `photo`'s outline (`--shape silhouette`, about
+/// `axis`, `radius_mm` only its units), starting from `outline`'s circle, with its meridian smoothed
+/// ([`super::meridian_fit`]); its warnings and a line for stderr saying how the measurement went.
+pub fn measured_model(
+    outline: &Outline,
+    photo: &LinearImage,
+    camera: &Intrinsics,
+    axis: DVec3,
+    ior: f64,
+    radius_mm: f64,
+) -> Result<(ShapedDropModel, Vec<String>, String)> {
+    let rough = match outline {
+        Outline::Circle(c) => *c,
+        Outline::Ellipse(e) => {
+            let (center, radius) = e.mean_circle();
+            DropCircle::new(center, radius)?
+        }
+    };
+    let input = SilhouetteInput { image: photo, rough, camera: *camera, axis, ior, radius_mm, top_cut_px: None };
+    let measured = measure_silhouette(&input)?;
+    let smooth = smoothed(&measured)?;
+    let r = measured.report;
+    // The fit's RMS in photo pixels: units of the equal-volume radius times its size in the photo.
+    let radius_px = camera.fx * measured.drop.radius / measured.drop.center.length();
+    let line = format!(
+        "drop: profile measured from the photo's outline: {} of {} edge points used, {:.0} % of the rim, the \
+         measured drop predicts the outline to {:.2} px RMS ({:.2} px worst); smoothed by a cosine series of \
+         order {} ({:.2} px RMS, {} of {} meridian points left out), axis ratio {:.3}",
+        r.points_used,
+        r.points_found,
+        100.0 * r.coverage,
+        r.residual_rms_px,
+        r.residual_max_px,
+        smooth.order,
+        smooth.rms * radius_px,
+        smooth.outliers,
+        smooth.points,
+        smooth.drop.profile.axis_ratio()
+    );
+    let mut warnings = Vec::new();
+    if r.residual_rms_px > 0.5 {
+        warnings.push(format!(
+            "the measured profile predicts the drop's outline only to {:.2} px RMS: the outline may be partly \
+             hidden or cluttered, or not that of a drop of revolution about the drop axis; check the views",
+            r.residual_rms_px
+        ));
     }
-    Shape::parse(text, "--shape").map(ShapeFlag::Named).map_err(|e| match e {
+    let model = ShapedDropModel::new(*camera, smooth.drop, ior, SamplingConfig::default())?;
+    Ok((model, warnings, line))
+}
+
+impl ShapeFlag {
+    /// `silhouette`, or a shape as [`Shape::parse`] reads it (`what` names the flag or argument in errors).
+    pub fn parse(text: &str, what: &str) -> Result<Self> {
+        if text.trim() == "silhouette" {
+            return Ok(Self::Silhouette);
+        }
+        Shape::parse(text, what).map(Self::Named)
+    }
+}
+
+/// The value parser of `--shape`: [`ShapeFlag::parse`], its reason alone (clap names the flag).
+pub(super) fn shape(text: &str) -> std::result::Result<ShapeFlag, String> {
+    ShapeFlag::parse(text, "--shape").map_err(|e| match e {
         Error::InvalidParameter { reason, .. } => reason,
         other => other.to_string(),
     })
 }
 
 /// A non-zero axis X,Y,Z.
-fn axis(text: &str) -> std::result::Result<DVec3, String> {
+pub(super) fn axis(text: &str) -> std::result::Result<DVec3, String> {
     let v = xyz(text)?;
     if v.length() > 0.0 && v.is_finite() {
         Ok(v.normalize())

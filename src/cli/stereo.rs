@@ -1,20 +1,25 @@
 //! `drop-undistort stereo photo --drop X,Y,R --drop X,Y,R --focal-px F ... -o OUTDIR`: two drops as a stereo
-//! pair. Validates everything, runs [`crate::stereo::pipeline::run_stereo`], then writes the rectified pair,
+//! pair. Validates everything, places the drops (spheres, or shaped with `--shape`), runs
+//! [`crate::stereo::pipeline::run_stereo_placed`], then writes the rectified pair,
 //! disparity and confidence, points, mesh, depth and a JSON report, all or nothing.
 
 use super::args::{finite, numbers, positive, CameraArgs};
 use super::output::{check_folder, write_all_or_nothing, EncodedImage, PendingFile};
 use super::project::ScaleArgs;
+use super::shape_args::{measured_model, PairShapeArgs, ShapeFlag};
 use crate::camera::Intrinsics;
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::io::{decode_image, BitDepth, OutputFormat};
-use crate::stereo::pipeline::{median, percentile, run_stereo, StereoConfig, StereoResult};
+use crate::shape::{Outline, Placement};
+use crate::stereo::pipeline::{check_circles, median, percentile, run_stereo_placed, StereoConfig, StereoResult};
+use crate::stereo::placement::{place_shaped, placed_model};
 use crate::stereo::ply::{mesh_ply, points_ply};
 use crate::stereo::triangulation::depth_uncertainty_at_centre;
+use crate::stereo::{place_drop, DropScale, PlacedDrop};
 use clap::Args;
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -40,6 +45,10 @@ pub struct StereoArgs {
     /// What fixes the drops' distance.
     #[command(flatten)]
     pub scale: ScaleArgs,
+
+    /// The drops' shapes and symmetry axes (spheres by default).
+    #[command(flatten)]
+    pub shapes: PairShapeArgs,
 
     /// Horizontal field of view of the rectified views, degrees, between 5 and 140.
     #[arg(long, value_name = "DEG", default_value = "60", allow_hyphen_values = true, value_parser = rectified_fov)]
@@ -95,8 +104,9 @@ pub fn run(args: &StereoArgs) -> Result<()> {
         match_precision_px: args.match_precision_px,
         ..StereoConfig::default()
     };
-    let circles = refined_circles(args, photo, &camera, ior)?;
-    let result = run_stereo(photo, &circles, &camera, &scales, ior, &config)?;
+    let (circles, outlines) = refined_circles(args, photo, &camera, ior)?;
+    let drops = place_drops(args, photo, &circles, &outlines, &camera, &scales)?;
+    let result = run_stereo_placed(photo, drops, &camera, ior, &config)?;
     if result.points.is_empty() {
         return Err(Error::invalid(
             "photo",
@@ -111,20 +121,82 @@ pub fn run(args: &StereoArgs) -> Result<()> {
     Ok(())
 }
 
-/// The drops' circles: as given, or refined with `--refine` (a line on stderr for each).
-fn refined_circles(args: &StereoArgs, photo: &LinearImage, camera: &Intrinsics, ior: f64) -> Result<Vec<DropCircle>> {
+/// The drops' circles and outlines: as given, or refined with `--refine` (a line on stderr for each), the
+/// outline then the fitted silhouette ellipse (what places a shaped drop).
+fn refined_circles(
+    args: &StereoArgs,
+    photo: &LinearImage,
+    camera: &Intrinsics,
+    ior: f64,
+) -> Result<(Vec<DropCircle>, Vec<Outline>)> {
     if !args.refine {
-        return Ok(args.drop.clone());
+        return Ok((args.drop.clone(), args.drop.iter().map(|c| Outline::Circle(*c)).collect()));
     }
     let config = crate::detect::RefineConfig { camera: Some(*camera), ior };
-    let mut circles = Vec::new();
+    let (mut circles, mut outlines) = (Vec::new(), Vec::new());
     for (k, given) in args.drop.iter().enumerate() {
         let (fit, line) = super::locate::refine_given(photo, *given, &config, &format!("drop {}", k + 1))?;
-        let circle = fit.circle;
         eprintln!("{line}");
-        circles.push(circle);
+        circles.push(fit.circle);
+        outlines.push(Outline::Ellipse(fit.ellipse));
     }
-    Ok(circles)
+    Ok((circles, outlines))
+}
+
+/// Both drops placed in 3D: spheres from their circles, shaped drops from their outlines (`--shape`,
+/// `--drop-axis`), a line on stderr for each shaped one and every placement warning.
+fn place_drops(
+    args: &StereoArgs,
+    photo: &LinearImage,
+    circles: &[DropCircle],
+    outlines: &[Outline],
+    camera: &Intrinsics,
+    scales: &[DropScale],
+) -> Result<[PlacedDrop; 2]> {
+    check_circles(circles, (photo.width, photo.height))?;
+    let ior = args.camera.ior()?;
+    let (shapes, mut warnings) = args.shapes.per_drop()?;
+    let mut placed = Vec::new();
+    for (k, (shape, axis)) in shapes.iter().enumerate() {
+        let drop = match shape {
+            None => place_drop(&circles[k], camera, scales[k])?,
+            Some(ShapeFlag::Named(shape)) => {
+                let placement = Placement { shape: shape.clone(), axis_cam: *axis, radius_mm: None, ior };
+                let (drop, w) = place_shaped(&circles[k], &outlines[k], camera, &placement, scales[k])?;
+                warnings.extend(w);
+                drop
+            }
+            Some(ShapeFlag::Silhouette) => {
+                let radius_mm = if let DropScale::RadiusMm(a) = scales[k] { a } else { 1.0 };
+                let axis = axis.unwrap_or(DVec3::NEG_Y);
+                let (model, w, line) = measured_model(&outlines[k], photo, camera, axis, ior, radius_mm)?;
+                eprintln!("drop {}: {}", k + 1, line.trim_start_matches("drop: "));
+                warnings.extend(w);
+                placed_model(&circles[k], model, scales[k], false)?
+            }
+        };
+        if let Some(m) = &drop.shape {
+            let (c, r) = (m.drop.center, m.drop.radius);
+            eprintln!(
+                "drop {}: {} placed from its outline: centroid at {:.3},{:.3},{:.3} ({:.3} equal-volume radii away)",
+                k + 1,
+                m.drop.profile.name,
+                c.x,
+                c.y,
+                c.z,
+                c.length() / r
+            );
+        }
+        placed.push(drop);
+    }
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+    let second = placed.pop();
+    match (placed.pop(), second) {
+        (Some(a), Some(b)) => Ok([a, b]),
+        _ => Err(Error::invalid("--drop", placed.len(), "stereo needs exactly two drops")),
+    }
 }
 
 /// Every file of OUTDIR, encoded in memory, in [`OUTPUT_FILES`]' order; the images also on their own, for
@@ -245,8 +317,11 @@ pub struct StereoDrop {
     pub radius_mm: f64,
     /// Distance from the camera centre.
     pub distance_mm: f64,
-    /// Angular radius β, degrees.
+    /// Angular radius β, degrees (of the equal-volume sphere for a shaped drop).
     pub angular_radius_deg: f64,
+    /// `sphere`, or the shaped drop's profile (e.g. `spheroid:0.7`); its centre is then the volume centroid
+    /// and its radius the equal-volume radius.
+    pub shape: String,
 }
 
 /// The rectified pair.
@@ -298,6 +373,7 @@ fn stereo_report(args: &StereoArgs, r: &StereoResult, camera: &Intrinsics, ior: 
             radius_mm: d.radius_mm(),
             distance_mm: d.distance_mm(),
             angular_radius_deg: d.frame.beta.to_degrees(),
+            shape: d.shape.as_ref().map_or_else(|| "sphere".to_owned(), |m| m.drop.profile.name.clone()),
         })
         .collect();
     let med_depth = median(r.points.iter().map(|p| p.point.z)).unwrap_or(0.0);

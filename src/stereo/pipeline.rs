@@ -128,6 +128,15 @@ pub fn place_pair(
     camera: &Intrinsics,
     scales: &[DropScale],
 ) -> Result<[PlacedDrop; 2]> {
+    check_circles(circles, photo_size)?;
+    if scales.len() != 2 {
+        return Err(Error::invalid("--drop-radius-mm", scales.len(), "give one value or one per drop"));
+    }
+    Ok([place_drop(&circles[0], camera, scales[0])?, place_drop(&circles[1], camera, scales[1])?])
+}
+
+/// Checks that there are two circles, each large enough to match, inside the photo, and apart.
+pub fn check_circles(circles: &[DropCircle], photo_size: (u32, u32)) -> Result<()> {
     if circles.len() != 2 {
         return Err(Error::invalid("--drop", circles.len(), "stereo needs exactly two drops"));
     }
@@ -155,10 +164,7 @@ pub fn place_pair(
             "the two circles overlap: give two separate drops",
         ));
     }
-    if scales.len() != 2 {
-        return Err(Error::invalid("--drop-radius-mm", scales.len(), "give one value or one per drop"));
-    }
-    Ok([place_drop(&circles[0], camera, scales[0])?, place_drop(&circles[1], camera, scales[1])?])
+    Ok(())
 }
 
 /// Runs the pipeline on `photo` (linear light) with the two drops `circles`.
@@ -171,6 +177,20 @@ pub fn run_stereo(
     config: &StereoConfig,
 ) -> Result<StereoResult> {
     let drops = place_pair(circles, (photo.width, photo.height), camera, scales)?;
+    run_stereo_placed(photo, drops, camera, ior, config)
+}
+
+/// Runs the pipeline on `photo` (linear light) with the two drops placed already (spheres by
+/// [`place_pair`], shaped drops by [`super::placement::place_shaped`]; their circles checked by
+/// [`check_circles`]).
+pub fn run_stereo_placed(
+    photo: &LinearImage,
+    drops: [PlacedDrop; 2],
+    camera: &Intrinsics,
+    ior: f64,
+    config: &StereoConfig,
+) -> Result<StereoResult> {
+    let circles = [drops[0].circle, drops[1].circle];
     if !(config.match_precision_px > 0.0 && config.hfov > 0.0 && config.hfov < 2.5) {
         return Err(Error::invalid("stereo config", format!("{config:?}"), "precision and field of view out of range"));
     }

@@ -11,6 +11,13 @@
 //!
 //! Central: the pixel whose central-model scene direction points from C to X, as if the exit rays all left
 //! from C (off by up to about a where the scene is near).
+//!
+//! A drop that is not a sphere (`docs/PHYSICS.md` section 10) has its exit rays from the shaped tracer
+//! (`shape::trace_shaped`) and its directions both ways from its [`ShapedDropModel`]; its light paths leave
+//! the plane of O, C and X, so its exact projection is the fixed point of p ↦ the model's pixel for the
+//! direction from p's exit point P2(p) to X: P2 moves by about a across the drop while X is many radii
+//! away, so each step shrinks the error by about 4a/|X − C| (from the first guess, the central one).
+//! "Central" for it is the model's pixel for the direction from the centroid C.
 
 use super::placement::PlacedDrop;
 use crate::camera::Intrinsics;
@@ -18,8 +25,14 @@ use crate::drop::{DropModel, PerspectiveModel};
 use crate::error::Result;
 use crate::numeric::scan_roots;
 use crate::optics::{trace, PathKind, Ray, Sphere};
+use crate::shape::{trace_shaped, ShapedDropModel};
 use glam::{DVec2, DVec3};
 use std::fmt;
+use std::sync::Arc;
+
+/// Steps of the shaped drop's fixed-point projection at most, and the pixel change that ends it.
+const FIXED_POINT_STEPS: usize = 60;
+const FIXED_POINT_TOLERANCE_PX: f64 = 1e-9;
 
 /// Samples of f(t) across the drop, before the bisections (`numeric::scan_roots`, to the last bit of t).
 const SAMPLES: usize = 2048;
@@ -96,19 +109,34 @@ pub struct Projector {
     /// Index of refraction μ.
     pub ior: f64,
     central: PerspectiveModel,
+    /// The mapping model: the central model of the sphere, or the shaped drop's.
+    model: DropModel,
+    shape: Option<Arc<ShapedDropModel>>,
 }
 
 impl Projector {
-    /// The projector of `drop` (index `ior`) photographed by `camera`.
+    /// The projector of `drop` (index `ior`) photographed by `camera`; a shaped drop keeps its model's index.
     pub fn new(drop: &PlacedDrop, camera: &Intrinsics, ior: f64) -> Result<Self> {
         let central = PerspectiveModel::new(*camera, drop.frame, ior)?;
-        Ok(Self { camera: *camera, sphere: drop.sphere(), ior, central })
+        let model = match &drop.shape {
+            Some(m) => DropModel::Shaped(Box::new(ShapedDropModel::clone(m))),
+            None => DropModel::Perspective(central.clone()),
+        };
+        let shape = drop.shape.clone();
+        Ok(Self { camera: *camera, sphere: drop.sphere(), ior, central, model, shape })
     }
 
-    /// The drop's central mapping model.
+    /// The central mapping model of the drop's sphere (for a shaped drop: of its equal-volume sphere at the
+    /// centroid, whose frame its views share).
     #[must_use]
     pub fn central_model(&self) -> &PerspectiveModel {
         &self.central
+    }
+
+    /// The drop's mapping model: the sphere's central model, or the shaped drop's.
+    #[must_use]
+    pub fn drop_model(&self) -> &DropModel {
+        &self.model
     }
 
     /// The exact exit ray (towards the scene) of the photo pixel `pixel`; `None` when its ray misses the drop.
@@ -118,7 +146,12 @@ impl Projector {
     }
 
     fn exit_ray_of(&self, dir_cam: DVec3) -> Option<Ray> {
-        let path = trace(&Ray { origin: DVec3::ZERO, dir: dir_cam }, &self.sphere, self.ior, PathKind::Refraction)?;
+        let ray = Ray { origin: DVec3::ZERO, dir: dir_cam };
+        if let Some(m) = &self.shape {
+            let path = trace_shaped(&ray, &m.drop, m.ior, PathKind::Refraction)?;
+            return Some(Ray { origin: path.exit, dir: path.exit_dir });
+        }
+        let path = trace(&ray, &self.sphere, self.ior, PathKind::Refraction)?;
         Some(Ray { origin: path.exit, dir: path.exit_dir })
     }
 
@@ -126,22 +159,56 @@ impl Projector {
     pub fn project(&self, point_cam: DVec3, model: ProjectionModel) -> Result<Projection, NoProjection> {
         let c = self.sphere.center;
         let to_point = point_cam - c;
-        if !(to_point.length() > self.sphere.radius) {
+        let inside = match &self.shape {
+            Some(m) => {
+                // F = |q| − r(θ) about the star centre, in units of a: negative inside.
+                let q = (point_cam - m.drop.star_center()) / m.drop.radius;
+                !(m.drop.profile.field(q, m.drop.axis).0 > 0.0)
+            }
+            None => !(to_point.length() > self.sphere.radius),
+        };
+        if inside {
             return Err(NoProjection::InsideDrop);
         }
         let axis = c.normalize();
         let behind = to_point.dot(axis) <= 0.0;
         let no_root = if behind { NoProjection::BehindDrop } else { NoProjection::OutsideFieldOfView };
-        let central = DropModel::Perspective(self.central.clone()).scene_to_pixel(to_point.normalize()).ok();
-        let result = match model {
-            ProjectionModel::Central => central.map(|p| Projection { pixel: p.pixel, impact: p.impact }).ok_or(no_root),
-            ProjectionModel::Exact => self.project_exact(point_cam, central.map(|p| p.pixel)).ok_or(no_root),
+        let central = self.model.scene_to_pixel(to_point.normalize()).ok();
+        let result = match (model, &self.shape) {
+            (ProjectionModel::Central, _) => {
+                central.map(|p| Projection { pixel: p.pixel, impact: p.impact }).ok_or(no_root)
+            }
+            (ProjectionModel::Exact, None) => self.project_exact(point_cam, central.map(|p| p.pixel)).ok_or(no_root),
+            (ProjectionModel::Exact, Some(_)) => {
+                central.and_then(|start| self.project_shaped(point_cam, start.pixel)).ok_or(no_root)
+            }
         }?;
         if result.pixel.is_finite() {
             Ok(result)
         } else {
             Err(NoProjection::BehindImagePlane)
         }
+    }
+
+    /// The shaped drop's exact projection of `x`: the fixed point of p ↦ the model's pixel for the direction
+    /// from p's exit point to `x`, from `start` (see the module docs); `None` when it leaves the drop, puts
+    /// `x` behind an exit point, or does not settle.
+    fn project_shaped(&self, x: DVec3, start: DVec2) -> Option<Projection> {
+        let mut pixel = start;
+        for _ in 0..FIXED_POINT_STEPS {
+            let ray = self.exit_ray(pixel)?;
+            let to_x = x - ray.origin;
+            if !(to_x.dot(ray.dir) > 0.0) {
+                return None;
+            }
+            let next = self.model.scene_to_pixel(to_x.normalize()).ok()?;
+            let moved = (next.pixel - pixel).length();
+            pixel = next.pixel;
+            if moved <= FIXED_POINT_TOLERANCE_PX {
+                return Some(Projection { pixel, impact: next.impact });
+            }
+        }
+        None
     }
 
     /// The exact 1D root in the plane of O, C and X (see the module docs).

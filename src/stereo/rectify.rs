@@ -6,12 +6,12 @@
 //! axes made orthogonal to x, y = z × x (down when the drops sit side by side). Each drop's view is a
 //! [`PerspectiveView`] in its own drop frame, with yaw, pitch and roll found so that its axes are the
 //! rectified frame's; the views share size and focal length. The exit rays are not central, so rows align
-//! only up to a residual vertical disparity, which [`RectifiedPair::vertical_disparity`] measures.
+//! only up to a residual vertical disparity, which [`RectifiedPair::vertical_disparity`] measures. A shaped
+//! drop's view is from its centroid through its own model ([`Projector::drop_model`]).
 
 use super::placement::PlacedDrop;
 use super::projection::{ProjectionModel, Projector};
 use crate::camera::Intrinsics;
-use crate::drop::DropModel;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::optics::Ray;
@@ -83,8 +83,8 @@ impl RectifiedPair {
     /// Resamples `photo` into the left and right views (alpha: trust).
     pub fn resample(&self, photo: &LinearImage, config: &MapConfig) -> Result<[LinearImage; 2]> {
         let image = |side: usize| {
-            let model = DropModel::Perspective(self.drops[side].central_model().clone());
-            let map = WarpMap::build(&model, &View::Perspective(self.views[side]), (photo.width, photo.height), config);
+            let model = self.drops[side].drop_model();
+            let map = WarpMap::build(model, &View::Perspective(self.views[side]), (photo.width, photo.height), config);
             map.apply(photo)
         };
         Ok([image(0)?, image(1)?])
@@ -117,7 +117,7 @@ impl RectifiedPair {
     /// The photo pixel that rectified pixel `pixel` of view `side` (0 left, 1 right) samples.
     #[must_use]
     pub fn photo_pixel(&self, side: usize, pixel: DVec2) -> Option<DVec2> {
-        self.drops[side].central_model().scene_to_pixel(self.dir_cam(pixel)).ok().map(|p| p.pixel)
+        self.drops[side].drop_model().scene_to_pixel(self.dir_cam(pixel)).ok().map(|p| p.pixel)
     }
 
     /// The exact exit ray behind rectified pixel `pixel` of view `side`: the photo pixel it samples, traced
@@ -135,7 +135,7 @@ impl RectifiedPair {
         let mut out = [DVec2::ZERO; 2];
         for (side, o) in out.iter_mut().enumerate() {
             let photo = self.drops[side].project(point_cam, ProjectionModel::Exact).ok()?;
-            let dir = self.drops[side].central_model().pixel_to_scene(photo.pixel).ok()?.dir_cam;
+            let dir = self.drops[side].drop_model().pixel_to_scene(photo.pixel).ok()?.dir_cam;
             *o = self.pixel_of_dir(dir)?;
         }
         Some(out)

@@ -5,7 +5,8 @@
 //!
 //! The texture is smooth value noise with sharp square marks (no repeating pattern for the dense matcher to
 //! confuse, corners for the sparse one) and a dark letter F ahead of the drops: upright, unmirrored views show
-//! it as an F. Built in code, so the accuracy command needs no files.
+//! it as an F. Built in code, so the accuracy command needs no files. [`two_shaped_drop_scene`] is the same
+//! with drops of another shape.
 
 use crate::camera::Intrinsics;
 use crate::error::{Error, Result};
@@ -14,8 +15,11 @@ use crate::optics::Sphere;
 use crate::render::effects::{Effect, EffectChoice};
 use crate::render::random::{mix64, Rng};
 use crate::render::{DropSpec, EnvironmentMap, Plane, PlaneTexture, RenderConfig, RenderDrop, Rendered, World};
+use crate::render::DropShape;
 use crate::scene::{DropSource, Scene, SceneDrop};
+use crate::shape::Shape;
 use glam::DVec3;
+use std::sync::Arc;
 
 /// The focal length (photo pixels) at which the drops are about 62 px in radius in a 1280 × 400 photo.
 pub const FULL_FOCAL_PX: f64 = 3000.0;
@@ -64,6 +68,17 @@ pub fn two_drop_scene(focal_px: f64) -> Result<Scene> {
         max_internal: Some(0),
         effects: EffectChoice::List(vec![Effect::Refraction]),
     })
+}
+
+/// The scene of [`two_drop_scene`] with both drops of `shape` about the camera's up (−y), with the same
+/// equal-volume radius and centroids: what `stereo --shape` is tested on.
+pub fn two_shaped_drop_scene(focal_px: f64, shape: &Shape) -> Result<Scene> {
+    let mut scene = two_drop_scene(focal_px)?;
+    let profile = Arc::new(shape.profile(RADIUS_MM)?);
+    for d in &mut scene.drops {
+        d.drop.shape = Some(DropShape { profile: Arc::clone(&profile), axis: -DVec3::Y, needle: None });
+    }
+    Ok(scene)
 }
 
 /// Renders `scene` with refraction only (3 × 3 stratified samples a pixel for the scene above): the photo
