@@ -12,20 +12,20 @@
 
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::cli::meridian_fit::smoothed;
-use drop_undistort::geometry::angle_between;
-use drop_undistort::radiometry::srgb::linear_to_srgb;
-use plotters::prelude::*;
-use rayon::prelude::*;
 use drop_undistort::drop::{DropCircle, DropModel};
+use drop_undistort::geometry::angle_between;
 use drop_undistort::image_buf::LinearImage;
 use drop_undistort::io::{encode_image, BitDepth};
 use drop_undistort::numeric::percentile;
+use drop_undistort::radiometry::srgb::linear_to_srgb;
 use drop_undistort::render::shaped::silhouette_ellipse;
 use drop_undistort::resample::{MapConfig, WarpMap};
 use drop_undistort::scene::load_scene;
 use drop_undistort::shape::{measure_silhouette, SamplingConfig, Shape, ShapedDrop, ShapedDropModel, SilhouetteInput};
 use drop_undistort::view::{Orientation, PerspectiveView, View};
 use glam::{DVec2, DVec3};
+use plotters::prelude::*;
+use rayon::prelude::*;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -84,7 +84,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     encode_image(&photo, &docs.join("figure9c_photo.png"), BitDepth::Eight)?;
     encode_image(&views[0].0, &docs.join("figure9c_silhouette.png"), BitDepth::Eight)?;
     encode_image(&views[1].0, &docs.join("figure9c_sphere.png"), BitDepth::Eight)?;
-    let panels = [(&crop, "photo (rendered)".to_owned()), (&views[0].0, views[0].1.clone()), (&views[1].0, views[1].1.clone())];
+    let panels =
+        [(&crop, "photo (rendered)".to_owned()), (&views[0].0, views[0].1.clone()), (&views[1].0, views[1].1.clone())];
     labelled(&panels, &docs.join("figure9c.png"))?;
     println!(
         "wrote docs/figure9c.png, docs/figure9c_photo.png, docs/figure9c_silhouette.png, docs/figure9c_sphere.png"
@@ -118,7 +119,12 @@ fn measure(
 /// Over the fully trusted pixels of `image` (alpha 1), `model`'s undistorted `view`: their count, and the
 /// median and 95th percentile (degrees) of the angle between each pixel's direction and the direction the
 /// true drop shows at the photo pixel `model` samples for it.
-fn view_errors(truth: &ShapedDropModel, model: &ShapedDropModel, view: &View, image: &LinearImage) -> (usize, f64, f64) {
+fn view_errors(
+    truth: &ShapedDropModel,
+    model: &ShapedDropModel,
+    view: &View,
+    image: &LinearImage,
+) -> (usize, f64, f64) {
     let angles: Vec<f64> = (0..image.height)
         .into_par_iter()
         .flat_map_iter(|y| {
@@ -149,7 +155,9 @@ fn mapping_error(truth: &ShapedDropModel, model: &ShapedDropModel, photo: &Linea
     let angles: Vec<f64> = (y0..=y1)
         .step_by(3)
         .flat_map(|y| (x0..=x1).step_by(3).map(move |x| DVec2::new(f64::from(x), f64::from(y))))
-        .filter_map(|p| Some(truth.pixel_to_scene(p).ok()?.dir_cam.angle_between(model.pixel_to_scene(p).ok()?.dir_cam)))
+        .filter_map(|p| {
+            Some(truth.pixel_to_scene(p).ok()?.dir_cam.angle_between(model.pixel_to_scene(p).ok()?.dir_cam))
+        })
         .map(f64::to_degrees)
         .collect();
     let q = |q: f64| percentile(angles.iter().copied(), q).unwrap_or(f64::NAN);
@@ -176,10 +184,11 @@ fn photo_crop(photo: &LinearImage, drop: &ShapedDrop, camera: &Intrinsics) -> Li
 }
 
 /// The pictures next to each other with an 8-pixel white gap under a white band with each one's label
-/// (DejaVu Sans, the charts' font), written as an 8-bit sRGB PNG.
+/// (DejaVu Sans, the charts' font), over mid grey by their alpha, written as an 8-bit sRGB PNG.
 fn labelled(panels: &[(&LinearImage, String)], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
     const GAP: u32 = 8;
     const BAND: u32 = 30;
+    const GREY: f32 = 0.18;
     let width = panels.iter().map(|(i, _)| i.width).sum::<u32>() + GAP * (panels.len() as u32 - 1);
     let height = BAND + panels.iter().map(|(i, _)| i.height).max().unwrap_or(0);
     let mut rgb = vec![255u8; (width * height * 3) as usize];
@@ -188,9 +197,12 @@ fn labelled(panels: &[(&LinearImage, String)], path: &Path) -> Result<(), Box<dy
         for y in 0..image.height {
             for x in 0..image.width {
                 let at = (((BAND + y) * width + x0 + x) * 3) as usize;
+                // Over mid grey by alpha: what a view does not trust (or does not see) shows as grey.
                 let p = image.get(x, y);
+                let alpha = p[3].clamp(0.0, 1.0);
                 for c in 0..3 {
-                    rgb[at + c] = (linear_to_srgb(p[c].clamp(0.0, 1.0)) * 255.0).round() as u8;
+                    let v = alpha * p[c].clamp(0.0, 1.0) + (1.0 - alpha) * GREY;
+                    rgb[at + c] = (linear_to_srgb(v) * 255.0).round() as u8;
                 }
             }
         }

@@ -5,6 +5,11 @@
 //! drop (the renderer's tracer) to the renderer's plane. The bars are the pipeline's own uncertainty model,
 //! as for spheres in tests/stereo_end_to_end.rs.
 
+use assert_cmd::Command;
+use drop_undistort::detect::Ellipse;
+use drop_undistort::drop::DropCircle;
+use drop_undistort::image_buf::LinearImage;
+use drop_undistort::io::{encode_image, BitDepth};
 use drop_undistort::optics::{PathKind, Ray};
 use drop_undistort::render::shaped::silhouette_ellipse;
 use drop_undistort::scene::Scene;
@@ -13,11 +18,6 @@ use drop_undistort::stereo::pipeline::{median, percentile, run_stereo, run_stere
 use drop_undistort::stereo::placement::place_shaped;
 use drop_undistort::stereo::two_drops::{render_refraction_only, two_shaped_drop_scene, FULL_FOCAL_PX, IOR, RADIUS_MM};
 use drop_undistort::stereo::DropScale;
-use assert_cmd::Command;
-use drop_undistort::detect::Ellipse;
-use drop_undistort::drop::DropCircle;
-use drop_undistort::image_buf::LinearImage;
-use drop_undistort::io::{encode_image, BitDepth};
 use glam::DVec3;
 use serde_json::Value;
 use std::sync::OnceLock;

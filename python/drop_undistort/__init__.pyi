@@ -70,6 +70,13 @@ class Drop:
     ``photo_size`` here). ``ior`` is the drop's refractive index relative to air (water 1.333, acrylic 1.49,
     glass 1.52). Raises ValueError for a radius below 2 px, a non-finite centre, ior <= 1, a focal length
     that is not positive, or a circle that is no drop in front of this camera.
+
+    ``shape`` is the CLI's ``--shape``: "sphere" (the default), "spheroid:Q", "raindrop[:D_MM]",
+    "pendant:BOND[:NEEDLE]", "profile:FILE.csv" or "silhouette" (the profile measured from the photo given to
+    ``view``/``panorama``). A shaped drop needs ``focal_px``; ``center`` is then the middle of its outline and
+    ``radius`` its largest half-width across the symmetry axis ``drop_axis`` ((x, y, z) in the camera
+    frame, by default (0, -1, 0), the camera's up); ``drop_radius_mm`` is its equal-volume radius (only a
+    raindrop without a diameter needs it). The same checks as the CLI raise ValueError naming the argument.
     """
 
     def __new__(
@@ -82,6 +89,9 @@ class Drop:
         *,
         model: Optional[Literal["perspective", "ortho"]] = None,
         photo_size: Optional[_Size] = None,
+        shape: Optional[str] = None,
+        drop_axis: Optional[Tuple[float, float, float]] = None,
+        drop_radius_mm: Optional[float] = None,
     ) -> "Drop": ...
     @property
     def center(self) -> _Point:
@@ -99,8 +109,18 @@ class Drop:
     def ior(self) -> float:
         """The refractive index mu relative to air."""
     @property
-    def model(self) -> Literal["perspective", "ortho"]:
+    def model(self) -> Literal["perspective", "ortho", "shaped"]:
         """The mapping model."""
+    @property
+    def shape(self) -> str:
+        """The shape as given ("sphere" by default)."""
+    @property
+    def drop_axis(self) -> Optional[Tuple[float, float, float]]:
+        """The symmetry axis given (unit, camera frame); None for the default, the camera's up."""
+    @property
+    def centroid_mm(self) -> Optional[Tuple[float, float, float]]:
+        """A shaped drop's volume centroid, camera frame, mm (for an equal-volume radius of 1 mm unless
+        ``drop_radius_mm`` or the shape fixes it); None for a sphere. Raises ValueError for a silhouette."""
     @property
     def frame(self) -> npt.NDArray[np.float64]:
         """The drop frame as a 3x3 rotation cam_from_drop: columns x_d, y_d, z_d in the camera frame.

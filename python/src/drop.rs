@@ -9,14 +9,18 @@
 
 use crate::arrays::{borrow_photo, image_to_py};
 use crate::errors::{invalid, to_py, warn_all};
-use crate::options::{map_config, size_arg, ViewSpec};
+use crate::options::{map_config, shape_spec, size_arg, ShapeSpec, ViewSpec};
 use crate::warp::WarpMap;
 use drop_undistort::camera::Intrinsics;
+use drop_undistort::cli::shape_args::{measured_model, ShapeFlag};
 use drop_undistort::drop::{DropCircle, DropModel, OrthoModel, PerspectiveModel};
+use drop_undistort::image_buf::LinearImage;
 use drop_undistort::resample::{MapConfig, WarpMap as LibWarpMap};
-use glam::DVec2;
+use drop_undistort::shape::{place, Outline, Placement};
+use glam::{DVec2, DVec3};
 use numpy::{IntoPyArray, PyArray2, PyArray3};
 use pyo3::prelude::*;
+use std::sync::Mutex;
 
 /// A drop in a photo.
 #[pyclass(frozen, name = "Drop", module = "drop_undistort")]
@@ -27,7 +31,13 @@ pub struct PyDrop {
     ior: f64,
     perspective: bool,
     photo_size: Option<(u32, u32)>,
+    shape: ShapeSpec,
+    /// Shaped drops' models by the photo size they were built for (a model costs about a second).
+    shaped: Mutex<Vec<KeptModel>>,
 }
+
+/// A shaped drop's model and the photo size it was built for.
+type KeptModel = (Option<(u32, u32)>, DropModel);
 
 /// A point argument `(x, y)` of finite pixels.
 fn point_arg(name: &str, value: &Bound<'_, PyAny>) -> PyResult<DVec2> {
@@ -42,8 +52,10 @@ fn point_arg(name: &str, value: &Bound<'_, PyAny>) -> PyResult<DVec2> {
 #[pymethods]
 impl PyDrop {
     #[new]
-    #[pyo3(signature = (center, radius, focal_px=None, principal=None, ior=1.333, *, model=None, photo_size=None))]
+    #[pyo3(signature = (center, radius, focal_px=None, principal=None, ior=1.333, *, model=None, photo_size=None, shape=None, drop_axis=None, drop_radius_mm=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         center: &Bound<'_, PyAny>,
         radius: f64,
         focal_px: Option<f64>,
@@ -51,6 +63,9 @@ impl PyDrop {
         ior: f64,
         model: Option<&str>,
         photo_size: Option<&Bound<'_, PyAny>>,
+        shape: Option<&str>,
+        drop_axis: Option<&Bound<'_, PyAny>>,
+        drop_radius_mm: Option<f64>,
     ) -> PyResult<Self> {
         let center = point_arg("center", center)?;
         let min = drop_undistort::drop::circle::MIN_RADIUS_PX;
@@ -77,9 +92,21 @@ impl PyDrop {
             Some(other) => return Err(invalid("model", other, "must be ortho or perspective")),
         };
         let photo_size = photo_size.map(|s| size_arg("photo_size", s)).transpose()?;
-        let drop = Self { circle, focal_px, principal, ior, perspective, photo_size };
-        // Fail now, not at the first view, when the circle is no drop for this camera.
-        if drop.geometry_known() {
+        let shape = shape_spec(shape, drop_axis, drop_radius_mm)?;
+        if let Some(name) = shape.name() {
+            if focal_px.is_none() {
+                return Err(invalid("shape", name, "needs the camera's focal length: give focal_px"));
+            }
+            if !perspective {
+                return Err(invalid("model", "ortho", "is for spheres; a shape needs the exact model"));
+            }
+        }
+        warn_all(py, &shape.sphere_warnings())?;
+        let shaped = Mutex::new(Vec::new());
+        let drop = Self { circle, focal_px, principal, ior, perspective, photo_size, shape, shaped };
+        // Fail now, not at the first view, when the circle is no drop for this camera (a silhouette waits
+        // for its photo).
+        if drop.geometry_known() && drop.shape.flag != Some(ShapeFlag::Silhouette) {
             drop.model_for(drop.photo_size)?;
         }
         Ok(drop)
@@ -115,13 +142,39 @@ impl PyDrop {
         self.ior
     }
 
-    /// The mapping model: "perspective" (exact central) or "ortho" (the paper's orthographic).
+    /// The mapping model: "perspective" (exact central), "ortho" (the paper's orthographic) or "shaped".
     #[getter]
     fn model(&self) -> &'static str {
-        if self.perspective {
-            "perspective"
-        } else {
-            "ortho"
+        match (self.shape.name(), self.perspective) {
+            (Some(_), _) => "shaped",
+            (None, true) => "perspective",
+            (None, false) => "ortho",
+        }
+    }
+
+    /// The drop's shape as given ("sphere" by default, or e.g. "raindrop:4", "silhouette").
+    #[getter]
+    fn shape(&self) -> String {
+        self.shape.name().unwrap_or_else(|| "sphere".to_owned())
+    }
+
+    /// The drop's symmetry axis given (x, y, z), camera frame, unit; None for the default, the camera's up.
+    #[getter]
+    fn drop_axis(&self) -> Option<(f64, f64, f64)> {
+        self.shape.axis.map(|a| (a.x, a.y, a.z))
+    }
+
+    /// A shaped drop's centroid (x, y, z), camera frame, mm (a scale-free shape: for an equal-volume radius
+    /// of 1 mm unless drop_radius_mm is given); None for a sphere. Raises ValueError for a silhouette,
+    /// which is measured from the photo.
+    #[getter]
+    fn centroid_mm(&self) -> PyResult<Option<(f64, f64, f64)>> {
+        if self.shape.name().is_none() {
+            return Ok(None);
+        }
+        match self.model_for(self.photo_size)?.0 {
+            DropModel::Shaped(m) => Ok(Some((m.drop.center.x, m.drop.center.y, m.drop.center.z))),
+            _ => Ok(None),
         }
     }
 
@@ -157,14 +210,15 @@ impl PyDrop {
     fn __repr__(&self) -> String {
         let opt = |v: Option<f64>| v.map_or("None".to_owned(), |v| format!("{v}"));
         format!(
-            "Drop(center=({}, {}), radius={}, focal_px={}, principal={}, ior={}, model='{}')",
+            "Drop(center=({}, {}), radius={}, focal_px={}, principal={}, ior={}, model='{}'{})",
             self.circle.center.x,
             self.circle.center.y,
             self.circle.radius_px,
             opt(self.focal_px),
             self.principal.map_or("None".to_owned(), |p| format!("({}, {})", p.x, p.y)),
             self.ior,
-            self.model()
+            self.model(),
+            self.shape.name().map_or(String::new(), |n| format!(", shape='{n}'"))
         )
     }
 
@@ -262,8 +316,27 @@ impl PyDrop {
     }
 
     /// The mapping model for a photo of `photo_size` (None: not known, which the perspective model allows
-    /// only with a principal point), with the warnings the CLI would print.
+    /// only with a principal point), with the warnings the CLI would print. A silhouette needs the photo.
     pub fn model_for(&self, photo_size: Option<(u32, u32)>) -> PyResult<(DropModel, Vec<String>)> {
+        self.model_with_photo_inner(photo_size, None)
+    }
+
+    /// [`Self::model_for`] with the photo at hand (`view`, `panorama`: a silhouette is measured from it),
+    /// the interpreter released while a shaped model is built.
+    fn model_with_photo(
+        &self,
+        py: Python<'_>,
+        photo_size: Option<(u32, u32)>,
+        photo: Option<&LinearImage>,
+    ) -> PyResult<(DropModel, Vec<String>)> {
+        py.detach(|| self.model_with_photo_inner(photo_size, photo))
+    }
+
+    fn model_with_photo_inner(
+        &self,
+        photo_size: Option<(u32, u32)>,
+        photo: Option<&LinearImage>,
+    ) -> PyResult<(DropModel, Vec<String>)> {
         let mut warnings = Vec::new();
         if let Some((w, h)) = photo_size {
             let c = self.circle.center;
@@ -286,9 +359,49 @@ impl PyDrop {
             return Ok((DropModel::Ortho(OrthoModel::new(self.circle, self.ior).map_err(to_py)?), warnings));
         }
         let camera = self.camera(photo_size)?;
+        if let Some(flag) = &self.shape.flag {
+            let (model, more) = self.shaped_model(flag, photo_size, photo, &camera)?;
+            warnings.extend(more);
+            return Ok((model, warnings));
+        }
         let model = PerspectiveModel::from_circle(&self.circle, camera, self.ior, "center/radius").map_err(to_py)?;
         warnings.extend(model.fold_warning());
         Ok((DropModel::Perspective(model), warnings))
+    }
+
+    /// The shaped drop's model for `camera` (a photo of `photo_size`): kept from an earlier call, or placed
+    /// from the circle (named shapes) or measured from `photo` (a silhouette, not kept: it is the photo's).
+    fn shaped_model(
+        &self,
+        flag: &ShapeFlag,
+        photo_size: Option<(u32, u32)>,
+        photo: Option<&LinearImage>,
+        camera: &drop_undistort::camera::Intrinsics,
+    ) -> PyResult<(DropModel, Vec<String>)> {
+        let outline = Outline::Circle(self.circle);
+        let axis = self.shape.axis;
+        let shape = match flag {
+            ShapeFlag::Named(shape) => shape.clone(),
+            ShapeFlag::Silhouette => {
+                let photo = photo.ok_or_else(|| {
+                    invalid("shape", "silhouette", "is measured from the photo: use view() or panorama() with it")
+                })?;
+                let radius = self.shape.radius_mm.unwrap_or(1.0);
+                let (model, warnings, _) =
+                    measured_model(&outline, photo, camera, axis.unwrap_or(DVec3::NEG_Y), self.ior, radius)
+                        .map_err(to_py)?;
+                return Ok((DropModel::Shaped(Box::new(model)), warnings));
+            }
+        };
+        let mut cache = self.shaped.lock().map_err(|_| invalid("Drop", "model", "a model build failed earlier"))?;
+        if let Some((_, model)) = cache.iter().find(|(size, _)| *size == photo_size || self.principal.is_some()) {
+            return Ok((model.clone(), Vec::new()));
+        }
+        let placement = Placement { shape, axis_cam: axis, radius_mm: self.shape.radius_mm, ior: self.ior };
+        let (model, warnings) = place(&placement, &outline, camera).map_err(to_py)?;
+        let model = DropModel::Shaped(Box::new(model));
+        cache.push((photo_size, model.clone()));
+        Ok((model, warnings))
     }
 
     /// The photo's camera (perspective model only).
@@ -331,10 +444,10 @@ impl PyDrop {
         config: &MapConfig,
     ) -> PyResult<Bound<'py, PyArray3<f32>>> {
         let photo = borrow_photo("photo", photo)?;
-        let (model, warnings) = self.model_for(Some(photo.size))?;
+        let image = photo.to_linear(py)?;
+        let (model, warnings) = self.model_with_photo(py, Some(photo.size), Some(&image))?;
         let view = spec.build(&model, config)?;
         warn_all(py, &warnings)?;
-        let image = photo.to_linear(py)?;
         let size = photo.size;
         let out = py.detach(|| LibWarpMap::build(&model, &view, size, config).apply(&image)).map_err(to_py)?;
         image_to_py(py, out)

@@ -2,11 +2,14 @@
 //! argument named in each message.
 
 use crate::errors::invalid;
+use drop_undistort::cli::shape_args::{ignored_for_a_sphere, ShapeFlag};
 use drop_undistort::drop::DropModel;
 use drop_undistort::optics::Polarization;
 use drop_undistort::radiometry::Correction;
 use drop_undistort::resample::{Interpolation, MapConfig};
+use drop_undistort::shape::Shape;
 use drop_undistort::view::{EquirectView, FisheyeView, Orientation, PerspectiveView, View};
+use glam::DVec3;
 use pyo3::prelude::*;
 
 /// The largest output side accepted, pixels (the CLI's limit).
@@ -131,4 +134,69 @@ impl ViewSpec {
         }
         Ok(view)
     }
+}
+
+/// A drop's shape arguments (`shape`, `drop_axis`, `drop_radius_mm`), checked as the CLI checks `--shape`,
+/// `--drop-axis` and `--drop-radius-mm`.
+#[derive(Clone, Debug, Default)]
+pub struct ShapeSpec {
+    /// The shape; `None` for a sphere (also when `shape="sphere"` is given).
+    pub flag: Option<ShapeFlag>,
+    /// The unit symmetry axis in the camera frame; `None`: the camera's up.
+    pub axis: Option<DVec3>,
+    /// The equal-volume radius, mm.
+    pub radius_mm: Option<f64>,
+}
+
+impl ShapeSpec {
+    /// The shape's name as given (`None` for a sphere).
+    pub fn name(&self) -> Option<String> {
+        self.flag.as_ref().map(|f| match f {
+            ShapeFlag::Named(shape) => shape.name(self.radius_mm.unwrap_or(1.0)),
+            ShapeFlag::Silhouette => "silhouette".to_owned(),
+        })
+    }
+
+    /// The CLI's warnings for a sphere given an axis or a size.
+    pub fn sphere_warnings(&self) -> Vec<String> {
+        if self.flag.is_some() {
+            return Vec::new();
+        }
+        ignored_for_a_sphere([("drop_axis", self.axis.is_some()), ("drop_radius_mm", self.radius_mm.is_some())])
+    }
+}
+
+/// The shape arguments of `Drop`, checked (see [`ShapeSpec`]).
+pub fn shape_spec(
+    shape: Option<&str>,
+    drop_axis: Option<&Bound<'_, PyAny>>,
+    drop_radius_mm: Option<f64>,
+) -> PyResult<ShapeSpec> {
+    let flag = shape.map(|s| ShapeFlag::parse(s, "shape")).transpose().map_err(crate::errors::to_py)?;
+    let flag = flag.filter(|f| *f != ShapeFlag::Named(Shape::Sphere));
+    let axis = drop_axis
+        .map(|a| {
+            let shown = || a.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into());
+            let (x, y, z) = a
+                .extract::<(f64, f64, f64)>()
+                .map_err(|_| invalid("drop_axis", shown(), "must be (x, y, z) in the camera frame"))?;
+            let v = DVec3::new(x, y, z);
+            v.try_normalize()
+                .filter(|u| u.is_finite())
+                .ok_or_else(|| invalid("drop_axis", format!("{x},{y},{z}"), "must be a non-zero vector"))
+        })
+        .transpose()?;
+    if let Some(r) = drop_radius_mm {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(invalid("drop_radius_mm", r, "must be positive"));
+        }
+    }
+    if flag == Some(ShapeFlag::Named(Shape::Raindrop { diameter_mm: None })) && drop_radius_mm.is_none() {
+        return Err(invalid(
+            "shape",
+            "raindrop",
+            "a circle has no axis ratio to size the raindrop by: give shape='raindrop:D_MM' or drop_radius_mm",
+        ));
+    }
+    Ok(ShapeSpec { flag, axis, radius_mm: drop_radius_mm })
 }

@@ -2,14 +2,16 @@
 
 use crate::arrays::image_to_py;
 use crate::errors::{invalid, to_py};
-use drop_undistort::drop::DropFrame;
-use drop_undistort::scene::{load_scene, DropSource, RenderPlan};
+use drop_undistort::cli::render::truth_drop;
+use drop_undistort::scene::{load_scene, RenderPlan};
 use pyo3::prelude::*;
 use std::path::PathBuf;
 
 /// Renders the scene file at `scene_path`: (float32 H×W×4 linear radiance, truth dict). The truth holds
-/// the camera, each drop's circle fitted to its exact silhouette (what `Drop(center, radius)` expects; None
-/// below 2 px), centre and radius in mm and index, and the effects report at output exposure `exposure`.
+/// the camera, each drop as the CLI's truth JSON has it (`cli::render::truth_drop`: its circle fitted to
+/// its exact silhouette, what `Drop(center, radius)` expects, None below 2 px; a shaped drop's the mean
+/// circle of its predicted outline, with its shape, axis and outline ellipse; centre and radius in mm,
+/// index, velocity, dispersion, source), and the effects report at output exposure `exposure`.
 #[pyfunction]
 #[pyo3(signature = (scene_path, *, exposure=1.0))]
 pub fn render<'py>(
@@ -25,25 +27,7 @@ pub fn render<'py>(
             let scene = load_scene(&scene_path)?;
             let RenderPlan { config, report, .. } = scene.plan(exposure);
             let image = scene.render(&config).image;
-            let drops: Vec<_> = scene
-                .drops
-                .iter()
-                .map(|d| {
-                    let s = d.drop.spec.sphere;
-                    let circle = DropFrame::from_sphere(s.center, s.radius)
-                        .ok()
-                        .and_then(|f| f.silhouette_circle(&scene.camera))
-                        .map(|c| [c.center.x, c.center.y, c.radius_px]);
-                    let source = match d.source {
-                        DropSource::Listed(k) => format!("drop[{k}]"),
-                        DropSource::Rain => "rain".to_owned(),
-                    };
-                    serde_json::json!({
-                        "circle": circle, "center_mm": s.center.to_array(), "radius_mm": s.radius,
-                        "ior": d.drop.spec.ior, "source": source,
-                    })
-                })
-                .collect();
+            let drops: Vec<_> = scene.drops.iter().map(truth_drop(&scene)).collect();
             let truth = serde_json::json!({
                 "scene": scene_path.display().to_string(),
                 "camera": { "width": scene.width, "height": scene.height, "intrinsics": scene.camera },

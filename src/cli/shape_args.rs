@@ -49,19 +49,26 @@ pub struct PairShapeArgs {
     pub drop_axis: Vec<DVec3>,
 }
 
+/// One drop's shape (`None`: a sphere) and symmetry axis (`None`: the camera's up).
+pub type DropShapeChoice = (Option<ShapeFlag>, Option<DVec3>);
+
 impl PairShapeArgs {
     /// Each of the two drops' shape (`None`: a sphere) and axis; a flag given more than twice is an error,
     /// and `--drop-axis` for two spheres a warning.
-    pub fn per_drop(&self) -> Result<([(Option<ShapeFlag>, Option<DVec3>); 2], Vec<String>)> {
+    pub fn per_drop(&self) -> Result<([DropShapeChoice; 2], Vec<String>)> {
         let pick = |flag: &str, n: usize, k: usize| -> Result<Option<usize>> {
             match n {
                 0 => Ok(None),
                 1 => Ok(Some(0)),
                 2 => Ok(Some(k)),
-                _ => Err(Error::invalid(flag, format!("{n} values"), "give it once (both drops) or twice (one per --drop)")),
+                _ => Err(Error::invalid(
+                    flag,
+                    format!("{n} values"),
+                    "give it once (both drops) or twice (one per --drop)",
+                )),
             }
         };
-        let mut out: [(Option<ShapeFlag>, Option<DVec3>); 2] = [(None, None), (None, None)];
+        let mut out: [DropShapeChoice; 2] = [(None, None), (None, None)];
         for (k, slot) in out.iter_mut().enumerate() {
             let shape = pick("--shape", self.shape.len(), k)?.map(|i| self.shape[i].clone());
             let shape = shape.filter(|s| *s != ShapeFlag::Named(Shape::Sphere));
@@ -162,15 +169,17 @@ impl ShapeArgs {
     /// Warnings for flags that a sphere does not use.
     #[must_use]
     pub fn sphere_warnings(&self) -> Vec<String> {
-        let mut w = Vec::new();
-        if self.drop_axis.is_some() {
-            w.push("--drop-axis is ignored for a sphere".to_owned());
-        }
-        if self.drop_radius_mm.is_some() {
-            w.push("--drop-radius-mm is ignored for a sphere".to_owned());
-        }
-        w
+        ignored_for_a_sphere([
+            ("--drop-axis", self.drop_axis.is_some()),
+            ("--drop-radius-mm", self.drop_radius_mm.is_some()),
+        ])
     }
+}
+
+/// "NAME is ignored for a sphere" for each of the given (`true`) names (the CLI's flags, Python's arguments).
+#[must_use]
+pub fn ignored_for_a_sphere(given: [(&str, bool); 2]) -> Vec<String> {
+    given.iter().filter(|(_, g)| *g).map(|(name, _)| format!("{name} is ignored for a sphere")).collect()
 }
 
 /// The model of the drop whose profile is measured from `photo`'s outline (`--shape silhouette`, about

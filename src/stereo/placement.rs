@@ -127,7 +127,10 @@ pub fn placed_model(
             return Err(Error::invalid(
                 "--drop-distance-mm",
                 z,
-                format!("the {} drop's own size sets its distance: leave out --drop-distance-mm", model.drop.profile.name),
+                format!(
+                    "the {} drop's own size sets its distance: leave out --drop-distance-mm",
+                    model.drop.profile.name
+                ),
             ))
         }
         DropScale::DistanceMm(z) if !(z.is_finite() && z > 0.0) => {
