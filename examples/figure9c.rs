@@ -2,11 +2,12 @@
 //! rendered in front of a city panorama, then undistorted through the library twice: with the profile
 //! measured from the render's own outline (`--shape silhouette`: `shape::measure_silhouette`, its meridian
 //! smoothed by `cli::meridian_fit` as the command does) and with a sphere of the same equal-volume radius
-//! at the same centroid. Writes docs/figure9c.png (photo | silhouette view | sphere view, labelled) and the
-//! three pictures apart, and prints each model's mapping error against the exact tracer of the true drop:
-//! over the fully trusted pixels of its view (alpha 1), the angle between the view pixel's direction and
-//! the direction the true drop shows at the photo pixel the model samples for it. The raw measured meridian
-//! (before smoothing) is measured the same way, for the record.
+//! at the same centroid. Writes docs/figure9c.png (photo | silhouette view | sphere view, labelled) and
+//! prints each model's mapping error against the exact tracer of the true drop: over the fully trusted
+//! pixels of its view (alpha 1), the angle between the view pixel's direction and the direction the true
+//! drop shows at the photo pixel the model samples for it; and, cheaper, over photo pixels near the drop,
+//! the angle between the model's and the true drop's directions, also for the raw measured meridian
+//! (before smoothing), whose view is too slow to build.
 //!
 //!     cargo run --release --example figure9c
 
@@ -15,7 +16,6 @@ use drop_undistort::cli::meridian_fit::smoothed;
 use drop_undistort::drop::{DropCircle, DropModel};
 use drop_undistort::geometry::angle_between;
 use drop_undistort::image_buf::LinearImage;
-use drop_undistort::io::{encode_image, BitDepth};
 use drop_undistort::numeric::percentile;
 use drop_undistort::radiometry::srgb::linear_to_srgb;
 use drop_undistort::render::shaped::silhouette_ellipse;
@@ -81,15 +81,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let crop = photo_crop(&photo, &truth_drop, &camera);
     let docs = root.join("docs");
     std::fs::create_dir_all(&docs)?;
-    encode_image(&photo, &docs.join("figure9c_photo.png"), BitDepth::Eight)?;
-    encode_image(&views[0].0, &docs.join("figure9c_silhouette.png"), BitDepth::Eight)?;
-    encode_image(&views[1].0, &docs.join("figure9c_sphere.png"), BitDepth::Eight)?;
     let panels =
         [(&crop, "photo (rendered)".to_owned()), (&views[0].0, views[0].1.clone()), (&views[1].0, views[1].1.clone())];
     labelled(&panels, &docs.join("figure9c.png"))?;
-    println!(
-        "wrote docs/figure9c.png, docs/figure9c_photo.png, docs/figure9c_silhouette.png, docs/figure9c_sphere.png"
-    );
+    println!("wrote docs/figure9c.png");
     Ok(())
 }
 

@@ -83,7 +83,7 @@ fn spheroid_drops_triangulate_onto_the_plane_with_their_shape_and_not_as_spheres
     let shape = Shape::Spheroid { q: Q };
     let placement = Placement { shape, axis_cam: None, radius_mm: None, ior: IOR };
     let place = |k: usize| {
-        let outline = Outline::Ellipse(ellipses[k].clone());
+        let outline = Outline::Ellipse(ellipses[k]);
         place_shaped(&circles[k], &outline, &scene.camera, &placement, DropScale::RadiusMm(RADIUS_MM)).unwrap().0
     };
     let drops = [place(0), place(1)];
