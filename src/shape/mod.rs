@@ -10,6 +10,7 @@
 pub mod chuang_beard;
 pub mod inverse;
 pub mod inverse_grid;
+pub mod meridian_fit;
 pub mod model;
 pub mod outline;
 pub mod pendant;
