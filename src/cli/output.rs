@@ -3,7 +3,9 @@
 //! The `-o` rule, the same for a file and a folder: missing parent folders are created, and removed again if
 //! the run fails (only those this run created). Each file is written atomically (a temporary in its folder,
 //! then a rename), and when any write fails every file this run wrote is removed again, so a failed run
-//! leaves the disk as it found it (except files it replaced, which cannot be brought back).
+//! leaves the disk as it found it (except files it replaced, which cannot be brought back). The files are
+//! flushed to disk once, when the writer commits ([`Writer::commit`]: one `syncfs` on Linux), or, for the
+//! frames of a sequence, once at the end of the run ([`Writer::keep`], then [`crate::io::sync_files`]).
 //!
 //! Images are encoded with [`EncodedImage::encode`], which also measures the coverage a user sees in the file:
 //! the share of pixels whose written alpha is above 0 and the share whose written alpha is 1. PNGs are
@@ -13,9 +15,8 @@
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::io::{
-    alpha_as_written, encode_image_bytes_with, write_file_atomically, BitDepth, Compression, OutputFormat,
+    encode_image_counted, sync_files, write_file_atomically_deferred, AlphaCounts, BitDepth, Compression, OutputFormat,
 };
-use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -53,19 +54,11 @@ pub struct Coverage {
 }
 
 impl Coverage {
-    /// The coverage of `image` as written in `format` at `depth`.
+    /// The coverage the encoder counted.
     #[must_use]
-    pub fn of(image: &LinearImage, format: OutputFormat, depth: BitDepth) -> Self {
-        let n = image.pixels.len().max(1) as f64;
-        let (any, full) = image
-            .pixels
-            .par_iter()
-            .map(|p| {
-                let a = alpha_as_written(p[3], format, depth);
-                (usize::from(a > 0.0), usize::from(a >= 1.0))
-            })
-            .reduce(|| (0, 0), |x, y| (x.0 + y.0, x.1 + y.1));
-        Self { has_data: any as f64 / n, fully_trusted: full as f64 / n }
+    pub fn from_counts(counts: AlphaCounts) -> Self {
+        let n = counts.total.max(1) as f64;
+        Self { has_data: counts.nonzero as f64 / n, fully_trusted: counts.full as f64 / n }
     }
 
     /// `97.3% has data (alpha>0), 69.3% fully trusted (alpha=1)`.
@@ -111,12 +104,12 @@ impl EncodedImage {
         depth: BitDepth,
         compression: Compression,
     ) -> Result<Self> {
-        let bytes = encode_image_bytes_with(image, format, depth, compression)?;
+        let (bytes, counts) = encode_image_counted(image, format, depth, compression)?;
         Ok(Self {
             file: PendingFile { path: path.into(), bytes },
             width: image.width,
             height: image.height,
-            coverage: Coverage::of(image, format, depth),
+            coverage: Coverage::from_counts(counts),
         })
     }
 
@@ -143,10 +136,11 @@ impl Writer {
         Self::default()
     }
 
-    /// Writes `file` atomically, creating its missing parent folders; on failure removes everything this run
-    /// wrote (and the folders it created) and returns the error.
+    /// Writes `file` atomically (not yet flushed to disk), creating its missing parent folders; on failure
+    /// removes everything this run wrote (and the folders it created) and returns the error.
     pub fn write(&mut self, file: &PendingFile) -> Result<()> {
-        let result = self.create_parents(&file.path).and_then(|()| write_file_atomically(&file.path, &file.bytes));
+        let result =
+            self.create_parents(&file.path).and_then(|()| write_file_atomically_deferred(&file.path, &file.bytes));
         match result {
             Ok(()) => {
                 self.files.push(file.path.clone());
@@ -170,9 +164,23 @@ impl Writer {
         &self.files
     }
 
-    /// Keeps everything written.
-    pub fn commit(mut self) {
+    /// Flushes everything written to disk (one `syncfs` per file system on Linux) and keeps it; if the flush
+    /// fails, removes it all again and returns the error.
+    pub fn commit(mut self) -> Result<()> {
+        if let Err(e) = sync_files(&self.files) {
+            self.roll_back();
+            return Err(e);
+        }
         self.committed = true;
+        Ok(())
+    }
+
+    /// Keeps everything written without flushing it, returning the files for one [`crate::io::sync_files`]
+    /// later (the frames of a sequence, flushed together at the end of the run).
+    #[must_use]
+    pub fn keep(mut self) -> Vec<PathBuf> {
+        self.committed = true;
+        std::mem::take(&mut self.files)
     }
 
     /// Removes the files written and then the folders created (deepest first).
@@ -221,8 +229,7 @@ impl Drop for Writer {
 pub fn write_all_or_nothing(files: &[PendingFile]) -> Result<()> {
     let mut writer = Writer::new();
     writer.write_all(files)?;
-    writer.commit();
-    Ok(())
+    writer.commit()
 }
 
 /// Checks, before anything is computed, that `path` can be a folder or have one created for it: it is not an
@@ -347,9 +354,10 @@ mod tests {
         image.pixels[1][3] = 0.001; // 8-bit code 0: no data in a PNG
         image.pixels[2][3] = 0.999; // 8-bit code 255: trusted in a PNG
         image.pixels[3][3] = 1.0;
-        let png = Coverage::of(&image, OutputFormat::Png, BitDepth::Eight);
+        let coverage = |format| EncodedImage::encode(&image, "x", format, BitDepth::Eight).unwrap().coverage;
+        let png = coverage(OutputFormat::Png);
         assert_eq!((png.has_data, png.fully_trusted), (0.5, 0.5));
-        let exr = Coverage::of(&image, OutputFormat::Exr, BitDepth::Eight);
+        let exr = coverage(OutputFormat::Exr);
         assert_eq!((exr.has_data, exr.fully_trusted), (0.75, 0.25));
         assert_eq!(png.describe(), "50.0% has data (alpha>0), 50.0% fully trusted (alpha=1)");
     }

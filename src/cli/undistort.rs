@@ -286,7 +286,7 @@ fn write_outputs(args: &UndistortArgs, images: &[(EncodedImage, ViewReport)], mu
     if let Some(json) = &args.json {
         writer.write(&PendingFile::json(json, &report)?)?;
     }
-    writer.commit();
+    writer.commit()?;
     Ok(report)
 }
 

@@ -212,23 +212,20 @@ pub fn linear_from_samples(samples: Samples<'_>, channels: usize, notes: &mut Ve
 }
 
 /// Interleaved grey, grey + alpha, RGB or RGBA samples to RGBA: `colour` maps one colour sample, `alpha`
-/// one alpha sample; alpha is 1 when the input has none.
+/// one alpha sample; alpha is 1 when the input has none (more than four channels: the first four).
 fn expand<T: Copy>(
     samples: &[T],
     channels: usize,
     colour: impl Fn(T) -> f32,
     alpha: impl Fn(T) -> f32,
 ) -> Vec<[f32; 4]> {
-    samples
-        .chunks_exact(channels)
-        .map(|p| match *p {
-            [l] => [colour(l), colour(l), colour(l), 1.0],
-            [l, a] => [colour(l), colour(l), colour(l), alpha(a)],
-            [r, g, b] => [colour(r), colour(g), colour(b), 1.0],
-            [r, g, b, a, ..] => [colour(r), colour(g), colour(b), alpha(a)],
-            [] => [0.0; 4],
-        })
-        .collect()
+    // One loop per layout, so that the per-pixel work has no branch on the layout.
+    match channels {
+        1 => samples.iter().map(|&l| [colour(l), colour(l), colour(l), 1.0]).collect(),
+        2 => samples.chunks_exact(2).map(|p| [colour(p[0]), colour(p[0]), colour(p[0]), alpha(p[1])]).collect(),
+        3 => samples.chunks_exact(3).map(|p| [colour(p[0]), colour(p[1]), colour(p[2]), 1.0]).collect(),
+        n => samples.chunks_exact(n).map(|p| [colour(p[0]), colour(p[1]), colour(p[2]), alpha(p[3])]).collect(),
+    }
 }
 
 /// Repairs linear float pixels in place, noting each kind of repair with its count: NaN or infinite RGB

@@ -14,7 +14,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use image::{DynamicImage, ImageBuffer, ImageFormat};
 use rayon::prelude::*;
 
-use super::srgb_codes::srgb8_code;
+use super::srgb_codes::Srgb8Codes;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::radiometry::srgb::linear_to_srgb;
@@ -76,16 +76,26 @@ pub fn encode_image(image: &LinearImage, path: &Path, depth: BitDepth) -> Result
     write_file_atomically(path, &bytes)
 }
 
-/// Writes `bytes` to `path` atomically (a temporary file in the same folder, then a rename), failing with
-/// [`Error::ImageWrite`] naming `path`; no partial file is left behind. The folder must exist.
+/// Writes `bytes` to `path` atomically (a temporary file in the same folder, flushed to disk, then a rename),
+/// failing with [`Error::ImageWrite`] naming `path`; no partial file is left behind. The folder must exist.
 pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    replace_file(path, bytes, true)
+}
+
+/// Writes `bytes` to `path` atomically as [`write_file_atomically`] does, without flushing it to disk: the
+/// target is replaced whole (never half-written, even if the process dies), but it is durable against a power
+/// loss only after [`sync_files`]. One flush for many files instead of one each: a flush costs 4–5 ms of wall
+/// time per file on the development machine, as much as encoding a 512×384 frame.
+pub fn write_file_atomically_deferred(path: &Path, bytes: &[u8]) -> Result<()> {
+    replace_file(path, bytes, false)
+}
+
+/// A temporary in `path`'s folder, written whole (and flushed with `sync`), renamed over `path`.
+fn replace_file(path: &Path, bytes: &[u8], sync: bool) -> Result<()> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let fail = |reason: String| write_error(path, reason);
     let name = path.file_name().ok_or_else(|| fail("not a file path".into()))?.to_string_lossy();
-    let folder = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
+    let folder = folder_of(path);
     if !folder.is_dir() {
         return Err(fail(format!("folder '{}' does not exist", folder.display())));
     }
@@ -96,13 +106,50 @@ pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
         .write(true)
         .create_new(true)
         .open(&temporary)
-        .and_then(|mut file| file.write_all(bytes).and_then(|()| file.sync_all()))
+        .and_then(|mut file| file.write_all(bytes).and_then(|()| if sync { file.sync_all() } else { Ok(()) }))
         .and_then(|()| fs::rename(&temporary, path));
     written.map_err(|e| {
         // Best effort: the temporary may not exist if creating it was what failed.
         let _ = fs::remove_file(&temporary);
         fail(e.to_string())
     })
+}
+
+/// The folder a file path is in (`.` for a bare name).
+fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
+/// Flushes `files` (written by [`write_file_atomically_deferred`]) and their folders' entries to disk. On
+/// Linux one `syncfs` per file system holding them (it also waits for other programs' unwritten data on that
+/// file system); elsewhere an `fsync` of each file. Fails with [`Error::ImageWrite`] naming the first file of
+/// the file system that could not be flushed.
+pub fn sync_files(files: &[std::path::PathBuf]) -> Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let mut synced: Vec<u64> = Vec::new();
+        for path in files {
+            let folder = fs::File::open(folder_of(path)).map_err(|e| write_error(path, e.to_string()))?;
+            let device = folder.metadata().map_err(|e| write_error(path, e.to_string()))?.dev();
+            if !synced.contains(&device) {
+                rustix::fs::syncfs(&folder).map_err(|e| write_error(path, format!("cannot flush to disk: {e}")))?;
+                synced.push(device);
+            }
+        }
+        Ok(())
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        files.iter().try_for_each(|path| {
+            fs::File::open(path)
+                .and_then(|f| f.sync_all())
+                .map_err(|e| write_error(path, format!("cannot flush to disk: {e}")))
+        })
+    }
 }
 
 /// Encodes `image` in memory as a complete file of the given format, PNGs at [`Compression::Fast`].
@@ -123,6 +170,35 @@ pub fn encode_image_bytes_with(
     depth: BitDepth,
     compression: Compression,
 ) -> Result<Vec<u8>> {
+    encode_image_counted(image, format, depth, compression).map(|(bytes, _)| bytes)
+}
+
+/// How many pixels of an encoded image hold an alpha above 0, and how many alpha 1, counted on the values
+/// written (an 8-bit alpha of 0.998 is written as 255, i.e. 1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AlphaCounts {
+    /// Pixels.
+    pub total: usize,
+    /// Pixels whose written alpha is above 0.
+    pub nonzero: usize,
+    /// Pixels whose written alpha is 1.
+    pub full: usize,
+}
+
+impl AlphaCounts {
+    fn add(self, other: Self) -> Self {
+        Self { total: self.total + other.total, nonzero: self.nonzero + other.nonzero, full: self.full + other.full }
+    }
+}
+
+/// Encodes `image` as [`encode_image_bytes_with`] does, counting the written alpha on the way (the counts
+/// [`alpha_as_written`] gives pixel by pixel, without a second pass).
+pub fn encode_image_counted(
+    image: &LinearImage,
+    format: OutputFormat,
+    depth: BitDepth,
+    compression: Compression,
+) -> Result<(Vec<u8>, AlphaCounts)> {
     let label = match format {
         OutputFormat::Png => "<in-memory png>",
         OutputFormat::Tiff => "<in-memory tiff>",
@@ -133,15 +209,24 @@ pub fn encode_image_bytes_with(
     if w == 0 || h == 0 || image.pixels.len() as u64 != u64::from(w) * u64::from(h) {
         return Err(fail(format!("a {w}×{h} image cannot hold {} pixels", image.pixels.len())));
     }
-    match format {
-        OutputFormat::Png => encode_png(image, depth, compression).map_err(fail),
-        OutputFormat::Tiff => encode_with_image(integer_buffer(image, depth), ImageFormat::Tiff).map_err(fail),
-        OutputFormat::Exr => {
-            let linear = image.pixels.iter().flatten().map(|&v| if v.is_nan() { 0.0 } else { v }).collect();
-            let buffer = ImageBuffer::from_raw(w, h, linear).map(DynamicImage::ImageRgba32F);
-            encode_with_image(buffer, ImageFormat::OpenExr).map_err(fail)
-        }
+    if format == OutputFormat::Exr {
+        let linear = image.pixels.iter().flatten().map(|&v| if v.is_nan() { 0.0 } else { v }).collect();
+        let buffer = ImageBuffer::from_raw(w, h, linear).map(DynamicImage::ImageRgba32F);
+        let counts = image.pixels.iter().fold(AlphaCounts::default(), |c, p| {
+            let a = alpha_as_written(p[3], format, depth);
+            c.add(AlphaCounts { total: 1, nonzero: usize::from(a > 0.0), full: usize::from(a >= 1.0) })
+        });
+        return Ok((encode_with_image(buffer, ImageFormat::OpenExr).map_err(fail)?, counts));
     }
+    let (data, counts) = match depth {
+        BitDepth::Eight => integer_codes::<1>(image),
+        BitDepth::Sixteen => integer_codes::<2>(image),
+    };
+    let bytes = match format {
+        OutputFormat::Png => encode_png(image, depth, data, compression),
+        _ => encode_with_image(integer_buffer(image, depth, data), ImageFormat::Tiff),
+    };
+    Ok((bytes.map_err(fail)?, counts))
 }
 
 /// The PNG encoder's effort: the DEFLATE level and the row filter, set on the `png` crate directly.
@@ -172,12 +257,17 @@ impl Compression {
     }
 }
 
-/// An 8- or 16-bit sRGB RGBA PNG: the codes are written straight into the PNG's byte order (big-endian for
-/// 16 bits), rows in parallel, with no intermediate image.
-fn encode_png(image: &LinearImage, depth: BitDepth, compression: Compression) -> std::result::Result<Vec<u8>, String> {
-    let (bits, data) = match depth {
-        BitDepth::Eight => (png::BitDepth::Eight, integer_codes::<1>(image)),
-        BitDepth::Sixteen => (png::BitDepth::Sixteen, integer_codes::<2>(image)),
+/// An 8- or 16-bit sRGB RGBA PNG of `image`'s size from its codes `data` in the PNG's byte order (big-endian
+/// for 16 bits).
+fn encode_png(
+    image: &LinearImage,
+    depth: BitDepth,
+    data: Vec<u8>,
+    compression: Compression,
+) -> std::result::Result<Vec<u8>, String> {
+    let bits = match depth {
+        BitDepth::Eight => png::BitDepth::Eight,
+        BitDepth::Sixteen => png::BitDepth::Sixteen,
     };
     let mut out = Vec::with_capacity(data.len() / 2 + 1024);
     let mut encoder = png::Encoder::new(&mut out, image.width, image.height);
@@ -192,33 +282,48 @@ fn encode_png(image: &LinearImage, depth: BitDepth, compression: Compression) ->
     Ok(out)
 }
 
-/// The sRGB RGBA codes of `image`, `BYTES` = 1 (8-bit) or 2 (16-bit, big-endian) per channel, pixels in
-/// parallel; the order is kept, so the bytes do not depend on the number of threads.
-fn integer_codes<const BYTES: usize>(image: &LinearImage) -> Vec<u8> {
+/// Pixels per parallel chunk of [`integer_codes`].
+const CODE_CHUNK: usize = 4096;
+
+/// The sRGB RGBA codes of `image`, `BYTES` = 1 (8-bit) or 2 (16-bit, big-endian) per channel, with the
+/// counts of the written alpha; pixels in parallel chunks, in order, so the bytes do not depend on the
+/// number of threads.
+fn integer_codes<const BYTES: usize>(image: &LinearImage) -> (Vec<u8>, AlphaCounts) {
     let mut data = vec![0u8; image.pixels.len() * 4 * BYTES];
-    data.par_chunks_mut(4 * BYTES * 1024).zip(image.pixels.par_chunks(1024)).for_each(|(bytes, pixels)| {
-        for (out, &[r, g, b, a]) in bytes.chunks_exact_mut(4 * BYTES).zip(pixels) {
-            if BYTES == 1 {
-                out.copy_from_slice(&[srgb8_code(r), srgb8_code(g), srgb8_code(b), alpha_code(a, 255.0) as u8]);
-                continue;
+    let srgb8 = Srgb8Codes::get();
+    let max = if BYTES == 1 { 255 } else { 65535 };
+    let counts = data
+        .par_chunks_mut(4 * BYTES * CODE_CHUNK)
+        .zip(image.pixels.par_chunks(CODE_CHUNK))
+        .map(|(bytes, pixels)| {
+            let mut counts = AlphaCounts { total: pixels.len(), ..AlphaCounts::default() };
+            for (out, &[r, g, b, a]) in bytes.chunks_exact_mut(4 * BYTES).zip(pixels) {
+                let alpha = alpha_code(a, max);
+                counts.nonzero += usize::from(alpha > 0);
+                counts.full += usize::from(alpha == max);
+                if BYTES == 1 {
+                    out.copy_from_slice(&[srgb8.code(r), srgb8.code(g), srgb8.code(b), alpha as u8]);
+                    continue;
+                }
+                let codes =
+                    [srgb_code(r, 65535.0) as u16, srgb_code(g, 65535.0) as u16, srgb_code(b, 65535.0) as u16, alpha];
+                for (o, c) in out.chunks_exact_mut(2).zip(codes) {
+                    o.copy_from_slice(&c.to_be_bytes());
+                }
             }
-            let max = 65535.0;
-            let codes = [srgb_code(r, max), srgb_code(g, max), srgb_code(b, max), alpha_code(a, max)];
-            for (o, c) in out.chunks_exact_mut(2).zip(codes) {
-                o.copy_from_slice(&(c as u16).to_be_bytes());
-            }
-        }
-    });
-    data
+            counts
+        })
+        .reduce(AlphaCounts::default, AlphaCounts::add);
+    (data, counts)
 }
 
-/// The sRGB codes of `image` as an `image` crate buffer (for TIFF).
-fn integer_buffer(image: &LinearImage, depth: BitDepth) -> Option<DynamicImage> {
+/// The sRGB codes `data` of `image` as an `image` crate buffer (for TIFF).
+fn integer_buffer(image: &LinearImage, depth: BitDepth, data: Vec<u8>) -> Option<DynamicImage> {
     let (w, h) = (image.width, image.height);
     match depth {
-        BitDepth::Eight => ImageBuffer::from_raw(w, h, integer_codes::<1>(image)).map(DynamicImage::ImageRgba8),
+        BitDepth::Eight => ImageBuffer::from_raw(w, h, data).map(DynamicImage::ImageRgba8),
         BitDepth::Sixteen => {
-            let codes = integer_codes::<2>(image).chunks_exact(2).map(|b| u16::from_be_bytes([b[0], b[1]])).collect();
+            let codes = data.chunks_exact(2).map(|b| u16::from_be_bytes([b[0], b[1]])).collect();
             ImageBuffer::from_raw(w, h, codes).map(DynamicImage::ImageRgba16)
         }
     }
@@ -237,10 +342,19 @@ fn srgb_code(linear: f32, max: f32) -> f32 {
     (linear_to_srgb(linear) * max).round()
 }
 
-/// A straight alpha as the nearest code in [0, `max`] (NaN to 0).
-fn alpha_code(alpha: f32, max: f32) -> f32 {
-    let a = if alpha.is_nan() { 0.0 } else { alpha.clamp(0.0, 1.0) };
-    (a * max).round()
+/// A straight alpha as the nearest code in [0, `max`] (`max` 255 or 65535; NaN to 0): the same code as
+/// `(alpha.clamp(0.0, 1.0) * max).round()`, without the call to `roundf`. For x = alpha · max ≥ 1, x + 0.5 is
+/// exact or rounds without crossing an integer (0.5 is a multiple of x's ulp, or x + 0.5 lands in the next
+/// binade, whose spacing is twice x's), so truncating it rounds x half away from zero; below 1 the code is
+/// x ≥ 0.5 (the sum x + 0.5 alone could round 0.49999997 up to 1). Tested around every half code.
+fn alpha_code(alpha: f32, max: u16) -> u16 {
+    // NaN and negatives fail `> 0`.
+    let x = if alpha > 0.0 { alpha.min(1.0) * f32::from(max) } else { 0.0 };
+    if x < 1.0 {
+        u16::from(x >= 0.5)
+    } else {
+        (x + 0.5) as u16
+    }
 }
 
 /// The alpha a file of `format` and `depth` holds for `alpha`, read back as a value in [0, 1] for integer
@@ -256,8 +370,8 @@ pub fn alpha_as_written(alpha: f32, format: OutputFormat, depth: BitDepth) -> f3
                 alpha
             }
         }
-        (_, BitDepth::Eight) => alpha_code(alpha, 255.0) / 255.0,
-        (_, BitDepth::Sixteen) => alpha_code(alpha, 65535.0) / 65535.0,
+        (_, BitDepth::Eight) => f32::from(alpha_code(alpha, 255)) / 255.0,
+        (_, BitDepth::Sixteen) => f32::from(alpha_code(alpha, 65535)) / 65535.0,
     }
 }
 
@@ -347,7 +461,7 @@ pub(crate) mod tests {
             .pixels
             .iter()
             .flat_map(|&[r, g, b, a]| {
-                [srgb_code(r, 255.0), srgb_code(g, 255.0), srgb_code(b, 255.0), alpha_code(a, 255.0)]
+                [srgb_code(r, 255.0), srgb_code(g, 255.0), srgb_code(b, 255.0), (a.clamp(0.0, 1.0) * 255.0).round()]
             })
             .map(|c| c as u8)
             .collect();
@@ -355,6 +469,46 @@ pub(crate) mod tests {
             .unwrap()
             .into_rgba8();
         assert_eq!(ours.as_raw(), &direct);
+    }
+
+    #[test]
+    fn alpha_codes_round_like_the_formula_around_every_half_code_and_over_a_sweep() {
+        let formula = |a: f32, max: u16| (a.clamp(0.0, 1.0) * f32::from(max)).round() as u16;
+        for max in [255u16, 65535] {
+            for k in 0..=u32::from(max) {
+                // The f32s nearest to the half code k + 0.5, on both sides.
+                let half = ((k as f32 + 0.5) / f32::from(max)).to_bits();
+                for bits in half.saturating_sub(64)..half + 64 {
+                    let a = f32::from_bits(bits);
+                    assert_eq!(alpha_code(a, max), formula(a, max), "{a} at {max}");
+                }
+            }
+            for bits in (0..=1.0f32.to_bits()).step_by(4099) {
+                let a = f32::from_bits(bits);
+                assert_eq!(alpha_code(a, max), formula(a, max), "{a} at {max}");
+            }
+            for a in [f32::NAN, -1.0, -0.0, 0.0, 0.49999997 / f32::from(max), 1.0, 2.0, f32::INFINITY] {
+                let want = if a.is_nan() { 0 } else { formula(a, max) };
+                assert_eq!(alpha_code(a, max), want, "{a} at {max}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_counted_alpha_is_what_the_file_holds() {
+        let image = smooth_image(61, 17);
+        for (format, depth) in [
+            (OutputFormat::Png, BitDepth::Eight),
+            (OutputFormat::Tiff, BitDepth::Sixteen),
+            (OutputFormat::Exr, BitDepth::Eight),
+        ] {
+            let (bytes, counts) = encode_image_counted(&image, format, depth, Compression::Fast).unwrap();
+            let back = decode(&bytes);
+            let nonzero = back.pixels.iter().filter(|p| p[3] > 0.0).count();
+            let full = back.pixels.iter().filter(|p| p[3] >= 1.0).count();
+            assert_eq!(counts, AlphaCounts { total: 61 * 17, nonzero, full }, "{format:?} {depth:?}");
+            assert!(full > 0 && full < nonzero, "{format:?}: the image has both kinds");
+        }
     }
 
     #[test]

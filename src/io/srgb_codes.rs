@@ -16,19 +16,35 @@ pub fn srgb8_code_direct(linear: f32) -> u8 {
     (linear_to_srgb(linear) * 255.0).round() as u8
 }
 
-/// The 8-bit sRGB code of `linear`, equal to [`srgb8_code_direct`] for every f32 (NaN and values below 0 give
-/// 0, values above 1 give 255).
-#[must_use]
-pub fn srgb8_code(linear: f32) -> u8 {
-    // NaN, −0 and negatives fail `> 0` and get code 0, as the direct formula gives them.
-    if !(linear > 0.0) {
-        return 0;
+/// The 8-bit sRGB codes by table, equal to [`srgb8_code_direct`] for every f32 (NaN and values below 0 give
+/// 0, values above 1 give 255); the two tables are fetched once, so that a loop over pixels keeps them at hand.
+#[derive(Clone, Copy, Debug)]
+pub struct Srgb8Codes {
+    buckets: &'static [u8],
+    thresholds: &'static [f32; 255],
+}
+
+impl Srgb8Codes {
+    /// The tables (built on first use).
+    #[must_use]
+    pub fn get() -> Self {
+        Self { buckets: buckets(), thresholds: thresholds() }
     }
-    if linear >= 1.0 {
-        return 255;
+
+    /// The 8-bit sRGB code of `linear`.
+    #[inline]
+    #[must_use]
+    pub fn code(&self, linear: f32) -> u8 {
+        // NaN, −0 and negatives fail `> 0` and get code 0, as the direct formula gives them.
+        if !(linear > 0.0) {
+            return 0;
+        }
+        if linear >= 1.0 {
+            return 255;
+        }
+        let code = self.buckets[(linear.to_bits() >> BUCKET_SHIFT) as usize];
+        code + u8::from(code < 255 && linear >= self.thresholds[usize::from(code)])
     }
-    let code = buckets()[(linear.to_bits() >> BUCKET_SHIFT) as usize];
-    code + u8::from(code < 255 && linear >= thresholds()[usize::from(code)])
 }
 
 /// The f32 bit patterns of [0, 1) fall into 2¹⁵ buckets by their top bits; each holds at most one threshold
@@ -88,10 +104,10 @@ mod tests {
         for (i, &t) in thresholds().iter().enumerate() {
             let code = i as u8 + 1;
             assert_eq!(srgb8_code_direct(t), code, "threshold {t}");
-            assert_eq!(srgb8_code(t), code, "threshold {t}");
+            assert_eq!(Srgb8Codes::get().code(t), code, "threshold {t}");
             let below = f32::from_bits(t.to_bits() - 1);
             assert_eq!(srgb8_code_direct(below), code - 1, "below {t}");
-            assert_eq!(srgb8_code(below), code - 1, "below {t}");
+            assert_eq!(Srgb8Codes::get().code(below), code - 1, "below {t}");
         }
     }
 
@@ -101,13 +117,16 @@ mod tests {
         let mut checked = 0;
         for bits in (0..=1.0f32.to_bits()).step_by(997) {
             let x = f32::from_bits(bits);
-            assert_eq!(srgb8_code(x), srgb8_code_direct(x), "{x}");
+            assert_eq!(Srgb8Codes::get().code(x), srgb8_code_direct(x), "{x}");
             checked += 1;
         }
         assert!(checked > 1_000_000);
         for x in [f32::NAN, -1.0, -0.0, 1.0, 1.5, f32::INFINITY, f32::NEG_INFINITY] {
-            assert_eq!(srgb8_code(x), srgb8_code_direct(x), "{x}");
+            assert_eq!(Srgb8Codes::get().code(x), srgb8_code_direct(x), "{x}");
         }
-        assert_eq!((srgb8_code(0.0), srgb8_code(1.0), srgb8_code(f32::NAN)), (0, 255, 0));
+        assert_eq!(
+            (Srgb8Codes::get().code(0.0), Srgb8Codes::get().code(1.0), Srgb8Codes::get().code(f32::NAN)),
+            (0, 255, 0)
+        );
     }
 }

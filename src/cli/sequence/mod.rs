@@ -144,7 +144,8 @@ fn frame<'a>(
         let t = Instant::now();
         let mut writer = Writer::new();
         writer.write_all(images.iter().map(|(e, _)| &e.file))?;
-        writer.commit();
+        // Flushed to disk with every other frame's files at the end of the run.
+        let _ = writer.keep();
         timings.encode += undistort::ms(t);
         Ok((input.notes, images))
     });
@@ -220,14 +221,18 @@ fn sequence_report(
     }
 }
 
-/// Writes the report, prints the log, each failed frame, the summary and the times; the outcome counts the
-/// failed frames.
+/// Writes the report, flushes every file written to disk (once for the run), prints the log, each failed
+/// frame, the summary and the times; the outcome counts the failed frames.
 fn finish(args: &UndistortArgs, messages: &Messages, plan: &SequencePlan, report: SequenceReport) -> Result<Outcome> {
+    let mut written: Vec<PathBuf> = report.frames.iter().flat_map(|f| f.files.iter().map(PathBuf::from)).collect();
     if let Some(json) = &args.json {
         let mut writer = Writer::new();
         writer.write(&PendingFile::json(json, &report)?)?;
-        writer.commit();
+        written.extend(writer.keep());
     }
+    let t = Instant::now();
+    crate::io::sync_files(&written)?;
+    let flush = undistort::ms(t);
     undistort::print_messages(messages, &[], None);
     for f in report.frames.iter().filter(|f| f.status == "failed") {
         eprintln!("warning: skipped frame '{}': {}", f.path, f.error.as_deref().unwrap_or("failed"));
@@ -243,7 +248,7 @@ fn finish(args: &UndistortArgs, messages: &Messages, plan: &SequencePlan, report
     if args.timing {
         let t = &report.timings_ms;
         eprintln!(
-            "timing: map {:.1} ms once; per frame (summed) decode {:.1} ms, resample {:.1} ms, encode {:.1} ms; wall {:.1} ms, {:.1} frames/s",
+            "timing: map {:.1} ms once; per frame (summed) decode {:.1} ms, resample {:.1} ms, encode {:.1} ms; wall {:.1} ms, {:.1} frames/s; then the flush to disk {flush:.1} ms",
             t.map, t.decode, t.resample, t.encode, t.wall, t.frames_per_second
         );
     }
