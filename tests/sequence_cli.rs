@@ -1,10 +1,16 @@
 //! Image sequences and PNG compression through the real binary: a folder, a pattern and several files; a
 //! corrupt frame and a frame of another size skipped with exit code 3 while the others are written exactly
-//! as single-photo runs write them; the naming rule and its collisions; `--compression` levels.
+//! as single-photo runs write them; the naming rule and its collisions; `--compression` levels; `--track` on a
+//! rendered moving drop against the renderer's circles.
 
 use assert_cmd::Command;
+use drop_undistort::camera::Intrinsics;
+use drop_undistort::detect::synthetic::{render_photo, sphere_at_pixel, Shot};
+use drop_undistort::drop::DropCircle;
 use drop_undistort::image_buf::LinearImage;
 use drop_undistort::io::{decode_image, encode_image, BitDepth};
+use drop_undistort::render::EnvironmentMap;
+use glam::DVec2;
 use std::path::{Path, PathBuf};
 use tempfile::TempDir;
 
@@ -174,4 +180,93 @@ fn compression_levels_write_different_bytes_that_decode_to_the_same_pixels() {
     assert_eq!(pixels[0], pixels[1]);
     assert_eq!(pixels[1], pixels[2]);
     assert_eq!(files[0], single_view(dir.path(), frame, &["--size", "160x120"]), "fast is the default");
+}
+
+/// The drop of the tracking test: 40 px in radius (the size `tests/locate_cli.rs` bounds refine's error for)
+/// before the courtyard, still for two frames, then moving 3–4 px a frame; the frames as 16-bit PNGs and the
+/// renderer's exact circles.
+fn moving_drop(dir: &Path) -> (Vec<PathBuf>, Vec<DropCircle>) {
+    let env_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/courtyard.exr");
+    let env = EnvironmentMap::Equirect { map: decode_image(&env_path).unwrap().image, yaw: 1.5, scale: 1.0 };
+    let camera = Intrinsics::from_focal_px(2400.0, 240, 180, None).unwrap();
+    let z = 50.0;
+    let centres = [(120.0, 90.0), (120.0, 90.0), (123.0, 91.0), (126.5, 93.0)];
+    let folder = dir.join("moving");
+    std::fs::create_dir_all(&folder).unwrap();
+    let (mut paths, mut truth) = (Vec::new(), Vec::new());
+    for (k, (x, y)) in centres.into_iter().enumerate() {
+        let sphere = sphere_at_pixel(&camera, DVec2::new(x, y), z, 40.0 * z / 2400.0);
+        let shot = Shot { samples_per_axis: 6, blur_px: 0.0 };
+        let photo = render_photo(camera, (240, 180), &[sphere], &env, shot).unwrap();
+        let path = folder.join(format!("m_{k}.png"));
+        encode_image(&photo.image, &path, BitDepth::Sixteen).unwrap();
+        paths.push(path);
+        truth.push(photo.circles[0]);
+    }
+    (paths, truth)
+}
+
+#[test]
+fn track_refines_a_moving_drop_on_every_frame_and_reuses_the_maps_while_it_stands_still() {
+    let dir = TempDir::new().unwrap();
+    let (frames, truth) = moving_drop(dir.path());
+    // A rough circle 3 px off for the first frame.
+    let view = ["--focal-px", "2400", "--view", "0,0", "--size", "64x48"];
+    let out = bin(dir.path())
+        .arg("moving")
+        .args(["--center", "122,88", "--radius", "42", "--track"])
+        .args(view)
+        .args(["-o", "out", "--json", "track.json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("track.json")).unwrap()).unwrap();
+    let triple = |v: &serde_json::Value| -> [f64; 3] { [0, 1, 2].map(|i| v[i].as_f64().unwrap()) };
+    let rebuilt: Vec<bool> = (0..4).map(|k| report["frames"][k]["track"]["map_rebuilt"].as_bool().unwrap()).collect();
+    // The first frame's maps are the reference's; the still frame reuses them; each move rebuilds them.
+    assert_eq!(rebuilt, [false, false, true, true], "{report:#}");
+    for (k, frame) in frames.iter().enumerate() {
+        let track = &report["frames"][k]["track"];
+        let [x, y, r] = triple(&track["circle"]);
+        let t = &truth[k];
+        let error = (DVec2::new(x, y) - t.center).length().max((r - t.radius_px).abs());
+        assert!(
+            error < 0.3,
+            "frame {k}: refined {x:.3},{y:.3} r {r:.3} vs truth {} r {}: {error:.3} px",
+            t.center,
+            t.radius_px
+        );
+        if k == 1 {
+            assert!(track["moved_px"].as_f64().unwrap() < 0.05, "{track}");
+        }
+        // Each frame's view is the single-photo view through the circle its maps were built from.
+        let [mx, my, mr] = triple(&track["map_circle"]);
+        let circle = ["--center".to_owned(), format!("{mx},{my}"), "--radius".to_owned(), format!("{mr}")];
+        let single = dir.path().join(format!("single_{k}.png"));
+        let run = bin(dir.path())
+            .arg(frame)
+            .args(&circle)
+            .args(["--no-check"])
+            .args(view)
+            .arg("-o")
+            .arg(&single)
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "{}", stderr(&run));
+        let tracked = std::fs::read(dir.path().join(format!("out/{VIEW}/m_{k}.png"))).unwrap();
+        assert_eq!(tracked, std::fs::read(&single).unwrap(), "frame {k}'s view is not its map circle's");
+    }
+    let one = bin(dir.path())
+        .arg(&frames[0])
+        .args(["--center", "122,88", "--radius", "42", "--track"])
+        .args(view)
+        .output()
+        .unwrap();
+    assert_eq!(one.status.code(), Some(2), "{}", stderr(&one));
+    assert!(
+        stderr(&one).starts_with("drop-undistort: error: --track") && stderr(&one).lines().count() == 1,
+        "{}",
+        stderr(&one)
+    );
 }

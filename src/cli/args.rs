@@ -260,6 +260,11 @@ pub struct UndistortArgs {
     #[arg(long, value_name = "LEVEL", value_enum, default_value_t = Compression::Fast)]
     pub compression: Compression,
 
+    /// Image sequences: refine the drop's circle on every frame, each from the previous frame's, and rebuild
+    /// the maps when it moved by more than 0.05 px (a drop that moves between frames).
+    #[arg(long, conflicts_with = "no_check")]
+    pub track: bool,
+
     /// Write a machine-readable JSON report here (missing parent folders are created).
     #[arg(long, value_name = "PATH")]
     pub json: Option<PathBuf>,

@@ -45,6 +45,7 @@ enum Output {
 }
 
 /// The photo, decoded, with what decoding and the drop's circle had to say.
+#[derive(Clone)]
 pub(super) struct Input {
     pub(super) photo: LinearImage,
     pub(super) info: SourceInfo,
@@ -77,6 +78,8 @@ pub(super) struct PreparedOutput {
     pub(super) name: String,
     width: u32,
     height: u32,
+    /// The views and their places, kept so that a moving drop's maps are rebuilt for the same views.
+    planned: Planned,
     maps: Vec<(WarpMap, [u32; 4])>,
     pub(super) report: ViewReport,
 }
@@ -86,6 +89,11 @@ pub(super) struct PreparedOutput {
 pub fn run(args: &UndistortArgs) -> Result<Outcome> {
     let request = validate(args)?;
     match Photos::expand(&args.photos)? {
+        Photos::One(path) if args.track => Err(Error::invalid(
+            "--track",
+            path.display(),
+            "follows a drop over the frames of an image sequence: give several files, a folder or a pattern",
+        )),
         Photos::One(path) => run_photo(args, &request, &path).map(|()| Outcome::default()),
         Photos::Sequence(frames) => super::sequence::run(args, &request, &frames),
     }
@@ -181,10 +189,28 @@ pub(super) fn prepare(
     let t = Instant::now();
     let outputs = planned
         .into_iter()
-        .map(|(name, planned)| prepare_output(name, &planned, &model, request, (width, height)))
+        .map(|(name, planned)| prepare_output(name, planned, &model, request, (width, height)))
         .collect();
     timings.map = ms(t);
     Ok(Job { camera, model, outputs, messages, timings })
+}
+
+impl Job {
+    /// The same camera and views for the drop of `input` (a frame where it moved): a new model and new maps,
+    /// each image keeping its size and views.
+    pub(super) fn rebuild(&self, request: &Request, input: &Input) -> Result<Job> {
+        let mut messages = Messages::default();
+        let model = build_model(request, input, self.camera.as_ref(), &mut messages)?;
+        let size = (input.info.width, input.info.height);
+        let t = Instant::now();
+        let outputs = self
+            .outputs
+            .iter()
+            .map(|o| prepare_output(o.name.clone(), o.planned.clone(), &model, request, size))
+            .collect();
+        let timings = Timings { map: ms(t), ..Timings::default() };
+        Ok(Job { camera: self.camera.clone(), model, outputs, messages, timings })
+    }
 }
 
 impl Job {
@@ -420,6 +446,7 @@ fn default_width(model: &DropModel, hfov: f64, max_side: u32) -> u32 {
 }
 
 /// One image to write: its views and where each goes in it.
+#[derive(Clone)]
 struct Planned {
     kind: &'static str,
     width: u32,
@@ -530,7 +557,7 @@ const MAX_SAMPLES: u64 = 1 << 28;
 /// The maps of one output image and its report (without a file): built once, applied to every photo.
 fn prepare_output(
     name: String,
-    planned: &Planned,
+    planned: Planned,
     model: &DropModel,
     request: &Request,
     input_size: (u32, u32),
@@ -578,7 +605,7 @@ fn prepare_output(
         stats,
         coverage: Coverage::default(),
     };
-    PreparedOutput { name, width: planned.width, height: planned.height, maps, report }
+    PreparedOutput { name, width: planned.width, height: planned.height, planned, maps, report }
 }
 
 pub(super) fn drop_report(model: &DropModel, circle: &DropCircle, width: u32, height: u32) -> DropReport {

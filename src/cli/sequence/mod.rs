@@ -10,9 +10,11 @@
 
 mod photos;
 mod report;
+mod track;
 
 pub use self::photos::Photos;
-pub use self::report::{FrameReport, SequenceReport, SequenceTimings};
+pub use self::report::{FrameReport, SequenceReport, SequenceTimings, TrackReport};
+pub use self::track::TRACK_TOLERANCE_PX;
 
 use super::args::UndistortArgs;
 use super::output::{PendingFile, Writer};
@@ -30,6 +32,9 @@ use std::time::Instant;
 
 /// Runs the main job over `frames`.
 pub(super) fn run(args: &UndistortArgs, request: &Request, frames: &[PathBuf]) -> Result<Outcome> {
+    if args.track {
+        return track::run(args, request, frames);
+    }
     let t = Instant::now();
     let mut failed_early = Vec::new();
     let (index, reference, messages) = reference_frame(args, frames, &mut failed_early)?;
@@ -50,7 +55,9 @@ pub(super) fn run(args: &UndistortArgs, request: &Request, frames: &[PathBuf]) -
                     let pixels = FramePixels { photo: Cow::Borrowed(&reference.photo), notes: reference.notes.clone() };
                     frame(&job, request, &plan, path, || Ok(pixels))
                 }
-                None => frame(&job, request, &plan, path, || decode_frame(path, size)),
+                None => frame(&job, request, &plan, path, || {
+                    decode_frame(path, size).map(|d| FramePixels { photo: Cow::Owned(d.image), notes: d.notes })
+                }),
             };
             progress.inc(1);
             result
@@ -87,7 +94,7 @@ struct FramePixels<'a> {
 }
 
 /// A frame decoded and checked against the reference frame's size.
-fn decode_frame(path: &Path, size: (u32, u32)) -> Result<FramePixels<'static>> {
+fn decode_frame(path: &Path, size: (u32, u32)) -> Result<crate::io::Decoded> {
     let decoded = decode_image(path)?;
     let got = (decoded.info.width, decoded.info.height);
     if got != size {
@@ -97,7 +104,7 @@ fn decode_frame(path: &Path, size: (u32, u32)) -> Result<FramePixels<'static>> {
             format!("is {}x{}, not {}x{} like the first frame", got.0, got.1, size.0, size.1),
         ));
     }
-    Ok(FramePixels { photo: Cow::Owned(decoded.image), notes: decoded.notes })
+    Ok(decoded)
 }
 
 /// What became of one frame.
@@ -115,6 +122,7 @@ impl FrameResult {
             files: Vec::new(),
             coverage: Vec::new(),
             notes: Vec::new(),
+            track: None,
         };
         Self { report, timings: Timings::default() }
     }
@@ -158,6 +166,7 @@ fn frame<'a>(
                 files: images.iter().map(|(e, _)| e.file.path.display().to_string()).collect(),
                 coverage: images.iter().map(|(e, _)| e.coverage).collect(),
                 notes,
+                track: None,
             };
             FrameResult { report, timings }
         }

@@ -56,6 +56,23 @@ pub struct FrameReport {
     pub coverage: Vec<Coverage>,
     /// What decoding changed.
     pub notes: Vec<String>,
+    /// With `--track`: the drop's circle refined on this frame and the maps it was viewed through.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub track: Option<TrackReport>,
+}
+
+/// One frame of a tracked sequence (`--track`).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct TrackReport {
+    /// The circle refined on this frame from the previous frame's, [x, y, r] px.
+    pub circle: [f64; 3],
+    /// How far it moved from the previous frame's (largest difference in centre or radius), px.
+    pub moved_px: f64,
+    /// Whether this frame's maps were rebuilt: its circle differs from the one the current maps were built
+    /// from by more than the tolerance (`track_tolerance_px`); otherwise the maps were reused.
+    pub map_rebuilt: bool,
+    /// The circle the maps this frame was viewed through were built from, [x, y, r] px.
+    pub map_circle: [f64; 3],
 }
 
 /// Stage times of a sequence, milliseconds.
