@@ -237,6 +237,10 @@ fn track_refines_a_moving_drop_on_every_frame_and_reuses_the_maps_while_it_stand
             t.center,
             t.radius_px
         );
+        println!(
+            "frame {k}: refined circle {error:.3} px from the truth, moved {:.3} px, map rebuilt {}",
+            track["moved_px"], rebuilt[k]
+        );
         if k == 1 {
             assert!(track["moved_px"].as_f64().unwrap() < 0.05, "{track}");
         }
@@ -269,4 +273,28 @@ fn track_refines_a_moving_drop_on_every_frame_and_reuses_the_maps_while_it_stand
         "{}",
         stderr(&one)
     );
+}
+
+#[test]
+fn render_takes_the_compression_level_too() {
+    let dir = TempDir::new().unwrap();
+    let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/courtyard.exr");
+    let scene = format!(
+        "[camera]\nwidth = 96\nheight = 64\nfocal_px = 500.0\n\n[environment]\nmap = \"{}\"\n\n[[drop]]\ncenter_mm = [0.2, 0.1, 40.0]\nradius_mm = 2.0\n\n[render]\nsamples = 1\n",
+        map.display()
+    );
+    std::fs::write(dir.path().join("s.toml"), scene).unwrap();
+    let files: Vec<Vec<u8>> = ["fast", "best"]
+        .iter()
+        .map(|c| {
+            let out = format!("r_{c}.png");
+            let run = bin(dir.path()).args(["render", "s.toml", "-o", &out, "--compression", c]).output().unwrap();
+            assert!(run.status.success(), "{}", stderr(&run));
+            std::fs::read(dir.path().join(out)).unwrap()
+        })
+        .collect();
+    assert!(files[1].len() < files[0].len(), "best {} bytes, fast {}", files[1].len(), files[0].len());
+    let pixels: Vec<Vec<u16>> =
+        files.iter().map(|f| image::load_from_memory(f).unwrap().into_rgba16().into_raw()).collect();
+    assert_eq!(pixels[0], pixels[1]);
 }

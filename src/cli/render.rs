@@ -48,6 +48,11 @@ pub struct RenderArgs {
     #[arg(long, value_name = "E", default_value = "1", allow_hyphen_values = true, value_parser = super::args::positive)]
     pub exposure: f64,
 
+    /// PNG compression of the .png image: fast (fdeflate, the Paeth filter), default (zlib 6, adaptive
+    /// filters) or best (zlib 9, adaptive filters); the pixels are the same, only size and time differ.
+    #[arg(long, value_name = "LEVEL", value_enum, default_value_t = crate::io::Compression::Fast)]
+    pub compression: crate::io::Compression,
+
     /// Worker threads, at least 1 [default: all cores]; the image is the same for any number.
     #[arg(long, value_name = "N", value_parser = super::args::threads)]
     pub threads: Option<usize>,
@@ -92,7 +97,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             p[..3].iter_mut().for_each(|c| *c *= exposure);
         }
     }
-    let main = EncodedImage::encode(&image, &args.out, format, BitDepth::Sixteen)?;
+    let main = EncodedImage::encode_with(&image, &args.out, format, BitDepth::Sixteen, args.compression)?;
     let depth = match &args.depth {
         Some(path) => Some(EncodedImage::encode(&rendered.depth, path, OutputFormat::Exr, BitDepth::Sixteen)?),
         None => None,

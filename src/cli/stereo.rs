@@ -53,6 +53,11 @@ pub struct StereoArgs {
     #[arg(short, long, value_name = "OUTDIR")]
     pub out: PathBuf,
 
+    /// PNG compression of left.png and right.png: fast (fdeflate, the Paeth filter), default (zlib 6, adaptive
+    /// filters) or best (zlib 9, adaptive filters); the pixels are the same, only size and time differ.
+    #[arg(long, value_name = "LEVEL", value_enum, default_value_t = crate::io::Compression::Fast)]
+    pub compression: crate::io::Compression,
+
     /// Worker threads, at least 1 [default: all cores].
     #[arg(long, value_name = "N", value_parser = super::args::threads)]
     pub threads: Option<usize>,
@@ -137,8 +142,9 @@ fn encode_files(
     metric: bool,
 ) -> Result<(Vec<EncodedImage>, Vec<PendingFile>)> {
     let at = |name: &str| args.out.join(name);
-    let left = EncodedImage::encode(&result.views[0], at("left.png"), OutputFormat::Png, BitDepth::Eight)?;
-    let right = EncodedImage::encode(&result.views[1], at("right.png"), OutputFormat::Png, BitDepth::Eight)?;
+    let png =
+        |view, name| EncodedImage::encode_with(view, at(name), OutputFormat::Png, BitDepth::Eight, args.compression);
+    let (left, right) = (png(&result.views[0], "left.png")?, png(&result.views[1], "right.png")?);
     let disparity =
         EncodedImage::encode(&disparity_image(result), at("disparity.exr"), OutputFormat::Exr, BitDepth::Eight)?;
     let depth = EncodedImage::encode(&result.depth, at("depth.exr"), OutputFormat::Exr, BitDepth::Eight)?;
