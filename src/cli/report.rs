@@ -13,24 +13,34 @@ pub struct Report {
     pub tool: String,
     /// The photo and what decoding did.
     pub input: InputReport,
-    /// The camera, if known.
-    pub camera: Option<CameraReport>,
-    /// The mapping model: `ortho` or `perspective`.
-    pub model: String,
-    /// Index of refraction used.
-    pub ior: f64,
-    /// The drop.
-    pub drop: DropReport,
-    /// Where the drop's circle came from: given (and checked against the photo's edge), refined or detected.
-    pub circle_source: super::locate::CircleSource,
-    /// How views were resampled.
-    pub resampling: MapConfig,
+    /// The camera, the model, the drop and the resampling (fields of the report itself in the JSON).
+    #[serde(flatten)]
+    pub geometry: GeometryReport,
     /// One entry per image written.
     pub views: Vec<ViewReport>,
     /// Stage times in milliseconds.
     pub timings_ms: Timings,
     /// Warnings printed on stderr.
     pub warnings: Vec<String>,
+}
+
+/// What the views of one photo and of every frame of a sequence share: the camera, the model, the drop and
+/// how views were resampled.
+#[derive(Debug, Serialize)]
+pub struct GeometryReport {
+    /// The camera, if known.
+    pub camera: Option<CameraReport>,
+    /// The mapping model: `ortho` or `perspective`.
+    pub model: String,
+    /// Index of refraction used.
+    pub ior: f64,
+    /// The drop (of a sequence: on the reference frame).
+    pub drop: DropReport,
+    /// Where the drop's circle came from: given (and checked against the photo's edge), refined or detected
+    /// (of a sequence: on the reference frame).
+    pub circle_source: super::locate::CircleSource,
+    /// How views were resampled.
+    pub resampling: MapConfig,
 }
 
 /// The photo.

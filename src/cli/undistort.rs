@@ -7,7 +7,7 @@
 use super::args::{describe_camera, within_limits, ModelChoice, PanoramaKind, UndistortArgs, MAX_PIXELS, MAX_SIDE};
 use super::output::{Coverage, EncodedImage, PendingFile, Writer};
 use super::output_plan::{names_an_image_file, OutputPlan};
-use super::report::{CameraReport, DropReport, InputReport, Report, TileReport, Timings, ViewReport};
+use super::report::{CameraReport, DropReport, GeometryReport, InputReport, Report, TileReport, Timings, ViewReport};
 use super::sequence::Photos;
 use crate::camera::{FocalSource, Intrinsics};
 use crate::drop::{DropCircle, DropModel, OrthoModel, PerspectiveModel};
@@ -111,16 +111,10 @@ fn run_photo(args: &UndistortArgs, request: &Request, path: &Path) -> Result<()>
     let plan = plan_files(args, request, path, &input.info, &job)?;
     let mut timings = job.timings.clone();
     let images = encode_all(&job, &job.render(&input.photo, &mut timings)?, &plan, request.compression, &mut timings)?;
-    let (width, height) = (input.info.width, input.info.height);
     let report = Report {
         tool: tool_name(),
         input: InputReport::new(&path.display().to_string(), &input.info, &input.notes),
-        camera: camera_report(job.camera.as_ref(), width),
-        model: job.model.name().to_owned(),
-        ior: request.ior,
-        drop: drop_report(&job.model, &input.circle, width, height),
-        circle_source: input.circle_source.clone(),
-        resampling: request.map,
+        geometry: geometry_report(&job, request, &input),
         views: images.iter().map(|(_, v)| v.clone()).collect(),
         timings_ms: timings,
         warnings: job.messages.warnings.clone(),
@@ -157,13 +151,21 @@ pub(super) fn tool_name() -> String {
     format!("drop-undistort {}", env!("CARGO_PKG_VERSION"))
 }
 
-/// The camera as the report shows it.
-pub(super) fn camera_report(camera: Option<&(Intrinsics, FocalSource)>, width: u32) -> Option<CameraReport> {
-    camera.map(|(k, source)| CameraReport {
-        intrinsics: *k,
-        source: source.clone(),
-        hfov_deg: k.hfov(width).to_degrees(),
-    })
+/// The camera, the model and the drop of `input` as the reports show them.
+pub(super) fn geometry_report(job: &Job, request: &Request, input: &Input) -> GeometryReport {
+    let (width, height) = (input.info.width, input.info.height);
+    GeometryReport {
+        camera: job.camera.as_ref().map(|(k, source)| CameraReport {
+            intrinsics: *k,
+            source: source.clone(),
+            hfov_deg: k.hfov(width).to_degrees(),
+        }),
+        model: job.model.name().to_owned(),
+        ior: request.ior,
+        drop: drop_report(&job.model, &input.circle, width, height),
+        circle_source: input.circle_source.clone(),
+        resampling: request.map,
+    }
 }
 
 /// The camera, the model and every output's maps, from the first photo (`single_file`: `--out` names one
@@ -608,7 +610,7 @@ fn prepare_output(
     PreparedOutput { name, width: planned.width, height: planned.height, planned, maps, report }
 }
 
-pub(super) fn drop_report(model: &DropModel, circle: &DropCircle, width: u32, height: u32) -> DropReport {
+fn drop_report(model: &DropModel, circle: &DropCircle, width: u32, height: u32) -> DropReport {
     let frame = model.frame();
     let v = |a: glam::DVec3| [a.x, a.y, a.z];
     let ortho = matches!(model, DropModel::Ortho(_));

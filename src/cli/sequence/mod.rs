@@ -192,7 +192,6 @@ fn sequence_report(
     results: Vec<FrameResult>,
     wall: f64,
 ) -> SequenceReport {
-    let (width, height) = (reference.info.width, reference.info.height);
     let mut timings = SequenceTimings { map: job.timings.map, wall, ..SequenceTimings::default() };
     for r in &results {
         timings.decode += r.timings.decode;
@@ -214,12 +213,8 @@ fn sequence_report(
     SequenceReport {
         tool: undistort::tool_name(),
         reference_frame: reference_path.display().to_string(),
-        camera: undistort::camera_report(job.camera.as_ref(), width),
-        model: job.model.name().to_owned(),
-        ior: request.ior,
-        drop: undistort::drop_report(&job.model, &reference.circle, width, height),
-        circle_source: reference.circle_source.clone(),
-        resampling: request.map,
+        geometry: undistort::geometry_report(job, request, reference),
+        track_tolerance_px: None,
         views,
         frames_total: frames.len(),
         frames_written: written,

@@ -1,8 +1,7 @@
 //! The `--json` report of an image sequence: one per run, the shared geometry once and one entry per frame.
 
 use crate::cli::output::Coverage;
-use crate::cli::report::{CameraReport, DropReport, ViewReport};
-use crate::resample::MapConfig;
+use crate::cli::report::{GeometryReport, ViewReport};
 use serde::Serialize;
 
 /// The whole report.
@@ -12,18 +11,12 @@ pub struct SequenceReport {
     pub tool: String,
     /// The frame the camera, the circle check and the maps came from.
     pub reference_frame: String,
-    /// The camera, if known.
-    pub camera: Option<CameraReport>,
-    /// The mapping model: `ortho` or `perspective`.
-    pub model: String,
-    /// Index of refraction used.
-    pub ior: f64,
-    /// The drop (checked against the reference frame).
-    pub drop: DropReport,
-    /// Where the drop's circle came from (found on the reference frame): given and checked, refined or detected.
-    pub circle_source: crate::cli::locate::CircleSource,
-    /// How views were resampled.
-    pub resampling: MapConfig,
+    /// The camera, the model, the drop and the resampling, as in a single photo's report.
+    #[serde(flatten)]
+    pub geometry: GeometryReport,
+    /// With `--track`: a frame's maps are rebuilt when its circle moved more than this from theirs, px.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub track_tolerance_px: Option<f64>,
     /// The images made of every frame; `file` is the pattern `OUT/<name>/{frame}.<ext>`; `coverage` is
     /// zero here, each frame's is in `frames[].coverage`.
     pub views: Vec<ViewReport>,

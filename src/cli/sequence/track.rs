@@ -97,7 +97,8 @@ pub(super) fn run(args: &UndistortArgs, request: &Request, frames: &[PathBuf]) -
     let mut results = results.into_inner().unwrap_or_default();
     results.sort_by_key(|(i, _)| *i);
     let results = results.into_iter().map(|(_, r)| r).collect();
-    let report = super::sequence_report(&first_job, request, &reference, &frames[index], &plan, results, wall);
+    let mut report = super::sequence_report(&first_job, request, &reference, &frames[index], &plan, results, wall);
+    report.track_tolerance_px = Some(TRACK_TOLERANCE_PX);
     super::finish(args, &first_job.messages, &plan, report)
 }
 
