@@ -16,7 +16,7 @@ use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader, Limits};
 use super::exif::ExifCamera;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
-use crate::radiometry::srgb::{srgb8_to_linear_table, srgb_to_linear};
+use crate::radiometry::srgb::srgb8_to_linear_table;
 
 /// The largest accepted image, in pixels (2^28, 4 GiB as a [`LinearImage`]).
 const MAX_PIXELS: u64 = 1 << 28;
@@ -199,9 +199,9 @@ pub fn linear_from_samples(samples: Samples<'_>, channels: usize, notes: &mut Ve
             expand(samples, channels, |v| table[usize::from(v)], |v| f32::from(v) / 255.0)
         }
         Samples::U16(samples) => {
-            let unit = |v: u16| f32::from(v) / 65535.0;
+            let table = super::srgb_codes::srgb16_to_linear_table();
             notes.push("decoded 16-bit sRGB to linear light".into());
-            expand(samples, channels, |v| srgb_to_linear(unit(v)), unit)
+            expand(samples, channels, |v| table[usize::from(v)], |v| f32::from(v) / 65535.0)
         }
         Samples::F32(samples) => {
             let mut pixels = expand(samples, channels, |v| v, |v| v);
@@ -265,6 +265,7 @@ mod tests {
     use crate::io::encode::tests::test_image;
     use crate::io::exif::tests::{exif_block, field, phone_fields};
     use crate::io::{encode_image_bytes, BitDepth, OutputFormat};
+    use crate::radiometry::srgb::srgb_to_linear;
     use ::exif::{Tag, Value};
     use image::{GrayAlphaImage, ImageBuffer, Luma, Rgb32FImage, RgbImage, Rgba32FImage};
 

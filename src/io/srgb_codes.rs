@@ -7,8 +7,16 @@
 //! its bucket, and one comparison with the next threshold the code. The tests compare both ways at every
 //! threshold, its neighbour below, and a sweep over f32 bit patterns in [0, 1].
 
-use crate::radiometry::srgb::linear_to_srgb;
+use crate::radiometry::srgb::{linear_to_srgb, srgb_to_linear};
 use std::sync::OnceLock;
+
+/// The linear value of every 16-bit sRGB code, [`srgb_to_linear`]`(code / 65535)` (built on first use, 256 KiB,
+/// 65,536 `powf`s): decoding a 16-bit 640×480 frame looks up 921,600 samples instead of computing them.
+#[must_use]
+pub fn srgb16_to_linear_table() -> &'static [f32] {
+    static TABLE: OnceLock<Vec<f32>> = OnceLock::new();
+    TABLE.get_or_init(|| (0..=u16::MAX).map(|v| srgb_to_linear(f32::from(v) / 65535.0)).collect())
+}
 
 /// The direct 8-bit code: `linear_to_srgb(x)` (clamped, NaN as 0) times 255, rounded.
 #[must_use]
@@ -98,6 +106,15 @@ fn first_with_code(code: u8) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_16_bit_table_is_the_formula_at_every_code() {
+        let table = srgb16_to_linear_table();
+        assert_eq!(table.len(), 65536);
+        for (code, &v) in table.iter().enumerate() {
+            assert_eq!(v.to_bits(), srgb_to_linear(code as f32 / 65535.0).to_bits(), "code {code}");
+        }
+    }
 
     #[test]
     fn every_threshold_and_the_value_below_it_get_the_direct_code() {
