@@ -7,7 +7,7 @@
 use super::args::{describe_camera, within_limits, ModelChoice, PanoramaKind, UndistortArgs, MAX_PIXELS, MAX_SIDE};
 use super::output::{Coverage, EncodedImage, PendingFile, Writer};
 use super::output_plan::{names_an_image_file, OutputPlan};
-use super::report::{CameraReport, DropReport, InputReport, Report, TileReport, Timings, ViewReport};
+use super::report::{CameraReport, DropReport, GeometryReport, InputReport, Report, TileReport, Timings, ViewReport};
 use super::sequence::Photos;
 use crate::camera::{FocalSource, Intrinsics};
 use crate::drop::{DropCircle, DropModel, OrthoModel, PerspectiveModel};
@@ -45,6 +45,7 @@ enum Output {
 }
 
 /// The photo, decoded, with what decoding and the drop's circle had to say.
+#[derive(Clone)]
 pub(super) struct Input {
     pub(super) photo: LinearImage,
     pub(super) info: SourceInfo,
@@ -77,6 +78,8 @@ pub(super) struct PreparedOutput {
     pub(super) name: String,
     width: u32,
     height: u32,
+    /// The views and their places, kept so that a moving drop's maps are rebuilt for the same views.
+    planned: Planned,
     maps: Vec<(WarpMap, [u32; 4])>,
     pub(super) report: ViewReport,
 }
@@ -86,6 +89,11 @@ pub(super) struct PreparedOutput {
 pub fn run(args: &UndistortArgs) -> Result<Outcome> {
     let request = validate(args)?;
     match Photos::expand(&args.photos)? {
+        Photos::One(path) if args.track => Err(Error::invalid(
+            "--track",
+            path.display(),
+            "follows a drop over the frames of an image sequence: give several files, a folder or a pattern",
+        )),
         Photos::One(path) => run_photo(args, &request, &path).map(|()| Outcome::default()),
         Photos::Sequence(frames) => super::sequence::run(args, &request, &frames),
     }
@@ -103,16 +111,10 @@ fn run_photo(args: &UndistortArgs, request: &Request, path: &Path) -> Result<()>
     let plan = plan_files(args, request, path, &input.info, &job)?;
     let mut timings = job.timings.clone();
     let images = encode_all(&job, &job.render(&input.photo, &mut timings)?, &plan, request.compression, &mut timings)?;
-    let (width, height) = (input.info.width, input.info.height);
     let report = Report {
         tool: tool_name(),
         input: InputReport::new(&path.display().to_string(), &input.info, &input.notes),
-        camera: camera_report(job.camera.as_ref(), width),
-        model: job.model.name().to_owned(),
-        ior: request.ior,
-        drop: drop_report(&job.model, &input.circle, width, height),
-        circle_source: input.circle_source.clone(),
-        resampling: request.map,
+        geometry: geometry_report(&job, request, &input),
         views: images.iter().map(|(_, v)| v.clone()).collect(),
         timings_ms: timings,
         warnings: job.messages.warnings.clone(),
@@ -149,13 +151,21 @@ pub(super) fn tool_name() -> String {
     format!("drop-undistort {}", env!("CARGO_PKG_VERSION"))
 }
 
-/// The camera as the report shows it.
-pub(super) fn camera_report(camera: Option<&(Intrinsics, FocalSource)>, width: u32) -> Option<CameraReport> {
-    camera.map(|(k, source)| CameraReport {
-        intrinsics: *k,
-        source: source.clone(),
-        hfov_deg: k.hfov(width).to_degrees(),
-    })
+/// The camera, the model and the drop of `input` as the reports show them.
+pub(super) fn geometry_report(job: &Job, request: &Request, input: &Input) -> GeometryReport {
+    let (width, height) = (input.info.width, input.info.height);
+    GeometryReport {
+        camera: job.camera.as_ref().map(|(k, source)| CameraReport {
+            intrinsics: *k,
+            source: source.clone(),
+            hfov_deg: k.hfov(width).to_degrees(),
+        }),
+        model: job.model.name().to_owned(),
+        ior: request.ior,
+        drop: drop_report(&job.model, &input.circle, width, height),
+        circle_source: input.circle_source.clone(),
+        resampling: request.map,
+    }
 }
 
 /// The camera, the model and every output's maps, from the first photo (`single_file`: `--out` names one
@@ -181,10 +191,28 @@ pub(super) fn prepare(
     let t = Instant::now();
     let outputs = planned
         .into_iter()
-        .map(|(name, planned)| prepare_output(name, &planned, &model, request, (width, height)))
+        .map(|(name, planned)| prepare_output(name, planned, &model, request, (width, height)))
         .collect();
     timings.map = ms(t);
     Ok(Job { camera, model, outputs, messages, timings })
+}
+
+impl Job {
+    /// The same camera and views for the drop of `input` (a frame where it moved): a new model and new maps,
+    /// each image keeping its size and views.
+    pub(super) fn rebuild(&self, request: &Request, input: &Input) -> Result<Job> {
+        let mut messages = Messages::default();
+        let model = build_model(request, input, self.camera.as_ref(), &mut messages)?;
+        let size = (input.info.width, input.info.height);
+        let t = Instant::now();
+        let outputs = self
+            .outputs
+            .iter()
+            .map(|o| prepare_output(o.name.clone(), o.planned.clone(), &model, request, size))
+            .collect();
+        let timings = Timings { map: ms(t), ..Timings::default() };
+        Ok(Job { camera: self.camera.clone(), model, outputs, messages, timings })
+    }
 }
 
 impl Job {
@@ -286,7 +314,7 @@ fn write_outputs(args: &UndistortArgs, images: &[(EncodedImage, ViewReport)], mu
     if let Some(json) = &args.json {
         writer.write(&PendingFile::json(json, &report)?)?;
     }
-    writer.commit();
+    writer.commit()?;
     Ok(report)
 }
 
@@ -420,6 +448,7 @@ fn default_width(model: &DropModel, hfov: f64, max_side: u32) -> u32 {
 }
 
 /// One image to write: its views and where each goes in it.
+#[derive(Clone)]
 struct Planned {
     kind: &'static str,
     width: u32,
@@ -530,7 +559,7 @@ const MAX_SAMPLES: u64 = 1 << 28;
 /// The maps of one output image and its report (without a file): built once, applied to every photo.
 fn prepare_output(
     name: String,
-    planned: &Planned,
+    planned: Planned,
     model: &DropModel,
     request: &Request,
     input_size: (u32, u32),
@@ -578,10 +607,10 @@ fn prepare_output(
         stats,
         coverage: Coverage::default(),
     };
-    PreparedOutput { name, width: planned.width, height: planned.height, maps, report }
+    PreparedOutput { name, width: planned.width, height: planned.height, planned, maps, report }
 }
 
-pub(super) fn drop_report(model: &DropModel, circle: &DropCircle, width: u32, height: u32) -> DropReport {
+fn drop_report(model: &DropModel, circle: &DropCircle, width: u32, height: u32) -> DropReport {
     let frame = model.frame();
     let v = |a: glam::DVec3| [a.x, a.y, a.z];
     let ortho = matches!(model, DropModel::Ortho(_));

@@ -16,7 +16,7 @@ use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader, Limits};
 use super::exif::ExifCamera;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
-use crate::radiometry::srgb::{srgb8_to_linear_table, srgb_to_linear};
+use crate::radiometry::srgb::srgb8_to_linear_table;
 
 /// The largest accepted image, in pixels (2^28, 4 GiB as a [`LinearImage`]).
 const MAX_PIXELS: u64 = 1 << 28;
@@ -199,9 +199,9 @@ pub fn linear_from_samples(samples: Samples<'_>, channels: usize, notes: &mut Ve
             expand(samples, channels, |v| table[usize::from(v)], |v| f32::from(v) / 255.0)
         }
         Samples::U16(samples) => {
-            let unit = |v: u16| f32::from(v) / 65535.0;
+            let table = super::srgb_codes::srgb16_to_linear_table();
             notes.push("decoded 16-bit sRGB to linear light".into());
-            expand(samples, channels, |v| srgb_to_linear(unit(v)), unit)
+            expand(samples, channels, |v| table[usize::from(v)], |v| f32::from(v) / 65535.0)
         }
         Samples::F32(samples) => {
             let mut pixels = expand(samples, channels, |v| v, |v| v);
@@ -212,23 +212,20 @@ pub fn linear_from_samples(samples: Samples<'_>, channels: usize, notes: &mut Ve
 }
 
 /// Interleaved grey, grey + alpha, RGB or RGBA samples to RGBA: `colour` maps one colour sample, `alpha`
-/// one alpha sample; alpha is 1 when the input has none.
+/// one alpha sample; alpha is 1 when the input has none (more than four channels: the first four).
 fn expand<T: Copy>(
     samples: &[T],
     channels: usize,
     colour: impl Fn(T) -> f32,
     alpha: impl Fn(T) -> f32,
 ) -> Vec<[f32; 4]> {
-    samples
-        .chunks_exact(channels)
-        .map(|p| match *p {
-            [l] => [colour(l), colour(l), colour(l), 1.0],
-            [l, a] => [colour(l), colour(l), colour(l), alpha(a)],
-            [r, g, b] => [colour(r), colour(g), colour(b), 1.0],
-            [r, g, b, a, ..] => [colour(r), colour(g), colour(b), alpha(a)],
-            [] => [0.0; 4],
-        })
-        .collect()
+    // One loop per layout, so that the per-pixel work has no branch on the layout.
+    match channels {
+        1 => samples.iter().map(|&l| [colour(l), colour(l), colour(l), 1.0]).collect(),
+        2 => samples.chunks_exact(2).map(|p| [colour(p[0]), colour(p[0]), colour(p[0]), alpha(p[1])]).collect(),
+        3 => samples.chunks_exact(3).map(|p| [colour(p[0]), colour(p[1]), colour(p[2]), 1.0]).collect(),
+        n => samples.chunks_exact(n).map(|p| [colour(p[0]), colour(p[1]), colour(p[2]), alpha(p[3])]).collect(),
+    }
 }
 
 /// Repairs linear float pixels in place, noting each kind of repair with its count: NaN or infinite RGB
@@ -268,6 +265,7 @@ mod tests {
     use crate::io::encode::tests::test_image;
     use crate::io::exif::tests::{exif_block, field, phone_fields};
     use crate::io::{encode_image_bytes, BitDepth, OutputFormat};
+    use crate::radiometry::srgb::srgb_to_linear;
     use ::exif::{Tag, Value};
     use image::{GrayAlphaImage, ImageBuffer, Luma, Rgb32FImage, RgbImage, Rgba32FImage};
 

@@ -10,9 +10,11 @@
 
 mod photos;
 mod report;
+mod track;
 
 pub use self::photos::Photos;
-pub use self::report::{FrameReport, SequenceReport, SequenceTimings};
+pub use self::report::{FrameReport, SequenceReport, SequenceTimings, TrackReport};
+pub use self::track::TRACK_TOLERANCE_PX;
 
 use super::args::UndistortArgs;
 use super::output::{PendingFile, Writer};
@@ -30,6 +32,9 @@ use std::time::Instant;
 
 /// Runs the main job over `frames`.
 pub(super) fn run(args: &UndistortArgs, request: &Request, frames: &[PathBuf]) -> Result<Outcome> {
+    if args.track {
+        return track::run(args, request, frames);
+    }
     let t = Instant::now();
     let mut failed_early = Vec::new();
     let (index, reference, messages) = reference_frame(args, frames, &mut failed_early)?;
@@ -50,7 +55,9 @@ pub(super) fn run(args: &UndistortArgs, request: &Request, frames: &[PathBuf]) -
                     let pixels = FramePixels { photo: Cow::Borrowed(&reference.photo), notes: reference.notes.clone() };
                     frame(&job, request, &plan, path, || Ok(pixels))
                 }
-                None => frame(&job, request, &plan, path, || decode_frame(path, size)),
+                None => frame(&job, request, &plan, path, || {
+                    decode_frame(path, size).map(|d| FramePixels { photo: Cow::Owned(d.image), notes: d.notes })
+                }),
             };
             progress.inc(1);
             result
@@ -87,7 +94,7 @@ struct FramePixels<'a> {
 }
 
 /// A frame decoded and checked against the reference frame's size.
-fn decode_frame(path: &Path, size: (u32, u32)) -> Result<FramePixels<'static>> {
+fn decode_frame(path: &Path, size: (u32, u32)) -> Result<crate::io::Decoded> {
     let decoded = decode_image(path)?;
     let got = (decoded.info.width, decoded.info.height);
     if got != size {
@@ -97,7 +104,7 @@ fn decode_frame(path: &Path, size: (u32, u32)) -> Result<FramePixels<'static>> {
             format!("is {}x{}, not {}x{} like the first frame", got.0, got.1, size.0, size.1),
         ));
     }
-    Ok(FramePixels { photo: Cow::Owned(decoded.image), notes: decoded.notes })
+    Ok(decoded)
 }
 
 /// What became of one frame.
@@ -115,6 +122,7 @@ impl FrameResult {
             files: Vec::new(),
             coverage: Vec::new(),
             notes: Vec::new(),
+            track: None,
         };
         Self { report, timings: Timings::default() }
     }
@@ -144,7 +152,8 @@ fn frame<'a>(
         let t = Instant::now();
         let mut writer = Writer::new();
         writer.write_all(images.iter().map(|(e, _)| &e.file))?;
-        writer.commit();
+        // Flushed to disk with every other frame's files at the end of the run.
+        let _ = writer.keep();
         timings.encode += undistort::ms(t);
         Ok((input.notes, images))
     });
@@ -157,6 +166,7 @@ fn frame<'a>(
                 files: images.iter().map(|(e, _)| e.file.path.display().to_string()).collect(),
                 coverage: images.iter().map(|(e, _)| e.coverage).collect(),
                 notes,
+                track: None,
             };
             FrameResult { report, timings }
         }
@@ -182,7 +192,6 @@ fn sequence_report(
     results: Vec<FrameResult>,
     wall: f64,
 ) -> SequenceReport {
-    let (width, height) = (reference.info.width, reference.info.height);
     let mut timings = SequenceTimings { map: job.timings.map, wall, ..SequenceTimings::default() };
     for r in &results {
         timings.decode += r.timings.decode;
@@ -204,12 +213,8 @@ fn sequence_report(
     SequenceReport {
         tool: undistort::tool_name(),
         reference_frame: reference_path.display().to_string(),
-        camera: undistort::camera_report(job.camera.as_ref(), width),
-        model: job.model.name().to_owned(),
-        ior: request.ior,
-        drop: undistort::drop_report(&job.model, &reference.circle, width, height),
-        circle_source: reference.circle_source.clone(),
-        resampling: request.map,
+        geometry: undistort::geometry_report(job, request, reference),
+        track_tolerance_px: None,
         views,
         frames_total: frames.len(),
         frames_written: written,
@@ -220,14 +225,18 @@ fn sequence_report(
     }
 }
 
-/// Writes the report, prints the log, each failed frame, the summary and the times; the outcome counts the
-/// failed frames.
+/// Writes the report, flushes every file written to disk (once for the run), prints the log, each failed
+/// frame, the summary and the times; the outcome counts the failed frames.
 fn finish(args: &UndistortArgs, messages: &Messages, plan: &SequencePlan, report: SequenceReport) -> Result<Outcome> {
+    let mut written: Vec<PathBuf> = report.frames.iter().flat_map(|f| f.files.iter().map(PathBuf::from)).collect();
     if let Some(json) = &args.json {
         let mut writer = Writer::new();
         writer.write(&PendingFile::json(json, &report)?)?;
-        writer.commit();
+        written.extend(writer.keep());
     }
+    let t = Instant::now();
+    crate::io::sync_files(&written)?;
+    let flush = undistort::ms(t);
     undistort::print_messages(messages, &[], None);
     for f in report.frames.iter().filter(|f| f.status == "failed") {
         eprintln!("warning: skipped frame '{}': {}", f.path, f.error.as_deref().unwrap_or("failed"));
@@ -243,7 +252,7 @@ fn finish(args: &UndistortArgs, messages: &Messages, plan: &SequencePlan, report
     if args.timing {
         let t = &report.timings_ms;
         eprintln!(
-            "timing: map {:.1} ms once; per frame (summed) decode {:.1} ms, resample {:.1} ms, encode {:.1} ms; wall {:.1} ms, {:.1} frames/s",
+            "timing: map {:.1} ms once; per frame (summed) decode {:.1} ms, resample {:.1} ms, encode {:.1} ms; wall {:.1} ms, {:.1} frames/s; then the flush to disk {flush:.1} ms",
             t.map, t.decode, t.resample, t.encode, t.wall, t.frames_per_second
         );
     }

@@ -1,8 +1,7 @@
 //! The `--json` report of an image sequence: one per run, the shared geometry once and one entry per frame.
 
 use crate::cli::output::Coverage;
-use crate::cli::report::{CameraReport, DropReport, ViewReport};
-use crate::resample::MapConfig;
+use crate::cli::report::{GeometryReport, ViewReport};
 use serde::Serialize;
 
 /// The whole report.
@@ -12,18 +11,12 @@ pub struct SequenceReport {
     pub tool: String,
     /// The frame the camera, the circle check and the maps came from.
     pub reference_frame: String,
-    /// The camera, if known.
-    pub camera: Option<CameraReport>,
-    /// The mapping model: `ortho` or `perspective`.
-    pub model: String,
-    /// Index of refraction used.
-    pub ior: f64,
-    /// The drop (checked against the reference frame).
-    pub drop: DropReport,
-    /// Where the drop's circle came from (found on the reference frame): given and checked, refined or detected.
-    pub circle_source: crate::cli::locate::CircleSource,
-    /// How views were resampled.
-    pub resampling: MapConfig,
+    /// The camera, the model, the drop and the resampling, as in a single photo's report.
+    #[serde(flatten)]
+    pub geometry: GeometryReport,
+    /// With `--track`: a frame's maps are rebuilt when its circle moved more than this from theirs, px.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub track_tolerance_px: Option<f64>,
     /// The images made of every frame; `file` is the pattern `OUT/<name>/{frame}.<ext>`; `coverage` is
     /// zero here, each frame's is in `frames[].coverage`.
     pub views: Vec<ViewReport>,
@@ -56,6 +49,23 @@ pub struct FrameReport {
     pub coverage: Vec<Coverage>,
     /// What decoding changed.
     pub notes: Vec<String>,
+    /// With `--track`: the drop's circle refined on this frame and the maps it was viewed through.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub track: Option<TrackReport>,
+}
+
+/// One frame of a tracked sequence (`--track`).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct TrackReport {
+    /// The circle refined on this frame from the previous frame's, [x, y, r] px.
+    pub circle: [f64; 3],
+    /// How far it moved from the previous frame's (largest difference in centre or radius), px.
+    pub moved_px: f64,
+    /// Whether this frame's maps were rebuilt: its circle differs from the one the current maps were built
+    /// from by more than the tolerance (`track_tolerance_px`); otherwise the maps were reused.
+    pub map_rebuilt: bool,
+    /// The circle the maps this frame was viewed through were built from, [x, y, r] px.
+    pub map_circle: [f64; 3],
 }
 
 /// Stage times of a sequence, milliseconds.
