@@ -20,14 +20,19 @@ pub struct Candidate {
     pub support: f64,
 }
 
-type Grey = ImageBuffer<Luma<f32>, Vec<f32>>;
+pub(super) type Grey = ImageBuffer<Luma<f32>, Vec<f32>>;
 
 /// Smallest radius searched at a pyramid level above the first, level pixels (the level spans 6–12 px).
-const LEVEL_RADIUS: f64 = 6.0;
+const LEVEL_RADIUS: f64 = 12.0;
+/// Spacing of the radii voted for, level px.
+const RADIUS_STEP: f64 = 1.0;
 /// Hough peaks weaker than this share of a full rim are not candidates.
 const MIN_VOTES: f64 = 0.2;
 /// A candidate needs edge pixels on this share of its circumference at its radius.
 const MIN_SUPPORT: f64 = 0.25;
+/// Each level also searches radii up to this factor above its octave, so a drop at an octave boundary is
+/// found at both levels.
+const OVERLAP: f64 = 1.25;
 
 /// Candidates with radii in [`min_radius`, `max_radius`] px, strongest first.
 #[must_use]
@@ -38,7 +43,7 @@ pub fn find_candidates(image: &LinearImage, min_radius: f64, max_radius: f64) ->
     let mut lo = min_radius;
     while level_image.width() >= 16 && level_image.height() >= 16 {
         let hi = (2.0 * LEVEL_RADIUS * scale).max(lo * 2.0).min(max_radius).max(lo);
-        let found = level_candidates(&level_image, lo / scale, hi / scale);
+        let found = level_candidates(&level_image, lo / scale, (hi * OVERLAP).min(max_radius) / scale);
         let offset = 0.5 * (scale - 1.0);
         out.extend(found.into_iter().map(|c| Candidate {
             center: c.center * scale + DVec2::splat(offset),
@@ -59,7 +64,7 @@ pub fn find_candidates(image: &LinearImage, min_radius: f64, max_radius: f64) ->
 }
 
 /// √ of the luminance (compresses highlights so a glint does not outvote a rim); invalid pixels are 0.
-fn grey(image: &LinearImage) -> Grey {
+pub(super) fn grey(image: &LinearImage) -> Grey {
     ImageBuffer::from_fn(image.width, image.height, |x, y| {
         let p = image.get(x, y);
         let l = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
@@ -68,7 +73,7 @@ fn grey(image: &LinearImage) -> Grey {
 }
 
 /// The 2 × 2 box average (pixel i of the result covers pixels 2i, 2i + 1).
-fn half(image: &Grey) -> Grey {
+pub(super) fn half(image: &Grey) -> Grey {
     let (w, h) = (image.width() / 2, image.height() / 2);
     ImageBuffer::from_fn(w, h, |x, y| {
         let s: f32 =
@@ -115,7 +120,7 @@ fn level_candidates(image: &Grey, lo: f64, hi: f64) -> Vec<Candidate> {
     let edges = edge_pixels(image);
     let (w, h) = (image.width() as usize, image.height() as usize);
     let mut votes = vec![0f32; w * h];
-    let steps = ((hi - lo) / 0.5).ceil().max(1.0) as usize;
+    let steps = ((hi - lo) / RADIUS_STEP).ceil().max(1.0) as usize;
     for (p, g) in &edges {
         for sign in [-1.0, 1.0] {
             for k in 0..=steps {
@@ -123,8 +128,9 @@ fn level_candidates(image: &Grey, lo: f64, hi: f64) -> Vec<Candidate> {
                 let c = *p + sign * d * *g;
                 let (x, y) = (c.x.round(), c.y.round());
                 if x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h {
-                    // A full rim of radius d casts 2πd votes over (hi − lo)/0.5 + 1 radii: normalise to ≈ 1.
-                    votes[y as usize * w + x as usize] += (0.5 / (std::f64::consts::TAU * d)) as f32;
+                    // A full rim of radius d casts 2πd votes at its centre, one per radius step within the
+                    // pixel's reach: normalise to ≈ 1.
+                    votes[y as usize * w + x as usize] += (RADIUS_STEP / (std::f64::consts::TAU * d)) as f32;
                 }
             }
         }

@@ -8,6 +8,7 @@
 //! - [`refine`]: the whole refinement, with its report;
 //! - [`candidates`]: where drops may be (a circular Hough transform on a pyramid);
 //! - [`search`]: every drop in a photo, refined and scored;
+//! - [`verify`]: whether a circle is a drop (its interior an upside-down image of the scene around it);
 //! - [`synthetic`]: rendered test photos with exact circles, noise, blur and JPEG.
 
 pub mod candidates;
@@ -18,6 +19,7 @@ pub mod profile;
 pub mod refine;
 pub mod search;
 pub mod synthetic;
+pub mod verify;
 
 pub use cone::ConeFit;
 pub use ellipse::{Ellipse, EllipseAxes};

@@ -1,8 +1,13 @@
-//! Every drop in a photo: Hough candidates ([`super::candidates`]), each refined ([`super::refine`]), kept
-//! when most of its rim is a drop's edge, duplicates and circles inside a better drop left out, best first.
+//! Every drop in a photo: Hough candidates ([`super::candidates`]), each one's rim located within a pixel
+//! ([`super::coarse`]) and kept when its interior is the upside-down image of the scene a drop shows there
+//! ([`super::verify`]); the same drop found at several scales once; only those refined ([`super::refine`]);
+//! duplicates and circles inside a better drop left out, best first.
 
-use super::candidates::find_candidates;
+use super::candidates::{find_candidates, Candidate};
+use super::coarse;
+use super::ellipse::Ellipse;
 use super::refine::{refine, RefineConfig, Refined};
+use super::verify::Verifier;
 use crate::drop::circle::MIN_RADIUS_PX;
 use crate::drop::DropCircle;
 use crate::image_buf::LinearImage;
@@ -34,33 +39,49 @@ impl DetectConfig {
 pub struct Detection {
     /// The refined drop.
     pub refined: Refined,
-    /// How sure: the share of the rim with a consistent drop edge times the fit's quality, in [0, 1].
+    /// How sure, in [0, 1]: the share of the rim with a consistent drop edge times the fit's quality, times
+    /// the scene correlation (half when the scene could not be checked).
     pub score: f64,
+    /// The correlation of the drop's interior with the scene its rays see ([`super::verify`]); `None` when
+    /// the scene could not be checked (flat, or outside the photo).
+    pub scene_correlation: Option<f64>,
 }
 
-/// Candidates refined at most (the strongest Hough peaks).
-const MAX_CANDIDATES: usize = 150;
-/// A detection needs at least this score.
+/// Candidates without a scene check (a flat scene, or one outside the photo) refined at most, the
+/// strongest Hough peaks.
+const MAX_UNVERIFIED: usize = 150;
+/// A detection without a scene check needs at least this edge score.
 pub const MIN_SCORE: f64 = 0.45;
+/// A drop's interior correlates with the scene its rays see at least this well (measured on the rain frame
+/// of `tests/detect.rs`: drops 0.85–0.99 at their refined circles, 0.92–0.99 at the coarse rim; false
+/// circles at most 0.68 and 0.84).
+pub const MIN_CORRELATION: f64 = 0.75;
+/// Circles of one drop refined at most, best first, until one is a drop.
+const TRIES_PER_DROP: usize = 4;
+/// Weight of the score of a drop whose scene could not be checked.
+const UNVERIFIED_WEIGHT: f64 = 0.5;
 
-/// The drops in `image`, best first.
+/// A candidate's rim within about a pixel and its interior's correlation with the scene.
+struct Located {
+    circle: DropCircle,
+    /// The Hough candidate it came from (refine settles differently from different starts).
+    raw: DropCircle,
+    correlation: Option<f64>,
+    support: f64,
+}
+
+/// The drops in `image`, best first: Hough candidates, each one's rim located ([`coarse::locate`]) and its
+/// interior checked against the scene ([`Verifier`]), the same drop found at several scales kept once, and
+/// only those refined.
 #[must_use]
 pub fn detect(image: &LinearImage, config: &DetectConfig) -> Vec<Detection> {
     let lo = config.min_radius_px.max(MIN_RADIUS_PX);
-    let mut candidates = find_candidates(image, lo, config.max_radius_px.max(lo));
-    candidates.truncate(MAX_CANDIDATES);
-    let mut found: Vec<Detection> = candidates
+    let candidates = find_candidates(image, lo, config.max_radius_px.max(lo));
+    let verifier = Verifier::new(image, config.refine.camera, config.refine.ior);
+    let located: Vec<Located> = candidates.par_iter().filter_map(|c| locate(image, c, &verifier)).collect();
+    let mut found: Vec<Detection> = survivors(located)
         .par_iter()
-        .filter_map(|c| {
-            let rough = DropCircle::new(c.center, c.radius_px).ok()?;
-            let refined = refine(image, &rough, &config.refine).ok()?;
-            let r = refined.circle.radius_px;
-            if r < lo * 0.9 || r > config.max_radius_px * 1.1 {
-                return None;
-            }
-            let score = score(&refined);
-            (score >= MIN_SCORE).then_some(Detection { refined, score })
-        })
+        .filter_map(|group| group.iter().take(TRIES_PER_DROP).find_map(|c| detection(image, c, config, &verifier)))
         .collect();
     found.sort_by(|a, b| b.score.total_cmp(&a.score));
     let mut kept: Vec<Detection> = Vec::new();
@@ -80,6 +101,53 @@ pub fn detect(image: &LinearImage, config: &DetectConfig) -> Vec<Detection> {
     kept
 }
 
+/// The refined drop from `rough`, scored; `None` when it does not refine, or is not a drop.
+fn detection(image: &LinearImage, rough: &DropCircle, config: &DetectConfig, verifier: &Verifier) -> Option<Detection> {
+    let lo = config.min_radius_px.max(MIN_RADIUS_PX);
+    let refined = refine(image, rough, &config.refine).ok()?;
+    let r = refined.circle.radius_px;
+    if r < lo * 0.9 || r > config.max_radius_px * 1.1 {
+        return None;
+    }
+    let correlation = verifier.scene_correlation(refined.circle.center, r);
+    let score = score(&refined, correlation)?;
+    Some(Detection { refined, score, scene_correlation: correlation })
+}
+
+/// The candidate's rim (coarse) and its scene correlation; `None` without a rim, or with an interior that
+/// does not show the scene.
+fn locate(image: &LinearImage, c: &Candidate, verifier: &Verifier) -> Option<Located> {
+    let rim = coarse::locate(image, &Ellipse::circle(c.center, c.radius_px))?;
+    let (center, radius) = rim.mean_circle();
+    let circle = DropCircle::new(center, radius).ok()?;
+    let raw = DropCircle::new(c.center, c.radius_px).ok()?;
+    let correlation = verifier.scene_correlation(center, radius);
+    correlation.is_none_or(|q| q >= MIN_CORRELATION).then_some(Located { circle, raw, correlation, support: c.support })
+}
+
+/// The circles to refine, grouped by drop (circles that are the same drop), each group best first (the best
+/// correlated, then the best supported; each located rim followed by its Hough candidate): the verified
+/// ones, and the strongest unverifiable ones.
+fn survivors(mut located: Vec<Located>) -> Vec<Vec<DropCircle>> {
+    let key = |l: &Located| (l.correlation.is_some(), l.correlation.unwrap_or(l.support));
+    located.sort_by(|a, b| key(b).partial_cmp(&key(a)).unwrap_or(std::cmp::Ordering::Equal));
+    let mut groups: Vec<Vec<DropCircle>> = Vec::new();
+    let mut unverified = 0;
+    for l in located {
+        if l.correlation.is_none() {
+            if unverified == MAX_UNVERIFIED {
+                continue;
+            }
+            unverified += 1;
+        }
+        match groups.iter_mut().find(|g| same_drop(&g[0], &l.circle)) {
+            Some(group) => group.extend([l.circle, l.raw]),
+            None => groups.push(vec![l.circle, l.raw]),
+        }
+    }
+    groups
+}
+
 /// Whether two circles are the same drop found twice: centres within half the larger radius, radii within
 /// a factor 1.5.
 fn same_drop(a: &DropCircle, b: &DropCircle) -> bool {
@@ -93,8 +161,14 @@ fn encloses(outer: &DropCircle, inner: &DropCircle) -> bool {
         && (outer.center - inner.center).length() + inner.radius_px < 1.05 * outer.radius_px
 }
 
-/// Coverage of the rim times a penalty for a fit worse than the model's typical 0.3 px.
-fn score(r: &Refined) -> f64 {
+/// Coverage of the rim times a penalty for a fit worse than the model's typical 0.3 px, times the scene
+/// correlation (or [`UNVERIFIED_WEIGHT`] when the scene could not be checked); `None` for a circle that is
+/// not a drop.
+fn score(r: &Refined, correlation: Option<f64>) -> Option<f64> {
     let quality = (-(r.rms_px / 0.6).powi(2)).exp();
-    (r.coverage * quality).clamp(0.0, 1.0)
+    let edge = (r.coverage * quality).clamp(0.0, 1.0);
+    match correlation {
+        Some(q) => (q >= MIN_CORRELATION).then_some(edge * q),
+        None => (edge >= MIN_SCORE).then_some(edge * UNVERIFIED_WEIGHT),
+    }
 }

@@ -1,0 +1,123 @@
+//! Whether a circle is a drop, before any refinement: a drop's interior is a small upside-down wide-angle
+//! image of the scene around it. The ray through a drop at impact parameter s (the pixel s·r from its
+//! centre along u) leaves it turned by D0(s) = 2(i − q) towards the axis (`optics::deflection`), so it sees
+//! the scene in the direction of the drop's line of sight turned by D0(s) towards −u; that scene is, for a
+//! background much farther than the drop is large, what the photo shows there. The score is the correlation
+//! of the drop's pixels with those photo pixels, read at the pyramid level that matches the drop's
+//! magnification. A false circle (a window, a wheel, the corner of a building) shows no such image.
+
+use super::candidates::{grey, half, Grey};
+use crate::camera::Intrinsics;
+use crate::image_buf::LinearImage;
+use crate::numeric::{bilinear, split_floor};
+use crate::optics::deflection_refraction;
+use glam::DVec2;
+
+/// Impact parameters sampled (the rim, s > 0.7, is compressed and holds the Fresnel reflection).
+const IMPACTS: [f64; 6] = [0.15, 0.25, 0.35, 0.45, 0.55, 0.65];
+/// Directions sampled about the centre.
+const DIRECTIONS: usize = 32;
+/// Fewest sample pairs with both ends in the photo for a correlation.
+const MIN_PAIRS: usize = 48;
+/// Scene samples flatter than this standard deviation (√ luminance) say nothing.
+const MIN_SCENE_SPREAD: f64 = 0.01;
+/// Horizontal fields of view tried when the camera is not known, degrees.
+const FALLBACK_HFOV_DEG: [f64; 4] = [30.0, 45.0, 65.0, 90.0];
+
+/// The photo as a pyramid of √ luminance (level k is 2^k times coarser), and the cameras to try.
+pub struct Verifier {
+    levels: Vec<Grey>,
+    cameras: Vec<Intrinsics>,
+    ior: f64,
+}
+
+impl Verifier {
+    /// The pyramid of `image`; the camera when it is known (else a few typical fields of view are tried).
+    #[must_use]
+    pub fn new(image: &LinearImage, camera: Option<Intrinsics>, ior: f64) -> Self {
+        let mut levels = vec![grey(image)];
+        while let Some(last) = levels.last().filter(|l| l.width() >= 8 && l.height() >= 8) {
+            let next = half(last);
+            levels.push(next);
+        }
+        let cameras = match camera {
+            Some(c) => vec![c],
+            None => FALLBACK_HFOV_DEG
+                .iter()
+                .filter_map(|h| Intrinsics::from_hfov(h.to_radians(), image.width, image.height, None).ok())
+                .collect(),
+        };
+        Self { levels, cameras, ior }
+    }
+
+    /// The correlation in [−1, 1] of the circle's interior with the scene its rays see, the best over the
+    /// cameras tried; `None` when too little of that scene is in the photo, or it is flat.
+    #[must_use]
+    pub fn scene_correlation(&self, center: DVec2, radius_px: f64) -> Option<f64> {
+        self.cameras.iter().filter_map(|k| self.correlation_with(k, center, radius_px)).reduce(f64::max)
+    }
+
+    fn correlation_with(&self, camera: &Intrinsics, center: DVec2, radius_px: f64) -> Option<f64> {
+        let ray_drop = camera.ray_of_pixel(center);
+        // A ray's sideways change per unit of impact parameter: magnification of the scene in the drop.
+        let magnification = camera.fx * 2.0 * (1.0 - 1.0 / self.ior) / radius_px;
+        let level = (magnification.max(1.0).log2().round() as usize).min(self.levels.len() - 1);
+        let mut pairs = Vec::with_capacity(IMPACTS.len() * DIRECTIONS);
+        for k in 0..DIRECTIONS {
+            let angle = std::f64::consts::TAU * k as f64 / DIRECTIONS as f64;
+            let u = DVec2::new(angle.cos(), angle.sin());
+            let away = camera.ray_of_pixel(center - u);
+            let Some(side) = (away - ray_drop * away.dot(ray_drop)).try_normalize() else { continue };
+            for s in IMPACTS {
+                let d = deflection_refraction(s, self.ior);
+                let Some(seen) = camera.pixel_of_ray(ray_drop * d.cos() + side * d.sin()) else { continue };
+                // The scene behind the drop itself is hidden by it.
+                if (seen - center).length() < 1.2 * radius_px {
+                    continue;
+                }
+                let inside = sample(&self.levels[0], center + s * radius_px * u);
+                if let (Some(a), Some(b)) = (inside, sample(&self.levels[level], scaled(seen, level))) {
+                    pairs.push((a, b));
+                }
+            }
+        }
+        pearson(&pairs)
+    }
+}
+
+/// Full-resolution pixel `p` in the coordinates of pyramid level `level`.
+fn scaled(p: DVec2, level: usize) -> DVec2 {
+    let scale = f64::from(1u32 << level);
+    (p + DVec2::splat(0.5)) / scale - DVec2::splat(0.5)
+}
+
+/// The bilinear value of `image` at `p`; `None` outside it.
+fn sample(image: &Grey, p: DVec2) -> Option<f64> {
+    let (x0, fx) = split_floor(p.x);
+    let (y0, fy) = split_floor(p.y);
+    if x0 < 0.0 || y0 < 0.0 || x0 + 1.0 >= f64::from(image.width()) || y0 + 1.0 >= f64::from(image.height()) {
+        return None;
+    }
+    let (x, y) = (x0 as u32, y0 as u32);
+    let v = |dx, dy| f64::from(image.get_pixel(x + dx, y + dy)[0]);
+    Some(bilinear([v(0, 0), v(1, 0), v(0, 1), v(1, 1)], fx, fy))
+}
+
+/// Pearson's correlation of the pairs; `None` with too few or a flat scene.
+fn pearson(pairs: &[(f64, f64)]) -> Option<f64> {
+    if pairs.len() < MIN_PAIRS {
+        return None;
+    }
+    let n = pairs.len() as f64;
+    let (ma, mb) = pairs.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
+    let (mut saa, mut sbb, mut sab) = (0.0, 0.0, 0.0);
+    for (a, b) in pairs {
+        saa += (a - ma).powi(2);
+        sbb += (b - mb).powi(2);
+        sab += (a - ma) * (b - mb);
+    }
+    if (sbb / n).sqrt() < MIN_SCENE_SPREAD || saa <= 0.0 {
+        return None;
+    }
+    Some(sab / (saa * sbb).sqrt())
+}
