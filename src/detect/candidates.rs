@@ -1,7 +1,8 @@
 //! Where drops may be: a circular Hough transform on an image pyramid. Every edge pixel (a local maximum of
 //! the Scharr gradient across the edge) votes along its gradient, both ways, for centres at each radius of
 //! its pyramid level's range; a drop's rim, whatever its polarity or what it shows, points at its centre
-//! from all around. Each octave of radii is searched at the pyramid level where it spans 6–12 px, so the
+//! from all around. Each octave of radii is searched at the pyramid level where it spans 12–24 px (at 6–12 px
+//! the rim of a 27 px drop merged with the ring of sky just inside it and was missed), so the
 //! whole range costs about as much as one octave at full resolution.
 
 use crate::image_buf::LinearImage;
@@ -22,7 +23,7 @@ pub struct Candidate {
 
 pub(super) type Grey = ImageBuffer<Luma<f32>, Vec<f32>>;
 
-/// Smallest radius searched at a pyramid level above the first, level pixels (the level spans 6–12 px).
+/// Smallest radius searched at a pyramid level above the first, level pixels (the level spans 12–24 px).
 const LEVEL_RADIUS: f64 = 12.0;
 /// Spacing of the radii voted for, level px.
 const RADIUS_STEP: f64 = 1.0;

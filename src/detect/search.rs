@@ -50,7 +50,7 @@ pub struct Detection {
 /// Candidates without a scene check (a flat scene, or one outside the photo) refined at most, the
 /// strongest Hough peaks.
 const MAX_UNVERIFIED: usize = 150;
-/// A detection without a scene check needs at least this edge score.
+/// A detection needs at least this edge score (rim coverage times fit quality).
 pub const MIN_SCORE: f64 = 0.45;
 /// A drop's interior correlates with the scene its rays see at least this well (measured on the rain frame
 /// of `tests/detect.rs`: drops 0.85–0.99 at their refined circles, 0.92–0.99 at the coarse rim; false
@@ -161,14 +161,12 @@ fn encloses(outer: &DropCircle, inner: &DropCircle) -> bool {
         && (outer.center - inner.center).length() + inner.radius_px < 1.05 * outer.radius_px
 }
 
-/// Coverage of the rim times a penalty for a fit worse than the model's typical 0.3 px, times the scene
-/// correlation (or [`UNVERIFIED_WEIGHT`] when the scene could not be checked); `None` for a circle that is
-/// not a drop.
+/// Coverage of the rim times a penalty for a fit worse than the model's typical 0.3 px (at least
+/// [`MIN_SCORE`]), times the scene correlation (at least [`MIN_CORRELATION`]; [`UNVERIFIED_WEIGHT`] when the
+/// scene could not be checked); `None` for a circle that is not a drop.
 fn score(r: &Refined, correlation: Option<f64>) -> Option<f64> {
     let quality = (-(r.rms_px / 0.6).powi(2)).exp();
     let edge = (r.coverage * quality).clamp(0.0, 1.0);
-    match correlation {
-        Some(q) => (q >= MIN_CORRELATION).then_some(edge * q),
-        None => (edge >= MIN_SCORE).then_some(edge * UNVERIFIED_WEIGHT),
-    }
+    let scene = correlation.map_or(Some(UNVERIFIED_WEIGHT), |q| (q >= MIN_CORRELATION).then_some(q))?;
+    (edge >= MIN_SCORE).then_some(edge * scene)
 }
