@@ -3,7 +3,9 @@
 //!
 //!     cargo bench --bench detect
 //!
-//! The issue asks for well under a second for the whole detection.
+//! The issue asks for well under a second for the whole detection. Measured (wall, 2 cores at load 12–14):
+//! candidates 0.90 s, detect 21.7 s; in CPU time on one thread (load 9–11) detect is 4.8 s, of which the
+//! candidates 0.21 s, the rims and scene checks 0.13 s and the refinement of the verified drops the rest.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use drop_undistort::detect::candidates::find_candidates;
