@@ -121,3 +121,19 @@ fn pearson(pairs: &[(f64, f64)]) -> Option<f64> {
     }
     Some(sab / (saa * sbb).sqrt())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn correlation_is_one_for_a_linear_relation_minus_one_reversed_and_none_for_a_flat_scene() {
+        let line: Vec<(f64, f64)> = (0..64).map(|i| (f64::from(i), 0.5 + 0.01 * f64::from(i))).collect();
+        assert!((pearson(&line).unwrap() - 1.0).abs() < 1e-12);
+        let reversed: Vec<(f64, f64)> = line.iter().map(|(a, b)| (-a, *b)).collect();
+        assert!((pearson(&reversed).unwrap() + 1.0).abs() < 1e-12);
+        let flat: Vec<(f64, f64)> = line.iter().map(|(a, _)| (*a, 0.5)).collect();
+        assert_eq!(pearson(&flat), None);
+        assert_eq!(pearson(&line[..MIN_PAIRS - 1]), None);
+    }
+}
