@@ -6,25 +6,16 @@
 //!
 //!     cargo bench --bench map_cpu
 //!
-//! Each build is repeated until it has used 2 s of CPU time on its thread (read from
-//! /proc/thread-self/stat, Linux only); prints the CPU time per build and the ratio.
+//! Each build is repeated until it has used 2 s of CPU time on its thread (the thread's CPU clock,
+//! `accuracy::cpu_time`); prints the CPU time per build and the ratio.
 
+use drop_undistort::accuracy::cpu_time::thread_cpu_seconds;
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::drop::{DropCircle, DropFrame, DropModel, InverseMethod, PerspectiveModel};
 use drop_undistort::io::decode_image;
 use drop_undistort::resample::{MapConfig, Precision, WarpMap};
 use drop_undistort::view::{Orientation, PerspectiveView, View};
 use glam::DVec2;
-
-/// This thread's CPU time (user + system), seconds; `None` off Linux.
-fn thread_cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
-    // Fields after the command name (which is in parentheses): state is field 3, utime 14, stime 15.
-    let rest = &stat[stat.rfind(')')? + 2..];
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0)
-}
 
 /// CPU seconds per call of `build`, over calls adding up to at least 2 s.
 fn cpu_per_call(mut build: impl FnMut()) -> Option<f64> {
@@ -56,7 +47,7 @@ fn main() {
         let run =
             |model: &DropModel, size| cpu_per_call(|| drop(WarpMap::build(model, &view(size), (640, 480), &config)));
         let (Some(n), Some(p), Some(p1024)) = (run(&newton, 512), run(&profiled, 512), run(&profiled, 1024)) else {
-            println!("skipped: no /proc/thread-self/stat on this system");
+            println!("skipped: no thread CPU clock on this system");
             return;
         };
         println!(

@@ -32,7 +32,7 @@ fn quick_accuracy_writes_a_table_a_csv_and_pareto_plots_that_parse() {
 
     let md = std::fs::read_to_string(acc.join("accuracy.md")).unwrap();
     let table: Vec<&str> = md.lines().filter(|l| l.starts_with("| ")).collect();
-    assert!(table[0].contains("ms/MP, 1 thread") && table.len() > 25, "{md}");
+    assert!(table[0].contains("CPU ms/MP, 1 thread") && table.len() > 25, "{md}");
     let csv = std::fs::read_to_string(acc.join("accuracy.csv")).unwrap();
     let mut lines = csv.lines();
     let header = fields(lines.next().unwrap());
@@ -61,14 +61,13 @@ fn quick_accuracy_writes_a_table_a_csv_and_pareto_plots_that_parse() {
     }
     // Every option the issue names is measured.
     for (group, option) in [
+        ("fast path", "f64"),
+        ("fast path", "f32"),
         ("model", "ortho"),
-        ("model", "perspective"),
         ("inverse", "closed_form"),
         ("inverse", "newton"),
         ("inverse", "table256"),
         ("inverse", "table4096+polish"),
-        ("inverse", "hermite"),
-        ("precision", "f32"),
         ("interpolation", "nearest"),
         ("interpolation", "lanczos3"),
         ("supersample", "4x4"),
@@ -90,8 +89,12 @@ fn quick_accuracy_writes_a_table_a_csv_and_pareto_plots_that_parse() {
     assert!(get("model", "ortho", "angle_max_deg") > 1.0 && get("inverse", "closed_form", "angle_max_deg") > 1.0);
     assert!(get("inverse", "table4096", "angle_max_deg") < get("inverse", "table256", "angle_max_deg") / 50.0);
     assert!(get("inverse", "table4096+polish", "position_max_px") < 1e-9);
-    // The command's default, the Hermite table, is within its stated 1e-9 px and cheaper than Newton.
-    assert!(get("inverse", "hermite", "position_max_px") < 1e-9);
+    // The command's fast path, the map from the angle profile, samples within its stated 1e-9 px of the exact
+    // model and sees what the tracer sees to 1e-9 rad; its f32 taps change the view by less than f32 rounding
+    // of a 3e-5 px position shift (issue 11: measured 3.05e-5 px).
+    assert!(get("fast path", "f64", "position_max_px") < 1e-9);
+    assert!(get("fast path", "f64", "angle_max_deg") < 1e-9_f64.to_degrees());
+    assert!(get("fast path", "f32", "psnr_vs_default_db") > 90.0);
     // Views: Lanczos3 is the reference's own kernel, nearest the worst; more samples per pixel render better.
     assert!(get("interpolation", "lanczos3", "psnr_db") > get("interpolation", "nearest", "psnr_db"));
     assert!(get("render_spp", "16 spp", "psnr_db") > get("render_spp", "1 spp", "psnr_db") + 10.0);

@@ -14,6 +14,7 @@
 //!
 //! [`write_report`] writes the Markdown table, the CSV and the Pareto plots.
 
+pub mod cpu_time;
 pub mod report;
 pub mod scene;
 pub mod stereo;
@@ -87,9 +88,10 @@ pub struct Row {
     pub group: String,
     /// The option's value, e.g. `table4096+polish` or `bicubic`.
     pub option: String,
-    /// Milliseconds per output megapixel on one thread (median of the repeats).
+    /// CPU milliseconds of the process per output megapixel on one thread (median of the repeats): what the
+    /// work costs, whatever else the machine runs.
     pub ms_per_mp_1_thread: f64,
-    /// Milliseconds per output megapixel on all threads (median of the repeats).
+    /// Wall-clock milliseconds per output megapixel on all threads (median of the repeats).
     pub ms_per_mp_all_threads: f64,
     /// Mapping: angular error against the exact tracer, degrees (max, p95, median).
     pub angle_deg: Option<[f64; 3]>,
@@ -99,8 +101,8 @@ pub struct Row {
     pub psnr_db: Option<f64>,
     /// Image error against the reference: the largest absolute difference (linear radiance).
     pub max_abs: Option<f64>,
-    /// Views: PSNR in dB against the default configuration's view (exact model, bicubic, f64, 1 × 1), which
-    /// isolates what the option itself changes.
+    /// Views: PSNR in dB against the baseline's view (the command's fast path: central model, angle profile,
+    /// bicubic, f64 taps, 1 × 1), which isolates what the option itself changes.
     pub psnr_vs_default_db: Option<f64>,
     /// Stereo: depth error against ground truth relative to depth (median, p95); filled by [`stereo::rows`].
     pub depth_rel: Option<[f64; 2]>,
@@ -129,6 +131,66 @@ struct Variant {
     config: MapConfig,
     /// Measure the mapping's angular error (for the options that change the mapping).
     mapping: bool,
+    /// What the row is, against the baseline.
+    note: String,
+}
+
+/// The baseline every other undistortion row changes one option of.
+const BASELINE: &str = "fast path f64";
+
+/// The command's fast path (the angle-profile map with f64 and f32 taps), then rows that each change one
+/// option of its f64 row: the model, the inverse (per-pixel maps), the interpolation, the supersampling.
+fn variants(
+    settings: &Settings,
+    scene: &TestScene,
+    exact: &PerspectiveModel,
+    fast: &DropModel,
+) -> Result<Vec<Variant>> {
+    let base = MapConfig::default();
+    let changed = |what: &str| format!("{BASELINE} with {what}");
+    let variant = |group, option: String, model: &DropModel, config, mapping, note| Variant {
+        group,
+        option,
+        model: model.clone(),
+        config,
+        mapping,
+        note,
+    };
+    let mut v = vec![
+        variant("fast path", "f64".into(), fast, base, true, "the baseline: the command's default map".into()),
+        variant(
+            "fast path",
+            "f32".into(),
+            fast,
+            MapConfig { precision: Precision::F32, ..base },
+            false,
+            changed("f32 taps"),
+        ),
+    ];
+    let ortho = DropModel::Ortho(OrthoModel::new(scene.circle, scene::IOR)?);
+    v.push(variant("model", "ortho".into(), &ortho, base, true, changed("the orthographic model")));
+    let sizes: &[u32] = if settings.quick { &[256, 4096] } else { &[256, 1024, 4096, 16384, 65536] };
+    let mut methods = vec![InverseMethod::ClosedForm, InverseMethod::Newton];
+    for &entries in sizes {
+        methods.push(InverseMethod::Table { entries, polish: false });
+        methods.push(InverseMethod::Table { entries, polish: true });
+    }
+    for method in methods {
+        let model = DropModel::Perspective(exact.clone().with_inverse(method));
+        let note = changed("this inverse per pixel (no profile)");
+        v.push(variant("inverse", method.name(), &model, base, true, note));
+    }
+    for interpolation in [Interpolation::Nearest, Interpolation::Bilinear, Interpolation::Lanczos3] {
+        let option = format!("{interpolation:?}").to_lowercase();
+        let config = MapConfig { interpolation, ..base };
+        v.push(variant("interpolation", option.clone(), fast, config, false, changed(&option)));
+    }
+    for supersample in [2, 4] {
+        let option = format!("{supersample}x{supersample}");
+        let config = MapConfig { supersample, ..base };
+        v.push(variant("supersample", option.clone(), fast, config, false, changed(&format!("{option} samples"))));
+    }
+    Ok(v)
 }
 
 /// Runs the whole measurement.
@@ -146,7 +208,12 @@ pub fn measure_with_progress(settings: &Settings, row_done: &(dyn Fn(&str) + Syn
     rows.extend(stereo::rows(settings)?);
     row_done("stereo");
     let references = vec![
-        ("mapping".into(), "the exact vector ray trace through each returned photo position".into()),
+        (
+            "mapping".into(),
+            "the exact vector ray trace through each photo position the map samples (the angle profile's where it \
+             builds from it); positions against the exact model (bracketed Newton)"
+                .into(),
+        ),
         ("views".into(), "exact central model, bracketed Newton, f64, Lanczos3, ≥ 4 × 4 samples per pixel".into()),
         (
             "render".into(),
@@ -172,46 +239,9 @@ fn undistortion_rows(settings: &Settings, scene: &TestScene, row_done: &(dyn Fn(
     let base = MapConfig::default();
     let reference_config = MapConfig { interpolation: Interpolation::Lanczos3, supersample: 4, ..base };
     let reference = WarpMap::build(&exact, &view, input, &reference_config).apply(&scene.photo)?;
-    let default_view = WarpMap::build(&exact, &view, input, &base).apply(&scene.photo)?;
-
-    let mut variants = vec![
-        Variant {
-            group: "model",
-            option: "ortho".into(),
-            model: DropModel::Ortho(OrthoModel::new(scene.circle, scene::IOR)?),
-            config: base,
-            mapping: true,
-        },
-        Variant { group: "model", option: "perspective".into(), model: exact.clone(), config: base, mapping: true },
-    ];
-    let sizes: &[u32] = if settings.quick { &[256, 4096] } else { &[256, 1024, 4096, 16384, 65536] };
-    let mut methods = vec![InverseMethod::ClosedForm, InverseMethod::Newton, InverseMethod::Hermite];
-    for &entries in sizes {
-        methods.push(InverseMethod::Table { entries, polish: false });
-        methods.push(InverseMethod::Table { entries, polish: true });
-    }
-    for method in methods {
-        let model = DropModel::Perspective(exact_model.clone().with_inverse(method));
-        variants.push(Variant { group: "inverse", option: method.name(), model, config: base, mapping: true });
-    }
-    for precision in [Precision::F64, Precision::F32] {
-        let option = format!("{precision:?}").to_lowercase();
-        let config = MapConfig { precision, ..base };
-        variants.push(Variant { group: "precision", option, model: exact.clone(), config, mapping: false });
-    }
-    for interpolation in
-        [Interpolation::Nearest, Interpolation::Bilinear, Interpolation::Bicubic, Interpolation::Lanczos3]
-    {
-        let option = format!("{interpolation:?}").to_lowercase();
-        let config = MapConfig { interpolation, ..base };
-        variants.push(Variant { group: "interpolation", option, model: exact.clone(), config, mapping: false });
-    }
-    for supersample in [1, 2, 4] {
-        let config = MapConfig { supersample, ..base };
-        let option = format!("{supersample}x{supersample}");
-        variants.push(Variant { group: "supersample", option, model: exact.clone(), config, mapping: false });
-    }
-
+    let fast = DropModel::Perspective(exact_model.clone().with_inverse(InverseMethod::RECOMMENDED));
+    let baseline_view = WarpMap::build(&fast, &view, input, &base).apply(&scene.photo)?;
+    let variants = variants(settings, scene, &exact_model, &fast)?;
     let megapixels = f64::from(settings.view_size).powi(2) / 1e6;
     let mut rows = Vec::with_capacity(variants.len());
     for v in &variants {
@@ -219,23 +249,24 @@ fn undistortion_rows(settings: &Settings, scene: &TestScene, row_done: &(dyn Fn(
         let (t1, out) = on_threads(1, || timed_median(settings.repeats, run))?;
         let (tn, _) = timed_median(settings.repeats, run)?;
         let (psnr, max_abs) = image_error(&out, &reference, true);
-        let (psnr_vs_default, _) = image_error(&out, &default_view, true);
+        let (psnr_vs_default, _) = image_error(&out, &baseline_view, true);
         let mut row = Row {
             group: v.group.into(),
             option: v.option.clone(),
-            ms_per_mp_1_thread: t1 * 1e3 / megapixels,
-            ms_per_mp_all_threads: tn * 1e3 / megapixels,
+            ms_per_mp_1_thread: t1.cpu * 1e3 / megapixels,
+            ms_per_mp_all_threads: tn.wall * 1e3 / megapixels,
             psnr_db: Some(psnr),
             max_abs: Some(max_abs),
             psnr_vs_default_db: Some(psnr_vs_default),
             ..Row::default()
         };
+        row.note = v.note.clone();
         if v.mapping {
             let m = mapping_error(&v.model, &exact, &view, scene);
             row.angle_deg = Some(m.angle_deg);
             row.position_px = Some(m.position_px);
             if m.unmapped > 0 {
-                row.note = format!("{} of {} directions not mapped", m.unmapped, m.total);
+                row.note += &format!("; {} of {} directions not mapped", m.unmapped, m.total);
             }
         }
         rows.push(row);
@@ -262,12 +293,12 @@ fn mapping_error(model: &DropModel, exact: &DropModel, view: &View, scene: &Test
             let Some(dir) = view.dir_cam(DVec2::new(f64::from(x), f64::from(y)), &frame) else { continue };
             let Ok(truth) = exact.scene_to_pixel(dir) else { continue };
             total += 1;
-            let Ok(hit) = model.scene_to_pixel(dir) else {
+            let Some(pixel) = mapped_pixel(model, dir) else {
                 unmapped += 1;
                 continue;
             };
-            positions.push((hit.pixel - truth.pixel).length());
-            let ray = Ray { origin: DVec3::ZERO, dir: scene.camera.ray_of_pixel(hit.pixel) };
+            positions.push((pixel - truth.pixel).length());
+            let ray = Ray { origin: DVec3::ZERO, dir: scene.camera.ray_of_pixel(pixel) };
             // A position beyond the rim sees past the drop: the direction is missed by its whole deflection.
             let seen = trace(&ray, &scene.sphere, scene::IOR, PathKind::Refraction).map_or(ray.dir, |p| p.exit_dir);
             angles.push(angle_between(seen, dir).to_degrees());
@@ -278,6 +309,15 @@ fn mapping_error(model: &DropModel, exact: &DropModel, view: &View, scene: &Test
         position_px: max_p95_median(&mut positions),
         unmapped,
         total,
+    }
+}
+
+/// The photo position a map built from `model` samples for `dir`: the angle profile's lookup where the map
+/// uses the profile (`WarpMap::build` chooses it for a central model that has one), else the model's inverse.
+fn mapped_pixel(model: &DropModel, dir: DVec3) -> Option<DVec2> {
+    match model {
+        DropModel::Perspective(m) if m.angle_profile().is_some() => m.angle_profile()?.locate(dir).map(|h| h.pixel),
+        _ => model.scene_to_pixel(dir).ok().map(|h| h.pixel),
     }
 }
 
@@ -354,8 +394,8 @@ fn render_rows(settings: &Settings, row_done: &(dyn Fn(&str) + Sync)) -> Result<
         rows.push(Row {
             group: group.into(),
             option,
-            ms_per_mp_1_thread: t1 * 1e3 / megapixels,
-            ms_per_mp_all_threads: tn * 1e3 / megapixels,
+            ms_per_mp_1_thread: t1.cpu * 1e3 / megapixels,
+            ms_per_mp_all_threads: tn.wall * 1e3 / megapixels,
             psnr_db: Some(psnr),
             max_abs: Some(max_abs),
             note: match group {
@@ -369,21 +409,34 @@ fn render_rows(settings: &Settings, row_done: &(dyn Fn(&str) + Sync)) -> Result<
     Ok(rows)
 }
 
-/// The median wall time of `repeats` runs of `job` (seconds) after one untimed warm-up run, and the last
-/// result.
-fn timed_median<T>(repeats: usize, job: impl Fn() -> Result<T>) -> Result<(f64, T)> {
+/// The median CPU time of the process and the median wall time of a job, seconds.
+#[derive(Clone, Copy, Debug)]
+struct Timing {
+    cpu: f64,
+    wall: f64,
+}
+
+/// The medians of `repeats` runs of `job` after one untimed warm-up run, and the last result. The CPU time
+/// is the whole process's (every thread's), so on a one-thread pool it is the job's work; where the CPU
+/// clock is missing it falls back to the wall time.
+fn timed_median<T>(repeats: usize, job: impl Fn() -> Result<T>) -> Result<(Timing, T)> {
     job()?;
-    let mut times = Vec::with_capacity(repeats.max(1));
+    let (mut cpu, mut wall) = (Vec::with_capacity(repeats.max(1)), Vec::with_capacity(repeats.max(1)));
     let mut last = None;
     for _ in 0..repeats.max(1) {
-        let start = Instant::now();
+        let (start, cpu_start) = (Instant::now(), cpu_time::process_cpu_seconds());
         let value = job()?;
-        times.push(start.elapsed().as_secs_f64());
+        let elapsed = start.elapsed().as_secs_f64();
+        wall.push(elapsed);
+        cpu.push(cpu_start.zip(cpu_time::process_cpu_seconds()).map_or(elapsed, |(a, b)| b - a));
         last = Some(value);
     }
-    times.sort_by(f64::total_cmp);
     let value = last.ok_or_else(|| Error::invalid("repeats", repeats, "must be at least 1"))?;
-    Ok((times[times.len() / 2], value))
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    Ok((Timing { cpu: median(cpu), wall: median(wall) }, value))
 }
 
 /// Runs `job` on a pool of `n` threads.

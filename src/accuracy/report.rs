@@ -40,19 +40,13 @@ pub fn report_files(report: &Report, dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>
         if rows.is_empty() {
             continue;
         }
-        let points = |r: &Row| r.psnr_db.map(|p| (r.ms_per_mp_all_threads, rms_of(p)));
-        files.push((dir.join(name), pareto_chart(title, y_label, report.threads, &rows, points)?));
+        let points = |r: &Row| r.psnr_db.map(|p| (r.ms_per_mp_1_thread, rms_of(p)));
+        files.push((dir.join(name), pareto_chart(title, y_label, &rows, points)?));
     }
     let stereo: Vec<&Row> = report.rows.iter().filter(|r| r.depth_rel.is_some()).collect();
     if !stereo.is_empty() {
-        let points = |r: &Row| r.depth_rel.map(|d| (r.ms_per_mp_all_threads, d[0]));
-        let png = pareto_chart(
-            "Stereo: depth error against time",
-            "median relative depth error",
-            report.threads,
-            &stereo,
-            points,
-        )?;
+        let points = |r: &Row| r.depth_rel.map(|d| (r.ms_per_mp_1_thread, d[0]));
+        let png = pareto_chart("Stereo: depth error against time", "median relative depth error", &stereo, points)?;
         files.push((dir.join("pareto_stereo.png"), png));
     }
     Ok(files)
@@ -67,7 +61,6 @@ fn rms_of(psnr_db: f64) -> f64 {
 fn pareto_chart(
     title: &str,
     y_label: &str,
-    threads: usize,
     rows: &[&Row],
     point: impl Fn(&Row) -> Option<(f64, f64)>,
 ) -> Result<Vec<u8>> {
@@ -98,8 +91,8 @@ fn pareto_chart(
     series.push(Series { name: "Pareto front".into(), points: front, stroke: Stroke::Dashed, colour: Some(6) });
     let chart = Chart {
         title: title.into(),
-        caption: format!("time: median per output megapixel on {threads} threads; lower left is better"),
-        x: Axis { label: "time per output megapixel (ms)".into(), scale: Scale::Log, range: None },
+        caption: "time: the process's CPU time on one thread, median per output megapixel; lower left is better".into(),
+        x: Axis { label: "CPU time per output megapixel, 1 thread (ms)".into(), scale: Scale::Log, range: None },
         y: Axis { label: y_label.into(), scale: Scale::Log, range: None },
         legend: LegendPosition::UpperRight,
         ..Chart::default()
@@ -131,7 +124,9 @@ pub fn markdown(report: &Report) -> String {
         s,
         "Measured by `drop-undistort accuracy{}` on {} threads: a {}-px-radius drop rendered by the exact tracer, \
          undistorted into a {n} × {n} 90° view; times are the median of {} repeats per output megapixel \
-         (map build + resampling; renders: the whole image).\n",
+         (map build + resampling; renders: the whole image): the process's CPU time on a one-thread pool \
+         (the work, whatever else the machine runs) and the wall time on all threads. The undistortion rows \
+         each change one option of the baseline, the command's fast path with f64 taps.\n",
         if report.settings.quick { " --quick" } else { "" },
         report.threads,
         report.settings.drop_radius_px,
@@ -143,7 +138,7 @@ pub fn markdown(report: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "\n| group | option | ms/MP, 1 thread | ms/MP, {} threads | angle error max / p95 / median (°) | position error max / p95 / median (input px) | PSNR (dB) | max abs | PSNR vs default (dB) | note |",
+        "\n| group | option | CPU ms/MP, 1 thread | wall ms/MP, {} threads | angle error max / p95 / median (°) | position error max / p95 / median (input px) | PSNR (dB) | max abs | PSNR vs default (dB) | note |",
         report.threads
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
@@ -173,7 +168,7 @@ pub fn markdown(report: &Report) -> String {
         );
         let _ = writeln!(
             s,
-            "| group | option | ms/MP, 1 thread | ms/MP, {} threads | depth error median / p95 (relative) | note |",
+            "| group | option | CPU ms/MP, 1 thread | wall ms/MP, {} threads | depth error median / p95 (relative) | note |",
             report.threads
         );
         let _ = writeln!(s, "|---|---|---|---|---|---|");

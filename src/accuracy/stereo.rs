@@ -43,8 +43,8 @@ pub fn rows(settings: &Settings) -> Result<Vec<Row>> {
         rows.push(Row {
             group: group.into(),
             option: option.into(),
-            ms_per_mp_1_thread: t1 * 1e3 / megapixels,
-            ms_per_mp_all_threads: tn * 1e3 / megapixels,
+            ms_per_mp_1_thread: t1.cpu * 1e3 / megapixels,
+            ms_per_mp_all_threads: tn.wall * 1e3 / megapixels,
             depth_rel,
             note: format!(
                 "{} points with a known depth of {}, {} × {} rectified views",
