@@ -19,7 +19,7 @@ fn cpu_clock(clock: libc::clockid_t) -> Option<f64> {
     let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
     // SAFETY: `t` is a valid, writable timespec for the duration of the call; the clock ids are constants.
     let status = unsafe { libc::clock_gettime(clock, &mut t) };
-    (status == 0).then(|| t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9)
+    (status == 0).then_some(t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9)
 }
 
 #[cfg(test)]
