@@ -1,13 +1,14 @@
 //! What accuracy costs in time (`drop-undistort accuracy`): every option that trades one for the other,
 //! timed on this machine and compared with the exact reference in one run.
 //!
-//! - Undistortion options (mapping model, inverse method, f32/f64 inner loop, interpolation, supersampling)
-//!   undistort one photo of a drop rendered by the exact tracer ([`scene`]) into one view. Time: map build +
-//!   resampling per output megapixel, the median of repeats, on one thread and on all. Errors: the mapping's
-//!   angular error (the direction the exact tracer sees through the returned photo position against the
-//!   view pixel's direction; max, p95, median, in degrees and, against the exact model's position, in input
-//!   pixels) and the view's error against the reference view (exact model, Lanczos3, at least 4 × 4 samples
-//!   per pixel): PSNR and max abs over the pixels the reference trusts.
+//! - Undistortion options (the command's fast path with f64 and f32 taps as the baseline, then one change of
+//!   it each: mapping model, inverse method, interpolation, supersampling) undistort one photo of a drop
+//!   rendered by the exact tracer ([`scene`]) into one view. Time: map build + resampling per output
+//!   megapixel, the median of repeats: the process's CPU time on one thread, the wall time on all. Errors:
+//!   the mapping's angular error (the direction the exact tracer sees through the photo position the map
+//!   samples against the view pixel's direction; max, p95, median, in degrees and, against the exact model's
+//!   position, in input pixels) and the view's error against the reference view (exact model, Lanczos3, at
+//!   least 4 × 4 samples per pixel): PSNR and max abs over the pixels the reference trusts.
 //! - Renderer options (samples per pixel, paths on or off, max_internal) against a many-sample render with
 //!   every path: PSNR and max abs over the drop's pixels.
 //! - Stereo rows come from [`stereo::rows`]: dense against sparse matching, midpoint against optimal triangulation.
@@ -83,8 +84,8 @@ impl Settings {
 /// One measured option. Error columns that do not apply to a row are `None` (empty in the CSV).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Row {
-    /// What is varied: `model`, `inverse`, `precision`, `interpolation`, `supersample`, `render_spp`,
-    /// `render_paths`, `render_max_internal`, and later `stereo_*`.
+    /// What is varied: `fast path` (the command's map, f64 and f32 taps), `model`, `inverse`,
+    /// `interpolation`, `supersample`, `render_spp`, `render_paths`, `render_max_internal`, `stereo_*`.
     pub group: String,
     /// The option's value, e.g. `table4096+polish` or `bicubic`.
     pub option: String,
