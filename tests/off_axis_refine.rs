@@ -31,11 +31,11 @@ fn median_mapping_error(a: &PerspectiveModel, b: &PerspectiveModel) -> f64 {
     errors[errors.len() / 2]
 }
 
-/// Fails today, hence ignored (`cargo test --release --test off_axis_refine -- --ignored --nocapture`,
-/// 12 s): the refined circle is 0.27 px off and its views 0.32 px median from the exact circle's (the rough
-/// circles, 1.8 px off: 2.1–2.4 px), against the issue's 0.15 px; the subpixel stage's bias (README).
+/// `cargo test --release --test off_axis_refine -- --nocapture` (7 s): the refined circle 0.05–0.07 px off,
+/// its views 0.045–0.051 px median from the exact circle's (the rough circles, 1.8 px off: 2.1–2.4 px). It
+/// failed (0.32 px) while the blur was chosen by the plain sum of the sectors' residuals: σ = 3 px on this
+/// sharp drop.
 #[test]
-#[ignore]
 fn a_drop_36_degrees_off_axis_is_refined_to_views_within_the_issues_target() {
     // A 100° lens on a 640 × 480 photo; the drop's centre seen 36° off the axis, towards the upper right.
     let camera = Intrinsics::from_hfov(100f64.to_radians(), 640, 480, None).unwrap();

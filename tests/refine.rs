@@ -75,6 +75,28 @@ fn a_sharp_drop_is_refined_to_within_a_quarter_pixel_from_five_percent_off() {
     }
 }
 
+/// The main job's cheap check: the exact circle agrees in one pass; a circle 1.5 px off is refined in full
+/// (and that refined circle is the drop's); where there is no drop, the full refinement decides.
+#[test]
+fn the_cheap_check_confirms_the_exact_circle_and_refines_one_that_is_off() {
+    use drop_undistort::detect::refine::{check, circle_difference, CircleCheck};
+    let photo = drop_photo(40.0, Shot { samples_per_axis: 4, blur_px: 0.0 });
+    let (exact, cfg) = (photo.circles[0], config(&photo, true));
+    match check(&photo.image, &exact, &cfg, 0.5) {
+        CircleCheck::Agrees { circle } => assert!(circle_difference(&circle, &exact) < 0.3, "{circle:?}"),
+        CircleCheck::Refined(r) => panic!("the exact circle was not confirmed in one pass: {r:?}"),
+    }
+    for off in [DVec2::new(1.5, 0.0), DVec2::new(0.0, -0.8)] {
+        let given = DropCircle::new(exact.center + off, exact.radius_px).unwrap();
+        match check(&photo.image, &given, &cfg, 0.5) {
+            CircleCheck::Refined(Ok(r)) => assert!(circle_difference(&r.circle, &exact) < 0.3, "{:?}", r.circle),
+            other => panic!("a circle {off} px off passed the check: {other:?}"),
+        }
+    }
+    let elsewhere = DropCircle::new(exact.center + DVec2::new(-exact.radius_px * 1.6, 0.0), 12.0).unwrap();
+    assert!(!matches!(check(&photo.image, &elsewhere, &cfg, 0.5), CircleCheck::Agrees { .. }), "no drop there");
+}
+
 #[test]
 fn refine_fails_where_there_is_no_drop() {
     let photo = drop_photo(30.0, Shot { samples_per_axis: 2, blur_px: 0.0 });
@@ -104,4 +126,78 @@ fn error_table() {
             println!("| {radius} | {name} | {e:.3} |");
         }
     }
+}
+
+/// Diagnosis: per-sector edge offsets of the refined fit against the renderer's exact silhouette, per rough
+/// circle, on the 40 px sharp drop (`cargo test --release --test refine -- --ignored --nocapture
+/// sector_offsets`). Measured: every start settles at the same circle; its 0.2 px come from the sectors at
+/// 9–44°, whose edges lie 0.4–1.25 px inside (a bright ring of refracted light 1–2 px inside a faint rim).
+#[test]
+#[ignore]
+fn sector_offsets() {
+    use drop_undistort::detect::cone::silhouette_ellipse;
+    use drop_undistort::drop::DropFrame;
+    let photo = drop_photo(40.0, Shot { samples_per_axis: 8, blur_px: 0.0 });
+    let exact = photo.circles[0];
+    let frame = DropFrame::from_circle(&exact, &photo.camera).unwrap();
+    let truth = silhouette_ellipse(&frame, &photo.camera).unwrap();
+    for (k, rough) in rough_circles(&exact, 0.05).into_iter().enumerate() {
+        let r = refine(&photo.image, &rough, &config(&photo, true)).unwrap();
+        let e = (r.circle.center - exact.center).length().max((r.circle.radius_px - exact.radius_px).abs());
+        let mut d: Vec<(f64, f64)> = r.used.iter().map(|s| (s.theta, truth.signed_distance(s.point))).collect();
+        d.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mean = d.iter().map(|x| x.1).sum::<f64>() / d.len() as f64;
+        println!(
+            "rough {k}: error {e:.3} mean edge offset {mean:+.3} used {} rejected {}",
+            r.used.len(),
+            r.rejected.len()
+        );
+        let line: Vec<String> = d.iter().map(|(t, v)| format!("{:.0}:{:+.2}", t.to_degrees(), v)).collect();
+        println!("  {}", line.join(" "));
+        let rej: Vec<String> = r
+            .rejected
+            .iter()
+            .map(|s| format!("{:.0}:{:+.2}", s.theta.to_degrees(), truth.signed_distance(s.point)))
+            .collect();
+        println!("  rejected {}", rej.join(" "));
+    }
+}
+
+/// This process's CPU time (user + system, every thread), seconds; `None` off Linux.
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let fields: Vec<&str> = stat[stat.rfind(')')? + 2..].split_whitespace().collect();
+    Some((fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?) / 100.0)
+}
+
+/// CPU seconds per call of `f`, over calls adding up to at least 2 s.
+fn cpu_per_call(mut f: impl FnMut()) -> Option<f64> {
+    f();
+    let (start, mut calls) = (process_cpu_seconds()?, 0u32);
+    loop {
+        f();
+        calls += 1;
+        let used = process_cpu_seconds()? - start;
+        if used >= 2.0 {
+            return Some(used / f64::from(calls));
+        }
+    }
+}
+
+/// The main job's check of the README command's circle on the bundled sample, cheap pass against the full
+/// refinement, in CPU time of all threads (`cargo test --release --test refine -- --ignored --nocapture
+/// check_cpu_time`).
+#[test]
+#[ignore]
+fn check_cpu_time() {
+    use drop_undistort::detect::refine::{check, CircleCheck};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
+    let photo = decode_image(&path).unwrap().image;
+    let camera = Intrinsics::from_focal_px(3200.0, photo.width, photo.height, None).unwrap();
+    let config = RefineConfig { camera: Some(camera), ..RefineConfig::default() };
+    let given = DropCircle::new(DVec2::new(383.6, 207.5), 160.2).unwrap();
+    assert!(matches!(check(&photo, &given, &config, 0.5), CircleCheck::Agrees { .. }));
+    let cheap = cpu_per_call(|| drop(check(&photo, &given, &config, 0.5))).unwrap();
+    let full = cpu_per_call(|| drop(refine(&photo, &given, &config))).unwrap();
+    println!("check {:.1} ms CPU, full refinement {:.1} ms CPU", 1e3 * cheap, 1e3 * full);
 }

@@ -4,6 +4,7 @@
 //! shares [`refine_given`].
 
 use super::args::{CameraArgs, DropChoice};
+use crate::detect::refine::{check, circle_difference, CircleCheck};
 use crate::detect::{detect, refine, DetectConfig, Ellipse, RefineConfig, Refined};
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
@@ -120,7 +121,7 @@ fn triple(c: &DropCircle) -> [f64; 3] {
 /// The largest difference in centre or radius between two circles, px.
 #[must_use]
 pub fn difference_px(a: &DropCircle, b: &DropCircle) -> f64 {
-    (a.center - b.center).length().max((a.radius_px - b.radius_px).abs())
+    circle_difference(a, b)
 }
 
 /// `given` refined on `photo` and the stderr line saying so (`what` names the circle, e.g. `drop 1`); an
@@ -165,12 +166,16 @@ fn unchecked(given: DropCircle) -> Located {
     Located { circle: given, log, warnings: Vec::new(), source, ellipse: None }
 }
 
-/// The given circle used as is, checked against the drop edge under it.
+/// The given circle used as is, checked against the drop edge under it: one cheap pass at the circle, the
+/// full refinement only when that pass does not find the edge within [`CHECK_TOLERANCE_PX`].
 fn checked(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Located {
     let mut source = CircleSource::given(&given);
     let mut warnings = Vec::new();
-    match refine(photo, &given, config) {
-        Ok(r) => {
+    match check(photo, &given, config, CHECK_TOLERANCE_PX) {
+        CircleCheck::Agrees { circle } => {
+            (source.refined, source.difference_px) = (Some(triple(&circle)), Some(difference_px(&given, &circle)));
+        }
+        CircleCheck::Refined(Ok(r)) => {
             let d = difference_px(&given, &r.circle);
             (source.refined, source.difference_px) = (Some(triple(&r.circle)), Some(d));
             if d > CHECK_TOLERANCE_PX {
@@ -185,7 +190,7 @@ fn checked(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Loc
                 ));
             }
         }
-        Err(e) => {
+        CircleCheck::Refined(Err(e)) => {
             let why = match e {
                 Error::InvalidParameter { reason, .. } => reason,
                 other => other.to_string(),

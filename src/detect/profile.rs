@@ -94,13 +94,21 @@ impl Band {
     /// `sectors` sectors, for a drop of index `ior`. Pixels that are not valid (alpha < 1) or outside the
     /// photo are left out.
     #[must_use]
-    pub fn collect(
+    pub fn collect(image: &LinearImage, ellipse: &Ellipse, window: (f64, f64), sectors: usize, ior: f64) -> Self {
+        Self::collect_every(image, ellipse, window, (sectors, 1), ior)
+    }
+
+    /// As [`Band::collect`], but only every `stride`-th of the `sectors` sectors (0, stride, 2 stride, …)
+    /// gets pixels; the others stay empty and find no edge.
+    #[must_use]
+    pub fn collect_every(
         image: &LinearImage,
         ellipse: &Ellipse,
         (inner, outer): (f64, f64),
-        sectors: usize,
+        (sectors, stride): (usize, usize),
         ior: f64,
     ) -> Self {
+        let stride = stride.max(1);
         let mut pixels = vec![Vec::new(); sectors];
         let width = TAU / sectors as f64;
         let (a, _, _) = ellipse.axes();
@@ -112,7 +120,10 @@ impl Band {
             for y in y0 as u32..=y1 as u32 {
                 for x in x0 as u32..=x1 as u32 {
                     if let Some((k, pixel)) = band_pixel(image, ellipse, (x, y), (inner, outer), width) {
-                        pixels[k.min(sectors - 1)].push(pixel);
+                        let k = k.min(sectors - 1);
+                        if k % stride == 0 {
+                            pixels[k].push(pixel);
+                        }
                     }
                 }
             }
@@ -123,7 +134,13 @@ impl Band {
             .enumerate()
             .map(|(k, pixels)| {
                 let theta = width * (k as f64 + 0.5);
-                Sector { pixels, tables: Tables::new(1.0 / ellipse.polar_radius(theta), ior, span) }
+                // A sector without pixels never evaluates its tables (`best_offset` needs 8 pixels).
+                let tables = if pixels.is_empty() {
+                    Tables { start: 0.0, nodes: Vec::new() }
+                } else {
+                    Tables::new(1.0 / ellipse.polar_radius(theta), ior, span)
+                };
+                Sector { pixels, tables }
             })
             .collect();
         Self { ellipse: *ellipse, sectors }
@@ -146,12 +163,21 @@ impl Band {
             .collect()
     }
 
-    /// The sum over sectors of each sector's smallest residual for a blur `sigma` (for choosing the blur).
+    /// The profile negative log-likelihood of a blur `sigma` (for choosing the blur): Σ over sectors of
+    /// n ln(S/n), S the sector's smallest residual within ±`search` px over its n values. Each sector has its
+    /// own noise and model error, so a few sectors with huge residuals (a glint, a busy background) do not
+    /// decide the blur, as they did with the plain sum of residuals (a sharp drop 36° off axis got σ = 3 px).
     #[must_use]
-    pub fn total_residual(&self, sigma: f64, search: f64) -> f64 {
+    pub fn blur_cost(&self, sigma: f64, search: f64) -> f64 {
         // Summed in sector order, so the result does not depend on the thread count.
-        let each: Vec<Option<f64>> =
-            self.sectors.par_iter().map(|p| best_offset(p, sigma, search).map(|(_, s, _)| s)).collect();
+        let each: Vec<Option<f64>> = self
+            .sectors
+            .par_iter()
+            .map(|p| {
+                let n = 3.0 * p.pixels.len() as f64;
+                best_offset(p, sigma, search).map(|(_, s, _)| n * (s / n).max(1e-300).ln())
+            })
+            .collect();
         each.into_iter().flatten().sum()
     }
 }

@@ -98,22 +98,13 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
     let prior = camera
         .and_then(|c| DropFrame::from_circle(rough, c).ok().and_then(|f| silhouette_ellipse(&f, c)))
         .unwrap_or_else(|| Ellipse::circle(rough.center, rough.radius_px));
-    let mut ellipse = coarse::locate(image, &prior).ok_or_else(|| no_edge("no closed rim lines up"))?;
+    let ellipse = coarse::locate(image, &prior).ok_or_else(|| no_edge("no closed rim lines up"))?;
     let sectors = sector_count(&ellipse);
-    let mut fit = robust_fit(&ellipse, &edges(image, &ellipse, (0.0, 2.5), sectors, ior))
+    let fit = robust_fit(&ellipse, &edges(image, &ellipse, (0.0, 2.5), sectors, ior))
         .ok_or_else(|| no_edge("too few edges"))?;
-    ellipse = fit.0;
-    let blur = estimate_blur(image, &ellipse, sectors, ior);
-    for search in [1.5, 1.0, 1.0, 1.0] {
-        let next = robust_fit(&ellipse, &edges(image, &ellipse, (blur, search), sectors, ior))
-            .ok_or_else(|| no_edge("too few edges"))?;
-        let moved = next.0.distance_to(&ellipse);
-        (ellipse, fit) = (next.0, next);
-        if moved < 1e-4 {
-            break;
-        }
-    }
-    let (_, used, rejected) = fit;
+    let blur = estimate_blur(image, &fit.0, sectors, ior);
+    let (ellipse, used, rejected) = passes(image, fit, (blur, &[1.5, 1.0, 1.0, 1.0]), sectors, ior, camera)
+        .ok_or_else(|| no_edge("too few edges"))?;
     let coverage = used.iter().map(|e| sector_of(e.theta, sectors)).collect::<std::collections::BTreeSet<_>>().len()
         as f64
         / sectors as f64;
@@ -135,6 +126,91 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
         blur_sigma_px: blur,
         cone_ellipse_difference_px: difference,
     })
+}
+
+/// Sectors the cheap check measures at most (every k-th of the rim's): its circle's noise from them is a
+/// few hundredths of a pixel, well under the tolerance it decides.
+const CHECK_SECTORS: usize = 64;
+/// The share of the measured sectors whose edges the cheap check needs to agree (the drops measured:
+/// 0.87–0.97 at their exact circles; edges of a background under no drop: 0.46–0.47).
+const CHECK_COVERAGE: f64 = 0.75;
+/// How far from the given circle the cheap check looks for the edge, px.
+const CHECK_SEARCH: f64 = 1.5;
+
+/// What the cheap check of a given circle found.
+#[derive(Debug)]
+pub enum CircleCheck {
+    /// The drop's edge lies within the tolerance of the given circle: the circle one pass measured there.
+    Agrees {
+        /// The circle of the edge measured in one pass at the given circle (no blur, a subset of sectors).
+        circle: DropCircle,
+    },
+    /// The one pass could not confirm the circle: the full refinement's result.
+    Refined(Result<Refined>),
+}
+
+/// Whether the drop's edge under `given` lies within `tolerance_px` of it (centre and radius), cheaply: one
+/// pass of the subpixel edge at the given circle's silhouette, on at most [`CHECK_SECTORS`] sectors, with no
+/// blur search and no coarse stage; when that pass finds the edge farther off (or too little of it) the full
+/// [`refine`] decides.
+pub fn check(image: &LinearImage, given: &DropCircle, config: &RefineConfig, tolerance_px: f64) -> CircleCheck {
+    match one_pass(image, given, config) {
+        Some(circle) if circle_difference(&circle, given) <= tolerance_px => CircleCheck::Agrees { circle },
+        _ => CircleCheck::Refined(refine(image, given, config)),
+    }
+}
+
+/// The largest difference in centre or radius between two circles, px.
+#[must_use]
+pub fn circle_difference(a: &DropCircle, b: &DropCircle) -> f64 {
+    (a.center - b.center).length().max((a.radius_px - b.radius_px).abs())
+}
+
+/// The circle of one edge pass (σ = 0, ±[`CHECK_SEARCH`] px) at `given`'s silhouette; `None` when the edge
+/// covers less than [`CHECK_COVERAGE`] of the sectors measured.
+fn one_pass(image: &LinearImage, given: &DropCircle, config: &RefineConfig) -> Option<DropCircle> {
+    let camera = config.camera.as_ref();
+    let ellipse = camera
+        .and_then(|c| DropFrame::from_circle(given, c).ok().and_then(|f| silhouette_ellipse(&f, c)))
+        .unwrap_or_else(|| Ellipse::circle(given.center, given.radius_px));
+    let sectors = sector_count(&ellipse);
+    let stride = sectors.div_ceil(CHECK_SECTORS);
+    let (_, b, _) = ellipse.axes();
+    let (inner, outer) = (INNER_WINDOW.min(0.6 * b) + CHECK_SEARCH, OUTER_WINDOW + CHECK_SEARCH);
+    let band = Band::collect_every(image, &ellipse, (inner, outer), (sectors, stride), config.ior);
+    let found: Vec<SectorEdge> =
+        band.edges(0.0, CHECK_SEARCH).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect();
+    let (fitted, used, _) = robust_fit_with(&ellipse, &found, camera)?;
+    let measured = sectors.div_ceil(stride);
+    let covered = used.iter().map(|e| sector_of(e.theta, sectors)).collect::<std::collections::BTreeSet<_>>().len();
+    if (covered as f64) < CHECK_COVERAGE * measured as f64 || check_plausible(&fitted, given).is_err() {
+        return None;
+    }
+    report_circle(&fitted, &used, camera, given).ok().map(|(circle, _, _)| circle)
+}
+
+/// A robust fit: the ellipse, the edges it used and those it rejected.
+type Fit = (Ellipse, Vec<SectorEdge>, Vec<SectorEdge>);
+
+/// Edge passes at blur `sigma` with the searches `searches` in turn, each from the last fit (outliers
+/// judged against the cone's ellipse with a camera), until one moves the ellipse by less than 1e-4 px.
+fn passes(
+    image: &LinearImage,
+    mut fit: Fit,
+    (sigma, searches): (f64, &[f64]),
+    sectors: usize,
+    ior: f64,
+    camera: Option<&Intrinsics>,
+) -> Option<Fit> {
+    for &search in searches {
+        let next = robust_fit_with(&fit.0, &edges(image, &fit.0, (sigma, search), sectors, ior), camera)?;
+        let moved = next.0.distance_to(&fit.0);
+        fit = next;
+        if moved < 1e-4 {
+            break;
+        }
+    }
+    Some(fit)
 }
 
 /// The circle of the convention, the cone and its ellipse's difference from the measured one.
@@ -209,15 +285,17 @@ fn edges(
 /// The blur σ across the edge that explains the band best, by a grid and a parabola through the best three.
 fn estimate_blur(image: &LinearImage, ellipse: &Ellipse, sectors: usize, ior: f64) -> f64 {
     let (_, b, _) = ellipse.axes();
-    let blur = 2.0 * BLUR_GRID[BLUR_GRID.len() - 1];
+    let grid = &BLUR_GRID;
+    let blur = 2.0 * grid[grid.len() - 1];
     let (inner, outer) = ((INNER_WINDOW + blur).min(0.6 * b), OUTER_WINDOW + blur);
     let band = Band::collect(image, ellipse, (inner + 1.0, outer + 1.0), sectors, ior);
-    let costs: Vec<f64> = BLUR_GRID.iter().map(|&s| band.total_residual(s, 1.0)).collect();
+    let costs: Vec<f64> = grid.iter().map(|&s| band.blur_cost(s, 1.0)).collect();
     let best = (0..costs.len()).min_by(|&i, &j| costs[i].total_cmp(&costs[j])).unwrap_or(0);
+
     if best == 0 || best + 1 == costs.len() {
-        return BLUR_GRID[best];
+        return grid[best];
     }
-    let (x0, x1, x2) = (BLUR_GRID[best - 1], BLUR_GRID[best], BLUR_GRID[best + 1]);
+    let (x0, x1, x2) = (grid[best - 1], grid[best], grid[best + 1]);
     let (f0, f1, f2) = (costs[best - 1], costs[best], costs[best + 1]);
     let num = (x1 - x0).powi(2) * (f1 - f2) - (x1 - x2).powi(2) * (f1 - f0);
     let den = (x1 - x0) * (f1 - f2) - (x1 - x2) * (f1 - f0);
@@ -241,7 +319,21 @@ fn edge_weights(edges: &[SectorEdge]) -> Vec<f64> {
 
 /// The ellipse through `edges` with outliers left out (3.5 robust standard deviations, iterated), the used
 /// and the rejected edges; `None` with fewer than 8 edges.
-fn robust_fit(start: &Ellipse, edges: &[SectorEdge]) -> Option<(Ellipse, Vec<SectorEdge>, Vec<SectorEdge>)> {
+fn robust_fit(start: &Ellipse, edges: &[SectorEdge]) -> Option<Fit> {
+    robust_fit_with(start, edges, None)
+}
+
+/// The silhouette through `points` (weights `w`) from `start`: with a camera the ellipse of the fitted
+/// cone (three parameters), else the fitted ellipse (five).
+fn fit_shape(start: &Ellipse, points: &[DVec2], w: &[f64], camera: Option<&Intrinsics>) -> Option<Ellipse> {
+    let Some(camera) = camera else { return start.fitted_to(points, w) };
+    let (c, r) = start.mean_circle();
+    let cone = ConeFit::fit(points, w, camera, &DropCircle::new(c, r).ok()?)?;
+    silhouette_ellipse(&cone.frame, camera)
+}
+
+/// As [`robust_fit`], the outliers judged against the cone's ellipse when `camera` is given.
+fn robust_fit_with(start: &Ellipse, edges: &[SectorEdge], camera: Option<&Intrinsics>) -> Option<Fit> {
     if edges.len() < 8 {
         return None;
     }
@@ -251,7 +343,7 @@ fn robust_fit(start: &Ellipse, edges: &[SectorEdge]) -> Option<(Ellipse, Vec<Sec
     let mut ellipse = *start;
     for _ in 0..4 {
         let w: Vec<f64> = weights.iter().zip(&keep).map(|(w, k)| if *k { *w } else { 0.0 }).collect();
-        ellipse = ellipse.fitted_to(&points, &w)?;
+        ellipse = fit_shape(&ellipse, &points, &w, camera)?;
         let residuals: Vec<f64> = points.iter().map(|p| ellipse.signed_distance(*p).abs()).collect();
         let scale = 1.4826 * median(residuals.iter().zip(&keep).filter(|(_, k)| **k).map(|(r, _)| *r)).unwrap_or(0.0);
         let limit = (3.5 * scale).max(0.05);
