@@ -146,7 +146,7 @@ pub enum CircleCheck {
         circle: DropCircle,
     },
     /// The one pass could not confirm the circle: the full refinement's result.
-    Refined(Result<Refined>),
+    Refined(Result<Box<Refined>>),
 }
 
 /// Whether the drop's edge under `given` lies within `tolerance_px` of it (centre and radius), cheaply: one
@@ -156,7 +156,7 @@ pub enum CircleCheck {
 pub fn check(image: &LinearImage, given: &DropCircle, config: &RefineConfig, tolerance_px: f64) -> CircleCheck {
     match one_pass(image, given, config) {
         Some(circle) if circle_difference(&circle, given) <= tolerance_px => CircleCheck::Agrees { circle },
-        _ => CircleCheck::Refined(refine(image, given, config)),
+        _ => CircleCheck::Refined(refine(image, given, config).map(Box::new)),
     }
 }
 
