@@ -103,7 +103,7 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
     let fit = robust_fit(&ellipse, &edges(image, &ellipse, (0.0, 2.5), sectors, ior))
         .ok_or_else(|| no_edge("too few edges"))?;
     let blur = estimate_blur(image, &fit.0, sectors, ior);
-    let (ellipse, used, rejected) = passes(image, fit, (blur, &[1.5, 1.0, 1.0, 1.0]), sectors, ior, camera)
+    let (ellipse, used, rejected) = passes(image, fit, (blur, &[1.5, 1.0, 1.0, 1.0]), sectors, ior, None)
         .ok_or_else(|| no_edge("too few edges"))?;
     let coverage = used.iter().map(|e| sector_of(e.theta, sectors)).collect::<std::collections::BTreeSet<_>>().len()
         as f64
@@ -180,7 +180,7 @@ fn one_pass(image: &LinearImage, given: &DropCircle, config: &RefineConfig) -> O
     let band = Band::collect_every(image, &ellipse, (inner, outer), (sectors, stride), config.ior);
     let found: Vec<SectorEdge> =
         band.edges(0.0, CHECK_SEARCH).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect();
-    let (fitted, used, _) = robust_fit_with(&ellipse, &found, camera)?;
+    let (fitted, used, _) = robust_fit(&ellipse, &found)?;
     let measured = sectors.div_ceil(stride);
     let covered = used.iter().map(|e| sector_of(e.theta, sectors)).collect::<std::collections::BTreeSet<_>>().len();
     if (covered as f64) < CHECK_COVERAGE * measured as f64 || check_plausible(&fitted, given).is_err() {
