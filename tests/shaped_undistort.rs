@@ -7,6 +7,7 @@
 
 use assert_cmd::Command;
 use drop_undistort::camera::Intrinsics;
+use drop_undistort::cli::shape_args::measured_model;
 use drop_undistort::drop::{DropCircle, DropModel, PerspectiveModel};
 use drop_undistort::geometry::angle_between;
 use drop_undistort::image_buf::LinearImage;
@@ -275,4 +276,27 @@ fn the_command_measures_a_drops_profile_from_its_outline() {
     let view = decode_image(&out).unwrap().image;
     let trusted = view.pixels.iter().filter(|p| p[3] >= 1.0).count();
     assert!(trusted > 96 * 96 / 2, "{trusted} trusted pixels");
+}
+
+/// The issue's `--shape silhouette` bar on the judged raindrop: the profile measured from the photo's own
+/// outline (the library path the command takes, `cli::shape_args::measured_model`, from the same rough
+/// circle), then the view's trusted pixels against their true directions.
+#[test]
+#[ignore = "fails today: measure_silhouette on this photo ends in \"measured drop is not in front of the camera\" \
+            (the measured drop's predicted outline, shape::outline::silhouette_outline, is None)"]
+fn a_raindrop_undistorted_by_its_measured_silhouette_shows_each_pixels_direction() {
+    let (photo, circle, k) = (photo(), outline(), camera());
+    let (model, warnings, line) =
+        measured_model(&Outline::Circle(circle), &photo, &k, -DVec3::Y, IOR, 1.0).expect("a measured drop");
+    eprintln!("{line}; warnings {warnings:?}");
+    let model = DropModel::Shaped(Box::new(model));
+    let config =
+        MapConfig { correction: Correction { transmittance: None, ..Correction::default() }, ..MapConfig::default() };
+    let view = forward_view();
+    let image = WarpMap::build(&model, &view, (SIZE, SIZE), &config).apply(&photo).unwrap();
+    let e = errors(&image, &view, &model);
+    let (median, p95) = stats(&e);
+    eprintln!("silhouette: {} trusted pixels, median {median:.4}°, p95 {p95:.4}°", e.len());
+    assert!(e.len() > 5000, "{} trusted pixels", e.len());
+    assert!(median <= 0.15, "silhouette: median {median}° (issue 12: ≤ 0.15°), p95 {p95}°");
 }
