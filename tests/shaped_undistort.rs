@@ -282,8 +282,8 @@ fn the_command_measures_a_drops_profile_from_its_outline() {
 /// outline (the library path the command takes, `cli::shape_args::measured_model`, from the same rough
 /// circle), then the view's trusted pixels against their true directions.
 #[test]
-#[ignore = "fails today: measure_silhouette on this photo ends in \"measured drop is not in front of the camera\" \
-            (the measured drop's predicted outline, shape::outline::silhouette_outline, is None)"]
+#[ignore = "fails today: measure_silhouette's 228 edge points fill 8 of its 96 meridian bins on this photo, one at \
+            rho 35 (the drop's half-width is ~0.05): a degenerate profile that casts no outline"]
 fn a_raindrop_undistorted_by_its_measured_silhouette_shows_each_pixels_direction() {
     let (photo, circle, k) = (photo(), outline(), camera());
     let (model, warnings, line) =

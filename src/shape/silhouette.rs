@@ -244,8 +244,13 @@ fn closed_meridian(binned: &[(f64, f64)]) -> Result<Vec<(f64, f64)>> {
 
 /// RMS and largest distance of `pixels` from the outline `drop` casts, px.
 fn outline_residual(camera: &Intrinsics, drop: &ShapedDrop, pixels: &[DVec2]) -> Result<(f64, f64)> {
-    let outline = silhouette_outline(camera, drop, 1440)
-        .ok_or_else(|| Error::invalid("drop silhouette", "measured drop", "is not in front of the camera"))?;
+    let outline = silhouette_outline(camera, drop, 1440).ok_or_else(|| {
+        Error::invalid(
+            "drop silhouette",
+            "the measured profile",
+            "casts no outline (degenerate: the edges found are probably not the drop's silhouette)",
+        )
+    })?;
     let d: Vec<f64> = pixels.iter().map(|p| polyline_distance(*p, &outline)).collect();
     let rms = (d.iter().map(|x| x * x).sum::<f64>() / d.len().max(1) as f64).sqrt();
     Ok((rms, d.iter().copied().fold(0.0, f64::max)))
