@@ -345,7 +345,7 @@ pub fn drop_radiance(
     let s = hit.impact;
     let mut total = [0.0f64; 3];
     let paths = (config.specular, config.refraction, config.max_internal);
-    let mut pass = |ior: f64, colour: [f64; 3]| {
+    let pass = |ior: f64, colour: [f64; 3]| {
         trace_paths(ray, sphere, &hit, ior, paths, |path| {
             let weight = match path.kind {
                 PathKind::Specular => specular_transfer(s, ior),
@@ -361,6 +361,13 @@ pub fn drop_radiance(
             }
         });
     };
+    each_wavelength(config, ior, disperses, pass);
+    total
+}
+
+/// Calls `pass(ior, colour weight)` once per traced wavelength when the drop `disperses` and the render
+/// traces wavelengths (water's index at each), else once with `ior` and white.
+pub(crate) fn each_wavelength(config: &RenderConfig, ior: f64, disperses: bool, mut pass: impl FnMut(f64, [f64; 3])) {
     if disperses && !config.wavelengths.is_empty() {
         for w in &config.wavelengths {
             pass(ior_at(ior, w.wavelength_nm), w.rgb_weight);
@@ -368,7 +375,6 @@ pub fn drop_radiance(
     } else {
         pass(ior, [1.0; 3]);
     }
-    total
 }
 
 #[cfg(test)]

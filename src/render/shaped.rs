@@ -8,8 +8,7 @@
 //! the drop that reaches the cap is lost (the tracer's budget). Exit rays are not tested against the needle.
 
 use crate::optics::{PathKind, Ray};
-use crate::render::drop_image::RenderConfig;
-use crate::render::spectrum::ior_at;
+use crate::render::drop_image::{each_wavelength, RenderConfig};
 use crate::render::world::World;
 use crate::shape::{trace_shaped, trace_shaped_paths, PathSet, Profile, ShapedDrop};
 use glam::DVec3;
@@ -94,7 +93,7 @@ pub fn shaped_radiance(
 ) -> [f64; 3] {
     let paths = PathSet { specular: config.specular, refraction: config.refraction, max_internal: config.max_internal };
     let mut total = [0.0f64; 3];
-    let mut pass = |ior: f64, colour: [f64; 3]| {
+    let pass = |ior: f64, colour: [f64; 3]| {
         trace_shaped_paths(ray, drop, ior, config.polarization, paths, |path| {
             if path.transfer <= 0.0 {
                 return;
@@ -105,13 +104,7 @@ pub fn shaped_radiance(
             }
         });
     };
-    if disperses && !config.wavelengths.is_empty() {
-        for w in &config.wavelengths {
-            pass(ior_at(ior, w.wavelength_nm), w.rgb_weight);
-        }
-    } else {
-        pass(ior, [1.0; 3]);
-    }
+    each_wavelength(config, ior, disperses, pass);
     total
 }
 
