@@ -159,11 +159,21 @@ pub fn encode_png(chart: &Chart, series: &[Series]) -> Result<Vec<u8>> {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         let x = axis_range(&chart.x, series.iter().flat_map(|s| drawable_points(s, chart).map(|p| p.0)));
         let y = axis_range(&chart.y, series.iter().flat_map(|s| drawable_points(s, chart).map(|p| p.1)));
+        // The plotting area's size, near enough to space the log axes' labels (label areas, margins, title).
+        let (x_px, y_px) = (f64::from(w) - 132.0, f64::from(h) - 130.0);
+        let log_x = || {
+            let (labelled, grid) = log_ticks(&x, x_px, 64.0);
+            x.clone().log_scale().with_key_points(labelled).with_light_points(grid)
+        };
+        let log_y = || {
+            let (labelled, grid) = log_ticks(&y, y_px, 26.0);
+            y.clone().log_scale().with_key_points(labelled).with_light_points(grid)
+        };
         let drawn = match (chart.x.scale, chart.y.scale) {
-            (Scale::Linear, Scale::Linear) => draw(&root, chart, series, x, y),
-            (Scale::Linear, Scale::Log) => draw(&root, chart, series, x, y.log_scale()),
-            (Scale::Log, Scale::Linear) => draw(&root, chart, series, x.log_scale(), y),
-            (Scale::Log, Scale::Log) => draw(&root, chart, series, x.log_scale(), y.log_scale()),
+            (Scale::Linear, Scale::Linear) => draw(&root, chart, series, x.clone(), y.clone()),
+            (Scale::Linear, Scale::Log) => draw(&root, chart, series, x.clone(), log_y()),
+            (Scale::Log, Scale::Linear) => draw(&root, chart, series, log_x(), y.clone()),
+            (Scale::Log, Scale::Log) => draw(&root, chart, series, log_x(), log_y()),
         };
         drawn.map_err(|e| fail(format!("drawing the chart: {e}")))?;
         root.present().map_err(|e| fail(format!("drawing the chart: {e}")))?;
@@ -217,10 +227,22 @@ fn axis_range(axis: &Axis, values: impl Iterator<Item = f64>) -> Range<f64> {
         return if log { 0.1..10.0 } else { 0.0..1.0 };
     }
     if log {
-        // Whole decades (a point within 1 % of a decade of the edge gets the next one), so every tick is labelled.
-        let (a, b) = ((lo.log10() - 0.01).floor(), (hi.log10() + 0.01).ceil());
-        // Widened by 1e-9 so that rounding in plotters' log ticks cannot drop the end decades' labels.
-        return 10f64.powf(a) * (1.0 - 1e-9)..10f64.powf(b) * (1.0 + 1e-9);
+        // 4 % of the span in log space each side (at least a factor 1.25 overall), so the points fill the chart;
+        // `log_tick_label` keeps enough labelled ticks inside any such range.
+        let (a, b) = (lo.log10(), hi.log10());
+        let pad = (0.04 * (b - a)).max(0.05);
+        let mut range = 10f64.powf(a - pad)..10f64.powf(b + pad);
+        // At least two whole steps (1..9 × 10^e) inside, so at least two ticks are labelled: widen to the
+        // step below, then to the one above.
+        if log_steps(&range, &STEPS, 1).len() < 2 {
+            let e = 10f64.powf(range.start.log10().floor());
+            range.start = (range.start / e).floor() * e;
+        }
+        if log_steps(&range, &STEPS, 1).len() < 2 {
+            let e = 10f64.powf(range.end.log10().floor());
+            range.end = (range.end / e).ceil() * e;
+        }
+        return range;
     }
     let pad = if hi > lo { 0.03 * (hi - lo) } else { 0.5 * lo.abs().max(1.0) };
     (lo - pad)..(hi + pad)
@@ -232,7 +254,7 @@ fn tick_label(v: &f64) -> String {
     if v == 0.0 {
         return "0".into();
     }
-    if !(1e-3..1e5).contains(&v.abs()) {
+    if !(1e-3..1e6).contains(&v.abs()) {
         // Mantissa to 3 decimals, trailing zeros dropped: 1e-4, 2.5e-5.
         let text = format!("{v:.3e}");
         let (mantissa, exponent) = text.split_once('e').expect("{:e} always has an exponent");
@@ -242,6 +264,37 @@ fn tick_label(v: &f64) -> String {
     }
     let text = format!("{v:.6}");
     text.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// The whole steps of a log axis' decade.
+const STEPS: [f64; 9] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
+
+/// A log axis' ticks over `range`: the labelled ones, the densest of the powers of ten, the 1-2-5 steps or every
+/// step that leaves `label_px` between neighbours on an axis of `axis_px`, and the unlabelled grid lines (every
+/// step). Plotters' own log ticks start at the first power of ten inside the range, so a range within a decade
+/// got no label at all, and they repeat each power of ten (drawn twice, in bold).
+fn log_ticks(range: &Range<f64>, axis_px: f64, label_px: f64) -> (Vec<f64>, Vec<f64>) {
+    const SETS: [(&[f64], f64); 3] = [(&STEPS, 0.0458), (&[1.0, 2.0, 5.0], 0.301), (&[1.0], 1.0)];
+    let decades = (range.end / range.start).log10().max(1e-9);
+    let px_per_decade = axis_px / decades;
+    let steps = |set: &[f64], every: usize| log_steps(range, set, every);
+    let every = (label_px / px_per_decade).ceil().max(1.0) as usize;
+    let labelled = SETS
+        .iter()
+        .find(|(_, gap)| gap * px_per_decade >= label_px)
+        .map(|(set, _)| steps(set, 1))
+        .filter(|ticks| ticks.len() >= 2)
+        .unwrap_or_else(|| if every > 1 { steps(&[1.0], every) } else { steps(&STEPS, 1) });
+    (labelled, steps(&STEPS, 1))
+}
+
+/// The values `m·10^e` in `range` for `m` in `set`, of every `every`-th decade.
+fn log_steps(range: &Range<f64>, set: &[f64], every: usize) -> Vec<f64> {
+    let (first, last) = (range.start.log10().floor() as i32, range.end.log10().ceil() as i32);
+    let decades = (first..=last).filter(|e| (e - first) as usize % every == 0);
+    let all = decades.flat_map(|e| set.iter().map(move |m| m * 10f64.powi(e)));
+    // A step within 1e-9 of the range still counts, so rounding cannot drop an end decade's label.
+    all.filter(|v| *v >= range.start * (1.0 - 1e-9) && *v <= range.end * (1.0 + 1e-9)).collect()
 }
 
 /// The chart itself, generic over the two axes' coordinate kinds.
@@ -277,6 +330,8 @@ where
     let mut ctx = ChartBuilder::on(&body)
         .caption(&chart.title, font(26))
         .margin(14)
+        // Room for half of the last x tick's label, centred on the right edge ("10000" was cut to "1000").
+        .margin_right(40)
         .x_label_area_size(52)
         .y_label_area_size(78)
         .build_cartesian_2d(x, y)?;
@@ -422,6 +477,47 @@ mod tests {
         let err = write_png(path, &chart(Scale::Linear), &[]).unwrap_err();
         assert!(matches!(err, Error::ImageWrite { .. }), "{err:?}");
         assert!(err.to_string().contains("/nonexistent-dir/chart.png"), "{err}");
+    }
+
+    #[test]
+    fn log_ticks_are_labelled_sparsely_enough_not_to_overlap() {
+        // The stereo Pareto plot's y axis, within one decade on 400 px: every step, none outside the range.
+        let (labelled, grid) = log_ticks(&(0.0038..0.0095), 400.0, 26.0);
+        assert_eq!(
+            labelled.iter().map(|v| tick_label(v)).collect::<Vec<_>>(),
+            ["0.004", "0.005", "0.006", "0.007", "0.008", "0.009"]
+        );
+        assert_eq!(grid.len(), 6);
+        // Its x axis, 13000 to 120000 on 870 px: 1-2-5, each power of ten once.
+        let (labelled, _) = log_ticks(&(13000.0..120000.0), 870.0, 64.0);
+        assert_eq!(labelled, [20000.0, 50000.0, 100000.0]);
+        // Twelve decades on 200 px: every other power of ten.
+        let (labelled, _) = log_ticks(&(1e-6..1e6), 200.0, 26.0);
+        assert_eq!(labelled.len(), 7, "{labelled:?}");
+        assert!(labelled.windows(2).all(|p| (p[1] / p[0] - 100.0).abs() < 1e-9));
+    }
+
+    #[test]
+    fn a_log_range_narrower_than_two_steps_is_widened_to_two() {
+        let axis = Axis { label: String::new(), scale: Scale::Log, range: None };
+        // Depth errors from 0.0121 to 0.0185: only 0.02 inside the padded range.
+        let range = axis_range(&axis, [0.0121, 0.0185].into_iter());
+        assert!(range.start <= 0.0121 && range.end >= 0.0185, "{range:?}");
+        assert!(log_steps(&range, &STEPS, 1).len() >= 2, "{range:?}");
+        assert!((range.start - 0.01).abs() < 1e-12, "widened to the step below: {range:?}");
+    }
+
+    #[test]
+    fn the_last_x_label_is_not_cut_at_the_right_edge() {
+        let mut c = chart(Scale::Log);
+        c.x = Axis { label: "x".into(), scale: Scale::Log, range: Some((100.0, 10000.0)) };
+        let series = [Series { name: String::new(), points: vec![(200.0, 1.0), (5000.0, 10.0)], ..Default::default() }];
+        let png = image::load_from_memory(&encode_png(&c, &series).unwrap()).unwrap().to_rgb8();
+        let ink = (png.width() - 4..png.width())
+            .flat_map(|x| (0..png.height()).map(move |y| (x, y)))
+            .filter(|&(x, y)| png.get_pixel(x, y).0.iter().any(|&c| c < 200))
+            .count();
+        assert_eq!(ink, 0, "dark pixels in the last 4 columns: a label runs off the chart");
     }
 
     #[test]
