@@ -45,9 +45,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let smooth = smoothed(&measured)?;
     println!("silhouette: {:?}", measured.report);
     println!(
-        "smoothed: cosine series of order {}, {:.4} a RMS, {} of {} meridian points left out, axis ratio {:.4} (truth {:.4})",
+        "smoothed: cosine series of order {} fitted to the outline, {:.3} px RMS, {} of {} edge points left out, axis ratio {:.4} (truth {:.4})",
         smooth.order,
-        smooth.rms,
+        smooth.rms_px,
         smooth.outliers,
         smooth.points,
         smooth.drop.profile.axis_ratio(),

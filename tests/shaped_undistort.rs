@@ -190,15 +190,12 @@ fn reported_diameter(stderr: &str) -> Option<f64> {
     tail.split_whitespace().next()?.parse().ok()
 }
 
-/// Ignored: it fails today, and is the acceptance test for the fix. `detect::refine` searches the edge in a
-/// band about the sphere's silhouette of the rough circle and fits a robust ellipse, so the flattened top and
-/// base of a 4 mm raindrop (83.6 px from the middle against 108.8 px across, axis ratio Q = 0.769) are missed:
-/// the fitted ellipse is 108.84 x 97.30 px (ratio 0.894) and the diameter comes out 2.41 mm, not 4. Measuring
-/// the outline with `shape::measure_silhouette` (its ±24 px band about that ellipse,
-/// whose bottom is 27.7 px below the true base) gives 3.22 mm; one more band about the significance-weighted
-/// refit of its edges 3.45 mm (1.5 px RMS); repeating the refit diverges (axis ratio 0.41).
+/// Issue 12: `raindrop` without a size takes the equal-volume diameter from the outline's axis ratio. From a
+/// rough circle, `--refine` fits the edge; `detect::refine` searches it about the rough circle's sphere
+/// silhouette, so its ellipse misses the flattened base (108.84 x 97.30 px against the true 108.85 x 83.56
+/// px: 2.41 mm). The command places the drop by the outline measured about that ellipse instead
+/// (`shape::measured_outline`: the outermost edge along rays from its centre, then the edge model).
 #[test]
-#[ignore = "detect::refine's ellipse is biased towards a circle on a flattened drop: 2.41 mm found for 4 mm"]
 fn a_raindrop_without_a_size_is_sized_by_its_refined_outline() {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("raindrop.exr");
@@ -282,8 +279,6 @@ fn the_command_measures_a_drops_profile_from_its_outline() {
 /// outline (the library path the command takes, `cli::shape_args::measured_model`, from the same rough
 /// circle), then the view's trusted pixels against their true directions.
 #[test]
-#[ignore = "fails today: measure_silhouette's 228 edge points fill 8 of its 96 meridian bins on this photo, one at \
-            rho 35 (the drop's half-width is ~0.05): a degenerate profile that casts no outline"]
 fn a_raindrop_undistorted_by_its_measured_silhouette_shows_each_pixels_direction() {
     let (photo, circle, k) = (photo(), outline(), camera());
     let (model, warnings, line) =

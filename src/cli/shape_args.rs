@@ -8,6 +8,7 @@ use crate::camera::Intrinsics;
 use crate::drop::{DropCircle, DropModel};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
+use crate::shape::measured_outline::measure_extents;
 use crate::shape::meridian_fit::smoothed;
 use crate::shape::silhouette::{measure_silhouette, SilhouetteInput};
 use crate::shape::{place, Outline, Placement, SamplingConfig, Shape, ShapedDropModel};
@@ -127,22 +128,26 @@ impl ShapeArgs {
         if self.shape == Some(ShapeFlag::Silhouette) {
             return self.silhouette_model(outline, photo, camera, ior);
         }
+        let (outline, mut warnings) = self.measured_outline(outline, photo, camera, ior);
         let placement =
             Placement { shape: shape.clone(), axis_cam: self.drop_axis, radius_mm: self.drop_radius_mm, ior };
-        let (model, mut warnings) = place(&placement, outline, camera)?;
+        let (model, more) = place(&placement, &outline, camera)?;
+        warnings.extend(more);
         if shape == (Shape::Raindrop { diameter_mm: None }) && self.drop_radius_mm.is_none() {
             warnings.push(format!(
-                "the raindrop's diameter {:.2} mm comes from the fitted outline's axis ratio, which the edge fit \
-                 biases towards a circle on flattened drops (2.41 mm found for a 4 mm drop); give raindrop:D_MM or \
-                 --drop-radius-mm when the size is known",
+                "the raindrop's diameter {:.2} mm comes from the outline's axis ratio (0.01 of ratio is about \
+                 0.15 mm); give raindrop:D_MM or --drop-radius-mm when the size is known",
                 2.0 * model.drop.radius
             ));
         }
-        let by = match outline {
+        let by = match &outline {
             Outline::Circle(_) => "the given circle (--refine fits the drop's outline)".to_owned(),
             Outline::Ellipse(e) => {
-                let (a, b, angle) = e.axes();
-                format!("the fitted outline ellipse {a:.2} x {b:.2} px at {:.1}°", angle.to_degrees())
+                let (a, b, _) = e.axes();
+                format!(
+                    "the measured outline, middle {:.2},{:.2}, half-extents {a:.2} x {b:.2} px",
+                    e.center.x, e.center.y
+                )
             }
         };
         let (d, r) = (model.drop.center.length(), model.drop.radius);
@@ -150,6 +155,28 @@ impl ShapeArgs {
         let size = if scale_free { String::new() } else { format!(", equal-volume diameter {:.4} mm", 2.0 * r) };
         let line = format!("drop: {} placed by {by}: centroid at {:.3} equal-volume radii{size}", shape.name(r), d / r);
         Ok((DropModel::Shaped(Box::new(model)), warnings, line))
+    }
+
+    /// A fitted outline (an ellipse from the drop's edge) replaced by the outline measured about it
+    /// ([`measure_extents`]: `detect::refine`'s ellipse misses a flattened drop's base), with a warning when
+    /// that measurement fails; a given circle as it is.
+    fn measured_outline(
+        &self,
+        outline: &Outline,
+        photo: &LinearImage,
+        camera: &Intrinsics,
+        ior: f64,
+    ) -> (Outline, Vec<String>) {
+        let Outline::Ellipse(e) = outline else { return (outline.clone(), Vec::new()) };
+        let (center, radius) = e.mean_circle();
+        let axis = self.drop_axis.unwrap_or(DVec3::NEG_Y);
+        match DropCircle::new(center, radius).and_then(|rough| measure_extents(photo, &rough, camera, axis, ior)) {
+            Ok(measured) => (Outline::Ellipse(measured), Vec::new()),
+            Err(err) => (
+                outline.clone(),
+                vec![format!("the drop's outline could not be measured ({err}); it is placed by the fitted ellipse")],
+            ),
+        }
     }
 
     /// The drop whose profile is measured from `photo`'s outline, starting from `outline`'s circle.
@@ -204,29 +231,26 @@ pub fn measured_model(
     let measured = measure_silhouette(&input)?;
     let smooth = smoothed(&measured)?;
     let r = measured.report;
-    // The fit's RMS in photo pixels: units of the equal-volume radius times its size in the photo.
-    let radius_px = camera.fx * measured.drop.radius / measured.drop.center.length();
     let line = format!(
-        "drop: profile measured from the photo's outline: {} of {} edge points used, {:.0} % of the rim, the \
-         measured drop predicts the outline to {:.2} px RMS ({:.2} px worst); smoothed by a cosine series of \
-         order {} ({:.2} px RMS, {} of {} meridian points left out), axis ratio {:.3}",
+        "drop: profile measured from the photo's outline: {} of {} edge points used, {:.0} % of the rim; the drop of \
+         revolution fitted to them (a cosine series of order {}) predicts the outline to {:.2} px RMS ({:.2} px worst, {} of {} edge \
+         points left out), axis ratio {:.3}",
         r.points_used,
         r.points_found,
         100.0 * r.coverage,
-        r.residual_rms_px,
-        r.residual_max_px,
         smooth.order,
-        smooth.rms * radius_px,
+        smooth.rms_px,
+        smooth.max_px,
         smooth.outliers,
         smooth.points,
         smooth.drop.profile.axis_ratio()
     );
     let mut warnings = Vec::new();
-    if r.residual_rms_px > 0.5 {
+    if smooth.rms_px > 0.5 {
         warnings.push(format!(
             "the measured profile predicts the drop's outline only to {:.2} px RMS: the outline may be partly \
              hidden or cluttered, or not that of a drop of revolution about the drop axis; check the views",
-            r.residual_rms_px
+            smooth.rms_px
         ));
     }
     let model = ShapedDropModel::new(*camera, smooth.drop, ior, SamplingConfig::default())?;

@@ -1,24 +1,26 @@
 //! `--shape silhouette`'s measured meridian smoothed before it becomes a drop.
 //!
-//! [`crate::shape::measure_silhouette`] turns every edge point into a meridian point and builds the profile
-//! through them, with normals from three-point differences: an edge point off by a pixel (a busy background,
-//! the needle's shadow) tilts the surface there by tens of degrees, and refraction follows the normal.
-//! Measured on Figure 9(c)'s pendant drop before the city (`cargo run --release --example figure9c`): the
-//! raw profile's views are off by 17° median, worse than a sphere's 5°. Here the meridian is fitted, in polar
-//! form about the measured centroid, by a cosine series r(θ) = Σₙ cₙ cos nθ (n ≤ order: smooth and
+//! [`crate::shape::measure_silhouette`] turns every edge point into a meridian point; a profile built
+//! through them, with normals from three-point differences, tilts the surface by tens of degrees where an
+//! edge point is a pixel off (a busy background, the needle's shadow), and refraction follows the normal
+//! (Figure 9(c)'s pendant drop before the city: 17° median with the raw profile, a sphere 5°). Here the
+//! meridian is a cosine series r(θ) = Σₙ cₙ cos nθ about the measured centroid (n ≤ order: smooth and
 //! symmetric at both poles, as a surface of revolution is; the Chuang–Beard raindrop is such a series of
-//! order 10), robustly (points beyond 3 robust standard deviations left out, three rounds), the order from
-//! 2 to [`MAX_ORDER`] chosen by generalised cross-validation, n·RSS / (n − p)².
+//! order 10), first fitted to the meridian points robustly (points beyond 3 robust standard deviations left
+//! out, three rounds), then polished against the edge points themselves through the camera
+//! ([`crate::shape::outline_fit`]: the meridian points are only first-order); the order from 2 to
+//! [`MAX_ORDER`] is chosen by generalised cross-validation of that outline fit, n·RSS / (n − p)².
 
 use crate::detect::ellipse::solve_in_place;
 use crate::error::{Error, Result};
+use crate::shape::outline_fit::{polish, SeriesFrame};
 use crate::shape::{MeasuredDrop, Shape, ShapedDrop};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
 /// The highest order of the cosine series.
 pub const MAX_ORDER: usize = 10;
-const TERMS: usize = MAX_ORDER + 1;
+pub(super) const TERMS: usize = MAX_ORDER + 1;
 /// Points of the smoothed meridian, pole to pole.
 const SAMPLES: usize = 721;
 
@@ -30,11 +32,13 @@ pub struct SmoothedDrop {
     pub drop: ShapedDrop,
     /// The order chosen.
     pub order: usize,
-    /// RMS distance of the kept meridian points from the series, units of the measured equal-volume radius.
-    pub rms: f64,
-    /// Meridian points left out as outliers, and the number fitted.
+    /// RMS distance of the kept edge points from the outline the smoothed drop casts, px.
+    pub rms_px: f64,
+    /// Largest distance of an edge point from that outline, px.
+    pub max_px: f64,
+    /// Edge points left out as outliers.
     pub outliers: usize,
-    /// Meridian points fitted.
+    /// Edge points fitted.
     pub points: usize,
 }
 
@@ -47,20 +51,26 @@ pub fn smoothed(measured: &MeasuredDrop) -> Result<SmoothedDrop> {
     if polar.len() < 2 * TERMS {
         return Err(Error::invalid("drop silhouette", polar.len(), "too few meridian points to smooth (22 needed)"));
     }
+    let d = &measured.drop;
+    let frame = SeriesFrame { origin: d.center, unit: d.radius, axis: d.axis };
     let best = (2..=MAX_ORDER)
-        .filter_map(|order| robust_fit(&polar, order))
-        .min_by(|a, b| a.gcv.total_cmp(&b.gcv))
+        .filter_map(|order| {
+            let start = robust_fit(&polar, order)?;
+            polish(&start, order, frame, &measured.camera, &measured.pixels).map(|p| (order, p))
+        })
+        .min_by(|a, b| a.1.gcv.total_cmp(&b.1.gcv))
         .ok_or_else(|| Error::invalid("drop silhouette", polar.len(), "the meridian points fit no smooth profile"))?;
+    let (order, fitted) = best;
     let meridian: Vec<(f64, f64)> = (0..SAMPLES)
         .map(|k| {
             let t = k as f64 / (SAMPLES - 1) as f64 * PI;
-            let r = series(&best.c, t);
+            let r = series(&fitted.c, t);
             let rho = if k == 0 || k == SAMPLES - 1 { 0.0 } else { r * t.sin() };
             (rho, r * t.cos())
         })
         .collect();
-    if meridian.iter().any(|&(rho, z)| !(rho >= 0.0 && z.is_finite())) || series(&best.c, 0.0) <= 0.0 {
-        return Err(Error::invalid("drop silhouette", best.order, "the smoothed meridian crosses the axis"));
+    if meridian.iter().any(|&(rho, z)| !(rho >= 0.0 && z.is_finite())) || series(&fitted.c, 0.0) <= 0.0 {
+        return Err(Error::invalid("drop silhouette", order, "the smoothed meridian crosses the axis"));
     }
     let profile = Arc::new(Shape::Profile(meridian.clone().into()).profile(1.0)?);
     // The smoothed profile is normalised to its own centroid and volume: its height fixes its size in the
@@ -68,25 +78,22 @@ pub fn smoothed(measured: &MeasuredDrop) -> Result<SmoothedDrop> {
     let (top, base, _) = profile.extents();
     let (z_top, z_bottom) = (meridian[0].1, meridian[SAMPLES - 1].1);
     let sigma = (z_top - z_bottom) / (top + base);
-    let d = &measured.drop;
-    let center = d.center + (z_top - top * sigma) * d.radius * d.axis;
+    let center = fitted.frame.origin + (z_top - top * sigma) * d.radius * d.axis;
     let drop = ShapedDrop { profile, center, axis: d.axis, radius: sigma * d.radius };
-    let outliers = best.kept.iter().filter(|k| !**k).count();
-    Ok(SmoothedDrop { drop, order: best.order, rms: best.rms, outliers, points: polar.len() })
-}
-
-/// One order's robust fit.
-struct Fit {
-    order: usize,
-    c: [f64; TERMS],
-    kept: Vec<bool>,
-    rms: f64,
-    gcv: f64,
+    Ok(SmoothedDrop {
+        drop,
+        order,
+        rms_px: fitted.rms_px,
+        max_px: fitted.max_px,
+        outliers: fitted.outliers,
+        points: measured.pixels.len(),
+    })
 }
 
 /// The least-squares series of `order` through the points (θ, r), refitted three times without the points
-/// beyond 3 robust standard deviations (1.4826 × the median absolute residual).
-fn robust_fit(polar: &[(f64, f64)], order: usize) -> Option<Fit> {
+/// beyond 3 robust standard deviations (1.4826 × the median absolute residual): the start of the outline fit.
+/// `None` when no more than order + 3 points are kept.
+fn robust_fit(polar: &[(f64, f64)], order: usize) -> Option<[f64; TERMS]> {
     let mut kept = vec![true; polar.len()];
     let mut c = fit(polar, &kept, order)?;
     for _ in 0..3 {
@@ -95,14 +102,7 @@ fn robust_fit(polar: &[(f64, f64)], order: usize) -> Option<Fit> {
         kept = residuals.iter().map(|e| *e <= 3.0 * sigma.max(1e-12)).collect();
         c = fit(polar, &kept, order)?;
     }
-    let n = kept.iter().filter(|k| **k).count();
-    let p = order + 1;
-    if n <= p + 2 {
-        return None;
-    }
-    let rss: f64 = polar.iter().zip(&kept).filter(|(_, k)| **k).map(|(&(t, r), _)| (r - series(&c, t)).powi(2)).sum();
-    let gcv = n as f64 * rss / ((n - p) as f64).powi(2);
-    Some(Fit { order, c, kept, rms: (rss / n as f64).sqrt(), gcv })
+    (kept.iter().filter(|k| **k).count() > order + 3).then_some(c)
 }
 
 /// The least-squares coefficients of the series of `order` through the kept points; the terms above the
@@ -127,6 +127,6 @@ fn fit(polar: &[(f64, f64)], kept: &[bool], order: usize) -> Option<[f64; TERMS]
 }
 
 /// Σ cₙ cos nθ.
-fn series(c: &[f64; TERMS], theta: f64) -> f64 {
+pub(super) fn series(c: &[f64; TERMS], theta: f64) -> f64 {
     c.iter().enumerate().map(|(n, cn)| cn * (n as f64 * theta).cos()).sum()
 }

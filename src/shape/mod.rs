@@ -5,14 +5,17 @@
 //! - `chuang_beard`, `pendant`: the raindrop's coefficients and the Young–Laplace integration.
 //! - [`ShapedDrop`]: a profile placed in the camera frame, and the robust ray–surface intersection.
 //! - [`trace_shaped_paths`]: the exact tracer of every path with polarized Fresnel transfers.
-//! - `outline`: the silhouette a placed drop casts through a pinhole camera, and its ellipse.
+//! - `outline`: the silhouette a placed drop casts through a pinhole camera, and its ellipse;
+//!   `measured_outline`: the outline of a drop of any shape measured in a photo.
 
 pub mod chuang_beard;
 pub mod inverse;
 pub mod inverse_grid;
+pub mod measured_outline;
 pub mod meridian_fit;
 pub mod model;
 pub mod outline;
+pub mod outline_fit;
 pub mod pendant;
 pub mod placement;
 mod polar;

@@ -1,16 +1,15 @@
 //! `--shape silhouette`: a drop's axisymmetric profile measured from its outline in the photo.
 //!
-//! 1. The outline: [`crate::detect::refine`] locates the drop's silhouette ellipse from a rough circle, then
-//!    the edge model of [`crate::detect::profile`] finds the edge in every sector of a band wide enough to
-//!    hold an outline that is not an ellipse (±max(3 px, 0.25 b) about the ellipse, b its semi-minor axis).
+//! 1. The outline: [`measure_outline`] finds the drop's outermost edge along rays from the rough centre,
+//!    then each sector's edge to a fraction of a pixel with the edge model of [`crate::detect::profile`].
 //! 2. The symmetry plane: the silhouette of a surface of revolution is mirror-symmetric about the plane
 //!    through the camera centre and the axis line. With the axis direction k known, that plane has one free
 //!    angle about k, chosen by golden section to minimise how far the mirrored outline lies from the outline.
-//! 3. The meridian: at each edge point the silhouette ray d is tangent to the surface, and the tangent plane
-//!    (spanned by d and the outline's tangent d′) has the normal N = d × d′, which for a surface of
-//!    revolution meets the axis. So the surface point λd, the foot μ along N and the axis point m + t k solve
-//!    the linear system λ d − μ N − t k = m, giving the meridian point (ρ, ζ). The scale is free (a photo
-//!    cannot tell size from distance): the axis is put at unit distance and `radius_mm` sets the size.
+//! 3. The meridian: each edge ray's crossing of the plane through the axis line that faces the camera
+//!    (the axis put at unit distance: a photo cannot tell size from distance, so `radius_mm` sets the size).
+//!    The silhouette's contour generator lies nearer the camera than that plane by about ρ² over the
+//!    distance, so this meridian is first-order (wide by 0.15 % at 20 radii);
+//!    [`crate::shape::meridian_fit`] fits it by a smooth series and polishes that against the outline.
 //! 4. The points, from both halves of the outline, are averaged in bins of polar angle about the middle of
 //!    their height range, and the poles closed on the axis at the end bins' heights. A pendant drop's
 //!    needle continues the outline with straight edges, and where the drop meets it the edge model finds
@@ -22,21 +21,19 @@
 //! frame (a [`ShapedDrop`]), with a report: the edge points used, the residual of the outline the measured
 //! drop predicts against them, and the share of the rim's sectors where an edge was found.
 
+use super::measured_outline::measure_outline;
 use super::outline::silhouette_outline;
 use super::profile::{meridian_volume_moment, Profile, Shape};
 use super::surface::ShapedDrop;
 use crate::camera::Intrinsics;
-use crate::detect::profile::Band;
-use crate::detect::{refine, RefineConfig, SectorEdge};
+use crate::detect::SectorEdge;
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
-use glam::{DMat3, DVec2, DVec3};
+use glam::{DVec2, DVec3};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-/// Edge points with less significance than this (residual drop over noise variance) are not used.
-const MIN_SIGNIFICANCE: f64 = 25.0;
 /// Bins of polar angle the meridian points are averaged in.
 const BINS: usize = 96;
 
@@ -86,6 +83,10 @@ pub struct MeasuredDrop {
     pub meridian: Vec<(f64, f64)>,
     /// How well it went.
     pub report: SilhouetteReport,
+    /// The edge points the profile was measured from, photo px.
+    pub pixels: Vec<DVec2>,
+    /// The photo's camera.
+    pub camera: Intrinsics,
 }
 
 /// Measures a drop's axisymmetric profile and placement from its outline in `input.image` (see the module
@@ -119,31 +120,14 @@ pub fn measure_silhouette(input: &SilhouetteInput<'_>) -> Result<MeasuredDrop> {
         residual_rms_px: rms,
         residual_max_px: max,
     };
-    Ok(MeasuredDrop { profile, drop, meridian, report })
+    Ok(MeasuredDrop { profile, drop, meridian, report, pixels: used_pixels, camera: input.camera })
 }
 
-/// The significant edge points of the outline, in order around it, and the number of sectors searched.
+/// The significant edge points of the outline ([`measure_outline`]), in order around it, and the number of
+/// sectors searched.
 fn outline_edges(input: &SilhouetteInput<'_>) -> Result<(Vec<SectorEdge>, usize)> {
-    let config = RefineConfig { camera: Some(input.camera), ior: input.ior };
-    let refined = refine(input.image, &input.rough, &config)?;
-    let ellipse = refined.ellipse;
-    let (a, b, _) = ellipse.axes();
-    let search = (0.25 * b).max(3.0);
-    let sectors = ((2.0 * PI * a / 3.0).round() as usize).clamp(32, 720);
-    let blur = refined.blur_sigma_px;
-    let band = Band::collect(
-        input.image,
-        &ellipse,
-        (4.0 + 2.0 * blur + search, 3.0 + 2.0 * blur + search),
-        sectors,
-        input.ior,
-    );
-    let edges: Vec<SectorEdge> =
-        band.edges(blur, search).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect();
-    if edges.len() < 16 {
-        return Err(Error::invalid("drop silhouette", edges.len(), "too few edge points on the outline (16 needed)"));
-    }
-    Ok((edges, sectors))
+    let outline = measure_outline(input.image, &input.rough, Some(input.camera), input.ior)?;
+    Ok((outline.edges, outline.sectors))
 }
 
 /// The unit normal n ⊥ k of the symmetry plane through the camera centre and the axis line.
@@ -182,25 +166,24 @@ fn symmetry_normal(rays: &[DVec3], pixels: &[DVec2], camera: &Intrinsics, k: DVe
     Ok(normal(0.5 * (lo + hi)))
 }
 
-/// The meridian point (ρ, ζ) of every `used` edge ray (axis line m + t k, the scale's unit its distance); the
-/// outline's tangent comes from the neighbours on both sides.
+/// The meridian point (ρ, ζ) of every `used` edge ray, where it crosses the plane through the axis line
+/// m + t k facing the camera (m ⊥ k, |m| = 1: the scale's unit). The contour generator lies nearer the camera
+/// than that plane by about ρ²/|m|, so these points are a first-order meridian, wide by about (ρ/|m|)²/2
+/// (0.15 % for a drop seen at 20 radii); the cosine series fitted to them is then polished against the
+/// outline itself ([`crate::shape::outline_fit`]). Unlike the tangent plane of each edge point, whose normal
+/// meets the axis at a shallow angle near the poles (a flat base's points land tens of radii away), the
+/// crossing is well defined for every ray that reaches the plane.
 fn meridian_points(rays: &[DVec3], m: DVec3, k: DVec3, used: &[bool]) -> Vec<(f64, f64)> {
-    let n = rays.len();
-    (0..n)
-        .filter(|&i| used[i])
-        .filter_map(|i| {
-            let d = rays[i];
-            let tangent = rays[(i + 2) % n] + rays[(i + 1) % n] - rays[(i + n - 1) % n] - rays[(i + n - 2) % n];
-            let normal = d.cross(tangent).try_normalize()?;
-            let system = DMat3::from_cols(d, -normal, -k);
-            if system.determinant().abs() < 1e-12 {
-                return None;
-            }
-            let x = system.inverse() * m;
-            let surface = x.x * d - m;
-            let z = surface.dot(k);
-            let rho = (surface - z * k).length();
-            (rho.is_finite() && z.is_finite()).then_some((rho, z))
+    rays.iter()
+        .zip(used)
+        .filter(|(_, u)| **u)
+        .filter_map(|(d, _)| {
+            let along = d.dot(m);
+            (along > 1e-9).then(|| {
+                let surface = *d / along - m;
+                let z = surface.dot(k);
+                ((surface - z * k).length(), z)
+            })
         })
         .collect()
 }

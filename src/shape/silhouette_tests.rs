@@ -67,7 +67,8 @@ fn meridian_error(measured: &MeasuredDrop, truth: &Profile, below: f64) -> (f64,
 fn a_spheroids_profile_is_measured_from_its_render() {
     let (m, truth) = render_and_measure(&Shape::Spheroid { q: 0.75 }, 1.5, None, 2400.0, None);
     let (max, rms) = meridian_error(&m, &truth, f64::INFINITY);
-    eprintln!("spheroid:0.75: {:?}; meridian error max {max:.4} a, rms {rms:.4} a", m.report);
+    let fit = super::meridian_fit::smoothed(&m).unwrap();
+    eprintln!("spheroid:0.75: {:?}; meridian error max {max:.4} a, rms {rms:.4} a; fitted drop of revolution {:.3} px RMS, order {}, axis ratio {:.4}", m.report, fit.rms_px, fit.order, fit.drop.profile.axis_ratio());
     assert!(m.report.coverage > 0.9, "{:?}", m.report);
     assert!(m.report.residual_rms_px < 0.2, "{:?}", m.report);
     assert!(max < 0.02 && rms < 0.01, "meridian error max {max} rms {rms}");
@@ -89,16 +90,17 @@ fn a_spheroids_profile_is_measured_from_its_render() {
 
 #[test]
 fn a_pendant_drops_bulb_is_measured_from_its_render() {
-    // The edge model finds the bulb's outline but not the narrow neck under the needle (it lies farther
-    // inside the bulb's ellipse than the band reaches): the profile's top is closed flat where the edges end,
-    // so the volume above is missing and the normalised bulb comes out about 2 % wide (measured: 0.033 a
-    // largest, 0.018 a RMS below the equator; 0.19 a largest over the whole meridian, at the top). Stated in the README; this test holds what it achieves.
+    // The outline is found along rays from the rough centre (`shape::measured_outline`); edges above the
+    // cut (the needle) are left out, so the profile is closed flat at the highest point kept. Measured: the
+    // meridian within 0.021 a below the equator (0.011 a RMS) and over all of it; the fitted drop of
+    // revolution predicts the outline to 0.093 px RMS. Stated in the README; this test holds what it achieves.
     let shape = Shape::Pendant { bond: 0.3, needle: Some(0.4) };
     let needle = Some(Needle { length_mm: 20.0, radiance: [0.02; 3] });
     let (m, truth) = render_and_measure(&shape, 1.2, needle, 1400.0, Some(0.95));
     let (max_bulb, rms_bulb) = meridian_error(&m, &truth, 0.0);
     let (max, rms) = meridian_error(&m, &truth, f64::INFINITY);
-    eprintln!("pendant:0.3:0.4: {:?}; below the equator max {max_bulb:.4} a rms {rms_bulb:.4} a; all max {max:.4} a rms {rms:.4} a", m.report);
-    assert!(m.report.residual_rms_px < 0.1 && m.report.coverage > 0.9, "{:?}", m.report);
+    let fit = super::meridian_fit::smoothed(&m).unwrap();
+    eprintln!("pendant:0.3:0.4: {:?}; below the equator max {max_bulb:.4} a rms {rms_bulb:.4} a; all max {max:.4} a rms {rms:.4} a; fitted drop of revolution {:.3} px RMS, order {}", m.report, fit.rms_px, fit.order);
+    assert!(fit.rms_px < 0.1 && m.report.coverage > 0.9, "{:?}, fit {} px", m.report, fit.rms_px);
     assert!(max_bulb < 0.04 && rms_bulb < 0.02, "below the equator: max {max_bulb} rms {rms_bulb}");
 }
