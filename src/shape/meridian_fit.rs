@@ -13,8 +13,9 @@
 
 use crate::detect::ellipse::solve_in_place;
 use crate::error::{Error, Result};
-use crate::shape::outline_fit::{polish, SeriesFrame};
+use crate::shape::outline_fit::{polish, PolishedSeries, SeriesFrame};
 use crate::shape::{MeasuredDrop, Shape, ShapedDrop};
+use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::sync::Arc;
 
@@ -53,13 +54,18 @@ pub fn smoothed(measured: &MeasuredDrop) -> Result<SmoothedDrop> {
     }
     let d = &measured.drop;
     let frame = SeriesFrame { origin: d.center, unit: d.radius, axis: d.axis };
-    let best = (2..=MAX_ORDER)
-        .filter_map(|order| {
+    let orders: Vec<usize> = (2..=MAX_ORDER).collect();
+    let fits: Vec<Option<(usize, PolishedSeries)>> = orders
+        .par_iter()
+        .map(|&order| {
             let start = robust_fit(&polar, order)?;
             polish(&start, order, frame, &measured.camera, &measured.pixels).map(|p| (order, p))
         })
-        .min_by(|a, b| a.1.gcv.total_cmp(&b.1.gcv))
-        .ok_or_else(|| Error::invalid("drop silhouette", polar.len(), "the meridian points fit no smooth profile"))?;
+        .collect();
+    let best =
+        fits.into_iter().flatten().min_by(|a, b| a.1.gcv.total_cmp(&b.1.gcv)).ok_or_else(|| {
+            Error::invalid("drop silhouette", polar.len(), "the meridian points fit no smooth profile")
+        })?;
     let (order, fitted) = best;
     let meridian: Vec<(f64, f64)> = (0..SAMPLES)
         .map(|k| {

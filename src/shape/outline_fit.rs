@@ -26,7 +26,7 @@ use std::f64::consts::{PI, TAU};
 /// Parameters: the coefficients c₀ … c₁₀, then the axis line's sideways shift (units of a).
 const PARAMS: usize = TERMS + 1;
 /// Meridian angles sampled for the predicted outline.
-const THETAS: usize = 1440;
+const THETAS: usize = 720;
 
 /// Where the series sits: its origin (camera frame, mm), its unit (mm), the axis.
 #[derive(Clone, Copy, Debug)]
@@ -163,7 +163,7 @@ fn gauss_newton(
                 let gain = current - next;
                 (p, r, current) = (q, rq, next);
                 lambda = (lambda * 0.3).max(1e-9);
-                improved = gain > 1e-12 * current.max(1e-300);
+                improved = gain > 1e-9 * current.max(1e-300);
                 break;
             }
             lambda *= 10.0;
@@ -184,29 +184,40 @@ fn axis_basis(frame: SeriesFrame) -> (DVec3, DVec3, f64) {
     (e1, k.cross(e1), d)
 }
 
-/// cos φ of the outline point at meridian angle θ, and its point for the azimuth of that cosine's sign
-/// (`sign` ±1 picks the branch).
-fn outline_point(c: &[f64; TERMS], frame: SeriesFrame, theta: f64) -> (f64, Box<dyn Fn(f64) -> DVec3>) {
-    let (e1, e2, d) = axis_basis(frame);
-    let r = series(c, theta);
-    let dr: f64 = c.iter().enumerate().map(|(n, cn)| -(n as f64) * cn * (n as f64 * theta).sin()).sum();
-    let (s, co) = theta.sin_cos();
-    let (rho, zeta) = (r * s, r * co);
-    let (n_rho, n_zeta) = (r * s - dr * co, r * co + dr * s);
-    let cos_phi = (frame.origin.dot(frame.axis) * n_zeta + frame.unit * (zeta * n_zeta + rho * n_rho)) / (d * n_rho);
-    let (o, a, k) = (frame.origin, frame.unit, frame.axis);
-    let point = move |sign: f64| {
-        let cp = cos_phi.clamp(-1.0, 1.0);
+/// The outline condition at one meridian angle: cos φ there, and the meridian point and frame it needs.
+struct OutlineAt {
+    cos_phi: f64,
+    rho: f64,
+    zeta: f64,
+}
+
+impl OutlineAt {
+    /// The outline condition at meridian angle `theta` of the series `c` in `frame` (module documentation).
+    fn new(c: &[f64; TERMS], frame: SeriesFrame, theta: f64) -> Self {
+        let (_, _, d) = axis_basis(frame);
+        let r = series(c, theta);
+        let dr: f64 = c.iter().enumerate().map(|(n, cn)| -(n as f64) * cn * (n as f64 * theta).sin()).sum();
+        let (s, co) = theta.sin_cos();
+        let (rho, zeta) = (r * s, r * co);
+        let (n_rho, n_zeta) = (r * s - dr * co, r * co + dr * s);
+        let cos_phi =
+            (frame.origin.dot(frame.axis) * n_zeta + frame.unit * (zeta * n_zeta + rho * n_rho)) / (d * n_rho);
+        Self { cos_phi, rho, zeta }
+    }
+
+    /// The outline point (camera frame) on the branch of `sign` (±1: the sign of sin φ).
+    fn point(&self, frame: SeriesFrame, sign: f64) -> DVec3 {
+        let (e1, e2, _) = axis_basis(frame);
+        let cp = self.cos_phi.clamp(-1.0, 1.0);
         let sp = sign * (1.0 - cp * cp).max(0.0).sqrt();
-        o + a * (zeta * k + rho * (cp * e1 + sp * e2))
-    };
-    (cos_phi, Box::new(point))
+        frame.origin + frame.unit * (self.zeta * frame.axis + self.rho * (cp * e1 + sp * e2))
+    }
 }
 
 /// The predicted outline, px: the +φ branch over θ, then the −φ branch back, each closed where |cos φ| = 1.
 /// `None` when no meridian angle has an outline point or a point is behind the camera.
 fn predicted_outline(c: &[f64; TERMS], frame: SeriesFrame, camera: &Intrinsics) -> Option<Vec<DVec2>> {
-    let valid = |theta: f64| outline_point(c, frame, theta).0.abs() <= 1.0;
+    let valid = |theta: f64| OutlineAt::new(c, frame, theta).cos_phi.abs() <= 1.0;
     let thetas: Vec<f64> = (1..THETAS).map(|j| PI * j as f64 / THETAS as f64).collect();
     let first = thetas.iter().position(|t| valid(*t))?;
     let last = thetas.iter().rposition(|t| valid(*t))?;
@@ -231,11 +242,12 @@ fn predicted_outline(c: &[f64; TERMS], frame: SeriesFrame, camera: &Intrinsics) 
         (p.z > 0.0).then(|| DVec2::new(camera.fx * p.x / p.z + camera.cx, camera.fy * p.y / p.z + camera.cy))
     };
     let mut out = Vec::with_capacity(2 * span.len());
-    for &t in &span {
-        out.push(project(outline_point(c, frame, t).1(1.0))?);
+    let at: Vec<OutlineAt> = span.iter().map(|&t| OutlineAt::new(c, frame, t)).collect();
+    for a in &at {
+        out.push(project(a.point(frame, 1.0))?);
     }
-    for &t in span.iter().rev() {
-        out.push(project(outline_point(c, frame, t).1(-1.0))?);
+    for a in at.iter().rev() {
+        out.push(project(a.point(frame, -1.0))?);
     }
     Some(out)
 }
