@@ -3,6 +3,7 @@
 use super::frame::DropFrame;
 use super::ortho::OrthoModel;
 use super::perspective::PerspectiveModel;
+use crate::radiometry::PathRadiometry;
 use glam::{DVec2, DVec3};
 
 /// Why a pixel or a direction has no counterpart.
@@ -12,6 +13,9 @@ pub enum Miss {
     OutsideDrop,
     /// No pixel of the drop sees the direction.
     OutsideFieldOfView,
+    /// The pixel's light path meets an opaque needle (a pendant drop's) before the drop or on the way to
+    /// the scene: the pixel shows the needle, not the direction.
+    Occluded,
 }
 
 /// A pixel's scene direction.
@@ -30,6 +34,17 @@ pub struct PixelSample {
     pub pixel: DVec2,
     /// Impact parameter s of the pixel's ray, in [0, 1].
     pub impact: f64,
+    /// The pixel's refraction path's transfer and reflectance, where the model traced it (a shaped drop);
+    /// `None`: a sphere's, functions of `impact` alone.
+    pub path: Option<PathRadiometry>,
+}
+
+impl PixelSample {
+    /// The sample's path radiometry: the traced one, or a sphere's of index `ior` at its impact.
+    #[must_use]
+    pub fn radiometry(&self, ior: f64) -> PathRadiometry {
+        self.path.unwrap_or_else(|| PathRadiometry::sphere(self.impact, ior))
+    }
 }
 
 /// Which mapping model: a closed set, dispatched without dynamic calls.
@@ -59,6 +74,16 @@ impl DropModel {
             Self::Ortho(m) => m.scene_to_pixel(dir_cam),
             Self::Perspective(m) => m.scene_to_pixel(dir_cam),
             Self::Shaped(m) => m.scene_to_pixel(dir_cam),
+        }
+    }
+
+    /// The transfer of `pixel`'s refraction path and the front surface's reflectance at its entry: for a
+    /// sphere T(s) and R(s) at its impact; for a shaped drop the exact tracer's path (both interfaces,
+    /// polarized Fresnel across their planes of incidence). `Miss` where the pixel does not see through.
+    pub fn path_radiometry(&self, pixel: DVec2) -> Result<PathRadiometry, Miss> {
+        match self {
+            Self::Shaped(m) => m.path_radiometry(pixel),
+            _ => self.pixel_to_scene(pixel).map(|s| PathRadiometry::sphere(s.impact, self.ior())),
         }
     }
 

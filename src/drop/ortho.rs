@@ -108,7 +108,7 @@ impl OrthoModel {
         let deflection = sin_d.atan2(dir_cam.z);
         let s = self.impact_of(deflection).ok_or(Miss::OutsideFieldOfView)?;
         let toward = if sin_d > 0.0 { -DVec2::new(dir_cam.x, dir_cam.y) / sin_d } else { DVec2::ZERO };
-        Ok(PixelSample { pixel: self.circle.center + toward * (s * self.circle.radius_px), impact: s })
+        Ok(PixelSample { pixel: self.circle.center + toward * (s * self.circle.radius_px), impact: s, path: None })
     }
 
     /// Half the field of view: 2 acos(1/μ).

@@ -275,10 +275,11 @@ impl PerspectiveModel {
             // One-to-one: one pixel, opposite the direction's side.
             if let Some(gamma) = self.fast_gamma(theta) {
                 let ray = axis * gamma.cos() - side * gamma.sin();
-                found[0] = self
-                    .camera
-                    .pixel_of_ray(ray)
-                    .map(|pixel| PixelSample { pixel, impact: self.impact_of_gamma(gamma) });
+                found[0] = self.camera.pixel_of_ray(ray).map(|pixel| PixelSample {
+                    pixel,
+                    impact: self.impact_of_gamma(gamma),
+                    path: None,
+                });
             }
             return found;
         }
@@ -294,7 +295,7 @@ impl PerspectiveModel {
             let Some(gamma) = self.solve_gamma(lo, hi, increasing, target) else { continue };
             let ray = axis * gamma.cos() + ray_side * gamma.sin();
             if let Some(pixel) = self.camera.pixel_of_ray(ray) {
-                found[n] = Some(PixelSample { pixel, impact: self.impact_of_gamma(gamma) });
+                found[n] = Some(PixelSample { pixel, impact: self.impact_of_gamma(gamma), path: None });
                 n += 1;
             }
         }

@@ -11,9 +11,48 @@
 //! support inside the drop's rim. Each gives a weight: 0 where it fails, 1 where it holds with a factor
 //! `trust_margin` to spare, and between them a smoothstep in the logarithm of the ratio to its threshold.
 //! A sample's trust is the smallest of the four weights: continuous and non-increasing in s.
+//!
+//! A drop that is not a sphere has no T(s): its light path's transfer depends on both interfaces, whose
+//! planes of incidence differ. The exact tracer then gives each sample its [`PathRadiometry`] (the path's
+//! T, exact and scalar, and the front surface's R at its entry), and [`Correction::path_gain`] and
+//! [`Correction::path_trust`] use those in place of the sphere's; for a sphere's values
+//! ([`PathRadiometry::sphere`]) they are [`Correction::gain`] and [`Correction::trust`] bit for bit.
 
-use crate::optics::{deflection_refraction, deflection_refraction_ds, transmittance, Polarization};
+use crate::optics::{deflection_refraction, deflection_refraction_ds, specular_transfer, transmittance, Polarization};
 use serde::Serialize;
+
+/// The light of one sample's refraction path, as the radiometric correction and the trust need it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathRadiometry {
+    /// The path's refraction transfer T for unpolarized light, s and p kept apart ([`Polarization::Exact`]).
+    pub transmittance: f64,
+    /// The same path's T with the unpolarized reflectance at each interface ([`Polarization::Scalar`]).
+    pub transmittance_scalar: f64,
+    /// The unpolarized reflectance R of the front surface at the path's entry: the specular light from the
+    /// camera's side that adds to the sample and that undistortion cannot remove.
+    pub reflectance: f64,
+}
+
+impl PathRadiometry {
+    /// A sphere's path at impact parameter `impact` (sin i) for index `ior`: T(s) both ways and R(s).
+    #[must_use]
+    pub fn sphere(impact: f64, ior: f64) -> Self {
+        Self {
+            transmittance: transmittance(impact, ior, Polarization::Exact),
+            transmittance_scalar: transmittance(impact, ior, Polarization::Scalar),
+            reflectance: specular_transfer(impact, ior),
+        }
+    }
+
+    /// T computed as `polarization` says.
+    #[must_use]
+    pub fn transmittance_for(&self, polarization: Polarization) -> f64 {
+        match polarization {
+            Polarization::Exact => self.transmittance,
+            Polarization::Scalar => self.transmittance_scalar,
+        }
+    }
+}
 
 /// How views are corrected and how far samples are trusted.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -60,15 +99,38 @@ impl Correction {
         }
     }
 
+    /// The gain of a sample whose path is `path`: 1/T of the path, computed as the correction says, capped
+    /// at 1/`min_transmittance`, or 1 without correction. [`Self::gain`] for a sphere's path.
+    #[must_use]
+    pub fn path_gain(&self, path: &PathRadiometry) -> f32 {
+        match self.transmittance {
+            Some(p) => (1.0 / path.transmittance_for(p).max(self.min_transmittance)) as f32,
+            None => 1.0,
+        }
+    }
+
     /// How far a sample at impact parameter `impact` is trusted, in [0, 1], when the interpolation kernel
     /// reaches `kernel_reach` (its support radius over the drop's radius, both in photo pixels) around it.
     #[must_use]
     pub fn trust(&self, impact: f64, ior: f64, kernel_reach: f64) -> f32 {
         let t = transmittance(impact, ior, self.transmittance.unwrap_or_default());
-        let specular = crate::optics::specular_transfer(impact, ior);
+        self.trust_of(t, specular_transfer(impact, ior), impact, ior, kernel_reach)
+    }
+
+    /// How far a sample whose path is `path` is trusted: [`Self::trust`] with the path's T and R in place of
+    /// the sphere's T(s) and R(s) (the sampling density and the kernel's reach stay functions of the entry's
+    /// sin i, `impact`). Equal to [`Self::trust`] for a sphere's path.
+    #[must_use]
+    pub fn path_trust(&self, path: &PathRadiometry, impact: f64, ior: f64, kernel_reach: f64) -> f32 {
+        let t = path.transmittance_for(self.transmittance.unwrap_or_default());
+        self.trust_of(t, path.reflectance, impact, ior, kernel_reach)
+    }
+
+    /// The smallest of the four criteria's weights for transfer `t` and reflectance `r` at impact `impact`.
+    fn trust_of(&self, t: f64, r: f64, impact: f64, ior: f64, kernel_reach: f64) -> f32 {
         let ratios = [
             t / self.min_transmittance,
-            self.max_specular_ratio * t / specular,
+            self.max_specular_ratio * t / r,
             relative_sampling_density(impact, ior) / self.min_relative_density,
             (1.0 - impact) / kernel_reach,
         ];
@@ -173,6 +235,46 @@ mod tests {
         // Half way in ln(density): exactly one half.
         let mid = last_true(|s| relative_sampling_density(s, WATER) >= 0.125 * 2f64.sqrt());
         assert!((c.trust(mid, WATER, reach) - 0.5).abs() < 1e-4);
+    }
+
+    #[test]
+    fn a_spheres_path_gives_the_spheres_gain_and_trust_bit_for_bit() {
+        let reach = 2.0 / 160.2;
+        for correction in [
+            Correction::default(),
+            Correction { transmittance: Some(Polarization::Scalar), ..Correction::default() },
+            Correction { transmittance: None, ..Correction::default() },
+            Correction { trust_margin: 1.0, ..Correction::default() },
+        ] {
+            for ior in [1.0001, WATER, 1.49, 2.5] {
+                for k in 0..=20_000 {
+                    let s = f64::from(k) / 20_000.0;
+                    let path = PathRadiometry::sphere(s, ior);
+                    assert_eq!(correction.path_gain(&path).to_bits(), correction.gain(s, ior).to_bits(), "s {s}");
+                    let (a, b) = (correction.path_trust(&path, s, ior, reach), correction.trust(s, ior, reach));
+                    assert_eq!(a.to_bits(), b.to_bits(), "μ {ior}, s {s}: {a} vs {b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_path_darker_than_the_spheres_gains_more_and_a_reflective_one_is_trusted_less() {
+        // At the centre of a water drop the sphere's path is fully trusted with gain 1/0.95967; the same
+        // entry with 0.6 of the transfer (0.576, still above the full-trust 0.5) gains 1/0.6 times as much,
+        // and with R = T/2 (the ceiling) is not trusted.
+        let c = Correction::default();
+        let sphere = PathRadiometry::sphere(0.0, WATER);
+        let dark = PathRadiometry { transmittance: 0.6 * sphere.transmittance, ..sphere };
+        assert!((c.path_gain(&dark) - c.path_gain(&sphere) / 0.6).abs() < 1e-6);
+        assert_eq!(c.path_trust(&dark, 0.0, WATER, 0.01), 1.0);
+        let reflective = PathRadiometry { reflectance: 0.5 * sphere.transmittance, ..sphere };
+        assert_eq!(c.path_trust(&reflective, 0.0, WATER, 0.01), 0.0);
+        // Below the floor: no trust and the capped gain.
+        let blocked = PathRadiometry { transmittance: 0.1, transmittance_scalar: 0.1, ..sphere };
+        assert_eq!((c.path_gain(&blocked), c.path_trust(&blocked, 0.0, WATER, 0.01)), (4.0, 0.0));
+        let scalar = Correction { transmittance: Some(Polarization::Scalar), ..c };
+        assert!((f64::from(scalar.path_gain(&blocked)) - 4.0).abs() < 1e-6);
     }
 
     #[test]

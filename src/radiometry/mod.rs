@@ -3,4 +3,4 @@
 pub mod correction;
 pub mod srgb;
 
-pub use correction::{relative_sampling_density, Correction};
+pub use correction::{relative_sampling_density, Correction, PathRadiometry};

@@ -44,8 +44,7 @@ impl DropShape {
     /// The cap's radius and height above the centroid (units of the equal-volume radius), if it has one.
     #[must_use]
     pub fn cap(&self) -> Option<(f64, f64)> {
-        let cap_cos = self.profile.cap_cos;
-        (cap_cos < 1.0).then(|| self.profile.meridian(cap_cos.acos()))
+        crate::shape::needle::cap(&self.profile)
     }
 
     /// The radius of a sphere about the centroid that holds the drop and its needle, mm, for radius `a`.
@@ -62,22 +61,8 @@ impl DropShape {
 /// The ray parameter where `ray` meets the needle of `shape` on the drop at `center`, radius `radius`.
 #[must_use]
 pub fn needle_hit(ray: &Ray, shape: &DropShape, center: DVec3, radius: f64) -> Option<f64> {
-    let (needle, (rho, z)) = (shape.needle?, shape.cap()?);
-    let (k, base) = (shape.axis, center + radius * z * shape.axis);
-    let r = radius * rho;
-    // The cylinder |(p − base) × k| = r, 0 ≤ (p − base)·k ≤ length: a quadratic in t on the components ⟂ k.
-    let o = ray.origin - base;
-    let (op, dp) = (o - o.dot(k) * k, ray.dir - ray.dir.dot(k) * k);
-    let (a, b, c) = (dp.length_squared(), op.dot(dp), op.length_squared() - r * r);
-    let disc = b * b - a * c;
-    if !(a > 0.0 && disc >= 0.0) {
-        return None;
-    }
-    let root = disc.sqrt();
-    [(-b - root) / a, (-b + root) / a].into_iter().find(|&t| {
-        let h = (o + t * ray.dir).dot(k);
-        t > 0.0 && (0.0..=needle.length_mm).contains(&h)
-    })
+    let length = shape.needle?.length_mm;
+    crate::shape::needle::Needle::on(&shape.placed(center, radius), length)?.side_hit(ray)
 }
 
 /// Radiance leaving the shaped drop `drop` (index `ior`) back along `ray`, over the paths `config` selects,

@@ -5,7 +5,7 @@
 //! defaults) pay for the Fresnel terms and the density. The weights are the exact function's, bit for bit
 //! (asserted over the whole range in the tests).
 
-use crate::radiometry::Correction;
+use crate::radiometry::{Correction, PathRadiometry};
 
 /// Where a map's trust weight is exactly 1, exactly 0, or computed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,6 +44,13 @@ impl TrustProfile {
         } else {
             self.correction.trust(impact, self.ior, self.reach)
         }
+    }
+
+    /// The trust weight of a sample whose traced path is `path` (a shaped drop's), at the entry's sin i
+    /// `impact`: [`Correction::path_trust`], evaluated in full (the bounds above are a sphere's).
+    #[must_use]
+    pub fn path_weight(&self, path: &PathRadiometry, impact: f64) -> f32 {
+        self.correction.path_trust(path, impact, self.ior, self.reach)
     }
 }
 

@@ -15,7 +15,7 @@ use super::kernel::{sample_n, sample_n_f32, Interpolation};
 use super::trust_profile::TrustProfile;
 use super::view_rays::ViewRays;
 use crate::drop::angle_profile::ProfileHit;
-use crate::drop::{AngleProfile, DropModel};
+use crate::drop::{AngleProfile, DropModel, PixelSample};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::radiometry::Correction;
@@ -147,7 +147,7 @@ impl WarpMap {
             }
             None => {
                 // Pass 1: photo positions of the output pixel centres.
-                let centres: Vec<Option<(DVec2, f64)>> = (0..height)
+                let centres: Vec<Option<PixelSample>> = (0..height)
                     .into_par_iter()
                     .flat_map_iter(|y| (0..width).map(move |x| (x, y)).collect::<Vec<_>>())
                     .map(|(x, y)| sampler.locate(DVec2::new(f64::from(x), f64::from(y))))
@@ -299,11 +299,10 @@ struct Sampler<'a> {
 
 impl Sampler<'_> {
     /// The outermost photo position inside the photo that sees output position `p`'s direction (a folded
-    /// drop offers several), and its impact parameter.
-    fn locate(&self, p: DVec2) -> Option<(DVec2, f64)> {
+    /// drop offers several), with its impact parameter and path.
+    fn locate(&self, p: DVec2) -> Option<PixelSample> {
         let dir = self.view.dir_cam(p, self.model.frame())?;
-        let hit = self.model.scene_to_pixels(dir).into_iter().flatten().find(|h| self.inside(h.pixel))?;
-        Some((hit.pixel, hit.impact))
+        self.model.scene_to_pixels(dir).into_iter().flatten().find(|h| self.inside(h.pixel))
     }
 
     /// Whether photo position `q` is on the photo (within its outer pixels' squares).
@@ -349,12 +348,20 @@ impl Sampler<'_> {
         row
     }
 
-    /// The tap of a sample at photo position `pos` and impact `impact`: its gain and its trust, the kernel's
-    /// support radius measured against the drop's radius.
-    fn tap(&self, pos: DVec2, impact: f64) -> Tap {
-        let ior = self.model.ior();
-        let correction = &self.config.correction;
-        Tap { pos, gain: correction.gain(impact, ior), weight: self.trust.weight(impact) }
+    /// The tap of a sample: its gain and its trust, the kernel's support radius measured against the drop's
+    /// radius; by the impact for a sphere, by the traced path's T and R where the model gives them.
+    fn tap(&self, hit: &PixelSample) -> Tap {
+        let (ior, correction) = (self.model.ior(), &self.config.correction);
+        match &hit.path {
+            None => {
+                Tap { pos: hit.pixel, gain: correction.gain(hit.impact, ior), weight: self.trust.weight(hit.impact) }
+            }
+            Some(path) => Tap {
+                pos: hit.pixel,
+                gain: correction.path_gain(path),
+                weight: self.trust.path_weight(path, hit.impact),
+            },
+        }
     }
 
     /// Samples per axis of an output pixel whose centre maps to `centre` with footprint `footprint`: one
@@ -369,25 +376,25 @@ impl Sampler<'_> {
     }
 
     /// Pass 2 for output row `y`, from the pixel centres' positions of pass 1.
-    fn row(&self, y: u32, centres: &[Option<(DVec2, f64)>]) -> Row {
+    fn row(&self, y: u32, centres: &[Option<PixelSample>]) -> Row {
         let (width, height) = self.view.size();
         let centre_at = |x: i64, y: i64| -> Option<DVec2> {
             if x < 0 || y < 0 || x >= i64::from(width) || y >= i64::from(height) {
                 return None;
             }
-            centres[(y as usize) * width as usize + x as usize].map(|c| c.0)
+            centres[(y as usize) * width as usize + x as usize].map(|c| c.pixel)
         };
         let mut row = Row::with_capacity(width);
         for x in 0..width {
             let (xi, yi) = (i64::from(x), i64::from(y));
             let centre = centres[y as usize * width as usize + x as usize];
             let footprint = footprint(
-                centre.map(|c| c.0),
+                centre.map(|c| c.pixel),
                 [centre_at(xi - 1, yi), centre_at(xi + 1, yi)],
                 [centre_at(xi, yi - 1), centre_at(xi, yi + 1)],
             );
             let n = self.samples_per_axis(centre.is_some(), footprint);
-            let tap = |(pos, impact): (DVec2, f64)| self.tap(pos, impact);
+            let tap = |hit: PixelSample| self.tap(&hit);
             row.push_pixel(DVec2::new(f64::from(x), f64::from(y)), n, centre.map(tap), |q| self.locate(q).map(tap));
         }
         row

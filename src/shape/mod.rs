@@ -5,6 +5,7 @@
 //! - `chuang_beard`, `pendant`: the raindrop's coefficients and the Young–Laplace integration.
 //! - [`ShapedDrop`]: a profile placed in the camera frame, and the robust ray–surface intersection.
 //! - [`trace_shaped_paths`]: the exact tracer of every path with polarized Fresnel transfers.
+//! - `needle`: the opaque needle a pendant drop hangs from, and whether it blocks a ray.
 //! - `outline`: the silhouette a placed drop casts through a pinhole camera, and its ellipse.
 
 pub mod chuang_beard;
@@ -12,6 +13,7 @@ pub mod inverse;
 pub mod inverse_grid;
 pub mod meridian_fit;
 pub mod model;
+pub mod needle;
 pub mod outline;
 pub mod pendant;
 pub mod placement;

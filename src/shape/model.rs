@@ -6,15 +6,22 @@
 //! (denser towards the rim, where the map stretches), until the direction is met to [`POLISH_TOLERANCE_RAD`].
 //!
 //! Views are from the volume centroid: the drop frame's z_d runs from the camera through it.
+//!
+//! Every answer carries its refraction path's radiometry ([`PathRadiometry`]: the path's T, exact and
+//! scalar, and the entry's R) from the last trace the answer made, so the radiometric correction divides by
+//! the path's own transfer instead of a sphere's T(s). A pendant drop's needle ([`Needle`]) is opaque: a
+//! pixel whose camera ray or exit ray meets it is [`Miss::Occluded`].
 
 use super::inverse::{chart, DirectionTable};
 use super::inverse_grid::{GridGuess, InverseGrid, NodeSample};
+use super::needle::Needle;
 use super::surface::ShapedDrop;
-use super::tracer::trace_shaped;
+use super::tracer::{trace_shaped, ShapedPath};
 use crate::camera::Intrinsics;
 use crate::drop::{DropFrame, Miss, PixelSample, SceneSample};
 use crate::error::{Error, Result};
-use crate::optics::{PathKind, Ray};
+use crate::optics::{reflectance_unpolarized, PathKind, Ray};
+use crate::radiometry::PathRadiometry;
 use glam::{DMat2, DVec2, DVec3};
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -72,6 +79,9 @@ pub struct ShapedDropModel {
     pub frame: DropFrame,
     /// Index of refraction μ.
     pub ior: f64,
+    /// The opaque needle standing on a pendant profile's cap, without end (it leaves the picture); `None`
+    /// for a profile without a cap.
+    pub needle: Option<Needle>,
     /// Largest angle from z_d of any sampled direction, radians.
     half_fov: f64,
     inverse: Arc<DirectionTable>,
@@ -91,7 +101,8 @@ impl ShapedDropModel {
         let half_fov = samples.iter().map(|(c, _)| c.length()).fold(0.0, f64::max);
         let inverse = DirectionTable::new(samples)
             .ok_or_else(|| Error::invalid("drop shape", &drop.profile.name, "too few pixels see through the drop"))?;
-        let mut model = Self { camera, drop, frame, ior, half_fov, inverse: Arc::new(inverse), grid: None };
+        let needle = Needle::on(&drop, f64::INFINITY);
+        let mut model = Self { camera, drop, frame, ior, needle, half_fov, inverse: Arc::new(inverse), grid: None };
         if sampling.grid_nodes >= 2 {
             let grid = InverseGrid::build(sampling.grid_nodes, half_fov, |c| model.node(c), |c, g| model.meets(c, g));
             model.grid = Some(Arc::new(grid));
@@ -115,23 +126,25 @@ impl ShapedDropModel {
     }
 
     /// The grid's guess at chart position `target` refined by one Newton step on the exact tracer, with the
-    /// interpolant's Jacobian; sin² i carried along the step to first order.
-    fn refine(&self, target: DVec2, guess: &GridGuess) -> Option<PixelSample> {
-        let (seen, impact) = self.chart_of(guess.pixel)?;
-        let step = target - seen;
-        let impact2 = impact * impact + guess.impact2_gradient.dot(step);
-        Some(PixelSample {
+    /// interpolant's Jacobian; sin² i carried along the step to first order, the path's T as traced at the
+    /// guess (the step is the interpolant's error; what that costs T is measured in the tests).
+    fn refine(&self, target: DVec2, guess: &GridGuess) -> Option<Found> {
+        let seen = self.chart_of(guess.pixel)?;
+        let step = target - seen.chart;
+        let impact2 = seen.impact * seen.impact + guess.impact2_gradient.dot(step);
+        Some(Found {
             pixel: guess.pixel + guess.pixel_from_chart * step,
             impact: impact2.max(0.0).sqrt().min(1.0),
+            seen,
         })
     }
 
     /// Whether the refined guess at `target` meets the exact tracer to the grid's tolerances.
     fn meets(&self, target: DVec2, guess: &GridGuess) -> bool {
         let Some(found) = self.refine(target, guess) else { return false };
-        let Some((seen, impact)) = self.chart_of(found.pixel) else { return false };
-        let error_px = (guess.pixel_from_chart * (target - seen)).length();
-        error_px <= GRID_TOLERANCE_PX && (impact - found.impact).abs() <= GRID_TOLERANCE_IMPACT
+        let Some(seen) = self.chart_of(found.pixel) else { return false };
+        let error_px = (guess.pixel_from_chart * (target - seen.chart)).length();
+        error_px <= GRID_TOLERANCE_PX && (seen.impact - found.impact).abs() <= GRID_TOLERANCE_IMPACT
     }
 
     /// d chart / d pixel and d sin² i / d pixel at `pixel` by central differences of the tracer (steps of
@@ -139,9 +152,8 @@ impl ShapedDropModel {
     fn central_jacobian(&self, pixel: DVec2) -> Option<(DMat2, DVec2)> {
         let h = 1e-5 * self.radius_px().max(1.0);
         let diff = |d: DVec2| -> Option<(DVec2, f64)> {
-            let (a, sa) = self.chart_of(pixel + d)?;
-            let (b, sb) = self.chart_of(pixel - d)?;
-            Some(((a - b) / (2.0 * h), (sa * sa - sb * sb) / (2.0 * h)))
+            let (a, b) = (self.chart_of(pixel + d)?, self.chart_of(pixel - d)?);
+            Some(((a.chart - b.chart) / (2.0 * h), (a.impact * a.impact - b.impact * b.impact) / (2.0 * h)))
         };
         let (cx, sx) = diff(DVec2::new(h, 0.0))?;
         let (cy, sy) = diff(DVec2::new(0.0, h))?;
@@ -152,9 +164,48 @@ impl ShapedDropModel {
         Forward { camera: &self.camera, drop: &self.drop, frame: &self.frame, ior: self.ior }
     }
 
-    /// The scene direction that `pixel` sees through the drop (the exact refraction path).
+    /// The scene direction that `pixel` sees through the drop (the exact refraction path); `Occluded` where
+    /// the needle blocks it.
     pub fn pixel_to_scene(&self, pixel: DVec2) -> Result<SceneSample, Miss> {
-        self.forward().scene(pixel)
+        let seen = self.chart_of(pixel).ok_or(Miss::OutsideDrop)?;
+        self.check_needle(&seen)?;
+        Ok(SceneSample { dir_cam: seen.path.exit_dir, impact: seen.impact })
+    }
+
+    /// The radiometry of `pixel`'s refraction path (its T exact and scalar, the entry's R), traced.
+    pub fn path_radiometry(&self, pixel: DVec2) -> Result<PathRadiometry, Miss> {
+        let seen = self.chart_of(pixel).ok_or(Miss::OutsideDrop)?;
+        self.check_needle(&seen)?;
+        Ok(self.radiometry(&seen, seen.impact))
+    }
+
+    /// `Err(Occluded)` when the needle blocks the camera ray before the drop or the exit ray after it.
+    fn check_needle(&self, seen: &Seen) -> Result<(), Miss> {
+        let Some(needle) = &self.needle else { return Ok(()) };
+        let camera_ray = Ray { origin: DVec3::ZERO, dir: seen.ray_dir };
+        let before = needle.side_hit(&camera_ray).is_some_and(|t| t < seen.path.entry.length());
+        let exit_ray = Ray { origin: seen.path.exit, dir: seen.path.exit_dir };
+        if before || needle.blocks(&exit_ray, f64::INFINITY) {
+            Err(Miss::Occluded)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// The path radiometry of a trace, with the front surface's R at sin i `impact`.
+    fn radiometry(&self, seen: &Seen, impact: f64) -> PathRadiometry {
+        PathRadiometry {
+            transmittance: seen.path.transfer,
+            transmittance_scalar: seen.path.transfer_scalar,
+            reflectance: reflectance_unpolarized(impact, self.ior),
+        }
+    }
+
+    /// An inverse's answer as a sample: the needle's check and the path's radiometry.
+    fn sample(&self, found: Found) -> Result<PixelSample, Miss> {
+        self.check_needle(&found.seen)?;
+        let path = Some(self.radiometry(&found.seen, found.impact));
+        Ok(PixelSample { pixel: found.pixel, impact: found.impact, path })
     }
 
     /// The pixel that sees the camera-frame direction `dir_cam` (unit): the Hermite grid's guess refined by
@@ -162,7 +213,11 @@ impl ShapedDropModel {
     /// [`POLISH_TOLERANCE_RAD`] (next to the field's edge within [`RIM_TRACES`] traces). Where several pixels
     /// see it (a fold of the map), the one the polish reaches.
     pub fn scene_to_pixel(&self, dir_cam: DVec3) -> Result<PixelSample, Miss> {
-        let target = chart(self.frame.drop_from_cam() * dir_cam);
+        self.inverse_at(chart(self.frame.drop_from_cam() * dir_cam)).and_then(|found| self.sample(found))
+    }
+
+    /// [`Self::scene_to_pixel`] at chart position `target`, before the needle's check.
+    fn inverse_at(&self, target: DVec2) -> Result<Found, Miss> {
         let Some(grid) = &self.grid else { return self.polished(target) };
         let Some(guess) = grid.lookup(target) else {
             // Next to the edge of the field: from the nearest exact node, with its Jacobian, within a budget.
@@ -186,11 +241,11 @@ impl ShapedDropModel {
 
     /// The pixel that sees `dir_cam`, always polished against the tracer (the reference of the grid).
     pub fn scene_to_pixel_polished(&self, dir_cam: DVec3) -> Result<PixelSample, Miss> {
-        self.polished(chart(self.frame.drop_from_cam() * dir_cam))
+        self.polished(chart(self.frame.drop_from_cam() * dir_cam)).and_then(|found| self.sample(found))
     }
 
     /// The natural-neighbour guess at chart position `target`, polished.
-    fn polished(&self, target: DVec2) -> Result<PixelSample, Miss> {
+    fn polished(&self, target: DVec2) -> Result<Found, Miss> {
         let guess = self.inverse.pixel(target).ok_or(Miss::OutsideFieldOfView)?;
         // Where the interpolant spans a hole of the image (a pixel without a refraction path: total internal
         // reflection at a tilted flat base), start again from the nearest sample, which has one.
@@ -210,14 +265,14 @@ impl ShapedDropModel {
         self.inverse.pixel(chart(self.frame.drop_from_cam() * dir_cam))
     }
 
-    fn chart_of(&self, pixel: DVec2) -> Option<(DVec2, f64)> {
-        self.forward().chart_of(pixel)
+    fn chart_of(&self, pixel: DVec2) -> Option<Seen> {
+        self.forward().seen(pixel)
     }
 
     /// Newton's method on the chart position with the inverse Jacobian `jacobian` (the grid's) or else a
     /// forward-difference one, kept while it reduces the residual (the chord method: one trace per step) and
     /// renewed when it does not; steps are halved when they leave the drop.
-    fn polish(&self, pixel: DVec2, target: DVec2, jacobian: Option<DMat2>) -> Result<PixelSample, Miss> {
+    fn polish(&self, pixel: DVec2, target: DVec2, jacobian: Option<DMat2>) -> Result<Found, Miss> {
         self.polish_within(pixel, target, jacobian, usize::MAX)
     }
 
@@ -228,21 +283,21 @@ impl ShapedDropModel {
         target: DVec2,
         mut jacobian: Option<DMat2>,
         traces: usize,
-    ) -> Result<PixelSample, Miss> {
+    ) -> Result<Found, Miss> {
         let budget = std::cell::Cell::new(traces);
         let chart_of = |p: DVec2| {
             budget.set(budget.get().checked_sub(1)?);
             self.chart_of(p)
         };
-        let (mut at, mut impact) = chart_of(pixel).ok_or(Miss::OutsideFieldOfView)?;
+        let mut seen = chart_of(pixel).ok_or(Miss::OutsideFieldOfView)?;
         for _ in 0..POLISH_ITERATIONS {
-            let residual = target - at;
+            let residual = target - seen.chart;
             if residual.length() <= POLISH_TOLERANCE_RAD {
-                return Ok(PixelSample { pixel, impact });
+                return Ok(Found { pixel, impact: seen.impact, seen });
             }
             let inverse = match jacobian {
                 Some(j) => j,
-                None => self.inverse_jacobian(pixel, at).ok_or(Miss::OutsideFieldOfView)?,
+                None => self.inverse_jacobian(pixel, seen.chart).ok_or(Miss::OutsideFieldOfView)?,
             };
             let mut step = inverse * residual;
             let mut improved = false;
@@ -250,9 +305,9 @@ impl ShapedDropModel {
                 if budget.get() == 0 {
                     break;
                 }
-                let next = chart_of(pixel + step).filter(|(c, _)| (target - *c).length() < residual.length());
-                if let Some((c, s)) = next {
-                    (pixel, at, impact) = (pixel + step, c, s);
+                let next = chart_of(pixel + step).filter(|c| (target - c.chart).length() < residual.length());
+                if let Some(c) = next {
+                    (pixel, seen) = (pixel + step, c);
                     improved = true;
                     break;
                 }
@@ -268,8 +323,8 @@ impl ShapedDropModel {
                 (false, None) => break,
             };
         }
-        if (target - at).length() <= ACCEPT_TOLERANCE_RAD {
-            Ok(PixelSample { pixel, impact })
+        if (target - seen.chart).length() <= ACCEPT_TOLERANCE_RAD {
+            Ok(Found { pixel, impact: seen.impact, seen })
         } else {
             Err(Miss::OutsideFieldOfView)
         }
@@ -282,8 +337,7 @@ impl ShapedDropModel {
         let centre = self.center_px();
         let inward = |d: DVec2| if (pixel + d - centre).length() < (pixel - centre).length() { d } else { -d };
         let (dx, dy) = (inward(DVec2::new(h, 0.0)), inward(DVec2::new(0.0, h)));
-        let (cx, _) = self.chart_of(pixel + dx)?;
-        let (cy, _) = self.chart_of(pixel + dy)?;
+        let (cx, cy) = (self.chart_of(pixel + dx)?.chart, self.chart_of(pixel + dy)?.chart);
         let jacobian = DMat2::from_cols((cx - at) / dx.x, (cy - at) / dy.y);
         (jacobian.determinant().abs() > 0.0).then(|| jacobian.inverse())
     }
@@ -316,6 +370,25 @@ impl ShapedDropModel {
     }
 }
 
+/// What the tracer shows at a pixel: the chart position of its direction, the entry's sin i (the sphere's
+/// impact parameter, for the density and rim criteria of the trust), the camera ray and the path.
+#[derive(Clone, Copy, Debug)]
+struct Seen {
+    chart: DVec2,
+    impact: f64,
+    ray_dir: DVec3,
+    path: ShapedPath,
+}
+
+/// An inverse's answer: the pixel, its sin i, and the trace it was found from (at the pixel, or at the grid's
+/// guess one Newton step away).
+#[derive(Clone, Copy, Debug)]
+struct Found {
+    pixel: DVec2,
+    impact: f64,
+    seen: Seen,
+}
+
 /// What the forward map needs: the camera, the drop, its frame and index.
 struct Forward<'a> {
     camera: &'a Intrinsics,
@@ -325,19 +398,12 @@ struct Forward<'a> {
 }
 
 impl Forward<'_> {
-    /// The exact refraction path's scene direction of `pixel`, with the entry's sin i (the sphere's impact
-    /// parameter, used for the T(s) correction and the rim's trust).
-    fn scene(&self, pixel: DVec2) -> Result<SceneSample, Miss> {
+    /// The exact refraction path of `pixel` (the needle ignored: the map's geometry stays smooth across it).
+    fn seen(&self, pixel: DVec2) -> Option<Seen> {
         let ray = Ray { origin: DVec3::ZERO, dir: self.camera.ray_of_pixel(pixel) };
-        let path = trace_shaped(&ray, self.drop, self.ior, PathKind::Refraction).ok_or(Miss::OutsideDrop)?;
+        let path = trace_shaped(&ray, self.drop, self.ior, PathKind::Refraction)?;
         let impact = ray.dir.cross(path.entry_normal).length().min(1.0);
-        Ok(SceneSample { dir_cam: path.exit_dir, impact })
-    }
-
-    /// The chart position of `pixel`'s direction and its sin i.
-    fn chart_of(&self, pixel: DVec2) -> Option<(DVec2, f64)> {
-        let s = self.scene(pixel).ok()?;
-        Some((chart(self.frame.drop_from_cam() * s.dir_cam), s.impact))
+        Some(Seen { chart: chart(self.frame.drop_from_cam() * path.exit_dir), impact, ray_dir: ray.dir, path })
     }
 
     /// Forward samples (chart position, pixel) on rays about z_d: along each azimuth the rim is found by a
@@ -349,7 +415,7 @@ impl Forward<'_> {
             let ray = m * DVec3::new(rho * t.cos(), rho * t.sin(), 1.0);
             self.camera.pixel_of_ray(ray.normalize())
         };
-        let sees = |rho: f64, t: f64| pixel_at(rho, t).and_then(|p| self.chart_of(p).map(|c| (c.0, p)));
+        let sees = |rho: f64, t: f64| pixel_at(rho, t).and_then(|p| self.seen(p).map(|c| (c.chart, p)));
         if sees(0.0, 0.0).is_none() {
             return Err(Error::invalid(
                 "drop shape",

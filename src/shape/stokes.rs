@@ -2,7 +2,9 @@
 //! interfaces differ, so s and p light do not stay apart as they do in a sphere (`docs/PHYSICS.md` section 7).
 //! The light is carried as a Stokes vector (I, Q, U, V) in a basis (e₁, e₂ = d × e₁) across the ray, turned
 //! into each interface's (s, p) basis and multiplied by its Mueller matrix; total internal reflection's
-//! phase between s and p is kept. Unpolarized light in, the intensity I out is the path's transfer.
+//! phase between s and p is kept. Unpolarized light in, the intensity I out is the path's transfer. Beside
+//! it the light carries the intensity the same path has with the unpolarized reflectance at every interface
+//! (the scalar transfer, the seed's (1 − R)² for a sphere's refraction), so one trace gives both.
 //!
 //! Field convention: p = d × s for the incident, reflected and transmitted rays alike, in which
 //! rₛ = (cos i − m cos t)/(cos i + m cos t), rₚ = (m cos i − cos t)/(m cos i + cos t), m = n₂/n₁.
@@ -15,6 +17,9 @@ use glam::DVec3;
 pub(crate) struct Light {
     /// I, Q, U, V (only I in the scalar mode).
     stokes: [f64; 4],
+    /// The intensity with the unpolarized reflectance R = (Rs + Rp)/2 at every interface (I in the scalar
+    /// mode).
+    scalar: f64,
     /// e₁, a unit vector across the ray.
     basis: DVec3,
     polarization: Polarization,
@@ -48,7 +53,12 @@ fn amplitudes(cos_i: f64, m: f64) -> (Complex, Complex) {
 impl Light {
     /// Unpolarized light of intensity 1 along `dir`.
     pub(crate) fn unpolarized(dir: DVec3, polarization: Polarization) -> Self {
-        Self { stokes: [1.0, 0.0, 0.0, 0.0], basis: dir.any_orthonormal_vector(), polarization }
+        Self { stokes: [1.0, 0.0, 0.0, 0.0], scalar: 1.0, basis: dir.any_orthonormal_vector(), polarization }
+    }
+
+    /// The intensity under scalar Fresnel at every interface passed ([`Polarization::Scalar`]'s intensity).
+    pub(crate) fn scalar_intensity(&self) -> f64 {
+        self.scalar
     }
 
     /// Intensity.
@@ -67,10 +77,10 @@ impl Light {
         if branch == Branch::Transmitted && total {
             return None;
         }
+        let r = 0.5 * (rs2 + rp2);
+        let scalar = self.scalar * if branch == Branch::Reflected { r } else { 1.0 - r };
         if self.polarization == Polarization::Scalar {
-            let r = 0.5 * (rs2 + rp2);
-            let factor = if branch == Branch::Reflected { r } else { 1.0 - r };
-            return Some(Self { stokes: [self.stokes[0] * factor, 0.0, 0.0, 0.0], ..*self });
+            return Some(Self { stokes: [scalar, 0.0, 0.0, 0.0], scalar, ..*self });
         }
         // Turn the basis into the interface's s (normal incidence: any s, keep e₁).
         let cross = dir.cross(normal);
@@ -86,7 +96,7 @@ impl Light {
         };
         let (sum, diff) = (0.5 * (fs + fp), 0.5 * (fs - fp));
         let stokes = [sum * i + diff * q, diff * i + sum * q, cross_re * u - cross_im * v, cross_im * u + cross_re * v];
-        Some(Self { stokes, basis: s, polarization: self.polarization })
+        Some(Self { stokes, scalar, basis: s, polarization: self.polarization })
     }
 
     /// The Stokes vector in the basis turned about `dir` so that e₁ = `s`.

@@ -24,8 +24,11 @@ pub struct ShapedPath {
     pub exit: DVec3,
     /// Unit direction of the ray leaving towards the scene.
     pub exit_dir: DVec3,
-    /// Radiance transfer of the path for unpolarized light.
+    /// Radiance transfer of the path for unpolarized light, with the polarization treatment asked for.
     pub transfer: f64,
+    /// The same path's transfer with the unpolarized reflectance at every interface (equal to `transfer`
+    /// when the trace is [`Polarization::Scalar`]).
+    pub transfer_scalar: f64,
 }
 
 /// Where the light of a camera ray went that the visited paths do not carry out.
@@ -74,6 +77,7 @@ pub fn trace_shaped_paths(
         exit,
         exit_dir,
         transfer: light.intensity(),
+        transfer_scalar: light.scalar_intensity(),
     };
     let light = Light::unpolarized(ray.dir, polarization);
     if paths.specular {
