@@ -291,7 +291,7 @@ fn log_ticks(range: &Range<f64>, axis_px: f64, label_px: f64) -> (Vec<f64>, Vec<
 /// The values `m·10^e` in `range` for `m` in `set`, of every `every`-th decade.
 fn log_steps(range: &Range<f64>, set: &[f64], every: usize) -> Vec<f64> {
     let (first, last) = (range.start.log10().floor() as i32, range.end.log10().ceil() as i32);
-    let decades = (first..=last).filter(|e| (e - first) as usize % every == 0);
+    let decades = (first..=last).filter(|e| ((e - first) as usize).is_multiple_of(every));
     let all = decades.flat_map(|e| set.iter().map(move |m| m * 10f64.powi(e)));
     // A step within 1e-9 of the range still counts, so rounding cannot drop an end decade's label.
     all.filter(|v| *v >= range.start * (1.0 - 1e-9) && *v <= range.end * (1.0 + 1e-9)).collect()
@@ -484,7 +484,7 @@ mod tests {
         // The stereo Pareto plot's y axis, within one decade on 400 px: every step, none outside the range.
         let (labelled, grid) = log_ticks(&(0.0038..0.0095), 400.0, 26.0);
         assert_eq!(
-            labelled.iter().map(|v| tick_label(v)).collect::<Vec<_>>(),
+            labelled.iter().map(tick_label).collect::<Vec<_>>(),
             ["0.004", "0.005", "0.006", "0.007", "0.008", "0.009"]
         );
         assert_eq!(grid.len(), 6);
