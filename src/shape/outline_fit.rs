@@ -276,3 +276,45 @@ fn polar_outline(points: &[DVec2], centre: DVec2) -> impl Fn(f64) -> f64 {
         a.1 + t * (b.1 - a.1)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::outline::silhouette_outline;
+    use crate::shape::{Shape, ShapedDrop};
+    use std::sync::Arc;
+
+    const CAMERA: Intrinsics = Intrinsics { fx: 2000.0, fy: 2000.0, cx: 127.5, cy: 127.5 };
+
+    /// A sphere of 2 mm 40 mm away, a little off axis, and the outline the ray-traced silhouette gives.
+    fn sphere() -> (SeriesFrame, Vec<DVec2>) {
+        let centre = DVec3::new(1.5, -0.8, 40.0);
+        let profile = Arc::new(Shape::Sphere.profile(2.0).unwrap());
+        let drop = ShapedDrop { profile, center: centre, axis: -DVec3::Y, radius: 2.0 };
+        let traced = silhouette_outline(&CAMERA, &drop, 180).unwrap();
+        (SeriesFrame { origin: centre, unit: 2.0, axis: -DVec3::Y }, traced)
+    }
+
+    #[test]
+    fn the_closed_form_outline_is_the_ray_traced_silhouette() {
+        let (frame, traced) = sphere();
+        let mut c = [0.0; TERMS];
+        c[0] = 1.0;
+        let outline = predicted_outline(&c, frame, &CAMERA).unwrap();
+        let centre = traced.iter().copied().sum::<DVec2>() / traced.len() as f64;
+        let radius = polar_outline(&outline, centre);
+        let worst = traced.iter().map(|p| polar(*p - centre)).map(|(a, r)| (r - radius(a)).abs()).fold(0.0, f64::max);
+        // The polyline of 720 meridian angles against bisection to 1e-6 px: chords of a 100 px circle.
+        assert!(worst < 2e-3, "worst {worst} px");
+    }
+
+    #[test]
+    fn the_polish_recovers_a_series_from_its_outline() {
+        let (frame, traced) = sphere();
+        let mut start = [0.0; TERMS];
+        (start[0], start[2]) = (1.03, 0.02);
+        let fit = polish(&start, 4, frame, &CAMERA, &traced).unwrap();
+        assert!((fit.c[0] - 1.0).abs() < 1e-4 && fit.c[1..].iter().all(|c| c.abs() < 1e-4), "{:?}", fit.c);
+        assert!(fit.rms_px < 2e-3, "{} px", fit.rms_px);
+    }
+}
