@@ -127,7 +127,8 @@ impl ShapedDropModel {
 
     /// The grid's guess at chart position `target` refined by one Newton step on the exact tracer, with the
     /// interpolant's Jacobian; sin² i carried along the step to first order, the path's T as traced at the
-    /// guess (the step is the interpolant's error; what that costs T is measured in the tests).
+    /// guess: the step is the interpolant's error, and T there is within 1.25e-6 of a trace at the pixel
+    /// (measured on a 4 mm raindrop, `tests/shaped_radiometry.rs`).
     fn refine(&self, target: DVec2, guess: &GridGuess) -> Option<Found> {
         let seen = self.chart_of(guess.pixel)?;
         let step = target - seen.chart;
