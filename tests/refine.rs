@@ -116,6 +116,9 @@ fn error_table() {
         for (name, blur, noisy) in
             [("sharp", 0.0, false), ("2 px defocus", 2.0, false), ("noise 0.012 + JPEG 80", 0.0, true)]
         {
+            if std::env::var("COND").is_ok_and(|c| !name.starts_with(&c)) {
+                continue;
+            }
             let mut photo =
                 drop_photo(radius, Shot { samples_per_axis: if blur > 0.0 { 10 } else { 8 }, blur_px: blur });
             if noisy {

@@ -1,8 +1,11 @@
 //! From a rough circle to the drop's exact silhouette: locate the rim ([`super::coarse`]), then alternate
 //! the subpixel edge of every sector of it ([`super::profile`]) with a robust ellipse fit to those edges,
 //! estimating the blur across the edge once on the way. The circle is reported in the convention of
-//! `docs/PHYSICS.md` section 4: from the fitted silhouette cone when the camera is known ([`super::cone`]), else
-//! the ellipse's centroid and mean radius.
+//! `docs/PHYSICS.md` section 4: when the camera is known, from the silhouette cone of a sphere
+//! ([`super::cone`]), fitted in edge passes of its own about the cone's ellipse (three parameters, outliers
+//! judged against it, the search narrowing to 0.3 px); else the ellipse's centroid and mean radius. The free
+//! ellipse (five parameters, what `shape::silhouette` starts from for a drop that is not a sphere) comes from
+//! the passes before, unchanged by the cone.
 
 use super::coarse;
 use super::cone::{silhouette_ellipse, ConeFit};
@@ -34,7 +37,7 @@ pub struct Refined {
     pub circle: DropCircle,
     /// The silhouette ellipse fitted to the edge points.
     pub ellipse: Ellipse,
-    /// The silhouette cone fitted to the edge points (with a camera).
+    /// The silhouette cone of a sphere, fitted in its own edge passes (with a camera).
     pub cone: Option<ConeFit>,
     /// The edge points the fit used.
     pub used: Vec<SectorEdge>,
@@ -114,7 +117,11 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
     check_plausible(&ellipse, rough).map_err(|why| no_edge(&why))?;
     let rms_px =
         (used.iter().map(|e| ellipse.signed_distance(e.point).powi(2)).sum::<f64>() / used.len() as f64).sqrt();
-    let (circle, cone, difference) = report_circle(&ellipse, &used, camera, rough)?;
+    let (circle, cone, difference) = match camera {
+        Some(c) => sphere_circle(image, (&ellipse, &used), c, rough, (blur, sectors, ior))
+            .map_or_else(|| report_circle(&ellipse, &used, camera, rough), Ok)?,
+        None => report_circle(&ellipse, &used, camera, rough)?,
+    };
     Ok(Refined {
         circle,
         ellipse,
@@ -235,6 +242,72 @@ fn report_circle(
         Some(circle) => Ok((circle, Some(cone), difference)),
         None => Ok((plain, Some(cone), difference)),
     }
+}
+
+/// Searches of the sphere's edge passes about the cone's ellipse, px, narrowing: a sector whose best edge lies
+/// farther from the cone than the last search (less 0.1 px) finds none and drops out. That is the rule against
+/// the bias of `tests/refine.rs`'s `sector_offsets`: sectors whose rim barely differs from the background and
+/// whose edge settles 0.4–1.25 px inside on a bright ring are left out once the other sectors' cone is within
+/// a few tenths of a pixel. Measured (the error table, sharp, worst of four starts, radius 12 / 40 / 100 px):
+/// 1, 1, 1 px gave 0.22 / 0.055 / 0.18; 1, 0.6, 0.4, 0.4 gave 0.26 / 0.085 / 0.10; these 0.20 / 0.071 / 0.086.
+const SPHERE_SEARCHES: [f64; 4] = [1.0, 0.5, 0.3, 0.3];
+
+/// The circle of a sphere: edge passes about the ellipse of the silhouette cone, each fitting the cone (three
+/// parameters) with the outliers judged against its ellipse; `None` when the cone does not fit.
+fn sphere_circle(
+    image: &LinearImage,
+    (ellipse, used): (&Ellipse, &[SectorEdge]),
+    camera: &Intrinsics,
+    rough: &DropCircle,
+    (blur, sectors, ior): (f64, usize, f64),
+) -> Option<(DropCircle, Option<ConeFit>, Option<f64>)> {
+    let points: Vec<DVec2> = used.iter().map(|e| e.point).collect();
+    let (c, r) = ellipse.mean_circle();
+    let start = DropCircle::new(c, r).ok()?;
+    let mut cone = ConeFit::fit(&points, &edge_weights(used), camera, &start)
+        .or_else(|| ConeFit::fit(&points, &edge_weights(used), camera, rough))?;
+    for search in SPHERE_SEARCHES {
+        let shape = silhouette_ellipse(&cone.frame, camera)?;
+        let found = edges(image, &shape, (blur, search), sectors, ior);
+        let next = robust_cone_fit(&cone, &found, camera)?;
+        let moved = silhouette_ellipse(&next.frame, camera)?.distance_to(&shape);
+        cone = next;
+        if moved < 1e-4 {
+            break;
+        }
+    }
+    let shape = silhouette_ellipse(&cone.frame, camera)?;
+    let difference = shape.distance_to(ellipse).max(ellipse.distance_to(&shape));
+    Some((cone.circle(camera)?, Some(cone), Some(difference)))
+}
+
+/// The cone through `edges` with outliers left out (3.5 robust standard deviations of the distances from its
+/// ellipse, iterated), from `start`; `None` with fewer than 8 edges.
+fn robust_cone_fit(start: &ConeFit, edges: &[SectorEdge], camera: &Intrinsics) -> Option<ConeFit> {
+    if edges.len() < 8 {
+        return None;
+    }
+    let points: Vec<DVec2> = edges.iter().map(|e| e.point).collect();
+    let weights = edge_weights(edges);
+    let mut keep = vec![true; edges.len()];
+    let mut cone = *start;
+    for _ in 0..4 {
+        let w: Vec<f64> = weights.iter().zip(&keep).map(|(w, k)| if *k { *w } else { 0.0 }).collect();
+        cone = ConeFit::fit(&points, &w, camera, &cone.circle(camera)?)?;
+        let shape = silhouette_ellipse(&cone.frame, camera)?;
+        let residuals: Vec<f64> = points.iter().map(|p| shape.signed_distance(*p).abs()).collect();
+        let scale = 1.4826 * median(residuals.iter().zip(&keep).filter(|(_, k)| **k).map(|(r, _)| *r)).unwrap_or(0.0);
+        let limit = (3.5 * scale).max(0.05);
+        let next: Vec<bool> = residuals.iter().map(|r| *r <= limit).collect();
+        if next == keep {
+            break;
+        }
+        keep = next;
+        if keep.iter().filter(|k| **k).count() < 8 {
+            return None;
+        }
+    }
+    Some(cone)
 }
 
 /// A refined ellipse must stay near the rough circle (within the coarse search's reach).
