@@ -63,16 +63,32 @@ fn worst_error(photo: &SyntheticPhoto, share: f64, camera: bool) -> f64 {
     worst
 }
 
-/// Measured (`cargo test --release --test refine -- --nocapture`): 0.19 px at 12 px radius, 0.25 px at
-/// 40 px; the issue's target is 0.1 px (see the README's table).
+/// The sharp 12 px drop is the one case of the README's table still short of the issue's 0.1 px (measured
+/// 0.128 px; 0.20 before the sphere's cone passes): the bar here is what it reaches, not the target.
 #[test]
-fn a_sharp_drop_is_refined_to_within_a_quarter_pixel_from_five_percent_off() {
-    for radius in [12.0, 40.0] {
-        let photo = drop_photo(radius, Shot { samples_per_axis: 8, blur_px: 0.0 });
-        let e = worst_error(&photo, 0.05, true);
-        println!("radius {radius}: worst {e:.4}");
-        assert!(e < 0.3, "radius {radius}: {e}");
-    }
+fn a_small_sharp_drop_is_refined_to_within_0_15_px_from_five_percent_off() {
+    let photo = drop_photo(12.0, Shot { samples_per_axis: 8, blur_px: 0.0 });
+    let e = worst_error(&photo, 0.05, true);
+    assert!(e < 0.15, "radius 12: {e}");
+}
+
+/// The issue's bars on the 40 px drop of the README's table, from four rough circles 5 % off in centre and
+/// radius: sharp within 0.1 px (measured 0.071), 2 px of defocus or noise σ 0.012 with JPEG q80 within
+/// 0.25 px (measured 0.164 and 0.146).
+#[test]
+fn a_40_px_drop_is_refined_within_the_issues_bars_sharp_defocused_and_noisy() {
+    use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
+    let sharp = drop_photo(40.0, Shot { samples_per_axis: 8, blur_px: 0.0 });
+    let e = worst_error(&sharp, 0.05, true);
+    assert!(e <= 0.1, "sharp: {e}");
+    let defocused = drop_photo(40.0, Shot { samples_per_axis: 10, blur_px: 2.0 });
+    let e = worst_error(&defocused, 0.05, true);
+    assert!(e <= 0.25, "2 px defocus: {e}");
+    let mut noisy = sharp;
+    add_noise(&mut noisy.image, 0.012, 7);
+    noisy.image = jpeg_round_trip(&noisy.image, 80).unwrap();
+    let e = worst_error(&noisy, 0.05, true);
+    assert!(e <= 0.25, "noise + JPEG: {e}");
 }
 
 /// The main job's cheap check: the exact circle agrees in one pass; a circle 1.5 px off is refined in full
@@ -107,7 +123,8 @@ fn refine_fails_where_there_is_no_drop() {
     assert!(e.contains("no drop edge"), "{e}");
 }
 
-/// The README's error table: `cargo test --release --test refine -- --ignored --nocapture error_table`.
+/// The README's error table: `cargo test --release --test refine -- --ignored --nocapture error_table`
+/// (`COND=sharp` and the like run one condition only, `RADIUS=12` one radius).
 #[test]
 #[ignore]
 fn error_table() {
@@ -116,7 +133,9 @@ fn error_table() {
         for (name, blur, noisy) in
             [("sharp", 0.0, false), ("2 px defocus", 2.0, false), ("noise 0.012 + JPEG 80", 0.0, true)]
         {
-            if std::env::var("COND").is_ok_and(|c| !name.starts_with(&c)) {
+            let radius_filter = std::env::var("RADIUS").ok().and_then(|r| r.parse::<f64>().ok());
+            if std::env::var("COND").is_ok_and(|c| !name.starts_with(&c)) || radius_filter.is_some_and(|r| r != radius)
+            {
                 continue;
             }
             let mut photo =

@@ -251,6 +251,11 @@ fn report_circle(
 /// a few tenths of a pixel. Measured (the error table, sharp, worst of four starts, radius 12 / 40 / 100 px):
 /// 1, 1, 1 px gave 0.22 / 0.055 / 0.18; 1, 0.6, 0.4, 0.4 gave 0.26 / 0.085 / 0.10; these 0.20 / 0.071 / 0.086.
 const SPHERE_SEARCHES: [f64; 4] = [1.0, 0.5, 0.3, 0.3];
+/// Sectors the sphere's passes measure at least (a 12 px drop has 19 of 4 px): with the narrow searches
+/// dropping sectors, the cone needs more of them. Measured on the 12 px drop of the error table (sharp, 2 px
+/// defocus, noise + JPEG): 19 sectors 0.20 / 0.31 / 0.15 px, 32 sectors 0.13 / 0.16 / 0.069, 48 sectors
+/// 0.11 / 0.25 / 0.20. Drops from 21 px of radius up have 32 or more anyway.
+const MIN_SPHERE_SECTORS: usize = 32;
 
 /// The circle of a sphere: edge passes about the ellipse of the silhouette cone, each fitting the cone (three
 /// parameters) with the outliers judged against its ellipse; `None` when the cone does not fit.
@@ -268,7 +273,7 @@ fn sphere_circle(
         .or_else(|| ConeFit::fit(&points, &edge_weights(used), camera, rough))?;
     for search in SPHERE_SEARCHES {
         let shape = silhouette_ellipse(&cone.frame, camera)?;
-        let found = edges(image, &shape, (blur, search), sectors, ior);
+        let found = edges(image, &shape, (blur, search), sectors.max(MIN_SPHERE_SECTORS), ior);
         let next = robust_cone_fit(&cone, &found, camera)?;
         let moved = silhouette_ellipse(&next.frame, camera)?.distance_to(&shape);
         cone = next;
