@@ -49,7 +49,8 @@ pub struct Refined {
     pub coverage: f64,
     /// The blur across the edge the model chose (Gaussian σ, px).
     pub blur_sigma_px: f64,
-    /// Largest distance between the ellipse the cone predicts and the measured one, px (with a camera).
+    /// Largest distance between the measured ellipse and the ellipse of the cone fitted to the same edges, px
+    /// (with a camera).
     pub cone_ellipse_difference_px: Option<f64>,
 }
 
@@ -117,11 +118,14 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
     check_plausible(&ellipse, rough).map_err(|why| no_edge(&why))?;
     let rms_px =
         (used.iter().map(|e| ellipse.signed_distance(e.point).powi(2)).sum::<f64>() / used.len() as f64).sqrt();
-    let (circle, cone, difference) = match camera {
-        Some(c) => sphere_circle(image, (&ellipse, &used), c, rough, (blur, sectors, ior))
-            .map_or_else(|| report_circle(&ellipse, &used, camera, rough), Ok)?,
-        None => report_circle(&ellipse, &used, camera, rough)?,
-    };
+    // The consistency check compares the ellipse with the cone through the same edges (a sphere's passes
+    // leave out sectors the free ellipse keeps, so their cone's ellipse differs from it by up to 1.1 px on
+    // the bundled sample's sphere); the circle is the sphere passes' cone's.
+    let (mut circle, mut cone, difference) = report_circle(&ellipse, &used, camera, rough)?;
+    if let Some((c, fit)) = camera.and_then(|c| sphere_circle(image, (&ellipse, &used), c, rough, (blur, sectors, ior)))
+    {
+        (circle, cone) = (c, Some(fit));
+    }
     Ok(Refined {
         circle,
         ellipse,
@@ -265,7 +269,7 @@ fn sphere_circle(
     camera: &Intrinsics,
     rough: &DropCircle,
     (blur, sectors, ior): (f64, usize, f64),
-) -> Option<(DropCircle, Option<ConeFit>, Option<f64>)> {
+) -> Option<(DropCircle, ConeFit)> {
     let points: Vec<DVec2> = used.iter().map(|e| e.point).collect();
     let (c, r) = ellipse.mean_circle();
     let start = DropCircle::new(c, r).ok()?;
@@ -281,38 +285,17 @@ fn sphere_circle(
             break;
         }
     }
-    let shape = silhouette_ellipse(&cone.frame, camera)?;
-    let difference = shape.distance_to(ellipse).max(ellipse.distance_to(&shape));
-    Some((cone.circle(camera)?, Some(cone), Some(difference)))
+    Some((cone.circle(camera)?, cone))
 }
 
 /// The cone through `edges` with outliers left out (3.5 robust standard deviations of the distances from its
 /// ellipse, iterated), from `start`; `None` with fewer than 8 edges.
 fn robust_cone_fit(start: &ConeFit, edges: &[SectorEdge], camera: &Intrinsics) -> Option<ConeFit> {
-    if edges.len() < 8 {
-        return None;
-    }
-    let points: Vec<DVec2> = edges.iter().map(|e| e.point).collect();
-    let weights = edge_weights(edges);
-    let mut keep = vec![true; edges.len()];
-    let mut cone = *start;
-    for _ in 0..4 {
-        let w: Vec<f64> = weights.iter().zip(&keep).map(|(w, k)| if *k { *w } else { 0.0 }).collect();
-        cone = ConeFit::fit(&points, &w, camera, &cone.circle(camera)?)?;
-        let shape = silhouette_ellipse(&cone.frame, camera)?;
-        let residuals: Vec<f64> = points.iter().map(|p| shape.signed_distance(*p).abs()).collect();
-        let scale = 1.4826 * median(residuals.iter().zip(&keep).filter(|(_, k)| **k).map(|(r, _)| *r)).unwrap_or(0.0);
-        let limit = (3.5 * scale).max(0.05);
-        let next: Vec<bool> = residuals.iter().map(|r| *r <= limit).collect();
-        if next == keep {
-            break;
-        }
-        keep = next;
-        if keep.iter().filter(|k| **k).count() < 8 {
-            return None;
-        }
-    }
-    Some(cone)
+    let fit = |cone: &ConeFit, points: &[DVec2], w: &[f64]| {
+        let next = ConeFit::fit(points, w, camera, &cone.circle(camera)?)?;
+        Some((next, silhouette_ellipse(&next.frame, camera)?))
+    };
+    trimmed(*start, edges, fit).map(|(cone, _)| cone)
 }
 
 /// A refined ellipse must stay near the rough circle (within the coarse search's reach).
@@ -397,17 +380,35 @@ fn edge_weights(edges: &[SectorEdge]) -> Vec<f64> {
 /// The ellipse through `edges` with outliers left out (3.5 robust standard deviations, iterated), the used
 /// and the rejected edges; `None` with fewer than 8 edges.
 fn robust_fit(start: &Ellipse, edges: &[SectorEdge]) -> Option<Fit> {
+    let (ellipse, keep) = trimmed(*start, edges, |e, points, w| {
+        let fitted = e.fitted_to(points, w)?;
+        Some((fitted, fitted))
+    })?;
+    let (used, rejected): (Vec<_>, Vec<_>) = edges.iter().zip(&keep).partition(|(_, k)| **k);
+    Some((ellipse, used.into_iter().map(|(e, _)| *e).collect(), rejected.into_iter().map(|(e, _)| *e).collect()))
+}
+
+/// The iterated trimming both robust fits share: `fit` (from the last model, to the points with weights, 0
+/// for the left out) gives the model and its silhouette ellipse; edges farther from it than 3.5 robust
+/// standard deviations are left out, until the set stands; the model and which edges it kept. `None` with
+/// fewer than 8 edges kept.
+fn trimmed<T>(
+    start: T,
+    edges: &[SectorEdge],
+    fit: impl Fn(&T, &[DVec2], &[f64]) -> Option<(T, Ellipse)>,
+) -> Option<(T, Vec<bool>)> {
     if edges.len() < 8 {
         return None;
     }
     let points: Vec<DVec2> = edges.iter().map(|e| e.point).collect();
     let weights = edge_weights(edges);
     let mut keep = vec![true; edges.len()];
-    let mut ellipse = *start;
+    let mut model = start;
     for _ in 0..4 {
         let w: Vec<f64> = weights.iter().zip(&keep).map(|(w, k)| if *k { *w } else { 0.0 }).collect();
-        ellipse = ellipse.fitted_to(&points, &w)?;
-        let residuals: Vec<f64> = points.iter().map(|p| ellipse.signed_distance(*p).abs()).collect();
+        let (next_model, shape) = fit(&model, &points, &w)?;
+        model = next_model;
+        let residuals: Vec<f64> = points.iter().map(|p| shape.signed_distance(*p).abs()).collect();
         let scale = 1.4826 * median(residuals.iter().zip(&keep).filter(|(_, k)| **k).map(|(r, _)| *r)).unwrap_or(0.0);
         let limit = (3.5 * scale).max(0.05);
         let next: Vec<bool> = residuals.iter().map(|r| *r <= limit).collect();
@@ -419,6 +420,5 @@ fn robust_fit(start: &Ellipse, edges: &[SectorEdge]) -> Option<Fit> {
             return None;
         }
     }
-    let (used, rejected): (Vec<_>, Vec<_>) = edges.iter().zip(&keep).partition(|(_, k)| **k);
-    Some((ellipse, used.into_iter().map(|(e, _)| *e).collect(), rejected.into_iter().map(|(e, _)| *e).collect()))
+    Some((model, keep))
 }
