@@ -183,12 +183,19 @@ impl AngleProfile {
         self.hit(w, perp)
     }
 
-    /// [`Self::locate`] of every direction of `dirs` (`None` stays `None`), appended to `hits`: the same
-    /// results, in two passes over the directions (first their angles, then the lookups) so that the
-    /// divisions and square roots of neighbouring directions overlap instead of forming one long chain.
-    pub fn locate_all(&self, dirs: &[Option<DVec3>], hits: &mut Vec<Option<ProfileHit>>) {
-        let angles: Vec<Option<(f64, DVec3)>> = dirs.iter().map(|d| d.map(|d| self.angle_of(d))).collect();
-        hits.extend(angles.iter().map(|a| a.and_then(|(w, perp)| self.hit(w, perp))));
+    /// [`Self::locate`] of every direction of `dirs` (`None` stays `None`) into `hits` (of the same length):
+    /// the same results, in two passes over each 64 directions (first their angles, then the lookups) so that
+    /// the divisions and square roots of neighbouring directions overlap instead of forming one long chain.
+    pub fn locate_all(&self, dirs: &[Option<DVec3>], hits: &mut [Option<ProfileHit>]) {
+        for (dirs, hits) in dirs.chunks(64).zip(hits.chunks_mut(64)) {
+            let mut angles = [None; 64];
+            for (a, d) in angles.iter_mut().zip(dirs) {
+                *a = d.map(|d| self.angle_of(d));
+            }
+            for (h, a) in hits.iter_mut().zip(&angles) {
+                *h = a.and_then(|(w, perp)| self.hit(w, perp));
+            }
+        }
     }
 
     /// The lookup at angle `w` of a direction with offset `perp` from the axis.
@@ -248,7 +255,7 @@ mod tests {
             })
             .collect();
         dirs.push(None);
-        let mut hits = Vec::new();
+        let mut hits = vec![None; dirs.len()];
         profile.locate_all(&dirs, &mut hits);
         assert_eq!(hits.len(), dirs.len());
         let key =

@@ -1,0 +1,234 @@
+//! The inverse map of a view: for every output pixel, where in the photo its samples come from.
+//!
+//! For the central model with its 1D profile (`drop::AngleProfile`, the command's case) the map is built in
+//! one row-parallel pass: per output pixel the view's direction and its derivatives, one profile lookup and a
+//! projection give the photo position and the map's Jacobian analytically; the Jacobian's columns give the
+//! pixel's footprint in photo pixels, which sets its supersampling n × n (at least `supersample`, at most
+//! `max_supersample`); gains come from T(s) tabulated at the profile's nodes. Other models take two passes:
+//! first the photo position of every output pixel centre, then the footprint from the spacing of
+//! neighbouring centres. Either way each pixel gets n² samples with their gains and trust weights ([`Correction::trust`]: the ramps of its criteria and of the kernel's support
+//! inside the drop's rim). Applying the map averages each pixel's samples; alpha is the mean of their trust
+//! weights times the photo's alpha. Everything is per pixel, so the output does not depend on the number of
+//! threads.
+
+//!
+//! Files: `build` (the build, both passes, and the assembly of the map written in place), `profiled` (the
+//! one-pass rows of a drop with an angle profile), `apply` (the resampling of a photo through a built map).
+
+mod apply;
+mod build;
+mod profiled;
+#[cfg(test)]
+mod tests;
+
+use super::kernel::Interpolation;
+use crate::radiometry::Correction;
+use glam::DVec2;
+use serde::Serialize;
+
+pub use build::SAMPLE_SPAN;
+
+/// How a map is built.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MapConfig {
+    /// The interpolation kernel.
+    pub interpolation: Interpolation,
+    /// Samples per axis per output pixel, at least (1: one sample at the pixel centre where the footprint
+    /// allows it).
+    pub supersample: u32,
+    /// Samples per axis at most, however large the footprint (the adaptive part). Default 8.
+    pub max_supersample: u32,
+    /// Radiometric correction and trust thresholds.
+    pub correction: Correction,
+    /// Arithmetic of the resampling inner loop (the map's geometry is always f64).
+    pub precision: Precision,
+}
+
+/// Arithmetic of the resampling inner loop: tap positions and kernel weights in f64 (the default, positions
+/// exact to 1e-12 px) or f32 (half the map's memory, positions rounded to 2⁻²⁴ of their size: 2.4e-4 px at
+/// 4096 px; the accuracy command measures what that does to views).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// f64 positions and weights.
+    #[default]
+    F64,
+    /// f32 positions and weights.
+    F32,
+}
+
+impl Default for MapConfig {
+    fn default() -> Self {
+        Self {
+            interpolation: Interpolation::Bicubic,
+            supersample: 1,
+            max_supersample: 8,
+            correction: Correction::default(),
+            precision: Precision::F64,
+        }
+    }
+}
+
+/// One sample of an output pixel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Tap {
+    /// Photo position, pixels.
+    pos: DVec2,
+    /// Radiometric gain (1/T capped, > 0; 0 only in [`Tap::MISSING`]).
+    gain: f32,
+    /// Trust weight in [0, 1]: how far the sample counts towards the pixel's validity (alpha).
+    weight: f32,
+}
+
+impl Tap {
+    /// The slot of a one-sample pixel that found no photo position: gain 0, which no real sample has
+    /// (its gain is 1/T capped, or 1).
+    const MISSING: Self = Self { pos: DVec2::ZERO, gain: 0.0, weight: 0.0 };
+}
+
+/// One sample of an output pixel in the f32 inner loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Tap32 {
+    /// Photo position, pixels.
+    x: f32,
+    y: f32,
+    /// Radiometric gain (0 only for a missing sample, as in [`Tap::MISSING`]).
+    gain: f32,
+    /// Trust weight in [0, 1].
+    weight: f32,
+}
+
+impl From<&Tap> for Tap32 {
+    fn from(t: &Tap) -> Self {
+        Self { x: t.pos.x as f32, y: t.pos.y as f32, gain: t.gain, weight: t.weight }
+    }
+}
+
+/// A tap's radiometric gain, in either precision (0 marks a one-sample slot that found no photo position).
+trait Gain {
+    fn gain(&self) -> f32;
+}
+
+impl Gain for Tap {
+    #[inline(always)]
+    fn gain(&self) -> f32 {
+        self.gain
+    }
+}
+
+impl Gain for Tap32 {
+    #[inline(always)]
+    fn gain(&self) -> f32 {
+        self.gain
+    }
+}
+
+/// A map's one-sample slots and supersampled taps, in one precision.
+#[derive(Clone, Debug)]
+struct TapSet<T> {
+    /// Each output pixel's tap when it takes one sample ([`Tap::MISSING`] where it found none, and for
+    /// supersampled pixels).
+    centres: Vec<T>,
+    /// The taps of supersampled pixels, in pixel order.
+    extra: Vec<T>,
+}
+
+/// The taps of a map in the precision it was built for.
+#[derive(Clone, Debug)]
+enum Taps {
+    F64(TapSet<Tap>),
+    F32(TapSet<Tap32>),
+}
+
+impl Taps {
+    /// `centres` and `extra` in `precision`.
+    fn new(centres: Vec<Tap>, extra: Vec<Tap>, precision: Precision) -> Self {
+        match precision {
+            Precision::F64 => Self::F64(TapSet { centres, extra }),
+            Precision::F32 => Self::F32(TapSet {
+                centres: centres.iter().map(Tap32::from).collect(),
+                extra: extra.iter().map(Tap32::from).collect(),
+            }),
+        }
+    }
+
+    /// Gain and trust weight of every slot and of every supersampled tap, in order.
+    #[allow(clippy::type_complexity)]
+    fn gains_and_weights(&self) -> (Vec<(f32, f32)>, Vec<(f32, f32)>) {
+        match self {
+            Self::F64(t) => (
+                t.centres.iter().map(|t| (t.gain, t.weight)).collect(),
+                t.extra.iter().map(|t| (t.gain, t.weight)).collect(),
+            ),
+            Self::F32(t) => (
+                t.centres.iter().map(|t| (t.gain, t.weight)).collect(),
+                t.extra.iter().map(|t| (t.gain, t.weight)).collect(),
+            ),
+        }
+    }
+}
+
+/// Summary figures of a map, for reports.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MapStats {
+    /// Share of output pixels with at least one sample.
+    pub valid_fraction: f64,
+    /// Mean trust weight of the samples per output pixel, missing samples counting 0 (the mean alpha for a
+    /// fully valid input).
+    pub trusted_fraction: f64,
+    /// Mean number of samples per output pixel.
+    pub mean_samples: f64,
+    /// Largest supersampling per axis used.
+    pub max_supersample: u32,
+}
+
+/// A view's inverse map, reusable for every frame of the same geometry.
+///
+/// Stored so that it is written in place, rows in parallel, with no per-row buffers to concatenate: every
+/// output pixel has one slot in the taps' `centres`, its tap when it takes one sample (most pixels); a pixel
+/// of n × n > 1 samples keeps its taps in `extra`, from `starts[i]` to `starts[i + 1]` (an empty range for
+/// one-sample pixels).
+#[derive(Clone, Debug)]
+pub struct WarpMap {
+    /// Output width.
+    pub width: u32,
+    /// Output height.
+    pub height: u32,
+    /// The photo size the map was built for.
+    pub input_size: (u32, u32),
+    /// The kernel the map samples with.
+    pub interpolation: Interpolation,
+    /// Sub-samples per output pixel (n²), including those that found no photo pixel.
+    subsamples: Vec<u16>,
+    /// Index of each output pixel's first tap in the taps' `extra`; one more entry at the end.
+    starts: Vec<u32>,
+    taps: Taps,
+}
+
+impl WarpMap {
+    /// Coverage and sampling figures.
+    #[must_use]
+    pub fn stats(&self) -> MapStats {
+        let n = (self.width as usize * self.height as usize).max(1) as f64;
+        let (centres, extra) = self.taps.gains_and_weights();
+        let (mut valid, mut trusted, mut samples) = (0usize, 0.0f64, 0usize);
+        for (i, &sub) in self.subsamples.iter().enumerate() {
+            let (a, b) = (self.starts[i] as usize, self.starts[i + 1] as usize);
+            let (count, sum) = if sub == 1 {
+                let (gain, weight) = centres[i];
+                (usize::from(gain != 0.0), if gain != 0.0 { f64::from(weight) } else { 0.0 })
+            } else {
+                (b - a, extra[a..b].iter().map(|&(_, w)| f64::from(w)).sum::<f64>())
+            };
+            valid += usize::from(count > 0);
+            samples += count;
+            trusted += sum / f64::from(sub);
+        }
+        MapStats {
+            valid_fraction: valid as f64 / n,
+            trusted_fraction: trusted / n,
+            mean_samples: samples as f64 / n,
+            max_supersample: self.subsamples.iter().map(|&s| f64::from(s).sqrt() as u32).max().unwrap_or(1),
+        }
+    }
+}
