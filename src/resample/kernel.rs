@@ -6,6 +6,7 @@
 
 use crate::image_buf::LinearImage;
 use crate::numeric::catmull_rom_weights;
+use glam::Vec4;
 
 /// Which interpolation kernel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, clap::ValueEnum)]
@@ -216,8 +217,8 @@ pub(super) fn sample_n_f32<const N: usize>(image: &LinearImage, x: f32, y: f32) 
 
 /// Colour clamped at 0, alpha to [0, 1].
 #[inline(always)]
-fn clamped(acc: [f32; 4]) -> [f32; 4] {
-    [acc[0].max(0.0), acc[1].max(0.0), acc[2].max(0.0), acc[3].clamp(0.0, 1.0)]
+fn clamped(acc: Vec4) -> [f32; 4] {
+    [acc.x.max(0.0), acc.y.max(0.0), acc.z.max(0.0), acc.w.clamp(0.0, 1.0)]
 }
 
 /// ⌊x⌋ as an integer without the libm call `f64::floor` compiles to on baseline x86-64 (8 % of `apply` for
@@ -249,50 +250,32 @@ fn floor_f32(x: f32) -> f32 {
     }
 }
 
-/// Σ_i Σ_j (p(x0 + i, y0 + j) · wx[i]) · wy[j] over N × N taps, each texel's four channels at once: first,
-/// for each column i, A_i = Σ_j (p · wx[i]) · wy[j] summed over the rows j in order, then the even columns'
-/// A_i in order, the odd ones' in order, and those two sums added (the order in which a register of two
-/// texels, eight lanes, accumulates: the compiler vectorises this to the processor's width without changing
-/// a single operation, so every processor gives the same bits). Straight slices inside the image, clamped
-/// indices at its border (the same sums in the same order either way); no fused multiply-add.
+/// Σ_j wy[j] Σ_i wx[i] p(x0 + i, y0 + j) over N × N taps: straight slices inside the image, clamped indices
+/// at its border (the same sums in the same order either way, so both give identical results). A texel is
+/// one 4-lane vector (glam's `Vec4`, SSE2 on x86-64): one multiply and one add per tap, no fused multiply-add,
+/// so the sums are the same bits on every machine.
 #[inline(always)]
-fn gather_n<const N: usize>(image: &LinearImage, (x0, y0): (i64, i64), wx: &[f32; 6], wy: &[f32; 6]) -> [f32; 4] {
+fn gather_n<const N: usize>(image: &LinearImage, (x0, y0): (i64, i64), wx: &[f32; 6], wy: &[f32; 6]) -> Vec4 {
     let (w, h) = (i64::from(image.width), i64::from(image.height));
-    let wx4: [f32; 24] = std::array::from_fn(|m| wx[m / 4]);
-    let mut acc = [0.0f32; 24];
-    let mut add_row = |texels: &[f32], wyj: f32| {
-        let texels = &texels[..4 * N];
-        for m in 0..4 * N {
-            acc[m] += (texels[m] * wx4[m]) * wyj;
-        }
-    };
-    if x0 >= 0 && y0 >= 0 && x0 + N as i64 <= w && y0 + N as i64 <= h {
-        for (j, &wyj) in wy.iter().enumerate().take(N) {
+    let mut acc = Vec4::ZERO;
+    let interior = x0 >= 0 && y0 >= 0 && x0 + N as i64 <= w && y0 + N as i64 <= h;
+    for (j, &wyj) in wy.iter().enumerate().take(N) {
+        let mut row_acc = Vec4::ZERO;
+        if interior {
             let start = (y0 as usize + j) * w as usize + x0 as usize;
-            add_row(image.pixels[start..start + N].as_flattened(), wyj);
-        }
-    } else {
-        for (j, &wyj) in wy.iter().enumerate().take(N) {
-            let row = image.row((y0 + j as i64).clamp(0, h - 1) as u32);
-            let mut texels = [0.0f32; 24];
-            for (i, t) in texels.chunks_exact_mut(4).enumerate().take(N) {
-                t.copy_from_slice(&row[(x0 + i as i64).clamp(0, w - 1) as usize]);
+            let taps: &[[f32; 4]; N] = image.pixels[start..start + N].try_into().expect("N taps");
+            for (p, &wxi) in taps.iter().zip(wx.iter()) {
+                row_acc += Vec4::from_array(*p) * wxi;
             }
-            add_row(&texels, wyj);
+        } else {
+            let row = image.row((y0 + j as i64).clamp(0, h - 1) as u32);
+            for (i, &wxi) in wx.iter().enumerate().take(N) {
+                row_acc += Vec4::from_array(row[(x0 + i as i64).clamp(0, w - 1) as usize]) * wxi;
+            }
         }
+        acc += row_acc * wyj;
     }
-    let column = |i: usize| [acc[4 * i], acc[4 * i + 1], acc[4 * i + 2], acc[4 * i + 3]];
-    let (mut even, mut odd) = (column(0), if N > 1 { column(1) } else { [0.0f32; 4] });
-    for i in 2..N {
-        let a = column(i);
-        let sum = if i % 2 == 0 { &mut even } else { &mut odd };
-        (0..4).for_each(|c| sum[c] += a[c]);
-    }
-    if N == 1 {
-        even
-    } else {
-        std::array::from_fn(|c| even[c] + odd[c])
-    }
+    acc
 }
 
 #[cfg(test)]

@@ -1,14 +1,11 @@
 //! Applying a map: each output pixel the gain-weighted mean of its taps, alpha the mean trust weight times
-//! the photo's alpha; rows in parallel. The kernel is fixed at compile time per map (`sample_n::<N>`), and
-//! on x86-64 processors with AVX2 (detected at run time) the rows run in a copy of the same code compiled
-//! for AVX2, where a bicubic tap's 4 × 4 texels take 8 eight-lane products instead of 16 four-lane ones.
-//! Both copies do the same IEEE operations in the same order (no fused multiply-add), so a view has the same
-//! bits on every processor and for any number of threads.
+//! the photo's alpha; rows in parallel, each pixel on its own, so the same bits for any number of threads.
+//! The kernel is fixed at compile time per map (`sample_n::<N>`).
 
-use super::{Gain, Taps, WarpMap};
+use super::{MapTap, Taps, WarpMap};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
-use crate::resample::kernel::{sample_n, sample_n_f32, Interpolation};
+use crate::resample::kernel::Interpolation;
 use rayon::prelude::*;
 
 impl WarpMap {
@@ -31,53 +28,26 @@ impl WarpMap {
         Ok(out)
     }
 
-    /// [`Self::apply`] with the kernel of `N` taps per axis fixed at compile time, rows in parallel, each in
-    /// the AVX2 copy of [`Self::apply_row_n`] where the processor has it.
+    /// [`Self::apply`] with the kernel of `N` taps per axis fixed at compile time, rows in parallel.
     fn apply_n<const N: usize>(&self, photo: &LinearImage, pixels: &mut [[f32; 4]]) {
         let w = (self.width as usize).max(1);
-        let wide = has_avx2();
-        pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-            #[cfg(target_arch = "x86_64")]
-            if wide {
-                // SAFETY: the processor has AVX2, detected at run time by `has_avx2`.
-                unsafe { self.apply_row_avx2::<N>(photo, y * w, row) };
-                return;
-            }
-            self.apply_row_n::<N>(photo, y * w, row);
+        pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| match &self.taps {
+            Taps::F64(t) => self.apply_row::<N, _>(photo, y * w, row, &t.centres, &t.extra),
+            Taps::F32(t) => self.apply_row::<N, _>(photo, y * w, row, &t.centres, &t.extra),
         });
-    }
-
-    /// [`Self::apply_row_n`] compiled for AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn apply_row_avx2<const N: usize>(&self, photo: &LinearImage, first: usize, row: &mut [[f32; 4]]) {
-        self.apply_row_n::<N>(photo, first, row);
-    }
-
-    /// One output row from its first pixel's index `first`, with the kernel of `N` taps per axis.
-    #[inline(always)]
-    fn apply_row_n<const N: usize>(&self, photo: &LinearImage, first: usize, row: &mut [[f32; 4]]) {
-        match &self.taps {
-            Taps::F64(t) => self.apply_row(first, row, &t.centres, &t.extra, |t| {
-                (sample_n::<N>(photo, t.pos.x, t.pos.y), t.gain, t.weight)
-            }),
-            Taps::F32(t) => self.apply_row(first, row, &t.centres, &t.extra, |t| {
-                (sample_n_f32::<N>(photo, t.x, t.y), t.gain, t.weight)
-            }),
-        }
     }
 
     /// One output row from its first pixel's index `first`: each pixel the gain-weighted mean of its taps,
     /// alpha the mean over its sub-samples (missing ones count 0) of trust weight times the photo's alpha.
-    /// `sample` gives a tap's value, gain and weight; a one-sample slot of gain 0 found no photo position.
+    /// A one-sample slot of gain 0 found no photo position.
     #[inline(always)]
-    fn apply_row<T: Gain>(
+    fn apply_row<const N: usize, T: MapTap>(
         &self,
+        photo: &LinearImage,
         first: usize,
         row: &mut [[f32; 4]],
         centres: &[T],
         extra: &[T],
-        sample: impl Fn(&T) -> ([f32; 4], f32, f32),
     ) {
         let end = first + row.len();
         let (starts, subsamples, centres) =
@@ -86,8 +56,9 @@ impl WarpMap {
             if n == 1 {
                 // One sample (most pixels): the loop below with its sums of one term and its divisions by 1,
                 // written out as one product per channel, bit for bit the same (0 + x keeps x's sign of 0).
-                if centre.gain() != 0.0 {
-                    let (v, gain, weight) = sample(centre);
+                let gain = centre.gain();
+                if gain != 0.0 {
+                    let (v, weight) = (centre.sample::<N>(photo), centre.weight());
                     *px = [0.0 + gain * v[0], 0.0 + gain * v[1], 0.0 + gain * v[2], 0.0 + weight * v[3]];
                 }
                 continue;
@@ -99,7 +70,7 @@ impl WarpMap {
             let mut rgb = [0.0f32; 3];
             let mut alpha = 0.0f32;
             for tap in taps {
-                let (v, gain, weight) = sample(tap);
+                let (v, gain, weight) = (tap.sample::<N>(photo), tap.gain(), tap.weight());
                 for c in 0..3 {
                     rgb[c] += gain * v[c];
                 }
@@ -108,18 +79,5 @@ impl WarpMap {
             let inv = 1.0 / taps.len() as f32;
             *px = [rgb[0] * inv, rgb[1] * inv, rgb[2] * inv, alpha / f32::from(n)];
         }
-    }
-}
-
-/// Whether the rows may run in their AVX2 copy (x86-64 processors that have it; checked once per apply, the
-/// answer cached by std).
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
     }
 }

@@ -6,11 +6,10 @@
 //! pixel's footprint in photo pixels, which sets its supersampling n × n (at least `supersample`, at most
 //! `max_supersample`); gains come from T(s) tabulated at the profile's nodes. Other models take two passes:
 //! first the photo position of every output pixel centre, then the footprint from the spacing of
-//! neighbouring centres. Either way each pixel gets n² samples with their gains and trust weights ([`Correction::trust`]: the ramps of its criteria and of the kernel's support
-//! inside the drop's rim). Applying the map averages each pixel's samples; alpha is the mean of their trust
-//! weights times the photo's alpha. Everything is per pixel, so the output does not depend on the number of
-//! threads.
-
+//! neighbouring centres. Either way each pixel gets n² samples with their gains and trust weights
+//! ([`Correction::trust`]: the ramps of its criteria and of the kernel's support inside the drop's rim).
+//! Applying the map averages each pixel's samples; alpha is the mean of their trust weights times the photo's
+//! alpha. Everything is per pixel, so the output does not depend on the number of threads.
 //!
 //! Files: `build` (the build, both passes, and the assembly of the map written in place), `profiled` (the
 //! one-pass rows of a drop with an angle profile), `apply` (the resampling of a photo through a built map).
@@ -104,22 +103,43 @@ impl From<&Tap> for Tap32 {
     }
 }
 
-/// A tap's radiometric gain, in either precision (0 marks a one-sample slot that found no photo position).
-trait Gain {
+/// What applying a map asks of a tap, in either precision.
+trait MapTap: Copy {
+    /// The radiometric gain (0 marks a one-sample slot that found no photo position).
     fn gain(&self) -> f32;
+    /// The trust weight.
+    fn weight(&self) -> f32;
+    /// The photo's value at the tap's position, with the kernel of `N` taps per axis.
+    fn sample<const N: usize>(&self, photo: &crate::image_buf::LinearImage) -> [f32; 4];
 }
 
-impl Gain for Tap {
+impl MapTap for Tap {
     #[inline(always)]
     fn gain(&self) -> f32 {
         self.gain
     }
+    #[inline(always)]
+    fn weight(&self) -> f32 {
+        self.weight
+    }
+    #[inline(always)]
+    fn sample<const N: usize>(&self, photo: &crate::image_buf::LinearImage) -> [f32; 4] {
+        super::kernel::sample_n::<N>(photo, self.pos.x, self.pos.y)
+    }
 }
 
-impl Gain for Tap32 {
+impl MapTap for Tap32 {
     #[inline(always)]
     fn gain(&self) -> f32 {
         self.gain
+    }
+    #[inline(always)]
+    fn weight(&self) -> f32 {
+        self.weight
+    }
+    #[inline(always)]
+    fn sample<const N: usize>(&self, photo: &crate::image_buf::LinearImage) -> [f32; 4] {
+        super::kernel::sample_n_f32::<N>(photo, self.x, self.y)
     }
 }
 

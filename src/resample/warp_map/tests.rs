@@ -2,12 +2,12 @@
 
 use super::build::footprint;
 use super::*;
-use crate::drop::DropModel;
-use crate::image_buf::LinearImage;
-use crate::view::View;
 use crate::camera::Intrinsics;
+use crate::drop::DropModel;
 use crate::drop::{DropCircle, DropFrame, InverseMethod, OrthoModel, PerspectiveModel};
+use crate::image_buf::LinearImage;
 use crate::optics::deflection_refraction_ds;
+use crate::view::View;
 use crate::view::{Orientation, PerspectiveView, ViewGrid};
 use glam::DMat2;
 
@@ -29,7 +29,7 @@ fn forward(fov_deg: f64, width: u32, height: u32) -> View {
 
 /// Pixel `i`'s taps as stored in `set` (its slot when it takes one sample and found one, else its
 /// supersampled taps).
-fn pixel_taps<T: Copy + Gain>(map: &WarpMap, set: &TapSet<T>, i: usize) -> Vec<T> {
+fn pixel_taps<T: MapTap>(map: &WarpMap, set: &TapSet<T>, i: usize) -> Vec<T> {
     if map.subsamples[i] == 1 {
         let centre = set.centres[i];
         if centre.gain() != 0.0 {
@@ -67,11 +67,7 @@ fn textured(width: u32, height: u32) -> LinearImage {
     for y in 0..height {
         for x in 0..width {
             let (u, v) = (f64::from(x), f64::from(y));
-            photo.set(
-                x,
-                y,
-                [(0.5 + 0.4 * (0.37 * u).sin() * (0.23 * v).cos()) as f32, 0.3, (v / 480.0) as f32, 1.0],
-            );
+            photo.set(x, y, [(0.5 + 0.4 * (0.37 * u).sin() * (0.23 * v).cos()) as f32, 0.3, (v / 480.0) as f32, 1.0]);
         }
     }
     photo
@@ -224,8 +220,7 @@ fn the_profiled_map_equals_the_exact_per_pixel_map_within_its_bounds() {
     let DropModel::Perspective(m) = &fast else { unreachable!() };
     let exact = DropModel::Perspective(m.clone().with_inverse(InverseMethod::Newton));
     let photo = textured(640, 480);
-    for (view, supersample) in
-        [(forward(60.0, 200, 150), 1), (forward(150.0, 120, 90), 1), (forward(100.0, 60, 45), 2)]
+    for (view, supersample) in [(forward(60.0, 200, 150), 1), (forward(150.0, 120, 90), 1), (forward(100.0, 60, 45), 2)]
     {
         let config = MapConfig { supersample, ..MapConfig::default() };
         let (a, b) =
@@ -333,8 +328,7 @@ fn apply_divides_by_t_and_alpha_is_the_mean_trust_weight_times_the_photos() {
         assert!(partial > 20, "alpha fades: {partial} pixels between 0 and 1");
     }
     let raw = MapConfig { correction: Correction { transmittance: None, ..Correction::default() }, ..config };
-    let out =
-        WarpMap::build(&model, &view, (640, 480), &raw).apply(&LinearImage::filled(640, 480, [0.5; 4])).unwrap();
+    let out = WarpMap::build(&model, &view, (640, 480), &raw).apply(&LinearImage::filled(640, 480, [0.5; 4])).unwrap();
     assert!(out.pixels.iter().all(|p| (p[0] - 0.5).abs() < 1e-6 || p[3] == 0.0 && p[0] == 0.0));
     assert!(map.apply(&LinearImage::filled(64, 48, [0.0; 4])).is_err(), "a frame of another size is refused");
 }
@@ -342,11 +336,8 @@ fn apply_divides_by_t_and_alpha_is_the_mean_trust_weight_times_the_photos() {
 #[test]
 fn footprints_come_from_central_differences_or_one_side() {
     let c = Some(DVec2::new(10.0, 10.0));
-    let fp = footprint(
-        c,
-        [Some(DVec2::new(7.0, 10.0)), Some(DVec2::new(13.0, 10.0))],
-        [None, Some(DVec2::new(10.0, 12.0))],
-    );
+    let fp =
+        footprint(c, [Some(DVec2::new(7.0, 10.0)), Some(DVec2::new(13.0, 10.0))], [None, Some(DVec2::new(10.0, 12.0))]);
     assert_eq!(fp, 3.0);
     assert_eq!(footprint(c, [None, None], [Some(DVec2::new(10.0, 8.5)), None]), 1.5);
     assert_eq!(footprint(c, [None, None], [None, None]), 1.0);
@@ -393,12 +384,9 @@ fn the_readme_grid_trusts_only_pixels_where_a_photo_pixel_spans_at_most_eight_ti
                 // The view's stretch: output pixels per photo pixel in the worst direction, from the map's
                 // Jacobian (photo pixels per output pixel) by central differences.
                 let p = DVec2::new(f64::from(x), f64::from(y));
-                let (Some(xp), Some(xm), Some(yp), Some(ym)) = (
-                    at(p + 0.5 * DVec2::X),
-                    at(p - 0.5 * DVec2::X),
-                    at(p + 0.5 * DVec2::Y),
-                    at(p - 0.5 * DVec2::Y),
-                ) else {
+                let (Some(xp), Some(xm), Some(yp), Some(ym)) =
+                    (at(p + 0.5 * DVec2::X), at(p - 0.5 * DVec2::X), at(p + 0.5 * DVec2::Y), at(p - 0.5 * DVec2::Y))
+                else {
                     continue;
                 };
                 let inverse = DMat2::from_cols(xp - xm, yp - ym).inverse();
@@ -408,11 +396,7 @@ fn the_readme_grid_trusts_only_pixels_where_a_photo_pixel_spans_at_most_eight_ti
                 let cos_phi = tile.dir_drop(p).dot(tile.orientation.drop_from_view().z_axis);
                 let view_factor = tile.focal_px() * pitch0 / (cos_phi * cos_phi);
                 worst_stretch = worst_stretch.max(stretch);
-                assert!(
-                    stretch <= bound * view_factor,
-                    "stretch {stretch} > {} at ({x}, {y})",
-                    bound * view_factor
-                );
+                assert!(stretch <= bound * view_factor, "stretch {stretch} > {} at ({x}, {y})", bound * view_factor);
             }
         }
     }
