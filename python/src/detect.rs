@@ -4,6 +4,7 @@
 use crate::arrays::borrow_photo;
 use crate::errors::{invalid, to_py};
 use drop_undistort::camera::Intrinsics;
+use drop_undistort::cli::detect::detection_report;
 use drop_undistort::cli::refine::report;
 use drop_undistort::detect::{DetectConfig, RefineConfig};
 use drop_undistort::drop::DropCircle;
@@ -59,10 +60,12 @@ pub fn refine<'py>(
 }
 
 /// Every drop in `photo`, best first: the list `drop-undistort detect --json` writes under "drops" (each
-/// as `refine` reports it, with its "score" in [0, 1]). Radii from `min_radius` (default 4, at least 2) to
-/// `max_radius` px (default half the photo's shorter side), at most `max_drops` (default 1000).
+/// as `refine` reports it, with its "score" in [0, 1], its "scene_correlation" (None when the scene could not
+/// be checked) and its "fit", "one pass" or "full"). Radii from `min_radius` (default 4, at least 2) to
+/// `max_radius` px (default half the photo's shorter side), at most `max_drops` (default 1000); `full`
+/// refines every drop fully, as `detect --full`.
 #[pyfunction]
-#[pyo3(signature = (photo, *, min_radius=None, max_radius=None, max_drops=None, focal_px=None, principal=None, ior=1.333))]
+#[pyo3(signature = (photo, *, min_radius=None, max_radius=None, max_drops=None, focal_px=None, principal=None, ior=1.333, full=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn detect<'py>(
     py: Python<'py>,
@@ -73,6 +76,7 @@ pub fn detect<'py>(
     focal_px: Option<f64>,
     principal: Option<(f64, f64)>,
     ior: f64,
+    full: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let photo = borrow_photo("photo", photo)?;
     let refine = refine_config(photo.size, focal_px, principal, ior)?;
@@ -94,17 +98,13 @@ pub fn detect<'py>(
         Some(n) => config.max_drops = n,
         None => {}
     }
+    if full {
+        config.full_refines = usize::MAX;
+    }
     let image = photo.to_linear(py)?;
     let text = py.detach(|| {
         let found = drop_undistort::detect::detect(&image, &config);
-        let drops: Vec<serde_json::Value> = found
-            .iter()
-            .map(|d| {
-                let mut v = report(&d.refined.circle, &d.refined, &config.refine);
-                v["score"] = serde_json::json!(d.score);
-                v
-            })
-            .collect();
+        let drops: Vec<serde_json::Value> = found.iter().map(|d| detection_report(d, &config.refine)).collect();
         serde_json::Value::from(drops).to_string()
     });
     py.import("json")?.call_method1("loads", (text,))

@@ -36,6 +36,18 @@ def test_detect_equals_the_cli_list(tmp_path):
     run_cli("detect", SAMPLE, "--min-radius", "100", "--focal-px", "3200", "--json", out)
     assert found == json.loads(out.read_text())["drops"]
     assert len(found) == 1 and 0.0 <= found[0]["score"] <= 1.0
+    # The sample's drop sees a scene outside the photo: it cannot be verified, and says so.
+    assert "scene_correlation" in found[0] and found[0]["scene_correlation"] is None
+    assert found[0]["fit"] == "one pass" and found[0]["blur_sigma_px"] is None
+
+
+def test_detect_full_equals_the_cli_list_and_refines_fully(tmp_path):
+    photo = du.read_image(SAMPLE)
+    found = du.detect(photo, min_radius=100.0, focal_px=SAMPLE_FOCAL_PX, full=True)
+    out = tmp_path / "d.json"
+    run_cli("detect", SAMPLE, "--min-radius", "100", "--focal-px", "3200", "--full", "--json", out)
+    assert found == json.loads(out.read_text())["drops"]
+    assert len(found) == 1 and found[0]["fit"] == "full" and found[0]["blur_sigma_px"] >= 0.0
 
 
 def test_refine_raises_where_there_is_no_drop():

@@ -4,7 +4,7 @@
 use super::args::{positive, radius_px, CameraArgs};
 use super::locate::refine_config;
 use super::refine::report;
-use crate::detect::{detect, DetectConfig, Detection};
+use crate::detect::{detect, DetectConfig, Detection, RefineConfig};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::io::{decode_image, encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
@@ -29,6 +29,11 @@ pub struct DetectArgs {
     /// Most drops reported.
     #[arg(long = "max", value_name = "N")]
     pub max_drops: Option<usize>,
+
+    /// Refine every drop fully (the blur across the edge estimated, as `refine` does; ~6 ms of CPU per px of
+    /// radius) instead of one sharp-edge pass each.
+    #[arg(long)]
+    pub full: bool,
 
     /// The camera (for the silhouette cones) and the drops' material.
     #[command(flatten)]
@@ -76,18 +81,13 @@ pub fn run(args: &DetectArgs) -> Result<()> {
         }
         config.max_drops = n;
     }
+    if args.full {
+        config.full_refines = usize::MAX;
+    }
     let found = detect(photo, &config);
     let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     if let Some(path) = &args.json {
-        let drops: Vec<serde_json::Value> = found
-            .iter()
-            .map(|d| {
-                let rough = d.refined.circle;
-                let mut v = report(&rough, &d.refined, &config.refine);
-                v["score"] = serde_json::json!(d.score);
-                v
-            })
-            .collect();
+        let drops: Vec<serde_json::Value> = found.iter().map(|d| detection_report(d, &config.refine)).collect();
         let text = serde_json::to_string_pretty(&serde_json::json!({ "drops": drops }))
             .map_err(|e| Error::ImageWrite { path: path.clone(), reason: e.to_string() })?;
         files.push((path.clone(), (text + "\n").into_bytes()));
@@ -106,6 +106,21 @@ pub fn run(args: &DetectArgs) -> Result<()> {
         println!("{:.3} {:.3} {:.3} {:.3}", c.center.x, c.center.y, c.radius_px, d.score);
     }
     Ok(())
+}
+
+/// One drop of `--json` (and of the Python binding's `detect`): its fit as `refine --json` reports it, with
+/// the score, the scene correlation (`null` when the scene could not be checked) and which fit it is
+/// (`"one pass"` or `"full"`; the one pass estimates no blur, so its `blur_sigma_px` is `null`).
+#[must_use]
+pub fn detection_report(d: &Detection, config: &RefineConfig) -> serde_json::Value {
+    let mut v = report(&d.refined.circle, &d.refined, config);
+    v["score"] = serde_json::json!(d.score);
+    v["scene_correlation"] = serde_json::json!(d.scene_correlation);
+    v["fit"] = serde_json::json!(if d.full { "full" } else { "one pass" });
+    if !d.full {
+        v["blur_sigma_px"] = serde_json::Value::Null;
+    }
+    v
 }
 
 /// The photo with each detection's circle drawn (green, 1 px) and its rank written beside it.

@@ -31,6 +31,9 @@ const RADIUS_STEP: f64 = 1.0;
 const MIN_VOTES: f64 = 0.2;
 /// A candidate needs edge pixels on this share of its circumference at its radius.
 const MIN_SUPPORT: f64 = 0.25;
+/// Radii voted together: a factor √2 (a drop's rim and the ring of sky at half its radius inside it fall in
+/// different bands).
+const BAND_RATIO: f64 = std::f64::consts::SQRT_2;
 /// Each level also searches radii up to this factor above its octave, so a drop at an octave boundary is
 /// found at both levels.
 const OVERLAP: f64 = 1.25;
@@ -116,13 +119,34 @@ fn edge_pixels(image: &Grey) -> Vec<(DVec2, DVec2)> {
     out
 }
 
-/// Candidates of radii [`lo`, `hi`) level pixels in one level.
+/// Candidates of radii [`lo`, `hi`) level pixels in one level, each band of radii (a factor [`BAND_RATIO`])
+/// voted and searched for peaks on its own, so a drop's rim does not compete with the smaller rings inside it.
 fn level_candidates(image: &Grey, lo: f64, hi: f64) -> Vec<Candidate> {
     let edges = edge_pixels(image);
     let (w, h) = (image.width() as usize, image.height() as usize);
+    let grid = EdgeGrid::new(&edges, (w, h), hi * OVERLAP + 2.0);
+    let mut out = Vec::new();
+    let mut band_lo = lo;
+    while band_lo < hi {
+        let band_hi = (band_lo * BAND_RATIO).min(hi);
+        let top = if band_hi < hi { band_hi * OVERLAP.min(BAND_RATIO) } else { hi };
+        out.extend(band_candidates(&edges, &grid, (w, h), band_lo, top));
+        band_lo = band_hi;
+    }
+    out
+}
+
+/// The Hough peaks of radii [`lo`, `hi`] level px and each one's best radius there.
+fn band_candidates(
+    edges: &[(DVec2, DVec2)],
+    grid: &EdgeGrid,
+    (w, h): (usize, usize),
+    lo: f64,
+    hi: f64,
+) -> Vec<Candidate> {
     let mut votes = vec![0f32; w * h];
     let steps = ((hi - lo) / RADIUS_STEP).ceil().max(1.0) as usize;
-    for (p, g) in &edges {
+    for (p, g) in edges {
         for sign in [-1.0, 1.0] {
             for k in 0..=steps {
                 let d = lo + (hi - lo) * k as f64 / steps as f64;
@@ -139,7 +163,6 @@ fn level_candidates(image: &Grey, lo: f64, hi: f64) -> Vec<Candidate> {
     let votes = ImageBuffer::<Luma<f32>, _>::from_raw(w as u32, h as u32, votes).map(|v| gaussian_blur_f32(&v, 1.0));
     let Some(votes) = votes else { return Vec::new() };
     let window = lo.max(2.0) as i64;
-    let grid = EdgeGrid::new(&edges, (w, h), hi + 2.0);
     let mut out = Vec::new();
     for y in 0..h as i64 {
         for x in 0..w as i64 {

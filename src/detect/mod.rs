@@ -6,6 +6,7 @@
 //! - [`profile`]: the edge to a fraction of a pixel from the edge pixels' partial coverage;
 //! - [`cone`]: the silhouette cone fitted to the edge, the circle it implies;
 //! - [`refine`]: the whole refinement, with its report;
+//! - [`one_pass`]: `detect`'s cheap fit of a located rim (one edge pass, no blur search);
 //! - [`candidates`]: where drops may be (a circular Hough transform on a pyramid);
 //! - [`search`]: every drop in a photo, refined and scored;
 //! - [`verify`]: whether a circle is a drop (its interior an upside-down image of the scene around it);
@@ -15,6 +16,7 @@ pub mod candidates;
 pub mod coarse;
 pub mod cone;
 pub mod ellipse;
+pub mod one_pass;
 pub mod profile;
 pub mod refine;
 pub mod search;

@@ -6,6 +6,7 @@
 use super::candidates::{find_candidates, Candidate};
 use super::coarse;
 use super::ellipse::Ellipse;
+use super::one_pass;
 use super::refine::{refine, RefineConfig, Refined};
 use super::verify::Verifier;
 use crate::drop::circle::MIN_RADIUS_PX;
@@ -24,13 +25,22 @@ pub struct DetectConfig {
     pub max_drops: usize,
     /// Camera and index for the refinement.
     pub refine: RefineConfig,
+    /// The best this many drops are refined fully ([`refine`]); the others keep their one-pass fit
+    /// ([`one_pass::fit`]).
+    pub full_refines: usize,
 }
 
 impl DetectConfig {
     /// Radii from 4 px to half the photo's shorter side, at most 1000 drops.
     #[must_use]
     pub fn for_photo(width: u32, height: u32, refine: RefineConfig) -> Self {
-        Self { min_radius_px: 4.0, max_radius_px: 0.5 * f64::from(width.min(height)), max_drops: 1000, refine }
+        Self {
+            min_radius_px: 4.0,
+            max_radius_px: 0.5 * f64::from(width.min(height)),
+            max_drops: 1000,
+            refine,
+            full_refines: 0,
+        }
     }
 }
 
@@ -45,6 +55,9 @@ pub struct Detection {
     /// The correlation of the drop's interior with the scene its rays see ([`super::verify`]); `None` when
     /// the scene could not be checked (flat, or outside the photo).
     pub scene_correlation: Option<f64>,
+    /// Whether `refined` is the whole refinement ([`refine`]); else it is one sharp-edge pass
+    /// ([`one_pass::fit`]) and estimated no blur.
+    pub full: bool,
 }
 
 /// Candidates without a scene check (a flat scene, or one outside the photo) refined at most, the
@@ -63,55 +76,76 @@ const UNVERIFIED_WEIGHT: f64 = 0.5;
 
 /// A candidate's rim within about a pixel and its interior's correlation with the scene.
 struct Located {
+    rim: Ellipse,
     circle: DropCircle,
-    /// The Hough candidate it came from (refine settles differently from different starts).
-    raw: DropCircle,
     correlation: Option<f64>,
     support: f64,
 }
 
 /// The drops in `image`, best first: Hough candidates, each one's rim located ([`coarse::locate`]) and its
-/// interior checked against the scene ([`Verifier`]), the same drop found at several scales kept once, and
-/// only those refined.
+/// interior checked against the scene ([`Verifier`]), the same drop found at several scales kept once, each
+/// fitted by one edge pass ([`one_pass::fit`]), the best [`DetectConfig::full_refines`] refined fully.
 #[must_use]
 pub fn detect(image: &LinearImage, config: &DetectConfig) -> Vec<Detection> {
     let lo = config.min_radius_px.max(MIN_RADIUS_PX);
     let candidates = find_candidates(image, lo, config.max_radius_px.max(lo));
     let verifier = Verifier::new(image, config.refine.camera, config.refine.ior);
     let located: Vec<Located> = candidates.par_iter().filter_map(|c| locate(image, c, &verifier)).collect();
-    let mut found: Vec<Detection> = survivors(located)
+    let groups = survivors(located);
+    let mut found: Vec<Detection> = groups
         .par_iter()
-        .filter_map(|group| group.iter().take(TRIES_PER_DROP).find_map(|c| detection(image, c, config, &verifier)))
+        .filter_map(|group| group.iter().take(TRIES_PER_DROP).find_map(|l| detection(image, l, config, &verifier)))
         .collect();
     found.sort_by(|a, b| b.score.total_cmp(&a.score));
+    let mut kept = distinct(found);
+    kept.truncate(config.max_drops);
+    let full = config.full_refines.min(kept.len());
+    kept[..full].par_iter_mut().for_each(|d| refine_fully(image, d, config, &verifier));
+    kept.sort_by(|a, b| b.score.total_cmp(&a.score));
+    kept
+}
+
+/// The detections with each drop once (the better one) and without circles inside a drop: those are images
+/// in the drop (a reflected window, the ring of the sky); the enclosing drop stays unless it scores less than
+/// half as well.
+fn distinct(found: Vec<Detection>) -> Vec<Detection> {
     let mut kept: Vec<Detection> = Vec::new();
     for d in found {
-        // The same drop found twice: the better one stays.
         if !kept.iter().any(|k| same_drop(&k.refined.circle, &d.refined.circle)) {
             kept.push(d);
         }
     }
-    // A circle inside a drop is an image in the drop (a reflected window, the ring of the sky), not a drop:
-    // the enclosing drop stays unless it scores less than half as well.
     let enclosed =
         |d: &Detection| kept.iter().any(|k| encloses(&k.refined.circle, &d.refined.circle) && k.score >= 0.5 * d.score);
     let drop_out: Vec<bool> = kept.iter().map(enclosed).collect();
-    let mut kept: Vec<Detection> = kept.into_iter().zip(drop_out).filter(|(_, out)| !out).map(|(d, _)| d).collect();
-    kept.truncate(config.max_drops);
-    kept
+    kept.into_iter().zip(drop_out).filter(|(_, out)| !out).map(|(d, _)| d).collect()
 }
 
-/// The refined drop from `rough`, scored; `None` when it does not refine, or is not a drop.
-fn detection(image: &LinearImage, rough: &DropCircle, config: &DetectConfig, verifier: &Verifier) -> Option<Detection> {
+/// `d` refined fully from its one-pass circle, rescored; unchanged when the refinement fails or is no
+/// drop.
+fn refine_fully(image: &LinearImage, d: &mut Detection, config: &DetectConfig, verifier: &Verifier) {
+    let Ok(refined) = refine(image, &d.refined.circle, &config.refine) else { return };
+    if let Some(full) = scored(refined, true, config, verifier) {
+        *d = full;
+    }
+}
+
+/// The drop fitted by one edge pass at the located rim, scored; `None` when it does not fit, or is not a
+/// drop.
+fn detection(image: &LinearImage, l: &Located, config: &DetectConfig, verifier: &Verifier) -> Option<Detection> {
+    scored(one_pass::fit(image, &l.rim, &config.refine)?, false, config, verifier)
+}
+
+/// A fit scored as a detection; `None` outside the radius range, or when it is not a drop.
+fn scored(refined: Refined, full: bool, config: &DetectConfig, verifier: &Verifier) -> Option<Detection> {
     let lo = config.min_radius_px.max(MIN_RADIUS_PX);
-    let refined = refine(image, rough, &config.refine).ok()?;
     let r = refined.circle.radius_px;
     if r < lo * 0.9 || r > config.max_radius_px * 1.1 {
         return None;
     }
     let correlation = verifier.scene_correlation(refined.circle.center, r);
     let score = score(&refined, correlation)?;
-    Some(Detection { refined, score, scene_correlation: correlation })
+    Some(Detection { refined, score, scene_correlation: correlation, full })
 }
 
 /// The candidate's rim (coarse) and its scene correlation; `None` without a rim, or with an interior that
@@ -120,18 +154,16 @@ fn locate(image: &LinearImage, c: &Candidate, verifier: &Verifier) -> Option<Loc
     let rim = coarse::locate(image, &Ellipse::circle(c.center, c.radius_px))?;
     let (center, radius) = rim.mean_circle();
     let circle = DropCircle::new(center, radius).ok()?;
-    let raw = DropCircle::new(c.center, c.radius_px).ok()?;
     let correlation = verifier.scene_correlation(center, radius);
-    correlation.is_none_or(|q| q >= MIN_CORRELATION).then_some(Located { circle, raw, correlation, support: c.support })
+    correlation.is_none_or(|q| q >= MIN_CORRELATION).then_some(Located { rim, circle, correlation, support: c.support })
 }
 
-/// The circles to refine, grouped by drop (circles that are the same drop), each group best first (the best
-/// correlated, then the best supported; each located rim followed by its Hough candidate): the verified
-/// ones, and the strongest unverifiable ones.
-fn survivors(mut located: Vec<Located>) -> Vec<Vec<DropCircle>> {
+/// The located rims to fit, grouped by drop (circles that are the same drop), each group best first (the
+/// best correlated, then the best supported): the verified ones, and the strongest unverifiable ones.
+fn survivors(mut located: Vec<Located>) -> Vec<Vec<Located>> {
     let key = |l: &Located| (l.correlation.is_some(), l.correlation.unwrap_or(l.support));
     located.sort_by(|a, b| key(b).partial_cmp(&key(a)).unwrap_or(std::cmp::Ordering::Equal));
-    let mut groups: Vec<Vec<DropCircle>> = Vec::new();
+    let mut groups: Vec<Vec<Located>> = Vec::new();
     let mut unverified = 0;
     for l in located {
         if l.correlation.is_none() {
@@ -140,9 +172,9 @@ fn survivors(mut located: Vec<Located>) -> Vec<Vec<DropCircle>> {
             }
             unverified += 1;
         }
-        match groups.iter_mut().find(|g| same_drop(&g[0], &l.circle)) {
-            Some(group) => group.extend([l.circle, l.raw]),
-            None => groups.push(vec![l.circle, l.raw]),
+        match groups.iter_mut().find(|g| same_drop(&g[0].circle, &l.circle)) {
+            Some(group) => group.push(l),
+            None => groups.push(vec![l]),
         }
     }
     groups
