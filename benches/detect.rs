@@ -1,33 +1,99 @@
-//! `detect` speed: every drop of a 1920 × 1080 rain frame (32 drops of 3–60 px radius before the city
-//! panorama, rendered once by `detect::synthetic::rain_frame`), candidates alone and the whole detection.
+//! `detect` speed in CPU time on one thread, for a machine shared with other work: every drop of a 1920 × 1080
+//! rain frame (32 drops of 3–60 px radius before the city panorama, rendered once by
+//! `detect::synthetic::rain_frame`, seed 11), the Hough candidates alone and the whole detection, with the
+//! detection's recall, precision and median circle error against the frame's exact circles; then the bundled
+//! sample (one macro drop, focal length 3200 px).
 //!
 //!     cargo bench --bench detect
 //!
-//! The issue asks for well under a second for the whole detection. Measured (wall, 2 cores at load 12–14):
-//! candidates 0.90 s, detect 21.7 s; in CPU time on one thread (load 9–11) detect is 4.8 s, of which the
-//! candidates 0.21 s, the rims and scene checks 0.13 s and the refinement of the verified drops the rest.
+//! Each case runs 5 times (after one warm-up run) on a one-thread pool; prints the median CPU time of the
+//! thread (`accuracy::cpu_time`) and the load beside it.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use drop_undistort::accuracy::cpu_time::thread_cpu_seconds;
+use drop_undistort::camera::Intrinsics;
 use drop_undistort::detect::candidates::find_candidates;
 use drop_undistort::detect::synthetic::{rain_frame, Shot};
-use drop_undistort::detect::{detect, DetectConfig, RefineConfig};
+use drop_undistort::detect::{detect, DetectConfig, Detection, RefineConfig};
+use drop_undistort::drop::DropCircle;
 use drop_undistort::io::decode_image;
 use drop_undistort::render::EnvironmentMap;
 use std::path::Path;
 
-fn bench_detect(c: &mut Criterion) {
-    let map = decode_image(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/city.exr")).unwrap().image;
+/// Median CPU seconds of the calling thread over 5 calls of `run` (after a warm-up call).
+fn median_cpu(mut run: impl FnMut()) -> Option<f64> {
+    run();
+    let mut times = Vec::new();
+    for _ in 0..5 {
+        let start = thread_cpu_seconds()?;
+        run();
+        times.push(thread_cpu_seconds()? - start);
+    }
+    times.sort_by(f64::total_cmp);
+    Some(times[2])
+}
+
+/// Recall of the drops of at least 6 px, precision, and the median of the larger of centre and radius error
+/// (a detection is a drop when its centre is within a third of the radius and its radius within 20 %).
+fn accuracy(found: &[Detection], truth: &[DropCircle]) -> (f64, f64, f64) {
+    let mut matched = vec![false; truth.len()];
+    let mut errors = Vec::new();
+    for d in found {
+        let c = d.refined.circle;
+        let hit = (0..truth.len()).find(|&i| {
+            !matched[i]
+                && (c.center - truth[i].center).length() < truth[i].radius_px / 3.0
+                && (c.radius_px / truth[i].radius_px - 1.0).abs() < 0.2
+        });
+        if let Some(i) = hit {
+            matched[i] = true;
+            errors.push((c.center - truth[i].center).length().max((c.radius_px - truth[i].radius_px).abs()));
+        }
+    }
+    let big: Vec<usize> = (0..truth.len()).filter(|&i| truth[i].radius_px >= 6.0).collect();
+    let recall = big.iter().filter(|&&i| matched[i]).count() as f64 / big.len().max(1) as f64;
+    errors.sort_by(f64::total_cmp);
+    let median = errors.get(errors.len() / 2).copied().unwrap_or(f64::INFINITY);
+    (recall, errors.len() as f64 / found.len().max(1) as f64, median)
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let map = decode_image(&root.join("examples/data/city.exr")).unwrap().image;
     let env = EnvironmentMap::Equirect { map, yaw: 0.5, scale: 1.0 };
     let shot = Shot { samples_per_axis: 2, blur_px: 0.0 };
     let photo = rain_frame((1920, 1080), 32, (3.0, 60.0), &env, 11, shot).unwrap();
     let config =
         DetectConfig::for_photo(1920, 1080, RefineConfig { camera: Some(photo.camera), ..RefineConfig::default() });
-    let mut group = c.benchmark_group("detect_rain_1920x1080");
-    group.sample_size(10);
-    group.bench_function("candidates", |b| b.iter(|| find_candidates(&photo.image, 4.0, 540.0)));
-    group.bench_function("detect", |b| b.iter(|| detect(&photo.image, &config)));
-    group.finish();
+    let sample = decode_image(&root.join("examples/data/drop.png")).unwrap().image;
+    let sample_camera = Intrinsics::from_focal_px(3200.0, sample.width, sample.height, None).unwrap();
+    let sample_config = DetectConfig::for_photo(
+        sample.width,
+        sample.height,
+        RefineConfig { camera: Some(sample_camera), ..RefineConfig::default() },
+    );
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    pool.install(|| {
+        let candidates = median_cpu(|| drop(find_candidates(&photo.image, 4.0, 540.0)));
+        let whole = median_cpu(|| drop(detect(&photo.image, &config)));
+        let on_sample = median_cpu(|| drop(detect(&sample, &sample_config)));
+        let (Some(candidates), Some(whole), Some(on_sample)) = (candidates, whole, on_sample) else {
+            println!("skipped: no thread CPU clock on this system");
+            return;
+        };
+        let found = detect(&photo.image, &config);
+        let (recall, precision, median) = accuracy(&found, &photo.circles);
+        let best = detect(&sample, &sample_config).first().map(|d| d.refined.circle);
+        println!(
+            "detect, 1 thread, median CPU time of 5 (load {}):",
+            std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim()
+        );
+        println!("  1920x1080 rain frame, candidates: {:7.1} ms", 1e3 * candidates);
+        println!("  1920x1080 rain frame, detect:     {:7.1} ms", 1e3 * whole);
+        println!(
+            "    {} drops found: recall {recall:.2} of the drops >= 6 px, precision {precision:.2}, median circle \
+             error {median:.3} px",
+            found.len()
+        );
+        println!("  bundled sample (640x480), detect: {:7.1} ms, best drop {best:?}", 1e3 * on_sample);
+    });
 }
-
-criterion_group!(benches, bench_detect);
-criterion_main!(benches);
