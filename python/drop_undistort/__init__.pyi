@@ -276,7 +276,10 @@ def detect(
     focal_px: Optional[float] = None,
     principal: Optional[_Point] = None,
     ior: float = 1.333,
+    full: bool = False,
 ) -> List[Dict[str, Any]]:
     """Every drop in ``photo``, best first, as ``drop-undistort detect --json`` lists them: each as
-    ``refine`` reports it, with its "score" in [0, 1]. Radii from ``min_radius`` (default 4 px, at least 2)
-    to ``max_radius`` (default half the photo's shorter side), at most ``max_drops`` (default 1000)."""
+    ``refine`` reports it, with its "score" in [0, 1], its "scene_correlation" (None when the scene could not
+    be checked) and its "fit" ("one pass", with "blur_sigma_px" None, or "full"). Radii from ``min_radius``
+    (default 4 px, at least 2) to ``max_radius`` (default half the photo's shorter side), at most
+    ``max_drops`` (default 1000); ``full`` refines every drop fully, as ``detect --full``."""
