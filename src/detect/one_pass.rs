@@ -7,16 +7,13 @@
 //! The pass assumes a sharp edge (σ = 0), as [`super::refine::check`] does, and measures at most
 //! [`MAX_SECTORS`] sectors of the rim.
 
-use super::cone::{silhouette_ellipse, ConeFit};
 use super::ellipse::Ellipse;
 use super::profile::{Band, SectorEdge};
-use super::refine::{RefineConfig, Refined, MIN_COVERAGE};
+use super::refine::{self, edge_weights, report_circle, sector_of, Fit, RefineConfig, Refined, MIN_COVERAGE};
 use crate::drop::DropCircle;
 use crate::image_buf::LinearImage;
-use crate::numeric::median;
 use glam::DVec2;
 use std::collections::BTreeSet;
-use std::f64::consts::TAU;
 
 /// Sectors measured at most (every k-th of the rim's ~4 px sectors): their circle's noise is a few
 /// hundredths of a pixel (as for `refine::check`).
@@ -61,7 +58,9 @@ pub fn fit(image: &LinearImage, rim: &Ellipse, config: &RefineConfig) -> Option<
     }
     let rms_px =
         (used.iter().map(|e| ellipse.signed_distance(e.point).powi(2)).sum::<f64>() / used.len() as f64).sqrt();
-    let (circle, cone, difference) = circle_of(&ellipse, &used, config)?;
+    let (centre, radius) = ellipse.mean_circle();
+    let plain = DropCircle::new(centre, radius).ok()?;
+    let (circle, cone, difference) = report_circle(&ellipse, &used, config.camera.as_ref(), &plain).ok()?;
     Some(Refined {
         circle,
         ellipse,
@@ -73,23 +72,6 @@ pub fn fit(image: &LinearImage, rim: &Ellipse, config: &RefineConfig) -> Option<
         blur_sigma_px: 0.0,
         cone_ellipse_difference_px: difference,
     })
-}
-
-/// The circle of the convention: the fitted cone's when the camera is known (and the cone fits), else the
-/// ellipse's centroid and mean radius; the cone, and its ellipse's difference from the measured one.
-fn circle_of(
-    ellipse: &Ellipse,
-    used: &[SectorEdge],
-    config: &RefineConfig,
-) -> Option<(DropCircle, Option<ConeFit>, Option<f64>)> {
-    let (centre, radius) = ellipse.mean_circle();
-    let plain = DropCircle::new(centre, radius).ok()?;
-    let Some(camera) = config.camera.as_ref() else { return Some((plain, None, None)) };
-    let points: Vec<DVec2> = used.iter().map(|e| e.point).collect();
-    let Some(cone) = ConeFit::fit(&points, &weights(used), camera, &plain) else { return Some((plain, None, None)) };
-    let difference =
-        silhouette_ellipse(&cone.frame, camera).map(|e| e.distance_to(ellipse).max(ellipse.distance_to(&e)));
-    Some((cone.circle(camera).unwrap_or(plain), Some(cone), difference))
 }
 
 /// The significant edges of every `stride`-th of `sectors` sectors within ±`search` px of `ellipse`.
@@ -106,54 +88,18 @@ fn edges(
     band.edges(0.0, search).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect()
 }
 
-/// Sectors of the rim: about 4 px of arc each (as `refine`).
+/// Sectors of the rim: `refine`'s (about 4 px of arc each), at least [`MIN_SECTORS`].
 fn sector_count(ellipse: &Ellipse) -> usize {
-    let (a, b, _) = ellipse.axes();
-    let perimeter = std::f64::consts::PI * (3.0 * (a + b) - ((3.0 * a + b) * (a + 3.0 * b)).sqrt());
-    ((perimeter / 4.0).round() as usize).clamp(MIN_SECTORS, 720)
+    refine::sector_count(ellipse).max(MIN_SECTORS)
 }
 
-fn sector_of(theta: f64, sectors: usize) -> usize {
-    ((theta / TAU * sectors as f64) as usize).min(sectors - 1)
-}
-
-/// Inverse variances capped at twice their median (the sectors' errors are mostly the model's).
-fn weights(edges: &[SectorEdge]) -> Vec<f64> {
-    let w: Vec<f64> = edges.iter().map(|e| 1.0 / e.std_err_px.max(1e-6).powi(2)).collect();
-    let cap = 2.0 * median(w.iter().copied()).unwrap_or(1.0);
-    w.into_iter().map(|v| v.min(cap)).collect()
-}
-
-/// A fit, the edges it used and those it left out.
-type Fit = (Ellipse, Vec<SectorEdge>, Vec<SectorEdge>);
-
-/// The ellipse through `edges` from `start`, edges beyond 3.5 robust standard deviations left out
-/// (iterated), then those more than [`INSIDE_PX`] inside it ([`outermost`]); `None` with fewer than 8 edges.
+/// `refine`'s robust ellipse (edges beyond 3.5 robust standard deviations left out, iterated), then without
+/// the edges more than [`INSIDE_PX`] inside it ([`outermost`]); `None` with fewer than 8 edges.
 fn robust_fit(start: &Ellipse, edges: &[SectorEdge]) -> Option<Fit> {
-    if edges.len() < 8 {
-        return None;
-    }
+    let (ellipse, keep) = refine::robust_ellipse(start, edges)?;
     let points: Vec<DVec2> = edges.iter().map(|e| e.point).collect();
-    let weights = weights(edges);
-    let mut keep = vec![true; edges.len()];
-    let mut ellipse = *start;
-    for _ in 0..4 {
-        let w: Vec<f64> = weights.iter().zip(&keep).map(|(w, k)| if *k { *w } else { 0.0 }).collect();
-        ellipse = ellipse.fitted_to(&points, &w)?;
-        let residuals: Vec<f64> = points.iter().map(|p| ellipse.signed_distance(*p).abs()).collect();
-        let scale = 1.4826 * median(residuals.iter().zip(&keep).filter(|(_, k)| **k).map(|(r, _)| *r)).unwrap_or(0.0);
-        let next: Vec<bool> = residuals.iter().map(|r| *r <= (3.5 * scale).max(0.05)).collect();
-        if next == keep {
-            break;
-        }
-        keep = next;
-        if keep.iter().filter(|k| **k).count() < 8 {
-            return None;
-        }
-    }
-    let (ellipse, keep) = outermost(ellipse, &points, &weights, keep);
-    let (used, rejected): (Vec<_>, Vec<_>) = edges.iter().zip(&keep).partition(|(_, k)| **k);
-    Some((ellipse, used.into_iter().map(|(e, _)| *e).collect(), rejected.into_iter().map(|(e, _)| *e).collect()))
+    let (ellipse, keep) = outermost(ellipse, &points, &edge_weights(edges), keep);
+    Some(refine::split_fit(ellipse, edges, &keep))
 }
 
 /// The fit to the edges of `keep` that lie no more than [`INSIDE_PX`] inside it (iterated): the silhouette is

@@ -201,7 +201,7 @@ fn one_pass(image: &LinearImage, given: &DropCircle, config: &RefineConfig) -> O
 }
 
 /// A robust fit: the ellipse, the edges it used and those it rejected.
-type Fit = (Ellipse, Vec<SectorEdge>, Vec<SectorEdge>);
+pub(super) type Fit = (Ellipse, Vec<SectorEdge>, Vec<SectorEdge>);
 
 /// Edge passes at blur `sigma` with the searches `searches` in turn, each from the last fit, until one moves
 /// the ellipse by less than 1e-4 px.
@@ -224,7 +224,7 @@ fn passes(
 }
 
 /// The circle of the convention, the cone and its ellipse's difference from the measured one.
-fn report_circle(
+pub(super) fn report_circle(
     ellipse: &Ellipse,
     used: &[SectorEdge],
     camera: Option<&Intrinsics>,
@@ -318,13 +318,13 @@ fn check_plausible(ellipse: &Ellipse, rough: &DropCircle) -> std::result::Result
 }
 
 /// Sectors of the rim: about 4 px of arc each.
-fn sector_count(ellipse: &Ellipse) -> usize {
+pub(super) fn sector_count(ellipse: &Ellipse) -> usize {
     let (a, b, _) = ellipse.axes();
     let perimeter = std::f64::consts::PI * (3.0 * (a + b) - ((3.0 * a + b) * (a + 3.0 * b)).sqrt());
     ((perimeter / 4.0).round() as usize).clamp(8, 720)
 }
 
-fn sector_of(theta: f64, sectors: usize) -> usize {
+pub(super) fn sector_of(theta: f64, sectors: usize) -> usize {
     ((theta / std::f64::consts::TAU * sectors as f64) as usize).min(sectors - 1)
 }
 
@@ -368,7 +368,7 @@ fn estimate_blur(image: &LinearImage, ellipse: &Ellipse, sectors: usize, ior: f6
 
 /// Fit weights: inverse variances, capped at twice their median: the sectors' errors are mostly the model's,
 /// not noise, so a few very significant sectors must not dominate.
-fn edge_weights(edges: &[SectorEdge]) -> Vec<f64> {
+pub(super) fn edge_weights(edges: &[SectorEdge]) -> Vec<f64> {
     let mut w: Vec<f64> = edges.iter().map(|e| 1.0 / e.std_err_px.max(1e-6).powi(2)).collect();
     let cap = 2.0 * median(w.iter().copied()).unwrap_or(1.0);
     for v in &mut w {
@@ -380,12 +380,22 @@ fn edge_weights(edges: &[SectorEdge]) -> Vec<f64> {
 /// The ellipse through `edges` with outliers left out (3.5 robust standard deviations, iterated), the used
 /// and the rejected edges; `None` with fewer than 8 edges.
 fn robust_fit(start: &Ellipse, edges: &[SectorEdge]) -> Option<Fit> {
-    let (ellipse, keep) = trimmed(*start, edges, |e, points, w| {
+    let (ellipse, keep) = robust_ellipse(start, edges)?;
+    Some(split_fit(ellipse, edges, &keep))
+}
+
+/// The ellipse of [`robust_fit`] and which edges it kept.
+pub(super) fn robust_ellipse(start: &Ellipse, edges: &[SectorEdge]) -> Option<(Ellipse, Vec<bool>)> {
+    trimmed(*start, edges, |e, points, w| {
         let fitted = e.fitted_to(points, w)?;
         Some((fitted, fitted))
-    })?;
-    let (used, rejected): (Vec<_>, Vec<_>) = edges.iter().zip(&keep).partition(|(_, k)| **k);
-    Some((ellipse, used.into_iter().map(|(e, _)| *e).collect(), rejected.into_iter().map(|(e, _)| *e).collect()))
+    })
+}
+
+/// The fit of `ellipse` with the edges `keep` marks as used, the others as rejected.
+pub(super) fn split_fit(ellipse: Ellipse, edges: &[SectorEdge], keep: &[bool]) -> Fit {
+    let (used, rejected): (Vec<_>, Vec<_>) = edges.iter().zip(keep).partition(|(_, k)| **k);
+    (ellipse, used.into_iter().map(|(e, _)| *e).collect(), rejected.into_iter().map(|(e, _)| *e).collect())
 }
 
 /// The iterated trimming both robust fits share: `fit` (from the last model, to the points with weights, 0
