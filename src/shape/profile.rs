@@ -107,7 +107,12 @@ impl Shape {
         match self {
             Self::Sphere => "sphere".into(),
             Self::Spheroid { q } => format!("spheroid:{q}"),
-            Self::Raindrop { diameter_mm } => format!("raindrop:{}", diameter_mm.unwrap_or(2.0 * radius_mm)),
+            Self::Raindrop { diameter_mm: Some(d) } => format!("raindrop:{d}"),
+            // A diameter derived from a measurement, to 0.1 µm (it parses back; the full f64 was 15 digits).
+            Self::Raindrop { diameter_mm: None } => {
+                let text = format!("{:.4}", 2.0 * radius_mm);
+                format!("raindrop:{}", text.trim_end_matches('0').trim_end_matches('.'))
+            }
             Self::Profile(points) => format!("profile ({} points)", points.len()),
             Self::Pendant { bond, needle: None } => format!("pendant:{bond}"),
             Self::Pendant { bond, needle: Some(n) } => format!("pendant:{bond}:{n}"),

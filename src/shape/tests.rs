@@ -303,6 +303,12 @@ fn shapes_parse_and_bad_ones_name_the_value() {
     assert_eq!(Shape::parse("raindrop", "--shape").unwrap(), Shape::Raindrop { diameter_mm: None });
     assert_eq!(Shape::parse("raindrop:4", "--shape").unwrap(), Shape::Raindrop { diameter_mm: Some(4.0) });
     assert_eq!(Shape::parse("pendant:0.3:0.5", "--shape").unwrap(), Shape::Pendant { bond: 0.3, needle: Some(0.5) });
+    // A raindrop sized from its outline names its diameter to 0.1 µm, and the name parses back; a given one as given.
+    let sized = Shape::Raindrop { diameter_mm: None }.name(1.99101346683);
+    assert_eq!(sized, "raindrop:3.982");
+    assert_eq!(Shape::parse(&sized, "--shape").unwrap(), Shape::Raindrop { diameter_mm: Some(3.982) });
+    assert_eq!(Shape::Raindrop { diameter_mm: None }.name(2.0), "raindrop:4");
+    assert_eq!(Shape::Raindrop { diameter_mm: Some(3.98202693366693) }.name(1.0), "raindrop:3.98202693366693");
     for bad in [
         "cube",
         "spheroid:",
