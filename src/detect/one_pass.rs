@@ -56,8 +56,7 @@ pub fn fit(image: &LinearImage, rim: &Ellipse, config: &RefineConfig) -> Option<
     if coverage < MIN_COVERAGE || a / b > 3.0 || moved > SEARCH_PX + 0.1 * rim_b {
         return None;
     }
-    let rms_px =
-        (used.iter().map(|e| ellipse.signed_distance(e.point).powi(2)).sum::<f64>() / used.len() as f64).sqrt();
+    let rms_px = refine::rms_distance(&ellipse, &used);
     let (centre, radius) = ellipse.mean_circle();
     let plain = DropCircle::new(centre, radius).ok()?;
     let (circle, cone, difference) = report_circle(&ellipse, &used, config.camera.as_ref(), &plain).ok()?;

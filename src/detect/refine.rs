@@ -116,8 +116,7 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
         return Err(no_edge(&format!("edges on {:.0} % of the rim", 100.0 * coverage)));
     }
     check_plausible(&ellipse, rough).map_err(|why| no_edge(&why))?;
-    let rms_px =
-        (used.iter().map(|e| ellipse.signed_distance(e.point).powi(2)).sum::<f64>() / used.len() as f64).sqrt();
+    let rms_px = rms_distance(&ellipse, &used);
     // The consistency check compares the ellipse with the cone through the same edges (a sphere's passes
     // leave out sectors the free ellipse keeps, so their cone's ellipse differs from it by up to 1.1 px on
     // the bundled sample's sphere); the circle is the sphere passes' cone's.
@@ -315,6 +314,11 @@ fn check_plausible(ellipse: &Ellipse, rough: &DropCircle) -> std::result::Result
         return Err(format!("the edges make an ellipse of axis ratio {:.2}", a / b));
     }
     Ok(())
+}
+
+/// The RMS distance of the `used` edges from `ellipse`, px.
+pub(super) fn rms_distance(ellipse: &Ellipse, used: &[SectorEdge]) -> f64 {
+    (used.iter().map(|e| ellipse.signed_distance(e.point).powi(2)).sum::<f64>() / used.len() as f64).sqrt()
 }
 
 /// Sectors of the rim: about 4 px of arc each.
