@@ -35,6 +35,9 @@ pub enum Stroke {
     Dashed,
     /// A filled marker at each point, no line (scatter plots).
     Dots,
+    /// A dashed line through the points with an open ring round each (a Pareto front: its points stay
+    /// marked when it has only one, or when its segments hide behind the dots they join).
+    DashedRings,
 }
 
 /// One named set of (x, y) points.
@@ -349,7 +352,8 @@ where
     for (k, s) in series.iter().enumerate() {
         let (r, g, b) = PALETTE[s.colour.unwrap_or(k) % PALETTE.len()];
         let colour = RGBColor(r, g, b);
-        let style = colour.stroke_width(if s.stroke == Stroke::Dashed { 2 } else { 3 });
+        let dashed = matches!(s.stroke, Stroke::Dashed | Stroke::DashedRings);
+        let style = colour.stroke_width(if dashed { 2 } else { 3 });
         let stroke = s.stroke;
         let mut annotation = None;
         if stroke == Stroke::Dots {
@@ -365,11 +369,14 @@ where
                 }
             }
             for run in runs.into_iter().filter(|r| !r.is_empty()) {
-                annotation = Some(if stroke == Stroke::Dashed {
+                annotation = Some(if dashed {
                     ctx.draw_series(DashedLineSeries::new(run, 9, 6, style))?
                 } else {
                     ctx.draw_series(LineSeries::new(run, style))?
                 });
+            }
+            if stroke == Stroke::DashedRings {
+                annotation = Some(ctx.draw_series(drawable_points(s, chart).map(|p| Circle::new(p, 7, style)))?);
             }
         }
         if let (Some(annotation), false) = (annotation, s.name.is_empty()) {
@@ -378,6 +385,7 @@ where
                 Stroke::Line => PathElement::new(vec![(lx, ly), (lx + 28, ly)], style).into_dyn(),
                 Stroke::Dashed => DashedPathElement::new(vec![(lx, ly), (lx + 28, ly)], 7, 4, style).into_dyn(),
                 Stroke::Dots => Circle::new((lx + 14, ly), 4, colour.filled()).into_dyn(),
+                Stroke::DashedRings => Circle::new((lx + 14, ly), 6, style).into_dyn(),
             });
         }
     }
@@ -462,7 +470,7 @@ mod tests {
         let path = dir.path().join("odd.png");
         for scale in [Scale::Linear, Scale::Log] {
             for pts in [&points, &nothing, &Vec::new()] {
-                for stroke in [Stroke::Line, Stroke::Dashed, Stroke::Dots] {
+                for stroke in [Stroke::Line, Stroke::Dashed, Stroke::Dots, Stroke::DashedRings] {
                     let series = [Series { name: "odd".into(), points: pts.clone(), stroke, colour: None }];
                     write_png(&path, &chart(scale), &series).unwrap();
                     assert_eq!(image::image_dimensions(&path).unwrap(), (320, 200));
@@ -518,6 +526,19 @@ mod tests {
             .filter(|&(x, y)| png.get_pixel(x, y).0.iter().any(|&c| c < 200))
             .count();
         assert_eq!(ink, 0, "dark pixels in the last 4 columns: a label runs off the chart");
+    }
+
+    #[test]
+    fn a_front_of_one_point_is_still_drawn_as_a_ring() {
+        // A dashed line through one point draws nothing; the ring marks it (the stereo Pareto plot's case).
+        let (r, g, b) = PALETTE[1];
+        let ink = |stroke| {
+            let series = [Series { name: String::new(), points: vec![(3.0, 5.0)], stroke, colour: Some(1) }];
+            let png = image::load_from_memory(&encode_png(&chart(Scale::Linear), &series).unwrap()).unwrap();
+            png.to_rgb8().pixels().filter(|p| p.0 == [r, g, b]).count()
+        };
+        assert_eq!(ink(Stroke::Dashed), 0, "a one-point dashed line has no ink");
+        assert!(ink(Stroke::DashedRings) > 20, "the ring of a one-point front is drawn");
     }
 
     #[test]

@@ -57,7 +57,7 @@ fn rms_of(psnr_db: f64) -> f64 {
     10f64.powf(-psnr_db / 20.0)
 }
 
-/// One scatter series per group, plus the Pareto front over all of them (dashed).
+/// One scatter series per group, plus the Pareto front over all of them (dashed, its points ringed).
 fn pareto_chart(
     title: &str,
     y_label: &str,
@@ -88,7 +88,7 @@ fn pareto_chart(
             front.push(p);
         }
     }
-    series.push(Series { name: "Pareto front".into(), points: front, stroke: Stroke::Dashed, colour: Some(6) });
+    series.push(Series { name: "Pareto front".into(), points: front, stroke: Stroke::DashedRings, colour: Some(6) });
     let chart = Chart {
         title: title.into(),
         caption: "time: the process's CPU time on one thread, median per output megapixel; lower left is better".into(),
