@@ -223,3 +223,187 @@ fn check_cpu_time() {
     let full = cpu_per_call(|| drop(refine(&photo, &given, &config))).unwrap();
     println!("check {:.1} ms CPU, full refinement {:.1} ms CPU", 1e3 * cheap, 1e3 * full);
 }
+
+/// Diagnosis of the edge model alone: per-sector edge offsets against the renderer's exact silhouette,
+/// measured in one pass about the exact silhouette ellipse (±0.5 px search, the blur `BLUR` px),
+/// `cargo test --release --test refine -- --ignored --nocapture edge_bias` (`RADIUS=12`, `DEFOCUS=2`).
+#[test]
+#[ignore]
+fn edge_bias() {
+    use drop_undistort::detect::cone::silhouette_ellipse;
+    use drop_undistort::detect::profile::Band;
+    use drop_undistort::drop::DropFrame;
+    let env_f64 = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(d);
+    let (radius, defocus, sigma) = (env_f64("RADIUS", 12.0), env_f64("DEFOCUS", 0.0), env_f64("BLUR", 0.0));
+    let photo = drop_photo(radius, Shot { samples_per_axis: if defocus > 0.0 { 10 } else { 8 }, blur_px: defocus });
+    let exact = photo.circles[0];
+    let frame = DropFrame::from_circle(&exact, &photo.camera).unwrap();
+    let truth = silhouette_ellipse(&frame, &photo.camera).unwrap();
+    let sectors = env_f64("SECTORS", 32.0) as usize;
+    let search = 0.5;
+    let inner = env_f64("INNER", 1.0);
+    let band =
+        Band::collect(&photo.image, &truth, (inner + 2.0 * sigma + search, 3.0 + 2.0 * sigma + search), sectors, 1.333);
+    let edges = band.edges(sigma, search);
+    let d: Vec<f64> = edges.iter().map(|e| truth.signed_distance(e.point)).collect();
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    let rms = (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt();
+    let (mut cx, mut cy) = (0.0, 0.0);
+    for (e, v) in edges.iter().zip(&d) {
+        cx += v * e.theta.cos();
+        cy += v * e.theta.sin();
+    }
+    let k = 2.0 / d.len() as f64;
+    println!(
+        "r {radius} defocus {defocus}: {} edges, mean {mean:+.3} rms {rms:.3}, centre shift {:+.3},{:+.3}",
+        d.len(),
+        k * cx,
+        k * cy
+    );
+    for (e, v) in edges.iter().zip(&d) {
+        println!(
+            "  {:5.1}° {v:+.3} se {:.3} sig {:.0} rms {:.4}",
+            e.theta.to_degrees(),
+            e.std_err_px,
+            e.significance,
+            e.rms
+        );
+    }
+}
+
+/// Diagnosis: the exact radiance (luminance) along the normal of the silhouette at polar angle `THETA`°
+/// against the pixels of that sector, on the sharp drop of `RADIUS` px
+/// (`cargo test --release --test refine -- --ignored --nocapture rim_profile`).
+#[test]
+#[ignore]
+fn rim_profile() {
+    use drop_undistort::detect::cone::silhouette_ellipse;
+    use drop_undistort::drop::DropFrame;
+    use drop_undistort::optics::Ray;
+    use drop_undistort::render::{drop_image::drop_radiance, RenderConfig, World};
+    let env_f64 = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(d);
+    let (radius, theta) = (env_f64("RADIUS", 12.0), env_f64("THETA", 343.0).to_radians());
+    let photo = drop_photo(radius, Shot { samples_per_axis: 8, blur_px: 0.0 });
+    let size = (photo.image.width, photo.image.height);
+    let centre = DVec2::new(size.0 as f64 * 0.47, size.1 as f64 * 0.52);
+    let sphere = sphere_at_pixel(&photo.camera, centre, 50.0, radius * 50.0 / 2400.0);
+    let frame = DropFrame::from_circle(&photo.circles[0], &photo.camera).unwrap();
+    let truth = silhouette_ellipse(&frame, &photo.camera).unwrap();
+    let world = World::at_infinity(city());
+    let config = RenderConfig::new(photo.camera, size.0, size.1);
+    let lum = |l: [f64; 3]| 0.2126 * l[0] + 0.7152 * l[1] + 0.0722 * l[2];
+    let (p0, n) = (truth.point_at_polar(theta), truth.normal_at_polar(theta));
+    for k in -40..=20 {
+        let u = 0.05 * f64::from(k);
+        let ray = Ray { origin: glam::DVec3::ZERO, dir: photo.camera.ray_of_pixel(p0 + u * n) };
+        println!("exact u {u:+.2} {:.4}", lum(drop_radiance(&ray, &sphere, 1.333, false, &config, &world)));
+    }
+    let width = std::f64::consts::TAU / 32.0;
+    for y in 0..size.1 {
+        for x in 0..size.0 {
+            let p = DVec2::new(x as f64, y as f64);
+            let d = p - truth.center;
+            let a = d.y.atan2(d.x).rem_euclid(std::f64::consts::TAU);
+            let t = truth.signed_distance(p);
+            if (a - theta).abs() < 0.5 * width && t > -3.0 && t < 3.0 {
+                let v = photo.image.get(x, y);
+                println!("pixel t {t:+.3} {:.4}", lum([v[0], v[1], v[2]].map(f64::from)));
+            }
+        }
+    }
+}
+
+/// A spheroid:0.9 drop (equal-volume radius 1.5 mm, 60 mm away on the camera's axis, its axis up, so seen side
+/// on) before the city through a 2400 px lens: its silhouette an ellipse of semi-axes 62.1 × 55.9 px. With the
+/// rough circle of the mean semi-axis (5 % from either; a spheroid:0.8's are 11 % from it, beyond refine's
+/// reach).
+fn spheroid_photo() -> (drop_undistort::LinearImage, Intrinsics, DropCircle) {
+    use drop_undistort::optics::Sphere;
+    use drop_undistort::render::{render_scene, DropShape, DropSpec, RenderConfig, RenderDrop, World};
+    use drop_undistort::shape::Shape;
+    let (w, h, f, a) = (200, 180, 2400.0, 1.5);
+    let camera = Intrinsics::from_focal_px(f, w, h, None).unwrap();
+    let profile = std::sync::Arc::new(Shape::Spheroid { q: 0.9 }.profile(a).unwrap());
+    let centre = glam::DVec3::new(0.0, 0.0, 60.0);
+    let spec = DropSpec { sphere: Sphere { center: centre, radius: a }, ior: 1.333 };
+    let shape = DropShape { profile, axis: -glam::DVec3::Y, needle: None };
+    let drop = RenderDrop { shape: Some(shape), ..RenderDrop::still(spec) };
+    let config = RenderConfig { samples_per_axis: 3, ..RenderConfig::new(camera, w, h) };
+    let image = render_scene(&config, &[drop], &World::at_infinity(city()), None).image;
+    let r = f * a / centre.z;
+    let mean_semi_axis = 0.5 * r * (0.9f64.powf(-1.0 / 3.0) + 0.9f64.powf(2.0 / 3.0));
+    (image, camera, DropCircle::new(DVec2::new(camera.cx, camera.cy), mean_semi_axis).unwrap())
+}
+
+/// The consistency check (the cone's ellipse against the measured one) on a sphere and on a spheroid: the
+/// bundled sample's sphere, from the README's rough circle, is consistent (measured 0.90 px difference, 0.36 px
+/// RMS edge distance: it was called "a drop that is not a sphere" at the fixed 0.5 px); the rendered 40 px
+/// sphere of the error table too; the spheroid:0.9 is "a drop that is not a sphere".
+#[test]
+fn the_consistency_check_passes_spheres_and_calls_a_spheroid_not_a_sphere() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
+    let sample = decode_image(&path).unwrap().image;
+    let camera = Intrinsics::from_focal_px(3200.0, sample.width, sample.height, None).unwrap();
+    let sample_config = RefineConfig { camera: Some(camera), ..RefineConfig::default() };
+    let r = refine(&sample, &DropCircle::new(DVec2::new(390.0, 200.0), 152.0).unwrap(), &sample_config).unwrap();
+    println!("sample: difference {:?} px, rms {:.3} px", r.cone_ellipse_difference_px, r.rms_px);
+    assert!(r.cone_ellipse_difference_px.is_some(), "the sample has a camera, so a cone");
+    assert_eq!(r.likely_cause(), None, "the sample's sphere: {:?} px", r.cone_ellipse_difference_px);
+    let photo = drop_photo(40.0, Shot { samples_per_axis: 4, blur_px: 0.0 });
+    let r = refine(&photo.image, &rough_circles(&photo.circles[0], 0.05)[0], &config(&photo, true)).unwrap();
+    println!("40 px sphere: difference {:?} px, rms {:.3} px", r.cone_ellipse_difference_px, r.rms_px);
+    assert_eq!(r.likely_cause(), None, "the 40 px sphere: {:?} px", r.cone_ellipse_difference_px);
+    let (image, camera, rough) = spheroid_photo();
+    let r = refine(&image, &rough, &RefineConfig { camera: Some(camera), ..RefineConfig::default() }).unwrap();
+    let (a, b, _) = r.ellipse.axes();
+    println!(
+        "spheroid: difference {:?} px, rms {:.3} px, ellipse {a:.2} × {b:.2}",
+        r.cone_ellipse_difference_px, r.rms_px
+    );
+    assert_eq!(r.likely_cause(), Some("a drop that is not a sphere"), "{:?} px", r.cone_ellipse_difference_px);
+}
+
+/// Diagnosis of the consistency check on the bundled sample (`... --ignored --nocapture sample_consistency`).
+#[test]
+#[ignore]
+fn sample_consistency() {
+    use drop_undistort::detect::cone::silhouette_ellipse;
+    use drop_undistort::drop::DropFrame;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
+    let photo = decode_image(&path).unwrap().image;
+    let camera = Intrinsics::from_focal_px(3200.0, photo.width, photo.height, None).unwrap();
+    let config = RefineConfig { camera: Some(camera), ..RefineConfig::default() };
+    let exact = DropCircle::new(DVec2::new(383.5802004761405, 207.45989976193002), 160.2204115039147).unwrap();
+    let truth = silhouette_ellipse(&DropFrame::from_circle(&exact, &camera).unwrap(), &camera).unwrap();
+    let r = refine(&photo, &DropCircle::new(DVec2::new(390.0, 200.0), 152.0).unwrap(), &config).unwrap();
+    let cone = silhouette_ellipse(&r.cone.unwrap().frame, &camera).unwrap();
+    for (name, e) in [("truth", truth), ("measured", r.ellipse), ("sphere cone", cone)] {
+        let (a, b, angle) = e.axes();
+        println!(
+            "{name}: centre {:.3},{:.3} axes {a:.3} {b:.3} angle {:.1}",
+            e.center.x,
+            e.center.y,
+            angle.to_degrees()
+        );
+    }
+    println!(
+        "difference {:?} rms {:.3} used {} rejected {} coverage {:.3}",
+        r.cone_ellipse_difference_px,
+        r.rms_px,
+        r.used.len(),
+        r.rejected.len(),
+        r.coverage
+    );
+    println!(
+        "measured vs truth {:.3}, sphere cone vs truth {:.3}",
+        truth.distance_to(&r.ellipse).max(r.ellipse.distance_to(&truth)),
+        truth.distance_to(&cone).max(cone.distance_to(&truth))
+    );
+    let d: Vec<f64> = r.used.iter().map(|e| truth.signed_distance(e.point)).collect();
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    let rms = (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt();
+    println!("used edges against the truth: mean {mean:+.3} rms {rms:.3}");
+    let line: Vec<String> =
+        r.used.iter().zip(&d).map(|(e, v)| format!("{:.0}:{:+.2}", e.theta.to_degrees(), v)).collect();
+    println!("{}", line.join(" "));
+}

@@ -54,21 +54,48 @@ pub struct Refined {
     pub cone_ellipse_difference_px: Option<f64>,
 }
 
+/// The cone's ellipse may differ from the measured one by this many RMS edge distances before the drop is
+/// called inconsistent with a sphere: the edge model's systematic errors (a faint rim's edges settling on a
+/// bright ring inside it, over arcs of the rim) shape the free ellipse's two extra parameters too. Measured on
+/// the bundled sample's sphere (`sample_consistency` in `tests/refine.rs`): its used edges lie 0.57 px inside
+/// the exact silhouette on average (up to 2 px over 120–165° and 300–340°), 0.36 px RMS from the measured
+/// ellipse, which is 1.24 px from the exact silhouette ellipse; the cone through them differs from it by 0.90
+/// px = 2.5 RMS. A spheroid's departure is not bounded by the edges' scatter (spheroid:0.8, 60 px: see the
+/// test beside it).
+const CONSISTENCY_RMS: f64 = 3.0;
+/// Below this difference, px, the cone and the measured ellipse always agree.
+const CONSISTENCY_MIN_PX: f64 = 0.5;
+
 impl Refined {
-    /// The likeliest cause of a disagreement of more than 0.5 px between the cone's ellipse and the measured
-    /// one, `None` when they agree.
+    /// The likeliest cause of a disagreement between the cone's ellipse and the measured one beyond
+    /// [`CONSISTENCY_MIN_PX`] and [`CONSISTENCY_RMS`] times the edges' RMS distance from the measured
+    /// ellipse, `None` when they agree.
     #[must_use]
     pub fn likely_cause(&self) -> Option<&'static str> {
         let d = self.cone_ellipse_difference_px?;
-        if d <= 0.5 {
+        if d <= CONSISTENCY_MIN_PX.max(CONSISTENCY_RMS * self.rms_px) {
             None
         } else if self.coverage < 0.75 {
             Some("a partly hidden rim")
-        } else if self.ellipse.axes().0 / self.ellipse.axes().1 > 1.02 && self.cone_ellipse_difference_px > Some(2.0) {
+        } else if d > 2.0 && self.elongated_away_from_the_axis() {
             Some("a wrong focal length")
         } else {
             Some("a drop that is not a sphere")
         }
+    }
+
+    /// Whether the measured ellipse is elongated (axis ratio above 1.02) along the line from the camera's
+    /// axis through the drop, the one direction a wrong focal length stretches a sphere's silhouette in (a
+    /// drop seen at least 3° off the axis; the cone's axis gives the direction).
+    fn elongated_away_from_the_axis(&self) -> bool {
+        let (a, b, angle) = self.ellipse.axes();
+        let Some(axis) = self.cone.map(|c| c.frame.axis()) else { return false };
+        let radial = glam::DVec2::new(axis.x, axis.y);
+        if a / b <= 1.02 || radial.length() < 3f64.to_radians().sin() {
+            return false;
+        }
+        let major = glam::DVec2::from_angle(angle);
+        major.dot(radial.normalize()).abs() > 15f64.to_radians().cos()
     }
 }
 
