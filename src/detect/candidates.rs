@@ -8,7 +8,6 @@
 use crate::image_buf::LinearImage;
 use glam::DVec2;
 use image::{ImageBuffer, Luma};
-use imageproc::filter::{filter3x3, gaussian_blur_f32};
 
 /// A rough circle in full-resolution pixels and its Hough support (share of the rim that voted, ≈ 0–1).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -88,31 +87,68 @@ pub(super) fn half(image: &Grey) -> Grey {
 
 /// Edge pixels of one level: position and unit gradient, thinned to local maxima across the edge.
 fn edge_pixels(image: &Grey) -> Vec<(DVec2, DVec2)> {
-    const SCHARR_X: [f32; 9] = [-3.0, 0.0, 3.0, -10.0, 0.0, 10.0, -3.0, 0.0, 3.0];
-    const SCHARR_Y: [f32; 9] = [-3.0, -10.0, -3.0, 0.0, 0.0, 0.0, 3.0, 10.0, 3.0];
-    let smooth = gaussian_blur_f32(image, 0.8);
-    let gx: Grey = filter3x3(&smooth, &SCHARR_X);
-    let gy: Grey = filter3x3(&smooth, &SCHARR_Y);
-    let (w, h) = (image.width(), image.height());
-    let mag = |x: u32, y: u32| gx.get_pixel(x, y)[0].hypot(gy.get_pixel(x, y)[0]);
-    let mut all: Vec<f32> = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| mag(x, y)).collect();
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let smooth = gaussian_blur(image.as_raw(), (w, h), 0.8);
+    let (gx, gy) = scharr(&smooth, (w, h));
+    let mag: Vec<f32> = gx.iter().zip(&gy).map(|(x, y)| (x * x + y * y).sqrt()).collect();
+    let mut all = mag.clone();
     let k = all.len() / 2;
     let median = *all.select_nth_unstable_by(k, f32::total_cmp).1;
     let threshold = (4.0 * median).max(0.02 * 32.0);
     let mut out = Vec::new();
-    for y in 1..h - 1 {
+    for y in 1..h.saturating_sub(1) {
         for x in 1..w - 1 {
-            let m = mag(x, y);
+            let i = y * w + x;
+            let m = mag[i];
             if m < threshold {
                 continue;
             }
-            let g = DVec2::new(f64::from(gx.get_pixel(x, y)[0]), f64::from(gy.get_pixel(x, y)[0])) / f64::from(m);
+            let g = DVec2::new(f64::from(gx[i]), f64::from(gy[i])) / f64::from(m);
             // Non-maximum suppression along the gradient (nearest of the eight neighbours).
-            let (dx, dy) = (g.x.round() as i32, g.y.round() as i32);
-            let (ax, ay) = ((x as i32 + dx) as u32, (y as i32 + dy) as u32);
-            let (bx, by) = ((x as i32 - dx) as u32, (y as i32 - dy) as u32);
-            if m >= mag(ax, ay) && m > mag(bx, by) {
-                out.push((DVec2::new(f64::from(x), f64::from(y)), g));
+            let step = g.y.round() as isize * w as isize + g.x.round() as isize;
+            if m >= mag[i.wrapping_add_signed(step)] && m > mag[i.wrapping_add_signed(-step)] {
+                out.push((DVec2::new(x as f64, y as f64), g));
+            }
+        }
+    }
+    out
+}
+
+/// The Scharr derivatives (x, y) of a `w` × `h` image, continued by its border pixels.
+fn scharr(image: &[f32], (w, h): (usize, usize)) -> (Vec<f32>, Vec<f32>) {
+    let (mut gx, mut gy) = (vec![0f32; w * h], vec![0f32; w * h]);
+    for y in 0..h {
+        let rows = [y.saturating_sub(1), y, (y + 1).min(h - 1)].map(|r| &image[r * w..(r + 1) * w]);
+        for x in 0..w {
+            let (l, r) = (x.saturating_sub(1), (x + 1).min(w - 1));
+            let [a, b, c] = rows;
+            gx[y * w + x] = 3.0 * (a[r] - a[l]) + 10.0 * (b[r] - b[l]) + 3.0 * (c[r] - c[l]);
+            gy[y * w + x] = 3.0 * (c[l] - a[l]) + 10.0 * (c[x] - a[x]) + 3.0 * (c[r] - a[r]);
+        }
+    }
+    (gx, gy)
+}
+
+/// A Gaussian blur of standard deviation `sigma` px of a `w` × `h` image, continued by its border pixels:
+/// imageproc's `gaussian_blur_f32` (its kernel of radius ⌈2σ⌉, normalised), on plain rows.
+fn gaussian_blur(image: &[f32], (w, h): (usize, usize), sigma: f32) -> Vec<f32> {
+    let radius = (2.0 * sigma).ceil() as usize;
+    let mut kernel: Vec<f32> =
+        (0..=2 * radius).map(|i| (-((i as f32 - radius as f32) / sigma).powi(2) / 2.0).exp()).collect();
+    let sum: f32 = kernel.iter().sum();
+    kernel.iter_mut().for_each(|k| *k /= sum);
+    let mut across = vec![0f32; w * h];
+    for (row, out) in image.chunks_exact(w).zip(across.chunks_exact_mut(w)) {
+        for (x, o) in out.iter_mut().enumerate() {
+            *o = kernel.iter().enumerate().map(|(i, k)| k * row[(x + i).saturating_sub(radius).min(w - 1)]).sum();
+        }
+    }
+    let mut out = vec![0f32; w * h];
+    for (y, row) in out.chunks_exact_mut(w).enumerate() {
+        for (i, k) in kernel.iter().enumerate() {
+            let src = (y + i).saturating_sub(radius).min(h - 1);
+            for (o, v) in row.iter_mut().zip(&across[src * w..(src + 1) * w]) {
+                *o += k * v;
             }
         }
     }
@@ -144,30 +180,32 @@ fn band_candidates(
     lo: f64,
     hi: f64,
 ) -> Vec<Candidate> {
-    let mut votes = vec![0f32; w * h];
     let steps = ((hi - lo) / RADIUS_STEP).ceil().max(1.0) as usize;
+    // A full rim of radius d casts 2πd votes at its centre, one per radius step within the pixel's reach:
+    // normalise to ≈ 1.
+    let radii: Vec<(f64, f32)> = (0..=steps)
+        .map(|k| lo + (hi - lo) * k as f64 / steps as f64)
+        .map(|d| (d, (RADIUS_STEP / (std::f64::consts::TAU * d)) as f32))
+        .collect();
+    let mut votes = vec![0f32; w * h];
     for (p, g) in edges {
         for sign in [-1.0, 1.0] {
-            for k in 0..=steps {
-                let d = lo + (hi - lo) * k as f64 / steps as f64;
-                let c = *p + sign * d * *g;
-                let (x, y) = (c.x.round(), c.y.round());
-                if x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h {
-                    // A full rim of radius d casts 2πd votes at its centre, one per radius step within the
-                    // pixel's reach: normalise to ≈ 1.
-                    votes[y as usize * w + x as usize] += (RADIUS_STEP / (std::f64::consts::TAU * d)) as f32;
+            for &(d, weight) in &radii {
+                // The nearest pixel (round half up; > 0 is round(c) ≥ 0).
+                let c = *p + sign * d * *g + DVec2::splat(0.5);
+                if c.x > 0.0 && c.y > 0.0 && (c.x as usize) < w && (c.y as usize) < h {
+                    votes[c.y as usize * w + c.x as usize] += weight;
                 }
             }
         }
     }
-    let votes = ImageBuffer::<Luma<f32>, _>::from_raw(w as u32, h as u32, votes).map(|v| gaussian_blur_f32(&v, 1.0));
-    let Some(votes) = votes else { return Vec::new() };
-    let window = lo.max(2.0) as i64;
+    let votes = gaussian_blur(&votes, (w, h), 1.0);
+    let window = lo.max(2.0) as usize;
     let mut out = Vec::new();
-    for y in 0..h as i64 {
-        for x in 0..w as i64 {
-            let v = votes.get_pixel(x as u32, y as u32)[0];
-            if f64::from(v) < MIN_VOTES * 0.5 || !is_peak(&votes, x, y, window) {
+    for y in 0..h {
+        for x in 0..w {
+            let v = votes[y * w + x];
+            if f64::from(v) < MIN_VOTES * 0.5 || !is_peak(&votes, (w, h), (x, y), window) {
                 continue;
             }
             let centre = DVec2::new(x as f64, y as f64);
@@ -179,13 +217,13 @@ fn band_candidates(
     out
 }
 
-/// Whether (x, y) holds the largest vote within `window` px (ties broken by position).
-fn is_peak(votes: &Grey, x: i64, y: i64, window: i64) -> bool {
-    let v = votes.get_pixel(x as u32, y as u32)[0];
-    let (w, h) = (i64::from(votes.width()), i64::from(votes.height()));
-    for yy in (y - window).max(0)..=(y + window).min(h - 1) {
-        for xx in (x - window).max(0)..=(x + window).min(w - 1) {
-            let o = votes.get_pixel(xx as u32, yy as u32)[0];
+/// Whether (x, y) holds the largest vote of the `w` × `h` image within `window` px (ties broken by
+/// position).
+fn is_peak(votes: &[f32], (w, h): (usize, usize), (x, y): (usize, usize), window: usize) -> bool {
+    let v = votes[y * w + x];
+    for yy in y.saturating_sub(window)..=(y + window).min(h - 1) {
+        let row = &votes[yy * w..(yy + 1) * w];
+        for (xx, &o) in row.iter().enumerate().take((x + window).min(w - 1) + 1).skip(x.saturating_sub(window)) {
             if o > v || (o == v && (yy, xx) < (y, x)) {
                 return false;
             }

@@ -152,30 +152,27 @@ fn ray_peaks(
     peaks
 }
 
-/// The √-compressed colour at `p`, bilinear over a 3 × 3 binomial blur; `None` outside the photo or on
-/// invalid pixels.
+/// The √-compressed colour at `p`, bilinear over a 3 × 3 binomial blur (one 4 × 4 separable kernel: each
+/// pixel read once); `None` outside the photo or on invalid pixels.
 fn smoothed_at(image: &LinearImage, p: DVec2) -> Option<[f64; 3]> {
-    const W: [f64; 3] = [0.25, 0.5, 0.25];
     let (x0, y0) = (p.x.floor(), p.y.floor());
     let (fx, fy) = (p.x - x0, p.y - y0);
+    if x0 < 1.0 || y0 < 1.0 || x0 + 2.0 >= f64::from(image.width) || y0 + 2.0 >= f64::from(image.height) {
+        return None;
+    }
+    let taps = |f: f64| [0.25 * (1.0 - f), 0.5 - 0.25 * f, 0.25 + 0.25 * f, 0.25 * f];
+    let (wx, wy) = (taps(fx), taps(fy));
+    let (x0, y0) = (x0 as u32 - 1, y0 as u32 - 1);
     let mut out = [0.0; 3];
-    for (dy, wy) in [(0.0, 1.0 - fy), (1.0, fy)] {
-        for (dx, wx) in [(0.0, 1.0 - fx), (1.0, fx)] {
-            for (ky, kwy) in W.iter().enumerate() {
-                for (kx, kwx) in W.iter().enumerate() {
-                    let (x, y) = (x0 + dx + kx as f64 - 1.0, y0 + dy + ky as f64 - 1.0);
-                    if x < 0.0 || y < 0.0 || x >= f64::from(image.width) || y >= f64::from(image.height) {
-                        return None;
-                    }
-                    let px = image.get(x as u32, y as u32);
-                    if !(px[3] >= 0.999) {
-                        return None;
-                    }
-                    let w = wy * wx * kwy * kwx;
-                    for c in 0..3 {
-                        out[c] += w * f64::from(px[c]).max(0.0).sqrt();
-                    }
-                }
+    for (ky, wy) in wy.iter().enumerate() {
+        for (kx, wx) in wx.iter().enumerate() {
+            let px = image.get(x0 + kx as u32, y0 + ky as u32);
+            if !(px[3] >= 0.999) {
+                return None;
+            }
+            let w = wy * wx;
+            for c in 0..3 {
+                out[c] += w * f64::from(px[c]).max(0.0).sqrt();
             }
         }
     }
