@@ -89,6 +89,18 @@ fn main() {
                     break;
                 }
                 t_fail += dt;
+                if std::env::var_os("VERBOSE").is_some() {
+                    let l = &located[i];
+                    println!(
+                        "  failed: r {:.1} at {:.0},{:.0}, correlation {:?}, support {:.2}, {:.1} ms",
+                        l.2,
+                        l.1.x,
+                        l.1.y,
+                        l.3,
+                        l.4,
+                        1e3 * dt
+                    );
+                }
             }
         }
         println!("load {}", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());

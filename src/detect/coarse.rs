@@ -101,10 +101,15 @@ fn nearest_per_ray(points: &[(usize, DVec2)], rays: usize, ellipse: &Ellipse, to
 /// radii `lo` and `hi` (frame px), and the outermost one above [`OUTERMOST_FLOOR`].
 fn radial_peaks(image: &LinearImage, frame: &ShapeFrame, rays: usize, lo: f64, hi: f64) -> Vec<Candidate> {
     let step = 0.5;
+    let (c, m) = (frame.center, frame.from_frame);
+    // The samples lie within hi·‖from_frame‖ (Frobenius, an upper bound) of the centre; the blur reads 2 px
+    // farther.
+    let reach = hi * (m.x_axis.length_squared() + m.y_axis.length_squared()).sqrt() + 3.0;
+    let patch = RootPatch::new(image, (c - DVec2::splat(reach), c + DVec2::splat(reach)));
     let per_ray: Vec<Vec<(f64, usize)>> = (0..rays)
         .map(|ray| {
             let dir = DVec2::from_angle(TAU * ray as f64 / rays as f64);
-            ray_peaks(image, frame, dir, (lo, hi, step))
+            ray_peaks(&patch, frame, dir, (lo, hi, step))
         })
         .collect();
     let tops = per_ray.iter().filter_map(|p| p.first().map(|t| t.0));
@@ -126,12 +131,7 @@ fn radial_peaks(image: &LinearImage, frame: &ShapeFrame, rays: usize, lo: f64, h
 }
 
 /// The local maxima (strength, sample index) of the radial derivative along `dir`, strongest first.
-fn ray_peaks(
-    image: &LinearImage,
-    frame: &ShapeFrame,
-    dir: DVec2,
-    (lo, hi, step): (f64, f64, f64),
-) -> Vec<(f64, usize)> {
+fn ray_peaks(image: &RootPatch, frame: &ShapeFrame, dir: DVec2, (lo, hi, step): (f64, f64, f64)) -> Vec<(f64, usize)> {
     let n = ((hi - lo) / step).ceil() as usize + 1;
     let samples: Vec<Option<[f64; 3]>> =
         (0..n).map(|i| smoothed_at(image, frame.to_image(dir * (lo + step * i as f64)))).collect();
@@ -152,27 +152,62 @@ fn ray_peaks(
     peaks
 }
 
+/// The √ of each colour channel (negative values as 0) of the pixels of a box of the photo, each computed
+/// once; invalid pixels (alpha < 1) are marked NaN.
+struct RootPatch {
+    x0: i64,
+    y0: i64,
+    width: usize,
+    height: usize,
+    roots: Vec<[f64; 3]>,
+}
+
+impl RootPatch {
+    /// The pixels of `image` in the box (`lo`, `hi`), clipped to the photo.
+    fn new(image: &LinearImage, (lo, hi): (DVec2, DVec2)) -> Self {
+        let clip = |v: f64, n: u32| v.clamp(0.0, f64::from(n)) as i64;
+        let (x0, y0) = (clip(lo.x.floor(), image.width), clip(lo.y.floor(), image.height));
+        let (x1, y1) = (clip(hi.x.ceil() + 1.0, image.width), clip(hi.y.ceil() + 1.0, image.height));
+        let (width, height) = ((x1 - x0).max(0) as usize, (y1 - y0).max(0) as usize);
+        let mut roots = Vec::with_capacity(width * height);
+        for y in y0..y0 + height as i64 {
+            for x in x0..x0 + width as i64 {
+                let px = image.get(x as u32, y as u32);
+                let root = |v: f32| f64::from(v).max(0.0).sqrt();
+                roots.push(if px[3] >= 0.999 { [root(px[0]), root(px[1]), root(px[2])] } else { [f64::NAN; 3] });
+            }
+        }
+        Self { x0, y0, width, height, roots }
+    }
+
+    /// The roots of pixel (x, y); `None` outside the box or for an invalid pixel.
+    fn get(&self, x: i64, y: i64) -> Option<&[f64; 3]> {
+        let (dx, dy) = (x - self.x0, y - self.y0);
+        if dx < 0 || dy < 0 || dx as usize >= self.width || dy as usize >= self.height {
+            return None;
+        }
+        Some(&self.roots[dy as usize * self.width + dx as usize]).filter(|r| !r[0].is_nan())
+    }
+}
+
 /// The √-compressed colour at `p`, bilinear over a 3 × 3 binomial blur (one 4 × 4 separable kernel: each
 /// pixel read once); `None` outside the photo or on invalid pixels.
-fn smoothed_at(image: &LinearImage, p: DVec2) -> Option<[f64; 3]> {
+fn smoothed_at(patch: &RootPatch, p: DVec2) -> Option<[f64; 3]> {
     let (x0, y0) = (p.x.floor(), p.y.floor());
     let (fx, fy) = (p.x - x0, p.y - y0);
-    if x0 < 1.0 || y0 < 1.0 || x0 + 2.0 >= f64::from(image.width) || y0 + 2.0 >= f64::from(image.height) {
+    if !(x0.abs() < 1e9 && y0.abs() < 1e9) {
         return None;
     }
     let taps = |f: f64| [0.25 * (1.0 - f), 0.5 - 0.25 * f, 0.25 + 0.25 * f, 0.25 * f];
     let (wx, wy) = (taps(fx), taps(fy));
-    let (x0, y0) = (x0 as u32 - 1, y0 as u32 - 1);
+    let (x0, y0) = (x0 as i64 - 1, y0 as i64 - 1);
     let mut out = [0.0; 3];
     for (ky, wy) in wy.iter().enumerate() {
         for (kx, wx) in wx.iter().enumerate() {
-            let px = image.get(x0 + kx as u32, y0 + ky as u32);
-            if !(px[3] >= 0.999) {
-                return None;
-            }
+            let root = patch.get(x0 + kx as i64, y0 + ky as i64)?;
             let w = wy * wx;
             for c in 0..3 {
-                out[c] += w * f64::from(px[c]).max(0.0).sqrt();
+                out[c] += w * root[c];
             }
         }
     }
@@ -204,7 +239,7 @@ fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec
         if centre.length() > reach || (r - r0).abs() > reach {
             continue;
         }
-        let count = hits(candidates, rays, centre, r, tol);
+        let count = hits(candidates, centre, r, tol);
         if best.is_none_or(|(n, _, _)| count > n) {
             best = Some((count, centre, r));
         }
@@ -215,7 +250,7 @@ fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec
     }
     // The silhouette is the outermost closed edge: the rim's own reflection makes a ring a few px inside it
     // that can outvote it. Take the largest radius about the same centre that most rays still agree on.
-    let count_at = |radius: f64| hits(candidates, rays, centre, radius, tol);
+    let count_at = |radius: f64| hits(candidates, centre, radius, tol);
     let outer = (1..=((0.06 * r0 + 3.0) / 0.5) as usize)
         .map(|k| r + 0.5 * k as f64)
         .filter(|&radius| count_at(radius) * 5 >= count * 3)
@@ -223,15 +258,20 @@ fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec
     Some((centre, outer))
 }
 
-/// How many rays have a candidate within `tol` of the circle (`centre`, `r`).
-fn hits(candidates: &[Candidate], rays: usize, centre: DVec2, r: f64, tol: f64) -> usize {
-    let mut hit = vec![false; rays];
+/// How many rays have a candidate within `tol` of the circle (`centre`, `r`) (the candidates come ray by
+/// ray, in order).
+fn hits(candidates: &[Candidate], centre: DVec2, r: f64, tol: f64) -> usize {
+    let (inner, outer) = ((r - tol).max(0.0).powi(2), (r + tol).powi(2));
+    let mut last = None;
+    let mut count = 0;
     for cand in candidates {
-        if ((cand.point - centre).length() - r).abs() <= tol {
-            hit[cand.ray] = true;
+        let d = (cand.point - centre).length_squared();
+        if d >= inner && d <= outer && last != Some(cand.ray) {
+            last = Some(cand.ray);
+            count += 1;
         }
     }
-    hit.iter().filter(|h| **h).count()
+    count
 }
 
 /// The circle through three points; `None` when they are collinear.

@@ -38,18 +38,21 @@ const INSIDE_PX: f64 = 0.3;
 const MIN_SIGNIFICANCE: f64 = 40.0;
 
 /// The drop fitted by one edge pass at `rim` and one more at that fit; `None` when too few sectors have an
-/// edge (less than `refine`'s [`MIN_COVERAGE`] of those measured) or the fit leaves the rim by more than
-/// the search.
+/// edge (less than `refine`'s [`MIN_COVERAGE`] of those measured, in either pass) or the fit leaves the rim
+/// by more than the search.
 #[must_use]
 pub fn fit(image: &LinearImage, rim: &Ellipse, config: &RefineConfig) -> Option<Refined> {
     let sectors = sector_count(rim);
     let stride = sectors.div_ceil(MAX_SECTORS);
     let first = robust_fit(rim, &edges(image, rim, (sectors, stride), SEARCH_PX, config.ior))?;
+    // Not a drop's rim: the second pass adds no sectors to speak of (on the benchmark's frame it rescued
+    // none, and the failed fits were a third of the fitting time).
+    if coverage(&first.1, (sectors, stride)) < MIN_COVERAGE {
+        return None;
+    }
     let (ellipse, used, rejected) =
         robust_fit(&first.0, &edges(image, &first.0, (sectors, stride), SECOND_SEARCH_PX, config.ior))?;
-    let measured = sectors.div_ceil(stride);
-    let covered = used.iter().map(|e| sector_of(e.theta, sectors)).collect::<BTreeSet<_>>().len();
-    let coverage = covered as f64 / measured as f64;
+    let coverage = coverage(&used, (sectors, stride));
     let (a, b, _) = ellipse.axes();
     let (_, rim_b, _) = rim.axes();
     let moved = ellipse.distance_to(rim).max(rim.distance_to(&ellipse));
@@ -71,6 +74,12 @@ pub fn fit(image: &LinearImage, rim: &Ellipse, config: &RefineConfig) -> Option<
         blur_sigma_px: 0.0,
         cone_ellipse_difference_px: difference,
     })
+}
+
+/// The share of the measured sectors (every `stride`-th of `sectors`) with an edge in `used`.
+fn coverage(used: &[SectorEdge], (sectors, stride): (usize, usize)) -> f64 {
+    let covered = used.iter().map(|e| sector_of(e.theta, sectors)).collect::<BTreeSet<_>>().len();
+    covered as f64 / sectors.div_ceil(stride) as f64
 }
 
 /// The significant edges of every `stride`-th of `sectors` sectors within ±`search` px of `ellipse`.
