@@ -2,11 +2,12 @@
 //! renderer (whose exact silhouette circles are the truth): a given circle refined (`--refine`), no circle
 //! (detect's best, `--drop N`), a given circle checked against the photo's edge (`warning:`), and no drop.
 //!
-//! The used circle is compared with the truth within 0.3 px, the bound `tests/refine.rs` asserts for
-//! `refine` on sharp drops of 12–40 px radius from rough circles 5 % off, for the photo's 40 px drop (its
-//! refined circle is 0.22 px from the truth from every rough circle tried). The 18 px drop beside it is
-//! refined only to within 0.05–0.6 px, and detected 2–3 px off: short of the targets (README), so
-//! only what the main job does with it is checked.
+//! The used circle is compared with the truth within 0.3 px: `tests/refine.rs` asserts 0.1 px for `refine`
+//! on a sharp 40 px drop from rough circles 5 % off (on its 8 × 8-sample render) and 0.15 px on a 12 px one;
+//! this photo's 6 × 6 samples, courtyard and 16-bit EXR leave its 40 px drop refined to 0.172 px from each of
+//! six rough circles 5 % off, and detected (one edge pass) to 0.164 px; the 18 px drop beside it to 0.033 and
+//! 0.042 px (measured with `examples/detect_blur_check.rs`). A blurred drop detected without a circle is
+//! refined fully (the last test).
 
 mod common;
 
@@ -271,4 +272,27 @@ fn stereo_refine_refines_both_circles_and_uses_them() {
         println!("drop {}: rough {e_rough:.3} px, refined {e_used:.3} px from the exact circle", k + 1);
         assert!(e_used < e_rough, "drop {}: {used:?} against {truth:?}", k + 1);
     }
+}
+
+/// Defocused by 2 px: detect's one sharp-edge pass is 0.41 px off the 40 px drop (measured,
+/// `examples/detect_blur_check.rs`), so the main job refines the drop it detected fully (refine estimates the
+/// edge's blur σ at 0.37 px) and uses that circle: 0.13 px from the exact one, within the 0.25 px for
+/// 2 px of defocus.
+#[test]
+fn without_a_circle_a_blurred_drop_is_refined_fully() {
+    let camera = Intrinsics::from_focal_px(2400.0, 360, 240, None).unwrap();
+    let z = 50.0;
+    let sphere = sphere_at_pixel(&camera, DVec2::new(170.0, 118.0), z, 40.0 * z / 2400.0);
+    let shot = Shot { samples_per_axis: 4, blur_px: 2.0 };
+    let photo = render_photo(camera, (360, 240), &[sphere], &courtyard(), shot).unwrap();
+    let dir = TempDir::new().unwrap();
+    let path = dir.path().join("blurred.exr");
+    encode_image(&photo.image, &path, BitDepth::Sixteen).unwrap();
+    let (out, _dir, report) = main_job(&path, &[]);
+    let err = text(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("its edge is blurred") && err.contains("refined fully"), "{err}");
+    let used = circle_of(&report.unwrap()["drop"]["circle"]);
+    let e = error(&used, &photo.circles[0]);
+    assert!(e < 0.25, "the used circle {used:?} is {e:.3} px from the exact {:?}", photo.circles[0]);
 }

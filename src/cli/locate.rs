@@ -1,7 +1,7 @@
 //! The circle the main job uses, and what it says about it: the circle given (checked against the photo's
 //! drop edge, with a `warning:` when the edge says otherwise), the given circle refined (`--refine`), or,
-//! with no circle, the drop `detect` ranks N-th (`--drop N`, 1-based as `detect` prints them). `stereo`
-//! shares [`refine_given`].
+//! with no circle, the drop `detect` ranks N-th (`--drop N`, 1-based as `detect` prints them), refined
+//! fully when its edge is blurred. `stereo` shares [`refine_given`].
 
 use super::args::{CameraArgs, DropChoice};
 use crate::detect::refine::{check, circle_difference, CircleCheck};
@@ -201,7 +201,15 @@ fn checked(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Loc
     Located { circle: given, log: Vec::new(), warnings, source, ellipse: None }
 }
 
-/// No circle given: the `rank`-th drop `detect` finds (1-based).
+/// The edge blur σ (px, refine's estimate) from which the main job's detected drop takes the full
+/// refinement's circle instead of `detect`'s one sharp-edge pass. Measured on single drops of 18, 40 and 70
+/// px radius before the courtyard (`examples/detect_blur_check.rs`): sharp and with 1 px of defocus the
+/// estimate is 0.00 px; with 2 px 0.36–0.37 px, where the one pass is 0.39–0.54 px off and the full
+/// refinement 0.13–0.21 px.
+pub const FULL_REFINE_BLUR_PX: f64 = 0.2;
+
+/// No circle given: the `rank`-th drop `detect` finds (1-based), refined fully when its edge is blurred
+/// ([`FULL_REFINE_BLUR_PX`]).
 fn detected(photo: &LinearImage, rank: usize, config: &RefineConfig, info: &SourceInfo) -> Result<Located> {
     let found = detect(photo, &DetectConfig::for_photo(info.width, info.height, *config));
     let size = format!("{}x{} photo", info.width, info.height);
@@ -215,9 +223,20 @@ fn detected(photo: &LinearImage, rank: usize, config: &RefineConfig, info: &Sour
     let Some(d) = found.get(rank - 1) else {
         return Err(Error::invalid("--drop", rank, format!("detect found only {} drops in the {size}", found.len())));
     };
-    let circle = d.refined.circle;
+    let (fit, how) = match refine(photo, &d.refined.circle, config) {
+        Ok(full) if full.blur_sigma_px >= FULL_REFINE_BLUR_PX => {
+            let how = format!(
+                "; its edge is blurred (σ {:.2} px), so refined fully from detect's {}",
+                full.blur_sigma_px,
+                show(&d.refined.circle)
+            );
+            (full, how)
+        }
+        _ => (d.refined.clone(), String::new()),
+    };
+    let circle = fit.circle;
     let line = format!(
-        "drop: detected {} drop{}; using #{rank}, {} (score {:.2}){}",
+        "drop: detected {} drop{}; using #{rank}, {} (score {:.2}){how}{}",
         found.len(),
         if found.len() == 1 { "" } else { "s" },
         show(&circle),
@@ -233,5 +252,5 @@ fn detected(photo: &LinearImage, rank: usize, config: &RefineConfig, info: &Sour
         score: Some(d.score),
         drops_found: Some(found.len()),
     };
-    Ok(Located { circle, log: vec![line], warnings: Vec::new(), source, ellipse: Some(d.refined.ellipse) })
+    Ok(Located { circle, log: vec![line], warnings: Vec::new(), source, ellipse: Some(fit.ellipse) })
 }

@@ -138,9 +138,16 @@ fn gaussian_blur(image: &[f32], (w, h): (usize, usize), sigma: f32) -> Vec<f32> 
     let sum: f32 = kernel.iter().sum();
     kernel.iter_mut().for_each(|k| *k /= sum);
     let mut across = vec![0f32; w * h];
+    let inner = radius..w.saturating_sub(radius).max(radius);
     for (row, out) in image.chunks_exact(w).zip(across.chunks_exact_mut(w)) {
-        for (x, o) in out.iter_mut().enumerate() {
-            *o = kernel.iter().enumerate().map(|(i, k)| k * row[(x + i).saturating_sub(radius).min(w - 1)]).sum();
+        // Tap by tap over the row's inner part (vectorised), then its margins with the border continued.
+        for (i, k) in kernel.iter().enumerate() {
+            for (o, v) in out[inner.clone()].iter_mut().zip(&row[i..]) {
+                *o += k * v;
+            }
+        }
+        for x in (0..inner.start.min(w)).chain(inner.end..w) {
+            out[x] = kernel.iter().enumerate().map(|(i, k)| k * row[(x + i).saturating_sub(radius).min(w - 1)]).sum();
         }
     }
     let mut out = vec![0f32; w * h];
