@@ -90,8 +90,9 @@ fn detect_finds_the_drops_of_two_small_rain_frames_and_nothing_else() {
 /// (`cargo test --release --test detect -- --ignored --nocapture`). Measured at commit time (2 cores, load
 /// 10, one thread): recall 1.00 / 1.00 / 1.00 / 1.00 of the drops ≥ 6 px for seeds 11 / 23 / 7 / 3,
 /// precision 1.00 on each, median circle error 0.156 / 0.147 / 0.231 / 0.116 px (the 0.15 on seed 11
-/// is not reached: the edge model's bias, see `refine`), detect 0.4–0.5 s of CPU each. Ignored for its time
-/// (the four renders).
+/// is not reached: the edge model's bias, see `refine`), detect 0.4–0.5 s of CPU each (re-measured after the
+/// faster candidates and rims and one_pass's coverage gate: the same detections and errors, 0.45–0.48 s at
+/// load 9.4). Ignored for its time (the four renders).
 #[test]
 #[ignore]
 fn detect_finds_the_drops_of_rain_frames() {
