@@ -5,6 +5,7 @@
 //! f64 and f32 taps.
 //!
 //!     cargo bench --bench map_cpu
+//!     cargo bench --bench map_cpu -- apply    # the applies only
 //!
 //! Each build is repeated until it has used 2 s of CPU time on its thread (the thread's CPU clock,
 //! `accuracy::cpu_time`); prints the CPU time per build and the ratio.
@@ -44,19 +45,22 @@ fn main() {
     let config = MapConfig::default();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     pool.install(|| {
-        let run =
-            |model: &DropModel, size| cpu_per_call(|| drop(WarpMap::build(model, &view(size), (640, 480), &config)));
-        let (Some(n), Some(p), Some(p1024)) = (run(&newton, 512), run(&profiled, 512), run(&profiled, 1024)) else {
-            println!("skipped: no thread CPU clock on this system");
-            return;
-        };
-        println!(
-            "map build, 1 thread, CPU time per build (load {}):",
-            std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim()
-        );
-        println!("  512x512 bracketed Newton per pixel: {:8.2} ms", 1e3 * n);
-        println!("  512x512 angle profile:              {:8.2} ms  ({:.1}x faster)", 1e3 * p, n / p);
-        println!("  1024x1024 angle profile:            {:8.2} ms", 1e3 * p1024);
+        let load = || std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim().to_string();
+        if std::env::args().any(|a| a == "apply") {
+            println!("apply only, 1 thread, CPU time per call (load {}):", load());
+        } else {
+            let run = |model: &DropModel, size| {
+                cpu_per_call(|| drop(WarpMap::build(model, &view(size), (640, 480), &config)))
+            };
+            let (Some(n), Some(p), Some(p1024)) = (run(&newton, 512), run(&profiled, 512), run(&profiled, 1024)) else {
+                println!("skipped: no thread CPU clock on this system");
+                return;
+            };
+            println!("map build, 1 thread, CPU time per build (load {}):", load());
+            println!("  512x512 bracketed Newton per pixel: {:8.2} ms", 1e3 * n);
+            println!("  512x512 angle profile:              {:8.2} ms  ({:.1}x faster)", 1e3 * p, n / p);
+            println!("  1024x1024 angle profile:            {:8.2} ms", 1e3 * p1024);
+        }
         let sample = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
         let photo = decode_image(&sample).unwrap().image;
         for precision in [Precision::F64, Precision::F32] {

@@ -19,10 +19,9 @@ pub use percentile::{median, percentile, percentile_of_sorted};
 pub use quadrature::simpson_nodes;
 pub use roots::{bisect, scan_roots};
 
-/// The arithmetic the interpolation weights need, for f32 and f64 alike.
+/// The arithmetic the interpolation weights need, for f32 and f64 alike (and for SIMD lanes of them).
 pub trait Real:
     Copy
-    + PartialOrd
     + std::ops::Add<Output = Self>
     + std::ops::Sub<Output = Self>
     + std::ops::Mul<Output = Self>

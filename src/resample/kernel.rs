@@ -199,6 +199,19 @@ impl Interpolation {
 #[must_use]
 #[inline(always)]
 pub(super) fn sample_n<const N: usize>(image: &LinearImage, x: f64, y: f64) -> [f32; 4] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    if N == 4 {
+        if let Some(acc) = super::bicubic_sse2::sample_f64(image, x, y) {
+            return clamped(acc);
+        }
+    }
+    sample_n_generic::<N>(image, x, y)
+}
+
+/// [`sample_n`] without the bicubic interior fast path (the reference it equals bit for bit).
+#[must_use]
+#[inline(always)]
+fn sample_n_generic<const N: usize>(image: &LinearImage, x: f64, y: f64) -> [f32; 4] {
     let kernel = const { Interpolation::with_taps(N) };
     let (x0, wx) = kernel.weights(x);
     let (y0, wy) = kernel.weights(y);
@@ -209,16 +222,29 @@ pub(super) fn sample_n<const N: usize>(image: &LinearImage, x: f64, y: f64) -> [
 #[must_use]
 #[inline(always)]
 pub(super) fn sample_n_f32<const N: usize>(image: &LinearImage, x: f32, y: f32) -> [f32; 4] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    if N == 4 {
+        if let Some(acc) = super::bicubic_sse2::sample_f32(image, x, y) {
+            return clamped(acc);
+        }
+    }
+    sample_n_f32_generic::<N>(image, x, y)
+}
+
+/// [`sample_n_f32`] without the bicubic interior fast path.
+#[must_use]
+#[inline(always)]
+fn sample_n_f32_generic<const N: usize>(image: &LinearImage, x: f32, y: f32) -> [f32; 4] {
     let kernel = const { Interpolation::with_taps(N) };
     let (x0, wx) = kernel.weights_f32(x);
     let (y0, wy) = kernel.weights_f32(y);
     clamped(gather_n::<N>(image, (x0, y0), &wx, &wy))
 }
 
-/// Colour clamped at 0, alpha to [0, 1].
+/// Colour clamped at 0, alpha to [0, 1], in one vector max and min (NaN becomes 0: the second operand).
 #[inline(always)]
 fn clamped(acc: Vec4) -> [f32; 4] {
-    [acc.x.max(0.0), acc.y.max(0.0), acc.z.max(0.0), acc.w.clamp(0.0, 1.0)]
+    acc.max(Vec4::ZERO).min(Vec4::new(f32::INFINITY, f32::INFINITY, f32::INFINITY, 1.0)).to_array()
 }
 
 /// ⌊x⌋ as an integer without the libm call `f64::floor` compiles to on baseline x86-64 (8 % of `apply` for
@@ -362,6 +388,46 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_bicubic_interior_fast_path_gives_the_generic_paths_bits() {
+        // Positions over the whole image and beyond (border taps, outside, NaN, ±∞, far away), on texels
+        // with zeros and negative weights (−0 products): the SSE2 path where it applies, the generic path
+        // elsewhere, the same bits either way, f64 and f32.
+        let (w, h) = (37u32, 29u32);
+        let mut img = LinearImage::filled(w, h, [0.0; 4]);
+        for y in 0..h {
+            for x in 0..w {
+                let v = ((x * 7 + y * 13) % 11) as f32 * 0.137;
+                img.set(x, y, [v, (v * 3.1).fract(), if (x + y) % 5 == 0 { 0.0 } else { 1.0 / (1.0 + v) }, 0.9]);
+            }
+        }
+        let mut positions: Vec<(f64, f64)> = (0..20_000)
+            .map(|k| {
+                let (a, b) = ((f64::from(k) * 0.618_033_988_749).fract(), (f64::from(k) * 0.754_877_666_2).fract());
+                (a * 45.0 - 4.0, b * 37.0 - 4.0)
+            })
+            .collect();
+        let edges = [1.0, 1.0 - 1e-12, f64::from(w) - 2.0, f64::from(w) - 2.0 - 1e-12, 2.0, 0.0, -0.0];
+        positions.extend(edges.iter().flat_map(|&x| edges.iter().map(move |&y| (x, y.min(f64::from(h) - 2.5)))));
+        positions.extend([(f64::NAN, 5.0), (5.0, f64::NAN), (f64::INFINITY, 5.0), (5.0, -1e300), (3e9, 3.0)]);
+        let mut fast = 0;
+        for &(x, y) in &positions {
+            let (a, b) = (sample_n::<4>(&img, x, y), sample_n_generic::<4>(&img, x, y));
+            assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits), "f64 at ({x}, {y}): {a:?} vs {b:?}");
+            let (xf, yf) = (x as f32, y as f32);
+            let (a, b) = (sample_n_f32::<4>(&img, xf, yf), sample_n_f32_generic::<4>(&img, xf, yf));
+            assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits), "f32 at ({xf}, {yf}): {a:?} vs {b:?}");
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+            {
+                fast += usize::from(super::super::bicubic_sse2::sample_f64(&img, x, y).is_some());
+            }
+        }
+        #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+        // The interior is x ∈ [1, 35) of [−4, 41) and y ∈ [1, 27) of [−4, 33): 53 % of the 20 000.
+        assert!(fast > 10_000 && fast < 11_300, "{fast} of {} positions took the fast path", positions.len());
+        let _ = fast;
     }
 
     #[test]

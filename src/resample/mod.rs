@@ -5,6 +5,8 @@
 //! or more samples, each with its radiometric gain and trust. Where an output pixel covers more than one
 //! input pixel the map supersamples it adaptively (footprint-aware filtering); `supersample` sets a minimum.
 
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+mod bicubic_sse2;
 pub mod kernel;
 mod trust_profile;
 mod view_rays;

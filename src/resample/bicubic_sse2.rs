@@ -1,0 +1,152 @@
+//! The bicubic sample of a position whose 4 × 4 taps all lie inside the image (nearly every sample of a
+//! view) on x86-64's baseline SSE2: x and y side by side in the two lanes of one register for the interior
+//! test, the floors (truncation, both ≥ 1 there), the fractions and the Catmull–Rom weights
+//! (`numeric::catmull_rom_weights` itself, on lane vectors), the weights kept in registers and the texels
+//! read as four row slices without per-tap clamping.
+//!
+//! The same operations in the same order as the generic path (`kernel::gather_n` after the scalar weights),
+//! so the same bits: `kernel`'s tests compare the two over interior, border, NaN and far positions. The
+//! intrinsics are `unsafe` to call outside a function with a `target_feature` (which could not be inlined
+//! into the pixel loop); this module is compiled only where SSE2 is enabled (`cfg` in `resample/mod.rs`),
+//! which every x86-64 target is, and its one pointer read stays inside a bounds-checked slice.
+
+use crate::image_buf::LinearImage;
+use crate::numeric::{catmull_rom_weights, Real};
+use core::arch::x86_64::{
+    __m128, __m128d, __m128i, _mm_add_pd, _mm_add_ps, _mm_and_pd, _mm_and_ps, _mm_cmpge_pd, _mm_cmpge_ps, _mm_cmplt_pd,
+    _mm_cmplt_ps, _mm_cvtepi32_pd, _mm_cvtepi32_ps, _mm_cvtpd_ps, _mm_cvtsi128_si32, _mm_cvttpd_epi32,
+    _mm_cvttps_epi32, _mm_loadu_ps, _mm_movelh_ps, _mm_movemask_pd, _mm_movemask_ps, _mm_mul_pd, _mm_mul_ps,
+    _mm_set1_pd, _mm_set1_ps, _mm_set_pd, _mm_set_ps, _mm_setzero_ps, _mm_shuffle_epi32, _mm_shuffle_ps, _mm_sub_pd,
+    _mm_sub_ps, _mm_xor_pd, _mm_xor_ps,
+};
+use glam::Vec4;
+use std::ops::{Add, Mul, Neg, Sub};
+
+/// Two f64 lanes: x and y.
+#[derive(Clone, Copy)]
+struct F64x2(__m128d);
+
+/// Four f32 lanes, of which the first two (x and y) are used.
+#[derive(Clone, Copy)]
+struct F32x4(__m128);
+
+/// Lane-wise arithmetic, each lane the scalar IEEE operation (no fused multiply-add).
+macro_rules! lanes {
+    ($t:ident, $add:ident, $sub:ident, $mul:ident, $xor:ident, $set1:ident, $of:expr) => {
+        impl Add for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn add(self, o: Self) -> Self {
+                // SAFETY: SSE2 is enabled (the module's cfg).
+                Self(unsafe { $add(self.0, o.0) })
+            }
+        }
+        impl Sub for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn sub(self, o: Self) -> Self {
+                // SAFETY: SSE2 is enabled (the module's cfg).
+                Self(unsafe { $sub(self.0, o.0) })
+            }
+        }
+        impl Mul for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn mul(self, o: Self) -> Self {
+                // SAFETY: SSE2 is enabled (the module's cfg).
+                Self(unsafe { $mul(self.0, o.0) })
+            }
+        }
+        impl Neg for $t {
+            type Output = Self;
+            /// The sign bit flipped, as scalar negation does.
+            #[inline(always)]
+            fn neg(self) -> Self {
+                // SAFETY: SSE2 is enabled (the module's cfg).
+                Self(unsafe { $xor(self.0, $set1($of(-0.0))) })
+            }
+        }
+        impl Real for $t {
+            #[inline(always)]
+            fn of(x: f64) -> Self {
+                // SAFETY: SSE2 is enabled (the module's cfg).
+                Self(unsafe { $set1($of(x)) })
+            }
+        }
+    };
+}
+
+lanes!(F64x2, _mm_add_pd, _mm_sub_pd, _mm_mul_pd, _mm_xor_pd, _mm_set1_pd, f64::from);
+lanes!(F32x4, _mm_add_ps, _mm_sub_ps, _mm_mul_ps, _mm_xor_ps, _mm_set1_ps, |x: f64| x as f32);
+
+/// The bicubic sample at (`x`, `y`) with weights in f64 rounded to f32, unclamped; `None` when a tap
+/// falls outside the image or a coordinate is NaN (the caller's generic path handles those).
+#[inline(always)]
+pub(super) fn sample_f64(image: &LinearImage, x: f64, y: f64) -> Option<Vec4> {
+    // SAFETY: SSE2 is enabled (the module's cfg); no pointers.
+    unsafe {
+        let xy = _mm_set_pd(y, x);
+        let high = _mm_set_pd(f64::from(image.height) - 2.0, f64::from(image.width) - 2.0);
+        let inside = _mm_and_pd(_mm_cmpge_pd(xy, _mm_set1_pd(1.0)), _mm_cmplt_pd(xy, high));
+        if _mm_movemask_pd(inside) != 0b11 {
+            return None;
+        }
+        let floor = _mm_cvttpd_epi32(xy);
+        let weights = catmull_rom_weights(F64x2(_mm_sub_pd(xy, _mm_cvtepi32_pd(floor))));
+        let [w0, w1, w2, w3] = weights.map(|w| _mm_cvtpd_ps(w.0));
+        Some(gather(image, floor, _mm_movelh_ps(w0, w1), _mm_movelh_ps(w2, w3)))
+    }
+}
+
+/// [`sample_f64`] with the position and the weights in f32.
+#[inline(always)]
+pub(super) fn sample_f32(image: &LinearImage, x: f32, y: f32) -> Option<Vec4> {
+    // SAFETY: SSE2 is enabled (the module's cfg); no pointers.
+    unsafe {
+        let xy = _mm_set_ps(1.0, 1.0, y, x);
+        let high = _mm_set_ps(2.0, 2.0, image.height as f32 - 2.0, image.width as f32 - 2.0);
+        let inside = _mm_and_ps(_mm_cmpge_ps(xy, _mm_set1_ps(1.0)), _mm_cmplt_ps(xy, high));
+        if _mm_movemask_ps(inside) != 0b1111 {
+            return None;
+        }
+        let floor = _mm_cvttps_epi32(xy);
+        let weights = catmull_rom_weights(F32x4(_mm_sub_ps(xy, _mm_cvtepi32_ps(floor))));
+        let [w0, w1, w2, w3] = weights.map(|w| w.0);
+        Some(gather(image, floor, _mm_movelh_ps(w0, w1), _mm_movelh_ps(w2, w3)))
+    }
+}
+
+/// Σ_j wy[j] Σ_i wx[i] p(x0 + i, y0 + j) for the taps from (⌊x⌋ − 1, ⌊y⌋ − 1) ≥ (0, 0), the floors in
+/// `floor`'s first two lanes, the weights as `[wx0, wy0, wx1, wy1]` and `[wx2, wy2, wx3, wy3]`:
+/// `kernel::gather_n`'s sums in its order. The 4 × 4 block is bounds-checked once, as one slice from its
+/// first texel to its last.
+#[inline(always)]
+fn gather(image: &LinearImage, floor: __m128i, low: __m128, high: __m128) -> Vec4 {
+    let width = image.width as usize;
+    // SAFETY: SSE2 is enabled (the module's cfg); the loads read inside `block` (j · width + i ≤
+    // 3 · width + 3 < its length).
+    unsafe {
+        let x0 = _mm_cvtsi128_si32(floor) as usize - 1;
+        let y0 = _mm_cvtsi128_si32(_mm_shuffle_epi32::<0b01>(floor)) as usize - 1;
+        let block = &image.pixels[y0 * width + x0..][..3 * width + 4];
+        let wx = [lane::<0x00>(low), lane::<0xAA>(low), lane::<0x00>(high), lane::<0xAA>(high)];
+        let wy = [lane::<0x55>(low), lane::<0xFF>(low), lane::<0x55>(high), lane::<0xFF>(high)];
+        let mut acc = _mm_setzero_ps();
+        for (j, wyj) in wy.into_iter().enumerate() {
+            let row = block.as_ptr().add(j * width).cast::<f32>();
+            let mut row_acc = _mm_setzero_ps();
+            for (i, wxi) in wx.into_iter().enumerate() {
+                row_acc = _mm_add_ps(row_acc, _mm_mul_ps(_mm_loadu_ps(row.add(4 * i)), wxi));
+            }
+            acc = _mm_add_ps(acc, _mm_mul_ps(row_acc, wyj));
+        }
+        Vec4::from(acc)
+    }
+}
+
+/// One lane of `v` in all four (`MASK` repeats the lane's index).
+#[inline(always)]
+fn lane<const MASK: i32>(v: __m128) -> __m128 {
+    // SAFETY: SSE2 is enabled (the module's cfg); no pointers.
+    unsafe { _mm_shuffle_ps::<MASK>(v, v) }
+}
