@@ -10,14 +10,15 @@
 //! into the pixel loop); this module is compiled only where SSE2 is enabled (`cfg` in `resample/mod.rs`),
 //! which every x86-64 target is, and its one pointer read stays inside a bounds-checked slice.
 
+use super::kernel::clamped;
 use crate::image_buf::LinearImage;
 use crate::numeric::{catmull_rom_weights, Real};
 use core::arch::x86_64::{
     __m128, __m128d, __m128i, _mm_add_pd, _mm_add_ps, _mm_and_pd, _mm_and_ps, _mm_cmpge_pd, _mm_cmpge_ps, _mm_cmplt_pd,
     _mm_cmplt_ps, _mm_cvtepi32_pd, _mm_cvtepi32_ps, _mm_cvtpd_ps, _mm_cvtsi128_si32, _mm_cvttpd_epi32,
     _mm_cvttps_epi32, _mm_loadu_ps, _mm_movelh_ps, _mm_movemask_pd, _mm_movemask_ps, _mm_mul_pd, _mm_mul_ps,
-    _mm_set1_pd, _mm_set1_ps, _mm_set_pd, _mm_set_ps, _mm_setzero_ps, _mm_shuffle_epi32, _mm_shuffle_ps, _mm_sub_pd,
-    _mm_sub_ps, _mm_xor_pd, _mm_xor_ps,
+    _mm_set1_pd, _mm_set1_ps, _mm_set_pd, _mm_set_ps, _mm_shuffle_epi32, _mm_shuffle_ps, _mm_sub_pd, _mm_sub_ps,
+    _mm_xor_pd, _mm_xor_ps,
 };
 use glam::Vec4;
 use std::ops::{Add, Mul, Neg, Sub};
@@ -79,10 +80,35 @@ macro_rules! lanes {
 lanes!(F64x2, _mm_add_pd, _mm_sub_pd, _mm_mul_pd, _mm_xor_pd, _mm_set1_pd, f64::from);
 lanes!(F32x4, _mm_add_ps, _mm_sub_ps, _mm_mul_ps, _mm_xor_ps, _mm_set1_ps, |x: f64| x as f32);
 
-/// The bicubic sample at (`x`, `y`) with weights in f64 rounded to f32, unclamped; `None` when a tap
-/// falls outside the image or a coordinate is NaN (the caller's generic path handles those).
+/// A bicubic sample's 4 × 4 block and its weights, ready to gather: computing these for a batch of
+/// pixels before gathering any lets the processor overlap the pixels' weight chains (apply's rows).
+#[derive(Clone, Copy)]
+pub(super) struct Block {
+    /// Index of the block's first texel, (⌊x⌋ − 1, ⌊y⌋ − 1).
+    first: usize,
+    /// `[wx0, wy0, wx1, wy1]`.
+    low: __m128,
+    /// `[wx2, wy2, wx3, wy3]`.
+    high: __m128,
+}
+
+/// The bicubic sample at (`x`, `y`) with weights in f64 rounded to f32, clamped as `kernel` clamps;
+/// `None` when a tap falls outside the image or a coordinate is NaN (the caller's generic path handles
+/// those).
 #[inline(always)]
-pub(super) fn sample_f64(image: &LinearImage, x: f64, y: f64) -> Option<Vec4> {
+pub(super) fn sample_f64(image: &LinearImage, x: f64, y: f64) -> Option<[f32; 4]> {
+    block_f64(image, x, y).map(|b| gather(image, &b))
+}
+
+/// [`sample_f64`] with the position and the weights in f32.
+#[inline(always)]
+pub(super) fn sample_f32(image: &LinearImage, x: f32, y: f32) -> Option<[f32; 4]> {
+    block_f32(image, x, y).map(|b| gather(image, &b))
+}
+
+/// The block and weights of [`sample_f64`].
+#[inline(always)]
+pub(super) fn block_f64(image: &LinearImage, x: f64, y: f64) -> Option<Block> {
     // SAFETY: SSE2 is enabled (the module's cfg); no pointers.
     unsafe {
         let xy = _mm_set_pd(y, x);
@@ -94,13 +120,13 @@ pub(super) fn sample_f64(image: &LinearImage, x: f64, y: f64) -> Option<Vec4> {
         let floor = _mm_cvttpd_epi32(xy);
         let weights = catmull_rom_weights(F64x2(_mm_sub_pd(xy, _mm_cvtepi32_pd(floor))));
         let [w0, w1, w2, w3] = weights.map(|w| _mm_cvtpd_ps(w.0));
-        Some(gather(image, floor, _mm_movelh_ps(w0, w1), _mm_movelh_ps(w2, w3)))
+        Some(block(image, floor, _mm_movelh_ps(w0, w1), _mm_movelh_ps(w2, w3)))
     }
 }
 
-/// [`sample_f64`] with the position and the weights in f32.
+/// The block and weights of [`sample_f32`].
 #[inline(always)]
-pub(super) fn sample_f32(image: &LinearImage, x: f32, y: f32) -> Option<Vec4> {
+pub(super) fn block_f32(image: &LinearImage, x: f32, y: f32) -> Option<Block> {
     // SAFETY: SSE2 is enabled (the module's cfg); no pointers.
     unsafe {
         let xy = _mm_set_ps(1.0, 1.0, y, x);
@@ -112,38 +138,43 @@ pub(super) fn sample_f32(image: &LinearImage, x: f32, y: f32) -> Option<Vec4> {
         let floor = _mm_cvttps_epi32(xy);
         let weights = catmull_rom_weights(F32x4(_mm_sub_ps(xy, _mm_cvtepi32_ps(floor))));
         let [w0, w1, w2, w3] = weights.map(|w| w.0);
-        Some(gather(image, floor, _mm_movelh_ps(w0, w1), _mm_movelh_ps(w2, w3)))
+        Some(block(image, floor, _mm_movelh_ps(w0, w1), _mm_movelh_ps(w2, w3)))
     }
 }
 
-/// Σ_j wy[j] Σ_i wx[i] p(x0 + i, y0 + j) for the taps from (⌊x⌋ − 1, ⌊y⌋ − 1) ≥ (0, 0), the floors in
-/// `floor`'s first two lanes, the weights as `[wx0, wy0, wx1, wy1]` and `[wx2, wy2, wx3, wy3]`:
-/// `kernel::gather_n`'s sums in its order. The 4 × 4 block is bounds-checked once, as one slice from its
-/// first texel to its last.
+/// The block from (⌊x⌋ − 1, ⌊y⌋ − 1) ≥ (0, 0), the floors in `floor`'s first two lanes.
 #[inline(always)]
-fn gather(image: &LinearImage, floor: __m128i, low: __m128, high: __m128) -> Vec4 {
+fn block(image: &LinearImage, floor: __m128i, low: __m128, high: __m128) -> Block {
+    // SAFETY: SSE2 is enabled (the module's cfg); no pointers.
+    let (x0, y0) = unsafe {
+        (_mm_cvtsi128_si32(floor) as usize - 1, _mm_cvtsi128_si32(_mm_shuffle_epi32::<0b01>(floor)) as usize - 1)
+    };
+    Block { first: y0 * image.width as usize + x0, low, high }
+}
+
+/// Σ_j wy[j] Σ_i wx[i] p(x0 + i, y0 + j) over `b`'s block, clamped (colour at 0, alpha to [0, 1]):
+/// `kernel::gather_n`'s sums in its order and `kernel`'s clamp, the same bits. The generic sums start from
+/// 0 (`0 + a·w + …`); these start from the first product, which differs only where a sum is −0 (0 + −0 is
+/// +0), and the clamp's `max(v, +0)` returns its second operand for either zero, so not after it. The
+/// block is bounds-checked once, as one slice from its first texel to its last.
+#[inline(always)]
+pub(super) fn gather(image: &LinearImage, b: &Block) -> [f32; 4] {
     let width = image.width as usize;
+    let block = &image.pixels[b.first..][..3 * width + 4];
     // SAFETY: SSE2 is enabled (the module's cfg); the loads read inside `block` (j · width + i ≤
     // 3 · width + 3 < its length).
     unsafe {
-        let x0 = _mm_cvtsi128_si32(floor) as usize - 1;
-        let y0 = _mm_cvtsi128_si32(_mm_shuffle_epi32::<0b01>(floor)) as usize - 1;
-        let block = &image.pixels[y0 * width + x0..][..3 * width + 4];
-        let wx = [lane::<0x00>(low), lane::<0xAA>(low), lane::<0x00>(high), lane::<0xAA>(high)];
-        let wy = [lane::<0x55>(low), lane::<0xFF>(low), lane::<0x55>(high), lane::<0xFF>(high)];
-        let mut acc = _mm_setzero_ps();
-        for (j, wyj) in wy.into_iter().enumerate() {
+        let wx = [lane::<0x00>(b.low), lane::<0xAA>(b.low), lane::<0x00>(b.high), lane::<0xAA>(b.high)];
+        let wy = [lane::<0x55>(b.low), lane::<0xFF>(b.low), lane::<0x55>(b.high), lane::<0xFF>(b.high)];
+        let row_sum = |j: usize| {
             let row = block.as_ptr().add(j * width).cast::<f32>();
-            let mut row_acc = _mm_setzero_ps();
-            for (i, wxi) in wx.into_iter().enumerate() {
-                row_acc = _mm_add_ps(row_acc, _mm_mul_ps(_mm_loadu_ps(row.add(4 * i)), wxi));
-            }
-            acc = _mm_add_ps(acc, _mm_mul_ps(row_acc, wyj));
-        }
-        Vec4::from(acc)
+            let texel = |i: usize| _mm_mul_ps(_mm_loadu_ps(row.add(4 * i)), wx[i]);
+            _mm_mul_ps(_mm_add_ps(_mm_add_ps(_mm_add_ps(texel(0), texel(1)), texel(2)), texel(3)), wy[j])
+        };
+        let acc = _mm_add_ps(_mm_add_ps(_mm_add_ps(row_sum(0), row_sum(1)), row_sum(2)), row_sum(3));
+        clamped(Vec4::from(acc))
     }
 }
-
 /// One lane of `v` in all four (`MASK` repeats the lane's index).
 #[inline(always)]
 fn lane<const MASK: i32>(v: __m128) -> __m128 {

@@ -68,14 +68,14 @@ impl Interpolation {
                 let base = floor_i64(x);
                 let cubic = catmull_rom_weights(x - base as f64);
                 w.iter_mut().zip(cubic).for_each(|(w, c)| *w = c as f32);
-                (base - 1, w)
+                (base.saturating_sub(1), w)
             }
             _ => {
                 let n = self.taps() as i64;
-                let base = floor_i64(x) - (n / 2 - 1);
+                let base = floor_i64(x).saturating_sub(n / 2 - 1);
                 let mut sum = 0.0;
                 for (k, wk) in w.iter_mut().enumerate().take(n as usize) {
-                    let t = x - (base + k as i64) as f64;
+                    let t = x - base.saturating_add(k as i64) as f64;
                     let v = self.kernel(t);
                     *wk = v as f32;
                     sum += v;
@@ -133,13 +133,13 @@ impl Interpolation {
             Self::Bicubic => {
                 let base = floor_f32(x);
                 w[..4].copy_from_slice(&catmull_rom_weights(x - base));
-                (base as i64 - 1, w)
+                ((base as i64).saturating_sub(1), w)
             }
             Self::Lanczos3 => {
-                let base = floor_i64(f64::from(x)) - 2;
+                let base = floor_i64(f64::from(x)).saturating_sub(2);
                 let mut sum = 0.0f32;
                 for (k, wk) in w.iter_mut().enumerate() {
-                    let t = (x - (base + k as i64) as f32).abs();
+                    let t = (x - base.saturating_add(k as i64) as f32).abs();
                     *wk = if t < 1e-6 {
                         1.0
                     } else if t < 3.0 {
@@ -201,8 +201,8 @@ impl Interpolation {
 pub(super) fn sample_n<const N: usize>(image: &LinearImage, x: f64, y: f64) -> [f32; 4] {
     #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     if N == 4 {
-        if let Some(acc) = super::bicubic_sse2::sample_f64(image, x, y) {
-            return clamped(acc);
+        if let Some(v) = super::bicubic_sse2::sample_f64(image, x, y) {
+            return v;
         }
     }
     sample_n_generic::<N>(image, x, y)
@@ -224,8 +224,8 @@ fn sample_n_generic<const N: usize>(image: &LinearImage, x: f64, y: f64) -> [f32
 pub(super) fn sample_n_f32<const N: usize>(image: &LinearImage, x: f32, y: f32) -> [f32; 4] {
     #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     if N == 4 {
-        if let Some(acc) = super::bicubic_sse2::sample_f32(image, x, y) {
-            return clamped(acc);
+        if let Some(v) = super::bicubic_sse2::sample_f32(image, x, y) {
+            return v;
         }
     }
     sample_n_f32_generic::<N>(image, x, y)
@@ -241,9 +241,10 @@ fn sample_n_f32_generic<const N: usize>(image: &LinearImage, x: f32, y: f32) -> 
     clamped(gather_n::<N>(image, (x0, y0), &wx, &wy))
 }
 
-/// Colour clamped at 0, alpha to [0, 1], in one vector max and min (NaN becomes 0: the second operand).
+/// Colour clamped at 0, alpha to [0, 1], in one vector max and min (NaN becomes 0, and −0 becomes +0:
+/// `max` returns its second operand for NaN and for two zeros).
 #[inline(always)]
-fn clamped(acc: Vec4) -> [f32; 4] {
+pub(super) fn clamped(acc: Vec4) -> [f32; 4] {
     acc.max(Vec4::ZERO).min(Vec4::new(f32::INFINITY, f32::INFINITY, f32::INFINITY, 1.0)).to_array()
 }
 
@@ -277,14 +278,15 @@ fn floor_f32(x: f32) -> f32 {
 }
 
 /// Σ_j wy[j] Σ_i wx[i] p(x0 + i, y0 + j) over N × N taps: straight slices inside the image, clamped indices
-/// at its border (the same sums in the same order either way, so both give identical results). A texel is
+/// at its border (the same sums in the same order either way, so both give identical results); indices
+/// saturate rather than wrap, so that far positions (±∞, 1e300) read the edge instead of panicking. A texel is
 /// one 4-lane vector (glam's `Vec4`, SSE2 on x86-64): one multiply and one add per tap, no fused multiply-add,
 /// so the sums are the same bits on every machine.
 #[inline(always)]
 fn gather_n<const N: usize>(image: &LinearImage, (x0, y0): (i64, i64), wx: &[f32; 6], wy: &[f32; 6]) -> Vec4 {
     let (w, h) = (i64::from(image.width), i64::from(image.height));
     let mut acc = Vec4::ZERO;
-    let interior = x0 >= 0 && y0 >= 0 && x0 + N as i64 <= w && y0 + N as i64 <= h;
+    let interior = x0 >= 0 && y0 >= 0 && x0 <= w - N as i64 && y0 <= h - N as i64;
     for (j, &wyj) in wy.iter().enumerate().take(N) {
         let mut row_acc = Vec4::ZERO;
         if interior {
@@ -294,9 +296,9 @@ fn gather_n<const N: usize>(image: &LinearImage, (x0, y0): (i64, i64), wx: &[f32
                 row_acc += Vec4::from_array(*p) * wxi;
             }
         } else {
-            let row = image.row((y0 + j as i64).clamp(0, h - 1) as u32);
+            let row = image.row(y0.saturating_add(j as i64).clamp(0, h - 1) as u32);
             for (i, &wxi) in wx.iter().enumerate().take(N) {
-                row_acc += Vec4::from_array(row[(x0 + i as i64).clamp(0, w - 1) as usize]) * wxi;
+                row_acc += Vec4::from_array(row[x0.saturating_add(i as i64).clamp(0, w - 1) as usize]) * wxi;
             }
         }
         acc += row_acc * wyj;

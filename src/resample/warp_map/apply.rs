@@ -1,7 +1,10 @@
 //! Applying a map: each output pixel the gain-weighted mean of its taps, alpha the mean trust weight times
-//! the photo's alpha; pixels in parallel (at least a row per task), each on its own, so the same bits for
-//! any number of threads. The kernel is fixed at compile time per map (`sample_n::<N>`), and the pixels are
-//! collected straight into the view's buffer: no zero fill first, one write per pixel.
+//! the photo's alpha; rows in parallel, each pixel on its own, so the same bits for any number of threads.
+//! The kernel is fixed at compile time per map (`sample_n::<N>`); rows are written straight into the
+//! view's buffer (no zero fill first, one write per pixel). Bicubic rows on x86-64 take their one-sample
+//! pixels in batches: first every pixel's 4 × 4 block and weights, then the gathers, so that the
+//! processor overlaps the pixels' dependency chains (one pixel's weights and gather at a time left it
+//! waiting on their latency); the same functions, so the same bits.
 
 use super::{MapTap, TapSet, Taps, WarpMap};
 use crate::error::{Error, Result};
@@ -9,6 +12,10 @@ use crate::image_buf::LinearImage;
 use crate::resample::kernel::Interpolation;
 use glam::Vec4;
 use rayon::prelude::*;
+use std::mem::MaybeUninit;
+
+/// One output row being written.
+type Row<'a> = &'a mut [MaybeUninit<[f32; 4]>];
 
 impl WarpMap {
     /// Resamples `photo` (linear light, of the size the map was built for) into the view.
@@ -31,21 +38,72 @@ impl WarpMap {
 
     /// [`Self::apply`] with the kernel of `N` taps per axis fixed at compile time.
     fn apply_n<const N: usize>(&self, photo: &LinearImage) -> Vec<[f32; 4]> {
+        #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+        if N == 4 {
+            use crate::resample::bicubic_sse2::{block_f32, block_f64};
+            return match &self.taps {
+                Taps::F64(t) => self.rows(|first, row| {
+                    self.bicubic_row(photo, t, first, row, |tap| block_f64(photo, tap.pos.x, tap.pos.y))
+                }),
+                Taps::F32(t) => {
+                    self.rows(|first, row| self.bicubic_row(photo, t, first, row, |tap| block_f32(photo, tap.x, tap.y)))
+                }
+            };
+        }
         match &self.taps {
-            Taps::F64(t) => self.resample::<N, _>(photo, t),
-            Taps::F32(t) => self.resample::<N, _>(photo, t),
+            Taps::F64(t) => self.rows(|first, row| self.row::<N, _>(photo, t, first, row)),
+            Taps::F32(t) => self.rows(|first, row| self.row::<N, _>(photo, t, first, row)),
         }
     }
 
-    /// Every output pixel, in parallel tasks of at least one row, written once into the returned buffer.
-    fn resample<const N: usize, T: MapTap + Sync>(&self, photo: &LinearImage, taps: &TapSet<T>) -> Vec<[f32; 4]> {
-        let mut pixels = Vec::new();
-        (0..self.subsamples.len())
-            .into_par_iter()
-            .with_min_len(self.width.max(1) as usize)
-            .map(|i| self.pixel::<N, T>(photo, taps, i))
-            .collect_into_vec(&mut pixels);
+    /// The view's pixels, each row written by `write_row(index of its first pixel, row)` in parallel into
+    /// the buffer's uninitialised capacity.
+    fn rows(&self, write_row: impl Fn(usize, Row) + Sync) -> Vec<[f32; 4]> {
+        let (w, n) = ((self.width as usize).max(1), self.subsamples.len());
+        let mut pixels = Vec::with_capacity(n);
+        pixels.spare_capacity_mut()[..n].par_chunks_mut(w).enumerate().for_each(|(y, row)| write_row(y * w, row));
+        // SAFETY: the rows cover the first n slots of the capacity, and every row function writes each
+        // of its slots (`row`, `bicubic_row`: one write per pixel, in a loop over the whole row).
+        unsafe { pixels.set_len(n) };
         pixels
+    }
+
+    /// One output row from its first pixel's index `first`, pixel by pixel.
+    fn row<const N: usize, T: MapTap>(&self, photo: &LinearImage, taps: &TapSet<T>, first: usize, row: Row) {
+        for (k, px) in row.iter_mut().enumerate() {
+            px.write(self.pixel::<N, T>(photo, taps, first + k));
+        }
+    }
+
+    /// One bicubic output row in batches: the blocks and weights (`block`) of the batch's one-sample
+    /// pixels whose taps are inside the photo, then each pixel's value: a gather of its block, or
+    /// [`Self::pixel`] for the others (supersampled, empty, or at the photo's border).
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    fn bicubic_row<T: MapTap>(
+        &self,
+        photo: &LinearImage,
+        taps: &TapSet<T>,
+        first: usize,
+        row: Row,
+        block: impl Fn(&T) -> Option<crate::resample::bicubic_sse2::Block>,
+    ) {
+        const BATCH: usize = 32;
+        for (c, out) in row.chunks_mut(BATCH).enumerate() {
+            let start = first + c * BATCH;
+            let (subsamples, centres) = (&self.subsamples[start..start + out.len()], &taps.centres[start..]);
+            let mut blocks = [None; BATCH];
+            for ((b, &n), centre) in blocks.iter_mut().zip(subsamples).zip(centres) {
+                if n == 1 && centre.gain() != 0.0 {
+                    *b = block(centre);
+                }
+            }
+            for (k, (px, b)) in out.iter_mut().zip(&blocks).enumerate() {
+                px.write(match b {
+                    Some(b) => one_sample(&centres[k], crate::resample::bicubic_sse2::gather(photo, b)),
+                    None => self.pixel::<4, T>(photo, taps, start + k),
+                });
+            }
+        }
     }
 
     /// Output pixel `i`: the gain-weighted mean of its taps, alpha the mean over its sub-samples (missing
@@ -55,15 +113,8 @@ impl WarpMap {
     fn pixel<const N: usize, T: MapTap>(&self, photo: &LinearImage, taps: &TapSet<T>, i: usize) -> [f32; 4] {
         let n = self.subsamples[i];
         if n == 1 {
-            // One sample (most pixels): the loop below with its sums of one term and its divisions by 1,
-            // written out as one product per channel, bit for bit the same (0 + x keeps x's sign of 0).
-            let centre = taps.centres[i];
-            let gain = centre.gain();
-            if gain == 0.0 {
-                return [0.0; 4];
-            }
-            let v = Vec4::from_array(centre.sample::<N>(photo));
-            return (Vec4::ZERO + Vec4::new(gain, gain, gain, centre.weight()) * v).to_array();
+            let centre = &taps.centres[i];
+            return if centre.gain() == 0.0 { [0.0; 4] } else { one_sample(centre, centre.sample::<N>(photo)) };
         }
         let extra = &taps.extra[self.starts[i] as usize..self.starts[i + 1] as usize];
         if extra.is_empty() {
@@ -81,4 +132,13 @@ impl WarpMap {
         let inv = 1.0 / extra.len() as f32;
         [rgb[0] * inv, rgb[1] * inv, rgb[2] * inv, alpha / f32::from(n)]
     }
+}
+
+/// A one-sample pixel from its tap and the photo's value `v` there: the general mean with its sums of one
+/// term and its divisions by 1 written out as one product per channel, bit for bit the same (0 + x keeps
+/// x's sign of 0).
+#[inline(always)]
+fn one_sample<T: MapTap>(tap: &T, v: [f32; 4]) -> [f32; 4] {
+    let gain = tap.gain();
+    (Vec4::ZERO + Vec4::new(gain, gain, gain, tap.weight()) * Vec4::from_array(v)).to_array()
 }
