@@ -8,9 +8,10 @@
 //!     cargo bench --bench map_cpu -- apply    # the applies only
 //!
 //! Each build is repeated until it has used 2 s of CPU time on its thread (the thread's CPU clock,
-//! `accuracy::cpu_time`); prints the CPU time per build and the ratio.
+//! `accuracy::cpu_time`); prints the CPU time per build and the ratio. Each apply is also run on 2 threads
+//! for 2 s of wall time: wall and process CPU time per call, whose ratio is the threads' average occupancy.
 
-use drop_undistort::accuracy::cpu_time::thread_cpu_seconds;
+use drop_undistort::accuracy::cpu_time::{process_cpu_seconds, thread_cpu_seconds};
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::drop::{DropCircle, DropFrame, DropModel, InverseMethod, PerspectiveModel};
 use drop_undistort::io::decode_image;
@@ -68,6 +69,30 @@ fn main() {
             let map = WarpMap::build(&profiled, &view(1024), (640, 480), &config);
             let t = cpu_per_call(|| drop(map.apply(&photo).unwrap())).unwrap_or(f64::NAN);
             println!("  apply 1024x1024 bicubic, {precision:?} taps: {:8.2} ms", 1e3 * t);
+            let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+            if let Some((wall, cpu)) = two.install(|| wall_and_cpu_per_call(|| drop(map.apply(&photo).unwrap()))) {
+                println!(
+                    "    on 2 threads: {:.2} ms wall, {:.2} ms CPU of the process ({:.2} threads busy on average)",
+                    1e3 * wall,
+                    1e3 * cpu,
+                    cpu / wall
+                );
+            }
         }
     });
+}
+
+/// Wall and process CPU seconds per call of `f`, over calls adding up to at least 2 s of wall time: on an
+/// idle machine CPU / wall is how many threads were busy (a serial part lowers it), on a loaded one the
+/// wall time mostly measures the other work.
+fn wall_and_cpu_per_call(mut f: impl FnMut()) -> Option<(f64, f64)> {
+    f();
+    let (start, cpu) = (std::time::Instant::now(), process_cpu_seconds()?);
+    let mut calls = 0u32;
+    while start.elapsed().as_secs_f64() < 2.0 {
+        f();
+        calls += 1;
+    }
+    let n = f64::from(calls);
+    Some((start.elapsed().as_secs_f64() / n, (process_cpu_seconds()? - cpu) / n))
 }
