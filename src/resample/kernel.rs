@@ -182,6 +182,28 @@ impl Interpolation {
         }
     }
 
+    /// [`Self::sample`] without the bicubic interior fast path (the reference its tests compare with).
+    #[cfg(test)]
+    pub(super) fn sample_generic(self, image: &LinearImage, x: f64, y: f64) -> [f32; 4] {
+        match self {
+            Self::Nearest => sample_n_generic::<1>(image, x, y),
+            Self::Bilinear => sample_n_generic::<2>(image, x, y),
+            Self::Bicubic => sample_n_generic::<4>(image, x, y),
+            Self::Lanczos3 => sample_n_generic::<6>(image, x, y),
+        }
+    }
+
+    /// [`Self::sample_f32`] without the bicubic interior fast path.
+    #[cfg(test)]
+    pub(super) fn sample_f32_generic(self, image: &LinearImage, x: f32, y: f32) -> [f32; 4] {
+        match self {
+            Self::Nearest => sample_n_f32_generic::<1>(image, x, y),
+            Self::Bilinear => sample_n_f32_generic::<2>(image, x, y),
+            Self::Bicubic => sample_n_f32_generic::<4>(image, x, y),
+            Self::Lanczos3 => sample_n_f32_generic::<6>(image, x, y),
+        }
+    }
+
     /// The kernel with `n` taps per axis (1, 2, 4 or 6).
     #[inline(always)]
     const fn with_taps(n: usize) -> Self {

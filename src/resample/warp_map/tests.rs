@@ -116,27 +116,35 @@ fn every_centre_tap_is_the_models_own_pixel_with_its_gain_and_trust() {
 #[test]
 fn apply_equals_the_plain_mean_of_every_pixels_samples_bit_for_bit() {
     // The reference is apply's general loop for every pixel (gain-weighted mean of the taps, alpha over
-    // the sub-samples), without the one-sample shortcut: both paths must give the same bits, for f64 and
-    // f32 taps, on a view with one-sample pixels, supersampled pixels and empty ones.
+    // the sub-samples), without the one-sample shortcut, the row batches or the bicubic fast path (the
+    // kernel's generic code): all must give the same bits, for f64 and f32 taps, on views with one-sample
+    // pixels, supersampled pixels and empty ones, on a textured photo and on the bundled sample (the
+    // benchmarks' 1024 × 1024 view).
     let model = readme_model();
-    let photo = textured(640, 480);
+    let textured = textured(640, 480);
+    let sample =
+        crate::io::decode_image(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png"))
+            .unwrap()
+            .image;
     let (mut single, mut several) = (0, 0);
-    for (view, precision) in [
-        (forward(60.0, 440, 330), Precision::F64),
-        (forward(150.0, 96, 72), Precision::F64),
-        (forward(60.0, 440, 330), Precision::F32),
+    for (view, precision, photo) in [
+        (forward(60.0, 440, 330), Precision::F64, &textured),
+        (forward(150.0, 96, 72), Precision::F64, &textured),
+        (forward(60.0, 440, 330), Precision::F32, &textured),
+        (forward(60.0, 1024, 1024), Precision::F64, &sample),
+        (forward(60.0, 512, 512), Precision::F32, &sample),
     ] {
         let map = WarpMap::build(&model, &view, (640, 480), &MapConfig { precision, ..MapConfig::default() });
-        let out = map.apply(&photo).unwrap();
+        let out = map.apply(photo).unwrap();
         for (i, px) in out.pixels.iter().enumerate() {
             let samples: Vec<([f32; 4], f32, f32)> = match &map.taps {
                 Taps::F64(_) => taps_of(&map, i)
                     .iter()
-                    .map(|t| (map.interpolation.sample(&photo, t.pos.x, t.pos.y), t.gain, t.weight))
+                    .map(|t| (map.interpolation.sample_generic(photo, t.pos.x, t.pos.y), t.gain, t.weight))
                     .collect(),
                 Taps::F32(_) => taps32_of(&map, i)
                     .iter()
-                    .map(|t| (map.interpolation.sample_f32(&photo, t.x, t.y), t.gain, t.weight))
+                    .map(|t| (map.interpolation.sample_f32_generic(photo, t.x, t.y), t.gain, t.weight))
                     .collect(),
             };
             let mut want = [0.0f32; 4];
