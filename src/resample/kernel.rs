@@ -68,14 +68,14 @@ impl Interpolation {
                 let base = floor_i64(x);
                 let cubic = catmull_rom_weights(x - base as f64);
                 w.iter_mut().zip(cubic).for_each(|(w, c)| *w = c as f32);
-                (base - 1, w)
+                (base.saturating_sub(1), w)
             }
             _ => {
                 let n = self.taps() as i64;
-                let base = floor_i64(x) - (n / 2 - 1);
+                let base = floor_i64(x).saturating_sub(n / 2 - 1);
                 let mut sum = 0.0;
                 for (k, wk) in w.iter_mut().enumerate().take(n as usize) {
-                    let t = x - (base + k as i64) as f64;
+                    let t = x - base.saturating_add(k as i64) as f64;
                     let v = self.kernel(t);
                     *wk = v as f32;
                     sum += v;
@@ -133,13 +133,13 @@ impl Interpolation {
             Self::Bicubic => {
                 let base = floor_f32(x);
                 w[..4].copy_from_slice(&catmull_rom_weights(x - base));
-                (base as i64 - 1, w)
+                ((base as i64).saturating_sub(1), w)
             }
             Self::Lanczos3 => {
-                let base = floor_i64(f64::from(x)) - 2;
+                let base = floor_i64(f64::from(x)).saturating_sub(2);
                 let mut sum = 0.0f32;
                 for (k, wk) in w.iter_mut().enumerate() {
-                    let t = (x - (base + k as i64) as f32).abs();
+                    let t = (x - base.saturating_add(k as i64) as f32).abs();
                     *wk = if t < 1e-6 {
                         1.0
                     } else if t < 3.0 {
@@ -182,6 +182,28 @@ impl Interpolation {
         }
     }
 
+    /// [`Self::sample`] without the bicubic interior fast path (the reference its tests compare with).
+    #[cfg(test)]
+    pub(super) fn sample_generic(self, image: &LinearImage, x: f64, y: f64) -> [f32; 4] {
+        match self {
+            Self::Nearest => sample_n_generic::<1>(image, x, y),
+            Self::Bilinear => sample_n_generic::<2>(image, x, y),
+            Self::Bicubic => sample_n_generic::<4>(image, x, y),
+            Self::Lanczos3 => sample_n_generic::<6>(image, x, y),
+        }
+    }
+
+    /// [`Self::sample_f32`] without the bicubic interior fast path.
+    #[cfg(test)]
+    pub(super) fn sample_f32_generic(self, image: &LinearImage, x: f32, y: f32) -> [f32; 4] {
+        match self {
+            Self::Nearest => sample_n_f32_generic::<1>(image, x, y),
+            Self::Bilinear => sample_n_f32_generic::<2>(image, x, y),
+            Self::Bicubic => sample_n_f32_generic::<4>(image, x, y),
+            Self::Lanczos3 => sample_n_f32_generic::<6>(image, x, y),
+        }
+    }
+
     /// The kernel with `n` taps per axis (1, 2, 4 or 6).
     #[inline(always)]
     const fn with_taps(n: usize) -> Self {
@@ -199,6 +221,19 @@ impl Interpolation {
 #[must_use]
 #[inline(always)]
 pub(super) fn sample_n<const N: usize>(image: &LinearImage, x: f64, y: f64) -> [f32; 4] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    if N == 4 {
+        if let Some(v) = super::bicubic_sse2::sample_f64(image, x, y) {
+            return v;
+        }
+    }
+    sample_n_generic::<N>(image, x, y)
+}
+
+/// [`sample_n`] without the bicubic interior fast path (the reference it equals bit for bit).
+#[must_use]
+#[inline(always)]
+fn sample_n_generic<const N: usize>(image: &LinearImage, x: f64, y: f64) -> [f32; 4] {
     let kernel = const { Interpolation::with_taps(N) };
     let (x0, wx) = kernel.weights(x);
     let (y0, wy) = kernel.weights(y);
@@ -209,16 +244,30 @@ pub(super) fn sample_n<const N: usize>(image: &LinearImage, x: f64, y: f64) -> [
 #[must_use]
 #[inline(always)]
 pub(super) fn sample_n_f32<const N: usize>(image: &LinearImage, x: f32, y: f32) -> [f32; 4] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    if N == 4 {
+        if let Some(v) = super::bicubic_sse2::sample_f32(image, x, y) {
+            return v;
+        }
+    }
+    sample_n_f32_generic::<N>(image, x, y)
+}
+
+/// [`sample_n_f32`] without the bicubic interior fast path.
+#[must_use]
+#[inline(always)]
+fn sample_n_f32_generic<const N: usize>(image: &LinearImage, x: f32, y: f32) -> [f32; 4] {
     let kernel = const { Interpolation::with_taps(N) };
     let (x0, wx) = kernel.weights_f32(x);
     let (y0, wy) = kernel.weights_f32(y);
     clamped(gather_n::<N>(image, (x0, y0), &wx, &wy))
 }
 
-/// Colour clamped at 0, alpha to [0, 1].
+/// Colour clamped at 0, alpha to [0, 1], in one vector max and min (NaN becomes 0, and −0 becomes +0:
+/// `max` returns its second operand for NaN and for two zeros).
 #[inline(always)]
-fn clamped(acc: Vec4) -> [f32; 4] {
-    [acc.x.max(0.0), acc.y.max(0.0), acc.z.max(0.0), acc.w.clamp(0.0, 1.0)]
+pub(super) fn clamped(acc: Vec4) -> [f32; 4] {
+    acc.max(Vec4::ZERO).min(Vec4::new(f32::INFINITY, f32::INFINITY, f32::INFINITY, 1.0)).to_array()
 }
 
 /// ⌊x⌋ as an integer without the libm call `f64::floor` compiles to on baseline x86-64 (8 % of `apply` for
@@ -251,14 +300,15 @@ fn floor_f32(x: f32) -> f32 {
 }
 
 /// Σ_j wy[j] Σ_i wx[i] p(x0 + i, y0 + j) over N × N taps: straight slices inside the image, clamped indices
-/// at its border (the same sums in the same order either way, so both give identical results). A texel is
+/// at its border (the same sums in the same order either way, so both give identical results); indices
+/// saturate rather than wrap, so that far positions (±∞, 1e300) read the edge instead of panicking. A texel is
 /// one 4-lane vector (glam's `Vec4`, SSE2 on x86-64): one multiply and one add per tap, no fused multiply-add,
 /// so the sums are the same bits on every machine.
 #[inline(always)]
 fn gather_n<const N: usize>(image: &LinearImage, (x0, y0): (i64, i64), wx: &[f32; 6], wy: &[f32; 6]) -> Vec4 {
     let (w, h) = (i64::from(image.width), i64::from(image.height));
     let mut acc = Vec4::ZERO;
-    let interior = x0 >= 0 && y0 >= 0 && x0 + N as i64 <= w && y0 + N as i64 <= h;
+    let interior = x0 >= 0 && y0 >= 0 && x0 <= w - N as i64 && y0 <= h - N as i64;
     for (j, &wyj) in wy.iter().enumerate().take(N) {
         let mut row_acc = Vec4::ZERO;
         if interior {
@@ -268,9 +318,9 @@ fn gather_n<const N: usize>(image: &LinearImage, (x0, y0): (i64, i64), wx: &[f32
                 row_acc += Vec4::from_array(*p) * wxi;
             }
         } else {
-            let row = image.row((y0 + j as i64).clamp(0, h - 1) as u32);
+            let row = image.row(y0.saturating_add(j as i64).clamp(0, h - 1) as u32);
             for (i, &wxi) in wx.iter().enumerate().take(N) {
-                row_acc += Vec4::from_array(row[(x0 + i as i64).clamp(0, w - 1) as usize]) * wxi;
+                row_acc += Vec4::from_array(row[x0.saturating_add(i as i64).clamp(0, w - 1) as usize]) * wxi;
             }
         }
         acc += row_acc * wyj;
@@ -362,6 +412,46 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_bicubic_interior_fast_path_gives_the_generic_paths_bits() {
+        // Positions over the whole image and beyond (border taps, outside, NaN, ±∞, far away), on texels
+        // with zeros and negative weights (−0 products): the SSE2 path where it applies, the generic path
+        // elsewhere, the same bits either way, f64 and f32.
+        let (w, h) = (37u32, 29u32);
+        let mut img = LinearImage::filled(w, h, [0.0; 4]);
+        for y in 0..h {
+            for x in 0..w {
+                let v = ((x * 7 + y * 13) % 11) as f32 * 0.137;
+                img.set(x, y, [v, (v * 3.1).fract(), if (x + y) % 5 == 0 { 0.0 } else { 1.0 / (1.0 + v) }, 0.9]);
+            }
+        }
+        let mut positions: Vec<(f64, f64)> = (0..20_000)
+            .map(|k| {
+                let (a, b) = ((f64::from(k) * 0.618_033_988_749).fract(), (f64::from(k) * 0.754_877_666_2).fract());
+                (a * 45.0 - 4.0, b * 37.0 - 4.0)
+            })
+            .collect();
+        let edges = [1.0, 1.0 - 1e-12, f64::from(w) - 2.0, f64::from(w) - 2.0 - 1e-12, 2.0, 0.0, -0.0];
+        positions.extend(edges.iter().flat_map(|&x| edges.iter().map(move |&y| (x, y.min(f64::from(h) - 2.5)))));
+        positions.extend([(f64::NAN, 5.0), (5.0, f64::NAN), (f64::INFINITY, 5.0), (5.0, -1e300), (3e9, 3.0)]);
+        let mut fast = 0;
+        for &(x, y) in &positions {
+            let (a, b) = (sample_n::<4>(&img, x, y), sample_n_generic::<4>(&img, x, y));
+            assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits), "f64 at ({x}, {y}): {a:?} vs {b:?}");
+            let (xf, yf) = (x as f32, y as f32);
+            let (a, b) = (sample_n_f32::<4>(&img, xf, yf), sample_n_f32_generic::<4>(&img, xf, yf));
+            assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits), "f32 at ({xf}, {yf}): {a:?} vs {b:?}");
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+            {
+                fast += usize::from(super::super::bicubic_sse2::sample_f64(&img, x, y).is_some());
+            }
+        }
+        #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+        // The interior is x ∈ [1, 35) of [−4, 41) and y ∈ [1, 27) of [−4, 33): 53 % of the 20 000.
+        assert!(fast > 10_000 && fast < 11_300, "{fast} of {} positions took the fast path", positions.len());
+        let _ = fast;
     }
 
     #[test]
