@@ -189,3 +189,67 @@ fn defocus_is_called_for_by_the_circle_of_confusion() {
     assert!((soft.get(121, 100)[0] - 1.0).abs() > 0.01, "the blurred drop reaches it: {}", soft.get(121, 100)[0]);
     assert!((soft.get(130, 100)[0] - 1.0).abs() < 1e-6, "beyond the blur");
 }
+
+/// Issue 12, "effect estimates use the real shape": a strongly flattened drop (spheroid:0.6, side on) is
+/// judged by its own trusted region. Its interior (the pilot pixels that decide) is exactly the pixels all of
+/// whose 3 × 3 rays the main job trusts along their own refraction paths, as an undistorted view weighs them
+/// (`Correction::path_trust` with the path's T and R and the map's sampling density, found here through the
+/// shaped drop's model); neither the equal-volume sphere's trusted disc nor the rule the estimator had before
+/// (every ray's T at least the sphere's T at its trusted impact) gives that set.
+#[test]
+fn a_flattened_drops_interior_is_where_the_main_job_trusts_its_own_paths() {
+    use drop_undistort::camera::Intrinsics;
+    use drop_undistort::optics::{internal_transfer, Polarization, Sphere};
+    use drop_undistort::radiometry::Correction;
+    use drop_undistort::render::effects::estimate;
+    use drop_undistort::render::{DropShape, DropSpec, EnvironmentMap, World};
+    use drop_undistort::resample::Interpolation;
+    use drop_undistort::shape::{SamplingConfig, Shape, ShapedDrop, ShapedDropModel};
+    use glam::{DVec2, DVec3};
+    use std::sync::Arc;
+
+    let (size, ior, a) = (96, 1.333, 1.5);
+    let camera = Intrinsics::from_focal_px(1000.0, size, size, None).unwrap();
+    let profile = Arc::new(Shape::Spheroid { q: 0.6 }.profile(a).unwrap());
+    let centre = DVec3::new(0.0, 0.0, 60.0);
+    let spec = DropSpec { sphere: Sphere { center: centre, radius: a }, ior };
+    let shape = DropShape { profile: Arc::clone(&profile), axis: -DVec3::Y, needle: None };
+    let drop = RenderDrop { shape: Some(shape), ..RenderDrop::still(spec) };
+    let config = RenderConfig::new(camera, size, size);
+    let world = World::at_infinity(EnvironmentMap::Constant([0.5, 0.6, 0.7]));
+    let est = estimate(&config, &[drop], &world, None, 1.0);
+
+    let shaped = ShapedDrop { profile, center: centre, axis: -DVec3::Y, radius: a };
+    let model = ShapedDropModel::new(camera, shaped, ior, SamplingConfig::default()).unwrap();
+    let reach = Interpolation::default().support_radius() / model.radius_px();
+    let s_trust = trusted_impact(ior, model.radius_px());
+    let t_trust = internal_transfer(s_trust, ior, 0, Polarization::Exact);
+    let correction = Correction::default();
+    let (mut own, mut before, mut disc) = (0, 0, 0);
+    let c = camera.pixel_of_ray(centre).unwrap();
+    for y in 0..size {
+        for x in 0..size {
+            let p = DVec2::new(f64::from(x), f64::from(y));
+            let rays: Vec<DVec2> =
+                (0..9).map(|k| p + DVec2::new(f64::from(k % 3) - 1.0, f64::from(k / 3) - 1.0) / 3.0).collect();
+            let trusted = |q: &DVec2| match (model.pixel_to_scene(*q), model.path_radiometry(*q)) {
+                (Ok(seen), Ok(path)) => correction.path_trust(&path, seen.impact, reach) > 0.0,
+                _ => false,
+            };
+            let bright = |q: &DVec2| model.path_radiometry(*q).is_ok_and(|path| path.transmittance >= t_trust);
+            own += usize::from(rays.iter().all(trusted));
+            before += usize::from(rays.iter().all(bright));
+            disc += usize::from((p - c).length() <= s_trust * model.radius_px() - std::f64::consts::FRAC_1_SQRT_2);
+        }
+    }
+    eprintln!(
+        "spheroid:0.6 side-on: interior {} pilot pixels, rim {}; trusted along its own paths {own}; by the sphere's \
+         T(s_trust) {before}; the sphere's trusted disc {disc}",
+        est.interior.pixels, est.rim.pixels
+    );
+    assert!(own > 500, "{own} trusted pixels");
+    assert_eq!(est.interior.pixels, own, "the interior is the main job's trusted region of the drop's own paths");
+    for (what, other) in [("the sphere's T(s_trust)", before), ("the sphere's disc", disc)] {
+        assert!(own.abs_diff(other) * 20 > own, "{what} gives {other} pixels against {own}: not told apart");
+    }
+}

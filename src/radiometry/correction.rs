@@ -13,10 +13,13 @@
 //! A sample's trust is the smallest of the four weights: continuous and non-increasing in s.
 //!
 //! A drop that is not a sphere has no T(s): its light path's transfer depends on both interfaces, whose
-//! planes of incidence differ. The exact tracer then gives each sample its [`PathRadiometry`] (the path's
-//! T, exact and scalar, and the front surface's R at its entry), and [`Correction::path_gain`] and
-//! [`Correction::path_trust`] use those in place of the sphere's; for a sphere's values
-//! ([`PathRadiometry::sphere`]) they are [`Correction::gain`] and [`Correction::trust`] bit for bit.
+//! planes of incidence differ, and its map is not radially symmetric. The exact tracer then gives each
+//! sample its [`PathRadiometry`] (the path's T, exact and scalar, the front surface's R at its entry, and the
+//! map's own sampling density there: the fewest photo pixels per radian of scene direction, in any
+//! direction, over the most at the drop's centre, from the Jacobian of the exit direction with respect to
+//! the photo position), and [`Correction::path_gain`] and [`Correction::path_trust`] use those in place of
+//! the sphere's; for a sphere's values ([`PathRadiometry::sphere`], whose density is
+//! [`relative_sampling_density`]) they are [`Correction::gain`] and [`Correction::trust`] bit for bit.
 
 use crate::optics::{deflection_refraction, deflection_refraction_ds, specular_transfer, transmittance, Polarization};
 use serde::Serialize;
@@ -31,6 +34,11 @@ pub struct PathRadiometry {
     /// The unpolarized reflectance R of the front surface at the path's entry: the specular light from the
     /// camera's side that adds to the sample and that undistortion cannot remove.
     pub reflectance: f64,
+    /// The map's angular sampling density at the sample relative to the drop's centre: the fewest photo
+    /// pixels per radian of scene direction (the smallest singular value of d pixel / d direction) over the
+    /// most at the centre's pixel (its largest), so that 1/density is how many times a view sized to the
+    /// centre's finest pitch magnifies a photo pixel there. For a sphere [`relative_sampling_density`].
+    pub relative_density: f64,
 }
 
 impl PathRadiometry {
@@ -41,6 +49,7 @@ impl PathRadiometry {
             transmittance: transmittance(impact, ior, Polarization::Exact),
             transmittance_scalar: transmittance(impact, ior, Polarization::Scalar),
             reflectance: specular_transfer(impact, ior),
+            relative_density: relative_sampling_density(impact, ior),
         }
     }
 
@@ -114,24 +123,26 @@ impl Correction {
     #[must_use]
     pub fn trust(&self, impact: f64, ior: f64, kernel_reach: f64) -> f32 {
         let t = transmittance(impact, ior, self.transmittance.unwrap_or_default());
-        self.trust_of(t, specular_transfer(impact, ior), impact, ior, kernel_reach)
+        let density = relative_sampling_density(impact, ior);
+        self.trust_of([t, specular_transfer(impact, ior), density], impact, kernel_reach)
     }
 
-    /// How far a sample whose path is `path` is trusted: [`Self::trust`] with the path's T and R in place of
-    /// the sphere's T(s) and R(s) (the sampling density and the kernel's reach stay functions of the entry's
-    /// sin i, `impact`). Equal to [`Self::trust`] for a sphere's path.
+    /// How far a sample whose path is `path` is trusted: [`Self::trust`] with the path's T, R and sampling
+    /// density in place of the sphere's T(s), R(s) and density at s (the kernel's reach stays a function of
+    /// the entry's sin i, `impact`). Equal to [`Self::trust`] for a sphere's path.
     #[must_use]
-    pub fn path_trust(&self, path: &PathRadiometry, impact: f64, ior: f64, kernel_reach: f64) -> f32 {
+    pub fn path_trust(&self, path: &PathRadiometry, impact: f64, kernel_reach: f64) -> f32 {
         let t = path.transmittance_for(self.transmittance.unwrap_or_default());
-        self.trust_of(t, path.reflectance, impact, ior, kernel_reach)
+        self.trust_of([t, path.reflectance, path.relative_density], impact, kernel_reach)
     }
 
-    /// The smallest of the four criteria's weights for transfer `t` and reflectance `r` at impact `impact`.
-    fn trust_of(&self, t: f64, r: f64, impact: f64, ior: f64, kernel_reach: f64) -> f32 {
+    /// The smallest of the four criteria's weights for transfer t, reflectance r and relative sampling
+    /// density d at impact `impact`.
+    fn trust_of(&self, [t, r, d]: [f64; 3], impact: f64, kernel_reach: f64) -> f32 {
         let ratios = [
             t / self.min_transmittance,
             self.max_specular_ratio * t / r,
-            relative_sampling_density(impact, ior) / self.min_relative_density,
+            d / self.min_relative_density,
             (1.0 - impact) / kernel_reach,
         ];
         ratios.into_iter().map(|r| ramp(r, self.trust_margin)).fold(1.0, f64::min) as f32
@@ -251,7 +262,7 @@ mod tests {
                     let s = f64::from(k) / 20_000.0;
                     let path = PathRadiometry::sphere(s, ior);
                     assert_eq!(correction.path_gain(&path).to_bits(), correction.gain(s, ior).to_bits(), "s {s}");
-                    let (a, b) = (correction.path_trust(&path, s, ior, reach), correction.trust(s, ior, reach));
+                    let (a, b) = (correction.path_trust(&path, s, reach), correction.trust(s, ior, reach));
                     assert_eq!(a.to_bits(), b.to_bits(), "μ {ior}, s {s}: {a} vs {b}");
                 }
             }
@@ -267,14 +278,29 @@ mod tests {
         let sphere = PathRadiometry::sphere(0.0, WATER);
         let dark = PathRadiometry { transmittance: 0.6 * sphere.transmittance, ..sphere };
         assert!((c.path_gain(&dark) - c.path_gain(&sphere) / 0.6).abs() < 1e-6);
-        assert_eq!(c.path_trust(&dark, 0.0, WATER, 0.01), 1.0);
+        assert_eq!(c.path_trust(&dark, 0.0, 0.01), 1.0);
         let reflective = PathRadiometry { reflectance: 0.5 * sphere.transmittance, ..sphere };
-        assert_eq!(c.path_trust(&reflective, 0.0, WATER, 0.01), 0.0);
+        assert_eq!(c.path_trust(&reflective, 0.0, 0.01), 0.0);
         // Below the floor: no trust and the capped gain.
         let blocked = PathRadiometry { transmittance: 0.1, transmittance_scalar: 0.1, ..sphere };
-        assert_eq!((c.path_gain(&blocked), c.path_trust(&blocked, 0.0, WATER, 0.01)), (4.0, 0.0));
+        assert_eq!((c.path_gain(&blocked), c.path_trust(&blocked, 0.0, 0.01)), (4.0, 0.0));
         let scalar = Correction { transmittance: Some(Polarization::Scalar), ..c };
         assert!((f64::from(scalar.path_gain(&blocked)) - 4.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_paths_own_sampling_density_decides_its_density_criterion() {
+        // The centre's path with the density of a sphere's at s = 0.95 (below the floor 1/8), at 0.9 (on the
+        // ramp) and 1/4 (full): the trust is the sphere's at those impacts as far as the density goes.
+        let (c, reach) = (Correction::default(), 0.001);
+        let centre = PathRadiometry::sphere(0.0, WATER);
+        let with = |d: f64| c.path_trust(&PathRadiometry { relative_density: d, ..centre }, 0.0, reach);
+        assert_eq!(with(relative_sampling_density(0.95, WATER)), 0.0);
+        let ramp = with(relative_sampling_density(0.9, WATER));
+        assert!(ramp > 0.0 && ramp < 1.0, "{ramp}");
+        assert_eq!(ramp, c.trust(0.9, WATER, reach), "at s = 0.9 the density is the tightest criterion");
+        assert_eq!((with(0.25), with(1.0), with(0.125 - 1e-12)), (1.0, 1.0, 0.0));
+        assert_eq!(with(f64::NAN), 0.0, "a density that cannot be told is not trusted");
     }
 
     #[test]

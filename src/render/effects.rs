@@ -4,8 +4,11 @@
 //! The estimates come from a pilot: the exact tracer at 3 × 3 rays per pixel over every pixel of every drop
 //! (a stride over the interior of drops larger than 4096 pixels), each path's contribution kept apart. They
 //! are kept in two parts: the interior, pixels wholly inside the part of the drop the main job trusts
-//! (T(s) ≥ 0.25, the default trust floor of [`crate::radiometry::Correction`]), which decides; and the rim
-//! outside it, where T → 0 and the pixels mix the drop with what is behind it, which is reported. (In front
+//! (where [`crate::radiometry::Correction`]'s default trust, with the default kernel, is above 0: for a
+//! sphere the disc s ≤ s_trust; for a shaped drop every pixel all of whose rays' refraction paths are
+//! trusted, by their own T and R and the map's own sampling density, as an undistorted view of it trusts
+//! them), which decides; and the rim outside it, where T → 0 and the pixels mix the drop with what is
+//! behind it, which is reported. (In front
 //! of a light box the specular reflection lights a ring under a pixel wide at the very rim: real, reported,
 //! and no reason to simulate it for the drop's image.) An effect's estimate is
 //! the largest change it makes to any pilot pixel, |code(with) − code(without)| with code(L) = 255·sRGB(E·L)
@@ -38,6 +41,7 @@ use crate::render::environment::{EnvironmentMap, SunLight};
 use crate::render::pilot_shaped::{shaped_pilot_ray, PilotRay};
 use crate::render::spectrum::{ior_at, visible_samples};
 use crate::render::world::{PlaneTexture, World};
+use crate::shape::model::ForwardMap;
 use crate::shape::ShapedDrop;
 use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
@@ -120,6 +124,8 @@ pub struct EffectReport {
 /// The estimates of the light paths over one part of the drops, code values.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PathEstimates {
+    /// The pilot pixels traced in this part of the drops (every `stride`-th of a large drop's interior).
+    pub pixels: usize,
     /// The brightest refracted pilot pixel.
     pub refraction: f64,
     /// Specular reflection.
@@ -164,6 +170,7 @@ impl PathEstimates {
 
     /// Raises the estimates to what the pilot pixel `px` shows (dispersion only for a dispersing drop).
     fn add_pixel(&mut self, px: &PilotPixel, disperses: bool, exposure: f64) {
+        self.pixels += 1;
         let base = px.refraction;
         self.refraction = self.refraction.max((0..3).map(|c| code(base[c], exposure)).fold(0.0, f64::max));
         self.specular = self.specular.max(change(base, add(base, px.specular), exposure));
@@ -250,9 +257,9 @@ pub(crate) struct PilotPixel {
     /// Bound on the orders past the traced ones (their tail times the brightest radiance but suns).
     pub(crate) tail: [f64; 3],
     pub(crate) dispersed: [f64; 3],
-    /// Shaped drops: how many of the pixel's rays met the drop, and the least refraction transfer among them.
+    /// Shaped drops: how many of the pixel's rays met the drop, and how many of them the main job trusts.
     pub(crate) hits: u32,
-    pub(crate) min_refraction_transfer: f64,
+    pub(crate) trusted: u32,
 }
 
 impl PilotPixel {
@@ -553,10 +560,34 @@ struct DropPilot<'a> {
     stride: i64,
     /// The internal orders estimated.
     orders: &'a OrderPlan,
-    /// A shaped drop's surface (traced by the shaped tracer; its interior is where all of a pixel's rays
-    /// refract with at least `trust_transfer`, the sphere's T(s_trust)).
+    /// A shaped drop's surface (traced by the shaped tracer; its interior is where the main job trusts all
+    /// of a pixel's rays, [`ShapedTrust`]).
     shaped: Option<ShapedDrop>,
-    trust_transfer: f64,
+    trust: Option<ShapedTrust>,
+}
+
+/// Whether the main job trusts a shaped drop's refraction path: [`crate::radiometry::Correction`]'s default
+/// trust along it (its T and R, the map's sampling density there, the default kernel's reach against the
+/// entry's sin i) above 0, as [`crate::resample::WarpMap`] weighs the samples of an undistorted view.
+struct ShapedTrust {
+    forward: ForwardMap,
+    correction: crate::radiometry::Correction,
+    reach: f64,
+}
+
+impl ShapedTrust {
+    fn new(drop: &ShapedDrop, camera: crate::camera::Intrinsics, ior: f64) -> Option<Self> {
+        let forward = ForwardMap::new(camera, drop.clone(), ior).ok()?;
+        let reach = crate::resample::Interpolation::default().support_radius() / forward.radius_px();
+        Some(Self { forward, correction: crate::radiometry::Correction::default(), reach })
+    }
+
+    /// Whether the ray through photo position `pixel` refracts along a trusted path.
+    fn trusts(&self, pixel: DVec2) -> bool {
+        self.forward
+            .sample(pixel)
+            .is_some_and(|(impact, path)| self.correction.path_trust(&path, impact, self.reach) > 0.0)
+    }
 }
 
 impl<'a> DropPilot<'a> {
@@ -571,20 +602,16 @@ impl<'a> DropPilot<'a> {
         let interior_radius = visit.trusted_impact * r - std::f64::consts::FRAC_1_SQRT_2;
         let stride = ((PI * r * r / MAX_PILOT_PIXELS).sqrt().ceil()).max(1.0) as i64;
         let shaped = drop.shaped_at(0.0);
-        let trust_transfer = internal_transfer(visit.trusted_impact, drop.spec.ior, 0, Polarization::Exact);
+        let trust = shaped.as_ref().and_then(|s| ShapedTrust::new(s, full.camera, drop.spec.ior));
         let (disc, frame) = (&visit.disc, &visit.frame);
-        Self { drop, disc, frame, full, world, interior_radius, stride, orders, shaped, trust_transfer }
+        Self { drop, disc, frame, full, world, interior_radius, stride, orders, shaped, trust }
     }
 
     /// The pilot pixel at `p`: 3 × 3 rays, every path kept apart.
     fn pixel_at(&self, p: DVec2) -> PilotPixel {
         let n = self.orders.pilot as usize;
-        let mut acc = PilotPixel {
-            internal: vec![[0.0; 3]; n],
-            internal_scalar: vec![[0.0; 3]; n],
-            min_refraction_transfer: f64::INFINITY,
-            ..PilotPixel::default()
-        };
+        let mut acc =
+            PilotPixel { internal: vec![[0.0; 3]; n], internal_scalar: vec![[0.0; 3]; n], ..PilotPixel::default() };
         let (orders, brightest) = (self.orders.pilot, self.orders.brightest);
         let shaped_ray = PilotRay { orders, world: self.world, brightest, weight: 1.0 / 9.0 };
         for j in 0..3 {
@@ -593,7 +620,8 @@ impl<'a> DropPilot<'a> {
                 let ray = Ray { origin: DVec3::ZERO, dir: self.full.camera.ray_of_pixel(p + offset) };
                 match &self.shaped {
                     Some(s) => {
-                        shaped_pilot_ray(&ray, s, self.drop.spec.ior, self.drop.disperses, &shaped_ray, &mut acc)
+                        shaped_pilot_ray(&ray, s, self.drop.spec.ior, self.drop.disperses, &shaped_ray, &mut acc);
+                        acc.trusted += u32::from(self.trust.as_ref().is_some_and(|t| t.trusts(p + offset)));
                     }
                     None => pilot_ray(&ray, self.drop, orders, self.world, brightest, 1.0 / 9.0, &mut acc),
                 }
@@ -637,7 +665,7 @@ impl<'a> DropPilot<'a> {
     /// The pilot pixel at `p` (`d` from the disc's centre, at `xy`) and whether it is interior; `None` when
     /// the stride skips it or (shaped drops) no ray of it meets the drop. A sphere's interior is the disc of
     /// trusted impacts (decided before tracing, so the stride applies to it only); a shaped drop's is where
-    /// every ray refracts with at least the trusted transfer (the stride applies everywhere).
+    /// the main job trusts every ray's refraction path ([`ShapedTrust`]; the stride applies everywhere).
     fn classified_pixel(&self, p: DVec2, d: f64, (x, y): (i64, i64)) -> Option<(PilotPixel, bool)> {
         let skipped = x % self.stride != 0 || y % self.stride != 0;
         if self.shaped.is_some() {
@@ -645,7 +673,7 @@ impl<'a> DropPilot<'a> {
                 return None;
             }
             let px = self.pixel_at(p);
-            let interior = px.hits == 9 && px.min_refraction_transfer >= self.trust_transfer;
+            let interior = px.hits == 9 && px.trusted == 9;
             return (px.hits > 0).then_some((px, interior));
         }
         let interior = d <= self.interior_radius;

@@ -22,7 +22,7 @@ pub(crate) struct PilotRay<'a> {
 }
 
 /// Traces `ray` through `drop` (index `mu`) along every path, adding each contribution × weight into `acc`,
-/// and counts the ray as a hit with its refraction transfer when it meets the drop (not its needle's end).
+/// and counts the ray as a hit when it meets the drop (not its needle's end).
 pub(crate) fn shaped_pilot_ray(
     ray: &Ray,
     drop: &ShapedDrop,
@@ -33,21 +33,16 @@ pub(crate) fn shaped_pilot_ray(
 ) {
     let all = PathSet { specular: true, refraction: true, max_internal: p.orders };
     let seen = |path: &ShapedPath| p.world.trace(path.exit, path.exit_dir).radiance.map(f64::from);
-    let mut refraction_transfer = 0.0;
     let exact = trace_shaped_paths(ray, drop, mu, Polarization::Exact, all, |path| {
         let (l, k) = (seen(&path), p.weight * path.transfer);
         match path.kind {
             PathKind::Specular => accumulate(&mut acc.specular, l, k),
-            PathKind::Refraction => {
-                refraction_transfer = path.transfer;
-                accumulate(&mut acc.refraction, l, k);
-            }
+            PathKind::Refraction => accumulate(&mut acc.refraction, l, k),
             PathKind::Internal(n) => accumulate(&mut acc.internal[n as usize - 1], l, k),
         }
     });
     let Some(budget) = exact else { return };
     acc.hits += 1;
-    acc.min_refraction_transfer = acc.min_refraction_transfer.min(refraction_transfer);
     accumulate(&mut acc.tail, p.brightest, p.weight * budget.remaining);
     let no_specular = PathSet { specular: false, ..all };
     trace_shaped_paths(ray, drop, mu, Polarization::Scalar, no_specular, |path| {

@@ -46,11 +46,12 @@ impl TrustProfile {
         }
     }
 
-    /// The trust weight of a sample whose traced path is `path` (a shaped drop's), at the entry's sin i
-    /// `impact`: [`Correction::path_trust`], evaluated in full (the bounds above are a sphere's).
+    /// The trust weight of a sample whose traced path is `path` (a shaped drop's: its T and R, and the map's
+    /// own sampling density there), at the entry's sin i `impact`: [`Correction::path_trust`], evaluated in
+    /// full (the bounds above are a sphere's).
     #[must_use]
     pub fn path_weight(&self, path: &PathRadiometry, impact: f64) -> f32 {
-        self.correction.path_trust(path, impact, self.ior, self.reach)
+        self.correction.path_trust(path, impact, self.reach)
     }
 }
 

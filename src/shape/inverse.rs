@@ -4,7 +4,7 @@
 //! and a direction's pixel is first interpolated between its natural neighbours (spade), then polished by
 //! Newton's method against the exact tracer.
 
-use glam::{DVec2, DVec3};
+use glam::{DMat2, DVec2, DVec3};
 use spade::{DelaunayTriangulation, HasPosition, HierarchyHintGenerator, Point2, Triangulation};
 
 /// A forward sample: the chart position of a direction and the pixel that sees it.
@@ -31,6 +31,31 @@ pub fn chart(dir_drop: DVec3) -> DVec2 {
     } else {
         DVec2::ZERO
     }
+}
+
+/// The fewest and the most photo pixels per radian of scene direction (in any direction on the sphere of
+/// directions) at chart position `at`, where the chart's derivative with respect to the photo position is
+/// `chart_from_pixel`: the reciprocals of the singular values of d direction / d pixel. The chart is
+/// azimuthal equidistant, so a chart step is a step of direction of the same length along its radius and
+/// sin θ / θ of it across (θ = |at|).
+#[must_use]
+pub fn pixels_per_radian(at: DVec2, chart_from_pixel: DMat2) -> (f64, f64) {
+    let theta = at.length();
+    let across = if theta > 1e-4 { theta.sin() / theta } else { 1.0 - theta * theta / 6.0 };
+    let radial = if theta > 0.0 { at / theta } else { DVec2::X };
+    let basis = DMat2::from_cols(radial, radial.perp());
+    let metric = basis * DMat2::from_diagonal(DVec2::new(1.0, across)) * basis.transpose();
+    let (small, large) = singular_values(metric * chart_from_pixel);
+    (1.0 / large, 1.0 / small)
+}
+
+/// The smaller and larger singular values of `m`, in closed form: with e = (a + d)/2, h = (c − b)/2,
+/// f = (a − d)/2, g = (c + b)/2 they are |q − r| and q + r, q = hypot(e, h), r = hypot(f, g).
+fn singular_values(m: DMat2) -> (f64, f64) {
+    let (a, c, b, d) = (m.x_axis.x, m.x_axis.y, m.y_axis.x, m.y_axis.y);
+    let q = (0.5 * (a + d)).hypot(0.5 * (c - b));
+    let r = (0.5 * (a - d)).hypot(0.5 * (c + b));
+    ((q - r).abs(), q + r)
 }
 
 /// Azimuth bins of the field's reach.
@@ -138,6 +163,33 @@ mod tests {
         let t = 1.2f64;
         let c = chart(DVec3::new(t.sin() * 0.6, t.sin() * 0.8, t.cos()));
         assert!((c - DVec2::new(0.6, 0.8) * t).length() < 1e-15);
+    }
+
+    #[test]
+    fn pixels_per_radian_are_the_singular_values_of_the_map_on_the_sphere_of_directions() {
+        // A direction 50° from the axis at azimuth 30°, and a pixel map with a shear: the chart's Jacobian by
+        // central differences of `chart` through the map, against the singular values of the 3 × 2 Jacobian
+        // of the unit direction itself (its Gram matrix's eigenvalues).
+        let (theta, phi) = (50f64.to_radians(), 30f64.to_radians());
+        let dir_of = |p: DVec2| {
+            let (t, f) = (theta + 0.004 * p.x + 0.001 * p.y, phi + 0.002 * p.y);
+            DVec3::new(t.sin() * f.cos(), t.sin() * f.sin(), t.cos())
+        };
+        let h = 1e-4;
+        let d = |e: DVec2| (dir_of(e * h) - dir_of(-e * h)) / (2.0 * h);
+        let jacobian = DMat2::from_cols(
+            (chart(dir_of(DVec2::X * h)) - chart(dir_of(-DVec2::X * h))) / (2.0 * h),
+            (chart(dir_of(DVec2::Y * h)) - chart(dir_of(-DVec2::Y * h))) / (2.0 * h),
+        );
+        let (least, most) = pixels_per_radian(chart(dir_of(DVec2::ZERO)), jacobian);
+        let (dx, dy) = (d(DVec2::X), d(DVec2::Y));
+        let (gxx, gxy, gyy) = (dx.dot(dx), dx.dot(dy), dy.dot(dy));
+        let (mean, spread) = (0.5 * (gxx + gyy), (0.5 * (gxx - gyy)).hypot(gxy));
+        let (large, small) = ((mean + spread).sqrt(), (mean - spread).sqrt());
+        assert!((least * large - 1.0).abs() < 1e-7 && (most * small - 1.0).abs() < 1e-7, "{least} {most}");
+        // Along the axis: the chart is the plane of directions.
+        let (least, most) = pixels_per_radian(DVec2::ZERO, DMat2::from_diagonal(DVec2::new(0.5, 0.25)));
+        assert!((least - 2.0).abs() < 1e-15 && (most - 4.0).abs() < 1e-15);
     }
 
     #[test]

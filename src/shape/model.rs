@@ -9,10 +9,15 @@
 //!
 //! Every answer carries its refraction path's radiometry ([`PathRadiometry`]: the path's T, exact and
 //! scalar, and the entry's R) from the last trace the answer made, so the radiometric correction divides by
-//! the path's own transfer instead of a sphere's T(s). A pendant drop's needle ([`Needle`]) is opaque: a
-//! pixel whose camera ray or exit ray meets it is [`Miss::Occluded`].
+//! the path's own transfer instead of a sphere's T(s); and the map's own sampling density there (the fewest
+//! photo pixels per radian of scene direction over the most at the centroid's pixel, from d chart / d pixel:
+//! the inverse of the Hermite interpolant's Jacobian where a certified cell answers, else differences of
+//! the tracer at the answer's pixel), so the trust's density criterion is the map's and not a
+//! sphere's at the entry's sin i. [`ForwardMap`] gives the same samples forward, without the inverse (the
+//! effect pilot's trusted pixels). A pendant drop's needle ([`Needle`]) is opaque: a pixel whose camera ray
+//! or exit ray meets it is [`Miss::Occluded`].
 
-use super::inverse::{chart, DirectionTable};
+use super::inverse::{chart, pixels_per_radian, DirectionTable};
 use super::inverse_grid::{GridGuess, InverseGrid, NodeSample};
 use super::needle::Needle;
 use super::surface::ShapedDrop;
@@ -86,6 +91,9 @@ pub struct ShapedDropModel {
     half_fov: f64,
     inverse: Arc<DirectionTable>,
     grid: Option<Arc<InverseGrid>>,
+    /// The most photo pixels per radian of scene direction at the centroid's pixel: what sampling densities
+    /// are relative to.
+    centre_density: f64,
 }
 
 impl ShapedDropModel {
@@ -98,11 +106,13 @@ impl ShapedDropModel {
         let frame = DropFrame::from_sphere(drop.center, drop.radius)?;
         let forward = Forward { camera: &camera, drop: &drop, frame: &frame, ior };
         let samples = forward.samples(sampling)?;
+        let centre_density = forward.centre_density();
         let half_fov = samples.iter().map(|(c, _)| c.length()).fold(0.0, f64::max);
         let inverse = DirectionTable::new(samples)
             .ok_or_else(|| Error::invalid("drop shape", &drop.profile.name, "too few pixels see through the drop"))?;
         let needle = Needle::on(&drop, f64::INFINITY);
-        let mut model = Self { camera, drop, frame, ior, needle, half_fov, inverse: Arc::new(inverse), grid: None };
+        let inverse = Arc::new(inverse);
+        let mut model = Self { camera, drop, frame, ior, needle, half_fov, inverse, grid: None, centre_density };
         if sampling.grid_nodes >= 2 {
             let grid = InverseGrid::build(sampling.grid_nodes, half_fov, |c| model.node(c), |c, g| model.meets(c, g));
             model.grid = Some(Arc::new(grid));
@@ -113,7 +123,7 @@ impl ShapedDropModel {
     /// The exact inverse at chart position `target` with its derivatives, for a node of the grid.
     fn node(&self, target: DVec2) -> Option<NodeSample> {
         let found = self.polished(target).ok()?;
-        let (chart_from_pixel, impact2_from_pixel) = self.central_jacobian(found.pixel)?;
+        let (chart_from_pixel, impact2_from_pixel) = self.forward().central_jacobian(found.pixel)?;
         (chart_from_pixel.determinant().abs() > 0.0).then(|| {
             let pixel_from_chart = chart_from_pixel.inverse();
             NodeSample {
@@ -128,15 +138,18 @@ impl ShapedDropModel {
     /// The grid's guess at chart position `target` refined by one Newton step on the exact tracer, with the
     /// interpolant's Jacobian; sin² i carried along the step to first order, the path's T as traced at the
     /// guess: the step is the interpolant's error, and T there is within 1.25e-6 of a trace at the pixel
-    /// (measured on a 4 mm raindrop, `tests/shaped_radiometry.rs`).
+    /// (measured on a 4 mm raindrop, `tests/shaped_radiometry.rs`); d chart / d pixel the inverse of the
+    /// interpolant's.
     fn refine(&self, target: DVec2, guess: &GridGuess) -> Option<Found> {
         let seen = self.chart_of(guess.pixel)?;
         let step = target - seen.chart;
         let impact2 = seen.impact * seen.impact + guess.impact2_gradient.dot(step);
+        let jacobian = guess.pixel_from_chart;
         Some(Found {
-            pixel: guess.pixel + guess.pixel_from_chart * step,
+            pixel: guess.pixel + jacobian * step,
             impact: impact2.max(0.0).sqrt().min(1.0),
             seen,
+            chart_from_pixel: (jacobian.determinant() != 0.0).then(|| jacobian.inverse()),
         })
     }
 
@@ -146,19 +159,6 @@ impl ShapedDropModel {
         let Some(seen) = self.chart_of(found.pixel) else { return false };
         let error_px = (guess.pixel_from_chart * (target - seen.chart)).length();
         error_px <= GRID_TOLERANCE_PX && (seen.impact - found.impact).abs() <= GRID_TOLERANCE_IMPACT
-    }
-
-    /// d chart / d pixel and d sin² i / d pixel at `pixel` by central differences of the tracer (steps of
-    /// 1e-5 drop radii: truncation and rounding both near 1e-9 relative).
-    fn central_jacobian(&self, pixel: DVec2) -> Option<(DMat2, DVec2)> {
-        let h = 1e-5 * self.radius_px().max(1.0);
-        let diff = |d: DVec2| -> Option<(DVec2, f64)> {
-            let (a, b) = (self.chart_of(pixel + d)?, self.chart_of(pixel - d)?);
-            Some(((a.chart - b.chart) / (2.0 * h), (a.impact * a.impact - b.impact * b.impact) / (2.0 * h)))
-        };
-        let (cx, sx) = diff(DVec2::new(h, 0.0))?;
-        let (cy, sy) = diff(DVec2::new(0.0, h))?;
-        Some((DMat2::from_cols(cx, cy), DVec2::new(sx, sy)))
     }
 
     fn forward(&self) -> Forward<'_> {
@@ -173,11 +173,12 @@ impl ShapedDropModel {
         Ok(SceneSample { dir_cam: seen.path.exit_dir, impact: seen.impact })
     }
 
-    /// The radiometry of `pixel`'s refraction path (its T exact and scalar, the entry's R), traced.
+    /// The radiometry of `pixel`'s refraction path (its T exact and scalar, the entry's R, the map's
+    /// sampling density there by differences of the tracer), traced.
     pub fn path_radiometry(&self, pixel: DVec2) -> Result<PathRadiometry, Miss> {
         let seen = self.chart_of(pixel).ok_or(Miss::OutsideDrop)?;
         self.check_needle(&seen)?;
-        Ok(self.radiometry(&seen, seen.impact))
+        Ok(self.forward().radiometry(pixel, &seen, seen.impact, None, self.centre_density))
     }
 
     /// `Err(Occluded)` when the needle blocks the camera ray before the drop or the exit ray after it.
@@ -193,19 +194,11 @@ impl ShapedDropModel {
         }
     }
 
-    /// The path radiometry of a trace, with the front surface's R at sin i `impact`.
-    fn radiometry(&self, seen: &Seen, impact: f64) -> PathRadiometry {
-        PathRadiometry {
-            transmittance: seen.path.transfer,
-            transmittance_scalar: seen.path.transfer_scalar,
-            reflectance: reflectance_unpolarized(impact, self.ior),
-        }
-    }
-
     /// An inverse's answer as a sample: the needle's check and the path's radiometry.
     fn sample(&self, found: Found) -> Result<PixelSample, Miss> {
         self.check_needle(&found.seen)?;
-        let path = Some(self.radiometry(&found.seen, found.impact));
+        let (forward, centre) = (self.forward(), self.centre_density);
+        let path = Some(forward.radiometry(found.pixel, &found.seen, found.impact, found.chart_from_pixel, centre));
         Ok(PixelSample { pixel: found.pixel, impact: found.impact, path })
     }
 
@@ -294,11 +287,11 @@ impl ShapedDropModel {
         for _ in 0..POLISH_ITERATIONS {
             let residual = target - seen.chart;
             if residual.length() <= POLISH_TOLERANCE_RAD {
-                return Ok(Found { pixel, impact: seen.impact, seen });
+                return Ok(Found { pixel, impact: seen.impact, seen, chart_from_pixel: None });
             }
             let inverse = match jacobian {
                 Some(j) => j,
-                None => self.inverse_jacobian(pixel, seen.chart).ok_or(Miss::OutsideFieldOfView)?,
+                None => self.forward().inverse_jacobian(pixel, seen.chart).ok_or(Miss::OutsideFieldOfView)?,
             };
             let mut step = inverse * residual;
             let mut improved = false;
@@ -325,27 +318,15 @@ impl ShapedDropModel {
             };
         }
         if (target - seen.chart).length() <= ACCEPT_TOLERANCE_RAD {
-            Ok(Found { pixel, impact: seen.impact, seen })
+            Ok(Found { pixel, impact: seen.impact, seen, chart_from_pixel: None })
         } else {
             Err(Miss::OutsideFieldOfView)
         }
     }
 
-    /// The inverse of the chart's Jacobian with respect to the pixel, by forward differences taken towards
-    /// the drop's centre (which stays on the drop near the rim).
-    fn inverse_jacobian(&self, pixel: DVec2, at: DVec2) -> Option<DMat2> {
-        let h = 1e-5 * self.radius_px().max(1.0);
-        let centre = self.center_px();
-        let inward = |d: DVec2| if (pixel + d - centre).length() < (pixel - centre).length() { d } else { -d };
-        let (dx, dy) = (inward(DVec2::new(h, 0.0)), inward(DVec2::new(0.0, h)));
-        let (cx, cy) = (self.chart_of(pixel + dx)?.chart, self.chart_of(pixel + dy)?.chart);
-        let jacobian = DMat2::from_cols((cx - at) / dx.x, (cy - at) / dy.y);
-        (jacobian.determinant().abs() > 0.0).then(|| jacobian.inverse())
-    }
-
     /// The photo pixel of the drop's centroid.
     fn center_px(&self) -> DVec2 {
-        self.camera.pixel_of_ray(self.drop.center).unwrap_or(DVec2::new(self.camera.cx, self.camera.cy))
+        self.forward().center_px()
     }
 
     /// Largest angle from z_d that any sampled pixel sees, radians.
@@ -357,7 +338,7 @@ impl ShapedDropModel {
     /// The equal-volume sphere's radius in photo pixels, f·tan β.
     #[must_use]
     pub fn radius_px(&self) -> f64 {
-        self.camera.fx * self.frame.beta.tan()
+        self.forward().radius_px()
     }
 
     /// Scene angle per photo pixel at the centroid's pixel, radians per pixel.
@@ -381,13 +362,54 @@ struct Seen {
     path: ShapedPath,
 }
 
-/// An inverse's answer: the pixel, its sin i, and the trace it was found from (at the pixel, or at the grid's
-/// guess one Newton step away).
+/// An inverse's answer: the pixel, its sin i, the trace it was found from (at the pixel, or at the grid's
+/// guess one Newton step away), and d chart / d pixel there when the answer knows it (the grid's).
 #[derive(Clone, Copy, Debug)]
 struct Found {
     pixel: DVec2,
     impact: f64,
     seen: Seen,
+    chart_from_pixel: Option<DMat2>,
+}
+
+/// A shaped drop's forward map alone, without the inverse (cheap to make): each photo position's refraction
+/// path with the radiometry an inverse's sample of it carries, the sampling density by differences of the
+/// tracer. The needle is not checked (a caller that traces every path sees it).
+#[derive(Clone, Debug)]
+pub struct ForwardMap {
+    camera: Intrinsics,
+    drop: ShapedDrop,
+    frame: DropFrame,
+    ior: f64,
+    centre_density: f64,
+}
+
+impl ForwardMap {
+    /// The forward map of `drop` (index `ior`) photographed by `camera`.
+    pub fn new(camera: Intrinsics, drop: ShapedDrop, ior: f64) -> Result<Self> {
+        crate::drop::model::validate_ior(ior)?;
+        if drop.center.length() <= drop.bounding_radius() {
+            return Err(Error::invalid("drop position", drop.center, "the camera must be outside the drop"));
+        }
+        let frame = DropFrame::from_sphere(drop.center, drop.radius)?;
+        let centre_density = Forward { camera: &camera, drop: &drop, frame: &frame, ior }.centre_density();
+        Ok(Self { camera, drop, frame, ior, centre_density })
+    }
+
+    /// The entry's sin i and the radiometry of the refraction path that photo position `pixel` sees
+    /// through the drop; `None` where it sees none.
+    #[must_use]
+    pub fn sample(&self, pixel: DVec2) -> Option<(f64, PathRadiometry)> {
+        let forward = Forward { camera: &self.camera, drop: &self.drop, frame: &self.frame, ior: self.ior };
+        let seen = forward.seen(pixel)?;
+        Some((seen.impact, forward.radiometry(pixel, &seen, seen.impact, None, self.centre_density)))
+    }
+
+    /// The equal-volume sphere's radius in photo pixels, f·tan β (what a map's kernel reach is measured in).
+    #[must_use]
+    pub fn radius_px(&self) -> f64 {
+        self.camera.fx * self.frame.beta.tan()
+    }
 }
 
 /// What the forward map needs: the camera, the drop, its frame and index.
@@ -399,6 +421,80 @@ struct Forward<'a> {
 }
 
 impl Forward<'_> {
+    /// The equal-volume sphere's radius in photo pixels, f·tan β.
+    fn radius_px(&self) -> f64 {
+        self.camera.fx * self.frame.beta.tan()
+    }
+
+    /// The photo pixel of the drop's centroid.
+    fn center_px(&self) -> DVec2 {
+        self.camera.pixel_of_ray(self.drop.center).unwrap_or(DVec2::new(self.camera.cx, self.camera.cy))
+    }
+
+    /// d chart / d pixel and d sin² i / d pixel at `pixel` by central differences of the tracer (steps of
+    /// 1e-5 drop radii: truncation and rounding both near 1e-9 relative).
+    fn central_jacobian(&self, pixel: DVec2) -> Option<(DMat2, DVec2)> {
+        let h = 1e-5 * self.radius_px().max(1.0);
+        let diff = |d: DVec2| -> Option<(DVec2, f64)> {
+            let (a, b) = (self.seen(pixel + d)?, self.seen(pixel - d)?);
+            Some(((a.chart - b.chart) / (2.0 * h), (a.impact * a.impact - b.impact * b.impact) / (2.0 * h)))
+        };
+        let (cx, sx) = diff(DVec2::new(h, 0.0))?;
+        let (cy, sy) = diff(DVec2::new(0.0, h))?;
+        Some((DMat2::from_cols(cx, cy), DVec2::new(sx, sy)))
+    }
+
+    /// d chart / d pixel at `pixel` (whose chart position is `at`) by forward differences taken towards the
+    /// drop's centre (which stays on the drop near the rim).
+    fn chart_jacobian(&self, pixel: DVec2, at: DVec2) -> Option<DMat2> {
+        let h = 1e-5 * self.radius_px().max(1.0);
+        let centre = self.center_px();
+        let inward = |d: DVec2| if (pixel + d - centre).length() < (pixel - centre).length() { d } else { -d };
+        let (dx, dy) = (inward(DVec2::new(h, 0.0)), inward(DVec2::new(0.0, h)));
+        let (cx, cy) = (self.seen(pixel + dx)?.chart, self.seen(pixel + dy)?.chart);
+        Some(DMat2::from_cols((cx - at) / dx.x, (cy - at) / dy.y))
+    }
+
+    /// The inverse of [`Self::chart_jacobian`] (d pixel / d chart), where it has one.
+    fn inverse_jacobian(&self, pixel: DVec2, at: DVec2) -> Option<DMat2> {
+        let jacobian = self.chart_jacobian(pixel, at)?;
+        (jacobian.determinant().abs() > 0.0).then(|| jacobian.inverse())
+    }
+
+    /// The most photo pixels per radian of scene direction at the centroid's pixel (central differences);
+    /// where the tracer cannot tell, the equal-volume sphere's at its centre, f tan β / (2(1 − 1/μ)).
+    fn centre_density(&self) -> f64 {
+        let c = self.center_px();
+        let at = self.seen(c).map(|seen| seen.chart);
+        let most = at.zip(self.central_jacobian(c)).map(|(at, (jacobian, _))| pixels_per_radian(at, jacobian).1);
+        most.filter(|d| d.is_finite() && *d > 0.0).unwrap_or(self.radius_px() / (2.0 * (1.0 - 1.0 / self.ior)))
+    }
+
+    /// The radiometry of the trace `seen` of photo position `pixel`: its T both ways, the front surface's R
+    /// at sin i `impact`, and the map's sampling density there relative to `centre` (most pixels per radian
+    /// at the centroid's pixel) from d chart / d pixel `chart_from_pixel`, or else differences of the tracer
+    /// (central, or forward towards the centre next to the rim); 0 where it cannot be told (not trusted).
+    fn radiometry(
+        &self,
+        pixel: DVec2,
+        seen: &Seen,
+        impact: f64,
+        chart_from_pixel: Option<DMat2>,
+        centre: f64,
+    ) -> PathRadiometry {
+        let jacobian = chart_from_pixel
+            .or_else(|| self.central_jacobian(pixel).map(|(j, _)| j))
+            .or_else(|| self.chart_jacobian(pixel, seen.chart));
+        let least = jacobian.map_or(0.0, |j| pixels_per_radian(seen.chart, j).0);
+        let relative = least / centre;
+        PathRadiometry {
+            transmittance: seen.path.transfer,
+            transmittance_scalar: seen.path.transfer_scalar,
+            reflectance: reflectance_unpolarized(impact, self.ior),
+            relative_density: if relative.is_finite() { relative.clamp(0.0, 1.0) } else { 0.0 },
+        }
+    }
+
     /// The exact refraction path of `pixel` (the needle ignored: the map's geometry stays smooth across it).
     fn seen(&self, pixel: DVec2) -> Option<Seen> {
         let ray = Ray { origin: DVec3::ZERO, dir: self.camera.ray_of_pixel(pixel) };
