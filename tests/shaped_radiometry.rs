@@ -241,14 +241,14 @@ fn a_shaped_drops_sampling_density_is_its_maps_own() {
         for p in pixels(c, 1.3 * m.radius_px(), 3000) {
             let Ok(seen) = m.pixel_to_scene(p) else { continue };
             let Some(want) = relative_density(&traced, p, c) else { continue };
-            // Where the density is above a tenth of the floor (1/80): the trust's ramp and all it decides; not
-            // in the outermost 1 % of sin i, where a pixel's step moves directions by degrees.
-            if want < 0.0125 || seen.impact > 0.99 {
-                continue;
-            }
             // A tilted flattened drop folds its map near total reflection: a few directions do not invert.
             let Ok(found) = m.scene_to_pixel(seen.dir_cam) else { continue };
             let carried = found.path.unwrap().relative_density;
+            // Where either density is above a tenth of the floor (1/80): the trust's ramp and all it decides;
+            // not in the outermost 1 % of sin i, where a pixel's step moves directions by degrees.
+            if want.max(carried) < 0.0125 || seen.impact > 0.99 {
+                continue;
+            }
             let fresh = m.path_radiometry(found.pixel).unwrap().relative_density;
             worst_fresh = worst_fresh.max((fresh - want).abs() / want);
             worst = worst.max((carried - want).abs() / want);

@@ -15,6 +15,17 @@
 //!    only when it lies within [`AGREE_PX`] of the ray search's transition there (the band may hold other
 //!    edges inside the drop).
 //!
+//! The points sit outside the exact silhouette: a median 0.15 px on the judged raindrop (4 mm, side on, a
+//! direction-coded photo), 0.11–0.12 px on a sphere (`tests/measured_outline.rs`). Not the ray sampling
+//! (the same with the pixel centre's ray or the mean of 4 × 4 rays) nor the pixel-centre convention (the
+//! same sign on all four sides): the edge model's inside (linear in cos i after the Fresnel terms) does not
+//! follow the refracted scene's colour over step 3's band, 4 px plus the search (≥ 3 px) deep, and the
+//! offset grows with the depth (the sphere: 0.13 px at 8 px, 0.04 px at refine's 1.3 px). A second pass in
+//! refine's narrow band, about ellipses fitted to the first edges by ranges of angle, brought 4 × 4-ray
+//! photos to 0.05 px (the renderer's raindrop to 0.01 px) but found no edge in a third of the sectors of
+//! the pixel-centre photo, and the judged silhouette view went from 0.073° to 0.10° median (0.11° keeping
+//! the first edges there); not kept.
+//!
 //! [`MeasuredOutline::extents`] then gives the outline's middle and half-extents along and across the image
 //! of the drop axis, what [`crate::shape::place`] takes.
 
