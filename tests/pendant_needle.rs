@@ -13,6 +13,7 @@ use drop_undistort::drop::{DropCircle, DropModel, Miss};
 use drop_undistort::image_buf::LinearImage;
 use drop_undistort::io::{decode_image, encode_image, BitDepth};
 use drop_undistort::optics::{PathKind, Ray};
+use drop_undistort::radiometry::Correction;
 use drop_undistort::resample::{MapConfig, WarpMap};
 use drop_undistort::shape::{place, trace_shaped, Outline, Placement, Shape, ShapedDropModel};
 use drop_undistort::view::{Orientation, PerspectiveView, View};
@@ -113,11 +114,15 @@ fn the_command_masks_the_needle_in_a_pendant_drops_view() {
     let mut without = with.clone();
     without.needle = None;
     let photo = LinearImage::filled(480, 480, [0.4, 0.5, 0.6, 1.0]);
-    let alpha = |m: &ShapedDropModel| {
-        let map = WarpMap::build(&DropModel::Shaped(Box::new(m.clone())), &view(), (480, 480), &MapConfig::default());
+    let alpha = |m: &ShapedDropModel, config: &MapConfig| {
+        let map = WarpMap::build(&DropModel::Shaped(Box::new(m.clone())), &view(), (480, 480), config);
         map.apply(&photo).unwrap()
     };
-    let (masked, open) = (alpha(&with), alpha(&without));
+    // The open view also without the sampling-density criterion: the map's own density leaves the stretched
+    // pixels round the cap untrusted whether the needle is there or not (12 of the 64 below would count).
+    let correction = Correction { min_relative_density: f64::MIN_POSITIVE, ..Correction::default() };
+    let open_config = MapConfig { correction, ..MapConfig::default() };
+    let (masked, open) = (alpha(&with, &MapConfig::default()), alpha(&without, &open_config));
     let mut taken = 0;
     for y in 0..64 {
         for x in 0..64 {
