@@ -73,6 +73,46 @@ pub struct ProfileHit {
     pub px_per_rad: f64,
 }
 
+/// Directions per [`AngleProfile::locate_lanes`] call.
+pub const LANES: usize = 64;
+
+/// Up to [`LANES`] unit directions, one array per component (so that arithmetic across them vectorises).
+#[derive(Clone, Copy, Debug)]
+pub struct Directions {
+    pub x: [f64; LANES],
+    pub y: [f64; LANES],
+    pub z: [f64; LANES],
+}
+
+impl Directions {
+    /// All zero.
+    pub const ZERO: Self = Self { x: [0.0; LANES], y: [0.0; LANES], z: [0.0; LANES] };
+}
+
+/// [`AngleProfile::locate_lanes`]'s results, one array per field of [`ProfileHit`]: where `found`, the
+/// photo pixel (`x`, `y`), the impact and the scale bound, and a caller's table interpolated at the lookup.
+#[derive(Clone, Copy, Debug)]
+pub struct Hits {
+    pub found: [bool; LANES],
+    pub x: [f64; LANES],
+    pub y: [f64; LANES],
+    pub impact: [f64; LANES],
+    pub px_per_rad: [f64; LANES],
+    pub value: [f64; LANES],
+}
+
+impl Hits {
+    /// Nothing found.
+    pub const NONE: Self = Self {
+        found: [false; LANES],
+        x: [0.0; LANES],
+        y: [0.0; LANES],
+        impact: [0.0; LANES],
+        px_per_rad: [0.0; LANES],
+        value: [0.0; LANES],
+    };
+}
+
 impl AngleProfile {
     /// The profile over [0, `w_max`] of the drop with axis `axis` in `camera`'s photo, from the exact `node(w)` = [C, S, s]; positions are bounded through `px_per_rad`, photo pixels per radian of ray at
     /// most over the drop. `None` when the bound would need more than 2¹⁶ intervals.
@@ -183,18 +223,54 @@ impl AngleProfile {
         self.hit(w, perp)
     }
 
-    /// [`Self::locate`] of every direction of `dirs` (`None` stays `None`) into `hits` (of the same length):
-    /// the same results, in two passes over each 64 directions (first their angles, then the lookups) so that
-    /// the divisions and square roots of neighbouring directions overlap instead of forming one long chain.
-    pub fn locate_all(&self, dirs: &[Option<DVec3>], hits: &mut [Option<ProfileHit>]) {
-        for (dirs, hits) in dirs.chunks(64).zip(hits.chunks_mut(64)) {
-            let mut angles = [None; 64];
-            for (a, d) in angles.iter_mut().zip(dirs) {
-                *a = d.map(|d| self.angle_of(d));
+    /// [`Self::locate`] of the first `len` directions of `dirs` into `hits`, bit for bit the same results
+    /// (the same operations in the same order), in passes across the directions so that the compiler keeps
+    /// neighbouring directions in one vector register: their angles and stencils, the gather of the four
+    /// nodes (the one scalar pass), then the rays and projections. `table` (values at the profile's nodes,
+    /// e.g. T(s)) is interpolated with the same stencil into `hits.value` (else 0).
+    pub fn locate_lanes(&self, dirs: &Directions, len: usize, table: Option<&[f64]>, hits: &mut Hits) {
+        let len = len.min(LANES);
+        let mut perp = Directions::ZERO;
+        let (mut first, mut weights) = ([0usize; LANES], [[0.0f64; 4]; LANES]);
+        let (ax, ay, az) = (self.axis.x, self.axis.y, self.axis.z);
+        let (top, last) = (self.w_max * (1.0 + 4.0 * f64::EPSILON), self.nodes.len() - 1);
+        for k in 0..len {
+            // Self::angle_of and Self::stencil.
+            let (x, y, z) = (dirs.x[k], dirs.y[k], dirs.z[k]);
+            let c = x * ax + y * ay + z * az;
+            let (px, py, pz) = (x - c * ax, y - c * ay, z - c * az);
+            let (near, far) = ((px * px + py * py + pz * pz) / (1.0 + c), 1.0 - c);
+            let w = (0.5 * if c > 0.0 { near } else { far }).sqrt();
+            (perp.x[k], perp.y[k], perp.z[k]) = (px, py, pz);
+            hits.found[k] = w >= 0.0 && w <= top;
+            let at = w.min(self.w_max) * self.inv_step;
+            first[k] = (at as usize).min(last - 1).saturating_sub(1).min(last - 3);
+            weights[k] = lagrange4_weights(at - first[k] as f64);
+        }
+        let mut columns = [[0.0f64; LANES]; 4];
+        for k in 0..len {
+            let (n, w) = (&self.nodes[first[k]..first[k] + 4], &weights[k]);
+            for (i, column) in columns.iter_mut().enumerate() {
+                column[k] = w[0] * n[0][i] + w[1] * n[1][i] + w[2] * n[2][i] + w[3] * n[3][i];
             }
-            for (h, a) in hits.iter_mut().zip(&angles) {
-                *h = a.and_then(|(w, perp)| self.hit(w, perp));
-            }
+            hits.value[k] = table.map_or(0.0, |t| {
+                let t = &t[first[k]..first[k] + 4];
+                w[0] * t[0] + w[1] * t[1] + w[2] * t[2] + w[3] * t[3]
+            });
+        }
+        let cam = &self.camera;
+        let largest = cam.fx.max(cam.fy);
+        for k in 0..len {
+            // Self::ray and Self::hit.
+            let (c, s) = (columns[0][k], columns[1][k]);
+            let (rx, ry, rz) = (ax * c - perp.x[k] * s, ay * c - perp.y[k] * s, az * c - perp.z[k] * s);
+            let inv_z = 1.0 / rz;
+            hits.found[k] &= rz > 0.0;
+            hits.x[k] = cam.fx * rx * inv_z + cam.cx;
+            hits.y[k] = cam.fy * ry * inv_z + cam.cy;
+            let pinhole = largest * (rx * rx + ry * ry + rz * rz) * inv_z * inv_z;
+            hits.px_per_rad[k] = 1.01 * columns[3][k] * pinhole;
+            hits.impact[k] = columns[2][k].clamp(0.0, 1.0);
         }
     }
 
@@ -240,7 +316,7 @@ mod tests {
     use glam::DVec3;
 
     #[test]
-    fn locating_many_directions_at_once_gives_each_ones_own_lookup_bit_for_bit() {
+    fn locating_directions_across_lanes_gives_each_ones_own_lookup_bit_for_bit() {
         let camera = Intrinsics::from_focal_px(3200.0, 640, 480, None).unwrap();
         let frame = DropFrame::from_sphere(DVec3::new(0.4, -0.2, 20.0), 1.0).unwrap();
         let model = PerspectiveModel::new(camera, frame, 1.333).unwrap().with_inverse(InverseMethod::Hermite);
@@ -255,15 +331,28 @@ mod tests {
             })
             .collect();
         dirs.push(None);
-        let mut hits = vec![None; dirs.len()];
-        profile.locate_all(&dirs, &mut hits);
-        assert_eq!(hits.len(), dirs.len());
-        let key =
-            |h: Option<super::ProfileHit>| h.map(|h| [h.pixel.x, h.pixel.y, h.impact, h.px_per_rad].map(f64::to_bits));
-        for (d, h) in dirs.iter().zip(&hits) {
-            assert_eq!(key(*h), key(d.and_then(|d| profile.locate(d))), "{d:?}");
+        // A table at the nodes (the impacts), interpolated by the same stencils.
+        let table: Vec<f64> = profile.impacts().collect();
+        let mut found = 0;
+        for chunk in dirs.chunks(super::LANES) {
+            let mut lanes = super::Directions::ZERO;
+            for (k, d) in chunk.iter().enumerate() {
+                // A missing direction as NaN: no angle, so nothing found.
+                let d = d.unwrap_or(DVec3::new(f64::NAN, 0.0, 0.0));
+                (lanes.x[k], lanes.y[k], lanes.z[k]) = (d.x, d.y, d.z);
+            }
+            let mut hits = super::Hits::NONE;
+            profile.locate_lanes(&lanes, chunk.len(), Some(&table), &mut hits);
+            for (k, d) in chunk.iter().enumerate() {
+                let want = d.and_then(|d| profile.locate(d));
+                let got = hits.found[k].then(|| {
+                    [hits.x[k], hits.y[k], hits.impact[k], hits.px_per_rad[k], hits.value[k]].map(f64::to_bits)
+                });
+                let want = want.map(|h| [h.pixel.x, h.pixel.y, h.impact, h.px_per_rad, h.stencil.value(&table)]);
+                assert_eq!(got, want.map(|w| w.map(f64::to_bits)), "{d:?}");
+                found += usize::from(got.is_some());
+            }
         }
-        let found = hits.iter().filter(|h| h.is_some()).count();
         assert!(found > 120 && found < 200, "{found} of 201 directions inside the field");
     }
 }

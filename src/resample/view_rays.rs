@@ -9,6 +9,7 @@
 //! decision needs the Jacobian. The same directions as [`View::dir_cam`] to rounding (the two rotations
 //! multiplied once per view). Panoramas use [`View::dir_cam_with_tangents`] (central differences).
 
+use crate::drop::angle_profile::{Directions, LANES};
 use crate::drop::DropFrame;
 use crate::view::View;
 use glam::{DMat3, DVec2, DVec3};
@@ -31,6 +32,37 @@ impl<'a> ViewRays<'a> {
             },
             _ => Self::Other { view, frame },
         }
+    }
+
+    /// A pinhole view's cam_from_view, pixel grid centre and 1/f' (`None` for other views).
+    pub(super) fn pinhole_terms(&self) -> Option<(&DMat3, DVec2, f64)> {
+        match self {
+            Self::Pinhole { cam_from_view, centre, inv_focal } => Some((cam_from_view, *centre, *inv_focal)),
+            Self::Other { .. } => None,
+        }
+    }
+
+    /// [`Self::dir_and_pitch2`] of the `len` (≤ [`LANES`]) pixels (x0 + k, y) of a pinhole view, bit for bit,
+    /// across pixels (vectorised): directions into `dirs`, squared pitches into `pitch2`. `false` (and
+    /// nothing written) for other views.
+    pub(super) fn pinhole_lanes(&self, x0: usize, y: u32, len: usize, dirs: &mut Directions, pitch2: &mut [f64; LANES]) -> bool {
+        let Some((m, centre, inv_focal)) = self.pinhole_terms() else { return false };
+        // M (u, v, 1) = (M₀ u + M₁ v) + M₂, as glam multiplies, with M₁ v the same for the whole row.
+        let yv = m.y_axis * ((f64::from(y) - centre.y) * inv_focal);
+        let (a, z) = (m.x_axis, m.z_axis);
+        let b = m.y_axis;
+        for k in 0..len.min(LANES) {
+            let u = ((x0 + k) as f64 - centre.x) * inv_focal;
+            let (nx, ny, nz) = (a.x * u + yv.x + z.x, a.y * u + yv.y + z.y, a.z * u + yv.z + z.z);
+            let inv_len = 1.0 / (nx * nx + ny * ny + nz * nz).sqrt();
+            let (dx, dy, dz) = (nx * inv_len, ny * inv_len, nz * inv_len);
+            (dirs.x[k], dirs.y[k], dirs.z[k]) = (dx, dy, dz);
+            let (da, db) = (dx * a.x + dy * a.y + dz * a.z, dx * b.x + dy * b.y + dz * b.z);
+            let sin2 = (1.0 - da * da).max(1.0 - db * db).max(0.0);
+            let scale = inv_focal * inv_len;
+            pitch2[k] = sin2 * (scale * scale);
+        }
+        true
     }
 
     /// The unnormalised pinhole ray n of `pixel` and 1/|n|.

@@ -22,12 +22,24 @@ impl WarpMap {
     /// Builds the map of `view` through the drop `model` for a photo of `input_size` (width, height).
     #[must_use]
     pub fn build(model: &DropModel, view: &View, input_size: (u32, u32), config: &MapConfig) -> Self {
+        Self::build_rows(model, view, input_size, config, true)
+    }
+
+    /// [`Self::build`], a pinhole view's profiled rows in lanes across pixels or (`lanes` false, for the tests
+    /// that compare the two) in chunks.
+    pub(super) fn build_rows(
+        model: &DropModel,
+        view: &View,
+        input_size: (u32, u32),
+        config: &MapConfig,
+        lanes: bool,
+    ) -> Self {
         let (width, height) = view.size();
         let (w, pixels) = ((width as usize).max(1), width as usize * height as usize);
         let reach = config.interpolation.support_radius() / model.radius_px();
         let trust = TrustProfile::new(&config.correction, model.ior(), reach);
         let profiled = match model {
-            DropModel::Perspective(m) => m.angle_profile().map(|p| ProfiledMap::new(p, &config.correction, m.ior)),
+            DropModel::Perspective(m) => m.angle_profile().map(|p| ProfiledMap::new(p, &config.correction, m.ior, lanes)),
             _ => None,
         };
         let sampler = Sampler { model, view, input_size, config, trust };

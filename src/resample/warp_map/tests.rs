@@ -405,3 +405,37 @@ fn the_readme_grid_trusts_only_pixels_where_a_photo_pixel_spans_at_most_eight_ti
     assert!(worst_pitch <= bound && worst_pitch > 0.97 * 8.0, "pitch ratio {worst_pitch} vs {bound}");
     assert!(trusted > 1000);
 }
+
+#[test]
+fn pinhole_rows_in_lanes_equal_the_rows_in_chunks_bit_for_bit() {
+    // The lanes (directions, lookups and projections vectorised across pixels) against the per-pixel
+    // chunks, for wide and narrow, magnifying and minifying, turned views and supersampling: the same
+    // samples, positions, gains and weights, bit for bit.
+    let model = readme_model();
+    let turned = PerspectiveView::new(Orientation::from_degrees(35.0, -20.0, 10.0), 1.9, 150, 70).unwrap();
+    let views = [
+        (forward(60.0, 200, 150), 1),
+        (forward(150.0, 130, 90), 1),
+        (forward(100.0, 70, 45), 2),
+        (forward(10.0, 67, 31), 1),
+        (View::Perspective(turned), 1),
+    ];
+    for (view, supersample) in views {
+        let config = MapConfig { supersample, ..MapConfig::default() };
+        let lanes = WarpMap::build_rows(&model, &view, (640, 480), &config, true);
+        let chunks = WarpMap::build_rows(&model, &view, (640, 480), &config, false);
+        assert_eq!((&lanes.starts, &lanes.subsamples), (&chunks.starts, &chunks.subsamples), "{view:?}");
+        let bits = |m: &WarpMap| -> Vec<[u64; 4]> {
+            let t = match &m.taps {
+                Taps::F64(t) => t,
+                Taps::F32(_) => unreachable!(),
+            };
+            let key = |t: &Tap| [t.pos.x.to_bits(), t.pos.y.to_bits(), t.gain.to_bits().into(), t.weight.to_bits().into()];
+            t.centres.iter().chain(&t.extra).map(key).collect()
+        };
+        let (a, b) = (bits(&lanes), bits(&chunks));
+        assert!(a == b, "{view:?}: taps differ");
+        let found = taps(&lanes).len();
+        assert!(found > lanes.subsamples.len() / 4, "{view:?}: {found} taps");
+    }
+}
