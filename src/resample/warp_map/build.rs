@@ -3,13 +3,14 @@
 //! in `profiled`, the two-pass rows of other models here.
 
 use super::profiled::ProfiledMap;
-use super::{MapConfig, Tap, Taps, WarpMap};
+use super::{MapConfig, MapStats, MapTap, Precision, Tap, Tap32, TapSet, Taps, WarpMap};
 use crate::drop::{DropModel, PixelSample};
 use crate::resample::trust_profile::TrustProfile;
 use crate::resample::view_rays::ViewRays;
 use crate::view::View;
 use glam::DVec2;
 use rayon::prelude::*;
+use std::mem::MaybeUninit;
 
 /// The largest footprint, in photo pixels per axis, that one sample may cover: an output pixel spanning up to
 /// 1.1 photo pixels takes one sample, up to 2.2 two per axis, and so on. A 10 % minification aliases only
@@ -26,7 +27,7 @@ impl WarpMap {
     }
 
     /// [`Self::build`], a pinhole view's profiled rows in lanes across pixels or (`lanes` false, for the tests
-    /// that compare the two) in chunks.
+    /// that compare the two) pixel by pixel.
     pub(super) fn build_rows(
         model: &DropModel,
         view: &View,
@@ -34,86 +35,216 @@ impl WarpMap {
         config: &MapConfig,
         lanes: bool,
     ) -> Self {
-        let (width, height) = view.size();
-        let (w, pixels) = ((width as usize).max(1), width as usize * height as usize);
         let reach = config.interpolation.support_radius() / model.radius_px();
         let trust = TrustProfile::new(&config.correction, model.ior(), reach);
         let profiled = match model {
-            DropModel::Perspective(m) => m.angle_profile().map(|p| ProfiledMap::new(p, &config.correction, m.ior, lanes)),
+            DropModel::Perspective(m) => {
+                m.angle_profile().map(|p| ProfiledMap::new(p, &config.correction, m.ior, lanes))
+            }
             _ => None,
         };
         let sampler = Sampler { model, view, input_size, config, trust };
-        let mut centres = vec![Tap::MISSING; pixels];
-        let mut subsamples = vec![0u16; pixels];
-        // starts[i + 1] first holds pixel i's count of supersampled taps, then their running sum.
-        let mut starts = vec![0u32; pixels + 1];
-        let rows = centres
+        let (subsamples, starts, taps, stats) = match config.precision {
+            Precision::F64 => sampler.fill::<Tap>(profiled.as_ref()).into_parts(Taps::F64),
+            Precision::F32 => sampler.fill::<Tap32>(profiled.as_ref()).into_parts(Taps::F32),
+        };
+        let (width, height) = view.size();
+        Self { width, height, input_size, interpolation: config.interpolation, subsamples, starts, taps, stats }
+    }
+}
+
+/// A tap as a map stores it, in its precision: made once from the f64 [`Tap`] the rows compute.
+pub(super) trait Slot: MapTap + Send + Sync {
+    /// The slot of a pixel with no one-sample tap.
+    const MISSING: Self;
+    /// `tap` in this precision.
+    fn of(tap: Tap) -> Self;
+}
+
+impl Slot for Tap {
+    const MISSING: Self = Tap::MISSING;
+    #[inline(always)]
+    fn of(tap: Tap) -> Self {
+        tap
+    }
+}
+
+impl Slot for Tap32 {
+    const MISSING: Self = Tap32 { x: 0.0, y: 0.0, gain: 0.0, weight: 0.0 };
+    #[inline(always)]
+    fn of(tap: Tap) -> Self {
+        Tap32::from(&tap)
+    }
+}
+
+/// A built map's arrays and figures, before they are put into a [`WarpMap`].
+struct Filled<T> {
+    subsamples: Vec<u16>,
+    starts: Vec<u32>,
+    taps: TapSet<T>,
+    stats: MapStats,
+}
+
+impl<T> Filled<T> {
+    fn into_parts(self, taps: impl FnOnce(TapSet<T>) -> Taps) -> (Vec<u16>, Vec<u32>, Taps, MapStats) {
+        (self.subsamples, self.starts, taps(self.taps), self.stats)
+    }
+}
+
+/// What one output row counted while it was written, for [`MapStats`].
+#[derive(Clone, Copy, Debug, Default)]
+struct RowStats {
+    /// Pixels with at least one sample.
+    valid: usize,
+    /// Samples found.
+    samples: usize,
+    /// The sum over the row's pixels of the mean trust weight of their sub-samples (missing ones 0).
+    trusted: f64,
+    /// The largest supersampling per axis.
+    largest: u32,
+}
+
+/// One output row's share of the map, written in place, every slot once, pixel after pixel: its pixels'
+/// one-sample slots, their sub-sample counts and the running count of the row's supersampled taps (which
+/// go to the row's own list, concatenated at the end), with the row's figures.
+pub(super) struct RowOut<'a, T> {
+    centres: &'a mut [MaybeUninit<T>],
+    subsamples: &'a mut [MaybeUninit<u16>],
+    ends: &'a mut [MaybeUninit<u32>],
+    next: usize,
+    extra: Vec<T>,
+    stats: RowStats,
+}
+
+/// A written row: its supersampled taps and its figures.
+pub(super) struct RowDone<T> {
+    extra: Vec<T>,
+    stats: RowStats,
+}
+
+impl<T: Slot> RowOut<'_, T> {
+    /// Writes the row's next pixel (at view position `p`) with n × n samples: the `centre` tap when n is 1,
+    /// else `sample` at the n² sub-pixel positions appended to the row's taps (missing ones still counted
+    /// in `subsamples`).
+    #[inline]
+    pub(super) fn pixel(&mut self, p: DVec2, n: u32, centre: Option<Tap>, sample: impl Fn(DVec2) -> Option<Tap>) {
+        let x = self.next;
+        self.subsamples[x].write((n * n) as u16);
+        self.stats.largest = self.stats.largest.max(n);
+        if n == 1 {
+            self.centres[x].write(centre.map_or(T::MISSING, T::of));
+            if let Some(c) = centre {
+                self.stats.valid += 1;
+                self.stats.samples += 1;
+                self.stats.trusted += f64::from(c.weight);
+            }
+        } else {
+            self.centres[x].write(T::MISSING);
+            let (before, mut sum) = (self.extra.len(), 0.0f64);
+            for j in 0..n {
+                for i in 0..n {
+                    let offset = DVec2::new(
+                        (f64::from(i) + 0.5) / f64::from(n) - 0.5,
+                        (f64::from(j) + 0.5) / f64::from(n) - 0.5,
+                    );
+                    if let Some(tap) = sample(p + offset) {
+                        sum += f64::from(tap.weight);
+                        self.extra.push(T::of(tap));
+                    }
+                }
+            }
+            let count = self.extra.len() - before;
+            self.stats.valid += usize::from(count > 0);
+            self.stats.samples += count;
+            self.stats.trusted += sum / f64::from(n * n);
+        }
+        self.ends[x].write(self.extra.len() as u32);
+        self.next += 1;
+    }
+
+    /// The row, every pixel written.
+    pub(super) fn finish(self) -> RowDone<T> {
+        assert_eq!(self.next, self.centres.len(), "a map row left pixels unwritten");
+        RowDone { extra: self.extra, stats: self.stats }
+    }
+}
+
+impl Sampler<'_> {
+    /// Every row of the map in precision `T`, rows in parallel, each writing its own slots once into arrays
+    /// allocated without a fill (a one-shot map's fresh pages are touched once, by the rows, in parallel);
+    /// `starts` from the rows' running counts and their totals, the figures from the rows' in row order.
+    fn fill<T: Slot>(&self, profiled: Option<&ProfiledMap>) -> Filled<T> {
+        let (width, height) = self.view.size();
+        let (w, pixels) = ((width as usize).max(1), width as usize * height as usize);
+        let mut centres = Vec::<T>::with_capacity(pixels);
+        let mut subsamples = Vec::<u16>::with_capacity(pixels);
+        let mut starts = Vec::<u32>::with_capacity(pixels + 1);
+        starts.push(0);
+        let rows = centres.spare_capacity_mut()[..pixels]
             .par_chunks_mut(w)
-            .zip(subsamples.par_chunks_mut(w))
-            .zip(starts[1..].par_chunks_mut(w))
+            .zip(subsamples.spare_capacity_mut()[..pixels].par_chunks_mut(w))
+            .zip(starts.spare_capacity_mut()[..pixels].par_chunks_mut(w))
             .enumerate()
-            .map(|(y, ((centres, subsamples), counts))| (y as u32, RowOut { centres, subsamples, counts }));
-        let extra: Vec<Vec<Tap>> = match &profiled {
+            .map(|(y, ((centres, subsamples), ends))| {
+                let out = RowOut { centres, subsamples, ends, next: 0, extra: Vec::new(), stats: RowStats::default() };
+                (y as u32, out)
+            });
+        let done: Vec<RowDone<T>> = match profiled {
             // One pass: every pixel's position, Jacobian, supersampling and taps from the 1D profile.
             Some(fast) => {
-                let rays = ViewRays::new(view, model.frame());
-                rows.map(|(y, out)| sampler.row_profiled(y, fast, &rays, out)).collect()
+                let rays = ViewRays::new(self.view, self.model.frame());
+                rows.map(|(y, out)| self.row_profiled(y, fast, &rays, out)).collect()
             }
             None => {
                 // Pass 1: photo positions of the output pixel centres.
                 let located: Vec<Option<PixelSample>> = (0..height)
                     .into_par_iter()
                     .flat_map_iter(|y| (0..width).map(move |x| (x, y)).collect::<Vec<_>>())
-                    .map(|(x, y)| sampler.locate(DVec2::new(f64::from(x), f64::from(y))))
+                    .map(|(x, y)| self.locate(DVec2::new(f64::from(x), f64::from(y))))
                     .collect();
                 // Pass 2: footprints from the neighbours, supersampling and taps, row by row.
-                rows.map(|(y, out)| sampler.row(y, &located, out)).collect()
+                rows.map(|(y, out)| self.row(y, &located, out)).collect()
             }
         };
-        for i in 0..pixels {
-            starts[i + 1] += starts[i];
+        // SAFETY: the rows cover all `pixels` slots of the three arrays (chunks of `w`), and every row's
+        // `finish` asserted that it wrote each of its slots (`pixel` writes slot `next` of all three).
+        unsafe {
+            centres.set_len(pixels);
+            subsamples.set_len(pixels);
+            starts.set_len(pixels + 1);
         }
-        let taps = Taps::new(centres, extra.concat(), config.precision);
-        Self { width, height, input_size, interpolation: config.interpolation, subsamples, starts, taps }
+        // Each row's running counts start at the taps of the rows before it.
+        let offsets: Vec<u32> = done
+            .iter()
+            .scan(0u32, |before, d| {
+                let first = *before;
+                *before += d.extra.len() as u32;
+                Some(first)
+            })
+            .collect();
+        starts[1..].par_chunks_mut(w).zip(&offsets).filter(|(_, &o)| o > 0).for_each(|(row, &o)| {
+            row.iter_mut().for_each(|s| *s += o);
+        });
+        let stats = map_stats(pixels, done.iter().map(|d| d.stats));
+        let extra = done.into_iter().flat_map(|d| d.extra).collect();
+        Filled { subsamples, starts, taps: TapSet { centres, extra }, stats }
     }
 }
 
-/// One output row's share of the map, written in place: its pixels' one-sample slots, their sub-sample
-/// counts and their counts of supersampled taps (which go to the row's own list, concatenated at the end).
-pub(super) struct RowOut<'a> {
-    centres: &'a mut [Tap],
-    subsamples: &'a mut [u16],
-    counts: &'a mut [u32],
-}
-
-impl RowOut<'_> {
-    /// Writes output pixel `x` (at view position `p`) with n × n samples: the `centre` tap when n is 1, else
-    /// `sample` at the n² sub-pixel positions appended to `extra` (missing ones still counted in
-    /// `subsamples`).
-    #[inline]
-    pub(super) fn pixel(
-        &mut self,
-        x: usize,
-        p: DVec2,
-        n: u32,
-        centre: Option<Tap>,
-        extra: &mut Vec<Tap>,
-        sample: impl Fn(DVec2) -> Option<Tap>,
-    ) {
-        self.subsamples[x] = (n * n) as u16;
-        if n == 1 {
-            self.centres[x] = centre.unwrap_or(Tap::MISSING);
-            return;
-        }
-        let before = extra.len();
-        for j in 0..n {
-            for i in 0..n {
-                let offset =
-                    DVec2::new((f64::from(i) + 0.5) / f64::from(n) - 0.5, (f64::from(j) + 0.5) / f64::from(n) - 0.5);
-                extra.extend(sample(p + offset));
-            }
-        }
-        self.counts[x] = (extra.len() - before) as u32;
+/// A map's figures from its rows', in row order (so the same for any number of threads).
+fn map_stats(pixels: usize, rows: impl Iterator<Item = RowStats>) -> MapStats {
+    let sum = rows.fold(RowStats { largest: 1, ..RowStats::default() }, |a, r| RowStats {
+        valid: a.valid + r.valid,
+        samples: a.samples + r.samples,
+        trusted: a.trusted + r.trusted,
+        largest: a.largest.max(r.largest),
+    });
+    let n = pixels.max(1) as f64;
+    MapStats {
+        valid_fraction: sum.valid as f64 / n,
+        trusted_fraction: sum.trusted / n,
+        mean_samples: sum.samples as f64 / n,
+        max_supersample: sum.largest,
     }
 }
 
@@ -168,9 +299,8 @@ impl Sampler<'_> {
         }
     }
 
-    /// Pass 2 for output row `y`, from the pixel centres' positions of pass 1; returns the row's
-    /// supersampled taps.
-    fn row(&self, y: u32, located: &[Option<PixelSample>], mut out: RowOut) -> Vec<Tap> {
+    /// Pass 2 for output row `y`, from the pixel centres' positions of pass 1.
+    fn row<T: Slot>(&self, y: u32, located: &[Option<PixelSample>], mut out: RowOut<T>) -> RowDone<T> {
         let (width, height) = self.view.size();
         let centre_at = |x: i64, y: i64| -> Option<DVec2> {
             if x < 0 || y < 0 || x >= i64::from(width) || y >= i64::from(height) {
@@ -178,7 +308,6 @@ impl Sampler<'_> {
             }
             located[(y as usize) * width as usize + x as usize].as_ref().map(|c| c.pixel)
         };
-        let mut extra = Vec::new();
         for x in 0..width {
             let (xi, yi) = (i64::from(x), i64::from(y));
             let centre = located[y as usize * width as usize + x as usize].as_ref();
@@ -190,9 +319,9 @@ impl Sampler<'_> {
             let n = self.samples_per_axis(centre.is_some(), footprint);
             let tap = |hit: &PixelSample| self.tap(hit);
             let p = DVec2::new(f64::from(x), f64::from(y));
-            out.pixel(x as usize, p, n, centre.map(tap), &mut extra, |q| self.locate(q).as_ref().map(tap));
+            out.pixel(p, n, centre.map(tap), |q| self.locate(q).as_ref().map(tap));
         }
-        extra
+        out.finish()
     }
 }
 

@@ -85,7 +85,7 @@ impl Tap {
     const MISSING: Self = Self { pos: DVec2::ZERO, gain: 0.0, weight: 0.0 };
 }
 
-/// One sample of an output pixel in the f32 inner loop.
+/// One sample of an output pixel in the f32 inner loop (built straight from the rows' f64 taps).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Tap32 {
     /// Photo position, pixels.
@@ -160,34 +160,6 @@ enum Taps {
     F32(TapSet<Tap32>),
 }
 
-impl Taps {
-    /// `centres` and `extra` in `precision`.
-    fn new(centres: Vec<Tap>, extra: Vec<Tap>, precision: Precision) -> Self {
-        match precision {
-            Precision::F64 => Self::F64(TapSet { centres, extra }),
-            Precision::F32 => Self::F32(TapSet {
-                centres: centres.iter().map(Tap32::from).collect(),
-                extra: extra.iter().map(Tap32::from).collect(),
-            }),
-        }
-    }
-
-    /// Gain and trust weight of every slot and of every supersampled tap, in order.
-    #[allow(clippy::type_complexity)]
-    fn gains_and_weights(&self) -> (Vec<(f32, f32)>, Vec<(f32, f32)>) {
-        match self {
-            Self::F64(t) => (
-                t.centres.iter().map(|t| (t.gain, t.weight)).collect(),
-                t.extra.iter().map(|t| (t.gain, t.weight)).collect(),
-            ),
-            Self::F32(t) => (
-                t.centres.iter().map(|t| (t.gain, t.weight)).collect(),
-                t.extra.iter().map(|t| (t.gain, t.weight)).collect(),
-            ),
-        }
-    }
-}
-
 /// Summary figures of a map, for reports.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct MapStats {
@@ -223,32 +195,14 @@ pub struct WarpMap {
     /// Index of each output pixel's first tap in the taps' `extra`; one more entry at the end.
     starts: Vec<u32>,
     taps: Taps,
+    /// Coverage and sampling figures, from the rows in row order.
+    stats: MapStats,
 }
 
 impl WarpMap {
-    /// Coverage and sampling figures.
+    /// Coverage and sampling figures (counted while the map was built).
     #[must_use]
     pub fn stats(&self) -> MapStats {
-        let n = (self.width as usize * self.height as usize).max(1) as f64;
-        let (centres, extra) = self.taps.gains_and_weights();
-        let (mut valid, mut trusted, mut samples) = (0usize, 0.0f64, 0usize);
-        for (i, &sub) in self.subsamples.iter().enumerate() {
-            let (a, b) = (self.starts[i] as usize, self.starts[i + 1] as usize);
-            let (count, sum) = if sub == 1 {
-                let (gain, weight) = centres[i];
-                (usize::from(gain != 0.0), if gain != 0.0 { f64::from(weight) } else { 0.0 })
-            } else {
-                (b - a, extra[a..b].iter().map(|&(_, w)| f64::from(w)).sum::<f64>())
-            };
-            valid += usize::from(count > 0);
-            samples += count;
-            trusted += sum / f64::from(sub);
-        }
-        MapStats {
-            valid_fraction: valid as f64 / n,
-            trusted_fraction: trusted / n,
-            mean_samples: samples as f64 / n,
-            max_supersample: self.subsamples.iter().map(|&s| f64::from(s).sqrt() as u32).max().unwrap_or(1),
-        }
+        self.stats
     }
 }

@@ -4,7 +4,7 @@
 //! proves the footprint small enough, else the footprint from the exact Jacobian; gains from T(s) tabulated
 //! at the profile's nodes.
 
-use super::build::{finite_or_one, RowOut, Sampler, SAMPLE_SPAN};
+use super::build::{finite_or_one, RowDone, RowOut, Sampler, Slot, SAMPLE_SPAN};
 use super::Tap;
 use crate::drop::angle_profile::{Directions, Hits, ProfileHit, LANES};
 use crate::drop::AngleProfile;
@@ -13,17 +13,13 @@ use crate::resample::view_rays::ViewRays;
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
-/// Pixels per pass of a profiled row: short enough for its directions and lookups to stay in L1 on the
-/// stack, long enough for neighbouring pixels' divisions and square roots to overlap.
-const CHUNK: usize = 64;
-
 /// What a profiled map build shares: the drop's profile and T(s) at its nodes.
 pub(super) struct ProfiledMap<'a> {
     profile: &'a AngleProfile,
     /// T(s) at the profile's nodes when the correction divides by it.
     transmittance: Option<Vec<f64>>,
     min_transmittance: f64,
-    /// Whether pinhole rows go through the lanes (always, but in the tests that compare them with chunks).
+    /// Whether pinhole rows go through the lanes (always, but in the tests that compare them pixel by pixel).
     pub(super) lanes: bool,
 }
 
@@ -63,31 +59,30 @@ impl Sampler<'_> {
     /// Positions by lookup; one sample per axis (or `supersample`) where the profile's scale bound times the
     /// view's pitch proves the footprint small enough, else the footprint (photo pixels per output pixel
     /// along x and along y, the longer) from the exact Jacobian. A pinhole view's rows in lanes of
-    /// [`LANES`] pixels (directions, lookups and projections vectorised across pixels), others' in chunks.
-    pub(super) fn row_profiled(&self, y: u32, fast: &ProfiledMap, rays: &ViewRays, out: RowOut) -> Vec<Tap> {
+    /// [`LANES`] pixels (directions, lookups and projections vectorised across pixels), others' pixel by pixel.
+    pub(super) fn row_profiled<T: Slot>(&self, y: u32, fast: &ProfiledMap, rays: &ViewRays, out: RowOut<T>) -> RowDone<T> {
         if fast.lanes {
             self.row_lanes(y, fast, rays, out)
         } else {
-            self.row_chunks(y, fast, rays, out)
+            self.row_per_pixel(y, fast, rays, out)
         }
     }
 
-    /// [`Self::row_profiled`] of a pinhole view, the same taps bit for bit as [`Self::row_chunks`] (to
+    /// [`Self::row_profiled`] of a pinhole view, the same taps bit for bit as [`Self::row_per_pixel`] (to
     /// which other views go).
-    fn row_lanes(&self, y: u32, fast: &ProfiledMap, rays: &ViewRays, mut out: RowOut) -> Vec<Tap> {
+    fn row_lanes<T: Slot>(&self, y: u32, fast: &ProfiledMap, rays: &ViewRays, mut out: RowOut<T>) -> RowDone<T> {
         let width = self.view.size().0 as usize;
         let least = self.config.supersample.max(1);
         let span2 = (SAMPLE_SPAN * f64::from(least)).powi(2);
-        let mut extra = Vec::new();
         let (mut dirs, mut pitch2, mut hits) = (Directions::ZERO, [0.0f64; LANES], Hits::NONE);
         for x0 in (0..width).step_by(LANES) {
             let len = LANES.min(width - x0);
             if !rays.pinhole_lanes(x0, y, len, &mut dirs, &mut pitch2) {
-                return self.row_chunks(y, fast, rays, out);
+                return self.row_per_pixel(y, fast, rays, out);
             }
             fast.profile.locate_lanes(&dirs, len, fast.transmittance.as_deref(), &mut hits);
             for k in 0..len {
-                let (x, p) = (x0 + k, DVec2::new((x0 + k) as f64, f64::from(y)));
+                let p = DVec2::new((x0 + k) as f64, f64::from(y));
                 let found = hits.found[k] && self.inside(DVec2::new(hits.x[k], hits.y[k]));
                 let n = if !found || hits.px_per_rad[k] * hits.px_per_rad[k] * pitch2[k] <= span2 {
                     least
@@ -101,34 +96,21 @@ impl Sampler<'_> {
                     let hit = fast.profile.locate(rays.dir(q)?).filter(|h| self.inside(h.pixel))?;
                     Some(fast.tap(&hit, self))
                 };
-                out.pixel(x, p, n, found.then(|| fast.lane_tap(&hits, k, self)), &mut extra, sample);
+                out.pixel(p, n, found.then(|| fast.lane_tap(&hits, k, self)), sample);
             }
         }
-        extra
+        out.finish()
     }
 
-    /// [`Self::row_profiled`] of any view, in chunks of [`CHUNK`] pixels, each in three passes (directions,
-    /// lookups, taps).
-    fn row_chunks(&self, y: u32, fast: &ProfiledMap, rays: &ViewRays, mut out: RowOut) -> Vec<Tap> {
-        let width = self.view.size().0 as usize;
+    /// [`Self::row_profiled`] of any view, pixel by pixel.
+    fn row_per_pixel<T: Slot>(&self, y: u32, fast: &ProfiledMap, rays: &ViewRays, mut out: RowOut<T>) -> RowDone<T> {
+        let width = self.view.size().0;
         let least = self.config.supersample.max(1);
         let span2 = (SAMPLE_SPAN * f64::from(least)).powi(2);
-        let at = |x: usize| DVec2::new(x as f64, f64::from(y));
-        let mut extra = Vec::new();
-        let mut looks: [Option<(DVec3, Option<f64>)>; CHUNK] = [None; CHUNK];
-        let mut dirs: [Option<DVec3>; CHUNK] = [None; CHUNK];
-        let mut hits: [Option<ProfileHit>; CHUNK] = [None; CHUNK];
-        for x0 in (0..width).step_by(CHUNK) {
-            let len = CHUNK.min(width - x0);
-            for (k, (look, dir)) in looks.iter_mut().zip(dirs.iter_mut()).take(len).enumerate() {
-                *look = rays.dir_and_pitch2(at(x0 + k));
-                *dir = look.map(|(d, _)| d);
-            }
-            for (hit, dir) in hits.iter_mut().zip(&dirs).take(len) {
-                *hit = dir.and_then(|d| fast.profile.locate(d));
-            }
-            for (k, (look, hit)) in looks.iter().zip(&hits).take(len).enumerate() {
-                let (x, p) = (x0 + k, at(x0 + k));
+        for x in 0..width {
+                let p = DVec2::new(f64::from(x), f64::from(y));
+                let look = rays.dir_and_pitch2(p);
+                let hit = look.and_then(|(d, _)| fast.profile.locate(d));
                 let looked = look.zip(hit.filter(|h| self.inside(h.pixel)));
                 let n = match looked {
                     None => least,
@@ -143,9 +125,8 @@ impl Sampler<'_> {
                     let hit = fast.profile.locate(rays.dir(q)?).filter(|h| self.inside(h.pixel))?;
                     Some(fast.tap(&hit, self))
                 };
-                out.pixel(x, p, n, looked.map(|(_, h)| fast.tap(&h, self)), &mut extra, sample);
-            }
+                out.pixel(p, n, looked.map(|(_, h)| fast.tap(&h, self)), sample);
         }
-        extra
+        out.finish()
     }
 }

@@ -407,7 +407,7 @@ fn the_readme_grid_trusts_only_pixels_where_a_photo_pixel_spans_at_most_eight_ti
 }
 
 #[test]
-fn pinhole_rows_in_lanes_equal_the_rows_in_chunks_bit_for_bit() {
+fn pinhole_rows_in_lanes_equal_the_rows_pixel_by_pixel_bit_for_bit() {
     // The lanes (directions, lookups and projections vectorised across pixels) against the per-pixel
     // chunks, for wide and narrow, magnifying and minifying, turned views and supersampling: the same
     // samples, positions, gains and weights, bit for bit.
