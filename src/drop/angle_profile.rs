@@ -231,9 +231,13 @@ impl AngleProfile {
     pub fn locate_lanes(&self, dirs: &Directions, len: usize, table: Option<&[f64]>, hits: &mut Hits) {
         let len = len.min(LANES);
         let mut perp = Directions::ZERO;
-        let (mut first, mut weights) = ([0usize; LANES], [[0.0f64; 4]; LANES]);
+        let (mut first, mut weights) = ([0.0f64; LANES], [[0.0f64; 4]; LANES]);
         let (ax, ay, az) = (self.axis.x, self.axis.y, self.axis.z);
         let (top, last) = (self.w_max * (1.0 + 4.0 * f64::EPSILON), self.nodes.len() - 1);
+        // Self::stencil's first node, min(max(min(⌊x⌋, last − 1) − 1, 0), last − 3), in f64 (exact for
+        // these integers, and x ≥ 0 is finite): comparisons that vectorise, unlike usize's.
+        let (below_last, last_first) = ((last - 1) as f64, (last - 3) as f64);
+        let pick = |a: bool, x: f64, y: f64| if a { x } else { y };
         for k in 0..len {
             // Self::angle_of and Self::stencil.
             let (x, y, z) = (dirs.x[k], dirs.y[k], dirs.z[k]);
@@ -244,17 +248,24 @@ impl AngleProfile {
             (perp.x[k], perp.y[k], perp.z[k]) = (px, py, pz);
             hits.found[k] = w >= 0.0 && w <= top;
             let at = w.min(self.w_max) * self.inv_step;
-            first[k] = (at as usize).min(last - 1).saturating_sub(1).min(last - 3);
-            weights[k] = lagrange4_weights(at - first[k] as f64);
+            let floor = (pick(at < below_last, at, below_last) as i32) as f64 - 1.0;
+            let f = pick(floor > 0.0, floor, 0.0);
+            first[k] = pick(f < last_first, f, last_first);
+            weights[k] = lagrange4_weights(at - first[k]);
         }
         let mut columns = [[0.0f64; LANES]; 4];
         for k in 0..len {
-            let (n, w) = (&self.nodes[first[k]..first[k] + 4], &weights[k]);
-            for (i, column) in columns.iter_mut().enumerate() {
-                column[k] = w[0] * n[0][i] + w[1] * n[1][i] + w[2] * n[2][i] + w[3] * n[3][i];
+            let (i, w) = (first[k] as usize, &weights[k]);
+            let n = &self.nodes[i..i + 4];
+            let mut sums = [0.0f64; 4];
+            for (c, sum) in sums.iter_mut().enumerate() {
+                *sum = w[0] * n[0][c] + w[1] * n[1][c] + w[2] * n[2][c] + w[3] * n[3][c];
+            }
+            for (column, sum) in columns.iter_mut().zip(sums) {
+                column[k] = sum;
             }
             hits.value[k] = table.map_or(0.0, |t| {
-                let t = &t[first[k]..first[k] + 4];
+                let t = &t[i..i + 4];
                 w[0] * t[0] + w[1] * t[1] + w[2] * t[2] + w[3] * t[3]
             });
         }
