@@ -229,6 +229,25 @@ impl AngleProfile {
     /// nodes (the one scalar pass), then the rays and projections. `table` (values at the profile's nodes,
     /// e.g. T(s)) is interpolated with the same stencil into `hits.value` (else 0).
     pub fn locate_lanes(&self, dirs: &Directions, len: usize, table: Option<&[f64]>, hits: &mut Hits) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, just checked.
+            return unsafe { self.locate_lanes_avx2(dirs, len, table, hits) };
+        }
+        self.locate_lanes_portable(dirs, len, table, hits);
+    }
+
+    /// [`Self::locate_lanes`] in four-lane AVX2 registers: the same operations, so the same bits (IEEE
+    /// arithmetic, no fused multiply-adds).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn locate_lanes_avx2(&self, dirs: &Directions, len: usize, table: Option<&[f64]>, hits: &mut Hits) {
+        self.locate_lanes_portable(dirs, len, table, hits);
+    }
+
+    /// [`Self::locate_lanes`] for any processor (two-lane SSE2 on x86-64).
+    #[inline(always)]
+    fn locate_lanes_portable(&self, dirs: &Directions, len: usize, table: Option<&[f64]>, hits: &mut Hits) {
         let len = len.min(LANES);
         let mut perp = Directions::ZERO;
         let (mut first, mut weights) = ([0.0f64; LANES], [[0.0f64; 4]; LANES]);
@@ -352,8 +371,11 @@ mod tests {
                 let d = d.unwrap_or(DVec3::new(f64::NAN, 0.0, 0.0));
                 (lanes.x[k], lanes.y[k], lanes.z[k]) = (d.x, d.y, d.z);
             }
-            let mut hits = super::Hits::NONE;
+            let (mut hits, mut portable) = (super::Hits::NONE, super::Hits::NONE);
             profile.locate_lanes(&lanes, chunk.len(), Some(&table), &mut hits);
+            profile.locate_lanes_portable(&lanes, chunk.len(), Some(&table), &mut portable);
+            let bits = |h: &super::Hits| [h.x, h.y, h.impact, h.px_per_rad, h.value].map(|a| a.map(f64::to_bits));
+            assert!(hits.found == portable.found && bits(&hits) == bits(&portable), "vector widths differ");
             for (k, d) in chunk.iter().enumerate() {
                 let want = d.and_then(|d| profile.locate(d));
                 let got = hits.found[k].then(|| {

@@ -47,21 +47,14 @@ impl<'a> ViewRays<'a> {
     /// nothing written) for other views.
     pub(super) fn pinhole_lanes(&self, x0: usize, y: u32, len: usize, dirs: &mut Directions, pitch2: &mut [f64; LANES]) -> bool {
         let Some((m, centre, inv_focal)) = self.pinhole_terms() else { return false };
-        // M (u, v, 1) = (M₀ u + M₁ v) + M₂, as glam multiplies, with M₁ v the same for the whole row.
-        let yv = m.y_axis * ((f64::from(y) - centre.y) * inv_focal);
-        let (a, z) = (m.x_axis, m.z_axis);
-        let b = m.y_axis;
-        for k in 0..len.min(LANES) {
-            let u = ((x0 + k) as f64 - centre.x) * inv_focal;
-            let (nx, ny, nz) = (a.x * u + yv.x + z.x, a.y * u + yv.y + z.y, a.z * u + yv.z + z.z);
-            let inv_len = 1.0 / (nx * nx + ny * ny + nz * nz).sqrt();
-            let (dx, dy, dz) = (nx * inv_len, ny * inv_len, nz * inv_len);
-            (dirs.x[k], dirs.y[k], dirs.z[k]) = (dx, dy, dz);
-            let (da, db) = (dx * a.x + dy * a.y + dz * a.z, dx * b.x + dy * b.y + dz * b.z);
-            let sin2 = (1.0 - da * da).max(1.0 - db * db).max(0.0);
-            let scale = inv_focal * inv_len;
-            pitch2[k] = sin2 * (scale * scale);
+        let pixels = PinholeLanes { m, centre, inv_focal, x0, y, len };
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, just checked.
+            unsafe { pixels.write_avx2(dirs, pitch2) };
+            return true;
         }
+        pixels.write(dirs, pitch2);
         true
     }
 
@@ -117,6 +110,48 @@ impl<'a> ViewRays<'a> {
     }
 }
 
+/// The pixels (x0 + k, y), k < len, of a pinhole view (cam_from_view `m`, grid centre, 1/f'), for
+/// [`ViewRays::pinhole_lanes`].
+#[derive(Clone, Copy)]
+struct PinholeLanes<'a> {
+    m: &'a DMat3,
+    centre: DVec2,
+    inv_focal: f64,
+    x0: usize,
+    y: u32,
+    len: usize,
+}
+
+impl PinholeLanes<'_> {
+    /// [`Self::write`] in four-lane AVX2 registers: the same operations, so the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn write_avx2(&self, dirs: &mut Directions, pitch2: &mut [f64; LANES]) {
+        self.write(dirs, pitch2);
+    }
+
+    /// The directions and squared pitches, across pixels.
+    #[inline(always)]
+    fn write(&self, dirs: &mut Directions, pitch2: &mut [f64; LANES]) {
+        let Self { m, centre, inv_focal, x0, y, len } = *self;
+        // M (u, v, 1) = (M₀ u + M₁ v) + M₂, as glam multiplies, with M₁ v the same for the whole row.
+        let yv = m.y_axis * ((f64::from(y) - centre.y) * inv_focal);
+        let (a, z) = (m.x_axis, m.z_axis);
+        let b = m.y_axis;
+        for k in 0..len.min(LANES) {
+            let u = ((x0 + k) as f64 - centre.x) * inv_focal;
+            let (nx, ny, nz) = (a.x * u + yv.x + z.x, a.y * u + yv.y + z.y, a.z * u + yv.z + z.z);
+            let inv_len = 1.0 / (nx * nx + ny * ny + nz * nz).sqrt();
+            let (dx, dy, dz) = (nx * inv_len, ny * inv_len, nz * inv_len);
+            (dirs.x[k], dirs.y[k], dirs.z[k]) = (dx, dy, dz);
+            let (da, db) = (dx * a.x + dy * a.y + dz * a.z, dx * b.x + dy * b.y + dz * b.z);
+            let sin2 = (1.0 - da * da).max(1.0 - db * db).max(0.0);
+            let scale = inv_focal * inv_len;
+            pitch2[k] = sin2 * (scale * scale);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -143,6 +178,30 @@ mod tests {
             assert!((pitch - exact).abs() < 1e-13 * exact, "{p}: pitch {pitch} vs {exact}");
             let [ux, uy] = rays.tangents(p, dir).unwrap();
             assert!((ux - tx).length() < 1e-13 * exact && (uy - ty).length() < 1e-13 * exact, "{p}");
+        }
+    }
+
+    #[test]
+    fn pinhole_lanes_are_each_pixels_own_direction_and_pitch_bit_for_bit() {
+        let camera = Intrinsics::from_focal_px(3200.0, 640, 480, None).unwrap();
+        let frame =
+            DropFrame::from_circle(&DropCircle::new(DVec2::new(383.6, 207.5), 160.2).unwrap(), &camera).unwrap();
+        let orientation = Orientation::from_degrees(40.0, -25.0, 10.0);
+        let view = View::Perspective(PerspectiveView::new(orientation, 100f64.to_radians(), 300, 200).unwrap());
+        let rays = ViewRays::new(&view, &frame);
+        let (m, centre, inv_focal) = rays.pinhole_terms().unwrap();
+        for (x0, y, len) in [(0, 0, LANES), (64, 17, LANES), (256, 199, 44)] {
+            let (mut dirs, mut pitch2) = (Directions::ZERO, [0.0; LANES]);
+            assert!(rays.pinhole_lanes(x0, y, len, &mut dirs, &mut pitch2));
+            let (mut portable, mut portable2) = (Directions::ZERO, [0.0; LANES]);
+            PinholeLanes { m, centre, inv_focal, x0, y, len }.write(&mut portable, &mut portable2);
+            for k in 0..len {
+                let (dir, p2) = rays.dir_and_pitch2(DVec2::new((x0 + k) as f64, f64::from(y))).unwrap();
+                let want = [dir.x, dir.y, dir.z, p2.unwrap()].map(f64::to_bits);
+                assert_eq!([dirs.x[k], dirs.y[k], dirs.z[k], pitch2[k]].map(f64::to_bits), want, "{x0} + {k}, {y}");
+                let got = [portable.x[k], portable.y[k], portable.z[k], portable2[k]].map(f64::to_bits);
+                assert_eq!(got, want, "{x0} + {k}, {y}");
+            }
         }
     }
 }
