@@ -45,7 +45,14 @@ impl<'a> ViewRays<'a> {
     /// [`Self::dir_and_pitch2`] of the `len` (≤ [`LANES`]) pixels (x0 + k, y) of a pinhole view, bit for bit,
     /// across pixels (vectorised): directions into `dirs`, squared pitches into `pitch2`. `false` (and
     /// nothing written) for other views.
-    pub(super) fn pinhole_lanes(&self, x0: usize, y: u32, len: usize, dirs: &mut Directions, pitch2: &mut [f64; LANES]) -> bool {
+    pub(super) fn pinhole_lanes(
+        &self,
+        x0: usize,
+        y: u32,
+        len: usize,
+        dirs: &mut Directions,
+        pitch2: &mut [f64; LANES],
+    ) -> bool {
         let Some((m, centre, inv_focal)) = self.pinhole_terms() else { return false };
         let pixels = PinholeLanes { m, centre, inv_focal, x0, y, len };
         #[cfg(target_arch = "x86_64")]

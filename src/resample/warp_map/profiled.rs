@@ -60,7 +60,13 @@ impl Sampler<'_> {
     /// view's pitch proves the footprint small enough, else the footprint (photo pixels per output pixel
     /// along x and along y, the longer) from the exact Jacobian. A pinhole view's rows in lanes of
     /// [`LANES`] pixels (directions, lookups and projections vectorised across pixels), others' pixel by pixel.
-    pub(super) fn row_profiled<T: Slot>(&self, y: u32, fast: &ProfiledMap, rays: &ViewRays, out: RowOut<T>) -> RowDone<T> {
+    pub(super) fn row_profiled<T: Slot>(
+        &self,
+        y: u32,
+        fast: &ProfiledMap,
+        rays: &ViewRays,
+        out: RowOut<T>,
+    ) -> RowDone<T> {
         if fast.lanes {
             self.row_lanes(y, fast, rays, out)
         } else {
@@ -108,24 +114,24 @@ impl Sampler<'_> {
         let least = self.config.supersample.max(1);
         let span2 = (SAMPLE_SPAN * f64::from(least)).powi(2);
         for x in 0..width {
-                let p = DVec2::new(f64::from(x), f64::from(y));
-                let look = rays.dir_and_pitch2(p);
-                let hit = look.and_then(|(d, _)| fast.profile.locate(d));
-                let looked = look.zip(hit.filter(|h| self.inside(h.pixel)));
-                let n = match looked {
-                    None => least,
-                    Some(((_, Some(pitch2)), hit)) if hit.px_per_rad * hit.px_per_rad * pitch2 <= span2 => least,
-                    Some(((dir, _), _)) => {
-                        let jacobian = rays.tangents(p, dir).and_then(|t| fast.profile.jacobian(dir, t));
-                        let footprint = jacobian.map_or(1.0, |[a, b]| finite_or_one(a.length().max(b.length())));
-                        self.samples_per_axis(true, footprint)
-                    }
-                };
-                let sample = |q: DVec2| {
-                    let hit = fast.profile.locate(rays.dir(q)?).filter(|h| self.inside(h.pixel))?;
-                    Some(fast.tap(&hit, self))
-                };
-                out.pixel(p, n, looked.map(|(_, h)| fast.tap(&h, self)), sample);
+            let p = DVec2::new(f64::from(x), f64::from(y));
+            let look = rays.dir_and_pitch2(p);
+            let hit = look.and_then(|(d, _)| fast.profile.locate(d));
+            let looked = look.zip(hit.filter(|h| self.inside(h.pixel)));
+            let n = match looked {
+                None => least,
+                Some(((_, Some(pitch2)), hit)) if hit.px_per_rad * hit.px_per_rad * pitch2 <= span2 => least,
+                Some(((dir, _), _)) => {
+                    let jacobian = rays.tangents(p, dir).and_then(|t| fast.profile.jacobian(dir, t));
+                    let footprint = jacobian.map_or(1.0, |[a, b]| finite_or_one(a.length().max(b.length())));
+                    self.samples_per_axis(true, footprint)
+                }
+            };
+            let sample = |q: DVec2| {
+                let hit = fast.profile.locate(rays.dir(q)?).filter(|h| self.inside(h.pixel))?;
+                Some(fast.tap(&hit, self))
+            };
+            out.pixel(p, n, looked.map(|(_, h)| fast.tap(&h, self)), sample);
         }
         out.finish()
     }

@@ -430,7 +430,8 @@ fn pinhole_rows_in_lanes_equal_the_rows_pixel_by_pixel_bit_for_bit() {
                 Taps::F64(t) => t,
                 Taps::F32(_) => unreachable!(),
             };
-            let key = |t: &Tap| [t.pos.x.to_bits(), t.pos.y.to_bits(), t.gain.to_bits().into(), t.weight.to_bits().into()];
+            let key =
+                |t: &Tap| [t.pos.x.to_bits(), t.pos.y.to_bits(), t.gain.to_bits().into(), t.weight.to_bits().into()];
             t.centres.iter().chain(&t.extra).map(key).collect()
         };
         let (a, b) = (bits(&lanes), bits(&chunks));
