@@ -2,7 +2,8 @@
 //! case): per output pixel the view's direction and pitch, one profile lookup and a projection give the
 //! photo position; one sample (or `supersample`) where the profile's scale bound times the view's pitch
 //! proves the footprint small enough, else the footprint from the exact Jacobian; gains from T(s) tabulated
-//! at the profile's nodes.
+//! at the profile's nodes. A pinhole view's rows go in lanes of 64 pixels across vector registers
+//! (`ViewRays::pinhole_lanes`, `AngleProfile::locate_lanes`), other views' pixel by pixel.
 
 use super::build::{finite_or_one, RowDone, RowOut, Sampler, Slot, SAMPLE_SPAN};
 use super::Tap;
@@ -55,7 +56,7 @@ impl<'a> ProfiledMap<'a> {
 }
 
 impl Sampler<'_> {
-    /// Output row `y` from the drop's profile, written into `out`; returns the row's supersampled taps.
+    /// Output row `y` from the drop's profile, written into `out`.
     /// Positions by lookup; one sample per axis (or `supersample`) where the profile's scale bound times the
     /// view's pitch proves the footprint small enough, else the footprint (photo pixels per output pixel
     /// along x and along y, the longer) from the exact Jacobian. A pinhole view's rows in lanes of
