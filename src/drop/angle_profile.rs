@@ -247,6 +247,8 @@ impl AngleProfile {
 
     /// [`Self::locate_lanes`] for any processor (two-lane SSE2 on x86-64).
     #[inline(always)]
+    // The lanes index several arrays in step (k is the pixel), which is what vectorises.
+    #[allow(clippy::needless_range_loop)]
     fn locate_lanes_portable(&self, dirs: &Directions, len: usize, table: Option<&[f64]>, hits: &mut Hits) {
         let len = len.min(LANES);
         let mut perp = Directions::ZERO;

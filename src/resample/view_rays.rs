@@ -139,6 +139,8 @@ impl PinholeLanes<'_> {
 
     /// The directions and squared pitches, across pixels.
     #[inline(always)]
+    // The lanes index several arrays in step (k is the pixel), which is what vectorises.
+    #[allow(clippy::needless_range_loop)]
     fn write(&self, dirs: &mut Directions, pitch2: &mut [f64; LANES]) {
         let Self { m, centre, inv_focal, x0, y, len } = *self;
         // M (u, v, 1) = (M₀ u + M₁ v) + M₂, as glam multiplies, with M₁ v the same for the whole row.

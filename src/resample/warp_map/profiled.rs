@@ -77,6 +77,8 @@ impl Sampler<'_> {
 
     /// [`Self::row_profiled`] of a pinhole view, the same taps bit for bit as [`Self::row_per_pixel`] (to
     /// which other views go).
+    // The lanes index several arrays in step (k is the pixel), which is what vectorises.
+    #[allow(clippy::needless_range_loop)]
     fn row_lanes<T: Slot>(&self, y: u32, fast: &ProfiledMap, rays: &ViewRays, mut out: RowOut<T>) -> RowDone<T> {
         let width = self.view.size().0 as usize;
         let least = self.config.supersample.max(1);
