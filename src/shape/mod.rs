@@ -2,7 +2,8 @@
 //!
 //! - [`Shape`]: sphere, spheroid, Chuang–Beard raindrop, measured profile, pendant drop; [`Profile`]: its
 //!   surface normalised to unit equal-volume radius about the volume centroid.
-//! - `chuang_beard`, `pendant`: the raindrop's coefficients and the Young–Laplace integration.
+//! - `chuang_beard`, `pendant`: the raindrop's coefficients and the Young–Laplace integration;
+//!   `pendant_fit`: that profile fitted to a drop's measured outline (tensiometry).
 //! - [`ShapedDrop`]: a profile placed in the camera frame, and the robust ray–surface intersection.
 //! - [`trace_shaped_paths`]: the exact tracer of every path with polarized Fresnel transfers.
 //! - `needle`: the opaque needle a pendant drop hangs from, and whether it blocks a ray.
@@ -19,6 +20,7 @@ pub mod needle;
 pub mod outline;
 pub mod outline_fit;
 pub mod pendant;
+pub mod pendant_fit;
 pub mod placement;
 mod polar;
 pub mod profile;

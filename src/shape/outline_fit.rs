@@ -1,21 +1,24 @@
-//! The measured drop's cosine series polished against the outline it casts: what makes `--shape silhouette`
-//! exact through a pinhole rather than to first order in the drop's angular size.
+//! A drop of revolution fitted to the outline it casts: what makes `--shape silhouette` exact through a
+//! pinhole rather than to first order in the drop's angular size. Two meridians are fitted this way: the
+//! measured drop's cosine series ([`polish`]) and the Young–Laplace profile of a pendant drop
+//! ([`crate::shape::pendant_fit`]); both go through the one closed-form outline and the one fit here.
 //!
-//! A surface of revolution about the axis line through o along k, with the meridian r(θ) = Σ cₙ cos nθ
-//! about o (θ from +k, units of a), is at the meridian angle θ and azimuth φ the point
-//! P = o + a (ζ k + ρ (cos φ e₁ + sin φ e₂)), ρ = r sin θ, ζ = r cos θ, e₁ the unit vector from the axis
-//! towards the camera, e₂ = k × e₁. Its normal there is n = n_ρ (cos φ e₁ + sin φ e₂) + n_ζ k, with
-//! (n_ρ, n_ζ) ∝ (r sin θ − r′ cos θ, r cos θ + r′ sin θ). The camera (at the origin) sees P on the outline
-//! where P · n = 0, which is linear in cos φ:
+//! A surface of revolution about the axis line through o along k, with the meridian point (ρ, ζ) (units of
+//! the frame's unit: ρ from the axis, ζ along k from o) and its outward normal (n_ρ, n_ζ), is at azimuth φ
+//! the point P = o + a (ζ k + ρ (cos φ e₁ + sin φ e₂)), e₁ the unit vector from the axis towards the camera,
+//! e₂ = k × e₁; its normal there is n = n_ρ (cos φ e₁ + sin φ e₂) + n_ζ k. For the series r(θ) = Σ cₙ cos nθ
+//! about o (θ from +k), ρ = r sin θ, ζ = r cos θ and (n_ρ, n_ζ) ∝ (r sin θ − r′ cos θ, r cos θ + r′ sin θ).
+//! The camera (at the origin) sees P on the outline where P · n = 0, which is linear in cos φ:
 //!
 //! ```text
 //! cos φ = ((o·k) n_ζ + a (ζ n_ζ + ρ n_ρ)) / (D n_ρ),   D = |o − (o·k) k|
 //! ```
 //!
-//! so the predicted outline is the two branches ±φ(θ) projected, joined where |cos φ| = 1 (found by
-//! bisection). The fit minimises the radial distances (about the edge points' centroid) of the measured
-//! edge points from that outline over the coefficients and a sideways shift of the axis line, by damped
-//! Gauss–Newton with forward-difference derivatives, leaving out points beyond 3 robust standard deviations.
+//! so the predicted outline is the two branches ±φ along the meridian projected, joined where |cos φ| = 1
+//! (found by bisection) or at the meridian's ends. The fit ([`fit_outline`]) minimises the radial distances
+//! (about the edge points' centroid) of the measured edge points from that outline over the model's
+//! parameters by damped Gauss–Newton with forward-difference derivatives, leaving out points beyond 3 robust
+//! standard deviations, and gives the parameters' standard errors from the last Jacobian.
 
 use super::meridian_fit::{series, TERMS};
 use crate::camera::Intrinsics;
@@ -23,20 +26,67 @@ use crate::detect::ellipse::solve_in_place;
 use glam::{DVec2, DVec3};
 use std::f64::consts::{PI, TAU};
 
-/// Parameters: the coefficients c₀ … c₁₀, then the axis line's sideways shift (units of a).
+/// Parameters of the series: the coefficients c₀ … c₁₀, then the axis line's sideways shift (units of a).
 const PARAMS: usize = TERMS + 1;
-/// Meridian angles sampled for the predicted outline.
+/// Meridian angles sampled for the series' predicted outline.
 const THETAS: usize = 720;
 
-/// Where the series sits: its origin (camera frame, mm), its unit (mm), the axis.
+/// Where a meridian sits: its origin (camera frame, mm), its unit (mm), the axis.
 #[derive(Clone, Copy, Debug)]
 pub struct SeriesFrame {
-    /// The series' origin o, on the axis line.
+    /// The meridian's origin o, on the axis line.
     pub origin: DVec3,
-    /// The unit of r, mm.
+    /// The unit of the meridian's coordinates, mm.
     pub unit: f64,
     /// The unit axis k.
     pub axis: DVec3,
+}
+
+/// A meridian point (ρ, ζ) and its outward normal (n_ρ, n_ζ, any length), in the units of its frame.
+#[derive(Clone, Copy, Debug)]
+pub struct MeridianPoint {
+    /// Distance from the axis.
+    pub rho: f64,
+    /// Height along k above the frame's origin.
+    pub zeta: f64,
+    /// The normal's component away from the axis.
+    pub n_rho: f64,
+    /// The normal's component along k.
+    pub n_zeta: f64,
+}
+
+/// A meridian as a curve over a parameter: the points at which its outline is sampled (increasing), and
+/// the point at any parameter between them (for the bisection where the outline begins and ends).
+pub trait Meridian {
+    /// The sampled parameters, increasing.
+    fn samples(&self) -> Vec<f64>;
+    /// The meridian point at parameter `t`.
+    fn at(&self, t: f64) -> MeridianPoint;
+    /// Whether the meridian ends off the axis in a flat end (a needle's), whose near rim closes the outline
+    /// between the branches when they reach the end.
+    fn flat_end(&self) -> bool {
+        false
+    }
+}
+
+/// Points on the near half of a flat end's rim, between the branches.
+const RIM: usize = 64;
+
+/// The cosine series r(θ) = Σ cₙ cos nθ, θ from +k.
+struct Series<'a>(&'a [f64; TERMS]);
+
+impl Meridian for Series<'_> {
+    fn samples(&self) -> Vec<f64> {
+        (1..THETAS).map(|j| PI * j as f64 / THETAS as f64).collect()
+    }
+
+    fn at(&self, theta: f64) -> MeridianPoint {
+        let c = self.0;
+        let r = series(c, theta);
+        let dr: f64 = c.iter().enumerate().map(|(n, cn)| -(n as f64) * cn * (n as f64 * theta).sin()).sum();
+        let (s, co) = theta.sin_cos();
+        MeridianPoint { rho: r * s, zeta: r * co, n_rho: r * s - dr * co, n_zeta: r * co + dr * s }
+    }
 }
 
 /// The polished series.
@@ -66,41 +116,27 @@ pub fn polish(
     camera: &Intrinsics,
     pixels: &[DVec2],
 ) -> Option<PolishedSeries> {
-    let centre = pixels.iter().copied().sum::<DVec2>() / pixels.len().max(1) as f64;
-    let targets: Vec<(f64, f64)> = pixels.iter().map(|p| polar(*p - centre)).collect();
-    let mut params = [0.0; PARAMS];
-    params[..TERMS].copy_from_slice(c);
-    let mut kept = vec![true; pixels.len()];
+    let mut start = [0.0; PARAMS];
+    start[..TERMS].copy_from_slice(c);
     let active = |j: usize| j <= order || j == TERMS;
-    let residuals = |p: &[f64; PARAMS]| -> Option<Vec<f64>> {
+    let step = |p: &[f64; PARAMS], _: usize| 1e-7 * p[0].abs().max(1e-3);
+    let outline = |p: &[f64; PARAMS]| {
         let (c, f) = unpack(p, frame);
-        let radius = polar_outline(&predicted_outline(&c, f, camera)?, centre);
-        Some(targets.iter().map(|&(angle, r)| r - radius(angle)).collect())
+        predicted_outline(&Series(&c), f, camera).map(|o| o.points)
     };
-    for round in 0..4 {
-        params = gauss_newton(params, &kept, &active, &residuals)?;
-        let r = residuals(&params)?;
-        if round == 3 {
-            break;
-        }
-        let sigma = 1.4826 * crate::numeric::median(r.iter().map(|e| e.abs()))?;
-        kept = r.iter().map(|e| e.abs() <= 3.0 * sigma.max(0.02)).collect();
-    }
-    let r = residuals(&params)?;
-    let n = kept.iter().filter(|k| **k).count();
-    let p = order + 2;
-    let rss: f64 = r.iter().zip(&kept).filter(|(_, k)| **k).map(|(e, _)| e * e).sum();
+    let fit = fit_outline(start, &active, &step, &outline, pixels)?;
+    let (n, p) = (fit.kept, order + 2);
     if n <= p + 2 {
         return None;
     }
-    let (c, frame) = unpack(&params, frame);
+    let (c, frame) = unpack(&fit.params, frame);
     Some(PolishedSeries {
         c,
         frame,
-        rms_px: (rss / n as f64).sqrt(),
-        max_px: r.iter().map(|e| e.abs()).fold(0.0, f64::max),
-        outliers: pixels.len() - n,
-        gcv: n as f64 * rss / ((n - p) as f64).powi(2),
+        rms_px: fit.rms_px,
+        max_px: fit.max_px,
+        outliers: fit.outliers,
+        gcv: n as f64 * fit.rss / ((n - p) as f64).powi(2),
     })
 }
 
@@ -112,46 +148,138 @@ fn unpack(p: &[f64; PARAMS], frame: SeriesFrame) -> ([f64; TERMS], SeriesFrame) 
     (c, SeriesFrame { origin: frame.origin + p[TERMS] * frame.unit * e2, ..frame })
 }
 
-/// Damped Gauss–Newton on the kept residuals over the active parameters, from `start`.
-fn gauss_newton(
-    start: [f64; PARAMS],
+/// A model's outline fitted to edge points.
+#[derive(Clone, Debug)]
+pub struct OutlineFit<const N: usize> {
+    /// The fitted parameters.
+    pub params: [f64; N],
+    /// RMS radial distance of the kept edge points from the fitted outline, px.
+    pub rms_px: f64,
+    /// Largest such distance over all points, px.
+    pub max_px: f64,
+    /// Sum of the kept points' squared distances, px².
+    pub rss: f64,
+    /// Edge points kept.
+    pub kept: usize,
+    /// Edge points left out as outliers.
+    pub outliers: usize,
+    /// Standard error of each active parameter (σ² (JᵀJ)⁻¹ at the fit, σ² = RSS / (n − p)); 0 for the others;
+    /// `None` when JᵀJ is singular there.
+    pub std_err: Option<[f64; N]>,
+    /// Each edge point's radial distance from the fitted outline, px (positive outside).
+    pub residuals: Vec<f64>,
+    /// Which edge points were kept.
+    pub inliers: Vec<bool>,
+}
+
+/// Residuals of a parameter vector: one radial distance per edge point, px.
+type Residuals<'a, const N: usize> = dyn Fn(&[f64; N]) -> Option<Vec<f64>> + 'a;
+
+/// The parameters, from `start`, of the model whose outline (`outline`: px, any order round the drop) fits
+/// the edge points `pixels`: damped Gauss–Newton over the `active` parameters with forward differences of
+/// `step(p, j)`, in four rounds, each after the first without the points beyond 3 robust standard
+/// deviations (at least 0.02 px) of the last. `None` when the model casts no outline or too few points
+/// remain.
+pub fn fit_outline<const N: usize>(
+    start: [f64; N],
+    active: &dyn Fn(usize) -> bool,
+    step: &dyn Fn(&[f64; N], usize) -> f64,
+    outline: &dyn Fn(&[f64; N]) -> Option<Vec<DVec2>>,
+    pixels: &[DVec2],
+) -> Option<OutlineFit<N>> {
+    let centre = pixels.iter().copied().sum::<DVec2>() / pixels.len().max(1) as f64;
+    let targets: Vec<(f64, f64)> = pixels.iter().map(|p| polar(*p - centre)).collect();
+    let residuals = |p: &[f64; N]| -> Option<Vec<f64>> {
+        let radius = polar_outline(&outline(p)?, centre);
+        Some(targets.iter().map(|&(angle, r)| r - radius(angle)).collect())
+    };
+    let mut params = start;
+    let mut kept = vec![true; pixels.len()];
+    for round in 0..4 {
+        params = gauss_newton(params, &kept, active, step, &residuals)?;
+        let r = residuals(&params)?;
+        if round == 3 {
+            break;
+        }
+        let sigma = 1.4826 * crate::numeric::median(r.iter().map(|e| e.abs()))?;
+        kept = r.iter().map(|e| e.abs() <= 3.0 * sigma.max(0.02)).collect();
+    }
+    let r = residuals(&params)?;
+    let n = kept.iter().filter(|k| **k).count();
+    let p = (0..N).filter(|&j| active(j)).count();
+    if n <= p {
+        return None;
+    }
+    let rss: f64 = r.iter().zip(&kept).filter(|(_, k)| **k).map(|(e, _)| e * e).sum();
+    let std_err = standard_errors(&params, &r, &kept, active, step, &residuals, rss / (n - p) as f64);
+    Some(OutlineFit {
+        params,
+        rms_px: (rss / n as f64).sqrt(),
+        max_px: r.iter().map(|e| e.abs()).fold(0.0, f64::max),
+        rss,
+        kept: n,
+        outliers: pixels.len() - n,
+        std_err,
+        residuals: r,
+        inliers: kept,
+    })
+}
+
+/// JᵀJ and Jᵀr over the kept residuals `r` at `p` (forward differences), the inactive parameters' rows and
+/// columns zero; and which columns were active.
+fn normal_equations<const N: usize>(
+    p: &[f64; N],
+    r: &[f64],
     kept: &[bool],
     active: &dyn Fn(usize) -> bool,
-    residuals: &dyn Fn(&[f64; PARAMS]) -> Option<Vec<f64>>,
-) -> Option<[f64; PARAMS]> {
+    step: &dyn Fn(&[f64; N], usize) -> f64,
+    residuals: &Residuals<'_, N>,
+) -> Option<([[f64; N]; N], [f64; N], [bool; N])> {
+    let columns: Vec<Option<Vec<f64>>> = (0..N)
+        .map(|j| {
+            active(j).then(|| {
+                let h = step(p, j);
+                let mut q = *p;
+                q[j] += h;
+                residuals(&q).map(|rq| rq.iter().zip(r).map(|(a, b)| (a - b) / h).collect())
+            })?
+        })
+        .collect();
+    let (mut jtj, mut jtr) = ([[0.0; N]; N], [0.0; N]);
+    for i in (0..r.len()).filter(|&i| kept[i]) {
+        for (j, cj) in columns.iter().enumerate() {
+            let Some(cj) = cj else { continue };
+            jtr[j] += cj[i] * r[i];
+            for (k, ck) in columns.iter().enumerate() {
+                if let Some(ck) = ck {
+                    jtj[j][k] += cj[i] * ck[i];
+                }
+            }
+        }
+    }
+    Some((jtj, jtr, std::array::from_fn(|j| columns[j].is_some())))
+}
+
+/// Damped Gauss–Newton on the kept residuals over the active parameters, from `start`.
+fn gauss_newton<const N: usize>(
+    start: [f64; N],
+    kept: &[bool],
+    active: &dyn Fn(usize) -> bool,
+    step: &dyn Fn(&[f64; N], usize) -> f64,
+    residuals: &Residuals<'_, N>,
+) -> Option<[f64; N]> {
     let cost = |r: &[f64]| r.iter().zip(kept).filter(|(_, k)| **k).map(|(e, _)| e * e).sum::<f64>();
     let mut p = start;
     let mut r = residuals(&p)?;
     let mut current = cost(&r);
     let mut lambda = 1e-4;
     for _ in 0..60 {
-        let h = 1e-7 * p[0].abs().max(1e-3);
-        let columns: Vec<Option<Vec<f64>>> = (0..PARAMS)
-            .map(|j| {
-                active(j).then(|| {
-                    let mut q = p;
-                    q[j] += h;
-                    residuals(&q).map(|rq| rq.iter().zip(&r).map(|(a, b)| (a - b) / h).collect())
-                })?
-            })
-            .collect();
-        let (mut jtj, mut jtr) = ([[0.0; PARAMS]; PARAMS], [0.0; PARAMS]);
-        for i in (0..r.len()).filter(|&i| kept[i]) {
-            for (j, cj) in columns.iter().enumerate() {
-                let Some(cj) = cj else { continue };
-                jtr[j] += cj[i] * r[i];
-                for (k, ck) in columns.iter().enumerate() {
-                    if let Some(ck) = ck {
-                        jtj[j][k] += cj[i] * ck[i];
-                    }
-                }
-            }
-        }
+        let (jtj, jtr, used) = normal_equations(&p, &r, kept, active, step, residuals)?;
         let mut improved = false;
         for _ in 0..10 {
             let (mut a, mut b) = (jtj, jtr);
             for (j, row) in a.iter_mut().enumerate() {
-                row[j] = if columns[j].is_some() { row[j] * (1.0 + lambda) + 1e-300 } else { 1.0 };
+                row[j] = if used[j] { row[j] * (1.0 + lambda) + 1e-300 } else { 1.0 };
             }
             solve_in_place(&mut a, &mut b)?;
             let mut q = p;
@@ -175,8 +303,32 @@ fn gauss_newton(
     Some(p)
 }
 
+/// √(σ² (JᵀJ)⁻¹)'s diagonal at `p` over the kept residuals `r` (0 for inactive parameters).
+fn standard_errors<const N: usize>(
+    p: &[f64; N],
+    r: &[f64],
+    kept: &[bool],
+    active: &dyn Fn(usize) -> bool,
+    step: &dyn Fn(&[f64; N], usize) -> f64,
+    residuals: &Residuals<'_, N>,
+    variance: f64,
+) -> Option<[f64; N]> {
+    let (mut jtj, _, used) = normal_equations(p, r, kept, active, step, residuals)?;
+    for (j, row) in jtj.iter_mut().enumerate().filter(|(j, _)| !used[*j]) {
+        row[j] = 1.0;
+    }
+    let mut out = [0.0; N];
+    for j in (0..N).filter(|&j| used[j]) {
+        let (mut a, mut e) = (jtj, [0.0; N]);
+        e[j] = 1.0;
+        solve_in_place(&mut a, &mut e)?;
+        out[j] = (variance * e[j]).max(0.0).sqrt();
+    }
+    Some(out)
+}
+
 /// e₁ (from the axis towards the camera, ⊥ k), e₂ = k × e₁, and D, the axis line's distance from the camera.
-fn axis_basis(frame: SeriesFrame) -> (DVec3, DVec3, f64) {
+pub(super) fn axis_basis(frame: SeriesFrame) -> (DVec3, DVec3, f64) {
     let k = frame.axis;
     let perp = frame.origin - frame.origin.dot(k) * k;
     let d = perp.length();
@@ -184,7 +336,7 @@ fn axis_basis(frame: SeriesFrame) -> (DVec3, DVec3, f64) {
     (e1, k.cross(e1), d)
 }
 
-/// The outline condition at one meridian angle: cos φ there, and the meridian point and frame it needs.
+/// The outline condition at one meridian point: cos φ there, and the point.
 struct OutlineAt {
     cos_phi: f64,
     rho: f64,
@@ -192,17 +344,12 @@ struct OutlineAt {
 }
 
 impl OutlineAt {
-    /// The outline condition at meridian angle `theta` of the series `c` in `frame` (module documentation).
-    fn new(c: &[f64; TERMS], frame: SeriesFrame, theta: f64) -> Self {
+    /// The outline condition at meridian point `m` in `frame` (module documentation).
+    fn new(m: MeridianPoint, frame: SeriesFrame) -> Self {
         let (_, _, d) = axis_basis(frame);
-        let r = series(c, theta);
-        let dr: f64 = c.iter().enumerate().map(|(n, cn)| -(n as f64) * cn * (n as f64 * theta).sin()).sum();
-        let (s, co) = theta.sin_cos();
-        let (rho, zeta) = (r * s, r * co);
-        let (n_rho, n_zeta) = (r * s - dr * co, r * co + dr * s);
-        let cos_phi =
-            (frame.origin.dot(frame.axis) * n_zeta + frame.unit * (zeta * n_zeta + rho * n_rho)) / (d * n_rho);
-        Self { cos_phi, rho, zeta }
+        let cos_phi = (frame.origin.dot(frame.axis) * m.n_zeta + frame.unit * (m.zeta * m.n_zeta + m.rho * m.n_rho))
+            / (d * m.n_rho);
+        Self { cos_phi, rho: m.rho, zeta: m.zeta }
     }
 
     /// The outline point (camera frame) on the branch of `sign` (±1: the sign of sin φ).
@@ -214,13 +361,24 @@ impl OutlineAt {
     }
 }
 
-/// The predicted outline, px: the +φ branch over θ, then the −φ branch back, each closed where |cos φ| = 1.
-/// `None` when no meridian angle has an outline point or a point is behind the camera.
-fn predicted_outline(c: &[f64; TERMS], frame: SeriesFrame, camera: &Intrinsics) -> Option<Vec<DVec2>> {
-    let valid = |theta: f64| OutlineAt::new(c, frame, theta).cos_phi.abs() <= 1.0;
-    let thetas: Vec<f64> = (1..THETAS).map(|j| PI * j as f64 / THETAS as f64).collect();
-    let first = thetas.iter().position(|t| valid(*t))?;
-    let last = thetas.iter().rposition(|t| valid(*t))?;
+/// A predicted outline: its points (px) and the meridian parameter of each.
+#[derive(Clone, Debug)]
+pub struct PredictedOutline {
+    /// The +φ branch along the meridian, then the −φ branch back, px.
+    pub points: Vec<DVec2>,
+    /// The meridian parameter of each point.
+    pub params: Vec<f64>,
+}
+
+/// The predicted outline of `meridian` in `frame` through `camera`: the +φ branch over the meridian's
+/// samples where it has an outline, then the −φ branch back, each closed where |cos φ| = 1 (bisection
+/// between samples) or at the meridian's first or last sample. `None` when no sample has an outline point
+/// or a point is behind the camera.
+pub fn predicted_outline(meridian: &dyn Meridian, frame: SeriesFrame, camera: &Intrinsics) -> Option<PredictedOutline> {
+    let valid = |t: f64| OutlineAt::new(meridian.at(t), frame).cos_phi.abs() <= 1.0;
+    let samples = meridian.samples();
+    let first = samples.iter().position(|t| valid(*t))?;
+    let last = samples.iter().rposition(|t| valid(*t))?;
     let edge = |inside: f64, outside: f64| {
         let (mut i, mut o) = (inside, outside);
         for _ in 0..50 {
@@ -233,23 +391,35 @@ fn predicted_outline(c: &[f64; TERMS], frame: SeriesFrame, camera: &Intrinsics) 
         }
         i
     };
-    let start = if first > 0 { edge(thetas[first], thetas[first - 1]) } else { thetas[0] };
-    let end = if last + 1 < thetas.len() { edge(thetas[last], thetas[last + 1]) } else { thetas[last] };
+    let start = if first > 0 { edge(samples[first], samples[first - 1]) } else { samples[0] };
+    let end = if last + 1 < samples.len() { edge(samples[last], samples[last + 1]) } else { samples[last] };
     let mut span = vec![start];
-    span.extend(thetas[first..=last].iter().filter(|t| valid(**t)));
+    span.extend(samples[first..=last].iter().filter(|t| valid(**t)));
     span.push(end);
     let project = |p: DVec3| {
         (p.z > 0.0).then(|| DVec2::new(camera.fx * p.x / p.z + camera.cx, camera.fy * p.y / p.z + camera.cy))
     };
-    let mut out = Vec::with_capacity(2 * span.len());
-    let at: Vec<OutlineAt> = span.iter().map(|&t| OutlineAt::new(c, frame, t)).collect();
+    let mut points = Vec::with_capacity(2 * span.len() + RIM);
+    let at: Vec<OutlineAt> = span.iter().map(|&t| OutlineAt::new(meridian.at(t), frame)).collect();
     for a in &at {
-        out.push(project(a.point(frame, 1.0))?);
+        points.push(project(a.point(frame, 1.0))?);
+    }
+    let mut params: Vec<f64> = span.clone();
+    if let (true, Some(a)) = (meridian.flat_end() && last + 1 == samples.len(), at.last()) {
+        // The near half of the end's rim, from the +φ branch's azimuth through e₁ to the −φ branch's.
+        let phi = a.cos_phi.clamp(-1.0, 1.0).acos();
+        for j in 1..RIM {
+            let az = phi * (1.0 - 2.0 * j as f64 / RIM as f64);
+            let rim = OutlineAt { cos_phi: az.cos(), rho: a.rho, zeta: a.zeta };
+            points.push(project(rim.point(frame, az.signum()))?);
+            params.push(end);
+        }
     }
     for a in at.iter().rev() {
-        out.push(project(a.point(frame, -1.0))?);
+        points.push(project(a.point(frame, -1.0))?);
     }
-    Some(out)
+    params.extend(span.iter().rev());
+    Some(PredictedOutline { points, params })
 }
 
 /// (polar angle, radius) of `d`.
@@ -300,7 +470,7 @@ mod tests {
         let (frame, traced) = sphere();
         let mut c = [0.0; TERMS];
         c[0] = 1.0;
-        let outline = predicted_outline(&c, frame, &CAMERA).unwrap();
+        let outline = predicted_outline(&Series(&c), frame, &CAMERA).unwrap().points;
         let centre = traced.iter().copied().sum::<DVec2>() / traced.len() as f64;
         let radius = polar_outline(&outline, centre);
         let worst = traced.iter().map(|p| polar(*p - centre)).map(|(a, r)| (r - radius(a)).abs()).fold(0.0, f64::max);
