@@ -20,8 +20,11 @@ use drop_undistort::radiometry::srgb::linear_to_srgb;
 use drop_undistort::render::shaped::silhouette_ellipse;
 use drop_undistort::resample::{MapConfig, WarpMap};
 use drop_undistort::scene::load_scene;
-use drop_undistort::shape::meridian_fit::smoothed;
-use drop_undistort::shape::{measure_silhouette, SamplingConfig, Shape, ShapedDrop, ShapedDropModel, SilhouetteInput};
+use drop_undistort::shape::measured_outline::measure_extents;
+use drop_undistort::shape::profile_choice::{choose_profile, ProfileRequest};
+use drop_undistort::shape::{
+    measure_silhouette, place, Outline, Placement, SamplingConfig, Shape, ShapedDrop, ShapedDropModel, SilhouetteInput,
+};
 use drop_undistort::view::{Orientation, PerspectiveView, View};
 use glam::{DVec2, DVec3};
 use plotters::prelude::*;
@@ -41,23 +44,45 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let photo = scene.render(&plan.config).image;
     let truth_drop = scene.drops[0].drop.shaped_at(0.0).ok_or("the scene's drop has no shape")?;
     let camera = scene.camera;
-    let measured = measure(&photo, &camera, &truth_drop)?;
-    let smooth = smoothed(&measured)?;
+    let (measured, rough) = measure(&photo, &camera, &truth_drop)?;
+    let chosen = choose_profile(&measured, ProfileRequest::Either)?;
     println!("silhouette: {:?}", measured.report);
+    if let Some(s) = &chosen.series {
+        println!(
+            "cosine series of order {} fitted to the outline, {:.3} px RMS, {} of {} edge points left out, axis ratio {:.4} (truth {:.4})",
+            s.order, s.rms_px, s.outliers, s.points, s.drop.profile.axis_ratio(), truth_drop.profile.axis_ratio()
+        );
+    }
+    match &chosen.pendant {
+        Ok(p) => println!(
+            "Young–Laplace fitted to the outline: Bond number {:.4} ± {:.4} (truth 0.3), needle {} (truth 0.4), {:.3} px RMS, {} of {} edge points left out, hangs {}",
+            p.bond,
+            p.bond_std_err.unwrap_or(f64::INFINITY),
+            p.needle.map_or("at the neck".to_owned(), |n| format!("{n:.4}")),
+            p.rms_px,
+            p.outliers,
+            p.points,
+            p.hangs
+        ),
+        Err(e) => println!("Young–Laplace: {e}"),
+    }
+    let (series_rms, pendant_rms) = chosen.capped_rms_px;
+    let (c, t) = (chosen.drop.center, truth_drop.center);
     println!(
-        "smoothed: cosine series of order {} fitted to the outline, {:.3} px RMS, {} of {} edge points left out, axis ratio {:.4} (truth {:.4})",
-        smooth.order,
-        smooth.rms_px,
-        smooth.outliers,
-        smooth.points,
-        smooth.drop.profile.axis_ratio(),
-        truth_drop.profile.axis_ratio()
+        "centroid seen {:.3} px from the true one's image, distance over equal-volume radius {:.4} (truth {:.4})",
+        (camera.pixel_of_ray(c).unwrap_or_default() - camera.pixel_of_ray(t).unwrap_or_default()).length(),
+        c.length() / chosen.drop.radius,
+        t.length() / truth_drop.radius
     );
+    println!("capped RMS (px): series {series_rms:?}, Young–Laplace {pendant_rms:?}");
+    println!("--shape silhouette takes the {}: {}", if chosen.is_pendant { "Young–Laplace profile" } else { "cosine series" }, chosen.reason);
     let sphere_profile = Arc::new(Shape::Sphere.profile(truth_drop.radius)?);
-    let sphere = ShapedDrop { profile: sphere_profile, axis: -DVec3::Y, ..smooth.drop.clone() };
+    let sphere = ShapedDrop { profile: sphere_profile, axis: -DVec3::Y, ..chosen.drop.clone() };
     let model = |drop: ShapedDrop| ShapedDropModel::new(camera, drop, IOR, SamplingConfig::default());
     let truth = model(truth_drop.clone())?;
-    let (silhouette, raw, sphere) = (model(smooth.drop.clone())?, model(measured.drop.clone())?, model(sphere)?);
+    let (silhouette, raw, sphere) = (model(chosen.drop.clone())?, model(measured.drop.clone())?, model(sphere)?);
+    let series = chosen.series.as_ref().map(|s| model(s.drop.clone())).transpose()?;
+    let true_bond = true_bond_model(&photo, &camera, &rough)?;
     let view = View::Perspective(PerspectiveView::new(Orientation::default(), 90f64.to_radians(), VIEW_PX, VIEW_PX)?);
     let undistort = |m: &ShapedDropModel| {
         let model = DropModel::Shaped(Box::new(m.clone()));
@@ -65,27 +90,45 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     println!("photo pixels (every 3rd) that the true drop and the model map: the models' directions there\n");
     println!("| model | photo pixels | median ° | p95 ° |\n|---|---|---|---|");
-    for (name, m) in [("silhouette, raw meridian", &raw), ("silhouette", &silhouette), ("sphere", &sphere)] {
+    let mut forward = vec![("silhouette, raw meridian", &raw), ("silhouette", &silhouette)];
+    if let Some(s) = &series {
+        forward.push(("cosine series", s));
+    }
+    forward.extend([("pendant:0.3:0.4 (true Bond number)", &true_bond), ("sphere", &sphere)]);
+    for (name, m) in forward {
         let (n, median, p95) = mapping_error(&truth, m, &photo);
         println!("| {name} | {n} | {median:.2} | {p95:.2} |");
     }
     println!("\nthe views' fully trusted pixels: each pixel's direction against the true drop's\n");
     println!("| model | trusted pixels | median ° | p95 ° |\n|---|---|---|---|");
     let mut views = Vec::new();
-    for (name, m) in [("silhouette", &silhouette), ("sphere", &sphere)] {
+    for (name, m) in [("silhouette", &silhouette), ("pendant:0.3:0.4", &true_bond), ("sphere", &sphere)] {
         let image = undistort(m)?;
         let (n, median, p95) = view_errors(&truth, m, &view, &image);
-        println!("| {name} | {n} | {median:.2} | {p95:.2} |");
+        println!("| {name} | {n} | {median:.3} | {p95:.3} |");
         views.push((image, format!("--shape {name}: {median:.2}° median")));
     }
     let crop = photo_crop(&photo, &truth_drop, &camera);
     let docs = root.join("docs");
     std::fs::create_dir_all(&docs)?;
     let panels =
-        [(&crop, "photo (rendered)".to_owned()), (&views[0].0, views[0].1.clone()), (&views[1].0, views[1].1.clone())];
+        [(&crop, "photo (rendered)".to_owned()), (&views[0].0, views[0].1.clone()), (&views[2].0, views[2].1.clone())];
     labelled(&panels, &docs.join("figure9c.png"))?;
     println!("wrote docs/figure9c.png");
     Ok(())
+}
+
+/// The drop as `--shape pendant:0.3:0.4` places it: the true shape, placed from the outline measured about
+/// the rough circle (`shape::measured_outline::measure_extents`, `shape::place`): the floor of what a
+/// measured profile can reach.
+fn true_bond_model(
+    photo: &LinearImage,
+    camera: &Intrinsics,
+    rough: &DropCircle,
+) -> drop_undistort::Result<ShapedDropModel> {
+    let extents = measure_extents(photo, rough, camera, -DVec3::Y, IOR)?;
+    let placement = Placement { shape: Shape::Pendant { bond: 0.3, needle: Some(0.4) }, axis_cam: None, radius_mm: None, ior: IOR };
+    Ok(place(&placement, &Outline::Ellipse(extents), camera)?.0)
 }
 
 /// The silhouette measurement as `--shape silhouette` makes it (no cut line), from a rough circle about the
@@ -94,7 +137,7 @@ fn measure(
     photo: &LinearImage,
     camera: &Intrinsics,
     truth: &ShapedDrop,
-) -> drop_undistort::Result<drop_undistort::shape::MeasuredDrop> {
+) -> drop_undistort::Result<(drop_undistort::shape::MeasuredDrop, DropCircle)> {
     let outline = silhouette_ellipse(camera, truth)
         .ok_or_else(|| drop_undistort::Error::invalid("drop", "figure9c", "is not seen"))?;
     let (pixel, radius_px) = outline.mean_circle();
@@ -108,7 +151,7 @@ fn measure(
         radius_mm: truth.radius,
         top_cut_px: None,
     };
-    measure_silhouette(&input)
+    Ok((measure_silhouette(&input)?, rough))
 }
 
 /// Over the fully trusted pixels of `image` (alpha 1), `model`'s undistorted `view`: their count, and the

@@ -51,16 +51,21 @@ fn render_and_fit(bond: f64, needle: f64) -> PendantFit {
 
 #[test]
 fn the_bond_number_is_recovered_from_the_outlines_of_two_rendered_pendant_drops() {
-    for (bond, needle) in [(0.2, 0.4), (0.4, 0.6)] {
-        let neck = integrate(bond, None, 2e-3).unwrap().neck.unwrap().0;
-        let t = std::time::Instant::now();
-        let fit = render_and_fit(bond, needle);
-        eprintln!("render, measure and fit: {:.2} s wall", t.elapsed().as_secs_f64());
-        eprintln!(
-            "pendant:{bond}:{needle} (neck {neck:.3}): fitted {} ± {:?}, needle {:?}, {:.3} px RMS ({:.2} worst), {} of {} left out, hangs {}",
-            fit.bond, fit.bond_std_err, fit.needle, fit.rms_px, fit.max_px, fit.outliers, fit.points, fit.hangs
-        );
-        assert!(fit.hangs, "pendant:{bond}:{needle} must be seen to hang");
+    let fits: Vec<(f64, PendantFit)> = [(0.2, 0.4), (0.4, 0.75)]
+        .into_iter()
+        .map(|(bond, needle)| {
+            let t = std::time::Instant::now();
+            let fit = render_and_fit(bond, needle);
+            let neck = integrate(bond, None, 2e-3).unwrap().neck.unwrap().0;
+            eprintln!(
+                "pendant:{bond}:{needle} (neck {neck:.3}): fitted {:.4} ± {:?}, needle {:?}, {:.3} px RMS ({:.2} worst), {} of {} left out, hangs {}; {:.2} s wall",
+                fit.bond, fit.bond_std_err, fit.needle, fit.rms_px, fit.max_px, fit.outliers, fit.points, fit.hangs, t.elapsed().as_secs_f64()
+            );
+            (bond, fit)
+        })
+        .collect();
+    for (bond, fit) in &fits {
+        assert!(fit.hangs, "pendant:{bond} must be seen to hang");
         assert!((fit.bond - bond).abs() < 0.01, "Bond number {} for {bond}", fit.bond);
         assert!(fit.rms_px < 0.15, "{} px", fit.rms_px);
     }

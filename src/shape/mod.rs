@@ -3,7 +3,8 @@
 //! - [`Shape`]: sphere, spheroid, Chuang–Beard raindrop, measured profile, pendant drop; [`Profile`]: its
 //!   surface normalised to unit equal-volume radius about the volume centroid.
 //! - `chuang_beard`, `pendant`: the raindrop's coefficients and the Young–Laplace integration;
-//!   `pendant_fit`: that profile fitted to a drop's measured outline (tensiometry).
+//!   `pendant_fit`: that profile fitted to a drop's measured outline (tensiometry); `profile_choice`: which
+//!   profile a measured drop gets (the cosine series or Young–Laplace).
 //! - [`ShapedDrop`]: a profile placed in the camera frame, and the robust ray–surface intersection.
 //! - [`trace_shaped_paths`]: the exact tracer of every path with polarized Fresnel transfers.
 //! - `needle`: the opaque needle a pendant drop hangs from, and whether it blocks a ray.
@@ -24,6 +25,7 @@ pub mod pendant_fit;
 pub mod placement;
 mod polar;
 pub mod profile;
+pub mod profile_choice;
 pub mod silhouette;
 mod stokes;
 pub mod surface;

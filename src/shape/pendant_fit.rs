@@ -36,6 +36,8 @@ const PARAMS: usize = 5;
 const COMPARE_CAP_PX: f64 = 1.0;
 /// The kept edge points reach the profile's top when the highest is within this arc length of it (units of b).
 const REACH: f64 = 0.1;
+/// The refit leaves out the edge points nearest this arc length below the profile's top (units of b).
+const BELOW_CONTACT: f64 = 0.5;
 /// The profile's top counts as a neck or contact when narrower than this share of its equator.
 const NARROWED: f64 = 0.9;
 
@@ -115,29 +117,12 @@ pub fn fit_pendant(measured: &MeasuredDrop) -> Result<PendantFit> {
         .into_iter()
         .min_by(|a, b| capped_cost(&a.1.residuals).total_cmp(&capped_cost(&b.1.residuals)))
         .ok_or_else(|| Error::invalid("drop silhouette", "pendant", "no Young–Laplace profile fits the outline"))?;
-    let (frame, fit) = best;
+    let hangs = hangs(measured, best.0, &best.1);
+    let (frame, fit) = refit_below_contact(measured, best);
     let (bond, u) = (fit.params[0], fit.params[4]);
     let out_of_range = || Error::invalid("pendant Bond number", bond, "fitted out of range");
-    let full = integrate(bond, None, STEP).map_err(|_| out_of_range())?;
-    let needle = needle_of(full.neck.ok_or_else(out_of_range)?.0, u);
-    let meridian = profile(bond, u).ok_or_else(out_of_range)?;
-    let outline = predicted_outline(&meridian, frame, &measured.camera)
-        .ok_or_else(|| Error::invalid("drop silhouette", "pendant", "the fitted profile casts no outline"))?;
-    let top = highest_kept(&outline.points, &outline.params, &measured.pixels, &fit.inliers);
-    if let Ok(path) = std::env::var("DEBUG_PENDANT") {
-        let mut text = String::new();
-        for ((p, r), k) in measured.pixels.iter().zip(&fit.residuals).zip(&fit.inliers) {
-            text += &format!("e,{},{},{},{}\n", p.x, p.y, r, u8::from(*k));
-        }
-        for p in &outline.points {
-            text += &format!("o,{},{},0,0\n", p.x, p.y);
-        }
-        let _ = std::fs::write(format!("{path}_{bond:.3}.csv"), text);
-    }
-    let end = meridian.0.len() as f64 - 1.0;
-    // It hangs when the kept edges reach the top, where the profile has narrowed to well inside its equator.
-    let top_x = meridian.0.last().map_or(0.0, |p| p.x);
-    let hangs = top >= end - REACH / STEP && top_x < NARROWED * full.equator.0;
+    let neck = integrate(bond, None, STEP).ok().and_then(|p| p.neck).ok_or_else(out_of_range)?;
+    let needle = needle_of(neck.0, u);
     let shape = Shape::Pendant { bond, needle };
     let drop = placed(&shape, frame)?;
     Ok(PendantFit {
@@ -148,15 +133,27 @@ pub fn fit_pendant(measured: &MeasuredDrop) -> Result<PendantFit> {
         drop,
         rms_px: fit.rms_px,
         max_px: fit.max_px,
-        outliers: fit.outliers,
+        outliers: measured.pixels.len() - fit.kept,
         points: measured.pixels.len(),
         hangs,
     })
 }
 
+/// Whether the edge points `fit` keeps reach the top of its profile in `frame`, where the profile has
+/// narrowed to well inside its equator (a neck or a needle).
+fn hangs(measured: &MeasuredDrop, frame: SeriesFrame, fit: &OutlineFit<PARAMS>) -> bool {
+    let (bond, u) = (fit.params[0], fit.params[4]);
+    let (Some(meridian), Ok(full)) = (profile(bond, u), integrate(bond, None, STEP)) else { return false };
+    let Some(outline) = predicted_outline(&meridian, frame, &measured.camera) else { return false };
+    let top = highest_kept(&outline.points, &outline.params, &measured.pixels, &fit.inliers);
+    let end = meridian.0.len() as f64 - 1.0;
+    let top_x = meridian.0.last().map_or(0.0, |p| p.x);
+    top >= end - REACH / STEP && top_x < NARROWED * full.equator.0
+}
+
 /// The fit from a start at Bond number `bond`, sized and placed from the measured drop: the apex at its
 /// lowest meridian point, b from its widest. `None` when it does not converge to an outline.
-fn fit_from(measured: &MeasuredDrop, bond: f64) -> Option<(SeriesFrame, OutlineFit<PARAMS>)> {
+fn fit_from(measured: &MeasuredDrop, bond: f64) -> Option<(SeriesFrame, OutlineFit<PARAMS>, SeriesFrame, DVec3)> {
     let equator = integrate(bond, None, STEP).ok()?.equator;
     let d = &measured.drop;
     let lowest = measured.meridian.iter().map(|m| m.1).fold(f64::INFINITY, f64::min);
@@ -170,10 +167,9 @@ fn fit_from(measured: &MeasuredDrop, bond: f64) -> Option<(SeriesFrame, OutlineF
     let outline = |p: &[f64; PARAMS]| {
         predicted_outline(&profile(p[0], p[4])?, frame_of(p, start, e2), &measured.camera).map(|o| o.points)
     };
-    let step = |_: &[f64; PARAMS], j: usize| if j == 0 || j == 4 { 1e-6 } else { 1e-7 };
     let u = needle_start(measured, bond, start);
     let fit = fit_outline([bond, 1.0, 0.0, 0.0, u], &|_| true, &step, &outline, &measured.pixels)?;
-    Some((frame_of(&fit.params, start, e2), fit))
+    Some((frame_of(&fit.params, start, e2), fit, start, e2))
 }
 
 /// The needle's u where the profile of `bond` from the start's apex reaches the measured meridian's top
@@ -188,6 +184,42 @@ fn needle_start(measured: &MeasuredDrop, bond: f64, start: SeriesFrame) -> f64 {
     above.map_or(0.0, |p| ((p.x - neck) / (1.0 - neck)).clamp(0.0, 0.95))
 }
 
+/// The fit `first` (frame, fit) refitted without the edge points nearest the top [`BELOW_CONTACT`] of the
+/// profile (where the drop meets the needle, the edge model finds the drop's rim, the needle's end and the
+/// corners between them), the needle's radius held: tensiometry fits the profile below the needle. The
+/// first fit when the refit fails.
+fn refit_below_contact(
+    measured: &MeasuredDrop,
+    first: (SeriesFrame, OutlineFit<PARAMS>, SeriesFrame, DVec3),
+) -> (SeriesFrame, OutlineFit<PARAMS>) {
+    let (frame, fit, start, e2) = first;
+    let Some(meridian) = profile(fit.params[0], fit.params[4]) else { return (frame, fit) };
+    let Some(outline) = predicted_outline(&meridian, frame, &measured.camera) else { return (frame, fit) };
+    let end = meridian.0.len() as f64 - 1.0;
+    let below: Vec<DVec2> = measured
+        .pixels
+        .iter()
+        .copied()
+        .filter(|p| nearest_param(&outline.points, &outline.params, *p) < end - BELOW_CONTACT / STEP)
+        .collect();
+    let model = |p: &[f64; PARAMS]| {
+        predicted_outline(&profile(p[0], p[4])?, frame_of(p, start, e2), &measured.camera).map(|o| o.points)
+    };
+    match fit_outline(fit.params, &|j| j != 4, &step, &model, &below) {
+        Some(refit) => (frame_of(&refit.params, start, e2), refit),
+        None => (frame, fit),
+    }
+}
+
+/// Finite-difference steps: Bo and u 1e-6, the others 1e-7.
+fn step(_: &[f64; PARAMS], j: usize) -> f64 {
+    if j == 0 || j == 4 {
+        1e-6
+    } else {
+        1e-7
+    }
+}
+
 /// Σ min(r², cap²) over every edge point: how fits from different starts compare, outliers included.
 fn capped_cost(residuals: &[f64]) -> f64 {
     residuals.iter().map(|r| (r * r).min(COMPARE_CAP_PX * COMPARE_CAP_PX)).sum()
@@ -195,16 +227,14 @@ fn capped_cost(residuals: &[f64]) -> f64 {
 
 /// The largest meridian parameter of the outline points nearest the kept edge points.
 fn highest_kept(outline: &[DVec2], params: &[f64], pixels: &[DVec2], kept: &[bool]) -> f64 {
-    pixels
-        .iter()
-        .zip(kept)
-        .filter(|(_, k)| **k)
-        .filter_map(|(p, _)| {
-            let nearest = (0..outline.len())
-                .min_by(|&i, &j| outline[i].distance_squared(*p).total_cmp(&outline[j].distance_squared(*p)))?;
-            Some(params[nearest])
-        })
-        .fold(0.0, f64::max)
+    pixels.iter().zip(kept).filter(|(_, k)| **k).map(|(p, _)| nearest_param(outline, params, *p)).fold(0.0, f64::max)
+}
+
+/// The meridian parameter of the outline point nearest `p`.
+fn nearest_param(outline: &[DVec2], params: &[f64], p: DVec2) -> f64 {
+    (0..outline.len())
+        .min_by(|&i, &j| outline[i].distance_squared(p).total_cmp(&outline[j].distance_squared(p)))
+        .map_or(0.0, |i| params[i])
 }
 
 /// The drop of `shape` with its apex at `frame`'s origin (unit b), rescaled to water's size for its Bond
@@ -270,6 +300,21 @@ mod tests {
             assert!(fit.needle.is_some_and(|n| (n - needle).abs() < 2e-3), "needle {:?}", fit.needle);
             assert!(fit.hangs && fit.rms_px < 0.01, "{} px", fit.rms_px);
             assert!((fit.drop.center - truth.center).length() < 1e-3 * truth.center.length(), "{}", fit.drop.center);
+        }
+    }
+
+    #[test]
+    fn scratch_dilated() {
+        for (bond, needle) in [(0.2, 0.4), (0.3, 0.4)] {
+            let (mut measured, _) = exact(&Shape::Pendant { bond, needle: Some(needle) });
+            let n = measured.pixels.len();
+            let pts = measured.pixels.clone();
+            for (i, p) in measured.pixels.iter_mut().enumerate() {
+                let t = (pts[(i + 1) % n] - pts[(i + n - 1) % n]).normalize();
+                *p += 0.17 * DVec2::new(t.y, -t.x);
+            }
+            let fit = fit_pendant(&measured).unwrap();
+            eprintln!("dilated pendant:{bond}:{needle}: {} ± {:?}, needle {:?}, {:.4} px RMS, {} out", fit.bond, fit.bond_std_err, fit.needle, fit.rms_px, fit.outliers);
         }
     }
 }

@@ -226,7 +226,14 @@ fn closed_meridian(binned: &[(f64, f64)]) -> Result<Vec<(f64, f64)>> {
 }
 
 /// RMS and largest distance of `pixels` from the outline `drop` casts, px.
-fn outline_residual(camera: &Intrinsics, drop: &ShapedDrop, pixels: &[DVec2]) -> Result<(f64, f64)> {
+pub(crate) fn outline_residual(camera: &Intrinsics, drop: &ShapedDrop, pixels: &[DVec2]) -> Result<(f64, f64)> {
+    let d = outline_distances(camera, drop, pixels)?;
+    let rms = (d.iter().map(|x| x * x).sum::<f64>() / d.len().max(1) as f64).sqrt();
+    Ok((rms, d.iter().copied().fold(0.0, f64::max)))
+}
+
+/// The distance of each of `pixels` from the outline `drop` casts (traced at 1440 azimuths), px.
+pub(crate) fn outline_distances(camera: &Intrinsics, drop: &ShapedDrop, pixels: &[DVec2]) -> Result<Vec<f64>> {
     let outline = silhouette_outline(camera, drop, 1440).ok_or_else(|| {
         Error::invalid(
             "drop silhouette",
@@ -234,9 +241,7 @@ fn outline_residual(camera: &Intrinsics, drop: &ShapedDrop, pixels: &[DVec2]) ->
             "casts no outline (degenerate: the edges found are probably not the drop's silhouette)",
         )
     })?;
-    let d: Vec<f64> = pixels.iter().map(|p| polyline_distance(*p, &outline)).collect();
-    let rms = (d.iter().map(|x| x * x).sum::<f64>() / d.len().max(1) as f64).sqrt();
-    Ok((rms, d.iter().copied().fold(0.0, f64::max)))
+    Ok(pixels.iter().map(|p| polyline_distance(*p, &outline)).collect())
 }
 
 /// Distance from `p` to the closed polyline `poly`, px.
