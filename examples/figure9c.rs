@@ -16,11 +16,13 @@ use drop_undistort::drop::{DropCircle, DropModel};
 use drop_undistort::geometry::angle_between;
 use drop_undistort::image_buf::LinearImage;
 use drop_undistort::numeric::percentile;
+use drop_undistort::optics::Ray;
 use drop_undistort::radiometry::srgb::linear_to_srgb;
 use drop_undistort::render::shaped::silhouette_ellipse;
 use drop_undistort::resample::{MapConfig, WarpMap};
 use drop_undistort::scene::load_scene;
 use drop_undistort::shape::measured_outline::measure_extents;
+use drop_undistort::shape::outline::silhouette_outline;
 use drop_undistort::shape::profile_choice::{choose_profile, ProfileRequest};
 use drop_undistort::shape::{
     measure_silhouette, place, Outline, Placement, SamplingConfig, Shape, ShapedDrop, ShapedDropModel, SilhouetteInput,
@@ -67,6 +69,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Err(e) => println!("Young–Laplace: {e}"),
     }
     let (series_rms, pendant_rms) = chosen.capped_rms_px;
+    let (inside, median_px) = edge_bias(&measured.pixels, &truth_drop, &camera);
+    println!(
+        "edge points against the true outline: {inside} of {} inside it, median distance {median_px:.3} px",
+        measured.pixels.len()
+    );
     let (c, t) = (chosen.drop.center, truth_drop.center);
     println!(
         "centroid seen {:.3} px from the true one's image, distance over equal-volume radius {:.4} (truth {:.4})",
@@ -75,7 +82,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         t.length() / truth_drop.radius
     );
     println!("capped RMS (px): series {series_rms:?}, Young–Laplace {pendant_rms:?}");
-    println!("--shape silhouette takes the {}: {}", if chosen.is_pendant { "Young–Laplace profile" } else { "cosine series" }, chosen.reason);
+    println!(
+        "--shape silhouette takes the {}: {}",
+        if chosen.is_pendant { "Young–Laplace profile" } else { "cosine series" },
+        chosen.reason
+    );
     let sphere_profile = Arc::new(Shape::Sphere.profile(truth_drop.radius)?);
     let sphere = ShapedDrop { profile: sphere_profile, axis: -DVec3::Y, ..chosen.drop.clone() };
     let model = |drop: ShapedDrop| ShapedDropModel::new(camera, drop, IOR, SamplingConfig::default());
@@ -118,6 +129,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
+/// How many of the edge points `pixels` lie inside the outline `truth` casts (their rays meet it), and
+/// their median distance from it (the traced outline, 1440 azimuths), px.
+fn edge_bias(pixels: &[DVec2], truth: &ShapedDrop, camera: &Intrinsics) -> (usize, f64) {
+    let outline = silhouette_outline(camera, truth, 1440).unwrap_or_default();
+    let inside = pixels
+        .iter()
+        .filter(|p| truth.intersect(&Ray { origin: DVec3::ZERO, dir: camera.ray_of_pixel(**p) }).is_some())
+        .count();
+    let distance = |p: DVec2| outline.iter().map(|q| q.distance(p)).fold(f64::INFINITY, f64::min);
+    (inside, percentile(pixels.iter().map(|p| distance(*p)), 0.5).unwrap_or(0.0))
+}
+
 /// The drop as `--shape pendant:0.3:0.4` places it: the true shape, placed from the outline measured about
 /// the rough circle (`shape::measured_outline::measure_extents`, `shape::place`): the floor of what a
 /// measured profile can reach.
@@ -127,7 +150,8 @@ fn true_bond_model(
     rough: &DropCircle,
 ) -> drop_undistort::Result<ShapedDropModel> {
     let extents = measure_extents(photo, rough, camera, -DVec3::Y, IOR)?;
-    let placement = Placement { shape: Shape::Pendant { bond: 0.3, needle: Some(0.4) }, axis_cam: None, radius_mm: None, ior: IOR };
+    let placement =
+        Placement { shape: Shape::Pendant { bond: 0.3, needle: Some(0.4) }, axis_cam: None, radius_mm: None, ior: IOR };
     Ok(place(&placement, &Outline::Ellipse(extents), camera)?.0)
 }
 

@@ -12,10 +12,11 @@ use crate::errors::{invalid, to_py, warn_all};
 use crate::options::{map_config, shape_spec, size_arg, ShapeSpec, ViewSpec};
 use crate::warp::WarpMap;
 use drop_undistort::camera::Intrinsics;
-use drop_undistort::cli::shape_args::{measured_model, ShapeFlag};
+use drop_undistort::cli::shape_args::{measured_model_as, ShapeFlag};
 use drop_undistort::drop::{DropCircle, DropModel, OrthoModel, PerspectiveModel};
 use drop_undistort::image_buf::LinearImage;
 use drop_undistort::resample::{MapConfig, WarpMap as LibWarpMap};
+use drop_undistort::shape::profile_choice::ProfileRequest;
 use drop_undistort::shape::{place, Outline, Placement};
 use glam::{DVec2, DVec3};
 use numpy::{IntoPyArray, PyArray2, PyArray3};
@@ -106,7 +107,7 @@ impl PyDrop {
         let drop = Self { circle, focal_px, principal, ior, perspective, photo_size, shape, shaped };
         // Fail now, not at the first view, when the circle is no drop for this camera (a silhouette waits
         // for its photo).
-        if drop.geometry_known() && drop.shape.flag != Some(ShapeFlag::Silhouette) {
+        if drop.geometry_known() && !drop.shape.flag.as_ref().is_some_and(|f| f.measured().is_some()) {
             drop.model_for(drop.photo_size)?;
         }
         Ok(drop)
@@ -382,14 +383,14 @@ impl PyDrop {
         let axis = self.shape.axis;
         let shape = match flag {
             ShapeFlag::Named(shape) => shape.clone(),
-            ShapeFlag::Silhouette => {
+            ShapeFlag::Silhouette | ShapeFlag::Pendant => {
                 let photo = photo.ok_or_else(|| {
                     invalid("shape", "silhouette", "is measured from the photo: use view() or panorama() with it")
                 })?;
                 let radius = self.shape.radius_mm.unwrap_or(1.0);
+                let (request, axis) = (flag.measured().unwrap_or(ProfileRequest::Either), axis.unwrap_or(DVec3::NEG_Y));
                 let (model, warnings, _) =
-                    measured_model(&outline, photo, camera, axis.unwrap_or(DVec3::NEG_Y), self.ior, radius)
-                        .map_err(to_py)?;
+                    measured_model_as(request, &outline, photo, camera, axis, self.ior, radius).map_err(to_py)?;
                 return Ok((DropModel::Shaped(Box::new(model)), warnings));
             }
         };

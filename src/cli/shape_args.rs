@@ -9,7 +9,7 @@ use crate::drop::{DropCircle, DropModel};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::shape::measured_outline::measure_extents;
-use crate::shape::meridian_fit::smoothed;
+use crate::shape::profile_choice::{choose_profile, ChosenProfile, ProfileRequest};
 use crate::shape::silhouette::{measure_silhouette, SilhouetteInput};
 use crate::shape::{place, Outline, Placement, SamplingConfig, Shape, ShapedDropModel};
 use clap::Args;
@@ -19,8 +19,9 @@ use glam::DVec3;
 #[derive(Clone, Debug, Default, Args)]
 pub struct ShapeArgs {
     /// The drop's shape: sphere, spheroid:Q (polar over equatorial axis), raindrop[:D_MM] (Chuang–Beard, by
-    /// equal-volume diameter), pendant:BOND[:NEEDLE], profile:FILE.csv (columns ρ, ζ), or silhouette (the
-    /// profile measured from the photo's outline of the drop, axisymmetric about --drop-axis) [default: sphere].
+    /// equal-volume diameter), pendant[:BOND[:NEEDLE]] (without a Bond number: fitted to the photo's outline),
+    /// profile:FILE.csv (columns ρ, ζ), or silhouette (the profile measured from the photo's outline of the
+    /// drop, axisymmetric about --drop-axis; Young–Laplace when it hangs from a needle) [default: sphere].
     #[arg(long, value_name = "SHAPE", value_parser = shape)]
     pub shape: Option<ShapeFlag>,
 
@@ -83,13 +84,15 @@ impl PairShapeArgs {
     }
 }
 
-/// What `--shape` names: a shape, or `silhouette` (measured from the photo).
+/// What `--shape` names: a shape, or a profile measured from the photo (`silhouette`, `pendant`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum ShapeFlag {
     /// A shape given by name and parameters.
     Named(Shape),
     /// The profile measured from the photo's outline of the drop.
     Silhouette,
+    /// A pendant drop whose Bond number is measured from the photo's outline (`pendant` without one).
+    Pendant,
 }
 
 impl ShapeArgs {
@@ -110,14 +113,13 @@ impl ShapeArgs {
     ) -> Result<(DropModel, Vec<String>, String)> {
         let shape = match &self.shape {
             Some(ShapeFlag::Named(shape)) => shape.clone(),
-            Some(ShapeFlag::Silhouette) => Shape::Sphere,
-            None => Shape::Sphere,
+            Some(ShapeFlag::Silhouette | ShapeFlag::Pendant) | None => Shape::Sphere,
         };
         let Some(camera) = camera else {
-            let name = if self.shape == Some(ShapeFlag::Silhouette) {
-                "silhouette".to_owned()
-            } else {
-                shape.name(self.drop_radius_mm.unwrap_or(1.0))
+            let name = match self.shape {
+                Some(ShapeFlag::Silhouette) => "silhouette".to_owned(),
+                Some(ShapeFlag::Pendant) => "pendant".to_owned(),
+                _ => shape.name(self.drop_radius_mm.unwrap_or(1.0)),
             };
             return Err(Error::invalid(
                 "--shape",
@@ -125,8 +127,8 @@ impl ShapeArgs {
                 "needs the camera's focal length: give --focal-px, --hfov or --focal-35mm",
             ));
         };
-        if self.shape == Some(ShapeFlag::Silhouette) {
-            return self.silhouette_model(outline, photo, camera, ior);
+        if let Some(request) = self.shape.as_ref().and_then(ShapeFlag::measured) {
+            return self.silhouette_model(request, outline, photo, camera, ior);
         }
         let (outline, mut warnings) = self.measured_outline(outline, photo, camera, ior);
         let placement =
@@ -182,14 +184,15 @@ impl ShapeArgs {
     /// The drop whose profile is measured from `photo`'s outline, starting from `outline`'s circle.
     fn silhouette_model(
         &self,
+        request: ProfileRequest,
         outline: &Outline,
         photo: &LinearImage,
         camera: &Intrinsics,
         ior: f64,
     ) -> Result<(DropModel, Vec<String>, String)> {
         let axis = self.drop_axis.unwrap_or(DVec3::NEG_Y);
-        let (model, warnings, line) =
-            measured_model(outline, photo, camera, axis, ior, self.drop_radius_mm.unwrap_or(1.0))?;
+        let radius_mm = self.drop_radius_mm.unwrap_or(1.0);
+        let (model, warnings, line) = measured_model_as(request, outline, photo, camera, axis, ior, radius_mm)?;
         Ok((DropModel::Shaped(Box::new(model)), warnings, line))
     }
 
@@ -210,9 +213,25 @@ pub fn ignored_for_a_sphere(given: [(&str, bool); 2]) -> Vec<String> {
 }
 
 /// The model of the drop whose profile is measured from `photo`'s outline (`--shape silhouette`, about
-/// `axis`, `radius_mm` only its units), starting from `outline`'s circle, with its meridian smoothed
-/// ([`crate::shape::meridian_fit`]); its warnings and a line for stderr saying how the measurement went.
+/// `axis`, `radius_mm` only its units), starting from `outline`'s circle: [`measured_model_as`] with the
+/// better of the cosine series and the Young–Laplace profile.
 pub fn measured_model(
+    outline: &Outline,
+    photo: &LinearImage,
+    camera: &Intrinsics,
+    axis: DVec3,
+    ior: f64,
+    radius_mm: f64,
+) -> Result<(ShapedDropModel, Vec<String>, String)> {
+    measured_model_as(ProfileRequest::Either, outline, photo, camera, axis, ior, radius_mm)
+}
+
+/// The model of the drop whose profile `request` is measured from `photo`'s outline (about `axis`,
+/// `radius_mm` only the units of a cosine series; a Young–Laplace drop has water's size), starting from
+/// `outline`'s circle ([`crate::shape::profile_choice`]); its warnings and a line for stderr saying how the
+/// measurement went and which profile was used and why.
+pub fn measured_model_as(
+    request: ProfileRequest,
     outline: &Outline,
     photo: &LinearImage,
     camera: &Intrinsics,
@@ -229,39 +248,123 @@ pub fn measured_model(
     };
     let input = SilhouetteInput { image: photo, rough, camera: *camera, axis, ior, radius_mm, top_cut_px: None };
     let measured = measure_silhouette(&input)?;
-    let smooth = smoothed(&measured)?;
+    let chosen = choose_profile(&measured, request)?;
+    let fit = ShapeFit::of(&chosen);
     let r = measured.report;
     let line = format!(
-        "drop: profile measured from the photo's outline: {} of {} edge points used, {:.0} % of the rim; the drop of \
-         revolution fitted to them (a cosine series of order {}) predicts the outline to {:.2} px RMS ({:.2} px worst, {} of {} edge \
-         points left out), axis ratio {:.3}",
+        "drop: profile measured from the photo's outline: {} of {} edge points used, {:.0} % of the rim; {}",
         r.points_used,
         r.points_found,
         100.0 * r.coverage,
-        smooth.order,
-        smooth.rms_px,
-        smooth.max_px,
-        smooth.outliers,
-        smooth.points,
-        smooth.drop.profile.axis_ratio()
+        fit.describe(&chosen)
     );
     let mut warnings = Vec::new();
-    if smooth.rms_px > 0.5 {
+    if fit.rms_px > 0.5 {
         warnings.push(format!(
             "the measured profile predicts the drop's outline only to {:.2} px RMS: the outline may be partly \
              hidden or cluttered, or not that of a drop of revolution about the drop axis; check the views",
-            smooth.rms_px
+            fit.rms_px
         ));
     }
-    let model = ShapedDropModel::new(*camera, smooth.drop, ior, SamplingConfig::default())?;
+    if chosen.is_pendant && !chosen.pendant.as_ref().is_ok_and(|p| p.hangs) {
+        warnings.push("the drop's outline shows no neck or needle at its top: is it a pendant drop?".to_owned());
+    }
+    let model = ShapedDropModel::new(*camera, chosen.drop, ior, SamplingConfig::default())?;
     Ok((model, warnings, line))
 }
 
+/// How a measured profile fitted the drop's outline: what the `--json` report gives under `shape_fit`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ShapeFit {
+    /// `cosine series` or `young-laplace`.
+    pub profile: String,
+    /// The shape used, e.g. `pendant:0.2992:0.4009` (a cosine series: `profile (N points)`).
+    pub shape: String,
+    /// RMS distance of the kept edge points from the fitted drop's outline, px.
+    pub rms_px: f64,
+    /// Largest distance of an edge point from it, px.
+    pub max_px: f64,
+    /// Edge points left out as outliers, and edge points fitted.
+    pub outliers: usize,
+    /// Edge points fitted.
+    pub points: usize,
+    /// The Young–Laplace fit's Bond number (also when the series was chosen), if it converged.
+    pub bond: Option<f64>,
+    /// Its standard error from the fit.
+    pub bond_std_err: Option<f64>,
+    /// The needle's radius where the drop meets it, in apex radii of curvature (`None`: at the neck).
+    pub needle: Option<f64>,
+    /// Why this profile was used.
+    pub reason: String,
+}
+
+impl ShapeFit {
+    /// The fit of the chosen profile.
+    #[must_use]
+    pub fn of(chosen: &ChosenProfile) -> Self {
+        let pendant = chosen.pendant.as_ref().ok();
+        let (profile, rms_px, max_px, outliers, points) = match (chosen.is_pendant, pendant, &chosen.series) {
+            (true, Some(p), _) => ("young-laplace", p.rms_px, p.max_px, p.outliers, p.points),
+            (_, _, Some(s)) => ("cosine series", s.rms_px, s.max_px, s.outliers, s.points),
+            _ => ("none", 0.0, 0.0, 0, 0),
+        };
+        Self {
+            profile: profile.to_owned(),
+            shape: chosen.drop.profile.name.clone(),
+            rms_px,
+            max_px,
+            outliers,
+            points,
+            bond: pendant.map(|p| p.bond),
+            bond_std_err: pendant.and_then(|p| p.bond_std_err),
+            needle: pendant.and_then(|p| p.needle),
+            reason: chosen.reason.clone(),
+        }
+    }
+
+    /// The stderr line's account of the fit.
+    fn describe(&self, chosen: &ChosenProfile) -> String {
+        let how = format!(
+            "predicts the outline to {:.2} px RMS ({:.2} px worst, {} of {} edge points left out), axis ratio {:.3}",
+            self.rms_px,
+            self.max_px,
+            self.outliers,
+            self.points,
+            chosen.drop.profile.axis_ratio()
+        );
+        let bond = match (self.bond, self.bond_std_err) {
+            (Some(b), Some(e)) => format!("Bond number {b:.4} ± {e:.4}"),
+            (Some(b), None) => format!("Bond number {b:.4}"),
+            _ => String::new(),
+        };
+        match (chosen.is_pendant, &chosen.series) {
+            (true, _) => format!("the Young–Laplace drop ({}, {bond}) {how}, used because {}", self.shape, self.reason),
+            (false, Some(s)) => format!(
+                "the drop of revolution fitted to them (a cosine series of order {}) {how}, used because {}",
+                s.order, self.reason
+            ),
+            (false, None) => how,
+        }
+    }
+}
+
 impl ShapeFlag {
-    /// `silhouette`, or a shape as [`Shape::parse`] reads it (`what` names the flag or argument in errors).
+    /// The measured profile this flag asks for, if any.
+    #[must_use]
+    pub fn measured(&self) -> Option<ProfileRequest> {
+        match self {
+            Self::Silhouette => Some(ProfileRequest::Either),
+            Self::Pendant => Some(ProfileRequest::Pendant),
+            Self::Named(_) => None,
+        }
+    }
+
+    /// `silhouette`, `pendant` (no Bond number), or a shape as [`Shape::parse`] reads it (`what` names the flag or argument in errors).
     pub fn parse(text: &str, what: &str) -> Result<Self> {
-        if text.trim() == "silhouette" {
-            return Ok(Self::Silhouette);
+        match text.trim() {
+            "silhouette" => return Ok(Self::Silhouette),
+            "pendant" => return Ok(Self::Pendant),
+            _ => {}
         }
         Shape::parse(text, what).map(Self::Named)
     }

@@ -6,12 +6,13 @@
 use super::args::{finite, numbers, positive, CameraArgs};
 use super::output::{check_folder, write_all_or_nothing, EncodedImage, PendingFile};
 use super::project::ScaleArgs;
-use super::shape_args::{measured_model, PairShapeArgs, ShapeFlag};
+use super::shape_args::{measured_model_as, PairShapeArgs, ShapeFlag};
 use crate::camera::Intrinsics;
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::io::{decode_image, BitDepth, OutputFormat};
+use crate::shape::profile_choice::ProfileRequest;
 use crate::shape::{Outline, Placement};
 use crate::stereo::pipeline::{check_circles, median, percentile, run_stereo_placed, StereoConfig, StereoResult};
 use crate::stereo::placement::{place_shaped, placed_model};
@@ -171,10 +172,11 @@ fn place_drops(
                 warnings.extend(w);
                 drop
             }
-            Some(ShapeFlag::Silhouette) => {
+            Some(flag @ (ShapeFlag::Silhouette | ShapeFlag::Pendant)) => {
                 let radius_mm = if let DropScale::RadiusMm(a) = scales[k] { a } else { 1.0 };
                 let axis = axis.unwrap_or(DVec3::NEG_Y);
-                let (model, w, line) = measured_model(&outlines[k], photo, camera, axis, ior, radius_mm)?;
+                let request = flag.measured().unwrap_or(ProfileRequest::Either);
+                let (model, w, line) = measured_model_as(request, &outlines[k], photo, camera, axis, ior, radius_mm)?;
                 eprintln!("drop {}: {}", k + 1, line.trim_start_matches("drop: "));
                 warnings.extend(w);
                 placed_model(&circles[k], model, scales[k], false)?

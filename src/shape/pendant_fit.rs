@@ -36,8 +36,6 @@ const PARAMS: usize = 5;
 const COMPARE_CAP_PX: f64 = 1.0;
 /// The kept edge points reach the profile's top when the highest is within this arc length of it (units of b).
 const REACH: f64 = 0.1;
-/// The refit leaves out the edge points nearest this arc length below the profile's top (units of b).
-const BELOW_CONTACT: f64 = 0.5;
 /// The profile's top counts as a neck or contact when narrower than this share of its equator.
 const NARROWED: f64 = 0.9;
 
@@ -118,7 +116,7 @@ pub fn fit_pendant(measured: &MeasuredDrop) -> Result<PendantFit> {
         .min_by(|a, b| capped_cost(&a.1.residuals).total_cmp(&capped_cost(&b.1.residuals)))
         .ok_or_else(|| Error::invalid("drop silhouette", "pendant", "no Young–Laplace profile fits the outline"))?;
     let hangs = hangs(measured, best.0, &best.1);
-    let (frame, fit) = refit_below_contact(measured, best);
+    let (frame, fit) = best;
     let (bond, u) = (fit.params[0], fit.params[4]);
     let out_of_range = || Error::invalid("pendant Bond number", bond, "fitted out of range");
     let neck = integrate(bond, None, STEP).ok().and_then(|p| p.neck).ok_or_else(out_of_range)?;
@@ -133,7 +131,7 @@ pub fn fit_pendant(measured: &MeasuredDrop) -> Result<PendantFit> {
         drop,
         rms_px: fit.rms_px,
         max_px: fit.max_px,
-        outliers: measured.pixels.len() - fit.kept,
+        outliers: fit.outliers,
         points: measured.pixels.len(),
         hangs,
     })
@@ -153,7 +151,7 @@ fn hangs(measured: &MeasuredDrop, frame: SeriesFrame, fit: &OutlineFit<PARAMS>) 
 
 /// The fit from a start at Bond number `bond`, sized and placed from the measured drop: the apex at its
 /// lowest meridian point, b from its widest. `None` when it does not converge to an outline.
-fn fit_from(measured: &MeasuredDrop, bond: f64) -> Option<(SeriesFrame, OutlineFit<PARAMS>, SeriesFrame, DVec3)> {
+fn fit_from(measured: &MeasuredDrop, bond: f64) -> Option<(SeriesFrame, OutlineFit<PARAMS>)> {
     let equator = integrate(bond, None, STEP).ok()?.equator;
     let d = &measured.drop;
     let lowest = measured.meridian.iter().map(|m| m.1).fold(f64::INFINITY, f64::min);
@@ -169,7 +167,7 @@ fn fit_from(measured: &MeasuredDrop, bond: f64) -> Option<(SeriesFrame, OutlineF
     };
     let u = needle_start(measured, bond, start);
     let fit = fit_outline([bond, 1.0, 0.0, 0.0, u], &|_| true, &step, &outline, &measured.pixels)?;
-    Some((frame_of(&fit.params, start, e2), fit, start, e2))
+    Some((frame_of(&fit.params, start, e2), fit))
 }
 
 /// The needle's u where the profile of `bond` from the start's apex reaches the measured meridian's top
@@ -182,33 +180,6 @@ fn needle_start(measured: &MeasuredDrop, bond: f64, start: SeriesFrame) -> f64 {
     let Some((neck, _)) = full.neck else { return 0.0 };
     let above = full.points.iter().skip_while(|p| p.z < full.equator.1).find(|p| p.z >= height);
     above.map_or(0.0, |p| ((p.x - neck) / (1.0 - neck)).clamp(0.0, 0.95))
-}
-
-/// The fit `first` (frame, fit) refitted without the edge points nearest the top [`BELOW_CONTACT`] of the
-/// profile (where the drop meets the needle, the edge model finds the drop's rim, the needle's end and the
-/// corners between them), the needle's radius held: tensiometry fits the profile below the needle. The
-/// first fit when the refit fails.
-fn refit_below_contact(
-    measured: &MeasuredDrop,
-    first: (SeriesFrame, OutlineFit<PARAMS>, SeriesFrame, DVec3),
-) -> (SeriesFrame, OutlineFit<PARAMS>) {
-    let (frame, fit, start, e2) = first;
-    let Some(meridian) = profile(fit.params[0], fit.params[4]) else { return (frame, fit) };
-    let Some(outline) = predicted_outline(&meridian, frame, &measured.camera) else { return (frame, fit) };
-    let end = meridian.0.len() as f64 - 1.0;
-    let below: Vec<DVec2> = measured
-        .pixels
-        .iter()
-        .copied()
-        .filter(|p| nearest_param(&outline.points, &outline.params, *p) < end - BELOW_CONTACT / STEP)
-        .collect();
-    let model = |p: &[f64; PARAMS]| {
-        predicted_outline(&profile(p[0], p[4])?, frame_of(p, start, e2), &measured.camera).map(|o| o.points)
-    };
-    match fit_outline(fit.params, &|j| j != 4, &step, &model, &below) {
-        Some(refit) => (frame_of(&refit.params, start, e2), refit),
-        None => (frame, fit),
-    }
 }
 
 /// Finite-difference steps: Bo and u 1e-6, the others 1e-7.
@@ -300,21 +271,6 @@ mod tests {
             assert!(fit.needle.is_some_and(|n| (n - needle).abs() < 2e-3), "needle {:?}", fit.needle);
             assert!(fit.hangs && fit.rms_px < 0.01, "{} px", fit.rms_px);
             assert!((fit.drop.center - truth.center).length() < 1e-3 * truth.center.length(), "{}", fit.drop.center);
-        }
-    }
-
-    #[test]
-    fn scratch_dilated() {
-        for (bond, needle) in [(0.2, 0.4), (0.3, 0.4)] {
-            let (mut measured, _) = exact(&Shape::Pendant { bond, needle: Some(needle) });
-            let n = measured.pixels.len();
-            let pts = measured.pixels.clone();
-            for (i, p) in measured.pixels.iter_mut().enumerate() {
-                let t = (pts[(i + 1) % n] - pts[(i + n - 1) % n]).normalize();
-                *p += 0.17 * DVec2::new(t.y, -t.x);
-            }
-            let fit = fit_pendant(&measured).unwrap();
-            eprintln!("dilated pendant:{bond}:{needle}: {} ± {:?}, needle {:?}, {:.4} px RMS, {} out", fit.bond, fit.bond_std_err, fit.needle, fit.rms_px, fit.outliers);
         }
     }
 }
