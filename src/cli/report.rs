@@ -41,6 +41,10 @@ pub struct GeometryReport {
     pub circle_source: super::locate::CircleSource,
     /// How views were resampled.
     pub resampling: MapConfig,
+    /// How a measured profile fitted the drop's outline (`--shape silhouette` or `pendant`): which profile,
+    /// its residual, and the Young–Laplace fit's Bond number and standard error; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shape_fit: Option<super::shape_args::ShapeFit>,
 }
 
 /// The photo.

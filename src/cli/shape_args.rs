@@ -103,14 +103,14 @@ impl ShapeArgs {
     }
 
     /// The model of the shaped drop outlined by `outline` in a photo from `camera` (required), the warnings
-    /// of its placement and a line for stderr saying what was placed and by what.
+    /// of its placement, a line for stderr saying what was placed and by what, and a measured profile's fit.
     pub fn model(
         &self,
         outline: &Outline,
         photo: &LinearImage,
         camera: Option<&Intrinsics>,
         ior: f64,
-    ) -> Result<(DropModel, Vec<String>, String)> {
+    ) -> Result<(DropModel, Vec<String>, String, Option<ShapeFit>)> {
         let shape = match &self.shape {
             Some(ShapeFlag::Named(shape)) => shape.clone(),
             Some(ShapeFlag::Silhouette | ShapeFlag::Pendant) | None => Shape::Sphere,
@@ -156,7 +156,7 @@ impl ShapeArgs {
         let scale_free = self.drop_radius_mm.is_none() && matches!(shape, Shape::Spheroid { .. } | Shape::Profile(_));
         let size = if scale_free { String::new() } else { format!(", equal-volume diameter {:.4} mm", 2.0 * r) };
         let line = format!("drop: {} placed by {by}: centroid at {:.3} equal-volume radii{size}", shape.name(r), d / r);
-        Ok((DropModel::Shaped(Box::new(model)), warnings, line))
+        Ok((DropModel::Shaped(Box::new(model)), warnings, line, None))
     }
 
     /// A fitted outline (an ellipse from the drop's edge) replaced by the outline measured about it
@@ -189,11 +189,11 @@ impl ShapeArgs {
         photo: &LinearImage,
         camera: &Intrinsics,
         ior: f64,
-    ) -> Result<(DropModel, Vec<String>, String)> {
+    ) -> Result<(DropModel, Vec<String>, String, Option<ShapeFit>)> {
         let axis = self.drop_axis.unwrap_or(DVec3::NEG_Y);
         let radius_mm = self.drop_radius_mm.unwrap_or(1.0);
-        let (model, warnings, line) = measured_model_as(request, outline, photo, camera, axis, ior, radius_mm)?;
-        Ok((DropModel::Shaped(Box::new(model)), warnings, line))
+        let (model, warnings, line, fit) = measured_model_fit(request, outline, photo, camera, axis, ior, radius_mm)?;
+        Ok((DropModel::Shaped(Box::new(model)), warnings, line, Some(fit)))
     }
 
     /// Warnings for flags that a sphere does not use.
@@ -239,6 +239,19 @@ pub fn measured_model_as(
     ior: f64,
     radius_mm: f64,
 ) -> Result<(ShapedDropModel, Vec<String>, String)> {
+    measured_model_fit(request, outline, photo, camera, axis, ior, radius_mm).map(|(m, w, l, _)| (m, w, l))
+}
+
+/// [`measured_model_as`] with the fit, for the `--json` report.
+fn measured_model_fit(
+    request: ProfileRequest,
+    outline: &Outline,
+    photo: &LinearImage,
+    camera: &Intrinsics,
+    axis: DVec3,
+    ior: f64,
+    radius_mm: f64,
+) -> Result<(ShapedDropModel, Vec<String>, String, ShapeFit)> {
     let rough = match outline {
         Outline::Circle(c) => *c,
         Outline::Ellipse(e) => {
@@ -270,7 +283,7 @@ pub fn measured_model_as(
         warnings.push("the drop's outline shows no neck or needle at its top: is it a pendant drop?".to_owned());
     }
     let model = ShapedDropModel::new(*camera, chosen.drop, ior, SamplingConfig::default())?;
-    Ok((model, warnings, line))
+    Ok((model, warnings, line, fit))
 }
 
 /// How a measured profile fitted the drop's outline: what the `--json` report gives under `shape_fit`.

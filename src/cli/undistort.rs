@@ -61,6 +61,8 @@ pub(super) struct Input {
 pub(super) struct Messages {
     pub(super) log: Vec<String>,
     pub(super) warnings: Vec<String>,
+    /// How a measured profile (`--shape silhouette`, `--shape pendant`) fitted the outline, for the report.
+    pub(super) shape_fit: Option<super::shape_args::ShapeFit>,
 }
 
 /// Everything that depends on the drop and the views but not on a photo's pixels, built once from the first
@@ -165,6 +167,7 @@ pub(super) fn geometry_report(job: &Job, request: &Request, input: &Input) -> Ge
         drop: drop_report(&job.model, &input.circle, width, height),
         circle_source: input.circle_source.clone(),
         resampling: request.map,
+        shape_fit: job.messages.shape_fit.clone(),
     }
 }
 
@@ -380,9 +383,10 @@ fn build_model(
             return Err(Error::invalid("--model", "ortho", "is for spheres; a --shape needs the exact model"));
         }
         let outline = input.ellipse.map_or(Outline::Circle(input.circle), Outline::Ellipse);
-        let (model, warnings, line) =
+        let (model, warnings, line, fit) =
             request.shape.model(&outline, &input.photo, camera.map(|(k, _)| k), request.ior)?;
         messages.log.push(line);
+        messages.shape_fit = fit;
         messages.warnings.extend(warnings);
         return Ok(model);
     }

@@ -117,10 +117,12 @@ pub fn fit_pendant(measured: &MeasuredDrop) -> Result<PendantFit> {
         .ok_or_else(|| Error::invalid("drop silhouette", "pendant", "no Young–Laplace profile fits the outline"))?;
     let hangs = hangs(measured, best.0, &best.1);
     let (frame, fit) = best;
-    let (bond, u) = (fit.params[0], fit.params[4]);
+    // Named to 1e-4 (it parses back; the fit's own error is larger), the drop built from what is named.
+    let round = |v: f64| (v * 1e4).round() / 1e4;
+    let (bond, u) = (round(fit.params[0]), fit.params[4]);
     let out_of_range = || Error::invalid("pendant Bond number", bond, "fitted out of range");
     let neck = integrate(bond, None, STEP).ok().and_then(|p| p.neck).ok_or_else(out_of_range)?;
-    let needle = needle_of(neck.0, u);
+    let needle = needle_of(neck.0, u).map(|n| (n * 1e4).ceil() / 1e4);
     let shape = Shape::Pendant { bond, needle };
     let drop = placed(&shape, frame)?;
     Ok(PendantFit {
