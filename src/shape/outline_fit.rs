@@ -225,6 +225,9 @@ pub fn fit_outline<const N: usize>(
     })
 }
 
+/// JᵀJ, Jᵀr, and which parameters' columns were active.
+type NormalEquations<const N: usize> = ([[f64; N]; N], [f64; N], [bool; N]);
+
 /// JᵀJ and Jᵀr over the kept residuals `r` at `p` (forward differences), the inactive parameters' rows and
 /// columns zero; and which columns were active.
 fn normal_equations<const N: usize>(
@@ -234,7 +237,7 @@ fn normal_equations<const N: usize>(
     active: &dyn Fn(usize) -> bool,
     step: &dyn Fn(&[f64; N], usize) -> f64,
     residuals: &Residuals<'_, N>,
-) -> Option<([[f64; N]; N], [f64; N], [bool; N])> {
+) -> Option<NormalEquations<N>> {
     let columns: Vec<Option<Vec<f64>>> = (0..N)
         .map(|j| {
             active(j).then(|| {
