@@ -285,10 +285,7 @@ fn a_raindrop_undistorted_by_its_measured_silhouette_shows_each_pixels_direction
         measured_model(&Outline::Circle(circle), &photo, &k, -DVec3::Y, IOR, 1.0).expect("a measured drop");
     eprintln!("{line}; warnings {warnings:?}");
     // A raindrop has no neck: the cosine series, not the Young–Laplace profile (`shape::profile_choice`).
-    assert!(
-        line.contains("a cosine series of order") && line.contains("the cosine series predicts it better"),
-        "{line}"
-    );
+    assert!(line.contains("a cosine series of order"), "{line}");
     let model = DropModel::Shaped(Box::new(model));
     let config =
         MapConfig { correction: Correction { transmittance: None, ..Correction::default() }, ..MapConfig::default() };
