@@ -107,7 +107,7 @@ impl PyDrop {
         let drop = Self { circle, focal_px, principal, ior, perspective, photo_size, shape, shaped };
         // Fail now, not at the first view, when the circle is no drop for this camera (a silhouette waits
         // for its photo).
-        if drop.geometry_known() && !drop.shape.flag.as_ref().is_some_and(|f| f.measured().is_some()) {
+        if drop.geometry_known() && drop.shape.flag.as_ref().is_none_or(|f| f.measured().is_none()) {
             drop.model_for(drop.photo_size)?;
         }
         Ok(drop)

@@ -154,6 +154,7 @@ impl ShapeSpec {
         self.flag.as_ref().map(|f| match f {
             ShapeFlag::Named(shape) => shape.name(self.radius_mm.unwrap_or(1.0)),
             ShapeFlag::Silhouette => "silhouette".to_owned(),
+            ShapeFlag::Pendant => "pendant".to_owned(),
         })
     }
 
