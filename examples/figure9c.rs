@@ -1,13 +1,15 @@
 //! Figure 9(c) of the seed, reproduced: a pendant water drop under a pipette (examples/scenes/figure9c.toml)
-//! rendered in front of a city panorama, then undistorted through the library twice: with the profile
-//! measured from the render's own outline (`--shape silhouette`: `shape::measure_silhouette`, its meridian
-//! smoothed by `shape::meridian_fit` as the command does) and with a sphere of the same equal-volume radius
-//! at the same centroid. Writes docs/figure9c.png (photo | silhouette view | sphere view, labelled) and
+//! rendered in front of a city panorama, then undistorted through the library three times: with the profile
+//! `--shape silhouette` measures from the render's own outline (`shape::measure_silhouette`, then both the
+//! cosine series of `shape::meridian_fit` and the Young–Laplace profile of `shape::pendant_fit` fitted to the
+//! edge points, and the one `shape::profile_choice` takes), with the true `pendant:0.3:0.4` placed from the
+//! measured outline (the floor the outline's placement leaves), and with a sphere of the same equal-volume
+//! radius at the same centroid. Writes docs/figure9c.png (photo | silhouette view | sphere view, labelled) and
 //! prints each model's mapping error against the exact tracer of the true drop: over the fully trusted
 //! pixels of its view (alpha 1), the angle between the view pixel's direction and the direction the true
 //! drop shows at the photo pixel the model samples for it; and, cheaper, over photo pixels near the drop,
-//! the angle between the model's and the true drop's directions, also for the raw measured meridian
-//! (before smoothing), whose view is too slow to build.
+//! the angle between the model's and the true drop's directions, also for the raw measured meridian and the
+//! cosine series.
 //!
 //!     cargo run --release --example figure9c
 
