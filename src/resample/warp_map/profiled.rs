@@ -96,19 +96,26 @@ impl Sampler<'_> {
                 let n = if !found || hits.px_per_rad[k] * hits.px_per_rad[k] * pitch2[k] <= span2 {
                     least
                 } else {
-                    let dir = DVec3::new(dirs.x[k], dirs.y[k], dirs.z[k]);
-                    let jacobian = rays.tangents(p, dir).and_then(|t| fast.profile.jacobian(dir, t));
-                    let footprint = jacobian.map_or(1.0, |[a, b]| finite_or_one(a.length().max(b.length())));
-                    self.samples_per_axis(true, footprint)
+                    self.footprint_samples(fast, rays, p, DVec3::new(dirs.x[k], dirs.y[k], dirs.z[k]))
                 };
-                let sample = |q: DVec2| {
-                    let hit = fast.profile.locate(rays.dir(q)?).filter(|h| self.inside(h.pixel))?;
-                    Some(fast.tap(&hit, self))
-                };
+                let sample = |q: DVec2| self.profiled_tap(fast, rays, q);
                 out.pixel(p, n, found.then(|| fast.lane_tap(&hits, k, self)), sample);
             }
         }
         out.finish()
+    }
+
+    /// Samples per axis of the pixel at `p` looking along `dir`, from the profile's analytic footprint.
+    fn footprint_samples(&self, fast: &ProfiledMap, rays: &ViewRays, p: DVec2, dir: DVec3) -> u32 {
+        let jacobian = rays.tangents(p, dir).and_then(|t| fast.profile.jacobian(dir, t));
+        let footprint = jacobian.map_or(1.0, |[a, b]| finite_or_one(a.length().max(b.length())));
+        self.samples_per_axis(true, footprint)
+    }
+
+    /// The tap of a sub-sample at view position `q`, or `None` where it finds no photo position.
+    fn profiled_tap(&self, fast: &ProfiledMap, rays: &ViewRays, q: DVec2) -> Option<Tap> {
+        let hit = fast.profile.locate(rays.dir(q)?).filter(|h| self.inside(h.pixel))?;
+        Some(fast.tap(&hit, self))
     }
 
     /// [`Self::row_profiled`] of any view, pixel by pixel.
@@ -124,16 +131,9 @@ impl Sampler<'_> {
             let n = match looked {
                 None => least,
                 Some(((_, Some(pitch2)), hit)) if hit.px_per_rad * hit.px_per_rad * pitch2 <= span2 => least,
-                Some(((dir, _), _)) => {
-                    let jacobian = rays.tangents(p, dir).and_then(|t| fast.profile.jacobian(dir, t));
-                    let footprint = jacobian.map_or(1.0, |[a, b]| finite_or_one(a.length().max(b.length())));
-                    self.samples_per_axis(true, footprint)
-                }
+                Some(((dir, _), _)) => self.footprint_samples(fast, rays, p, dir),
             };
-            let sample = |q: DVec2| {
-                let hit = fast.profile.locate(rays.dir(q)?).filter(|h| self.inside(h.pixel))?;
-                Some(fast.tap(&hit, self))
-            };
+            let sample = |q: DVec2| self.profiled_tap(fast, rays, q);
             out.pixel(p, n, looked.map(|(_, h)| fast.tap(&h, self)), sample);
         }
         out.finish()
