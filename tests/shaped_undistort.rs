@@ -7,7 +7,7 @@
 
 use assert_cmd::Command;
 use drop_undistort::camera::Intrinsics;
-use drop_undistort::cli::shape_args::measured_model;
+use drop_undistort::cli::shape_args::OutlineMeasurement;
 use drop_undistort::drop::{DropCircle, DropModel, PerspectiveModel};
 use drop_undistort::geometry::angle_between;
 use drop_undistort::image_buf::LinearImage;
@@ -16,6 +16,7 @@ use drop_undistort::numeric::percentile;
 use drop_undistort::optics::{PathKind, Ray};
 use drop_undistort::radiometry::Correction;
 use drop_undistort::resample::{MapConfig, WarpMap};
+use drop_undistort::shape::profile_choice::ProfileRequest;
 use drop_undistort::shape::{place, trace_shaped, Outline, Placement, Shape, ShapedDrop};
 use drop_undistort::view::{Orientation, PerspectiveView, View};
 use glam::{DVec2, DVec3};
@@ -276,13 +277,15 @@ fn the_command_measures_a_drops_profile_from_its_outline() {
 }
 
 /// The issue's `--shape silhouette` bar on the judged raindrop: the profile measured from the photo's own
-/// outline (the library path the command takes, `cli::shape_args::measured_model`, from the same rough
+/// outline (the library path the command takes, `cli::shape_args::OutlineMeasurement`, from the same rough
 /// circle), then the view's trusted pixels against their true directions.
 #[test]
 fn a_raindrop_undistorted_by_its_measured_silhouette_shows_each_pixels_direction() {
     let (photo, circle, k) = (photo(), outline(), camera());
-    let (model, warnings, line) =
-        measured_model(&Outline::Circle(circle), &photo, &k, -DVec3::Y, IOR, 1.0).expect("a measured drop");
+    let outline = Outline::Circle(circle);
+    let measurement =
+        OutlineMeasurement { outline: &outline, photo: &photo, camera: &k, axis: -DVec3::Y, ior: IOR, radius_mm: 1.0 };
+    let (model, warnings, line) = measurement.model(ProfileRequest::Either).expect("a measured drop");
     eprintln!("{line}; warnings {warnings:?}");
     // A raindrop has no neck: the cosine series, not the Young–Laplace profile (`shape::profile_choice`).
     assert!(line.contains("a cosine series of order"), "{line}");

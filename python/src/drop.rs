@@ -12,7 +12,7 @@ use crate::errors::{invalid, to_py, warn_all};
 use crate::options::{map_config, shape_spec, size_arg, ShapeSpec, ViewSpec};
 use crate::warp::WarpMap;
 use drop_undistort::camera::Intrinsics;
-use drop_undistort::cli::shape_args::{measured_model_as, ShapeFlag};
+use drop_undistort::cli::shape_args::{OutlineMeasurement, ShapeFlag};
 use drop_undistort::drop::{DropCircle, DropModel, OrthoModel, PerspectiveModel};
 use drop_undistort::image_buf::LinearImage;
 use drop_undistort::resample::{MapConfig, WarpMap as LibWarpMap};
@@ -389,8 +389,9 @@ impl PyDrop {
                 })?;
                 let radius = self.shape.radius_mm.unwrap_or(1.0);
                 let (request, axis) = (flag.measured().unwrap_or(ProfileRequest::Either), axis.unwrap_or(DVec3::NEG_Y));
-                let (model, warnings, _) =
-                    measured_model_as(request, &outline, photo, camera, axis, self.ior, radius).map_err(to_py)?;
+                let measurement =
+                    OutlineMeasurement { outline: &outline, photo, camera, axis, ior: self.ior, radius_mm: radius };
+                let (model, warnings, _) = measurement.model(request).map_err(to_py)?;
                 return Ok((DropModel::Shaped(Box::new(model)), warnings));
             }
         };

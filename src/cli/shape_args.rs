@@ -192,7 +192,8 @@ impl ShapeArgs {
     ) -> Result<(DropModel, Vec<String>, String, Option<ShapeFit>)> {
         let axis = self.drop_axis.unwrap_or(DVec3::NEG_Y);
         let radius_mm = self.drop_radius_mm.unwrap_or(1.0);
-        let (model, warnings, line, fit) = measured_model_fit(request, outline, photo, camera, axis, ior, radius_mm)?;
+        let measurement = OutlineMeasurement { outline, photo, camera, axis, ior, radius_mm };
+        let (model, warnings, line, fit) = measurement.model_and_fit(request)?;
         Ok((DropModel::Shaped(Box::new(model)), warnings, line, Some(fit)))
     }
 
@@ -212,78 +213,67 @@ pub fn ignored_for_a_sphere(given: [(&str, bool); 2]) -> Vec<String> {
     given.iter().filter(|(_, g)| *g).map(|(name, _)| format!("{name} is ignored for a sphere")).collect()
 }
 
-/// The model of the drop whose profile is measured from `photo`'s outline (`--shape silhouette`, about
-/// `axis`, `radius_mm` only its units), starting from `outline`'s circle: [`measured_model_as`] with the
-/// better of the cosine series and the Young–Laplace profile.
-pub fn measured_model(
-    outline: &Outline,
-    photo: &LinearImage,
-    camera: &Intrinsics,
-    axis: DVec3,
-    ior: f64,
-    radius_mm: f64,
-) -> Result<(ShapedDropModel, Vec<String>, String)> {
-    measured_model_as(ProfileRequest::Either, outline, photo, camera, axis, ior, radius_mm)
+/// What measuring a drop's profile from the photo's outline of it takes (`--shape silhouette` and `pendant`,
+/// the CLI's main job and `stereo`, Python's `shape="silhouette"`).
+pub struct OutlineMeasurement<'a> {
+    /// The rough outline the measurement starts from (its circle).
+    pub outline: &'a Outline,
+    /// The photo, linear light.
+    pub photo: &'a LinearImage,
+    /// The photo's camera.
+    pub camera: &'a Intrinsics,
+    /// The drop's symmetry axis ("up" of its profile), camera frame.
+    pub axis: DVec3,
+    /// The drop's refractive index.
+    pub ior: f64,
+    /// The units of a cosine series, mm (a Young–Laplace drop has water's size).
+    pub radius_mm: f64,
 }
 
-/// The model of the drop whose profile `request` is measured from `photo`'s outline (about `axis`,
-/// `radius_mm` only the units of a cosine series; a Young–Laplace drop has water's size), starting from
-/// `outline`'s circle ([`crate::shape::profile_choice`]); its warnings and a line for stderr saying how the
-/// measurement went and which profile was used and why.
-pub fn measured_model_as(
-    request: ProfileRequest,
-    outline: &Outline,
-    photo: &LinearImage,
-    camera: &Intrinsics,
-    axis: DVec3,
-    ior: f64,
-    radius_mm: f64,
-) -> Result<(ShapedDropModel, Vec<String>, String)> {
-    measured_model_fit(request, outline, photo, camera, axis, ior, radius_mm).map(|(m, w, l, _)| (m, w, l))
-}
+impl OutlineMeasurement<'_> {
+    /// The model of the drop whose profile `request` is measured from the photo's outline, starting from the
+    /// outline's circle ([`crate::shape::profile_choice`]); its warnings and a line for stderr saying how the
+    /// measurement went and which profile was used and why.
+    pub fn model(&self, request: ProfileRequest) -> Result<(ShapedDropModel, Vec<String>, String)> {
+        self.model_and_fit(request).map(|(m, w, l, _)| (m, w, l))
+    }
 
-/// [`measured_model_as`] with the fit, for the `--json` report.
-fn measured_model_fit(
-    request: ProfileRequest,
-    outline: &Outline,
-    photo: &LinearImage,
-    camera: &Intrinsics,
-    axis: DVec3,
-    ior: f64,
-    radius_mm: f64,
-) -> Result<(ShapedDropModel, Vec<String>, String, ShapeFit)> {
-    let rough = match outline {
-        Outline::Circle(c) => *c,
-        Outline::Ellipse(e) => {
-            let (center, radius) = e.mean_circle();
-            DropCircle::new(center, radius)?
+    /// [`Self::model`] with the fit, for the `--json` report.
+    pub fn model_and_fit(&self, request: ProfileRequest) -> Result<(ShapedDropModel, Vec<String>, String, ShapeFit)> {
+        let rough = match self.outline {
+            Outline::Circle(c) => *c,
+            Outline::Ellipse(e) => {
+                let (center, radius) = e.mean_circle();
+                DropCircle::new(center, radius)?
+            }
+        };
+        let (camera, axis, ior, radius_mm) = (*self.camera, self.axis, self.ior, self.radius_mm);
+        let input = SilhouetteInput { image: self.photo, rough, camera, axis, ior, radius_mm, top_cut_px: None };
+        let measured = measure_silhouette(&input)?;
+        let chosen = choose_profile(&measured, request)?;
+        let fit = ShapeFit::of(&chosen);
+        let r = measured.report;
+        let line = format!(
+            "drop: profile measured from the photo's outline: {} of {} edge points used, {:.0} % of the rim; {}",
+            r.points_used,
+            r.points_found,
+            100.0 * r.coverage,
+            fit.describe(&chosen)
+        );
+        let mut warnings = Vec::new();
+        if fit.rms_px > 0.5 {
+            warnings.push(format!(
+                "the measured profile predicts the drop's outline only to {:.2} px RMS: the outline may be partly \
+                 hidden or cluttered, or not that of a drop of revolution about the drop axis; check the views",
+                fit.rms_px
+            ));
         }
-    };
-    let input = SilhouetteInput { image: photo, rough, camera: *camera, axis, ior, radius_mm, top_cut_px: None };
-    let measured = measure_silhouette(&input)?;
-    let chosen = choose_profile(&measured, request)?;
-    let fit = ShapeFit::of(&chosen);
-    let r = measured.report;
-    let line = format!(
-        "drop: profile measured from the photo's outline: {} of {} edge points used, {:.0} % of the rim; {}",
-        r.points_used,
-        r.points_found,
-        100.0 * r.coverage,
-        fit.describe(&chosen)
-    );
-    let mut warnings = Vec::new();
-    if fit.rms_px > 0.5 {
-        warnings.push(format!(
-            "the measured profile predicts the drop's outline only to {:.2} px RMS: the outline may be partly \
-             hidden or cluttered, or not that of a drop of revolution about the drop axis; check the views",
-            fit.rms_px
-        ));
+        if chosen.is_pendant && !chosen.pendant.as_ref().is_ok_and(|p| p.hangs) {
+            warnings.push("the drop's outline shows no neck or needle at its top: is it a pendant drop?".to_owned());
+        }
+        let model = ShapedDropModel::new(camera, chosen.drop, ior, SamplingConfig::default())?;
+        Ok((model, warnings, line, fit))
     }
-    if chosen.is_pendant && !chosen.pendant.as_ref().is_ok_and(|p| p.hangs) {
-        warnings.push("the drop's outline shows no neck or needle at its top: is it a pendant drop?".to_owned());
-    }
-    let model = ShapedDropModel::new(*camera, chosen.drop, ior, SamplingConfig::default())?;
-    Ok((model, warnings, line, fit))
 }
 
 /// How a measured profile fitted the drop's outline: what the `--json` report gives under `shape_fit`.

@@ -6,7 +6,7 @@
 use super::args::{finite, numbers, positive, CameraArgs};
 use super::output::{check_folder, write_all_or_nothing, EncodedImage, PendingFile};
 use super::project::ScaleArgs;
-use super::shape_args::{measured_model_as, PairShapeArgs, ShapeFlag};
+use super::shape_args::{OutlineMeasurement, PairShapeArgs, ShapeFlag};
 use crate::camera::Intrinsics;
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
@@ -176,7 +176,8 @@ fn place_drops(
                 let radius_mm = if let DropScale::RadiusMm(a) = scales[k] { a } else { 1.0 };
                 let axis = axis.unwrap_or(DVec3::NEG_Y);
                 let request = flag.measured().unwrap_or(ProfileRequest::Either);
-                let (model, w, line) = measured_model_as(request, &outlines[k], photo, camera, axis, ior, radius_mm)?;
+                let measurement = OutlineMeasurement { outline: &outlines[k], photo, camera, axis, ior, radius_mm };
+                let (model, w, line) = measurement.model(request)?;
                 eprintln!("drop {}: {}", k + 1, line.trim_start_matches("drop: "));
                 warnings.extend(w);
                 placed_model(&circles[k], model, scales[k], false)?
