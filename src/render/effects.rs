@@ -39,6 +39,7 @@ use crate::radiometry::srgb::linear_to_srgb;
 use crate::render::drop_image::{RenderConfig, RenderDrop};
 use crate::render::environment::{EnvironmentMap, SunLight};
 use crate::render::pilot_shaped::{shaped_pilot_ray, PilotRay};
+use crate::render::shaped_glints::{GlintSearch, ShapedGlint};
 use crate::render::spectrum::{ior_at, visible_samples};
 use crate::render::world::{PlaneTexture, World};
 use crate::shape::model::ForwardMap;
@@ -362,23 +363,42 @@ fn max3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])]
 }
 
-/// The largest tail past `orders` internal reflections over the trusted impacts [0, s_trust] of `drops`.
-fn trusted_tail(iors: &[(f64, f64)], orders: u32) -> f64 {
-    let mut worst: f64 = 0.0;
-    for &(mu, s_trust) in iors {
-        for k in 0..=64 {
-            worst = worst.max(internal_tail(s_trust * f64::from(k) / 64.0, mu, orders, Polarization::Exact));
+/// What bounds the internal orders past n on a drop's trusted pixels.
+#[derive(Clone, Debug)]
+enum OrderTail {
+    /// A sphere of this index trusted up to this impact: [`crate::optics::internal_tail`] over [0, s_trust].
+    Sphere(f64, f64),
+    /// A shaped drop: index n the largest over its trusted rays of what its traced paths carry out past n
+    /// ([`GlintSearch::order_tails`], n = 0..=[`MAX_ORDERS`]).
+    Traced(Vec<f64>),
+}
+
+impl OrderTail {
+    /// The largest tail past `orders` internal reflections over the drop's trusted pixels.
+    fn at(&self, orders: u32) -> f64 {
+        match self {
+            Self::Sphere(mu, s_trust) => {
+                let mut worst: f64 = 0.0;
+                for k in 0..=64 {
+                    worst = worst.max(internal_tail(s_trust * f64::from(k) / 64.0, *mu, orders, Polarization::Exact));
+                }
+                worst
+            }
+            Self::Traced(tails) => tails.get(orders as usize).or(tails.last()).copied().unwrap_or(0.0),
         }
     }
-    worst
+}
+
+/// The largest tail past `orders` internal reflections over the trusted pixels of `drops`.
+fn trusted_tail(drops: &[OrderTail], orders: u32) -> f64 {
+    drops.iter().fold(0.0, |worst: f64, d| worst.max(d.at(orders)))
 }
 
 /// The fewest internal orders (at most [`MAX_ORDERS`]) past which light of radiance `radiance` leaves less
-/// than [`TAIL_TARGET`] code values on the trusted pixels of drops with these (index, trusted impact), even
-/// on black.
-fn orders_needed(iors: &[(f64, f64)], radiance: [f64; 3], exposure: f64) -> u32 {
+/// than [`TAIL_TARGET`] code values on the trusted pixels of `drops`, even on black.
+fn orders_needed(drops: &[OrderTail], radiance: [f64; 3], exposure: f64) -> u32 {
     let bright = radiance.iter().copied().fold(0.0, f64::max);
-    (1..=MAX_ORDERS).find(|&n| code(bright * trusted_tail(iors, n), exposure) < TAIL_TARGET).unwrap_or(MAX_ORDERS)
+    (1..=MAX_ORDERS).find(|&n| code(bright * trusted_tail(drops, n), exposure) < TAIL_TARGET).unwrap_or(MAX_ORDERS)
 }
 
 /// The impact parameter up to which the main job trusts a drop of index `ior` imaged `radius_px` pixels in
@@ -467,13 +487,13 @@ pub fn estimate(
     exposure: f64,
 ) -> Estimates {
     let visits = pilot_visits(full, drops);
-    let trusted: Vec<(f64, f64)> = visits.iter().map(|v| (drops[v.index].spec.ior, v.trusted_impact)).collect();
-    let orders = OrderPlan::new(&trusted, world, exposure);
+    let tails: Vec<OrderTail> = visits.iter().map(|v| order_tail(v, &drops[v.index], full)).collect();
+    let orders = OrderPlan::new(&tails, world, exposure);
     let blank = PathEstimates::blank(orders.estimated());
     let mut est = Estimates { interior: blank.clone(), rim: blank, orders, ..Estimates::default() };
     let mut edge_contrast: f64 = 0.0;
-    for visit in &visits {
-        let pilot = DropPilot::new(visit, &drops[visit.index], full, world, &orders);
+    for (visit, tail) in visits.iter().zip(&tails) {
+        let pilot = DropPilot::new(visit, &drops[visit.index], full, world, &orders, tail);
         let base_mean = pilot.scan_pixels(exposure, &mut est);
         edge_contrast = edge_contrast.max(pilot.edge_contrast(background, exposure));
         pilot.sun_glints(base_mean, exposure, &mut est);
@@ -498,8 +518,8 @@ pub struct OrderPlan {
 }
 
 impl OrderPlan {
-    /// The orders for drops of these (index, trusted impact) in `world`.
-    fn new(iors: &[(f64, f64)], world: &World, exposure: f64) -> Self {
+    /// The orders for drops with these tails in `world`.
+    fn new(iors: &[OrderTail], world: &World, exposure: f64) -> Self {
         let brightest = brightest_radiance(world);
         let sun = suns(&world.environment).iter().fold([0.0; 3], |m, s| max3(m, s.radiance.map(f64::from)));
         let glints = if sun == [0.0; 3] { 0 } else { orders_needed(iors, sun, exposure) };
@@ -546,6 +566,37 @@ fn pilot_visits(full: &RenderConfig, drops: &[RenderDrop]) -> Vec<PilotVisit> {
     visits
 }
 
+/// Sample rays across a shaped drop's image, per axis, for its order tail.
+const TAIL_RAYS: f64 = 48.0;
+
+/// What bounds a visited drop's internal orders: a sphere's closed form over its trusted impacts, a shaped
+/// drop's traced paths (to [`MAX_ORDERS`]) through a grid of its trusted photo positions.
+fn order_tail(visit: &PilotVisit, drop: &RenderDrop, full: &RenderConfig) -> OrderTail {
+    let (Some(shaped), ior) = (drop.shaped_at(0.0), drop.spec.ior) else {
+        return OrderTail::Sphere(drop.spec.ior, visit.trusted_impact);
+    };
+    let Some(trust) = ShapedTrust::new(&shaped, full.camera, ior) else { return OrderTail::Traced(Vec::new()) };
+    let search = GlintSearch { camera: &full.camera, drop: &shaped, ior };
+    let (c, r) = (visit.disc.center, visit.disc.radius_px);
+    let h = (2.0 * r / TAIL_RAYS).max(0.25);
+    let steps = (r / h).ceil() as i64;
+    let mut worst: Vec<f64> = Vec::new();
+    for j in -steps..=steps {
+        for i in -steps..=steps {
+            let p = c + DVec2::new(i as f64, j as f64) * h;
+            if !trust.trusts(p) {
+                continue;
+            }
+            let Some(tails) = search.order_tails(p, MAX_ORDERS) else { continue };
+            worst.resize(tails.len(), 0.0);
+            for (w, t) in worst.iter_mut().zip(tails) {
+                *w = w.max(t);
+            }
+        }
+    }
+    OrderTail::Traced(worst)
+}
+
 /// The pilot of one drop: what it needs to trace pilot pixels and to sort them into interior and rim.
 struct DropPilot<'a> {
     drop: &'a RenderDrop,
@@ -560,6 +611,8 @@ struct DropPilot<'a> {
     stride: i64,
     /// The internal orders estimated.
     orders: &'a OrderPlan,
+    /// What bounds the orders past them.
+    tail: &'a OrderTail,
     /// A shaped drop's surface (traced by the shaped tracer; its interior is where the main job trusts all
     /// of a pixel's rays, [`ShapedTrust`]).
     shaped: Option<ShapedDrop>,
@@ -597,6 +650,7 @@ impl<'a> DropPilot<'a> {
         full: &'a RenderConfig,
         world: &'a World,
         orders: &'a OrderPlan,
+        tail: &'a OrderTail,
     ) -> Self {
         let r = visit.disc.radius_px;
         let interior_radius = visit.trusted_impact * r - std::f64::consts::FRAC_1_SQRT_2;
@@ -604,7 +658,7 @@ impl<'a> DropPilot<'a> {
         let shaped = drop.shaped_at(0.0);
         let trust = shaped.as_ref().and_then(|s| ShapedTrust::new(s, full.camera, drop.spec.ior));
         let (disc, frame) = (&visit.disc, &visit.frame);
-        Self { drop, disc, frame, full, world, interior_radius, stride, orders, shaped, trust }
+        Self { drop, disc, frame, full, world, interior_radius, stride, orders, tail, shaped, trust }
     }
 
     /// The pilot pixel at `p`: 3 × 3 rays, every path kept apart.
@@ -719,11 +773,19 @@ impl<'a> DropPilot<'a> {
         contrast
     }
 
-    /// Every sun's glint along every path, analytically, on top of `base_mean`, into `est`.
+    /// Every sun's glint along every path on top of `base_mean`, into `est`: a sphere's analytically, a
+    /// shaped drop's through its own traced paths ([`GlintSearch`]).
     fn sun_glints(&self, base_mean: [f64; 3], exposure: f64, est: &mut Estimates) {
+        if let Some(shaped) = &self.shaped {
+            self.shaped_sun_glints(shaped, base_mean, exposure, est);
+            return;
+        }
         let r = self.disc.radius_px;
         let axis = self.frame.axis();
         let s_interior = if r > 0.0 { self.interior_radius / r } else { 0.0 };
+        let mu = self.drop.spec.ior;
+        let beta = self.frame.sin_beta.asin();
+        let focal_px = self.full.camera.fx.max(self.full.camera.fy);
         for sun in suns(&self.world.environment) {
             let theta = crate::geometry::angle_between(axis, sun.direction);
             let mut paths = vec![(PathKind::Refraction, 0u32)];
@@ -731,29 +793,78 @@ impl<'a> DropPilot<'a> {
             let orders = self.orders.estimated();
             paths.extend((1..=orders).map(|n| (PathKind::Internal(n), n)));
             for (kind, n) in paths {
-                for s in impacts_towards(kind, theta, self.drop.spec.ior) {
+                for s in impacts_towards(kind, theta, mu) {
                     let bucket = if s <= s_interior { &mut est.interior } else { &mut est.rim };
-                    self.add_glint(Glint { sun, kind, n, s, theta }, base_mean, exposure, bucket);
+                    let light = GlintLight {
+                        kind,
+                        transfer: match kind {
+                            PathKind::Specular => specular_transfer(s, mu),
+                            _ => internal_transfer(s, mu, n, Polarization::Exact),
+                        },
+                        transfer_scalar: internal_transfer(s, mu, n, Polarization::Scalar),
+                        fraction: glint_fraction(kind, s, mu, beta, sun, focal_px),
+                    };
+                    let separation = || {
+                        let red = impacts_towards(kind, theta, ior_at(mu, 650.0));
+                        let blue = impacts_towards(kind, theta, ior_at(mu, 450.0));
+                        red.iter().flat_map(|a| blue.iter().map(move |b| (a - b).abs())).fold(f64::INFINITY, f64::min)
+                            * r
+                    };
+                    self.add_glint(sun, &light, separation, base_mean, exposure, bucket);
                 }
             }
             // Past the last order: the tail at the worst trusted impact, the sun filling the pixel.
-            let tail = trusted_tail(&[(self.drop.spec.ior, s_interior.max(0.0))], orders);
+            let tail = trusted_tail(&[OrderTail::Sphere(mu, s_interior.max(0.0))], orders);
             let bound = change(base_mean, add(base_mean, scaled(sun.radiance, tail)), exposure);
             est.interior.glint_tail = est.interior.glint_tail.max(bound);
         }
     }
 
-    /// One glint's estimates: its path's, polarization's and dispersion's.
-    fn add_glint(&self, g: Glint<'_>, base_mean: [f64; 3], exposure: f64, bucket: &mut PathEstimates) {
-        let (mu, s, kind) = (self.drop.spec.ior, g.s, g.kind);
-        let beta = self.frame.sin_beta.asin();
-        let focal_px = self.full.camera.fx.max(self.full.camera.fy);
-        let transfer = match kind {
-            PathKind::Specular => specular_transfer(s, mu),
-            _ => internal_transfer(s, mu, g.n, Polarization::Exact),
-        };
-        let frac = glint_fraction(kind, s, mu, beta, g.sun, focal_px);
-        let glint = scaled(g.sun.radiance, transfer * frac);
+    /// A shaped drop's glints: found on its image by the shaped tracer, interior when the main job trusts
+    /// every ray of the pixel they land in; past the last order, the tail its trusted paths carry out
+    /// ([`OrderTail::Traced`]) with the sun filling the pixel.
+    fn shaped_sun_glints(&self, shaped: &ShapedDrop, base_mean: [f64; 3], exposure: f64, est: &mut Estimates) {
+        let mu = self.drop.spec.ior;
+        let search = GlintSearch { camera: &self.full.camera, drop: shaped, ior: mu };
+        let half = self.disc.radius_px + 1.0;
+        let orders = self.orders.estimated();
+        for sun in suns(&self.world.environment) {
+            for g in search.glints(sun, orders, self.disc.center, half) {
+                let ShapedGlint { kind, pixel, transfer, transfer_scalar, fraction } = g;
+                let bucket = if self.pixel_trusted(pixel.round()) { &mut est.interior } else { &mut est.rim };
+                let separation = || {
+                    let h = 2.0 * half / 64.0;
+                    let red = search.moved(sun, kind, ior_at(mu, 650.0), pixel, h);
+                    let blue = search.moved(sun, kind, ior_at(mu, 450.0), pixel, h);
+                    red.zip(blue).map_or(1.0, |(a, b)| (a - b).length())
+                };
+                let light = GlintLight { kind, transfer, transfer_scalar, fraction };
+                self.add_glint(sun, &light, separation, base_mean, exposure, bucket);
+            }
+            let bound = change(base_mean, add(base_mean, scaled(sun.radiance, self.tail.at(orders))), exposure);
+            est.interior.glint_tail = est.interior.glint_tail.max(bound);
+        }
+    }
+
+    /// Whether the main job trusts all 9 pilot rays of the shaped drop's pixel `p` (its interior rule).
+    fn pixel_trusted(&self, p: DVec2) -> bool {
+        let Some(trust) = &self.trust else { return false };
+        (0..9).all(|k| trust.trusts(p + DVec2::new(f64::from(k % 3) - 1.0, f64::from(k / 3) - 1.0) / 3.0))
+    }
+
+    /// One glint's estimates: its path's, polarization's and dispersion's (`separation`: the red–blue
+    /// separation of its image, pixels).
+    fn add_glint(
+        &self,
+        sun: &SunLight,
+        g: &GlintLight,
+        separation: impl FnOnce() -> f64,
+        base_mean: [f64; 3],
+        exposure: f64,
+        bucket: &mut PathEstimates,
+    ) {
+        let (kind, frac) = (g.kind, g.fraction);
+        let glint = scaled(sun.radiance, g.transfer * frac);
         let visible = change(base_mean, add(base_mean, glint), exposure);
         match kind {
             PathKind::Specular => bucket.specular = bucket.specular.max(visible),
@@ -767,30 +878,21 @@ impl<'a> DropPilot<'a> {
         if kind == PathKind::Specular {
             return;
         }
-        let scalar = scaled(g.sun.radiance, internal_transfer(s, mu, g.n, Polarization::Scalar) * frac);
+        let scalar = scaled(sun.radiance, g.transfer_scalar * frac);
         bucket.polarization = bucket.polarization.max(change(add(base_mean, scalar), add(base_mean, glint), exposure));
         if self.drop.disperses {
-            let red = impacts_towards(kind, g.theta, ior_at(mu, 650.0));
-            let blue = impacts_towards(kind, g.theta, ior_at(mu, 450.0));
-            let separation =
-                red.iter().flat_map(|a| blue.iter().map(move |b| (a - b).abs())).fold(f64::INFINITY, f64::min)
-                    * self.disc.radius_px;
-            bucket.dispersion = bucket.dispersion.max(visible * separation.min(1.0));
+            bucket.dispersion = bucket.dispersion.max(visible * separation().min(1.0));
         }
     }
 }
 
-/// A sun's image through one path of a drop: where the path exits towards it.
-#[derive(Clone, Copy)]
-struct Glint<'a> {
-    sun: &'a SunLight,
+/// A sun's image through one path of a drop: the path, its transfer (polarized and scalar Fresnel
+/// bookkeeping) and the fraction of a pixel the image covers.
+struct GlintLight {
     kind: PathKind,
-    /// Internal reflections of the path (0 for refraction and specular).
-    n: u32,
-    /// The impact parameter where the path exits towards the sun.
-    s: f64,
-    /// The sun's angle from the drop's axis, radians.
-    theta: f64,
+    transfer: f64,
+    transfer_scalar: f64,
+    fraction: f64,
 }
 
 /// Blur of an edge of contrast `contrast` (code values) by `blur_px` pixels: C·min(1, b/2), 0 below half a

@@ -12,6 +12,7 @@ pub mod effects;
 pub mod environment;
 pub mod lens;
 mod pilot_shaped;
+mod shaped_glints;
 pub mod rain;
 pub mod random;
 pub mod shaped;
