@@ -88,7 +88,10 @@ fn trusted_pixels(case: &Case) -> Vec<(u32, u32)> {
 /// The largest 8-bit code difference between two renders over `pixels`.
 fn change(a: &LinearImage, b: &LinearImage, pixels: &[(u32, u32)]) -> f64 {
     let code = |img: &LinearImage, x, y, c: usize| 255.0 * f64::from(linear_to_srgb(img.get(x, y)[c].clamp(0.0, 1.0)));
-    pixels.iter().flat_map(|&(x, y)| (0..3).map(move |c| (code(a, x, y, c) - code(b, x, y, c)).abs())).fold(0.0, f64::max)
+    pixels
+        .iter()
+        .flat_map(|&(x, y)| (0..3).map(move |c| (code(a, x, y, c) - code(b, x, y, c)).abs()))
+        .fold(0.0, f64::max)
 }
 
 /// What rendering each effect changes on the trusted pixels: specular; internal N alone (N against N − 1);
@@ -102,7 +105,12 @@ struct Measured {
 
 fn measure(case: &Case, pixels: &[(u32, u32)]) -> Measured {
     let (drops, world) = (vec![drop_of(case, true)], world());
-    let base = RenderConfig { samples_per_axis: SAMPLES, specular: false, max_internal: 0, ..RenderConfig::new(camera(), SIZE, SIZE) };
+    let base = RenderConfig {
+        samples_per_axis: SAMPLES,
+        specular: false,
+        max_internal: 0,
+        ..RenderConfig::new(camera(), SIZE, SIZE)
+    };
     let render = |c: &RenderConfig| render_scene(c, &drops, &world, None).image;
     let orders: Vec<LinearImage> = (0..=3).map(|m| render(&RenderConfig { max_internal: m, ..base.clone() })).collect();
     let all = render(&RenderConfig { max_internal: 20, ..base.clone() });
@@ -121,6 +129,27 @@ fn estimates(case: &Case, shaped: bool) -> Estimates {
     estimate(&RenderConfig { max_internal: 20, ..config }, &[drop_of(case, shaped)], &world(), None, 1.0)
 }
 
+/// An estimate agrees with a measured change when within half a code value (the default threshold) and
+/// 10 % of it.
+fn agrees(estimate: f64, measured: f64) -> bool {
+    (estimate - measured).abs() <= 0.5 + 0.1 * measured
+}
+
+/// Each effect's (name, measured change, estimate) for the internal orders and polarization.
+fn compared(m: &Measured, e: &Estimates) -> Vec<(String, f64, f64)> {
+    let i = &e.interior;
+    let mut rows: Vec<(String, f64, f64)> =
+        (0..3).map(|n| (format!("N={} alone", n + 1), m.internal[n], i.internal[n])).collect();
+    rows.extend((0..=3u32).map(|k| (format!("left out past N={k}"), m.left_out[k as usize], i.left_out(k))));
+    rows.push(("polarization".to_owned(), m.polarization, i.polarization));
+    rows
+}
+
+/// Spheroid 0.6 and the Chuang–Beard 4-mm raindrop side on, and the spheroid tilted, in sunlight: each
+/// internal order alone, what each cut N ≤ M leaves out (the order tail, against 20 rendered orders) and
+/// polarization agree with the rendered change on the trusted pixels; the equal-volume sphere's estimates
+/// miss on every drop. The specular glint (whose incidence, and so transfer, is the same on every shape) is
+/// a bound: the sun's image, 1.3 px² here, counted as filling its pixel.
 #[test]
 fn a_shaped_drops_sun_glints_and_order_tail_match_what_rendering_them_changes() {
     let tilted = DVec3::new(0.5, -1.0, 0.35).normalize();
@@ -132,17 +161,34 @@ fn a_shaped_drops_sun_glints_and_order_tail_match_what_rendering_them_changes() 
     for case in &cases {
         let pixels = trusted_pixels(case);
         let m = measure(case, &pixels);
+        let clock = std::time::Instant::now();
         let own = estimates(case, true);
+        let own_s = clock.elapsed().as_secs_f64();
         let sphere = estimates(case, false);
-        let (o, s) = (&own.interior, &sphere.interior);
-        eprintln!("{}: {} trusted pixels; orders {:?} (sphere {:?})", case.name, pixels.len(), own.orders, sphere.orders);
-        eprintln!("  specular: measured {:.2}, own {:.2}, sphere {:.2}", m.specular, o.specular, s.specular);
-        for n in 0..3 {
-            eprintln!("  N={} alone: measured {:.2}, own {:.2}, sphere {:.2}", n + 1, m.internal[n], o.internal[n], s.internal[n]);
+        eprintln!(
+            "{}: {} trusted pixels; orders pilot {} glints {} (the sphere's {} / {}); estimate {own_s:.2} s",
+            case.name,
+            pixels.len(),
+            own.orders.pilot,
+            own.orders.glints,
+            sphere.orders.pilot,
+            sphere.orders.glints
+        );
+        eprintln!(
+            "  specular: measured {:.2}, own {:.2}, sphere {:.2}",
+            m.specular, own.interior.specular, sphere.interior.specular
+        );
+        let (rows, sphere_rows) = (compared(&m, &own), compared(&m, &sphere));
+        for ((what, measured, e), (_, _, s)) in rows.iter().zip(&sphere_rows) {
+            eprintln!("  {what}: measured {measured:.2}, own {e:.2}, sphere {s:.2}");
         }
-        for k in 0..=3u32 {
-            eprintln!("  left out past N={k}: measured {:.2}, own {:.2}, sphere {:.2}", m.left_out[k as usize], o.left_out(k), s.left_out(k));
+        assert!(pixels.len() > 500 && own.interior.pixels == pixels.len(), "{}", own.interior.pixels);
+        for (what, measured, e) in &rows {
+            assert!(agrees(*e, *measured), "{}: {what} estimated {e}, rendered {measured}", case.name);
         }
-        eprintln!("  polarization: measured {:.2}, own {:.2}, sphere {:.2}", m.polarization, o.polarization, s.polarization);
+        let misses = sphere_rows.iter().filter(|(_, measured, s)| !agrees(*s, *measured)).count();
+        assert!(misses >= 2, "{}: the sphere's estimates should miss: {sphere_rows:?}", case.name);
+        let specular = own.interior.specular;
+        assert!(specular >= m.specular - 0.5 && specular <= 2.5 * m.specular, "specular {specular} vs {}", m.specular);
     }
 }

@@ -566,7 +566,7 @@ fn pilot_visits(full: &RenderConfig, drops: &[RenderDrop]) -> Vec<PilotVisit> {
     visits
 }
 
-/// Sample rays across a shaped drop's image, per axis, for its order tail.
+/// Sample rays across a shaped drop's image, per axis, for its order tail (at least a pixel apart).
 const TAIL_RAYS: f64 = 48.0;
 
 /// What bounds a visited drop's internal orders: a sphere's closed form over its trusted impacts, a shaped
@@ -578,7 +578,7 @@ fn order_tail(visit: &PilotVisit, drop: &RenderDrop, full: &RenderConfig) -> Ord
     let Some(trust) = ShapedTrust::new(&shaped, full.camera, ior) else { return OrderTail::Traced(Vec::new()) };
     let search = GlintSearch { camera: &full.camera, drop: &shaped, ior };
     let (c, r) = (visit.disc.center, visit.disc.radius_px);
-    let h = (2.0 * r / TAIL_RAYS).max(0.25);
+    let h = (2.0 * r / TAIL_RAYS).max(1.0);
     let steps = (r / h).ceil() as i64;
     let mut worst: Vec<f64> = Vec::new();
     for j in -steps..=steps {

@@ -18,7 +18,7 @@ use crate::render::environment::SunLight;
 use crate::shape::{trace_shaped, trace_shaped_paths, PathSet, ShapedDrop, ShapedPath};
 use glam::{DMat2, DVec2, DVec3};
 
-/// Grid cells across the drop's image in the glint search.
+/// Grid cells across the drop's image in the glint search (nodes at least half a pixel apart: Newton polishes).
 const CELLS: f64 = 64.0;
 /// Finite-difference step of the glint's Jacobian, photo pixels.
 const JACOBIAN_STEP_PX: f64 = 1e-4;
@@ -94,7 +94,7 @@ impl GlintSearch<'_> {
     /// lies in the square of half-width `half` about `centre` (pixels).
     pub(crate) fn glints(&self, sun: &SunLight, orders: u32, centre: DVec2, half: f64) -> Vec<ShapedGlint> {
         let chart = Chart::new(sun.direction.normalize());
-        let h = (2.0 * half / CELLS).max(1e-3);
+        let h = (2.0 * half / CELLS).max(0.5);
         let n = (2.0 * half / h).ceil() as usize + 1;
         let origin = centre - DVec2::splat(half);
         let at = |i: usize, j: usize| origin + DVec2::new(i as f64, j as f64) * h;
