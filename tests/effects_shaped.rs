@@ -57,7 +57,7 @@ fn centre() -> DVec3 {
 fn drop_of(case: &Case, shaped: bool) -> RenderDrop {
     let spec = DropSpec { sphere: Sphere { center: centre(), radius: RADIUS }, ior: IOR };
     let profile = Arc::new(case.shape.profile(RADIUS).unwrap());
-    let shape = shaped.then(|| DropShape { profile, axis: case.axis, needle: None });
+    let shape = shaped.then_some(DropShape { profile, axis: case.axis, needle: None });
     RenderDrop { shape, disperses: false, ..RenderDrop::still(spec) }
 }
 
