@@ -13,7 +13,9 @@ use drop_undistort::radiometry::srgb::linear_to_srgb;
 use drop_undistort::radiometry::Correction;
 use drop_undistort::render::effects::{estimate, Estimates};
 use drop_undistort::render::environment::SunLight;
-use drop_undistort::render::{render_scene, DropShape, DropSpec, EnvironmentMap, RenderConfig, RenderDrop, World};
+use drop_undistort::render::{
+    render_scene, visible_samples, DropShape, DropSpec, EnvironmentMap, RenderConfig, RenderDrop, World,
+};
 use drop_undistort::resample::Interpolation;
 use drop_undistort::shape::{SamplingConfig, Shape, ShapedDrop, ShapedDropModel};
 use glam::{DVec2, DVec3};
@@ -55,10 +57,14 @@ fn centre() -> DVec3 {
 }
 
 fn drop_of(case: &Case, shaped: bool) -> RenderDrop {
+    dispersing_drop_of(case, shaped, false)
+}
+
+fn dispersing_drop_of(case: &Case, shaped: bool, disperses: bool) -> RenderDrop {
     let spec = DropSpec { sphere: Sphere { center: centre(), radius: RADIUS }, ior: IOR };
     let profile = Arc::new(case.shape.profile(RADIUS).unwrap());
     let shape = shaped.then_some(DropShape { profile, axis: case.axis, needle: None });
-    RenderDrop { shape, disperses: false, ..RenderDrop::still(spec) }
+    RenderDrop { shape, disperses, ..RenderDrop::still(spec) }
 }
 
 /// The pixels the main job trusts (all 9 pilot rays), found through the shaped drop's model.
@@ -191,4 +197,33 @@ fn a_shaped_drops_sun_glints_and_order_tail_match_what_rendering_them_changes() 
         let specular = own.interior.specular;
         assert!(specular >= m.specular - 0.5 && specular <= 2.5 * m.specular, "specular {specular} vs {}", m.specular);
     }
+}
+
+/// Dispersion on the tilted spheroid, whose N = 1 and N = 2 glints land on trusted pixels: 8 wavelengths
+/// against one index (N ≤ 3), rendered, against the estimate from the glints' own red–blue separation.
+#[test]
+fn a_tilted_drops_dispersion_estimate_matches_what_rendering_it_changes() {
+    let case = Case {
+        name: "spheroid:0.6 tilted",
+        shape: Shape::Spheroid { q: 0.6 },
+        axis: DVec3::new(0.5, -1.0, 0.35).normalize(),
+    };
+    let pixels = trusted_pixels(&case);
+    let world = world();
+    let base = RenderConfig {
+        samples_per_axis: SAMPLES,
+        specular: false,
+        max_internal: 3,
+        ..RenderConfig::new(camera(), SIZE, SIZE)
+    };
+    let spectral = RenderConfig { wavelengths: visible_samples(8), ..base.clone() };
+    let render = |c: &RenderConfig, shaped: bool| {
+        render_scene(c, &[dispersing_drop_of(&case, shaped, true)], &world, None).image
+    };
+    let measured = change(&render(&base, true), &render(&spectral, true), &pixels);
+    let full = RenderConfig { max_internal: 20, ..RenderConfig::new(camera(), SIZE, SIZE) };
+    let own = estimate(&full, &[dispersing_drop_of(&case, true, true)], &world, None, 1.0).interior.dispersion;
+    let sphere = estimate(&full, &[dispersing_drop_of(&case, false, true)], &world, None, 1.0).interior.dispersion;
+    eprintln!("{}: dispersion measured {measured:.2}, own {own:.2}, sphere {sphere:.2}", case.name);
+    assert!(agrees(own, measured), "dispersion estimated {own}, rendered {measured}");
 }
