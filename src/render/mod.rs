@@ -15,6 +15,7 @@ mod pilot_shaped;
 pub mod rain;
 pub mod random;
 pub mod shaped;
+mod shaped_glints;
 pub mod spectrum;
 pub mod tiles;
 pub mod world;
