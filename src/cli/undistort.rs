@@ -108,11 +108,11 @@ fn run_photo(args: &UndistortArgs, request: &Request, path: &Path) -> Result<()>
     let input = decode(args, path, &mut messages)?;
     let decode_ms = ms(t);
     let single_file = args.out.as_deref().is_some_and(names_an_image_file);
-    let mut job = prepare(args, request, &input, single_file, messages)?;
+    let (mut job, rendered) = prepare_once(args, request, &input, single_file, messages)?;
     job.timings.decode = decode_ms;
     let plan = plan_files(args, request, path, &input.info, &job)?;
     let mut timings = job.timings.clone();
-    let images = encode_all(&job, &job.render(&input.photo, &mut timings)?, &plan, request.compression, &mut timings)?;
+    let images = encode_all(&job, &rendered, &plan, request.compression, &mut timings)?;
     let report = Report {
         tool: tool_name(),
         input: InputReport::new(&path.display().to_string(), &input.info, &input.notes),
@@ -178,8 +178,71 @@ pub(super) fn prepare(
     request: &Request,
     input: &Input,
     single_file: bool,
-    mut messages: Messages,
+    messages: Messages,
 ) -> Result<Job> {
+    let (camera, model, planned, messages) = plan_job(args, request, input, single_file, messages)?;
+    let size = (input.info.width, input.info.height);
+    let t = Instant::now();
+    let outputs =
+        planned.into_iter().map(|(name, planned)| prepare_output(name, planned, &model, request, size)).collect();
+    let timings = Timings { map: ms(t), ..Timings::default() };
+    Ok(Job { camera, model, outputs, messages, timings })
+}
+
+/// [`prepare`] for one photo, each output image rendered straight away in one pass per view
+/// (`WarpMap::render_once`: each row's taps built and gathered at once, the maps not kept), with the
+/// images. The pass has one wall time; the report splits it between `map` and `resample` in the ratio of
+/// the rows' own build and gather times, so that map + resample is the pass's time.
+fn prepare_once(
+    args: &UndistortArgs,
+    request: &Request,
+    input: &Input,
+    single_file: bool,
+    messages: Messages,
+) -> Result<(Job, Vec<LinearImage>)> {
+    let (camera, model, planned, messages) = plan_job(args, request, input, single_file, messages)?;
+    let mut timings = Timings::default();
+    let mut render = |view: &View| -> Result<(LinearImage, MapStats)> {
+        let t = Instant::now();
+        let once = WarpMap::render_once(&model, view, &input.photo, &request.map)?;
+        let wall = ms(t);
+        timings.map += wall * once.build_share;
+        timings.resample += wall * (1.0 - once.build_share);
+        Ok((once.image, once.stats))
+    };
+    let (mut outputs, mut images) = (Vec::new(), Vec::new());
+    for (name, planned) in planned {
+        let (image, stats) = match planned.tiles.as_slice() {
+            [(view, [0, 0, w, h])] if (*w, *h) == (planned.width, planned.height) => {
+                let (image, stats) = render(view)?;
+                (image, vec![stats])
+            }
+            tiles => {
+                let mut sheet = LinearImage::filled(planned.width, planned.height, [0.0; 4]);
+                let mut stats = Vec::new();
+                for (view, rect) in tiles {
+                    let (image, s) = render(view)?;
+                    sheet.paste(&image, rect[0], rect[1]);
+                    stats.push(s);
+                }
+                (sheet, stats)
+            }
+        };
+        images.push(image);
+        outputs.push(output_of(name, planned, Vec::new(), &stats));
+    }
+    Ok((Job { camera, model, outputs, messages, timings }, images))
+}
+
+/// The camera, the model and each output image's name and views, from the first photo.
+#[allow(clippy::type_complexity)]
+fn plan_job(
+    args: &UndistortArgs,
+    request: &Request,
+    input: &Input,
+    single_file: bool,
+    mut messages: Messages,
+) -> Result<(Option<(Intrinsics, FocalSource)>, DropModel, Vec<(String, Planned)>, Messages)> {
     let (width, height) = (input.info.width, input.info.height);
     let camera = args.camera.camera(width, height, Some((&input.info.exif, input.info.orientation)))?;
     if let Some((k, source)) = &camera {
@@ -190,14 +253,7 @@ pub(super) fn prepare(
         .iter()
         .map(|o| Ok((output_name(o), plan_output(o, &model, request)?)))
         .collect::<Result<Vec<_>>>()?;
-    let mut timings = Timings::default();
-    let t = Instant::now();
-    let outputs = planned
-        .into_iter()
-        .map(|(name, planned)| prepare_output(name, planned, &model, request, (width, height)))
-        .collect();
-    timings.map = ms(t);
-    Ok(Job { camera, model, outputs, messages, timings })
+    Ok((camera, model, planned, messages))
 }
 
 impl Job {
@@ -568,18 +624,31 @@ fn prepare_output(
     request: &Request,
     input_size: (u32, u32),
 ) -> PreparedOutput {
-    let mut maps = Vec::new();
+    let maps: Vec<(WarpMap, [u32; 4])> = planned
+        .tiles
+        .iter()
+        .map(|(view, rect)| (WarpMap::build(model, view, input_size, &request.map), *rect))
+        .collect();
+    let stats: Vec<MapStats> = maps.iter().map(|(map, _)| map.stats()).collect();
+    output_of(name, planned, maps, &stats)
+}
+
+/// An output image with its maps (none when it was rendered in one pass) and its report from its tiles'
+/// map figures `tile_stats`.
+fn output_of(
+    name: String,
+    planned: Planned,
+    maps: Vec<(WarpMap, [u32; 4])>,
+    tile_stats: &[MapStats],
+) -> PreparedOutput {
     let mut tiles = Vec::new();
     let mut sums = [0.0f64; 3];
     let mut max_ss = 1;
-    for (view, rect) in &planned.tiles {
-        let map = WarpMap::build(model, view, input_size, &request.map);
-        let stats = map.stats();
+    for ((view, rect), stats) in planned.tiles.iter().zip(tile_stats) {
         sums[0] += stats.valid_fraction;
         sums[1] += stats.trusted_fraction;
         sums[2] += stats.mean_samples;
         max_ss = max_ss.max(stats.max_supersample);
-        maps.push((map, *rect));
         if let View::Perspective(v) = view {
             tiles.push(TileReport {
                 yaw_deg: v.orientation.yaw.to_degrees(),

@@ -6,6 +6,8 @@
 //! input pixel the map supersamples it adaptively (footprint-aware filtering); `supersample` sets a minimum.
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+mod bicubic_avx2;
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 mod bicubic_sse2;
 pub mod kernel;
 mod trust_profile;
@@ -13,4 +15,4 @@ mod view_rays;
 pub mod warp_map;
 
 pub use kernel::Interpolation;
-pub use warp_map::{MapConfig, MapStats, Precision, WarpMap};
+pub use warp_map::{MapConfig, MapStats, Precision, Rendered, WarpMap};

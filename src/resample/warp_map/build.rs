@@ -93,7 +93,7 @@ impl<T> Filled<T> {
 
 /// What one output row counted while it was written, for [`MapStats`].
 #[derive(Clone, Copy, Debug, Default)]
-struct RowStats {
+pub(super) struct RowStats {
     /// Pixels with at least one sample.
     valid: usize,
     /// Samples found.
@@ -232,7 +232,7 @@ impl Sampler<'_> {
 }
 
 /// A map's figures from its rows', in row order (so the same for any number of threads).
-fn map_stats(pixels: usize, rows: impl Iterator<Item = RowStats>) -> MapStats {
+pub(super) fn map_stats(pixels: usize, rows: impl Iterator<Item = RowStats>) -> MapStats {
     let sum = rows.fold(RowStats { largest: 1, ..RowStats::default() }, |a, r| RowStats {
         valid: a.valid + r.valid,
         samples: a.samples + r.samples,
@@ -349,4 +349,43 @@ pub(super) fn footprint(centre: Option<DVec2>, along_x: [Option<DVec2>; 2], alon
         (Some(a), None) | (None, Some(a)) => a,
         (None, None) => 1.0,
     })
+}
+
+/// What the fused one-shot pass (`fused`) takes from the build: a profiled map's sampler, a row written
+/// into scratch buffers, and the written row's parts.
+impl<'a> Sampler<'a> {
+    /// The sampler and profile [`WarpMap::build`] uses for a drop with an angle profile; `None` for others.
+    pub(super) fn profiled(
+        model: &'a DropModel,
+        view: &'a View,
+        input_size: (u32, u32),
+        config: &'a MapConfig,
+    ) -> Option<(Self, ProfiledMap<'a>)> {
+        let DropModel::Perspective(m) = model else { return None };
+        let fast = ProfiledMap::new(m.angle_profile()?, &config.correction, m.ior, true);
+        let reach = config.interpolation.support_radius() / model.radius_px();
+        let trust = TrustProfile::new(&config.correction, model.ior(), reach);
+        Some((Sampler { model, view, input_size, config, trust }, fast))
+    }
+}
+
+impl<'a, T> RowOut<'a, T> {
+    /// A row written into scratch slices (each as long as the row), its supersampled taps appended to
+    /// `extra` (emptied first).
+    pub(super) fn over(
+        centres: &'a mut [MaybeUninit<T>],
+        subsamples: &'a mut [MaybeUninit<u16>],
+        ends: &'a mut [MaybeUninit<u32>],
+        mut extra: Vec<T>,
+    ) -> Self {
+        extra.clear();
+        Self { centres, subsamples, ends, next: 0, extra, stats: RowStats::default() }
+    }
+}
+
+impl<T> RowDone<T> {
+    /// The row's supersampled taps and its figures.
+    pub(super) fn into_parts(self) -> (Vec<T>, RowStats) {
+        (self.extra, self.stats)
+    }
 }

@@ -12,10 +12,12 @@
 //! alpha. Everything is per pixel, so the output does not depend on the number of threads.
 //!
 //! Files: `build` (the build, both passes, and the assembly of the map written in place), `profiled` (the
-//! one-pass rows of a drop with an angle profile), `apply` (the resampling of a photo through a built map).
+//! one-pass rows of a drop with an angle profile), `apply` (the resampling of a photo through a built map),
+//! `fused` (a one-shot view: each row's taps built into scratch and gathered at once, the map not kept).
 
 mod apply;
 mod build;
+mod fused;
 mod profiled;
 #[cfg(test)]
 mod tests;
@@ -26,6 +28,7 @@ use glam::DVec2;
 use serde::Serialize;
 
 pub use build::SAMPLE_SPAN;
+pub use fused::Rendered;
 
 /// How a map is built.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -111,6 +114,32 @@ trait MapTap: Copy {
     fn weight(&self) -> f32;
     /// The photo's value at the tap's position, with the kernel of `N` taps per axis.
     fn sample<const N: usize>(&self, photo: &crate::image_buf::LinearImage) -> [f32; 4];
+    /// The bicubic block and weights at the tap's position, when all its taps are inside the photo.
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    fn bicubic_block(&self, photo: &crate::image_buf::LinearImage) -> Option<bicubic_sse2::Block>;
+    /// A batch of the one-sample pixels among `centres` (`subsamples[k]` 1, gain not 0) whose taps are
+    /// all inside the photo, pixel k in lane k.
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    fn bicubic_batch(batch: &mut Batch, photo: &crate::image_buf::LinearImage, centres: &[Self], subsamples: &[u16]);
+}
+
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+use super::{bicubic_avx2::Batch, bicubic_avx2::BATCH, bicubic_sse2};
+
+/// The batch's positions and which of its pixels are wanted (one sample, found), `pos` giving a tap's.
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[inline(always)]
+fn batch_lanes<T: MapTap, F: Copy + Default>(
+    centres: &[T],
+    subsamples: &[u16],
+    pos: impl Fn(&T) -> (F, F),
+) -> ([F; BATCH], [F; BATCH], [bool; BATCH]) {
+    let (mut x, mut y, mut wanted) = ([F::default(); BATCH], [F::default(); BATCH], [false; BATCH]);
+    for (k, (t, &n)) in centres.iter().zip(subsamples).take(BATCH).enumerate() {
+        (x[k], y[k]) = pos(t);
+        wanted[k] = n == 1 && t.gain() != 0.0;
+    }
+    (x, y, wanted)
 }
 
 impl MapTap for Tap {
@@ -126,6 +155,17 @@ impl MapTap for Tap {
     fn sample<const N: usize>(&self, photo: &crate::image_buf::LinearImage) -> [f32; 4] {
         super::kernel::sample_n::<N>(photo, self.pos.x, self.pos.y)
     }
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    #[inline(always)]
+    fn bicubic_block(&self, photo: &crate::image_buf::LinearImage) -> Option<bicubic_sse2::Block> {
+        bicubic_sse2::block_f64(photo, self.pos.x, self.pos.y)
+    }
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    #[inline(always)]
+    fn bicubic_batch(batch: &mut Batch, photo: &crate::image_buf::LinearImage, centres: &[Self], subsamples: &[u16]) {
+        let (x, y, wanted) = batch_lanes(centres, subsamples, |t| (t.pos.x, t.pos.y));
+        batch.fill_f64(photo, &x, &y, &wanted);
+    }
 }
 
 impl MapTap for Tap32 {
@@ -140,6 +180,17 @@ impl MapTap for Tap32 {
     #[inline(always)]
     fn sample<const N: usize>(&self, photo: &crate::image_buf::LinearImage) -> [f32; 4] {
         super::kernel::sample_n_f32::<N>(photo, self.x, self.y)
+    }
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    #[inline(always)]
+    fn bicubic_block(&self, photo: &crate::image_buf::LinearImage) -> Option<bicubic_sse2::Block> {
+        bicubic_sse2::block_f32(photo, self.x, self.y)
+    }
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    #[inline(always)]
+    fn bicubic_batch(batch: &mut Batch, photo: &crate::image_buf::LinearImage, centres: &[Self], subsamples: &[u16]) {
+        let (x, y, wanted) = batch_lanes(centres, subsamples, |t| (t.x, t.y));
+        batch.fill_f32(photo, &x, &y, &wanted);
     }
 }
 

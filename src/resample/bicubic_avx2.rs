@@ -1,0 +1,104 @@
+//! Interior bicubic samples in batches of pixels, for apply's rows on processors with AVX2 (chosen at run
+//! time): first the batch's floors, fractions and Catmull–Rom weights, one pixel a lane (the plain scalar
+//! code over arrays, which the compiler vectorises across pixels inside the AVX2 row function), then each
+//! pixel's 4 × 4 gather with its weights broadcast straight from memory (`vbroadcastss`, no shuffles).
+//!
+//! The same operations in the same order as `bicubic_sse2` (truncating floors of positions ≥ 1, the
+//! fraction, `numeric::catmull_rom_weights`, f64 weights rounded to f32, the gather's sums in `kernel`'s
+//! order), only spread over pixels instead of over x and y, so the same bits: `warp_map`'s tests compare
+//! apply with the kernel's generic code over whole views. No fused multiply-add (Rust never contracts).
+
+use super::kernel::clamped;
+use crate::image_buf::LinearImage;
+use crate::numeric::catmull_rom_weights;
+use core::arch::x86_64::{_mm_add_ps, _mm_loadu_ps, _mm_mul_ps, _mm_set1_ps};
+use glam::Vec4;
+
+/// Pixels per batch.
+pub(super) const BATCH: usize = 32;
+
+/// Where a pixel is not gathered here (its first texel).
+const NONE: usize = usize::MAX;
+
+/// A batch of interior bicubic samples, one pixel a lane.
+pub(super) struct Batch {
+    /// Each pixel's block's first texel, (⌊x⌋ − 1, ⌊y⌋ − 1), or [`NONE`] for pixels left to the generic
+    /// path (not wanted, a tap outside the photo, or NaN).
+    first: [usize; BATCH],
+    /// The weights `[wx0, wx1, wx2, wx3, wy0, wy1, wy2, wy3]`, each over the batch's pixels.
+    weights: [[f32; BATCH]; 8],
+}
+
+impl Batch {
+    /// An empty batch.
+    #[inline(always)]
+    pub(super) fn new() -> Self {
+        Self { first: [NONE; BATCH], weights: [[0.0; BATCH]; 8] }
+    }
+
+    /// The batch's blocks from f64 positions (`bicubic_sse2::block_f64`, lane by lane): pixel k where
+    /// `wanted[k]` and all its taps lie inside `image`.
+    #[inline(always)]
+    pub(super) fn fill_f64(&mut self, image: &LinearImage, x: &[f64; BATCH], y: &[f64; BATCH], wanted: &[bool; BATCH]) {
+        let (hx, hy) = (f64::from(image.width) - 2.0, f64::from(image.height) - 2.0);
+        let width = image.width as usize;
+        for k in 0..BATCH {
+            let inside = wanted[k] & (x[k] >= 1.0) & (x[k] < hx) & (y[k] >= 1.0) & (y[k] < hy);
+            let (px, py) = if inside { (x[k], y[k]) } else { (1.0, 1.0) };
+            let (ix, iy) = (px as i32, py as i32);
+            let wx = catmull_rom_weights(px - f64::from(ix));
+            let wy = catmull_rom_weights(py - f64::from(iy));
+            for i in 0..4 {
+                self.weights[i][k] = wx[i] as f32;
+                self.weights[4 + i][k] = wy[i] as f32;
+            }
+            self.first[k] = if inside { (iy as usize - 1) * width + (ix as usize - 1) } else { NONE };
+        }
+    }
+
+    /// [`Self::fill_f64`] from f32 positions with the weights in f32 (`bicubic_sse2::block_f32`).
+    #[inline(always)]
+    pub(super) fn fill_f32(&mut self, image: &LinearImage, x: &[f32; BATCH], y: &[f32; BATCH], wanted: &[bool; BATCH]) {
+        let (hx, hy) = (image.width as f32 - 2.0, image.height as f32 - 2.0);
+        let width = image.width as usize;
+        for k in 0..BATCH {
+            let inside = wanted[k] & (x[k] >= 1.0) & (x[k] < hx) & (y[k] >= 1.0) & (y[k] < hy);
+            let (px, py) = if inside { (x[k], y[k]) } else { (1.0, 1.0) };
+            let (ix, iy) = (px as i32, py as i32);
+            let wx = catmull_rom_weights(px - ix as f32);
+            let wy = catmull_rom_weights(py - iy as f32);
+            for i in 0..4 {
+                self.weights[i][k] = wx[i];
+                self.weights[4 + i][k] = wy[i];
+            }
+            self.first[k] = if inside { (iy as usize - 1) * width + (ix as usize - 1) } else { NONE };
+        }
+    }
+
+    /// Pixel k's sample, clamped as `kernel` clamps, when the batch gathers it here.
+    #[inline(always)]
+    pub(super) fn sample(&self, image: &LinearImage, k: usize) -> Option<[f32; 4]> {
+        (self.first[k] != NONE).then(|| self.gather(image, k))
+    }
+
+    /// Σ_j wy[j] Σ_i wx[i] p(x0 + i, y0 + j) over pixel k's block, clamped: `bicubic_sse2::gather`'s sums
+    /// in its order, the weights read from the batch. The block is bounds-checked once, as one slice.
+    #[inline(always)]
+    fn gather(&self, image: &LinearImage, k: usize) -> [f32; 4] {
+        let width = image.width as usize;
+        let block = &image.pixels[self.first[k]..][..3 * width + 4];
+        let w = &self.weights;
+        // SAFETY: SSE2 is enabled (the module's cfg); the loads read inside `block` (j · width + i ≤
+        // 3 · width + 3 < its length).
+        unsafe {
+            let row_sum = |j: usize| {
+                let row = block.as_ptr().add(j * width).cast::<f32>();
+                let texel = |i: usize| _mm_mul_ps(_mm_loadu_ps(row.add(4 * i)), _mm_set1_ps(w[i][k]));
+                let sum = _mm_add_ps(_mm_add_ps(_mm_add_ps(texel(0), texel(1)), texel(2)), texel(3));
+                _mm_mul_ps(sum, _mm_set1_ps(w[4 + j][k]))
+            };
+            let acc = _mm_add_ps(_mm_add_ps(_mm_add_ps(row_sum(0), row_sum(1)), row_sum(2)), row_sum(3));
+            clamped(Vec4::from(acc))
+        }
+    }
+}
