@@ -20,8 +20,13 @@ pub(super) const BATCH: usize = 32;
 /// Where a pixel is not gathered here (its first texel).
 const NONE: usize = usize::MAX;
 
-/// A batch of interior bicubic samples, one pixel a lane.
-pub(super) struct Batch {
+/// A batch of interior bicubic samples, one pixel a lane, from positions in `F` (f64 or f32).
+pub(super) struct Batch<F> {
+    /// Each pixel's position.
+    x: [F; BATCH],
+    y: [F; BATCH],
+    /// Whether the pixel is to be gathered here if it can be (one sample, found).
+    wanted: [bool; BATCH],
     /// Each pixel's block's first texel, (⌊x⌋ − 1, ⌊y⌋ − 1), or [`NONE`] for pixels left to the generic
     /// path (not wanted, a tap outside the photo, or NaN).
     first: [usize; BATCH],
@@ -29,23 +34,39 @@ pub(super) struct Batch {
     weights: [[f32; BATCH]; 8],
 }
 
-impl Batch {
+impl<F: Copy + Default> Batch<F> {
     /// An empty batch.
     #[inline(always)]
     pub(super) fn new() -> Self {
-        Self { first: [NONE; BATCH], weights: [[0.0; BATCH]; 8] }
+        let zero = [F::default(); BATCH];
+        Self { x: zero, y: zero, wanted: [false; BATCH], first: [NONE; BATCH], weights: [[0.0; BATCH]; 8] }
     }
 
-    /// The batch's blocks from f64 positions (`bicubic_sse2::block_f64`, lane by lane): pixel k where
-    /// `wanted[k]` and all its taps lie inside `image`.
+    /// Lanes `..len` from `lane(k)` (position and whether wanted), the others not wanted.
     #[inline(always)]
-    pub(super) fn fill_f64(&mut self, image: &LinearImage, x: &[f64; BATCH], y: &[f64; BATCH], wanted: &[bool; BATCH]) {
-        let (hx, hy) = (f64::from(image.width) - 2.0, f64::from(image.height) - 2.0);
+    pub(super) fn set(&mut self, len: usize, lane: impl Fn(usize) -> (F, F, bool)) {
+        for k in 0..len.min(BATCH) {
+            (self.x[k], self.y[k], self.wanted[k]) = lane(k);
+        }
+        self.wanted[len.min(BATCH)..].fill(false);
+    }
+}
+
+impl Batch<f64> {
+    /// The batch's blocks (`bicubic_sse2::block_f64`, lane by lane): pixel k where it is wanted and all
+    /// its taps lie inside `image`. The bound below 2³¹ keeps the truncating conversion in range (an
+    /// image that wide could not be held anyway); positions beyond it go to the generic path.
+    #[inline(always)]
+    pub(super) fn fill(&mut self, image: &LinearImage) {
+        let limit = f64::from(i32::MAX);
+        let (hx, hy) = ((f64::from(image.width) - 2.0).min(limit), (f64::from(image.height) - 2.0).min(limit));
         let width = image.width as usize;
         for k in 0..BATCH {
-            let inside = wanted[k] & (x[k] >= 1.0) & (x[k] < hx) & (y[k] >= 1.0) & (y[k] < hy);
-            let (px, py) = if inside { (x[k], y[k]) } else { (1.0, 1.0) };
-            let (ix, iy) = (px as i32, py as i32);
+            let (x, y) = (self.x[k], self.y[k]);
+            let inside = self.wanted[k] & (x >= 1.0) & (x < hx) & (y >= 1.0) & (y < hy);
+            let (px, py) = if inside { (x, y) } else { (1.0, 1.0) };
+            // SAFETY: 1 ≤ px, py < 2³¹ − 1 (the interior test, or 1).
+            let (ix, iy) = unsafe { (px.to_int_unchecked::<i32>(), py.to_int_unchecked::<i32>()) };
             let wx = catmull_rom_weights(px - f64::from(ix));
             let wy = catmull_rom_weights(py - f64::from(iy));
             for i in 0..4 {
@@ -55,16 +76,21 @@ impl Batch {
             self.first[k] = if inside { (iy as usize - 1) * width + (ix as usize - 1) } else { NONE };
         }
     }
+}
 
-    /// [`Self::fill_f64`] from f32 positions with the weights in f32 (`bicubic_sse2::block_f32`).
+impl Batch<f32> {
+    /// [`Batch::<f64>::fill`] from f32 positions with the weights in f32 (`bicubic_sse2::block_f32`).
     #[inline(always)]
-    pub(super) fn fill_f32(&mut self, image: &LinearImage, x: &[f32; BATCH], y: &[f32; BATCH], wanted: &[bool; BATCH]) {
-        let (hx, hy) = (image.width as f32 - 2.0, image.height as f32 - 2.0);
+    pub(super) fn fill(&mut self, image: &LinearImage) {
+        let limit = 2_147_483_520.0f32; // the largest f32 below 2³¹
+        let (hx, hy) = ((image.width as f32 - 2.0).min(limit), (image.height as f32 - 2.0).min(limit));
         let width = image.width as usize;
         for k in 0..BATCH {
-            let inside = wanted[k] & (x[k] >= 1.0) & (x[k] < hx) & (y[k] >= 1.0) & (y[k] < hy);
-            let (px, py) = if inside { (x[k], y[k]) } else { (1.0, 1.0) };
-            let (ix, iy) = (px as i32, py as i32);
+            let (x, y) = (self.x[k], self.y[k]);
+            let inside = self.wanted[k] & (x >= 1.0) & (x < hx) & (y >= 1.0) & (y < hy);
+            let (px, py) = if inside { (x, y) } else { (1.0, 1.0) };
+            // SAFETY: 1 ≤ px, py < 2³¹ (the interior test, or 1).
+            let (ix, iy) = unsafe { (px.to_int_unchecked::<i32>(), py.to_int_unchecked::<i32>()) };
             let wx = catmull_rom_weights(px - ix as f32);
             let wy = catmull_rom_weights(py - iy as f32);
             for i in 0..4 {
@@ -74,7 +100,9 @@ impl Batch {
             self.first[k] = if inside { (iy as usize - 1) * width + (ix as usize - 1) } else { NONE };
         }
     }
+}
 
+impl<F> Batch<F> {
     /// Pixel k's sample, clamped as `kernel` clamps, when the batch gathers it here.
     #[inline(always)]
     pub(super) fn sample(&self, image: &LinearImage, k: usize) -> Option<[f32; 4]> {

@@ -168,7 +168,7 @@ impl<T: MapTap> RowTaps<'_, T> {
     #[target_feature(enable = "avx2")]
     unsafe fn bicubic_row_avx2(&self, photo: &LinearImage, row: Row) {
         use crate::resample::bicubic_avx2::{Batch, BATCH};
-        let mut batch = Batch::new();
+        let mut batch = Batch::<T::Coord>::new();
         for (c, out) in row.chunks_mut(BATCH).enumerate() {
             let start = c * BATCH;
             let centres = &self.centres[start..];

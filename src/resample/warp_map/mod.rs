@@ -120,27 +120,13 @@ trait MapTap: Copy {
     /// A batch of the one-sample pixels among `centres` (`subsamples[k]` 1, gain not 0) whose taps are
     /// all inside the photo, pixel k in lane k.
     #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
-    fn bicubic_batch(batch: &mut Batch, photo: &crate::image_buf::LinearImage, centres: &[Self], subsamples: &[u16]);
+    fn bicubic_batch(batch: &mut Batch<Self::Coord>, photo: &crate::image_buf::LinearImage, centres: &[Self], subsamples: &[u16]);
+    /// The type of its position's coordinates.
+    type Coord: Copy + Default;
 }
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
-use super::{bicubic_avx2::Batch, bicubic_avx2::BATCH, bicubic_sse2};
-
-/// The batch's positions and which of its pixels are wanted (one sample, found), `pos` giving a tap's.
-#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
-#[inline(always)]
-fn batch_lanes<T: MapTap, F: Copy + Default>(
-    centres: &[T],
-    subsamples: &[u16],
-    pos: impl Fn(&T) -> (F, F),
-) -> ([F; BATCH], [F; BATCH], [bool; BATCH]) {
-    let (mut x, mut y, mut wanted) = ([F::default(); BATCH], [F::default(); BATCH], [false; BATCH]);
-    for (k, (t, &n)) in centres.iter().zip(subsamples).take(BATCH).enumerate() {
-        (x[k], y[k]) = pos(t);
-        wanted[k] = n == 1 && t.gain() != 0.0;
-    }
-    (x, y, wanted)
-}
+use super::{bicubic_avx2::Batch, bicubic_sse2};
 
 impl MapTap for Tap {
     #[inline(always)]
@@ -162,10 +148,14 @@ impl MapTap for Tap {
     }
     #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     #[inline(always)]
-    fn bicubic_batch(batch: &mut Batch, photo: &crate::image_buf::LinearImage, centres: &[Self], subsamples: &[u16]) {
-        let (x, y, wanted) = batch_lanes(centres, subsamples, |t| (t.pos.x, t.pos.y));
-        batch.fill_f64(photo, &x, &y, &wanted);
+    fn bicubic_batch(batch: &mut Batch<f64>, photo: &crate::image_buf::LinearImage, centres: &[Self], subsamples: &[u16]) {
+        batch.set(subsamples.len(), |k| {
+            let t = &centres[k];
+            (t.pos.x, t.pos.y, (subsamples[k] == 1) & (t.gain != 0.0))
+        });
+        batch.fill(photo);
     }
+    type Coord = f64;
 }
 
 impl MapTap for Tap32 {
@@ -188,10 +178,14 @@ impl MapTap for Tap32 {
     }
     #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     #[inline(always)]
-    fn bicubic_batch(batch: &mut Batch, photo: &crate::image_buf::LinearImage, centres: &[Self], subsamples: &[u16]) {
-        let (x, y, wanted) = batch_lanes(centres, subsamples, |t| (t.x, t.y));
-        batch.fill_f32(photo, &x, &y, &wanted);
+    fn bicubic_batch(batch: &mut Batch<f32>, photo: &crate::image_buf::LinearImage, centres: &[Self], subsamples: &[u16]) {
+        batch.set(subsamples.len(), |k| {
+            let t = &centres[k];
+            (t.x, t.y, (subsamples[k] == 1) & (t.gain != 0.0))
+        });
+        batch.fill(photo);
     }
+    type Coord = f32;
 }
 
 /// A map's one-sample slots and supersampled taps, in one precision.
