@@ -9,10 +9,14 @@ photo and on the linear float RGBA photo (what WarpMap::apply resamples), median
 default threads. In the same run it times the command on the same view (target/release/drop-undistort, built
 by `cargo build --release`; median of 7 runs of its JSON report's timings_ms) and prints issue 11's judged
 ratios: map + resample against cv2.remap bilinear, and resample (the apply alone) against INTER_CUBIC.
+The command's one-photo job renders each view in one fused pass (each row's taps built and gathered at once,
+the map not kept); its report splits that pass's wall time between map and resample in the ratio of the rows'
+own build and gather times, so map + resample is the pass, and resample is an estimate of the gather's part.
 cv2.remap does no radiometric gain, no trust and no adaptive supersampling: it is a floor, not an equal.
 On a shared machine wall-clock times follow the load, so it then also compares CPU time on one thread:
 cv2.remap with cv2.setNumThreads(1) (time.process_time, median of 20) against `cargo bench --bench map_cpu`
-(the same view's map build and apply, CPU time of one thread), both in this run.
+(the same view's map build and apply, CPU time of one thread, f64 and f32 taps), both in this run, and the
+bench's apply on 2 threads (wall) against cv2.remap on 2 threads.
 Exits 0 with a message when OpenCV (or numpy) is not installed: it is not a dependency of the project.
 """
 import json
@@ -101,14 +105,25 @@ one = {(n, i): cpu_ms(src, interp) for n, src in [("RGB8", rgb8), ("linear f32 R
        for i, interp in [("bicubic", cv2.INTER_CUBIC), ("bilinear", cv2.INTER_LINEAR)]}
 bench = subprocess.run(["cargo", "bench", "--quiet", "--bench", "map_cpu"], cwd=root, check=True,
                        capture_output=True, text=True).stdout
-ours = {}
+ours, taps = {}, None
 for line in bench.splitlines():
     if "1024x1024 angle profile" in line:
         ours["map"] = float(line.split(":")[1].split()[0])
-    if "apply 1024x1024 bicubic, F64" in line:
-        ours["apply"] = float(line.split(":")[1].split()[0])
-print(f"one thread, CPU time: map {ours['map']:.1f} ms, apply {ours['apply']:.1f} ms (cargo bench --bench map_cpu)")
+    for t in ["F64", "F32"]:
+        if f"apply 1024x1024 bicubic, {t}" in line:
+            taps = t
+            ours[("apply", t)] = float(line.split(":")[1].split()[0])
+    if "on 2 threads" in line and taps:
+        ours[("wall", taps)] = float(line.split(":")[1].split()[0])
+print(f"one thread, CPU time: map {ours['map']:.1f} ms, apply {ours[('apply', 'F64')]:.1f} ms with f64 taps, "
+      f"{ours[('apply', 'F32')]:.1f} ms with f32 taps (cargo bench --bench map_cpu)")
 for name in ["RGB8", "linear f32 RGBA"]:
     print(f"  cv2 {name}: bilinear {one[(name, 'bilinear')]:.2f} ms, INTER_CUBIC {one[(name, 'bicubic')]:.2f} ms; "
-          f"(map + apply) / bilinear = {(ours['map'] + ours['apply']) / one[(name, 'bilinear')]:.2f}; "
-          f"apply / INTER_CUBIC = {ours['apply'] / one[(name, 'bicubic')]:.2f}")
+          f"(map + apply) / bilinear = {(ours['map'] + ours[('apply', 'F64')]) / one[(name, 'bilinear')]:.2f}; "
+          f"apply / INTER_CUBIC = {ours[('apply', 'F64')] / one[(name, 'bicubic')]:.2f} (f64 taps), "
+          f"{ours[('apply', 'F32')] / one[(name, 'bicubic')]:.2f} (f32 taps)")
+cv2.setNumThreads(2)
+two = median_ms(rgba, cv2.INTER_CUBIC)
+print(f"2 threads, wall: cv2 INTER_CUBIC linear f32 RGBA {two:.2f} ms; the bench's apply "
+      f"{ours[('wall', 'F64')]:.2f} ms (f64 taps, {ours[('wall', 'F64')] / two:.2f}x), "
+      f"{ours[('wall', 'F32')]:.2f} ms (f32 taps, {ours[('wall', 'F32')] / two:.2f}x)")
