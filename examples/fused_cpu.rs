@@ -31,10 +31,10 @@ fn main() {
     let camera = Intrinsics::from_focal_px(3200.0, 640, 480, None).unwrap();
     let circle = DropCircle::new(DVec2::new(383.6, 207.5), 160.2).unwrap();
     let frame = DropFrame::from_circle(&circle, &camera).unwrap();
-    let model =
-        DropModel::Perspective(PerspectiveModel::new(camera, frame, 1.333).unwrap().with_inverse(InverseMethod::Hermite));
-    let view =
-        View::Perspective(PerspectiveView::new(Orientation::default(), 60f64.to_radians(), 1024, 1024).unwrap());
+    let model = DropModel::Perspective(
+        PerspectiveModel::new(camera, frame, 1.333).unwrap().with_inverse(InverseMethod::Hermite),
+    );
+    let view = View::Perspective(PerspectiveView::new(Orientation::default(), 60f64.to_radians(), 1024, 1024).unwrap());
     let sample = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
     let photo = decode_image(&sample).unwrap().image;
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();

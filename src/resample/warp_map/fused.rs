@@ -140,7 +140,8 @@ impl<T: Slot> Scratch<T> {
         }
         self.extra = extra;
         let built = t.elapsed().as_secs_f64();
-        let taps = RowTaps { subsamples: &self.subsamples, centres: &self.centres, bounds: &self.bounds, extra: &self.extra };
+        let taps =
+            RowTaps { subsamples: &self.subsamples, centres: &self.centres, bounds: &self.bounds, extra: &self.extra };
         write_row(sampler.config.interpolation, photo, &taps, out, gather);
         (stats, built, t.elapsed().as_secs_f64() - built)
     }

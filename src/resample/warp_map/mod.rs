@@ -120,7 +120,12 @@ trait MapTap: Copy {
     /// A batch of the one-sample pixels among `centres` (`subsamples[k]` 1, gain not 0) whose taps are
     /// all inside the photo, pixel k in lane k.
     #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
-    fn bicubic_batch(batch: &mut Batch<Self::Coord>, photo: &crate::image_buf::LinearImage, centres: &[Self], subsamples: &[u16]);
+    fn bicubic_batch(
+        batch: &mut Batch<Self::Coord>,
+        photo: &crate::image_buf::LinearImage,
+        centres: &[Self],
+        subsamples: &[u16],
+    );
     /// The type of its position's coordinates.
     type Coord: Copy + Default;
 }
@@ -148,7 +153,12 @@ impl MapTap for Tap {
     }
     #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     #[inline(always)]
-    fn bicubic_batch(batch: &mut Batch<f64>, photo: &crate::image_buf::LinearImage, centres: &[Self], subsamples: &[u16]) {
+    fn bicubic_batch(
+        batch: &mut Batch<f64>,
+        photo: &crate::image_buf::LinearImage,
+        centres: &[Self],
+        subsamples: &[u16],
+    ) {
         batch.set(subsamples.len(), |k| {
             let t = &centres[k];
             (t.pos.x, t.pos.y, (subsamples[k] == 1) & (t.gain != 0.0))
@@ -178,7 +188,12 @@ impl MapTap for Tap32 {
     }
     #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     #[inline(always)]
-    fn bicubic_batch(batch: &mut Batch<f32>, photo: &crate::image_buf::LinearImage, centres: &[Self], subsamples: &[u16]) {
+    fn bicubic_batch(
+        batch: &mut Batch<f32>,
+        photo: &crate::image_buf::LinearImage,
+        centres: &[Self],
+        subsamples: &[u16],
+    ) {
         batch.set(subsamples.len(), |k| {
             let t = &centres[k];
             (t.x, t.y, (subsamples[k] == 1) & (t.gain != 0.0))
