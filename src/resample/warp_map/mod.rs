@@ -12,10 +12,12 @@
 //! alpha. Everything is per pixel, so the output does not depend on the number of threads.
 //!
 //! Files: `build` (the build, both passes, and the assembly of the map written in place), `profiled` (the
-//! one-pass rows of a drop with an angle profile), `apply` (the resampling of a photo through a built map).
+//! one-pass rows of a drop with an angle profile), `apply` (the resampling of a photo through a built map),
+//! `fused` (a one-shot view: each row's taps built into scratch and gathered at once, the map not kept).
 
 mod apply;
 mod build;
+mod fused;
 mod profiled;
 #[cfg(test)]
 mod tests;
@@ -26,6 +28,7 @@ use glam::DVec2;
 use serde::Serialize;
 
 pub use build::SAMPLE_SPAN;
+pub use fused::Rendered;
 
 /// How a map is built.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -111,7 +114,24 @@ trait MapTap: Copy {
     fn weight(&self) -> f32;
     /// The photo's value at the tap's position, with the kernel of `N` taps per axis.
     fn sample<const N: usize>(&self, photo: &crate::image_buf::LinearImage) -> [f32; 4];
+    /// The bicubic block and weights at the tap's position, when all its taps are inside the photo.
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    fn bicubic_block(&self, photo: &crate::image_buf::LinearImage) -> Option<bicubic_sse2::Block>;
+    /// A batch of the one-sample pixels among `centres` (`subsamples[k]` 1, gain not 0) whose taps are
+    /// all inside the photo, pixel k in lane k.
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    fn bicubic_batch(
+        batch: &mut Batch<Self::Coord>,
+        photo: &crate::image_buf::LinearImage,
+        centres: &[Self],
+        subsamples: &[u16],
+    );
+    /// The type of its position's coordinates.
+    type Coord: Copy + Default;
 }
+
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+use super::{bicubic_avx2::Batch, bicubic_sse2};
 
 impl MapTap for Tap {
     #[inline(always)]
@@ -126,6 +146,26 @@ impl MapTap for Tap {
     fn sample<const N: usize>(&self, photo: &crate::image_buf::LinearImage) -> [f32; 4] {
         super::kernel::sample_n::<N>(photo, self.pos.x, self.pos.y)
     }
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    #[inline(always)]
+    fn bicubic_block(&self, photo: &crate::image_buf::LinearImage) -> Option<bicubic_sse2::Block> {
+        bicubic_sse2::block_f64(photo, self.pos.x, self.pos.y)
+    }
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    #[inline(always)]
+    fn bicubic_batch(
+        batch: &mut Batch<f64>,
+        photo: &crate::image_buf::LinearImage,
+        centres: &[Self],
+        subsamples: &[u16],
+    ) {
+        batch.set(subsamples.len(), |k| {
+            let t = &centres[k];
+            (t.pos.x, t.pos.y, (subsamples[k] == 1) & (t.gain != 0.0))
+        });
+        batch.fill(photo);
+    }
+    type Coord = f64;
 }
 
 impl MapTap for Tap32 {
@@ -141,6 +181,26 @@ impl MapTap for Tap32 {
     fn sample<const N: usize>(&self, photo: &crate::image_buf::LinearImage) -> [f32; 4] {
         super::kernel::sample_n_f32::<N>(photo, self.x, self.y)
     }
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    #[inline(always)]
+    fn bicubic_block(&self, photo: &crate::image_buf::LinearImage) -> Option<bicubic_sse2::Block> {
+        bicubic_sse2::block_f32(photo, self.x, self.y)
+    }
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    #[inline(always)]
+    fn bicubic_batch(
+        batch: &mut Batch<f32>,
+        photo: &crate::image_buf::LinearImage,
+        centres: &[Self],
+        subsamples: &[u16],
+    ) {
+        batch.set(subsamples.len(), |k| {
+            let t = &centres[k];
+            (t.x, t.y, (subsamples[k] == 1) & (t.gain != 0.0))
+        });
+        batch.fill(photo);
+    }
+    type Coord = f32;
 }
 
 /// A map's one-sample slots and supersampled taps, in one precision.
