@@ -32,9 +32,39 @@ pub fn angle_between(u: DVec3, v: DVec3) -> f64 {
     u.cross(v).length().atan2(u.dot(v))
 }
 
+/// The unit vector along `v`'s part perpendicular to the unit `axis`, perpendicular to it to rounding
+/// however close `v` is to the axis; `None` when `v` is along it to the last bit. One projection leaves an
+/// error of ε|v| along the axis, which normalising a perpendicular part of length ~|v|·θ magnifies to ε/θ
+/// (0.01 for θ = 1e-14: a folded drop's outer ray through such a side missed its direction by 0.11 rad);
+/// projecting twice leaves ε of the result.
+#[must_use]
+pub fn unit_perpendicular(v: DVec3, axis: DVec3) -> Option<DVec3> {
+    let once = v - v.dot(axis) * axis;
+    (once - once.dot(axis) * axis).try_normalize()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_perpendicular_of_a_near_axial_vector_is_perpendicular_to_rounding() {
+        let axis = DVec3::new(0.480_213_597_978_682_46, 0.0, 0.877_151_583_431_489_1);
+        let mut worst_once = 0.0f64;
+        for k in 0..200 {
+            let t = 1e-15 * f64::from(k + 1);
+            let v = (axis + DVec3::new(0.3, -0.7, 0.2) * t).normalize();
+            let side = unit_perpendicular(v, axis).expect("off the axis");
+            assert!(side.dot(axis).abs() < 4.0 * f64::EPSILON, "{}", side.dot(axis));
+            assert!((side.length() - 1.0).abs() < 4.0 * f64::EPSILON);
+            if let Some(once) = (v - v.dot(axis) * axis).try_normalize() {
+                worst_once = worst_once.max(once.dot(axis).abs());
+            }
+        }
+        // The single projection this replaces is off by far more.
+        assert!(worst_once > 1e-4, "{worst_once}");
+        assert_eq!(unit_perpendicular(axis, axis), None);
+    }
 
     #[test]
     fn accurate_cross_product_survives_cancellation() {

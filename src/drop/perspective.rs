@@ -21,7 +21,7 @@ use super::model::{validate_ior, Miss, PixelSample, SceneSample};
 use super::radial_inverse::{newton_step, solve_increasing, InverseMethod, RadialTable, HERMITE_TOLERANCE_PX};
 use crate::camera::Intrinsics;
 use crate::error::Result;
-use crate::geometry::{angle_between, cross_accurate};
+use crate::geometry::{angle_between, cross_accurate, unit_perpendicular};
 use crate::optics::{deflection_refraction, deflection_refraction_ds};
 use glam::{DVec2, DVec3};
 use std::sync::Arc;
@@ -269,8 +269,7 @@ impl PerspectiveModel {
             return found;
         }
         // The direction's side of the axis; on the axis itself any side will do (a ring of pixels sees it).
-        let perp = dir_cam - dir_cam.dot(axis) * axis;
-        let side = perp.try_normalize().unwrap_or(self.frame.cam_from_drop.x_axis);
+        let side = unit_perpendicular(dir_cam, axis).unwrap_or(self.frame.cam_from_drop.x_axis);
         if self.inverse != InverseMethod::Newton && !self.is_folded() {
             // One-to-one: one pixel, opposite the direction's side.
             if let Some(gamma) = self.fast_gamma(theta) {

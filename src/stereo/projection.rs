@@ -23,6 +23,7 @@ use super::placement::PlacedDrop;
 use crate::camera::Intrinsics;
 use crate::drop::{DropModel, PerspectiveModel};
 use crate::error::Result;
+use crate::geometry::unit_perpendicular;
 use crate::numeric::scan_roots;
 use crate::optics::{trace, PathKind, Ray, Sphere};
 use crate::shape::{trace_shaped, ShapedDropModel};
@@ -215,9 +216,7 @@ impl Projector {
     fn project_exact(&self, x: DVec3, central_pixel: Option<DVec2>) -> Option<Projection> {
         let axis = self.sphere.center.normalize();
         // In-plane basis: the axis and the unit perpendicular towards X (any side when X is on the axis).
-        let perp = x - x.dot(axis) * axis;
-        let side =
-            if perp.length() > 1e-12 * x.length() { perp.normalize() } else { self.central.frame.cam_from_drop.x_axis };
+        let side = unit_perpendicular(x, axis).unwrap_or(self.central.frame.cam_from_drop.x_axis);
         let normal = axis.cross(side);
         let beta = self.central.frame.beta;
         let dir_at = |t: f64| axis * t.cos() + side * t.sin();
