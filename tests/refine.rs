@@ -11,7 +11,9 @@ use std::path::Path;
 
 fn city() -> EnvironmentMap {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/city.exr");
-    EnvironmentMap::Equirect { map: decode_image(&path).unwrap().image, yaw: 0.5, scale: 1.0 }
+    // `YAW` turns the scene (a second scene for diagnosis runs; 0.5 rad by default).
+    let yaw = std::env::var("YAW").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5);
+    EnvironmentMap::Equirect { map: decode_image(&path).unwrap().image, yaw, scale: 1.0 }
 }
 
 /// A drop of about `radius_px` near the middle of a 2400-px-focal photo.
@@ -124,12 +126,16 @@ fn refine_fails_where_there_is_no_drop() {
 }
 
 /// The README's error table: `cargo test --release --test refine -- --ignored --nocapture error_table`
-/// (`COND=sharp` and the like run one condition only, `RADIUS=12` one radius).
+/// (`COND=sharp` and the like run one condition only, `RADIUS=12` one radius, `RADII=12,40` a list).
 #[test]
 #[ignore]
 fn error_table() {
     use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
-    for radius in [12.0, 40.0, 100.0] {
+    let radii: Vec<f64> = std::env::var("RADII")
+        .ok()
+        .map(|r| r.split(',').filter_map(|v| v.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![12.0, 16.0, 20.0, 25.0, 30.0, 40.0, 60.0, 100.0, 200.0]);
+    for radius in radii {
         for (name, blur, noisy) in
             [("sharp", 0.0, false), ("2 px defocus", 2.0, false), ("noise 0.012 + JPEG 80", 0.0, true)]
         {
