@@ -65,8 +65,9 @@ fn worst_error(photo: &SyntheticPhoto, share: f64, camera: bool) -> f64 {
     worst
 }
 
-/// The sharp 12 px drop is the one case of the README's table still short of the 0.1 px (measured
-/// 0.128 px; 0.20 before the sphere's cone passes): the bar here is what it reaches, not the target.
+/// The sharp 12 px drop is short of the 0.1 px (measured 0.128 px; 0.20 before the sphere's cone
+/// passes; the README's table has the other cases short of their bars, and a second scene): the bar here is
+/// what it reaches, not the target.
 #[test]
 fn a_small_sharp_drop_is_refined_to_within_0_15_px_from_five_percent_off() {
     let photo = drop_photo(12.0, Shot { samples_per_axis: 8, blur_px: 0.0 });
@@ -231,7 +232,8 @@ fn check_cpu_time() {
 }
 
 /// Diagnosis of the edge model alone: per-sector edge offsets against the renderer's exact silhouette,
-/// measured in one pass about the exact silhouette ellipse (±0.5 px search, the blur `BLUR` px),
+/// measured in one pass about the exact silhouette ellipse (±0.5 px search, the blur `BLUR` px; `NOISY=1` adds the
+/// error table's noise, 2 its JPEG, 3 both; `SEARCH` px, `SECTORS`, `INNER` px),
 /// `cargo test --release --test refine -- --ignored --nocapture edge_bias` (`RADIUS=12`, `DEFOCUS=2`).
 #[test]
 #[ignore]
@@ -241,12 +243,19 @@ fn edge_bias() {
     use drop_undistort::drop::DropFrame;
     let env_f64 = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(d);
     let (radius, defocus, sigma) = (env_f64("RADIUS", 12.0), env_f64("DEFOCUS", 0.0), env_f64("BLUR", 0.0));
-    let photo = drop_photo(radius, Shot { samples_per_axis: if defocus > 0.0 { 10 } else { 8 }, blur_px: defocus });
+    let mut photo = drop_photo(radius, Shot { samples_per_axis: if defocus > 0.0 { 10 } else { 8 }, blur_px: defocus });
+    let noisy = env_f64("NOISY", 0.0) as u32;
+    if noisy & 1 == 1 {
+        drop_undistort::detect::synthetic::add_noise(&mut photo.image, 0.012, 7);
+    }
+    if noisy & 2 == 2 {
+        photo.image = drop_undistort::detect::synthetic::jpeg_round_trip(&photo.image, 80).unwrap();
+    }
     let exact = photo.circles[0];
     let frame = DropFrame::from_circle(&exact, &photo.camera).unwrap();
     let truth = silhouette_ellipse(&frame, &photo.camera).unwrap();
     let sectors = env_f64("SECTORS", 32.0) as usize;
-    let search = 0.5;
+    let search = env_f64("SEARCH", 0.5);
     let inner = env_f64("INNER", 1.0);
     let band =
         Band::collect(&photo.image, &truth, (inner + 2.0 * sigma + search, 3.0 + 2.0 * sigma + search), sectors, 1.333);
@@ -412,4 +421,44 @@ fn sample_consistency() {
     let line: Vec<String> =
         r.used.iter().zip(&d).map(|(e, v)| format!("{:.0}:{:+.2}", e.theta.to_degrees(), v)).collect();
     println!("{}", line.join(" "));
+}
+
+/// Diagnosis of the stages from each rough circle (`cargo test --release --test refine -- --ignored
+/// --nocapture stages`, `RADIUS`, `YAW`, `COND=sharp|defocus|noisy`): the coarse rim's and the refined
+/// circle's offsets from the exact circle.
+#[test]
+#[ignore]
+fn stages() {
+    use drop_undistort::detect::coarse;
+    use drop_undistort::detect::cone::silhouette_ellipse;
+    use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
+    use drop_undistort::drop::DropFrame;
+    let radius = std::env::var("RADIUS").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(12.0);
+    let cond = std::env::var("COND").unwrap_or_else(|_| "sharp".into());
+    let blur = if cond == "defocus" { 2.0 } else { 0.0 };
+    let mut photo = drop_photo(radius, Shot { samples_per_axis: if blur > 0.0 { 10 } else { 8 }, blur_px: blur });
+    if cond == "noisy" {
+        add_noise(&mut photo.image, 0.012, 7);
+        photo.image = jpeg_round_trip(&photo.image, 80).unwrap();
+    }
+    let exact = photo.circles[0];
+    println!("exact {:.3},{:.3} r {:.3}", exact.center.x, exact.center.y, exact.radius_px);
+    for rough in rough_circles(&exact, 0.05).into_iter().step_by(2) {
+        let prior = silhouette_ellipse(&DropFrame::from_circle(&rough, &photo.camera).unwrap(), &photo.camera).unwrap();
+        let located = coarse::locate(&photo.image, &prior).map(|e| e.mean_circle());
+        let r = refine(&photo.image, &rough, &config(&photo, true));
+        let located = located.map(|(c, r)| {
+            format!("{:+.3},{:+.3} r {:+.3}", c.x - exact.center.x, c.y - exact.center.y, r - exact.radius_px)
+        });
+        let refined = r.map(|r| {
+            format!(
+                "{:+.3},{:+.3} r {:+.3} coverage {:.2}",
+                r.circle.center.x - exact.center.x,
+                r.circle.center.y - exact.center.y,
+                r.circle.radius_px - exact.radius_px,
+                r.coverage
+            )
+        });
+        println!("coarse {located:?} -> refined {refined:?}");
+    }
 }

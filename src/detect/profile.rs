@@ -14,14 +14,19 @@
 //!
 //! ```text
 //! outside (u > 0): b₀ + b₁ u + c s'
-//! inside  (u < 0): R(s) (r₀ + r₁ x) + (1 − R(s)) (d₀ + d₁ x) + c s'
+//! inside  (u < 0): R(s) (b₀ + r₁ x) + T(s) (d₀ + d₁ x) + c s' + c_in s'
 //! ```
 //!
-//! the front reflection R(s) (Fresnel, unpolarized) of the world at an angle 2x from grazing (already
-//! hundreds of pixels of background away 0.05 px inside the rim, so r₀ is free, not b₀) and the light
-//! through the drop (refraction and internal reflections, weighted by 1 − R), each changing linearly with x;
-//! s' is the position along the rim. The coefficients are linear (solved exactly for every e); the edge offset e is found by a
-//! scan and a golden-section search of the residual. Its variance comes from the residual's curvature, its
+//! the front reflection R(s) (Fresnel, unpolarized) of the world at an angle ψ = π − 2i ≈ 2x from grazing,
+//! continuous with the background at the silhouette (its level there is b₀), and the light through the drop
+//! (refraction and internal reflections, weighted by the exact transmittance T), each changing linearly with
+//! x; s' is the position along the rim (c_in its extra slope inside). The continuity holds only on a scale no
+//! pixel resolves: with the background at infinity the reflection at deviation ψ shows the photo's background
+//! f·tan ψ px away, 200 px at 0.01 px inside a 12 px drop for f = 2400 px (1 px away only 3·10⁻⁷ px inside),
+//! so just inside the rim the drop shows the world tens of degrees around it, not the local background.
+//! Parametrising the reflection in ψ instead of x (ψ = 2 asin x) changed no sector edge by 0.001 px
+//! (`edge_bias` in `tests/refine.rs`). The coefficients are linear (solved exactly for every e); the edge
+//! offset e is found by a scan and a golden-section search of the residual. Its variance comes from the residual's curvature, its
 //! significance from the residual of the same pixels without an edge.
 
 use super::ellipse::{solve_in_place, Ellipse};
