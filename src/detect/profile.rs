@@ -26,8 +26,8 @@
 //! so just inside the rim the drop shows the world tens of degrees around it, not the local background.
 //! Parametrising the reflection in ψ instead of x (ψ = 2 asin x) changed no sector edge by 0.001 px
 //! (`edge_bias` in `tests/refine.rs`). The coefficients are linear (solved exactly for every e); the edge
-//! offset e is found by a scan and a golden-section search of the residual. Its variance comes from the residual's curvature, its
-//! significance from the residual of the same pixels without an edge.
+//! offset e is found by a scan and a golden-section search of the residual. Its variance comes from the
+//! residual's curvature, its significance from the residual of the same pixels without an edge.
 
 use super::ellipse::{solve_in_place, Ellipse};
 use crate::image_buf::LinearImage;
