@@ -1,5 +1,6 @@
 //! Where `detect`'s time goes on the benchmark's 1920 × 1080 rain frame (seed 11), stage by stage, in CPU
-//! time of one thread: the Hough candidates, each candidate's rim located and its scene checked, and the
+//! time of one thread: the Hough candidates, the scene check at their Hough circles, the rim of each one
+//! worth it located and its scene checked, and the
 //! one-pass fits of the located rims (grouped by drop as `detect` does, at most 4 tries per drop).
 //!
 //!     cargo run --release --example detect_stages
@@ -8,7 +9,7 @@ use drop_undistort::accuracy::cpu_time::thread_cpu_seconds;
 use drop_undistort::detect::candidates::find_candidates;
 use drop_undistort::detect::coarse;
 use drop_undistort::detect::one_pass;
-use drop_undistort::detect::search::MIN_CORRELATION;
+use drop_undistort::detect::search::{worth_searching, MIN_CORRELATION};
 use drop_undistort::detect::synthetic::{rain_frame, Shot};
 use drop_undistort::detect::verify::Verifier;
 use drop_undistort::detect::{Ellipse, RefineConfig};
@@ -35,10 +36,13 @@ fn main() {
         let t = cpu();
         let verifier = Verifier::new(&photo.image, Some(photo.camera), config.ior);
         let t_ver = cpu() - t;
+        let t = cpu();
+        let worth = worth_searching(&candidates, &verifier);
+        let t_worth = cpu() - t;
         let (mut no_rim, mut bad_scene) = (0, 0);
         let mut located = Vec::new();
         let (mut t_coarse, mut t_corr) = (0.0, 0.0);
-        for c in &candidates {
+        for c in candidates.iter().zip(&worth).filter(|(_, w)| **w).map(|(c, _)| c) {
             let t = cpu();
             let rim = coarse::locate(&photo.image, &Ellipse::circle(c.center, c.radius_px));
             t_coarse += cpu() - t;
@@ -105,6 +109,11 @@ fn main() {
         }
         println!("load {}", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
         println!("candidates: {} in {:.1} ms; verifier {:.1} ms", candidates.len(), 1e3 * t_cand, 1e3 * t_ver);
+        println!(
+            "scene check at the Hough circles {:.1} ms: {} worth a rim search",
+            1e3 * t_worth,
+            worth.iter().filter(|w| **w).count()
+        );
         println!(
             "coarse::locate {:.1} ms ({} without a rim), scene correlation {:.1} ms ({} rejected), {} located",
             1e3 * t_coarse,

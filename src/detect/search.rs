@@ -1,4 +1,4 @@
-//! Every drop in a photo: Hough candidates ([`super::candidates`]), each one's rim located within a pixel
+//! Every drop in a photo: Hough candidates ([`super::candidates`]) whose interior may show the scene, each one's rim located within a pixel
 //! ([`super::coarse`]) and kept when its interior is the upside-down image of the scene a drop shows there
 //! ([`super::verify`]); the same drop found at several scales once; only those refined ([`super::refine`]);
 //! duplicates and circles inside a better drop left out, best first.
@@ -69,6 +69,14 @@ pub const MIN_SCORE: f64 = 0.45;
 /// of `tests/detect.rs`: drops 0.85–0.99 at their refined circles, 0.92–0.99 at the coarse rim; false
 /// circles at most 0.68 and 0.84).
 pub const MIN_CORRELATION: f64 = 0.75;
+/// A candidate is searched for its rim only when its interior at its Hough circle (or at another circle of
+/// the same drop, [`worth_searching`]) correlates with the scene at least this well, or the scene cannot be
+/// checked there; most false candidates skip the rim search. Lower than [`MIN_CORRELATION`]: the Hough
+/// circle is a few px off. Measured (`cargo run --release --example detect_prefilter`) on the benchmark's
+/// 1920 × 1080 frame and the 960 × 540 and 480 × 270 frames of `tests/detect.rs`: each detected drop's best
+/// candidate whose rim passes has 0.47–0.99 at its Hough circle; 293 of the 1920 × 1080 frame's 741
+/// candidates are searched, and all seven frames give the same detections as searching every candidate.
+pub const MIN_HOUGH_CORRELATION: f64 = 0.3;
 /// Circles of one drop refined at most, best first, until one is a drop.
 const TRIES_PER_DROP: usize = 4;
 /// Weight of the score of a drop whose scene could not be checked.
@@ -82,15 +90,21 @@ struct Located {
     support: f64,
 }
 
-/// The drops in `image`, best first: Hough candidates, each one's rim located ([`coarse::locate`]) and its
-/// interior checked against the scene ([`Verifier`]), the same drop found at several scales kept once, each
+/// The drops in `image`, best first: Hough candidates whose interior may show the scene, each one's rim
+/// located ([`coarse::locate`]) and its interior checked against the scene ([`Verifier`]), the same drop found at several scales kept once, each
 /// fitted by one edge pass ([`one_pass::fit`]), the best [`DetectConfig::full_refines`] refined fully.
 #[must_use]
 pub fn detect(image: &LinearImage, config: &DetectConfig) -> Vec<Detection> {
     let lo = config.min_radius_px.max(MIN_RADIUS_PX);
     let candidates = find_candidates(image, lo, config.max_radius_px.max(lo));
     let verifier = Verifier::new(image, config.refine.camera, config.refine.ior);
-    let located: Vec<Located> = candidates.par_iter().filter_map(|c| locate(image, c, &verifier)).collect();
+    let worth = worth_searching(&candidates, &verifier);
+    let located: Vec<Located> = candidates
+        .par_iter()
+        .zip(worth)
+        .filter(|(_, worth)| *worth)
+        .filter_map(|(c, _)| locate(image, c, &verifier))
+        .collect();
     let groups = survivors(located);
     let mut found: Vec<Detection> = groups
         .par_iter()
@@ -156,6 +170,26 @@ fn locate(image: &LinearImage, c: &Candidate, verifier: &Verifier) -> Option<Loc
     let circle = DropCircle::new(center, radius).ok()?;
     let correlation = verifier.scene_correlation(center, radius);
     correlation.is_none_or(|q| q >= MIN_CORRELATION).then_some(Located { rim, circle, correlation, support: c.support })
+}
+
+/// Whether each candidate's rim is worth searching: its interior at its Hough circle, or at another
+/// candidate's circle of the same drop, correlates with the scene at least [`MIN_HOUGH_CORRELATION`], or its
+/// scene cannot be checked. A drop's circle found at a poor scale (correlating badly) keeps its rim search
+/// when a better circle of it passes: its rim can be the one that fits.
+#[must_use]
+pub fn worth_searching(candidates: &[Candidate], verifier: &Verifier) -> Vec<bool> {
+    let circles: Vec<Option<DropCircle>> =
+        candidates.iter().map(|c| DropCircle::new(c.center, c.radius_px).ok()).collect();
+    let passes: Vec<bool> = candidates
+        .par_iter()
+        .map(|c| verifier.scene_correlation(c.center, c.radius_px).is_none_or(|q| q >= MIN_HOUGH_CORRELATION))
+        .collect();
+    let passing: Vec<DropCircle> = circles.iter().zip(&passes).filter(|(_, p)| **p).filter_map(|(c, _)| *c).collect();
+    circles
+        .par_iter()
+        .zip(&passes)
+        .map(|(c, p)| *p || c.is_some_and(|c| passing.iter().any(|q| same_drop(q, &c))))
+        .collect()
 }
 
 /// The located rims to fit, grouped by drop (circles that are the same drop), each group best first (the
