@@ -7,7 +7,8 @@
 //!     cargo bench --bench detect
 //!
 //! Each case runs 5 times (after one warm-up run) on a one-thread pool; prints the median CPU time of the
-//! thread (`accuracy::cpu_time`) and the load beside it.
+//! thread (`accuracy::cpu_time`) and the load beside it; then the 1920 × 1080 frame's median wall time on a
+//! two-thread pool (only meaningful on an idle machine: see the load printed).
 
 use drop_undistort::accuracy::cpu_time::thread_cpu_seconds;
 use drop_undistort::camera::Intrinsics;
@@ -30,6 +31,20 @@ fn median_cpu(mut run: impl FnMut()) -> Option<f64> {
     }
     times.sort_by(f64::total_cmp);
     Some(times[2])
+}
+
+/// Median wall seconds over 5 calls of `run` (after a warm-up call).
+fn median_wall(mut run: impl FnMut()) -> f64 {
+    run();
+    let mut times: Vec<f64> = (0..5)
+        .map(|_| {
+            let start = std::time::Instant::now();
+            run();
+            start.elapsed().as_secs_f64()
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[2]
 }
 
 /// Recall of the drops of at least 6 px, precision, and the median of the larger of centre and radius error
@@ -96,4 +111,11 @@ fn main() {
         );
         println!("  bundled sample (640x480), detect: {:7.1} ms, best drop {best:?}", 1e3 * on_sample);
     });
+    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let wall = two.install(|| median_wall(|| drop(detect(&photo.image, &config))));
+    println!(
+        "  1920x1080 rain frame, detect on 2 threads: {:7.1} ms wall, median of 5 (load {})",
+        1e3 * wall,
+        std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim()
+    );
 }

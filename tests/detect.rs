@@ -105,3 +105,23 @@ fn detect_finds_the_drops_of_rain_frames() {
         assert!(s.precision >= 0.9, "seed {seed}: precision {:.2}", s.precision);
     }
 }
+
+/// The thread count changes nothing: the same drops, scores and fits bit for bit on one, two and three
+/// threads (every `f64` of each detection, through its `Debug` form, which prints each value exactly).
+#[test]
+fn detect_gives_the_same_drops_bit_for_bit_on_any_number_of_threads() {
+    let shot = Shot { samples_per_axis: 2, blur_px: 0.0 };
+    let photo = rain_frame((480, 270), 6, (6.0, 20.0), &city(), 5, shot).unwrap();
+    let config =
+        DetectConfig::for_photo(480, 270, RefineConfig { camera: Some(photo.camera), ..RefineConfig::default() });
+    let config = DetectConfig { full_refines: 2, ..config };
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        format!("{:?}", pool.install(|| detect(&photo.image, &config)))
+    };
+    let one = on(1);
+    assert!(one.contains("Detection"), "no drop found: {one}");
+    for threads in [2, 3] {
+        assert!(on(threads) == one, "{threads} threads differ from one");
+    }
+}

@@ -8,6 +8,7 @@
 use crate::image_buf::LinearImage;
 use glam::DVec2;
 use image::{ImageBuffer, Luma};
+use rayon::prelude::*;
 
 /// A rough circle in full-resolution pixels and its Hough support (share of the rim that voted, ≈ 0–1).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,33 +38,49 @@ const BAND_RATIO: f64 = std::f64::consts::SQRT_2;
 /// found at both levels.
 const OVERLAP: f64 = 1.25;
 
-/// Candidates with radii in [`min_radius`, `max_radius`] px, strongest first.
+/// Candidates with radii in [`min_radius`, `max_radius`] px, strongest first. The levels, and each level's
+/// bands of radii, are searched in parallel; the result does not depend on the thread count.
 #[must_use]
 pub fn find_candidates(image: &LinearImage, min_radius: f64, max_radius: f64) -> Vec<Candidate> {
-    let mut level_image = grey(image);
-    let mut out = Vec::new();
-    let mut scale = 1.0;
+    let (levels, searches) = level_searches(grey(image), min_radius, max_radius);
+    let mut out: Vec<Candidate> = searches
+        .par_iter()
+        .flat_map_iter(|&(level, lo, hi)| {
+            let scale = f64::from(1u32 << level);
+            let offset = 0.5 * (scale - 1.0);
+            level_candidates(&levels[level], lo / scale, hi / scale).into_iter().map(move |c| Candidate {
+                center: c.center * scale + DVec2::splat(offset),
+                radius_px: c.radius_px * scale,
+                support: c.support,
+            })
+        })
+        .collect();
+    out.sort_by(|a, b| b.support.total_cmp(&a.support));
+    out
+}
+
+/// The pyramid's levels (level k 2^k times coarser) and its searches (level, and the radii [lo, hi]
+/// full-resolution px searched there): each octave at the level where it spans [`LEVEL_RADIUS`]–2
+/// [`LEVEL_RADIUS`] px, up to [`OVERLAP`] beyond.
+fn level_searches(first: Grey, min_radius: f64, max_radius: f64) -> (Vec<Grey>, Vec<(usize, f64, f64)>) {
+    let mut levels = vec![first];
+    let mut searches = Vec::new();
     let mut lo = min_radius;
-    while level_image.width() >= 16 && level_image.height() >= 16 {
+    while let Some(level_image) = levels.last().filter(|l| l.width() >= 16 && l.height() >= 16) {
+        let level = levels.len() - 1;
+        let scale = f64::from(1u32 << level);
         let hi = (2.0 * LEVEL_RADIUS * scale).max(lo * 2.0).min(max_radius).max(lo);
-        let found = level_candidates(&level_image, lo / scale, (hi * OVERLAP).min(max_radius) / scale);
-        let offset = 0.5 * (scale - 1.0);
-        out.extend(found.into_iter().map(|c| Candidate {
-            center: c.center * scale + DVec2::splat(offset),
-            radius_px: c.radius_px * scale,
-            support: c.support,
-        }));
+        searches.push((level, lo, (hi * OVERLAP).min(max_radius)));
         if hi >= max_radius {
             break;
         }
         lo = hi;
         if lo >= LEVEL_RADIUS * scale * 2.0 {
-            level_image = half(&level_image);
-            scale *= 2.0;
+            let next = half(level_image);
+            levels.push(next);
         }
     }
-    out.sort_by(|a, b| b.support.total_cmp(&a.support));
-    out
+    (levels, searches)
 }
 
 /// √ of the luminance (compresses highlights so a glint does not outvote a rim); invalid pixels are 0.
@@ -168,15 +185,15 @@ fn level_candidates(image: &Grey, lo: f64, hi: f64) -> Vec<Candidate> {
     let edges = edge_pixels(image);
     let (w, h) = (image.width() as usize, image.height() as usize);
     let grid = EdgeGrid::new(&edges, (w, h), hi * OVERLAP + 2.0);
-    let mut out = Vec::new();
+    let mut bands = Vec::new();
     let mut band_lo = lo;
     while band_lo < hi {
         let band_hi = (band_lo * BAND_RATIO).min(hi);
         let top = if band_hi < hi { band_hi * OVERLAP.min(BAND_RATIO) } else { hi };
-        out.extend(band_candidates(&edges, &grid, (w, h), band_lo, top));
+        bands.push((band_lo, top));
         band_lo = band_hi;
     }
-    out
+    bands.par_iter().flat_map_iter(|&(lo, hi)| band_candidates(&edges, &grid, (w, h), lo, hi)).collect()
 }
 
 /// The Hough peaks of radii [`lo`, `hi`] level px and each one's best radius there.
