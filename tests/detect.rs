@@ -41,7 +41,11 @@ fn score(photo: &SyntheticPhoto, found: &[Detection]) -> Score {
                 let t = photo.circles[i];
                 let e = (t.center - c.center).length().max((t.radius_px - c.radius_px).abs());
                 errors.push(e);
-                format!("drop r {:.1}, error {e:.3} px", t.radius_px)
+                let (dc, dr) = (c.center - t.center, c.radius_px - t.radius_px);
+                format!(
+                    "drop r {:.1}, error {e:.3} px (centre {:+.3},{:+.3}, radius {dr:+.3})",
+                    t.radius_px, dc.x, dc.y
+                )
             }
             None => "FALSE".to_string(),
         };

@@ -132,6 +132,8 @@ fn without_a_circle_the_main_job_uses_the_drops_detect_lists_in_its_order() {
         assert!(out.status.success(), "{err}");
         assert!(err.contains(&format!("drop: detected {} drop", lines.len())), "{err}");
         assert!(err.contains(&format!("; using #{rank}, ")), "{err}");
+        // A sharp drop keeps detect's circle (the cheap blur check says sharp; no full refinement).
+        assert!(!err.contains("refined fully"), "{err}");
         let report = report.unwrap();
         assert_eq!(report["circle_source"]["method"], "detected");
         assert_eq!(report["circle_source"]["rank"], rank);

@@ -4,6 +4,7 @@
 //! fully when its edge is blurred. `stereo` shares [`refine_given`].
 
 use super::args::{CameraArgs, DropChoice};
+use crate::detect::blur::edge_is_blurred;
 use crate::detect::refine::{check, circle_difference, CircleCheck};
 use crate::detect::{detect, refine, DetectConfig, Ellipse, RefineConfig, Refined};
 use crate::drop::DropCircle;
@@ -208,8 +209,10 @@ fn checked(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Loc
 /// refinement 0.13–0.21 px.
 pub const FULL_REFINE_BLUR_PX: f64 = 0.2;
 
-/// No circle given: the `rank`-th drop `detect` finds (1-based), refined fully when its edge is blurred
-/// ([`FULL_REFINE_BLUR_PX`]).
+/// No circle given: the `rank`-th drop `detect` finds (1-based), refined fully when its edge is blurred: a
+/// cheap check at detect's ellipse first ([`edge_is_blurred`], a few sectors, a sharp edge against σ 0.5 px),
+/// then the full refinement's own estimate ([`FULL_REFINE_BLUR_PX`]); a sharp drop keeps detect's circle
+/// without the refinement.
 fn detected(photo: &LinearImage, rank: usize, config: &RefineConfig, info: &SourceInfo) -> Result<Located> {
     let found = detect(photo, &DetectConfig::for_photo(info.width, info.height, *config));
     let size = format!("{}x{} photo", info.width, info.height);
@@ -223,8 +226,9 @@ fn detected(photo: &LinearImage, rank: usize, config: &RefineConfig, info: &Sour
     let Some(d) = found.get(rank - 1) else {
         return Err(Error::invalid("--drop", rank, format!("detect found only {} drops in the {size}", found.len())));
     };
-    let (fit, how) = match refine(photo, &d.refined.circle, config) {
-        Ok(full) if full.blur_sigma_px >= FULL_REFINE_BLUR_PX => {
+    let blurred = edge_is_blurred(photo, &d.refined.ellipse, config.ior);
+    let (fit, how) = match blurred.then(|| refine(photo, &d.refined.circle, config)) {
+        Some(Ok(full)) if full.blur_sigma_px >= FULL_REFINE_BLUR_PX => {
             let how = format!(
                 "; its edge is blurred (σ {:.2} px), so refined fully from detect's {}",
                 full.blur_sigma_px,

@@ -7,11 +7,13 @@
 //! - [`cone`]: the silhouette cone fitted to the edge, the circle it implies;
 //! - [`refine`]: the whole refinement, with its report;
 //! - [`one_pass`]: `detect`'s cheap fit of a located rim (one edge pass, no blur search);
+//! - `blur`: whether a fitted edge is blurred, without the whole refinement;
 //! - [`candidates`]: where drops may be (a circular Hough transform on a pyramid);
 //! - [`search`]: every drop in a photo, refined and scored;
 //! - [`verify`]: whether a circle is a drop (its interior an upside-down image of the scene around it);
 //! - [`synthetic`]: rendered test photos with exact circles, noise, blur and JPEG.
 
+pub(crate) mod blur;
 pub mod candidates;
 pub mod coarse;
 pub mod cone;
