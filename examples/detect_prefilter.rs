@@ -91,8 +91,8 @@ fn report(name: &str, photo: &SyntheticPhoto) {
         let kept_false_passing = rows.iter().filter(|r| r.0.is_none() && r.2 && r.1.is_none_or(|q| q >= t)).count();
         let lost_passing = rows.iter().filter(|r| r.2 && r.1.is_some_and(|q| q < t)).count();
         println!(
-            "  threshold {t:.1}: {kept} of {} candidates searched; passing rims lost {lost_passing}, false passing kept \
-             {kept_false_passing}",
+            "  threshold {t:.1}: {kept} of {} candidates searched; passing rims lost {lost_passing}, false \
+             passing kept {kept_false_passing}",
             rows.len()
         );
     }

@@ -1,7 +1,7 @@
 //! Where `detect`'s time goes on the benchmark's 1920 × 1080 rain frame (seed 11), stage by stage, in CPU
 //! time of one thread: the Hough candidates, the scene check at their Hough circles, the rim of each one
-//! worth it located and its scene checked, and the
-//! one-pass fits of the located rims (grouped by drop as `detect` does, at most 4 tries per drop).
+//! worth it located and its scene checked, and the one-pass fits of the located rims (grouped by drop as
+//! `detect` does, at most 4 tries per drop).
 //!
 //!     cargo run --release --example detect_stages
 

@@ -1,7 +1,7 @@
 //! From a rough circle to the drop's rim within about a pixel: the strongest radial edges along rays from
-//! the rough centre (and each ray's outermost clear edge, for a rim fainter than a ring inside it), and the circle (or, when the camera is known, the predicted silhouette ellipse moved
-//! and scaled) that the most rays agree on (RANSAC), then ellipses fitted to the nearest edges with a
-//! shrinking tolerance.
+//! the rough centre (and each ray's outermost clear edge, for a rim fainter than a ring inside it), and the
+//! circle (or, when the camera is known, the predicted silhouette ellipse moved and scaled) that the most
+//! rays agree on (RANSAC), then ellipses fitted to the nearest edges with a shrinking tolerance.
 //!
 //! The search reaches ±(`MAX_OFFSET` · r + 3) px around the rough circle in centre and radius, so a circle
 //! clicked 10 % off still finds its rim; a busy background costs only votes that do not line up.

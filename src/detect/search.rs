@@ -1,7 +1,7 @@
-//! Every drop in a photo: Hough candidates ([`super::candidates`]) whose interior may show the scene, each one's rim located within a pixel
-//! ([`super::coarse`]) and kept when its interior is the upside-down image of the scene a drop shows there
-//! ([`super::verify`]); the same drop found at several scales once; only those refined ([`super::refine`]);
-//! duplicates and circles inside a better drop left out, best first.
+//! Every drop in a photo: Hough candidates ([`super::candidates`]) whose interior may show the scene, each
+//! one's rim located within a pixel ([`super::coarse`]) and kept when its interior is the upside-down image
+//! of the scene a drop shows there ([`super::verify`]); the same drop found at several scales once; only
+//! those refined ([`super::refine`]); duplicates and circles inside a better drop left out, best first.
 
 use super::candidates::{find_candidates, Candidate};
 use super::coarse;
@@ -90,9 +90,10 @@ struct Located {
     support: f64,
 }
 
-/// The drops in `image`, best first: Hough candidates whose interior may show the scene, each one's rim
-/// located ([`coarse::locate`]) and its interior checked against the scene ([`Verifier`]), the same drop found at several scales kept once, each
-/// fitted by one edge pass ([`one_pass::fit`]), the best [`DetectConfig::full_refines`] refined fully.
+/// The drops in `image`, best first: Hough candidates whose interior may show the scene
+/// ([`worth_searching`]), each one's rim located ([`coarse::locate`]) and its interior checked against the
+/// scene ([`Verifier`]), the same drop found at several scales kept once, each fitted by one edge pass
+/// ([`one_pass::fit`]), the best [`DetectConfig::full_refines`] refined fully.
 #[must_use]
 pub fn detect(image: &LinearImage, config: &DetectConfig) -> Vec<Detection> {
     let lo = config.min_radius_px.max(MIN_RADIUS_PX);
