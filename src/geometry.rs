@@ -33,14 +33,17 @@ pub fn angle_between(u: DVec3, v: DVec3) -> f64 {
 }
 
 /// The unit vector along `v`'s part perpendicular to the unit `axis`, perpendicular to it to rounding
-/// however close `v` is to the axis; `None` when `v` is along it to the last bit. One projection leaves an
+/// however close `v` is to the axis; `None` when `v` is along it to rounding. One projection leaves an
 /// error of ε|v| along the axis, which normalising a perpendicular part of length ~|v|·θ magnifies to ε/θ
 /// (0.01 for θ = 1e-14: a folded drop's outer ray through such a side missed its direction by 0.11 rad);
-/// projecting twice leaves ε of the result.
+/// projecting twice leaves ε of the result ("twice is enough", with Kahan's test for a `v` whose perpendicular
+/// part is only rounding residue: then `None`, and any side will do for a direction on the axis).
 #[must_use]
 pub fn unit_perpendicular(v: DVec3, axis: DVec3) -> Option<DVec3> {
     let once = v - v.dot(axis) * axis;
-    (once - once.dot(axis) * axis).try_normalize()
+    let twice = once - once.dot(axis) * axis;
+    // Kahan's test: a second projection that still cancels most of its input left only rounding residue.
+    (twice.length() >= std::f64::consts::FRAC_1_SQRT_2 * once.length()).then(|| twice.try_normalize()).flatten()
 }
 
 #[cfg(test)]
@@ -63,7 +66,9 @@ mod tests {
         }
         // The single projection this replaces is off by far more.
         assert!(worst_once > 1e-4, "{worst_once}");
+        // The axis itself, whose perpendicular part is rounding residue: none.
         assert_eq!(unit_perpendicular(axis, axis), None);
+        assert_eq!(unit_perpendicular(DVec3::Z, DVec3::Z), None);
     }
 
     #[test]
