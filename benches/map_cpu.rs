@@ -6,6 +6,7 @@
 //!
 //!     cargo bench --bench map_cpu
 //!     cargo bench --bench map_cpu -- apply    # the applies only
+//!     cargo bench --bench map_cpu -- map      # the map builds only
 //!
 //! Each build is repeated until it has used 2 s of CPU time on its thread (the thread's CPU clock,
 //! `accuracy::cpu_time`); prints the CPU time per build and the ratio. Each apply is also run on 2 threads
@@ -61,6 +62,9 @@ fn main() {
             println!("  512x512 bracketed Newton per pixel: {:8.2} ms", 1e3 * n);
             println!("  512x512 angle profile:              {:8.2} ms  ({:.1}x faster)", 1e3 * p, n / p);
             println!("  1024x1024 angle profile:            {:8.2} ms", 1e3 * p1024);
+        }
+        if std::env::args().any(|a| a == "map") {
+            return;
         }
         let sample = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
         let photo = decode_image(&sample).unwrap().image;

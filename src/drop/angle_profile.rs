@@ -5,8 +5,8 @@
 //! A scene direction `dir` at angle θ from the drop axis z_d is seen along the ray
 //! z_d cos γ(θ) − side sin γ(θ), `side` the unit vector of dir's offset from the axis (`docs/PHYSICS.md`
 //! section 4). With perp = dir − (dir·z_d) z_d (length sin θ) that ray is z_d C − perp S, where C = cos γ and
-//! S = sin γ / sin θ. γ is odd in θ, so C and S are even; they are tabulated in w = sin(θ/2), with
-//! 2w² = 1 − cos θ = |perp|² / (1 + cos θ): a square root per pixel and no arc-tangent. (They are smooth in
+//! S = sin γ / sin θ. γ is odd in θ, so C and S are even; they are tabulated in w = sin(θ/2) =
+//! |dir − z_d|/2: a square root per pixel and no arc-tangent. (They are smooth in
 //! 1 − cos θ too, but a complex singularity of γ(θ) at ±iθ_c, where g' vanishes for an imaginary γ, comes
 //! within θ_c²/2 of that table's start: 0.002 for a drop 3 radii away, which needed 2¹⁶ intervals.) The
 //! impact is odd in θ, as w is, so smooth in w as well. All is smooth up to the edge of the field (there γ → β with a zero
@@ -73,6 +73,21 @@ pub struct ProfileHit {
     pub px_per_rad: f64,
 }
 
+/// w = sin(θ/2) of the unit direction (`x`, `y`, `z`) at θ from the unit `axis`: half the chord between
+/// them, |dir − axis|/2, a square root and no division (|perp|²/(1 + cos θ) needs one, and 1 − cos θ
+/// cancels: at the edge of a far drop's field its rounding moves w by 1e-13 of itself, far more than the
+/// edge's 4 ε). The differences are exact to rounding of the result, so w is good to a few ε of itself
+/// even for a direction rounded off unit length (|dir|² = 1 + δ moves w² by δ(1 − cos θ)/4).
+#[inline(always)]
+fn half_chord(x: f64, y: f64, z: f64, axis: DVec3) -> f64 {
+    let (u, v, t) = (x - axis.x, y - axis.y, z - axis.z);
+    0.5 * (u * u + v * v + t * t).sqrt()
+}
+
+/// 2⁵²: added to an integer-valued f64 in [0, 2⁵²), it puts the integer in the low bits of the sum's
+/// representation (an exact conversion that vectorises, unlike a cast's).
+const INDEX_BIAS: f64 = 4_503_599_627_370_496.0;
+
 /// Directions per [`AngleProfile::locate_lanes`] call.
 pub const LANES: usize = 64;
 
@@ -111,6 +126,23 @@ impl Hits {
         px_per_rad: [0.0; LANES],
         value: [0.0; LANES],
     };
+}
+
+/// [`AngleProfile::locate_lanes`]'s working arrays, per direction: its offset from the axis, its stencil
+/// (first node and weights) and the four columns interpolated there. The caller keeps them, so that a call
+/// need not clear them, apart from [`Hits`], so that the compiler sees that they do not overlap.
+#[derive(Clone, Copy, Debug)]
+pub struct Lookups {
+    perp: Directions,
+    first: [usize; LANES],
+    weights: [[f64; 4]; LANES],
+    columns: [[f64; 4]; LANES],
+}
+
+impl Lookups {
+    /// Arrays to start with (all zero).
+    pub const NEW: Self =
+        Self { perp: Directions::ZERO, first: [0; LANES], weights: [[0.0; 4]; LANES], columns: [[0.0; 4]; LANES] };
 }
 
 impl AngleProfile {
@@ -202,8 +234,7 @@ impl AngleProfile {
     fn angle_of(&self, dir: DVec3) -> (f64, DVec3) {
         let c = dir.dot(self.axis);
         let perp = dir - c * self.axis;
-        // 2w² = 1 − cos θ, without cancellation near the axis.
-        ((0.5 * if c > 0.0 { perp.length_squared() / (1.0 + c) } else { 1.0 - c }).sqrt(), perp)
+        (half_chord(dir.x, dir.y, dir.z, self.axis), perp)
     }
 
     /// The ray z_d C − perp S at the stencil, and 1 over its z; `None` behind the camera.
@@ -223,36 +254,57 @@ impl AngleProfile {
         self.hit(w, perp)
     }
 
-    /// [`Self::locate`] of the first `len` directions of `dirs` into `hits`, bit for bit the same results
+    /// [`Self::locate`] of the first `len` directions of `dirs` into `hits` (with `work` for the working
+    /// arrays), bit for bit the same results
     /// (the same operations in the same order), in passes across the directions so that the compiler keeps
     /// neighbouring directions in one vector register: their angles and stencils, the gather of the four
-    /// nodes (the one scalar pass), then the rays and projections. `table` (values at the profile's nodes,
+    /// nodes (per direction, a node's four columns in one register), then the rays and projections. `table` (values at the profile's nodes,
     /// e.g. T(s)) is interpolated with the same stencil into `hits.value` (else 0).
-    pub fn locate_lanes(&self, dirs: &Directions, len: usize, table: Option<&[f64]>, hits: &mut Hits) {
+    pub fn locate_lanes(
+        &self,
+        dirs: &Directions,
+        len: usize,
+        table: Option<&[f64]>,
+        hits: &mut Hits,
+        work: &mut Lookups,
+    ) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2, just checked.
-            return unsafe { self.locate_lanes_avx2(dirs, len, table, hits) };
+            return unsafe { self.locate_lanes_avx2(dirs, len, table, hits, work) };
         }
-        self.locate_lanes_portable(dirs, len, table, hits);
+        self.locate_lanes_portable(dirs, len, table, hits, work);
     }
 
     /// [`Self::locate_lanes`] in four-lane AVX2 registers: the same operations, so the same bits (IEEE
     /// arithmetic, no fused multiply-adds).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn locate_lanes_avx2(&self, dirs: &Directions, len: usize, table: Option<&[f64]>, hits: &mut Hits) {
-        self.locate_lanes_portable(dirs, len, table, hits);
+    fn locate_lanes_avx2(
+        &self,
+        dirs: &Directions,
+        len: usize,
+        table: Option<&[f64]>,
+        hits: &mut Hits,
+        work: &mut Lookups,
+    ) {
+        self.locate_lanes_portable(dirs, len, table, hits, work);
     }
 
     /// [`Self::locate_lanes`] for any processor (two-lane SSE2 on x86-64).
     #[inline(always)]
     // The lanes index several arrays in step (k is the pixel), which is what vectorises.
     #[allow(clippy::needless_range_loop)]
-    fn locate_lanes_portable(&self, dirs: &Directions, len: usize, table: Option<&[f64]>, hits: &mut Hits) {
+    fn locate_lanes_portable(
+        &self,
+        dirs: &Directions,
+        len: usize,
+        table: Option<&[f64]>,
+        hits: &mut Hits,
+        work: &mut Lookups,
+    ) {
         let len = len.min(LANES);
-        let mut perp = Directions::ZERO;
-        let (mut first, mut weights) = ([0.0f64; LANES], [[0.0f64; 4]; LANES]);
+        let Lookups { perp, first, weights, columns } = work;
         let (ax, ay, az) = (self.axis.x, self.axis.y, self.axis.z);
         let (top, last) = (self.w_max * (1.0 + 4.0 * f64::EPSILON), self.nodes.len() - 1);
         // Self::stencil's first node, min(max(min(⌊x⌋, last − 1) − 1, 0), last − 3), in f64 (exact for
@@ -263,46 +315,47 @@ impl AngleProfile {
             // Self::angle_of and Self::stencil.
             let (x, y, z) = (dirs.x[k], dirs.y[k], dirs.z[k]);
             let c = x * ax + y * ay + z * az;
-            let (px, py, pz) = (x - c * ax, y - c * ay, z - c * az);
-            let (near, far) = ((px * px + py * py + pz * pz) / (1.0 + c), 1.0 - c);
-            let w = (0.5 * if c > 0.0 { near } else { far }).sqrt();
-            (perp.x[k], perp.y[k], perp.z[k]) = (px, py, pz);
+            (perp.x[k], perp.y[k], perp.z[k]) = (x - c * ax, y - c * ay, z - c * az);
+            let w = half_chord(x, y, z, self.axis);
             hits.found[k] = w >= 0.0 && w <= top;
             let at = w.min(self.w_max) * self.inv_step;
-            let floor = (pick(at < below_last, at, below_last) as i32) as f64 - 1.0;
+            let floor = pick(at < below_last, at, below_last).floor() - 1.0;
             let f = pick(floor > 0.0, floor, 0.0);
-            first[k] = pick(f < last_first, f, last_first);
-            weights[k] = lagrange4_weights(at - first[k]);
+            let f = pick(f < last_first, f, last_first);
+            first[k] = ((f + INDEX_BIAS).to_bits() - INDEX_BIAS.to_bits()) as usize;
+            weights[k] = lagrange4_weights(at - f);
         }
-        let mut columns = [[0.0f64; LANES]; 4];
+        // The gather, a node's four columns in one register (the same sums as Self::interpolate's).
         for k in 0..len {
-            let (i, w) = (first[k] as usize, &weights[k]);
-            let n = &self.nodes[i..i + 4];
+            let (n, w) = (&self.nodes[first[k]..first[k] + 4], &weights[k]);
             let mut sums = [0.0f64; 4];
             for (c, sum) in sums.iter_mut().enumerate() {
                 *sum = w[0] * n[0][c] + w[1] * n[1][c] + w[2] * n[2][c] + w[3] * n[3][c];
             }
-            for (column, sum) in columns.iter_mut().zip(sums) {
-                column[k] = sum;
+            columns[k] = sums;
+        }
+        match table {
+            Some(t) => {
+                for k in 0..len {
+                    let (t, w) = (&t[first[k]..first[k] + 4], &weights[k]);
+                    hits.value[k] = w[0] * t[0] + w[1] * t[1] + w[2] * t[2] + w[3] * t[3];
+                }
             }
-            hits.value[k] = table.map_or(0.0, |t| {
-                let t = &t[i..i + 4];
-                w[0] * t[0] + w[1] * t[1] + w[2] * t[2] + w[3] * t[3]
-            });
+            None => hits.value[..len].fill(0.0),
         }
         let cam = &self.camera;
         let largest = cam.fx.max(cam.fy);
         for k in 0..len {
             // Self::ray and Self::hit.
-            let (c, s) = (columns[0][k], columns[1][k]);
+            let (c, s) = (columns[k][0], columns[k][1]);
             let (rx, ry, rz) = (ax * c - perp.x[k] * s, ay * c - perp.y[k] * s, az * c - perp.z[k] * s);
             let inv_z = 1.0 / rz;
             hits.found[k] &= rz > 0.0;
             hits.x[k] = cam.fx * rx * inv_z + cam.cx;
             hits.y[k] = cam.fy * ry * inv_z + cam.cy;
             let pinhole = largest * (rx * rx + ry * ry + rz * rz) * inv_z * inv_z;
-            hits.px_per_rad[k] = 1.01 * columns[3][k] * pinhole;
-            hits.impact[k] = columns[2][k].clamp(0.0, 1.0);
+            hits.px_per_rad[k] = 1.01 * columns[k][3] * pinhole;
+            hits.impact[k] = columns[k][2].clamp(0.0, 1.0);
         }
     }
 
@@ -374,8 +427,9 @@ mod tests {
                 (lanes.x[k], lanes.y[k], lanes.z[k]) = (d.x, d.y, d.z);
             }
             let (mut hits, mut portable) = (super::Hits::NONE, super::Hits::NONE);
-            profile.locate_lanes(&lanes, chunk.len(), Some(&table), &mut hits);
-            profile.locate_lanes_portable(&lanes, chunk.len(), Some(&table), &mut portable);
+            let mut work = super::Lookups::NEW;
+            profile.locate_lanes(&lanes, chunk.len(), Some(&table), &mut hits, &mut work);
+            profile.locate_lanes_portable(&lanes, chunk.len(), Some(&table), &mut portable, &mut work);
             let bits = |h: &super::Hits| [h.x, h.y, h.impact, h.px_per_rad, h.value].map(|a| a.map(f64::to_bits));
             assert!(hits.found == portable.found && bits(&hits) == bits(&portable), "vector widths differ");
             for (k, d) in chunk.iter().enumerate() {

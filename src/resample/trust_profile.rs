@@ -46,6 +46,26 @@ impl TrustProfile {
         }
     }
 
+    /// [`Self::weight`] of each of `impacts` where `found` (0 elsewhere), into `weights`, bit for bit: the
+    /// known 1s and 0s by comparisons across lanes (which vectorise), the exact function only for the
+    /// impacts between the bounds (and NaN's), in a second pass that most calls skip.
+    #[inline]
+    pub fn weight_lanes(&self, impacts: &[f64], found: &[bool], weights: &mut [f32]) {
+        let mut between = false;
+        for ((w, &s), &f) in weights.iter_mut().zip(impacts).zip(found) {
+            let (full, zero) = (s <= self.full_below, s >= self.zero_above);
+            between |= f & !full & !zero;
+            *w = if f & full { 1.0 } else { 0.0 };
+        }
+        if between {
+            for ((w, &s), &f) in weights.iter_mut().zip(impacts).zip(found) {
+                if f && !(s <= self.full_below) && !(s >= self.zero_above) {
+                    *w = self.correction.trust(s, self.ior, self.reach);
+                }
+            }
+        }
+    }
+
     /// The trust weight of a sample whose traced path is `path` (a shaped drop's: its T and R, and the map's
     /// own sampling density there), at the entry's sin i `impact`: [`Correction::path_trust`], evaluated in
     /// full (the bounds above are a sphere's).
@@ -90,18 +110,35 @@ mod tests {
                     let s = f64::from(k) / f64::from(n);
                     assert_eq!(profile.weight(s), correction.trust(s, ior, reach), "μ {ior}, s {s}");
                 }
+                lanes_equal_weight(&profile, (0..=n).map(|k| f64::from(k) / f64::from(n)));
                 // Near the bounds too, where a rounding wiggle of a ratio would show.
                 for bound in [profile.full_below, profile.zero_above] {
                     for k in -1000..=1000 {
                         let s = (bound + f64::from(k) * 1e-13).clamp(0.0, 1.0);
                         assert_eq!(profile.weight(s), correction.trust(s, ior, reach), "μ {ior}, s {s}");
                     }
+                    lanes_equal_weight(&profile, (-1000..=1000).map(|k| bound + f64::from(k) * 1e-13));
                 }
                 if ior == 1.333 && reach < 0.05 {
                     // Water with the defaults: full trust to s = 0.864 (the density ramp), none past 0.976.
                     let want = if correction.trust_margin > 1.0 { (0.86, 0.98) } else { (0.94, 0.98) };
                     assert!(profile.full_below > want.0 && profile.zero_above < want.1, "{profile:?}");
                 }
+            }
+        }
+    }
+
+    /// `weight_lanes` over `impacts` (and NaN and impacts beyond [0, 1]; every seventh not found) in chunks of 64
+    /// equals `weight` of each found one and 0 for the others, bit for bit.
+    fn lanes_equal_weight(profile: &TrustProfile, impacts: impl Iterator<Item = f64>) {
+        let impacts: Vec<f64> = impacts.chain([f64::NAN, -0.5, 1.5, f64::INFINITY]).collect();
+        let found: Vec<bool> = (0..impacts.len()).map(|k| k % 7 != 3).collect();
+        for (s, f) in impacts.chunks(64).zip(found.chunks(64)) {
+            let mut weights = [f32::NAN; 64];
+            profile.weight_lanes(s, f, &mut weights);
+            for k in 0..s.len() {
+                let want = if f[k] { profile.weight(s[k]) } else { 0.0 };
+                assert_eq!(weights[k].to_bits(), want.to_bits(), "s {} found {}", s[k], f[k]);
             }
         }
     }

@@ -162,6 +162,34 @@ impl<T: Slot> RowOut<'_, T> {
         self.next += 1;
     }
 
+    /// [`Self::pixel`] with one sample for each of the next `found.len()` pixels, pixel k's tap `tap(k)`
+    /// where `found[k]`: the same slots and figures (the trust summed in the same order), without the
+    /// per-pixel branch on n or the figures' round trip through memory.
+    #[inline(always)]
+    pub(super) fn one_sample_pixels(&mut self, found: &[bool], tap: impl Fn(usize) -> Tap) {
+        let (x0, len, end) = (self.next, found.len(), self.extra.len() as u32);
+        let centres = &mut self.centres[x0..x0 + len];
+        let (subsamples, ends) = (&mut self.subsamples[x0..x0 + len], &mut self.ends[x0..x0 + len]);
+        let (mut valid, mut trusted) = (0usize, self.stats.trusted);
+        for (k, &f) in found.iter().enumerate() {
+            subsamples[k].write(1);
+            ends[k].write(end);
+            if f {
+                let t = tap(k);
+                centres[k].write(T::of(t));
+                valid += 1;
+                trusted += f64::from(t.weight);
+            } else {
+                centres[k].write(T::MISSING);
+            }
+        }
+        self.stats.valid += valid;
+        self.stats.samples += valid;
+        self.stats.trusted = trusted;
+        self.stats.largest = self.stats.largest.max(1);
+        self.next += len;
+    }
+
     /// The row, every pixel written.
     pub(super) fn finish(self) -> RowDone<T> {
         assert_eq!(self.next, self.centres.len(), "a map row left pixels unwritten");
@@ -252,7 +280,7 @@ fn map_stats(pixels: usize, rows: impl Iterator<Item = RowStats>) -> MapStats {
 pub(super) struct Sampler<'a> {
     pub(super) model: &'a DropModel,
     pub(super) view: &'a View,
-    input_size: (u32, u32),
+    pub(super) input_size: (u32, u32),
     pub(super) config: &'a MapConfig,
     pub(super) trust: TrustProfile,
 }
@@ -286,6 +314,12 @@ impl Sampler<'_> {
                 weight: self.trust.path_weight(path, hit.impact),
             },
         }
+    }
+
+    /// The square of the largest footprint, photo pixels, that the least samples per axis cover (a pinhole
+    /// profiled row's one-sample test against the scale bound times the view's pitch).
+    pub(super) fn one_sample_span2(&self) -> f64 {
+        (SAMPLE_SPAN * f64::from(self.config.supersample.max(1))).powi(2)
     }
 
     /// Samples per axis of an output pixel whose centre maps to `centre` with footprint `footprint`: one

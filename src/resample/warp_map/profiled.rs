@@ -5,9 +5,9 @@
 //! at the profile's nodes. A pinhole view's rows go in lanes of 64 pixels across vector registers
 //! (`ViewRays::pinhole_lanes`, `AngleProfile::locate_lanes`), other views' pixel by pixel.
 
-use super::build::{finite_or_one, RowDone, RowOut, Sampler, Slot, SAMPLE_SPAN};
+use super::build::{finite_or_one, RowDone, RowOut, Sampler, Slot};
 use super::Tap;
-use crate::drop::angle_profile::{Directions, Hits, ProfileHit, LANES};
+use crate::drop::angle_profile::{Directions, Hits, Lookups, ProfileHit, LANES};
 use crate::drop::AngleProfile;
 use crate::radiometry::Correction;
 use crate::resample::view_rays::ViewRays;
@@ -44,15 +44,69 @@ impl<'a> ProfiledMap<'a> {
         Tap { pos: hit.pixel, gain, weight: sampler.trust.weight(hit.impact) }
     }
 
-    /// [`Self::tap`] of lane `k` of `hits` (found, with `value` the transmittance at the lookup).
-    #[inline(always)]
-    fn lane_tap(&self, hits: &Hits, k: usize, sampler: &Sampler) -> Tap {
-        let gain = match &self.transmittance {
-            Some(_) => (1.0 / hits.value[k].max(self.min_transmittance)) as f32,
-            None => 1.0,
-        };
-        Tap { pos: DVec2::new(hits.x[k], hits.y[k]), gain, weight: sampler.trust.weight(hits.impact[k]) }
+    /// Per lane of the first `len` of `hits` (pitches² `pitch2`): whether it found a photo position,
+    /// whether its footprint needs the Jacobian (else the least samples: `!found` or the scale bound times
+    /// the pitch within the one-sample span, as [`Sampler::row_per_pixel`] decides), and its tap's gain and weight as
+    /// [`Self::tap`] makes them, across lanes, into `lanes`.
+    fn lane_taps(&self, hits: &Hits, pitch2: &[f64; LANES], len: usize, sampler: &Sampler, lanes: &mut LaneTaps) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, just checked.
+            unsafe { self.lane_taps_avx2(hits, pitch2, len, sampler, lanes) };
+            return;
+        }
+        self.lane_taps_portable(hits, pitch2, len, sampler, lanes);
     }
+
+    /// [`Self::lane_taps`] in four-lane AVX2 registers (the same operations, so the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn lane_taps_avx2(&self, hits: &Hits, pitch2: &[f64; LANES], len: usize, sampler: &Sampler, lanes: &mut LaneTaps) {
+        self.lane_taps_portable(hits, pitch2, len, sampler, lanes);
+    }
+
+    /// [`Self::lane_taps`] for any processor.
+    #[inline(always)]
+    // The lanes index several arrays in step (k is the pixel), which is what vectorises.
+    #[allow(clippy::needless_range_loop)]
+    fn lane_taps_portable(
+        &self,
+        hits: &Hits,
+        pitch2: &[f64; LANES],
+        len: usize,
+        sampler: &Sampler,
+        lanes: &mut LaneTaps,
+    ) {
+        let len = len.min(LANES);
+        let span2 = sampler.one_sample_span2();
+        let (w, h) = (f64::from(sampler.input_size.0) - 0.5, f64::from(sampler.input_size.1) - 0.5);
+        for k in 0..len {
+            // Sampler::inside, with `&` for `&&` (no branches).
+            let (x, y) = (hits.x[k], hits.y[k]);
+            let found = hits.found[k] & (x >= -0.5) & (y >= -0.5) & (x <= w) & (y <= h);
+            lanes.found[k] = found;
+            lanes.wide[k] = found & !(hits.px_per_rad[k] * hits.px_per_rad[k] * pitch2[k] <= span2);
+        }
+        if self.transmittance.is_some() {
+            for k in 0..len {
+                lanes.gain[k] = (1.0 / hits.value[k].max(self.min_transmittance)) as f32;
+            }
+        }
+        sampler.trust.weight_lanes(&hits.impact[..len], &lanes.found[..len], &mut lanes.weight[..len]);
+    }
+}
+
+/// [`ProfiledMap::lane_taps`]'s decisions and taps, one array per field.
+struct LaneTaps {
+    found: [bool; LANES],
+    wide: [bool; LANES],
+    gain: [f32; LANES],
+    weight: [f32; LANES],
+}
+
+impl LaneTaps {
+    /// Nothing found, gains 1 (the gain with no transmittance, which `lane_taps` then leaves).
+    const NONE: Self = Self { found: [false; LANES], wide: [false; LANES], gain: [1.0; LANES], weight: [0.0; LANES] };
 }
 
 impl Sampler<'_> {
@@ -82,24 +136,29 @@ impl Sampler<'_> {
     fn row_lanes<T: Slot>(&self, y: u32, fast: &ProfiledMap, rays: &ViewRays, mut out: RowOut<T>) -> RowDone<T> {
         let width = self.view.size().0 as usize;
         let least = self.config.supersample.max(1);
-        let span2 = (SAMPLE_SPAN * f64::from(least)).powi(2);
         let (mut dirs, mut pitch2, mut hits) = (Directions::ZERO, [0.0f64; LANES], Hits::NONE);
+        let (mut work, mut lanes) = (Lookups::NEW, LaneTaps::NONE);
         for x0 in (0..width).step_by(LANES) {
             let len = LANES.min(width - x0);
             if !rays.pinhole_lanes(x0, y, len, &mut dirs, &mut pitch2) {
                 return self.row_per_pixel(y, fast, rays, out);
             }
-            fast.profile.locate_lanes(&dirs, len, fast.transmittance.as_deref(), &mut hits);
+            fast.profile.locate_lanes(&dirs, len, fast.transmittance.as_deref(), &mut hits, &mut work);
+            fast.lane_taps(&hits, &pitch2, len, self, &mut lanes);
+            let tap =
+                |k: usize| Tap { pos: DVec2::new(hits.x[k], hits.y[k]), gain: lanes.gain[k], weight: lanes.weight[k] };
+            if least == 1 && !lanes.wide[..len].contains(&true) {
+                out.one_sample_pixels(&lanes.found[..len], tap);
+                continue;
+            }
             for k in 0..len {
                 let p = DVec2::new((x0 + k) as f64, f64::from(y));
-                let found = hits.found[k] && self.inside(DVec2::new(hits.x[k], hits.y[k]));
-                let n = if !found || hits.px_per_rad[k] * hits.px_per_rad[k] * pitch2[k] <= span2 {
-                    least
-                } else {
+                let n = if lanes.wide[k] {
                     self.footprint_samples(fast, rays, p, DVec3::new(dirs.x[k], dirs.y[k], dirs.z[k]))
+                } else {
+                    least
                 };
-                let sample = |q: DVec2| self.profiled_tap(fast, rays, q);
-                out.pixel(p, n, found.then(|| fast.lane_tap(&hits, k, self)), sample);
+                out.pixel(p, n, lanes.found[k].then(|| tap(k)), |q: DVec2| self.profiled_tap(fast, rays, q));
             }
         }
         out.finish()
@@ -121,8 +180,7 @@ impl Sampler<'_> {
     /// [`Self::row_profiled`] of any view, pixel by pixel.
     fn row_per_pixel<T: Slot>(&self, y: u32, fast: &ProfiledMap, rays: &ViewRays, mut out: RowOut<T>) -> RowDone<T> {
         let width = self.view.size().0;
-        let least = self.config.supersample.max(1);
-        let span2 = (SAMPLE_SPAN * f64::from(least)).powi(2);
+        let (least, span2) = (self.config.supersample.max(1), self.one_sample_span2());
         for x in 0..width {
             let p = DVec2::new(f64::from(x), f64::from(y));
             let look = rays.dir_and_pitch2(p);
