@@ -168,13 +168,18 @@ mod tests {
     use crate::drop::DropCircle;
     use crate::view::{Orientation, PerspectiveView};
 
-    #[test]
-    fn pinhole_rays_pitches_and_tangents_equal_the_views_own() {
+    /// The bundled sample's drop and a 100° view turned about all three axes, 300 × 200.
+    fn turned_view() -> (DropFrame, View) {
         let camera = Intrinsics::from_focal_px(3200.0, 640, 480, None).unwrap();
         let frame =
             DropFrame::from_circle(&DropCircle::new(DVec2::new(383.6, 207.5), 160.2).unwrap(), &camera).unwrap();
         let orientation = Orientation::from_degrees(40.0, -25.0, 10.0);
-        let view = View::Perspective(PerspectiveView::new(orientation, 100f64.to_radians(), 300, 200).unwrap());
+        (frame, View::Perspective(PerspectiveView::new(orientation, 100f64.to_radians(), 300, 200).unwrap()))
+    }
+
+    #[test]
+    fn pinhole_rays_pitches_and_tangents_equal_the_views_own() {
+        let (frame, view) = turned_view();
         let rays = ViewRays::new(&view, &frame);
         assert!(matches!(rays, ViewRays::Pinhole { .. }));
         for p in [DVec2::new(0.0, 0.0), DVec2::new(149.5, 99.5), DVec2::new(299.0, 17.25), DVec2::new(-3.0, 250.0)] {
@@ -192,11 +197,7 @@ mod tests {
 
     #[test]
     fn pinhole_lanes_are_each_pixels_own_direction_and_pitch_bit_for_bit() {
-        let camera = Intrinsics::from_focal_px(3200.0, 640, 480, None).unwrap();
-        let frame =
-            DropFrame::from_circle(&DropCircle::new(DVec2::new(383.6, 207.5), 160.2).unwrap(), &camera).unwrap();
-        let orientation = Orientation::from_degrees(40.0, -25.0, 10.0);
-        let view = View::Perspective(PerspectiveView::new(orientation, 100f64.to_radians(), 300, 200).unwrap());
+        let (frame, view) = turned_view();
         let rays = ViewRays::new(&view, &frame);
         let (m, centre, inv_focal) = rays.pinhole_terms().unwrap();
         for (x0, y, len) in [(0, 0, LANES), (64, 17, LANES), (256, 199, 44)] {
