@@ -138,6 +138,72 @@ fn a_close_camera_folds_the_centre_and_the_inverse_picks_the_outer_branch() {
     }
 }
 
+/// A drop `z` radii away, `off`° off the optical axis at azimuth `az`°, `r_px` pixels in radius, of index `ior`.
+fn model_at(z: f64, off: f64, az: f64, r_px: f64, ior: f64) -> (Intrinsics, DropFrame, PerspectiveModel) {
+    let frame = frame_at(z, off, az);
+    let camera = Intrinsics::from_focal_px(r_px / frame.beta.tan(), 3000, 2000, None).unwrap();
+    (camera, frame, PerspectiveModel::new(camera, frame, ior).unwrap())
+}
+
+/// Pixel (impact `s`, azimuth `phi`) → direction → pixel → direction: the direction comes back always (the pixel
+/// may be another one where the drop folds), and the pixel where the mapping is one-to-one.
+fn round_trips(
+    camera: &Intrinsics,
+    frame: &DropFrame,
+    model: PerspectiveModel,
+    s: f64,
+    phi: f64,
+) -> Result<(), TestCaseError> {
+    let (ior, r_px) = (model.ior, camera.fx * frame.beta.tan());
+    let folded = model.is_folded();
+    let model = DropModel::Perspective(model);
+    let pixel = pixel_at(camera, frame, s, phi);
+    let Ok(scene) = model.pixel_to_scene(pixel) else { return Ok(()) };
+    prop_assert!(scene.dir_cam.is_finite() && (scene.dir_cam.length() - 1.0).abs() < 1e-14);
+    let back = model.scene_to_pixel(scene.dir_cam);
+    prop_assert!(back.is_ok(), "{:?}", back);
+    let back = back.unwrap();
+    // Up to the rounding of the pixel coordinates (ε·|u|) times the scene angle per pixel, D0'(s)/r_px.
+    let again = model.pixel_to_scene(back.pixel);
+    prop_assert!(again.is_ok());
+    let again = again.unwrap();
+    let rounding_px = 8.0 * f64::EPSILON * back.pixel.abs().max_element().max(1.0);
+    let per_px = drop_undistort::optics::deflection_refraction_ds(back.impact.max(scene.impact), ior) / r_px;
+    let tol = 1e-12 + 4.0 * rounding_px * per_px;
+    if back.impact < 1.0 - 1e-9 {
+        let err = angle_between(again.dir_cam, scene.dir_cam);
+        prop_assert!(err < tol, "direction round trip {:.3e} > {:.3e}", err, tol);
+    }
+    // Pixel → direction → pixel, to ~1e-9 of the drop's radius.
+    if !folded {
+        let tol = 1e-9 * r_px + 4.0 * rounding_px;
+        prop_assert!((back.pixel - pixel).length() < tol, "{} -> {}", pixel, back.pixel);
+    }
+    Ok(())
+}
+
+/// Every pixel the inverse returns for the direction `theta` from the drop's axis (azimuth `phi`) must see it.
+fn every_pixel_sees(
+    camera: &Intrinsics,
+    frame: &DropFrame,
+    model: &PerspectiveModel,
+    theta: f64,
+    phi: f64,
+) -> Result<(), TestCaseError> {
+    let dir = frame.cam_from_drop * DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+    for hit in model.scene_to_pixels(dir).into_iter().flatten() {
+        let seen = model.pixel_to_scene(hit.pixel);
+        prop_assert!(seen.is_ok(), "{:?}", seen);
+        let seen = seen.unwrap();
+        let r_px = camera.fx * frame.beta.tan();
+        let per_px = drop_undistort::optics::deflection_refraction_ds(seen.impact, model.ior) / r_px + 1.0 / camera.fx;
+        let tol = 1e-10 + 64.0 * f64::EPSILON * hit.pixel.abs().max_element().max(1.0) * per_px;
+        let err = angle_between(seen.dir_cam, dir);
+        prop_assert!(err < tol.max(1e-9), "{:.3e} > {:.3e} at s {}", err, tol, seen.impact);
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
 
@@ -147,35 +213,8 @@ proptest! {
         log_z in (2.5f64).ln()..(1e6f64).ln(), ior in 1.0001f64..2.5,
         off in 0.0f64..60.0, az in 0.0f64..360.0, log_r in (2.0f64).ln()..(5000.0f64).ln(),
     ) {
-        // A camera whose focal length makes the drop `r_px` pixels in radius.
-        let frame = frame_at(log_z.exp(), off, az);
-        let r_px = log_r.exp();
-        let camera = Intrinsics::from_focal_px(r_px / frame.beta.tan(), 3000, 2000, None).unwrap();
-        let model = DropModel::Perspective(PerspectiveModel::new(camera, frame, ior).unwrap());
-        let pixel = pixel_at(&camera, &frame, s, phi);
-        let Ok(scene) = model.pixel_to_scene(pixel) else { return Ok(()) };
-        prop_assert!(scene.dir_cam.is_finite() && (scene.dir_cam.length() - 1.0).abs() < 1e-14);
-        let back = model.scene_to_pixel(scene.dir_cam);
-        prop_assert!(back.is_ok(), "{:?}", back);
-        let back = back.unwrap();
-        // Direction → pixel → direction holds always (the pixel may be another one where the drop folds),
-        // up to the rounding of the pixel coordinates (ε·|u|) times the scene angle per pixel, D0'(s)/r_px.
-        let again = model.pixel_to_scene(back.pixel);
-        prop_assert!(again.is_ok());
-        let again = again.unwrap();
-        let rounding_px = 8.0 * f64::EPSILON * back.pixel.abs().max_element().max(1.0);
-        let per_px = drop_undistort::optics::deflection_refraction_ds(back.impact.max(scene.impact), ior) / r_px;
-        let tol = 1e-12 + 4.0 * rounding_px * per_px;
-        if back.impact < 1.0 - 1e-9 {
-            let err = angle_between(again.dir_cam, scene.dir_cam);
-            prop_assert!(err < tol, "direction round trip {:.3e} > {:.3e}", err, tol);
-        }
-        // Pixel → direction → pixel holds where the mapping is one-to-one, to ~1e-9 of the drop's radius.
-        let folded = matches!(&model, DropModel::Perspective(m) if m.is_folded());
-        if !folded {
-            let tol = 1e-9 * r_px + 4.0 * rounding_px;
-            prop_assert!((back.pixel - pixel).length() < tol, "{} -> {}", pixel, back.pixel);
-        }
+        let (camera, frame, model) = model_at(log_z.exp(), off, az, log_r.exp(), ior);
+        round_trips(&camera, &frame, model, s, phi)?;
     }
 }
 
@@ -189,19 +228,29 @@ proptest! {
         theta in 0.0f64..1.6, phi in 0.0f64..std::f64::consts::TAU, log_z in (1.2f64).ln()..(1e4f64).ln(),
         ior in 1.0001f64..2.5, off in 0.0f64..40.0,
     ) {
-        let camera = Intrinsics::from_focal_px(2000.0, 3000, 2000, None).unwrap();
         let frame = frame_at(log_z.exp(), off, 30.0);
-        let model = PerspectiveModel::new(camera, frame, ior).unwrap();
-        let dir = frame.cam_from_drop * DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
-        for hit in model.scene_to_pixels(dir).into_iter().flatten() {
-            let seen = model.pixel_to_scene(hit.pixel);
-            prop_assert!(seen.is_ok(), "{:?}", seen);
-            let seen = seen.unwrap();
-            let r_px = camera.fx * frame.beta.tan();
-            let per_px = drop_undistort::optics::deflection_refraction_ds(seen.impact, ior) / r_px + 1.0 / camera.fx;
-            let tol = 1e-10 + 64.0 * f64::EPSILON * hit.pixel.abs().max_element().max(1.0) * per_px;
-            prop_assert!(angle_between(seen.dir_cam, dir) < tol.max(1e-9), "{:.3e} > {:.3e} at s {}", angle_between(seen.dir_cam, dir), tol, seen.impact);
-        }
+        let (camera, frame, model) = model_at(log_z.exp(), off, 30.0, 2000.0 * frame.beta.tan(), ior);
+        every_pixel_sees(&camera, &frame, &model, theta, phi)?;
+    }
+}
+
+proptest! {
+    // Cases on unfolded drops are drawn again (`prop_assume!`), so more rejections than the default allows.
+    #![proptest_config(ProptestConfig { cases: 1000, max_global_rejects: 100_000, ..ProptestConfig::default() })]
+
+    /// Where session 8's inverse failed by chance (a saved proptest case): directions and pixels within
+    /// 1e-16…1e-3 of the drop's axis on folded drops (a close camera, or μ → 1), where the side of the axis is
+    /// the difference of two nearly equal vectors and the outer branch turns it by a large angle.
+    #[test]
+    fn near_axial_directions_and_pixels_of_folded_drops_round_trip(
+        log_t in (1e-16f64).ln()..(1e-3f64).ln(), phi in 0.0f64..std::f64::consts::TAU,
+        log_z in (1.2f64).ln()..(4.0f64).ln(), ior in prop_oneof![1.0001f64..1.05, 1.05f64..2.5],
+        off in 0.0f64..60.0, az in 0.0f64..360.0, log_r in (2.0f64).ln()..(5000.0f64).ln(),
+    ) {
+        let (camera, frame, model) = model_at(log_z.exp(), off, az, log_r.exp(), ior);
+        prop_assume!(model.is_folded());
+        every_pixel_sees(&camera, &frame, &model, log_t.exp(), phi)?;
+        round_trips(&camera, &frame, model, log_t.exp(), phi)?;
     }
 }
 
