@@ -32,6 +32,20 @@
 //! gains, trust and clamping: a floor) is about 0.8× cv2 bilinear RGB8 on one thread, so map + resample
 //! ≤ 1.5× bilinear needs the map at ≲ 10 ms for 1024² (it is ~25 ms idle today).
 //!
+//! Where the command's time goes (step 1; callgrind instruction counts, load-independent, of the
+//! README-style command `drop-undistort examples/data/drop.png --center 383.6,207.5 --radius 160.2
+//! --focal-px 3200 --view 0,0 --size 1024x1024 --no-check --threads 1`, commit f5294dd): 523 M in all;
+//! the fused pass 299 M (57 %): building taps 175 M = 167 a pixel (`AngleProfile::locate_lanes` 87 M,
+//! `ProfiledMap::lane_taps` 31 M, `ViewRays::pinhole_lanes` 17 M, `row_profiled` itself 30 M, the trust
+//! 11 M), gathering 123 M = 118 a pixel; encoding 169 M (32 %: 102 M of it the per-pixel closure that
+//! turns linear light into 8-bit sRGB, 97 a pixel, more than the gather; deflate and filters 63 M);
+//! decoding 26 M (5 %; the photo's conversion to linear f32 6.5 M, 1.2 %); the drop's profile 28 M (5 %).
+//! perf on the same command (load 8–10) agrees: gather 17–19 %, `locate_lanes_avx2` 13–14 %, the sRGB
+//! closure 10–12 %. `benches/cv2_remap.py` at 08:39–08:47 (load 15, 2 threads): map 68.1 + resample
+//! 45.3 ms against cv2 bilinear RGB8 24.4 ms (4.64×), resample / INTER_CUBIC RGB8 0.70, on linear f32
+//! RGBA 1.02; one thread CPU: map 28.9 ms, apply 18.1 (f64 taps) / 12.7 ms (f32 taps) against cv2
+//! bilinear RGB8 9.36 ms (5.01×), INTER_CUBIC f32 RGBA 17.87 ms (1.01× f64 taps, 0.71× f32 taps).
+//!
 //! Also tried in `resample/bicubic_avx2.rs` and dropped: two texel rows per 256-bit register in apply's
 //! gather (bit-identical, 8 multiplies and 6 adds fewer per pixel, but 8 `vinsertf128` loads more):
 //! `map_cpu apply` f64 taps 19.1 / 20.8 ms against 23.1 / 17.9 ms for the old binary, f32 taps 19.3 / 19.1
