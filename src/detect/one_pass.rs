@@ -22,6 +22,10 @@ pub const MAX_SECTORS: usize = 64;
 const MIN_SECTORS: usize = 24;
 /// How far from the located rim the edge is searched, px: the coarse rim is within about a pixel.
 const SEARCH_PX: f64 = 1.5;
+/// How far a fit's circle may lie from its rim's mean circle, px, beyond a tenth of the radius: the fitted
+/// ellipse leaves the rim by at most [`SEARCH_PX`] plus that tenth, and 1.5 px cover the reported circle
+/// (the cone's) against the ellipse's mean circle.
+pub const MAX_MOVE_PX: f64 = SEARCH_PX + 1.5;
 /// The second pass's search, px, from the first pass's ellipse.
 const SECOND_SEARCH_PX: f64 = 1.0;
 /// Pixels used inside the edge, px (as `refine`'s sharp pass: the rim's compressed image of half the world

@@ -107,10 +107,16 @@ pub fn detect(image: &LinearImage, config: &DetectConfig) -> Vec<Detection> {
         .filter_map(|(c, _)| locate(image, c, &verifier))
         .collect();
     let groups = survivors(located);
-    let mut found: Vec<Detection> = groups
-        .par_iter()
-        .filter_map(|group| group.iter().take(TRIES_PER_DROP).find_map(|l| detection(image, l, config, &verifier)))
-        .collect();
+    let fit_group =
+        |group: &Vec<Located>| group.iter().take(TRIES_PER_DROP).find_map(|l| detection(image, l, config, &verifier));
+    // The verified drops first: a circle whose scene cannot be checked inside one of them is an image in
+    // that drop, which `distinct` leaves out whatever its fit, so it is not fitted.
+    let (verified, unverified): (Vec<&Vec<Located>>, Vec<&Vec<Located>>) =
+        groups.iter().partition(|g| g[0].correlation.is_some());
+    let mut found: Vec<Detection> = verified.into_par_iter().filter_map(fit_group).collect();
+    let inside: Vec<&Vec<Located>> =
+        unverified.into_iter().filter(|g| !found.iter().any(|d| holds_any_fit(d, &g[0]))).collect();
+    found.extend(inside.into_par_iter().filter_map(fit_group).collect::<Vec<_>>());
     found.sort_by(|a, b| b.score.total_cmp(&a.score));
     let mut kept = distinct(found);
     kept.truncate(config.max_drops);
@@ -220,6 +226,16 @@ fn survivors(mut located: Vec<Located>) -> Vec<Vec<Located>> {
 fn same_drop(a: &DropCircle, b: &DropCircle) -> bool {
     let (small, large) = (a.radius_px.min(b.radius_px), a.radius_px.max(b.radius_px));
     (a.center - b.center).length() < 0.5 * large && large < 1.5 * small
+}
+
+/// Whether the detection `d` leaves out any one-pass fit of the unverified rim `l` as a circle inside it
+/// (`distinct`): `d` scores more than an unverified drop can ([`UNVERIFIED_WEIGHT`]) and holds `l`'s circle
+/// grown by the farthest a fit may move from its rim ([`one_pass::MAX_MOVE_PX`] plus a tenth of the radius),
+/// so no fit of `l` is a different drop.
+fn holds_any_fit(d: &Detection, l: &Located) -> bool {
+    let reach = one_pass::MAX_MOVE_PX + 0.1 * l.circle.radius_px;
+    let grown = DropCircle { radius_px: l.circle.radius_px + reach, ..l.circle };
+    d.score > UNVERIFIED_WEIGHT && encloses(&d.refined.circle, &grown)
 }
 
 /// Whether `outer` holds `inner` (to 5 % of its radius) and is the larger.
