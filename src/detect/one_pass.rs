@@ -5,13 +5,19 @@
 //! frame holds dozens of drops, so `detect` fits each with this pass and refines only its best few fully.
 //!
 //! The pass assumes a sharp edge (σ = 0), as [`super::refine::check`] does, and measures at most
-//! [`MAX_SECTORS`] sectors of the rim.
+//! [`MAX_SECTORS`] sectors of the rim. With the camera known, two narrowing passes about the silhouette
+//! cone's ellipse ([`SPHERE_SEARCHES`]) give the circle, as `refine`'s sphere passes do.
 
+use super::cone::{silhouette_ellipse, ConeFit};
 use super::ellipse::Ellipse;
 use super::profile::{Band, SectorEdge};
-use super::refine::{self, edge_weights, report_circle, sector_of, Fit, RefineConfig, Refined, MIN_COVERAGE};
+use super::refine::{
+    self, circle_difference, edge_weights, report_circle, sector_of, Fit, RefineConfig, Refined, MIN_COVERAGE,
+};
+use crate::camera::Intrinsics;
 use crate::drop::DropCircle;
 use crate::image_buf::LinearImage;
+use crate::numeric::median;
 use glam::DVec2;
 use std::collections::BTreeSet;
 
@@ -23,9 +29,22 @@ const MIN_SECTORS: usize = 24;
 /// How far from the located rim the edge is searched, px: the coarse rim is within about a pixel.
 const SEARCH_PX: f64 = 1.5;
 /// How far a fit's circle may lie from its rim's mean circle, px, beyond a tenth of the radius: the fitted
-/// ellipse leaves the rim by at most [`SEARCH_PX`] plus that tenth, and 1.5 px cover the reported circle
-/// (the cone's) against the ellipse's mean circle.
-pub const MAX_MOVE_PX: f64 = SEARCH_PX + 1.5;
+/// ellipse leaves the rim by at most [`SEARCH_PX`] plus that tenth, the sphere's circle lies within
+/// [`SPHERE_AGREEMENT_PX`] of the ellipse's circle, and half a pixel covers the cone's circle against the
+/// ellipse's mean circle.
+pub const MAX_MOVE_PX: f64 = SEARCH_PX + SPHERE_AGREEMENT_PX + 0.5;
+/// Searches of the sphere's passes about the cone's ellipse, px, narrowing (as `refine`'s sphere passes, from
+/// a fit already within a few tenths): a sector whose edge settles farther from the cone, on the bright ring
+/// inside a faint rim, finds none there and drops out. Measured (`cargo run --release --example
+/// detect_errors`, median circle error on the frame seeds 11 / 23 / 7 / 3 and the benchmark's frame):
+/// without these passes 0.156 / 0.147 / 0.231 / 0.116 / 0.228 px; 0.5 alone 0.157 / 0.135 / 0.199 / 0.101 /
+/// 0.186; 0.5, 0.3 0.126 / 0.108 / 0.157 / 0.099 / 0.194; refine's 1.0, 0.5, 0.3, 0.3 0.135 / 0.083 / 0.162 /
+/// 0.114 / 0.179 at twice the cost.
+const SPHERE_SEARCHES: [f64; 2] = [0.5, 0.3];
+/// Sectors the sphere's passes measure at most (the cone has three parameters).
+const SPHERE_SECTORS: usize = 32;
+/// The sphere's circle replaces the ellipse's only within this many px of it (else a pass lost the rim).
+const SPHERE_AGREEMENT_PX: f64 = 1.0;
 /// The second pass's search, px, from the first pass's ellipse.
 const SECOND_SEARCH_PX: f64 = 1.0;
 /// Pixels used inside the edge, px (as `refine`'s sharp pass: the rim's compressed image of half the world
@@ -66,7 +85,16 @@ pub fn fit(image: &LinearImage, rim: &Ellipse, config: &RefineConfig) -> Option<
     let rms_px = refine::rms_distance(&ellipse, &used);
     let (centre, radius) = ellipse.mean_circle();
     let plain = DropCircle::new(centre, radius).ok()?;
-    let (circle, cone, difference) = report_circle(&ellipse, &used, config.camera.as_ref(), &plain).ok()?;
+    let (mut circle, mut cone, difference) = report_circle(&ellipse, &used, config.camera.as_ref(), &plain).ok()?;
+    if let (Some(camera), Some(start)) = (config.camera.as_ref(), cone) {
+        let stride = sectors.div_ceil(SPHERE_SECTORS);
+        let sphere = sphere_passes(image, start, camera, (sectors, stride), config.ior);
+        if let Some((c, fit)) = sphere.and_then(|fit| Some((fit.circle(camera)?, fit))) {
+            if circle_difference(&c, &circle) <= SPHERE_AGREEMENT_PX {
+                (circle, cone) = (c, Some(fit));
+            }
+        }
+    }
     Some(Refined {
         circle,
         ellipse,
@@ -130,4 +158,40 @@ fn outermost(mut ellipse: Ellipse, points: &[DVec2], weights: &[f64], mut keep: 
         (ellipse, keep) = (fitted, next);
     }
     (ellipse, keep)
+}
+
+/// The cone after edge passes about its ellipse at each of [`SPHERE_SEARCHES`] (every `stride`-th of
+/// `sectors`), each refitting the cone with the edges farther than 3.5 robust standard deviations from its
+/// ellipse left out (iterated); `None` when a pass finds fewer than 8 edges or the cone does not fit.
+fn sphere_passes(
+    image: &LinearImage,
+    mut cone: ConeFit,
+    camera: &Intrinsics,
+    sectors: (usize, usize),
+    ior: f64,
+) -> Option<ConeFit> {
+    for search in SPHERE_SEARCHES {
+        let shape = silhouette_ellipse(&cone.frame, camera)?;
+        let found = edges(image, &shape, sectors, search, ior);
+        if found.len() < 8 {
+            return None;
+        }
+        let points: Vec<DVec2> = found.iter().map(|e| e.point).collect();
+        let weights = edge_weights(&found);
+        let mut keep = vec![true; found.len()];
+        for _ in 0..4 {
+            let w: Vec<f64> = weights.iter().zip(&keep).map(|(w, k)| if *k { *w } else { 0.0 }).collect();
+            cone = ConeFit::fit(&points, &w, camera, &cone.circle(camera)?)?;
+            let e = silhouette_ellipse(&cone.frame, camera)?;
+            let residuals: Vec<f64> = points.iter().map(|p| e.signed_distance(*p).abs()).collect();
+            let kept = residuals.iter().zip(&keep).filter(|(_, k)| **k).map(|(r, _)| *r);
+            let limit = (3.5 * 1.4826 * median(kept).unwrap_or(0.0)).max(0.05);
+            let next: Vec<bool> = residuals.iter().map(|r| *r <= limit).collect();
+            if next == keep || next.iter().filter(|k| **k).count() < 8 {
+                break;
+            }
+            keep = next;
+        }
+    }
+    Some(cone)
 }
