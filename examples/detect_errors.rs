@@ -2,9 +2,10 @@
 //! of 3–30 px, 3 × 3 samples a pixel) on seeds 11 / 23 / 7 / 3 and the benchmark's 1920 × 1080 frame (32
 //! drops of 3–60 px, 2 × 2 samples, seed 11): centre and radius error of each found drop, its size and
 //! whether the one-pass fit or the full refinement gave it; then each frame's recall (drops ≥ 6 px),
-//! precision and median circle error, and the whole refinement's median from the same circles beside it.
+//! precision and median circle error; with `FULL=1` also the whole refinement's error from each detected
+//! circle and its median.
 //!
-//!     cargo run --release --example detect_errors [-- FRAME ...]   (FRAME: 11, 23, 7, 3, bench)
+//!     [FULL=1] cargo run --release --example detect_errors [-- FRAME ...]   (FRAME: 11, 23, 7, 3, bench)
 
 use drop_undistort::detect::synthetic::{rain_frame, Shot, SyntheticPhoto};
 use drop_undistort::detect::{detect, refine, DetectConfig, RefineConfig};
