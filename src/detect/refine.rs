@@ -129,13 +129,23 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
     let prior = camera
         .and_then(|c| DropFrame::from_circle(rough, c).ok().and_then(|f| silhouette_ellipse(&f, c)))
         .unwrap_or_else(|| Ellipse::circle(rough.center, rough.radius_px));
-    let ellipse = coarse::locate(image, &prior).ok_or_else(|| no_edge("no closed rim lines up"))?;
-    let sectors = sector_count(&ellipse);
-    let fit = robust_fit(&ellipse, &edges(image, &ellipse, (0.0, 2.5), sectors, ior))
+    let located = coarse::locate(image, &prior).ok_or_else(|| no_edge("no closed rim lines up"))?;
+    let sectors = sector_count(&located);
+    let first = robust_fit(&located, &edges(image, &located, (0.0, 2.5), sectors, ior))
         .ok_or_else(|| no_edge("too few edges"))?;
-    let blur = estimate_blur(image, &fit.0, sectors, ior);
-    let (ellipse, used, rejected) =
-        passes(image, fit, (blur, &[1.5, 1.0, 1.0, 1.0]), sectors, ior).ok_or_else(|| no_edge("too few edges"))?;
+    let blur = estimate_blur(image, &first.0, sectors, ior);
+    let setting = (blur, sectors, ior);
+    let mut best = free_first(image, first, camera, rough, setting);
+    let small = located.axes().1 < MAX_CONE_FIRST_RADIUS;
+    if let Some(c) = camera.filter(|_| small && best.as_ref().is_none_or(|b| b.score < RETRY_SCORE)) {
+        for start in [located, prior] {
+            let alternative = cone_first(image, &start, c, setting);
+            if alternative.as_ref().is_some_and(|a| best.as_ref().is_none_or(|b| a.score > b.score + SCORE_MARGIN)) {
+                best = alternative;
+            }
+        }
+    }
+    let Candidate { fit: (ellipse, used, rejected), sphere, .. } = best.ok_or_else(|| no_edge("too few edges"))?;
     let coverage = used.iter().map(|e| sector_of(e.theta, sectors)).collect::<std::collections::BTreeSet<_>>().len()
         as f64
         / sectors as f64;
@@ -148,8 +158,7 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
     // leave out sectors the free ellipse keeps, so their cone's ellipse differs from it by up to 1.1 px on
     // the bundled sample's sphere); the circle is the sphere passes' cone's.
     let (mut circle, mut cone, difference) = report_circle(&ellipse, &used, camera, rough)?;
-    if let Some((c, fit)) = camera.and_then(|c| sphere_circle(image, (&ellipse, &used), c, rough, (blur, sectors, ior)))
-    {
+    if let Some((c, fit)) = sphere {
         (circle, cone) = (c, Some(fit));
     }
     Ok(Refined {
@@ -249,6 +258,75 @@ fn passes(
     Some(fit)
 }
 
+/// One way through the passes: the free ellipse's fit, the sphere's circle and cone (with a camera), and how
+/// well the rim lines up under its final shape ([`rim_score`]).
+struct Candidate {
+    fit: Fit,
+    sphere: Option<(DropCircle, ConeFit)>,
+    score: f64,
+}
+
+/// Below this rim score of the free ellipse's way, the cone's way is tried too (from the located rim and
+/// from the rough circle), and kept when its score is higher by more than [`SCORE_MARGIN`].
+const RETRY_SCORE: f64 = 0.9;
+/// The margin of rim score the cone's way needs over the free ellipse's (two sectors of 32).
+const SCORE_MARGIN: f64 = 0.05;
+/// Only drops whose located rim's semi-minor axis is below this, px, try the cone's way: larger drops' ways
+/// agree (`stages` in `tests/refine.rs`, 20–100 px).
+const MAX_CONE_FIRST_RADIUS: f64 = 40.0;
+/// The searches of the cone's way from the located rim, px: three parameters from the start, the search
+/// narrowing as the cone settles.
+const CONE_FIRST_SEARCHES: [f64; 5] = [1.5, 1.0, 0.5, 0.3, 0.3];
+/// The search of [`rim_score`], px.
+const SCORE_SEARCH: f64 = 0.3;
+
+/// The free ellipse's way: its passes from the first fit, then (with a camera) the sphere's passes.
+fn free_first(
+    image: &LinearImage,
+    first: Fit,
+    camera: Option<&Intrinsics>,
+    rough: &DropCircle,
+    (blur, sectors, ior): (f64, usize, f64),
+) -> Option<Candidate> {
+    let fit = passes(image, first, (blur, &[1.5, 1.0, 1.0, 1.0]), sectors, ior)?;
+    let sphere = camera.and_then(|c| sphere_circle(image, (&fit.0, &fit.1), c, rough, (blur, sectors, ior)));
+    let shape = match (sphere, camera) {
+        (Some((_, cone)), Some(c)) => silhouette_ellipse(&cone.frame, c)?,
+        _ => fit.0,
+    };
+    let score = rim_score(image, &shape, (blur, sectors, ior));
+    Some(Candidate { fit, sphere, score })
+}
+
+/// The cone's way (a camera known): the sphere's passes straight from `start` (the located rim, or the
+/// rough circle's ellipse when the coarse stage went astray), three parameters where the free ellipse's five
+/// follow a ring inside a small drop's rim; the free ellipse then from narrow passes about the cone's
+/// ellipse.
+fn cone_first(
+    image: &LinearImage,
+    start: &Ellipse,
+    camera: &Intrinsics,
+    (blur, sectors, ior): (f64, usize, f64),
+) -> Option<Candidate> {
+    let (c, r) = start.mean_circle();
+    let frame = DropFrame::from_circle(&DropCircle::new(c, r).ok()?, camera).ok()?;
+    let start = ConeFit { frame, rms_rad: 0.0 };
+    let cone = cone_passes(image, start, camera, (blur, sectors, ior), &CONE_FIRST_SEARCHES)?;
+    let shape = silhouette_ellipse(&cone.frame, camera)?;
+    let fit = robust_fit(&shape, &edges(image, &shape, (blur, 1.0), sectors, ior))?;
+    let fit = passes(image, fit.clone(), (blur, &[0.5, 0.5]), sectors, ior).unwrap_or(fit);
+    let score = rim_score(image, &shape, (blur, sectors, ior));
+    Some(Candidate { fit, sphere: Some((cone.circle(camera)?, cone)), score })
+}
+
+/// The share of the rim's sectors (at least [`MIN_SPHERE_SECTORS`]) with a significant edge within
+/// ±[`SCORE_SEARCH`] px of `shape`: a fit on the silhouette finds it nearly everywhere, one settled on a
+/// ring inside it only where the ring is.
+fn rim_score(image: &LinearImage, shape: &Ellipse, (blur, sectors, ior): (f64, usize, f64)) -> f64 {
+    let n = sectors.max(MIN_SPHERE_SECTORS);
+    edges(image, shape, (blur, SCORE_SEARCH), n, ior).len() as f64 / n as f64
+}
+
 /// The circle of the convention, the cone and its ellipse's difference from the measured one.
 pub(super) fn report_circle(
     ellipse: &Ellipse,
@@ -299,19 +377,34 @@ fn sphere_circle(
     let points: Vec<DVec2> = used.iter().map(|e| e.point).collect();
     let (c, r) = ellipse.mean_circle();
     let start = DropCircle::new(c, r).ok()?;
-    let mut cone = ConeFit::fit(&points, &edge_weights(used), camera, &start)
+    let cone = ConeFit::fit(&points, &edge_weights(used), camera, &start)
         .or_else(|| ConeFit::fit(&points, &edge_weights(used), camera, rough))?;
-    for search in SPHERE_SEARCHES {
+    let cone = cone_passes(image, cone, camera, (blur, sectors, ior), &SPHERE_SEARCHES)?;
+    Some((cone.circle(camera)?, cone))
+}
+
+/// The sphere's edge passes from `cone` with the searches `searches` in turn (on at least
+/// [`MIN_SPHERE_SECTORS`] sectors), each fitting the cone with the outliers judged against its ellipse,
+/// until one moves the ellipse by less than 1e-4 px.
+fn cone_passes(
+    image: &LinearImage,
+    mut cone: ConeFit,
+    camera: &Intrinsics,
+    (blur, sectors, ior): (f64, usize, f64),
+    searches: &[f64],
+) -> Option<ConeFit> {
+    for &search in searches {
         let shape = silhouette_ellipse(&cone.frame, camera)?;
         let found = edges(image, &shape, (blur, search), sectors.max(MIN_SPHERE_SECTORS), ior);
-        let next = robust_cone_fit(&cone, &found, camera)?;
+        // Too few edges within a narrower search: the last cone stands.
+        let Some(next) = robust_cone_fit(&cone, &found, camera) else { break };
         let moved = silhouette_ellipse(&next.frame, camera)?.distance_to(&shape);
         cone = next;
         if moved < 1e-4 {
             break;
         }
     }
-    Some((cone.circle(camera)?, cone))
+    Some(cone)
 }
 
 /// The cone through `edges` with outliers left out (3.5 robust standard deviations of the distances from its
