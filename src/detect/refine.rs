@@ -269,8 +269,10 @@ struct Candidate {
 /// Below this rim score of the free ellipse's way, the cone's way is tried too (from the located rim and
 /// from the rough circle), and kept when its score is higher by more than [`SCORE_MARGIN`].
 const RETRY_SCORE: f64 = 0.9;
-/// The margin of rim score the cone's way needs over the free ellipse's (two sectors of 32).
-const SCORE_MARGIN: f64 = 0.05;
+/// The margin of rim score the cone's way needs over the free ellipse's (five sectors of 32): under noise
+/// and JPEG the scores scatter by a few sectors between ways that land equally near (0.05 let a noisy 16 px
+/// drop take a cone 0.29 px off over a free ellipse 0.06 px off).
+const SCORE_MARGIN: f64 = 0.15;
 /// Only drops whose located rim's semi-minor axis is below this, px, try the cone's way: larger drops' ways
 /// agree (`stages` in `tests/refine.rs`, 20–100 px).
 const MAX_CONE_FIRST_RADIUS: f64 = 40.0;
