@@ -43,7 +43,7 @@ pub(crate) fn polar(diameter_mm: f64) -> Polar {
     if diameter_mm < DIAMETERS_MM[0] {
         return Polar::Sphere { radius: 1.0 };
     }
-    Polar::Chebyshev { scale: 1.0, coeffs: coefficients(diameter_mm).to_vec() }
+    Polar::chebyshev(1.0, coefficients(diameter_mm).to_vec())
 }
 
 #[cfg(test)]

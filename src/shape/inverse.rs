@@ -72,27 +72,33 @@ pub struct DirectionTable {
     triangulation: DelaunayTriangulation<Sample, (), (), (), HierarchyHintGenerator<f64>>,
     /// The farthest chart radius any sample reaches, per azimuth bin (with its neighbours and the margin).
     reach: Vec<f64>,
+    /// The field's edge traced by the rim's samples, where it bounds every sample.
+    edge: Option<FieldEdge>,
 }
 
 impl DirectionTable {
-    /// Triangulates the samples (chart position, pixel); non-finite ones are skipped.
+    /// Triangulates the samples (chart position, pixel); non-finite ones are skipped. `rim`: the chart
+    /// positions of the outermost pixels that see through the drop, one per sampled azimuth (the field's
+    /// edge; empty for none).
     #[must_use]
-    pub fn new(samples: impl IntoIterator<Item = (DVec2, DVec2)>) -> Option<Self> {
+    pub fn new(samples: impl IntoIterator<Item = (DVec2, DVec2)>, rim: &[DVec2]) -> Option<Self> {
         let vertices: Vec<Sample> = samples
             .into_iter()
             .filter(|(c, p)| c.is_finite() && p.is_finite())
             .map(|(chart, pixel)| Sample { chart, pixel })
             .collect();
         let reach = reach_by_azimuth(vertices.iter().map(|v| v.chart));
+        let edge = FieldEdge::new(rim).filter(|e| vertices.iter().all(|v| !e.beyond(v.chart)));
         let triangulation = DelaunayTriangulation::bulk_load(vertices).ok()?;
-        (triangulation.num_vertices() >= 3).then_some(Self { triangulation, reach })
+        (triangulation.num_vertices() >= 3).then_some(Self { triangulation, reach, edge })
     }
 
     /// Whether chart position `chart` may be seen: within the farthest sample's reach in its azimuth (and
-    /// its neighbours', plus [`REACH_MARGIN`]). Farther out no sampled pixel sees it.
+    /// its neighbours', plus [`REACH_MARGIN`]), and not beyond the rim's edge (plus [`REACH_MARGIN`]) where
+    /// that bounds every sample. Farther out no sampled pixel sees it.
     #[must_use]
     pub fn within_reach(&self, chart: DVec2) -> bool {
-        chart.length() <= self.reach[azimuth_bin(chart)]
+        chart.length() <= self.reach[azimuth_bin(chart)] && !self.edge.as_ref().is_some_and(|e| e.beyond(chart))
     }
 
     /// The interpolated pixel at chart position `chart`; `None` outside the samples' convex hull.
@@ -123,6 +129,51 @@ impl DirectionTable {
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+}
+
+/// The field's edge in the chart: the polygon of the rim's samples in order of azimuth about the chart's
+/// origin (each azimuth meets it once). Between two rim samples the true edge bulges past the polygon's
+/// side by its sag, (side length)² × curvature / 8, a few 1e-5 of the radius for 256 azimuths; the edge
+/// is widened by [`REACH_MARGIN`].
+#[derive(Debug)]
+struct FieldEdge {
+    /// The rim's chart positions, by increasing azimuth in (−π, π].
+    corners: Vec<DVec2>,
+    /// Their azimuths.
+    azimuths: Vec<f64>,
+}
+
+/// The widest gap in azimuth between neighbouring rim samples for which their polygon stands for the edge.
+const EDGE_GAP: f64 = std::f64::consts::PI / 16.0;
+
+impl FieldEdge {
+    /// The polygon of `rim`; `None` for fewer than 16 finite points or a gap in azimuth wider than
+    /// [`EDGE_GAP`].
+    fn new(rim: &[DVec2]) -> Option<Self> {
+        let mut corners: Vec<(f64, DVec2)> =
+            rim.iter().filter(|c| c.is_finite() && c.length() > 0.0).map(|c| (c.y.atan2(c.x), *c)).collect();
+        if corners.len() < 16 {
+            return None;
+        }
+        corners.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (first, last) = (corners[0].0, corners[corners.len() - 1].0);
+        let widest = corners.windows(2).map(|w| w[1].0 - w[0].0).fold(first + std::f64::consts::TAU - last, f64::max);
+        (widest <= EDGE_GAP).then(|| Self {
+            azimuths: corners.iter().map(|c| c.0).collect(),
+            corners: corners.into_iter().map(|c| c.1).collect(),
+        })
+    }
+
+    /// Whether `chart` lies beyond the polygon by more than [`REACH_MARGIN`] of its radius there.
+    fn beyond(&self, chart: DVec2) -> bool {
+        let n = self.corners.len();
+        let k = self.azimuths.partition_point(|&a| a <= chart.y.atan2(chart.x));
+        let (a, b) = (self.corners[(k + n - 1) % n], self.corners[k % n]);
+        // The polygon's side from a to b meets the ray from the origin through `chart` at chart · ρ/|chart|:
+        // ρ = (a × b) / (û × (b − a)); outside when the chart's own cross product exceeds the side's.
+        let side = b - a;
+        chart.perp_dot(side) > a.perp_dot(b) * (1.0 + REACH_MARGIN)
     }
 }
 
@@ -192,13 +243,36 @@ mod tests {
         assert!((least - 2.0).abs() < 1e-15 && (most - 4.0).abs() < 1e-15);
     }
 
+    /// An elliptical field's rim in 256 azimuths: directions a little inside its edge are within reach and
+    /// 0.2 % beyond it are not (the bins' reach alone keeps up to a neighbour's radius); a sample beyond the
+    /// rim's polygon leaves the polygon out.
+    #[test]
+    fn the_rims_polygon_bounds_the_reach() {
+        let edge = |t: f64| DVec2::new(1.4 * t.cos(), 0.9 * t.sin());
+        let rim: Vec<DVec2> = (0..256).map(|k| edge(k as f64 / 256.0 * std::f64::consts::TAU)).collect();
+        let inside = |c: DVec2| -> Vec<(DVec2, DVec2)> { (1..=20).map(|k| (c * (k as f64 / 20.0), c)).collect() };
+        let samples: Vec<(DVec2, DVec2)> = rim.iter().flat_map(|c| inside(*c)).collect();
+        let table = DirectionTable::new(samples.clone(), &rim).unwrap();
+        let mut cut = 0;
+        for k in 0..1000 {
+            let e = edge(k as f64 * 0.006_283 + 0.001);
+            assert!(table.within_reach(e * 0.9995), "{e}");
+            cut += usize::from(table.reach[azimuth_bin(e)] >= e.length() * 1.002);
+            assert!(!table.within_reach(e * 1.002), "{e}");
+        }
+        assert!(cut > 300, "{cut} directions the polygon refuses beyond the bins' reach");
+        let mut beyond = samples;
+        beyond.push((DVec2::new(1.6, 0.0), DVec2::ZERO));
+        assert!(DirectionTable::new(beyond, &rim).unwrap().within_reach(DVec2::new(1.41, 0.01)));
+    }
+
     #[test]
     fn interpolation_reproduces_a_linear_map_and_refuses_outside() {
         let samples = (0..400).map(|k| {
             let c = DVec2::new((k % 20) as f64 * 0.1, (k / 20) as f64 * 0.1);
             (c, DVec2::new(3.0 * c.x - c.y + 1.0, 2.0 * c.y))
         });
-        let table = DirectionTable::new(samples).unwrap();
+        let table = DirectionTable::new(samples, &[]).unwrap();
         let p = table.pixel(DVec2::new(0.53, 1.21)).unwrap();
         assert!((p - DVec2::new(3.0 * 0.53 - 1.21 + 1.0, 2.42)).length() < 1e-12, "{p}");
         assert!(table.pixel(DVec2::new(-0.5, 0.5)).is_none());

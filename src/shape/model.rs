@@ -21,11 +21,11 @@ use super::inverse::{chart, pixels_per_radian, DirectionTable};
 use super::inverse_grid::{GridGuess, InverseGrid, NodeSample};
 use super::needle::Needle;
 use super::surface::ShapedDrop;
-use super::tracer::{trace_shaped, ShapedPath};
+use super::tracer::{refraction_path, RefractionPath};
 use crate::camera::Intrinsics;
 use crate::drop::{DropFrame, Miss, PixelSample, SceneSample};
 use crate::error::{Error, Result};
-use crate::optics::{reflectance_unpolarized, PathKind, Ray};
+use crate::optics::{reflectance_unpolarized, Ray};
 use crate::radiometry::PathRadiometry;
 use glam::{DMat2, DVec2, DVec3};
 use rayon::prelude::*;
@@ -105,10 +105,10 @@ impl ShapedDropModel {
         }
         let frame = DropFrame::from_sphere(drop.center, drop.radius)?;
         let forward = Forward { camera: &camera, drop: &drop, frame: &frame, ior };
-        let samples = forward.samples(sampling)?;
+        let (samples, rim) = forward.samples(sampling)?;
         let centre_density = forward.centre_density();
         let half_fov = samples.iter().map(|(c, _)| c.length()).fold(0.0, f64::max);
-        let inverse = DirectionTable::new(samples)
+        let inverse = DirectionTable::new(samples, &rim)
             .ok_or_else(|| Error::invalid("drop shape", &drop.profile.name, "too few pixels see through the drop"))?;
         let needle = Needle::on(&drop, f64::INFINITY);
         let inverse = Arc::new(inverse);
@@ -359,7 +359,7 @@ struct Seen {
     chart: DVec2,
     impact: f64,
     ray_dir: DVec3,
-    path: ShapedPath,
+    path: RefractionPath,
 }
 
 /// An inverse's answer: the pixel, its sin i, the trace it was found from (at the pixel, or at the grid's
@@ -487,25 +487,28 @@ impl Forward<'_> {
             .or_else(|| self.chart_jacobian(pixel, seen.chart));
         let least = jacobian.map_or(0.0, |j| pixels_per_radian(seen.chart, j).0);
         let relative = least / centre;
+        let (transmittance, transmittance_scalar) = seen.path.transfer(self.ior);
         PathRadiometry {
-            transmittance: seen.path.transfer,
-            transmittance_scalar: seen.path.transfer_scalar,
+            transmittance,
+            transmittance_scalar,
             reflectance: reflectance_unpolarized(impact, self.ior),
             relative_density: if relative.is_finite() { relative.clamp(0.0, 1.0) } else { 0.0 },
         }
     }
 
-    /// The exact refraction path of `pixel` (the needle ignored: the map's geometry stays smooth across it).
+    /// The exact refraction path of `pixel` (the needle ignored: the map's geometry stays smooth across it),
+    /// its geometry alone: the transfer is computed only for an answer's radiometry.
     fn seen(&self, pixel: DVec2) -> Option<Seen> {
         let ray = Ray { origin: DVec3::ZERO, dir: self.camera.ray_of_pixel(pixel) };
-        let path = trace_shaped(&ray, self.drop, self.ior, PathKind::Refraction)?;
+        let path = refraction_path(&ray, self.drop, self.ior)?;
         let impact = ray.dir.cross(path.entry_normal).length().min(1.0);
         Some(Seen { chart: chart(self.frame.drop_from_cam() * path.exit_dir), impact, ray_dir: ray.dir, path })
     }
 
     /// Forward samples (chart position, pixel) on rays about z_d: along each azimuth the rim is found by a
-    /// scan and bisection, then samples are spaced as sin(π/2 · k/n) of the rim's distance, plus two just inside it.
-    fn samples(&self, sampling: SamplingConfig) -> Result<Vec<(DVec2, DVec2)>> {
+    /// scan and bisection, then samples are spaced as sin(π/2 · k/n) of the rim's distance, plus two just inside it;
+    /// and the rim's chart positions (the last sample of each azimuth).
+    fn samples(&self, sampling: SamplingConfig) -> Result<(Vec<(DVec2, DVec2)>, Vec<DVec2>)> {
         let m = self.frame.cam_from_drop;
         let reach = (self.drop.bounding_radius() / self.drop.center.length()).asin().tan() * 1.01;
         let pixel_at = |rho: f64, t: f64| {
@@ -544,8 +547,9 @@ impl Forward<'_> {
         };
         let mut samples = vec![sees(0.0, 0.0).unwrap_or_default()];
         let rings: Vec<Vec<(DVec2, DVec2)>> = (0..sampling.azimuths).into_par_iter().map(along).collect();
+        let rim = rings.iter().filter_map(|ring| ring.last().map(|(c, _)| *c)).collect();
         samples.extend(rings.into_iter().flatten());
-        Ok(samples)
+        Ok((samples, rim))
     }
 }
 

@@ -13,10 +13,58 @@ pub(crate) enum Polar {
     Sphere { radius: f64 },
     /// ρ²/A² + ζ²/C² = 1 about its centre: r = (sin²θ/A² + cos²θ/C²)^(-1/2).
     Spheroid { inv_a2: f64, inv_c2: f64 },
-    /// r = scale (1 + Σ cₙ cos nθ) (Chuang & Beard's generalized Chebyshev form; cos nθ = Tₙ(cos θ)).
-    Chebyshev { scale: f64, coeffs: Vec<f64> },
+    /// r = scale (1 + Σ cₙ cos nθ) (Chuang & Beard's generalized Chebyshev form; cos nθ = Tₙ(cos θ)), made
+    /// by [`Polar::chebyshev`].
+    Chebyshev { scale: f64, coeffs: Vec<f64>, power: Option<PowerSeries> },
     /// Knots in θ with r and dr/dθ, and optionally a flat disc about θ = 0 (a needle's end).
     Table(PolarTable),
+}
+
+/// 1 + Σ cₙ Tₙ(x) in the power basis, with its derivative, for Estrin's scheme: a dependency chain of four
+/// multiply-adds instead of the recurrence's ten. Its rounding error is within ε Σ|aₖ| (7ε for a 4 mm
+/// raindrop, 26ε at 9 mm), Σ k|aₖ| for the slope: tested against the recurrence.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct PowerSeries {
+    value: [f64; 12],
+    slope: [f64; 12],
+}
+
+impl PowerSeries {
+    /// The series of 1 + Σ cₙ Tₙ(x), n < 12; `None` for more terms.
+    fn new(coeffs: &[f64]) -> Option<Self> {
+        if coeffs.len() > 12 {
+            return None;
+        }
+        // Tₙ in the power basis by Tₙ₊₁ = 2x Tₙ − Tₙ₋₁ (integer coefficients, exact).
+        let (mut prev, mut t) = ([0.0f64; 12], [0.0f64; 12]);
+        let mut value = [0.0; 12];
+        value[0] = 1.0;
+        for (n, c) in coeffs.iter().enumerate() {
+            let next: [f64; 12] = match n {
+                0 => std::array::from_fn(|k| if k == 0 { 1.0 } else { 0.0 }),
+                1 => std::array::from_fn(|k| if k == 1 { 1.0 } else { 0.0 }),
+                _ => std::array::from_fn(|k| if k == 0 { -prev[0] } else { 2.0 * t[k - 1] - prev[k] }),
+            };
+            (prev, t) = (t, next);
+            for (v, tk) in value.iter_mut().zip(&t) {
+                *v += c * tk;
+            }
+        }
+        let slope = std::array::from_fn(|k| if k < 11 { (k + 1) as f64 * value[k + 1] } else { 0.0 });
+        Some(Self { value, slope })
+    }
+
+    /// The series and its derivative at x.
+    fn eval(&self, x: f64) -> (f64, f64) {
+        let (x2, x4) = (x * x, x * x * (x * x));
+        let x8 = x4 * x4;
+        let estrin = |a: &[f64; 12]| {
+            let pair = |k: usize| a[k] + a[k + 1] * x;
+            let (q0, q1, q2) = (pair(0) + pair(2) * x2, pair(4) + pair(6) * x2, pair(8) + pair(10) * x2);
+            (q0 + q1 * x4) + q2 * x8
+        };
+        (estrin(&self.value), estrin(&self.slope))
+    }
 }
 
 /// Tabulated r(θ): knots strictly increasing in θ over [cap, π].
@@ -31,7 +79,8 @@ pub(crate) struct PolarTable {
 }
 
 impl Polar {
-    /// r and w = (dr/dθ)/sin θ at the direction with cos θ = `c`, sin θ = `s` (s ≥ 0).
+    /// r and w = (dr/dθ)/sin θ at the direction with cos θ = `c`, sin θ = `s` (s ≥ 0; any value where
+    /// [`Self::uses_sine`] is false).
     pub(crate) fn eval(&self, c: f64, s: f64) -> (f64, f64) {
         match self {
             Self::Sphere { radius } => (*radius, 0.0),
@@ -39,9 +88,24 @@ impl Polar {
                 let r = (s * s * inv_a2 + c * c * inv_c2).sqrt().recip();
                 (r, -r * r * r * c * (inv_a2 - inv_c2))
             }
-            Self::Chebyshev { scale, coeffs } => chebyshev(*scale, coeffs, c),
+            Self::Chebyshev { scale, power: Some(p), .. } => {
+                let (value, slope) = p.eval(c);
+                (scale * value, -scale * slope)
+            }
+            Self::Chebyshev { scale, coeffs, power: None } => chebyshev(*scale, coeffs, c),
             Self::Table(table) => table.eval(c, s),
         }
+    }
+
+    /// r = scale (1 + Σ cₙ Tₙ(cos θ)), evaluated in the power basis (Estrin's scheme) up to 12 terms.
+    pub(crate) fn chebyshev(scale: f64, coeffs: Vec<f64>) -> Self {
+        let power = PowerSeries::new(&coeffs);
+        Self::Chebyshev { scale, coeffs, power }
+    }
+
+    /// Whether [`Self::eval`] reads sin θ (the sphere and the Chebyshev series are functions of cos θ alone).
+    pub(crate) fn uses_sine(&self) -> bool {
+        matches!(self, Self::Spheroid { .. } | Self::Table(_))
     }
 
     /// The same shape scaled by `factor` about the star centre.
@@ -51,7 +115,9 @@ impl Polar {
             Self::Spheroid { inv_a2, inv_c2 } => {
                 Self::Spheroid { inv_a2: inv_a2 / (factor * factor), inv_c2: inv_c2 / (factor * factor) }
             }
-            Self::Chebyshev { scale, coeffs } => Self::Chebyshev { scale: scale * factor, coeffs: coeffs.clone() },
+            Self::Chebyshev { scale, coeffs, power } => {
+                Self::Chebyshev { scale: scale * factor, coeffs: coeffs.clone(), power: power.clone() }
+            }
             Self::Table(t) => Self::Table(PolarTable {
                 theta: t.theta.clone(),
                 r: t.r.iter().map(|r| r * factor).collect(),
@@ -70,7 +136,8 @@ impl Polar {
     }
 }
 
-/// r and w of the Chebyshev form by the recurrences of Tₙ and Uₙ: d(cos nθ)/dθ = −n sin θ Uₙ₋₁(cos θ).
+/// r and w of the Chebyshev form by the recurrences of Tₙ and Uₙ: d(cos nθ)/dθ = −n sin θ Uₙ₋₁(cos θ)
+/// (w = −scale dP/dx: d Tₙ/dx = n Uₙ₋₁).
 fn chebyshev(scale: f64, coeffs: &[f64], x: f64) -> (f64, f64) {
     let (mut t_prev, mut t) = (1.0, x);
     let (mut u_prev, mut u) = (0.0, 1.0);
@@ -142,7 +209,8 @@ mod tests {
     fn derivatives_match_finite_differences() {
         let forms = [
             Polar::Spheroid { inv_a2: 1.0 / 1.2f64.powi(2), inv_c2: 1.0 / 0.8f64.powi(2) },
-            Polar::Chebyshev { scale: 1.0, coeffs: vec![-0.05, 0.03, -0.12, 0.02, 0.01, -0.01] },
+            Polar::chebyshev(1.0, vec![-0.05, 0.03, -0.12, 0.02, 0.01, -0.01]),
+            Polar::Chebyshev { scale: 1.0, coeffs: vec![-0.05, 0.03, -0.12, 0.02, 0.01, -0.01], power: None },
         ];
         for polar in forms {
             for k in 1..100 {
@@ -151,6 +219,28 @@ mod tests {
                 let fd = (r_at(theta + 1e-6) - r_at(theta - 1e-6)) / 2e-6;
                 let (_, w) = polar.eval(theta.cos(), theta.sin());
                 assert!((w * theta.sin() - fd).abs() < 1e-8, "{polar:?} at θ = {theta}: {} vs {fd}", w * theta.sin());
+            }
+        }
+    }
+
+    /// The power basis (Estrin) against the recurrence over [−1, 1], for the raindrops of the table's
+    /// smallest, middle and largest sizes: r within scale · ε (2 Σ|aₖ| + 16), w within scale · ε
+    /// (2 Σ k|aₖ| + 64) (the two evaluations' rounding bounds).
+    #[test]
+    fn the_power_basis_matches_the_chebyshev_recurrence() {
+        for d in [1.0, 4.0, 9.0] {
+            let coeffs = crate::shape::chuang_beard::coefficients(d).to_vec();
+            let fast = Polar::chebyshev(1.3, coeffs.clone());
+            let Polar::Chebyshev { power: Some(p), .. } = &fast else { panic!("no power series") };
+            let sum = |a: &[f64; 12]| a.iter().map(|v| v.abs()).sum::<f64>();
+            let r_bound = 1.3 * f64::EPSILON * (2.0 * sum(&p.value) + 16.0);
+            let w_bound = 1.3 * f64::EPSILON * (2.0 * sum(&p.slope) + 64.0);
+            assert!(sum(&p.value) < 30.0, "{d} mm: Σ|aₖ| = {}", sum(&p.value));
+            for k in 0..=2000 {
+                let x = -1.0 + k as f64 / 1000.0;
+                let (r, w) = fast.eval(x, 0.0);
+                let (r0, w0) = chebyshev(1.3, &coeffs, x);
+                assert!((r - r0).abs() <= r_bound && (w - w0).abs() <= w_bound, "{d} mm, x {x}: {r} {r0}, {w} {w0}");
             }
         }
     }

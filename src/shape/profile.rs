@@ -129,6 +129,9 @@ pub struct Profile {
     pub(crate) star_height: f64,
     /// A radius about the star centre that contains the whole surface.
     pub(crate) bound: f64,
+    /// A radius about the star centre inside which every point is inside the drop (the least r, less
+    /// 1e-3 of it): a ray's search for the surface skips its chord of that sphere.
+    pub(crate) inner: f64,
     /// cos of the polar angle inside which the surface is a needle's end (> 1: none).
     pub(crate) cap_cos: f64,
     /// What the profile is, e.g. `raindrop:4`.
@@ -147,14 +150,18 @@ impl Profile {
         let (volume, moment) = volume_and_moment(&polar);
         let star_height = -moment / volume;
         let cap = polar.cap_theta();
-        let bound = (0..=2048)
+        let radii: Vec<f64> = (0..=2048)
             .map(|k| {
                 let t = k as f64 / 2048.0 * PI;
                 polar.eval(t.cos(), t.sin()).0
             })
-            .fold(0.0, f64::max);
+            .collect();
+        let bound = radii.iter().copied().fold(0.0, f64::max) * (1.0 + 1e-3) + 1e-9;
+        // NaN-proof: a profile whose least radius cannot be told skips nothing.
+        let inner = radii.iter().copied().fold(f64::INFINITY, f64::min) * (1.0 - 1e-3);
+        let inner = if inner > 0.0 && inner < bound { inner } else { 0.0 };
         let cap_cos = if cap > 0.0 { cap.cos() } else { 2.0 };
-        Self { polar, star_height, bound: bound * (1.0 + 1e-3) + 1e-9, cap_cos, name, natural_radius_mm }
+        Self { polar, star_height, bound, inner, cap_cos, name, natural_radius_mm }
     }
 
     /// Distance of the surface from the star centre at polar angle `theta` from k.
@@ -193,12 +200,14 @@ impl Profile {
         if !(len > 1e-300) {
             return (-self.polar.eval(1.0, 0.0).0, DVec3::ZERO);
         }
-        let dir = q / len;
+        let inv_len = len.recip();
+        let dir = q * inv_len;
         let c = dir.dot(k).clamp(-1.0, 1.0);
-        // Plain products: q is measured from the star centre (|q| ≈ 1), so nothing cancels here.
-        let s = dir.cross(k).length();
+        // Plain products: q is measured from the star centre (|q| ≈ 1), so nothing cancels here. A form of
+        // cos θ alone (the sphere, the Chebyshev series) is not given sin θ.
+        let s = if self.polar.uses_sine() { dir.cross(k).length() } else { 0.0 };
         let (r, w) = self.polar.eval(c, s);
-        (len - r, dir - (w / len) * (c * dir - k))
+        (len - r, dir - (w * inv_len) * (c * dir - k))
     }
 
     /// Whether the surface point at `q` (relative to the star centre) is the needle's end.

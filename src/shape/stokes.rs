@@ -50,6 +50,21 @@ fn amplitudes(cos_i: f64, m: f64) -> (Complex, Complex) {
     (rs, rp)
 }
 
+/// Whether an interface reflects totally, from its reflectances |rₛ|², |rₚ|² at incidence cosine `cos_i`
+/// for m = n₂/n₁: the test by which [`Light::at_interface`] refuses a transmitted branch.
+fn is_total((rs2, rp2): (f64, f64), cos_i: f64, m: f64) -> bool {
+    rs2 >= 1.0 - 1e-15 && rp2 >= 1.0 - 1e-15 && cos_i * cos_i < 1.0 - m * m
+}
+
+/// Whether light travelling along `dir` is transmitted through an interface with unit normal `normal`
+/// (either orientation) into a medium of relative index `m`: [`Light::at_interface`]'s test, without the
+/// light (for a trace that needs only the path's geometry).
+pub(crate) fn transmits(dir: DVec3, normal: DVec3, m: f64) -> bool {
+    let cos_i = dir.dot(normal).abs().min(1.0);
+    let (rs, rp) = amplitudes(cos_i, m);
+    !is_total((rs.0 * rs.0 + rs.1 * rs.1, rp.0 * rp.0 + rp.1 * rp.1), cos_i, m)
+}
+
 impl Light {
     /// Unpolarized light of intensity 1 along `dir`.
     pub(crate) fn unpolarized(dir: DVec3, polarization: Polarization) -> Self {
@@ -73,8 +88,7 @@ impl Light {
         let cos_i = dir.dot(normal).abs().min(1.0);
         let (rs, rp) = amplitudes(cos_i, m);
         let (rs2, rp2) = (rs.0 * rs.0 + rs.1 * rs.1, rp.0 * rp.0 + rp.1 * rp.1);
-        let total = rs2 >= 1.0 - 1e-15 && rp2 >= 1.0 - 1e-15 && cos_i * cos_i < 1.0 - m * m;
-        if branch == Branch::Transmitted && total {
+        if branch == Branch::Transmitted && is_total((rs2, rp2), cos_i, m) {
             return None;
         }
         let r = 0.5 * (rs2 + rp2);

@@ -5,8 +5,10 @@
 //! bounding sphere, the chord measured from the ray's closest approach to the star centre so that distant
 //! cameras lose no digits (as the sphere's stable intersection does). A crossing is bracketed where F
 //! changes sign, or where its slope F' = ∇F·d changes sign and the extremum between (found by bisecting F')
-//! crosses zero: a grazing ray that dips inside between two samples is not missed. The root is polished by
-//! Newton's method kept inside the bracket, and the normal is the exact gradient of F.
+//! crosses zero: a grazing ray that dips inside between two samples is not missed. The chord of the
+//! profile's inner sphere (radius below its least r, so all inside the drop) holds no crossing and is not
+//! sampled; the rest is sampled no coarser than the whole chord would be. The root is polished by Newton's
+//! method kept inside the bracket (from its regula-falsi point), and the normal is the exact gradient of F.
 
 use super::profile::Profile;
 use crate::optics::Ray;
@@ -15,6 +17,7 @@ use std::sync::Arc;
 
 /// Intervals the bounding chord is sampled in (F and F' at each end): a twelfth of at most 2.4 radii, finer
 /// than any feature of the profiles here; a single extremum within an interval is found from the slopes.
+/// The parts of the chord outside the inner sphere are sampled at this step or finer.
 const SAMPLES: usize = 12;
 
 /// A drop with a shape, placed in the camera frame (millimetres).
@@ -86,12 +89,16 @@ impl ShapedDrop {
         if along > 0.0 {
             return None;
         }
-        let tau = first_crossing(
-            |tau| self.signed_field(closest + tau * ray.dir, ray.dir, 1.0),
-            -half_chord,
-            half_chord,
-            None,
-        )?;
+        let step = 2.0 * half_chord / SAMPLES as f64;
+        // The inner sphere's chord is inside the drop: the entry lies before it, where G ≥ 0.
+        let inner = self.profile.inner;
+        let spans = if miss < inner {
+            let h = ((inner - miss) * (inner + miss)).sqrt();
+            [(-half_chord, -h), (0.0, 0.0)]
+        } else {
+            [(-half_chord, half_chord), (half_chord, half_chord)]
+        };
+        let tau = first_crossing(|tau| self.signed_field(closest + tau * ray.dir, ray.dir, 1.0), spans, step, None)?;
         let surface = self.surface_at(closest + tau * ray.dir);
         Some(EntryHit { t: (tau - along) * self.radius, surface })
     }
@@ -108,7 +115,18 @@ impl ShapedDrop {
         if !(start.1 < 0.0) {
             return None;
         }
-        let tau = first_crossing(|tau| self.signed_field(q0 + tau * dir, dir, -1.0), 0.0, end, Some(start.1))?;
+        // The chord of the inner sphere, when the ray crosses it ahead: inside, skipped.
+        let inner = self.profile.inner;
+        let disc_inner = b * b - (q0.length_squared() - inner * inner);
+        let root = disc_inner.max(0.0).sqrt();
+        let (t_in, t_out) = (-b - root, -b + root);
+        let spans = if disc_inner > 0.0 && t_in > 0.0 && t_out < end {
+            [(0.0, t_in), (t_out, end)]
+        } else {
+            [(0.0, end), (end, end)]
+        };
+        let g = |tau| self.signed_field(q0 + tau * dir, dir, -1.0);
+        let tau = first_crossing(g, spans, end / SAMPLES as f64, Some(start.1))?;
         Some(self.surface_at(q0 + tau * dir))
     }
 
@@ -124,40 +142,55 @@ impl ShapedDrop {
     }
 }
 
-/// The first τ in [lo, hi] where G (with its slope, from `g`) crosses from negative to positive. `start_slope`:
-/// the search starts on the surface (G(lo) = 0 up to rounding, counted as negative) with this slope (< 0).
-fn first_crossing(g: impl Fn(f64) -> (f64, f64), lo: f64, hi: f64, start_slope: Option<f64>) -> Option<f64> {
-    let step = (hi - lo) / SAMPLES as f64;
+/// The first τ in the spans [lo, hi] (in order; between them G < 0 is known) where G (with its slope, from
+/// `g`) crosses from negative to positive, each span sampled in equal intervals of at most `step`.
+/// `start_slope`: the search starts on the surface (G at the first span's lo is zero up to rounding, counted
+/// as negative) with this slope (< 0).
+fn first_crossing(
+    g: impl Fn(f64) -> (f64, f64),
+    spans: [(f64, f64); 2],
+    step: f64,
+    start_slope: Option<f64>,
+) -> Option<f64> {
     // On the surface G is zero up to rounding: count it as just below.
-    let mut a = (lo, start_slope.map_or_else(|| g(lo), |s| (-f64::MIN_POSITIVE, s)));
-    for k in 1..=SAMPLES {
-        let tb = if k == SAMPLES { hi } else { lo + step * k as f64 };
-        let b = (tb, g(tb));
-        if let Some(bracket) = bracket_in(&g, a, b) {
-            return Some(polish(&g, bracket));
+    let mut start = start_slope.map(|s| (-f64::MIN_POSITIVE, s));
+    for (lo, hi) in spans {
+        if !(hi > lo) {
+            continue;
         }
-        a = b;
+        // The whole chord in SAMPLES intervals exactly (rounding must not add one).
+        let n = (((hi - lo) / step - 1e-9).ceil() as usize).clamp(1, 16 * SAMPLES);
+        let h = (hi - lo) / n as f64;
+        let mut a = (lo, start.take().unwrap_or_else(|| g(lo)));
+        for k in 1..=n {
+            let tb = if k == n { hi } else { lo + h * k as f64 };
+            let b = (tb, g(tb));
+            if let Some(bracket) = bracket_in(&g, a, b) {
+                return Some(polish(&g, bracket));
+            }
+            a = b;
+        }
     }
     None
 }
 
-/// A bracket [τ₋, τ₊] (G < 0 at τ₋, G ≥ 0 at τ₊) of the first crossing in [a, b], G(a) < 0, if there is one.
+/// A bracket (τ₋, G(τ₋) < 0), (τ₊, G(τ₊) ≥ 0) of the first crossing in [a, b], G(a) < 0, if there is one.
 fn bracket_in(
     g: &impl Fn(f64) -> (f64, f64),
     a: (f64, (f64, f64)),
     (tb, (gb, sb)): (f64, (f64, f64)),
-) -> Option<(f64, f64)> {
+) -> Option<((f64, f64), (f64, f64))> {
     if gb >= 0.0 {
-        return Some((a.0, tb));
+        return Some(((a.0, a.1 .0), (tb, gb)));
     }
     // Both ends below zero: a maximum inside (slope + → −) may poke above it (a grazing ray).
     if a.1 .1 > 0.0 && sb < 0.0 {
-        return peak_above_zero(g, (a.0, a.1 .1), (tb, sb)).map(|tm| (a.0, tm));
+        return peak_above_zero(g, (a.0, a.1 .1), (tb, sb)).map(|top| ((a.0, a.1 .0), top));
     }
     None
 }
 
-/// A point of [a, b] where G ≥ 0, if G's maximum there (where its slope, + at a and − at b, changes sign)
+/// A point of [a, b] where G ≥ 0, with G there, if G's maximum there (where its slope, + at a and − at b, changes sign)
 /// reaches zero. The slope's sign change is bracketed by the Illinois variant of regula falsi (superlinear,
 /// the bracket always shrinking) down to the last bit, as bisection would find it; the search stops early
 /// at the first point with G ≥ 0.
@@ -165,7 +198,7 @@ fn peak_above_zero(
     g: &impl Fn(f64) -> (f64, f64),
     (mut a, mut sa): (f64, f64),
     (mut b, mut sb): (f64, f64),
-) -> Option<f64> {
+) -> Option<(f64, f64)> {
     // Which end was kept last (−1: a, +1: b): kept twice, its slope is halved (Illinois).
     let mut kept = 0i8;
     for _ in 0..200 {
@@ -178,7 +211,7 @@ fn peak_above_zero(
         }
         let (gm, sm) = g(m);
         if gm >= 0.0 {
-            return Some(m);
+            return Some((m, gm));
         }
         if sm > 0.0 {
             (a, sa) = (m, sm);
@@ -200,9 +233,13 @@ fn peak_above_zero(
 }
 
 /// Newton's method on G kept inside the bracket, bisecting whenever a step would leave it; stops when the
-/// bracket is a few ulps wide, a Newton step is down to rounding, or G is exactly zero.
-fn polish(g: &impl Fn(f64) -> (f64, f64), (mut neg, mut pos): (f64, f64)) -> f64 {
-    let mut t = 0.5 * (neg + pos);
+/// bracket is a few ulps wide, a Newton step is down to rounding, or G is exactly zero. It starts at the
+/// bracket's regula-falsi point, kept within its middle nine tenths (one end's G may be a stand-in for
+/// zero: the search's start on the surface).
+fn polish(g: &impl Fn(f64) -> (f64, f64), ((mut neg, g_neg), (mut pos, g_pos)): ((f64, f64), (f64, f64))) -> f64 {
+    let width = pos - neg;
+    let falsi = neg + width * (g_neg / (g_neg - g_pos));
+    let mut t = if falsi.is_finite() { falsi.clamp(neg + 0.05 * width, pos - 0.05 * width) } else { 0.5 * (neg + pos) };
     for _ in 0..100 {
         let (v, slope) = g(t);
         if v == 0.0 {

@@ -345,3 +345,43 @@ fn a_measured_profile_reproduces_the_shape_it_was_measured_from() {
         assert_close(measured.star_radius(theta), want.star_radius(theta), 1e-5, &format!("r at θ = {theta:.3}"));
     }
 }
+
+/// The map's geometry-only refraction path is `trace_shaped`'s `Refraction` path bit for bit (entry,
+/// exit, direction; the transfer computed afterwards equal too), and refused where it is refused; and every
+/// point of each shape's inner sphere (whose chord the searches skip) is inside the drop.
+#[test]
+fn the_geometry_only_refraction_path_is_the_traced_one_bit_for_bit() {
+    use crate::shape::tracer::refraction_path;
+    let shapes = [
+        Shape::Raindrop { diameter_mm: Some(4.0) },
+        Shape::Raindrop { diameter_mm: Some(8.0) },
+        Shape::Spheroid { q: 0.6 },
+        Shape::Pendant { bond: 0.3, needle: Some(0.5) },
+    ];
+    for shape in shapes {
+        let drop = drop_of(&shape, 2.0, DVec3::new(0.5, -0.3, 20.0), DVec3::new(0.3, -1.0, 0.4));
+        let (mut paths, mut refused) = (0, 0);
+        for k in 0..400 {
+            let t = k as f64 * 2.399_963;
+            let offset = 2.6 * (k as f64 / 400.0).sqrt() * DVec3::new(t.cos(), t.sin(), 0.0);
+            let ray = Ray { origin: DVec3::ZERO, dir: (drop.center + offset).normalize() };
+            let traced = trace_shaped(&ray, &drop, 1.333, PathKind::Refraction);
+            let geometry = refraction_path(&ray, &drop, 1.333);
+            assert_eq!(traced.is_some(), geometry.is_some(), "{} ray {k}", drop.profile.name);
+            let (Some(a), Some(b)) = (traced, geometry) else {
+                refused += 1;
+                continue;
+            };
+            assert_eq!((a.entry, a.entry_normal, a.exit, a.exit_dir), (b.entry, b.entry_normal, b.exit, b.exit_dir));
+            assert_eq!((a.transfer, a.transfer_scalar), b.transfer(1.333));
+            paths += 1;
+        }
+        assert!(paths > 150 && refused > 20, "{}: {paths} paths, {refused} refused", drop.profile.name);
+        let p = &drop.profile;
+        assert!(p.inner > 0.5 && p.inner < p.bound, "{}: inner {}", p.name, p.inner);
+        for k in 0..=4000 {
+            let theta = k as f64 / 4000.0 * PI;
+            assert!(p.star_radius(theta) > p.inner, "{} at θ {theta}", p.name);
+        }
+    }
+}

@@ -6,7 +6,7 @@
 //! Unlike a sphere, a shaped drop can trap light by total internal reflection, and a pendant drop loses the
 //! light that reaches its needle's end: [`Budget`] says where the light went that no path carries out.
 
-use super::stokes::{Branch, Light};
+use super::stokes::{transmits, Branch, Light};
 use super::surface::{ShapedDrop, SurfaceHit};
 use crate::optics::{reflect, refract, PathKind, Polarization, Ray};
 use glam::DVec3;
@@ -138,6 +138,69 @@ pub fn trace_shaped(ray: &Ray, drop: &ShapedDrop, ior: f64, kind: PathKind) -> O
         }
     })?;
     found
+}
+
+/// The geometry of a camera ray's refraction path through a shaped drop, without its light: the same
+/// path as [`trace_shaped`]'s `Refraction` to the bit, its transfer computed only when asked
+/// ([`RefractionPath::transfer`]; the polarized transfer is most of a trace's cost that the map's Newton
+/// steps and the inverse's nodes do not need).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct RefractionPath {
+    /// The camera ray's unit direction.
+    pub ray_dir: DVec3,
+    /// Entry point (camera frame, mm).
+    pub entry: DVec3,
+    /// Outward unit normal at the entry point.
+    pub entry_normal: DVec3,
+    /// Unit direction inside the drop.
+    pub inside_dir: DVec3,
+    /// Where the ray leaves towards the scene.
+    pub exit: DVec3,
+    /// Outward unit normal at the exit point.
+    pub exit_normal: DVec3,
+    /// Unit direction of the ray leaving towards the scene.
+    pub exit_dir: DVec3,
+}
+
+impl RefractionPath {
+    /// The path's transfer for unpolarized light, exact (s and p across the two planes of incidence) and
+    /// with the unpolarized reflectance at both interfaces: [`trace_shaped`]'s `transfer` and
+    /// `transfer_scalar` of the same path, bit for bit.
+    #[must_use]
+    pub fn transfer(&self, ior: f64) -> (f64, f64) {
+        let light = Light::unpolarized(self.ray_dir, Polarization::Exact);
+        let leaving = light
+            .at_interface(self.ray_dir, self.entry_normal, ior, Branch::Transmitted)
+            .and_then(|inside| inside.at_interface(self.inside_dir, self.exit_normal, 1.0 / ior, Branch::Transmitted));
+        leaving.map_or((0.0, 0.0), |l| (l.intensity(), l.scalar_intensity()))
+    }
+}
+
+/// The refraction path of `ray` through `drop` (index `ior`), its geometry alone: `None` where
+/// [`trace_shaped`] finds no `Refraction` path (a miss, the needle's end, total internal reflection).
+#[must_use]
+pub(crate) fn refraction_path(ray: &Ray, drop: &ShapedDrop, ior: f64) -> Option<RefractionPath> {
+    let hit = drop.intersect(ray)?;
+    if hit.surface.on_cap {
+        return None;
+    }
+    let entry_normal = hit.surface.normal;
+    // From outside into water nothing reflects totally: only the far side's test is needed.
+    let inside_dir = refract(ray.dir, entry_normal, 1.0 / ior)?.normalize();
+    let far = drop.exit(&hit.surface, inside_dir)?;
+    if far.on_cap || !transmits(inside_dir, far.normal, 1.0 / ior) {
+        return None;
+    }
+    let out = refract(inside_dir, -far.normal, ior)?;
+    Some(RefractionPath {
+        ray_dir: ray.dir,
+        entry: drop.point(&hit.surface),
+        entry_normal,
+        inside_dir,
+        exit: drop.point(&far),
+        exit_normal: far.normal,
+        exit_dir: out.normalize(),
+    })
 }
 
 /// The surface point and normal where a ray inside the drop at `from` along `dir` meets the far side, as a
