@@ -412,6 +412,9 @@ impl ForwardMap {
     }
 }
 
+/// A forward sample: (chart position, pixel).
+type ForwardSample = (DVec2, DVec2);
+
 /// What the forward map needs: the camera, the drop, its frame and index.
 struct Forward<'a> {
     camera: &'a Intrinsics,
@@ -508,7 +511,7 @@ impl Forward<'_> {
     /// Forward samples (chart position, pixel) on rays about z_d: along each azimuth the rim is found by a
     /// scan and bisection, then samples are spaced as sin(π/2 · k/n) of the rim's distance, plus two just inside it;
     /// and the rim's chart positions (the last sample of each azimuth).
-    fn samples(&self, sampling: SamplingConfig) -> Result<(Vec<(DVec2, DVec2)>, Vec<DVec2>)> {
+    fn samples(&self, sampling: SamplingConfig) -> Result<(Vec<ForwardSample>, Vec<DVec2>)> {
         let m = self.frame.cam_from_drop;
         let reach = (self.drop.bounding_radius() / self.drop.center.length()).asin().tan() * 1.01;
         let pixel_at = |rho: f64, t: f64| {
