@@ -12,12 +12,12 @@ use super::cone::{silhouette_ellipse, ConeFit};
 use super::ellipse::Ellipse;
 use super::profile::{Band, SectorEdge};
 use super::refine::{
-    self, circle_difference, edge_weights, report_circle, sector_of, Fit, RefineConfig, Refined, MIN_COVERAGE,
+    self, circle_difference, edge_weights, report_circle, robust_cone_fit, sector_of, Fit, RefineConfig, Refined,
+    MIN_COVERAGE,
 };
 use crate::camera::Intrinsics;
 use crate::drop::DropCircle;
 use crate::image_buf::LinearImage;
-use crate::numeric::median;
 use glam::DVec2;
 use std::collections::BTreeSet;
 
@@ -161,8 +161,8 @@ fn outermost(mut ellipse: Ellipse, points: &[DVec2], weights: &[f64], mut keep: 
 }
 
 /// The cone after edge passes about its ellipse at each of [`SPHERE_SEARCHES`] (every `stride`-th of
-/// `sectors`), each refitting the cone with the edges farther than 3.5 robust standard deviations from its
-/// ellipse left out (iterated); `None` when a pass finds fewer than 8 edges or the cone does not fit.
+/// `sectors`), each refitting the cone with the outliers left out (`refine`'s robust cone fit); `None` when a
+/// pass keeps fewer than 8 edges or the cone does not fit.
 fn sphere_passes(
     image: &LinearImage,
     mut cone: ConeFit,
@@ -173,25 +173,7 @@ fn sphere_passes(
     for search in SPHERE_SEARCHES {
         let shape = silhouette_ellipse(&cone.frame, camera)?;
         let found = edges(image, &shape, sectors, search, ior);
-        if found.len() < 8 {
-            return None;
-        }
-        let points: Vec<DVec2> = found.iter().map(|e| e.point).collect();
-        let weights = edge_weights(&found);
-        let mut keep = vec![true; found.len()];
-        for _ in 0..4 {
-            let w: Vec<f64> = weights.iter().zip(&keep).map(|(w, k)| if *k { *w } else { 0.0 }).collect();
-            cone = ConeFit::fit(&points, &w, camera, &cone.circle(camera)?)?;
-            let e = silhouette_ellipse(&cone.frame, camera)?;
-            let residuals: Vec<f64> = points.iter().map(|p| e.signed_distance(*p).abs()).collect();
-            let kept = residuals.iter().zip(&keep).filter(|(_, k)| **k).map(|(r, _)| *r);
-            let limit = (3.5 * 1.4826 * median(kept).unwrap_or(0.0)).max(0.05);
-            let next: Vec<bool> = residuals.iter().map(|r| *r <= limit).collect();
-            if next == keep || next.iter().filter(|k| **k).count() < 8 {
-                break;
-            }
-            keep = next;
-        }
+        cone = robust_cone_fit(&cone, &found, camera)?;
     }
     Some(cone)
 }

@@ -411,7 +411,7 @@ fn cone_passes(
 
 /// The cone through `edges` with outliers left out (3.5 robust standard deviations of the distances from its
 /// ellipse, iterated), from `start`; `None` with fewer than 8 edges.
-fn robust_cone_fit(start: &ConeFit, edges: &[SectorEdge], camera: &Intrinsics) -> Option<ConeFit> {
+pub(super) fn robust_cone_fit(start: &ConeFit, edges: &[SectorEdge], camera: &Intrinsics) -> Option<ConeFit> {
     let fit = |cone: &ConeFit, points: &[DVec2], w: &[f64]| {
         let next = ConeFit::fit(points, w, camera, &cone.circle(camera)?)?;
         Some((next, silhouette_ellipse(&next.frame, camera)?))
