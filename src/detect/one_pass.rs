@@ -37,7 +37,8 @@ pub const MAX_MOVE_PX: f64 = SEARCH_PX + SPHERE_AGREEMENT_PX + 0.5;
 /// a fit already within a few tenths): a sector whose edge settles farther from the cone, on the bright ring
 /// inside a faint rim, finds none there and drops out. Measured (`cargo run --release --example
 /// detect_errors`, median circle error on the frame seeds 11 / 23 / 7 / 3 and the benchmark's frame):
-/// without these passes 0.156 / 0.147 / 0.231 / 0.116 / 0.228 px; 0.5 alone 0.157 / 0.135 / 0.199 / 0.101 /
+/// without these passes 0.156 / 0.147 / 0.231 / 0.116 / 0.228 px; with them on the kept drops ([`polish`])
+/// 0.126 / 0.128 / 0.137 / 0.082 / 0.194. On every candidate's fit: 0.5 alone 0.157 / 0.135 / 0.199 / 0.101 /
 /// 0.186; 0.5, 0.3 0.126 / 0.108 / 0.157 / 0.099 / 0.194; refine's 1.0, 0.5, 0.3, 0.3 0.135 / 0.083 / 0.162 /
 /// 0.114 / 0.179 at twice the cost.
 const SPHERE_SEARCHES: [f64; 2] = [0.5, 0.3];
@@ -85,16 +86,7 @@ pub fn fit(image: &LinearImage, rim: &Ellipse, config: &RefineConfig) -> Option<
     let rms_px = refine::rms_distance(&ellipse, &used);
     let (centre, radius) = ellipse.mean_circle();
     let plain = DropCircle::new(centre, radius).ok()?;
-    let (mut circle, mut cone, difference) = report_circle(&ellipse, &used, config.camera.as_ref(), &plain).ok()?;
-    if let (Some(camera), Some(start)) = (config.camera.as_ref(), cone) {
-        let stride = sectors.div_ceil(SPHERE_SECTORS);
-        let sphere = sphere_passes(image, start, camera, (sectors, stride), config.ior);
-        if let Some((c, fit)) = sphere.and_then(|fit| Some((fit.circle(camera)?, fit))) {
-            if circle_difference(&c, &circle) <= SPHERE_AGREEMENT_PX {
-                (circle, cone) = (c, Some(fit));
-            }
-        }
-    }
+    let (circle, cone, difference) = report_circle(&ellipse, &used, config.camera.as_ref(), &plain).ok()?;
     Some(Refined {
         circle,
         ellipse,
@@ -105,6 +97,23 @@ pub fn fit(image: &LinearImage, rim: &Ellipse, config: &RefineConfig) -> Option<
         coverage,
         blur_sigma_px: 0.0,
         cone_ellipse_difference_px: difference,
+    })
+}
+
+/// `fitted` with its circle from the sphere's passes about its cone's ellipse ([`SPHERE_SEARCHES`]); `None`
+/// without a camera or a cone, when a pass finds too few edges, or when the circle moves by more than
+/// [`SPHERE_AGREEMENT_PX`] (a pass lost the rim). `detect` polishes only the drops it keeps: its candidates'
+/// fits outnumber them ten to one.
+#[must_use]
+pub fn polish(image: &LinearImage, fitted: &Refined, config: &RefineConfig) -> Option<Refined> {
+    let (camera, start) = (config.camera.as_ref()?, fitted.cone?);
+    let sectors = sector_count(&fitted.ellipse);
+    let cone = sphere_passes(image, start, camera, (sectors, sectors.div_ceil(SPHERE_SECTORS)), config.ior)?;
+    let circle = cone.circle(camera)?;
+    (circle_difference(&circle, &fitted.circle) <= SPHERE_AGREEMENT_PX).then(|| Refined {
+        circle,
+        cone: Some(cone),
+        ..fitted.clone()
     })
 }
 

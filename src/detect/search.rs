@@ -120,6 +120,7 @@ pub fn detect(image: &LinearImage, config: &DetectConfig) -> Vec<Detection> {
     found.sort_by(|a, b| b.score.total_cmp(&a.score));
     let mut kept = distinct(found);
     kept.truncate(config.max_drops);
+    kept.par_iter_mut().for_each(|d| polish(image, d, config, &verifier));
     let full = config.full_refines.min(kept.len());
     kept[..full].par_iter_mut().for_each(|d| refine_fully(image, d, config, &verifier));
     kept.sort_by(|a, b| b.score.total_cmp(&a.score));
@@ -140,6 +141,15 @@ fn distinct(found: Vec<Detection>) -> Vec<Detection> {
         |d: &Detection| kept.iter().any(|k| encloses(&k.refined.circle, &d.refined.circle) && k.score >= 0.5 * d.score);
     let drop_out: Vec<bool> = kept.iter().map(enclosed).collect();
     kept.into_iter().zip(drop_out).filter(|(_, out)| !out).map(|(d, _)| d).collect()
+}
+
+/// `d` with its circle from the sphere's passes ([`one_pass::polish`]), rescored; unchanged when they fail or
+/// it is no drop.
+fn polish(image: &LinearImage, d: &mut Detection, config: &DetectConfig, verifier: &Verifier) {
+    let Some(polished) = one_pass::polish(image, &d.refined, &config.refine) else { return };
+    if let Some(p) = scored(polished, false, config, verifier) {
+        *d = p;
+    }
 }
 
 /// `d` refined fully from its one-pass circle, rescored; unchanged when the refinement fails or is no
