@@ -91,7 +91,7 @@ fn detect_finds_the_drops_of_two_small_rain_frames_and_nothing_else() {
 }
 
 /// The frame (960 × 540, 16 drops of 3–30 px, seed 11) and three more seeds of the same generator
-/// (`cargo test --release --test detect -- --ignored --nocapture`). Measured with the kept drops' sphere passes
+/// (`cargo test --release --test suite detect:: -- --ignored --nocapture`). Measured with the kept drops' sphere passes
 /// (`one_pass::polish`; `cargo run --release --example detect_errors`): recall 1.00 of the drops ≥ 6 px for
 /// seeds 11 / 23 / 7 / 3, precision 1.00 on each, median circle error 0.126 / 0.128 / 0.137 / 0.082 px
 /// (0.156 / 0.147 / 0.231 / 0.116 before; the radius still biased inward, mean −0.05 to −0.08 px, as refine's

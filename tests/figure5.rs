@@ -4,7 +4,7 @@
 //! located in the rendered photo by image analysis alone (gradient-orthogonality refinement, as OpenCV's
 //! cornerSubPix), then compared with the exact (non-central) projection and the central model.
 //!
-//! `cargo test --release --test figure5 -- --nocapture` prints the RMS errors the README quotes.
+//! `cargo test --release --test suite figure5:: -- --nocapture` prints the RMS errors the README quotes.
 
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::drop::DropFrame;

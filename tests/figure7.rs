@@ -2,11 +2,11 @@
 //! their background and nearly independent of it.
 
 #[path = "../examples/common/figure7.rs"]
-mod figure7;
+mod stripes;
 
 #[test]
 fn drops_are_brighter_than_the_stripes_and_nearly_independent_of_them() {
-    let stripes = figure7::measure(&figure7::scene(), 2);
+    let stripes = stripes::measure(&stripes::scene(), 2);
     for (k, s) in stripes.iter().enumerate() {
         assert!(s.drop > s.background, "stripe {k}: drop {} not brighter than {}", s.drop, s.background);
     }
@@ -20,7 +20,7 @@ fn drops_are_brighter_than_the_stripes_and_nearly_independent_of_them() {
     // the backgrounds differ (a drop sees the whole board, a few degrees of its 165° field). The drops differ
     // among themselves by their height (each sees a little more ground or sky), not by their background.
     let mean = stripes.iter().map(|s| s.background).sum::<f64>() / 6.0;
-    let control = figure7::measure(&figure7::uniform_control(mean as f32), 2);
+    let control = stripes::measure(&stripes::uniform_control(mean as f32), 2);
     for (k, (s, c)) in stripes.iter().zip(&control).enumerate() {
         let from_background = (s.drop - c.drop).abs();
         assert!(from_background < 0.01 * bg, "stripe {k}: the background moves its drop by {from_background}");

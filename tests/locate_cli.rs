@@ -9,8 +9,6 @@
 //! 0.042 px (measured with `examples/detect_blur_check.rs`). A blurred drop detected without a circle is
 //! refined fully (the last test).
 
-mod common;
-
 use assert_cmd::Command;
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::detect::synthetic::{render_photo, sphere_at_pixel, Shot, SyntheticPhoto};
@@ -242,8 +240,8 @@ fn with_no_drop_in_the_photo_the_main_job_exits_2_and_writes_nothing() {
 fn stereo_refine_refines_both_circles_and_uses_them() {
     let dir = TempDir::new().unwrap();
     let path = dir.path().join("two_drops.exr");
-    encode_image(&common::rendered().image, &path, BitDepth::Sixteen).unwrap();
-    let exact = common::circles();
+    encode_image(&crate::common::rendered().image, &path, BitDepth::Sixteen).unwrap();
+    let exact = crate::common::circles();
     let rough: Vec<DropCircle> = exact
         .iter()
         .zip([DVec2::new(2.0, 1.0), DVec2::new(-1.5, 2.0)])

@@ -31,7 +31,7 @@ fn median_mapping_error(a: &PerspectiveModel, b: &PerspectiveModel) -> f64 {
     errors[errors.len() / 2]
 }
 
-/// `cargo test --release --test off_axis_refine -- --nocapture` (7 s): the refined circle 0.05–0.07 px off,
+/// `cargo test --release --test suite off_axis_refine:: -- --nocapture` (7 s): the refined circle 0.05–0.07 px off,
 /// its views 0.045–0.051 px median from the exact circle's (the rough circles, 1.8 px off: 2.1–2.4 px). It
 /// failed (0.32 px) while the blur was chosen by the plain sum of the sectors' residuals: σ = 3 px on this
 /// sharp drop.

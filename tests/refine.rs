@@ -126,7 +126,7 @@ fn refine_fails_where_there_is_no_drop() {
     assert!(e.contains("no drop edge"), "{e}");
 }
 
-/// The README's error table: `cargo test --release --test refine -- --ignored --nocapture error_table`
+/// The README's error table: `cargo test --release --test suite refine::error_table -- --ignored --nocapture`
 /// (`COND=sharp` and the like run one condition only, `RADIUS=12` one radius, `RADII=12,40` a list).
 #[test]
 #[ignore]
@@ -158,8 +158,8 @@ fn error_table() {
 }
 
 /// Diagnosis: per-sector edge offsets of the refined fit against the renderer's exact silhouette, per rough
-/// circle, on the 40 px sharp drop (`cargo test --release --test refine -- --ignored --nocapture
-/// sector_offsets`). Measured: every start settles at the same circle; its 0.2 px come from the sectors at
+/// circle, on the 40 px sharp drop (`cargo test --release --test suite refine::sector_offsets -- --ignored
+/// --nocapture`). Measured: every start settles at the same circle; its 0.2 px come from the sectors at
 /// 9–44°, whose edges lie 0.4–1.25 px inside (a bright ring of refracted light 1–2 px inside a faint rim).
 #[test]
 #[ignore]
@@ -214,8 +214,8 @@ fn cpu_per_call(mut f: impl FnMut()) -> Option<f64> {
 }
 
 /// The main job's check of the README command's circle on the bundled sample, cheap pass against the full
-/// refinement, in CPU time of all threads (`cargo test --release --test refine -- --ignored --nocapture
-/// check_cpu_time`).
+/// refinement, in CPU time of all threads (`cargo test --release --test suite refine::check_cpu_time -- --ignored
+/// --nocapture`).
 #[test]
 #[ignore]
 fn check_cpu_time() {
@@ -234,7 +234,7 @@ fn check_cpu_time() {
 /// Diagnosis of the edge model alone: per-sector edge offsets against the renderer's exact silhouette,
 /// measured in one pass about the exact silhouette ellipse (±0.5 px search, the blur `BLUR` px; `NOISY=1` adds the
 /// error table's noise, 2 its JPEG, 3 both; `SEARCH` px, `SECTORS`, `INNER` px),
-/// `cargo test --release --test refine -- --ignored --nocapture edge_bias` (`RADIUS=12`, `DEFOCUS=2`).
+/// `cargo test --release --test suite refine::edge_bias -- --ignored --nocapture` (`RADIUS=12`, `DEFOCUS=2`).
 #[test]
 #[ignore]
 fn edge_bias() {
@@ -288,7 +288,7 @@ fn edge_bias() {
 
 /// Diagnosis: the exact radiance (luminance) along the normal of the silhouette at polar angle `THETA`°
 /// against the pixels of that sector, on the sharp drop of `RADIUS` px
-/// (`cargo test --release --test refine -- --ignored --nocapture rim_profile`).
+/// (`cargo test --release --test suite refine::rim_profile -- --ignored --nocapture`).
 #[test]
 #[ignore]
 fn rim_profile() {
@@ -423,8 +423,8 @@ fn sample_consistency() {
     println!("{}", line.join(" "));
 }
 
-/// Diagnosis of the stages from each rough circle (`cargo test --release --test refine -- --ignored
-/// --nocapture stages`, `RADIUS`, `YAW`, `COND=sharp|defocus|noisy`): the coarse rim's and the refined
+/// Diagnosis of the stages from each rough circle (`cargo test --release --test suite refine::stages -- --ignored
+/// --nocapture`, `RADIUS`, `YAW`, `COND=sharp|defocus|noisy`): the coarse rim's and the refined
 /// circle's offsets from the exact circle.
 #[test]
 #[ignore]

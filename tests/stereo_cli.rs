@@ -1,10 +1,8 @@
 //! The `stereo` subcommand, run as a user runs it, on the stereo tests' rendered two-drop scene
 //! (tests/common): what lands in OUTDIR is read back and checked against the renderer's truth.
 
-mod common;
-
+use crate::common::{centres, circles, plane_hit, rendered, scene};
 use assert_cmd::Command;
-use common::{centres, circles, plane_hit, rendered, scene};
 use drop_undistort::image_buf::LinearImage;
 use drop_undistort::io::{decode_image, encode_image, BitDepth};
 use drop_undistort::optics::Ray;

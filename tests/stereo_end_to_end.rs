@@ -3,9 +3,7 @@
 //! where a match's left exit ray meets the renderer's plane. The acceptance thresholds come from the
 //! pipeline's own uncertainty model.
 
-mod common;
-
-use common::{centres, circles, plane_hit, rendered, scene};
+use crate::common::{centres, circles, plane_hit, rendered, scene};
 use drop_undistort::stereo::pipeline::{median, percentile, run_stereo, StereoConfig, StereoResult};
 use drop_undistort::stereo::two_drops::{IOR, RADIUS_MM};
 use drop_undistort::stereo::DropScale;
