@@ -217,8 +217,9 @@ fn inside_polygon(p: DVec2, poly: &[DVec2]) -> bool {
 #[test]
 fn effect_estimates_trace_the_real_shape() {
     // A 6 mm raindrop against a bright board: the pilot finds trusted interior pixels through the shaped
-    // tracer, and its refraction estimate differs from the equal-volume sphere's.
-    let camera = Intrinsics::from_focal_px(600.0, 64, 64, None).unwrap();
+    // tracer, and its refraction estimate differs from the equal-volume sphere's. The drop is 15 px in radius
+    // (the pilot traces every pixel of it through the shaped tracer, 9 rays each, every internal order).
+    let camera = Intrinsics::from_focal_px(300.0, 64, 64, None).unwrap();
     let config = RenderConfig::new(camera, 64, 64);
     let mut map = LinearImage::filled(32, 16, [0.0; 4]);
     for (i, p) in map.pixels.iter_mut().enumerate() {
