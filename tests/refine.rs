@@ -13,7 +13,35 @@ fn city() -> EnvironmentMap {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/city.exr");
     // `YAW` turns the scene (a second scene for diagnosis runs; 0.5 rad by default).
     let yaw = std::env::var("YAW").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5);
-    EnvironmentMap::Equirect { map: decode_image(&path).unwrap().image, yaw, scale: 1.0 }
+    let map = decode_image(&path).unwrap().image;
+    // `SMOOTH=N` averages the map over N × N texels (diagnosis: a world without fine angular detail).
+    let smooth = std::env::var("SMOOTH").ok().and_then(|v| v.parse::<u32>().ok()).unwrap_or(1).max(1);
+    EnvironmentMap::Equirect { map: box_average(&map, smooth), yaw, scale: 1.0 }
+}
+
+/// `map` averaged over blocks of `n` × `n` texels (the map's size a multiple of `n`).
+fn box_average(map: &drop_undistort::LinearImage, n: u32) -> drop_undistort::LinearImage {
+    if n == 1 {
+        return map.clone();
+    }
+    let (w, h) = (map.width / n, map.height / n);
+    let mut out = drop_undistort::LinearImage::filled(w, h, [0.0, 0.0, 0.0, 1.0]);
+    for y in 0..h {
+        for x in 0..w {
+            let mut sum = [0.0f64; 3];
+            for dy in 0..n {
+                for dx in 0..n {
+                    let v = map.get(x * n + dx, y * n + dy);
+                    for c in 0..3 {
+                        sum[c] += f64::from(v[c]);
+                    }
+                }
+            }
+            let k = f64::from(n * n);
+            out.pixels[(y * w + x) as usize] = [(sum[0] / k) as f32, (sum[1] / k) as f32, (sum[2] / k) as f32, 1.0];
+        }
+    }
+    out
 }
 
 /// A drop of about `radius_px` near the middle of a 2400-px-focal photo.
@@ -461,4 +489,71 @@ fn stages() {
         });
         println!("coarse {located:?} -> refined {refined:?}");
     }
+}
+
+/// Diagnosis of the edge model's inward bias (`cargo test --release --test refine -- --ignored --nocapture
+/// flattened_rim`, `RADIUS`, `YAW`, `SMOOTH`): the edge offsets of one pass about the exact silhouette on the
+/// rendered drop, and on the same drop with the along-rim variation taken out: every pixel of the band
+/// rendered (8 × 8 samples, as the renderer) from the exact radiance along its sector's central normal at
+/// each sample's own distance from the silhouette. On the flattened drop the model has only the radial
+/// profile to fit.
+#[test]
+#[ignore]
+fn flattened_rim() {
+    use drop_undistort::detect::cone::silhouette_ellipse;
+    use drop_undistort::drop::DropFrame;
+    use drop_undistort::optics::Ray;
+    use drop_undistort::render::{drop_image::drop_radiance, RenderConfig, World};
+    let radius = std::env::var("RADIUS").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(40.0);
+    let photo = drop_photo(radius, Shot { samples_per_axis: 8, blur_px: 0.0 });
+    let size = (photo.image.width, photo.image.height);
+    let centre = DVec2::new(size.0 as f64 * 0.47, size.1 as f64 * 0.52);
+    let sphere = sphere_at_pixel(&photo.camera, centre, 50.0, radius * 50.0 / 2400.0);
+    let frame = DropFrame::from_circle(&photo.circles[0], &photo.camera).unwrap();
+    let truth = silhouette_ellipse(&frame, &photo.camera).unwrap();
+    let world = World::at_infinity(city());
+    let config = RenderConfig::new(photo.camera, size.0, size.1);
+    let sectors = 32;
+    let width = std::f64::consts::TAU / sectors as f64;
+    let mut flat = photo.image.clone();
+    for y in 0..size.1 {
+        for x in 0..size.0 {
+            let p = DVec2::new(f64::from(x), f64::from(y));
+            if truth.signed_distance(p).abs() > 5.0 {
+                continue;
+            }
+            let d = p - truth.center;
+            let k = (d.y.atan2(d.x).rem_euclid(std::f64::consts::TAU) / width).floor();
+            let theta = width * (k + 0.5);
+            let (p0, n) = (truth.point_at_polar(theta), truth.normal_at_polar(theta));
+            let mut sum = [0.0f64; 3];
+            for j in 0..64 {
+                let q = p + DVec2::new((f64::from(j % 8) + 0.5) / 8.0 - 0.5, (f64::from(j / 8) + 0.5) / 8.0 - 0.5);
+                let pixel = p0 + truth.signed_distance(q) * n;
+                let ray = Ray { origin: glam::DVec3::ZERO, dir: photo.camera.ray_of_pixel(pixel) };
+                let l = drop_radiance(&ray, &sphere, 1.333, false, &config, &world);
+                for c in 0..3 {
+                    sum[c] += l[c] / 64.0;
+                }
+            }
+            flat.pixels[(y * size.0 + x) as usize] = [sum[0] as f32, sum[1] as f32, sum[2] as f32, 1.0];
+        }
+    }
+    for (name, image) in [("rendered", &photo.image), ("flattened", &flat)] {
+        let d = exact_edge_offsets(image, &truth, sectors);
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        let rms = (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt();
+        println!("r {radius} {name}: {} edges, mean {mean:+.3} rms {rms:.3}", d.len());
+    }
+}
+
+/// The offsets from `truth` of the edges of one sharp pass about it (±0.5 px, as [`edge_bias`]).
+fn exact_edge_offsets(
+    image: &drop_undistort::LinearImage,
+    truth: &drop_undistort::detect::ellipse::Ellipse,
+    sectors: usize,
+) -> Vec<f64> {
+    use drop_undistort::detect::profile::Band;
+    let band = Band::collect(image, truth, (1.5, 3.5), sectors, 1.333);
+    band.edges(0.0, 0.5).iter().map(|e| truth.signed_distance(e.point)).collect()
 }

@@ -135,9 +135,11 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
         .ok_or_else(|| no_edge("too few edges"))?;
     let blur = estimate_blur(image, &first.0, sectors, ior);
     let setting = (blur, sectors, ior);
-    let mut best = free_first(image, first, camera, rough, setting);
+    // Only a drop that may try the cone's way needs the free ellipse's rim score.
     let small = located.axes().1 < MAX_CONE_FIRST_RADIUS;
-    if let Some(c) = camera.filter(|_| small && best.as_ref().is_none_or(|b| b.score < RETRY_SCORE)) {
+    let scored = camera.is_some() && small;
+    let mut best = free_first(image, first, camera, rough, (setting, scored));
+    if let Some(c) = camera.filter(|_| scored && best.as_ref().is_none_or(|b| b.score < RETRY_SCORE)) {
         for start in [located, prior] {
             let alternative = cone_first(image, &start, c, setting);
             if alternative.as_ref().is_some_and(|a| best.as_ref().is_none_or(|b| a.score > b.score + SCORE_MARGIN)) {
@@ -282,13 +284,14 @@ const CONE_FIRST_SEARCHES: [f64; 5] = [1.5, 1.0, 0.5, 0.3, 0.3];
 /// The search of [`rim_score`], px.
 const SCORE_SEARCH: f64 = 0.3;
 
-/// The free ellipse's way: its passes from the first fit, then (with a camera) the sphere's passes.
+/// The free ellipse's way: its passes from the first fit, then (with a camera) the sphere's passes; its rim
+/// score only when `scored` (the score decides only whether the cone's way is tried and kept: NaN otherwise).
 fn free_first(
     image: &LinearImage,
     first: Fit,
     camera: Option<&Intrinsics>,
     rough: &DropCircle,
-    (blur, sectors, ior): (f64, usize, f64),
+    ((blur, sectors, ior), scored): ((f64, usize, f64), bool),
 ) -> Option<Candidate> {
     let fit = passes(image, first, (blur, &[1.5, 1.0, 1.0, 1.0]), sectors, ior)?;
     let sphere = camera.and_then(|c| sphere_circle(image, (&fit.0, &fit.1), c, rough, (blur, sectors, ior)));
@@ -296,7 +299,7 @@ fn free_first(
         (Some((_, cone)), Some(c)) => silhouette_ellipse(&cone.frame, c)?,
         _ => fit.0,
     };
-    let score = rim_score(image, &shape, (blur, sectors, ior));
+    let score = if scored { rim_score(image, &shape, (blur, sectors, ior)) } else { f64::NAN };
     Some(Candidate { fit, sphere, score })
 }
 
