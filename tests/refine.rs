@@ -491,8 +491,8 @@ fn stages() {
     }
 }
 
-/// Diagnosis of the edge model's inward bias (`cargo test --release --test refine -- --ignored --nocapture
-/// flattened_rim`, `RADIUS`, `YAW`, `SMOOTH`): the edge offsets of one pass about the exact silhouette on the
+/// Diagnosis of the edge model's inward bias (`cargo test --release --test suite refine::flattened_rim -- --ignored
+/// --nocapture`, `RADIUS`, `YAW`, `SMOOTH`): the edge offsets of one pass about the exact silhouette on the
 /// rendered drop, and on the same drop with the along-rim variation taken out: every pixel of the band
 /// rendered (8 × 8 samples, as the renderer) from the exact radiance along its sector's central normal at
 /// each sample's own distance from the silhouette. On the flattened drop the model has only the radial

@@ -3,8 +3,8 @@ luminance, no along-rim terms), replicated in numpy and fitted to one sector's p
 and to "oracle" pixels made from the exact radiance along the sector's central normal (no along-rim
 variation), averaged over each pixel's continuous footprint or over the renderer's n x n samples.
 
-    SMOOTH=32 YAW=2.0 RADIUS=100 THETA=95.6 cargo test --release --test refine -- --ignored --nocapture \
-        rim_profile | grep '^exact\|^pixel' > /tmp/rp.txt
+    SMOOTH=32 YAW=2.0 RADIUS=100 THETA=95.6 cargo test --release --test suite refine::rim_profile -- --ignored --nocapture \
+        | grep '^exact\|^pixel' > /tmp/rp.txt
     python3 docs/experiments/rim_oracle.py /tmp/rp.txt 95.6 100
 
 Session 10 (issue 10): that sector, real pixels e -0.24 px, oracle pixels +0.00 (8 x 8 samples +0.01);
