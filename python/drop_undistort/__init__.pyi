@@ -41,6 +41,7 @@ _Size = Tuple[int, int]
 _Point = Tuple[float, float]
 _Interp = Literal["nearest", "bilinear", "bicubic", "lanczos3"]
 _Transmittance = Literal["exact", "scalar"]
+_Taps = Literal["f32", "f64"]
 _PanoramaKind = Literal["equirect", "fisheye"]
 _StrPath = Union[str, "PathLike[str]"]
 
@@ -147,6 +148,7 @@ class Drop:
         supersample: int = 1,
         radiometric: bool = True,
         transmittance: _Transmittance = "exact",
+        taps: _Taps = "f32",
     ) -> _Image:
         """An upright, unmirrored perspective view from the drop centre (what a small pinhole camera there
         would record), in the drop frame: yaw 0, pitch 0 looks through the drop away from the camera; yaw
@@ -155,7 +157,8 @@ class Drop:
         is the kernel (bicubic: Keys, a = -0.5), ``supersample`` the least samples per axis per output pixel
         (1 to 8; adaptive up to 8 where an output pixel covers several photo pixels). ``radiometric``
         divides by the refraction transmittance T(s) (gain capped at 4), computed polarization-exact or
-        with the scalar (1 - R)^2 form. Returns float32 (height, width, 4). The same as the command line's
+        with the scalar (1 - R)^2 form. ``taps`` is the resampling taps' arithmetic: "f32" (positions rounded to
+        f32, within 2^-24 of their size) or "f64" (exact to the geometry's 1e-9 px). Returns float32 (height, width, 4). The same as the command line's
         ``--view YAW,PITCH,ROLL --fov FOV --size WxH --interp INTERP`` .exr output."""
     def panorama(
         self,
@@ -166,6 +169,7 @@ class Drop:
         supersample: int = 1,
         radiometric: bool = True,
         transmittance: _Transmittance = "exact",
+        taps: _Taps = "f32",
     ) -> _Image:
         """The drop's whole field as a panorama: "equirect" in the camera frame (u = 0.5 + atan2(x, z)/2pi,
         v = acos(-y)/pi, forward in the centre column, up at the top; the environment map's convention),
@@ -184,6 +188,7 @@ class Drop:
         supersample: int = 1,
         radiometric: bool = True,
         transmittance: _Transmittance = "exact",
+        taps: _Taps = "f32",
     ) -> "WarpMap":
         """The inverse map of a view (or, with ``panorama``, of a panorama) for frames of ``photo_size``
         (width, height), built once: ``apply`` then resamples any number of frames. The arguments mean what

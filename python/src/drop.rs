@@ -224,7 +224,7 @@ impl PyDrop {
     }
 
     /// An upright perspective view from the drop centre (see the stub for the arguments).
-    #[pyo3(signature = (photo, yaw=0.0, pitch=0.0, roll=0.0, fov=60.0, size=None, interp="bicubic", supersample=1, radiometric=true, transmittance="exact"))]
+    #[pyo3(signature = (photo, yaw=0.0, pitch=0.0, roll=0.0, fov=60.0, size=None, interp="bicubic", supersample=1, radiometric=true, transmittance="exact", taps="f32"))]
     #[allow(clippy::too_many_arguments)]
     fn view<'py>(
         &self,
@@ -239,14 +239,15 @@ impl PyDrop {
         supersample: i64,
         radiometric: bool,
         transmittance: &str,
+        taps: &str,
     ) -> PyResult<Bound<'py, PyArray3<f32>>> {
         let size = required_size(size)?;
         let spec = ViewSpec::perspective(yaw, pitch, roll, fov, size)?;
-        self.resample(py, photo, spec, &map_config(interp, supersample, radiometric, transmittance)?)
+        self.resample(py, photo, spec, &map_config(interp, supersample, radiometric, transmittance, taps)?)
     }
 
     /// The drop's whole field as a panorama (see the stub for the arguments).
-    #[pyo3(signature = (photo, kind="equirect", size=None, interp="bicubic", supersample=1, radiometric=true, transmittance="exact"))]
+    #[pyo3(signature = (photo, kind="equirect", size=None, interp="bicubic", supersample=1, radiometric=true, transmittance="exact", taps="f32"))]
     #[allow(clippy::too_many_arguments)]
     fn panorama<'py>(
         &self,
@@ -258,13 +259,14 @@ impl PyDrop {
         supersample: i64,
         radiometric: bool,
         transmittance: &str,
+        taps: &str,
     ) -> PyResult<Bound<'py, PyArray3<f32>>> {
         let spec = ViewSpec::panorama(kind, required_size(size)?)?;
-        self.resample(py, photo, spec, &map_config(interp, supersample, radiometric, transmittance)?)
+        self.resample(py, photo, spec, &map_config(interp, supersample, radiometric, transmittance, taps)?)
     }
 
     /// The inverse map of a view or panorama, built once and applied to any number of frames.
-    #[pyo3(signature = (yaw=0.0, pitch=0.0, roll=0.0, fov=60.0, size=None, photo_size=None, panorama=None, interp="bicubic", supersample=1, radiometric=true, transmittance="exact"))]
+    #[pyo3(signature = (yaw=0.0, pitch=0.0, roll=0.0, fov=60.0, size=None, photo_size=None, panorama=None, interp="bicubic", supersample=1, radiometric=true, transmittance="exact", taps="f32"))]
     #[allow(clippy::too_many_arguments)]
     fn warp_map(
         &self,
@@ -280,13 +282,14 @@ impl PyDrop {
         supersample: i64,
         radiometric: bool,
         transmittance: &str,
+        taps: &str,
     ) -> PyResult<WarpMap> {
         let size = required_size(size)?;
         let spec = match panorama {
             Some(kind) => ViewSpec::panorama(kind, size)?,
             None => ViewSpec::perspective(yaw, pitch, roll, fov, size)?,
         };
-        let config = map_config(interp, supersample, radiometric, transmittance)?;
+        let config = map_config(interp, supersample, radiometric, transmittance, taps)?;
         let photo_size = match photo_size {
             Some(s) => size_arg("photo_size", s)?,
             None => self.photo_size.ok_or_else(|| {

@@ -6,7 +6,7 @@ use drop_undistort::cli::shape_args::{ignored_for_a_sphere, ShapeFlag};
 use drop_undistort::drop::DropModel;
 use drop_undistort::optics::Polarization;
 use drop_undistort::radiometry::Correction;
-use drop_undistort::resample::{Interpolation, MapConfig};
+use drop_undistort::resample::{Interpolation, MapConfig, Precision};
 use drop_undistort::shape::Shape;
 use drop_undistort::view::{EquirectView, FisheyeView, Orientation, PerspectiveView, View};
 use glam::DVec3;
@@ -19,9 +19,15 @@ const MAX_PIXELS: u64 = 1 << 26;
 /// The most samples one view's map may hold (the CLI's budget, 24 bytes each).
 const MAX_SAMPLES: u64 = 1 << 28;
 
-/// How a map samples the photo: the CLI's `--interp`, `--supersample`, `--no-radiometric` and
-/// `--transmittance`, with the CLI's defaults.
-pub fn map_config(interp: &str, supersample: i64, radiometric: bool, transmittance: &str) -> PyResult<MapConfig> {
+/// How a map samples the photo: the CLI's `--interp`, `--supersample`, `--no-radiometric`, `--transmittance`
+/// and `--taps`, with the CLI's defaults.
+pub fn map_config(
+    interp: &str,
+    supersample: i64,
+    radiometric: bool,
+    transmittance: &str,
+    taps: &str,
+) -> PyResult<MapConfig> {
     let interpolation = Interpolation::from_name(interp)
         .ok_or_else(|| invalid("interp", interp, "must be nearest, bilinear, bicubic or lanczos3"))?;
     let supersample = u32::try_from(supersample)
@@ -34,11 +40,13 @@ pub fn map_config(interp: &str, supersample: i64, radiometric: bool, transmittan
         other => return Err(invalid("transmittance", other, "must be exact or scalar")),
     };
     let correction = Correction { transmittance: radiometric.then_some(polarization), ..Correction::default() };
+    let precision = Precision::from_name(taps).ok_or_else(|| invalid("taps", taps, "must be f32 or f64"))?;
     Ok(MapConfig {
         interpolation,
         supersample,
         max_supersample: supersample.max(8),
         correction,
+        precision,
         ..MapConfig::default()
     })
 }

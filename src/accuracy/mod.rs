@@ -1,7 +1,7 @@
 //! What accuracy costs in time (`drop-undistort accuracy`): every option that trades one for the other,
 //! timed on this machine and compared with the exact reference in one run.
 //!
-//! - Undistortion options (the command's fast path with f64 and f32 taps as the baseline, then one change of
+//! - Undistortion options (the command's fast path with f32 taps as the baseline and with f64 taps, then one change of
 //!   it each: mapping model, inverse method, interpolation, supersampling) undistort one photo of a drop
 //!   rendered by the exact tracer ([`scene`]) into one view. Time: map build + resampling per output
 //!   megapixel, the median of repeats: the process's CPU time on one thread, the wall time on all. Errors:
@@ -137,10 +137,10 @@ struct Variant {
 }
 
 /// The baseline every other undistortion row changes one option of.
-const BASELINE: &str = "fast path f64";
+const BASELINE: &str = "fast path f32";
 
-/// The command's fast path (the angle-profile map with f64 and f32 taps), then rows that each change one
-/// option of its f64 row: the model, the inverse (per-pixel maps), the interpolation, the supersampling.
+/// The command's fast path (the angle-profile map with f32 taps, the default, and f64 taps), then rows that
+/// each change one option of its f32 row: the model, the inverse (per-pixel maps), the interpolation, the supersampling.
 fn variants(
     settings: &Settings,
     scene: &TestScene,
@@ -158,14 +158,21 @@ fn variants(
         note,
     };
     let mut v = vec![
-        variant("fast path", "f64".into(), fast, base, true, "the baseline: the command's default map".into()),
         variant(
             "fast path",
             "f32".into(),
             fast,
-            MapConfig { precision: Precision::F32, ..base },
+            base,
             false,
-            changed("f32 taps"),
+            "the baseline: the command's default map (f32 taps: the f64 row's positions rounded to f32)".into(),
+        ),
+        variant(
+            "fast path",
+            "f64".into(),
+            fast,
+            MapConfig { precision: Precision::F64, ..base },
+            true,
+            changed("f64 taps"),
         ),
     ];
     let ortho = DropModel::Ortho(OrthoModel::new(scene.circle, scene::IOR)?);

@@ -126,7 +126,7 @@ pub fn markdown(report: &Report) -> String {
          undistorted into a {n} × {n} 90° view; times are the median of {} repeats per output megapixel \
          (map build + resampling; renders: the whole image): the process's CPU time on a one-thread pool \
          (the work, whatever else the machine runs) and the wall time on all threads. The undistortion rows \
-         each change one option of the baseline, the command's fast path with f64 taps.\n",
+         each change one option of the baseline, the command's fast path with f32 taps.\n",
         if report.settings.quick { " --quick" } else { "" },
         report.threads,
         report.settings.drop_radius_px,

@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::io::{Compression, ExifCamera, OutputFormat};
 use crate::optics::material::{ior_of, validate_ior, Material};
 use crate::optics::Polarization;
-use crate::resample::Interpolation;
+use crate::resample::{Interpolation, Precision};
 use crate::view::Orientation;
 use clap::{Args, ValueEnum};
 use glam::{DVec2, DVec3};
@@ -236,6 +236,11 @@ pub struct UndistortArgs {
     #[arg(long, value_name = "N", default_value = "1", allow_hyphen_values = true,
           value_parser = clap::value_parser!(u32).range(1..=8))]
     pub supersample: u32,
+
+    /// Arithmetic of the resampling taps: f32 (positions rounded to f32, within 2⁻²⁴ of their size) or f64
+    /// (positions exact to the geometry's 1e-9 px); the geometry is f64 either way.
+    #[arg(long, value_name = "PRECISION", value_enum, default_value_t = Precision::F32)]
+    pub taps: Precision,
 
     /// Keep the drop's Fresnel loss instead of dividing by its transmittance.
     #[arg(long)]

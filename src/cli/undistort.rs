@@ -420,6 +420,7 @@ pub(super) fn validate(args: &UndistortArgs) -> Result<Request> {
             supersample,
             max_supersample: supersample.max(8),
             correction,
+            precision: args.taps,
             ..MapConfig::default()
         },
         format: args.format,

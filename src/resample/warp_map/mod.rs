@@ -46,17 +46,26 @@ pub struct MapConfig {
     pub precision: Precision,
 }
 
-/// Arithmetic of the resampling inner loop: tap positions and kernel weights in f64 (the default, positions
-/// exact to 1e-12 px) or f32 (half the map's memory, positions rounded to 2⁻²⁴ of their size: 2.4e-4 px at
-/// 4096 px; the accuracy command measures what that does to views).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+/// Arithmetic of the resampling inner loop: tap positions and kernel weights in f32 (the default: each f64
+/// position rounded to the nearest f32, within 2⁻²⁴ |x|, 3.8e-5 px at 640 px and 2.4e-4 px at 4096 px, where
+/// `cv2.remap` quantises INTER_CUBIC positions to 1/32 px; gains and trust weights the same bits) or f64
+/// (positions exact to the geometry's 1e-9 px bound). The geometry is f64 either way; the accuracy command
+/// and `f32_taps_views_against_f64_taps` measure what the rounding does to views.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Precision {
-    /// f64 positions and weights.
+    /// f32 positions and weights (the default).
     #[default]
-    F64,
-    /// f32 positions and weights.
     F32,
+    /// f64 positions and weights.
+    F64,
+}
+
+impl Precision {
+    /// The precision named `f32` or `f64` (the CLI's and the Python keyword's spelling).
+    pub fn from_name(name: &str) -> Option<Self> {
+        <Self as clap::ValueEnum>::from_str(name, false).ok()
+    }
 }
 
 impl Default for MapConfig {
@@ -66,7 +75,7 @@ impl Default for MapConfig {
             supersample: 1,
             max_supersample: 8,
             correction: Correction::default(),
-            precision: Precision::F64,
+            precision: Precision::F32,
         }
     }
 }

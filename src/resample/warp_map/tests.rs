@@ -61,6 +61,23 @@ fn taps(map: &WarpMap) -> Vec<Tap> {
     (0..map.subsamples.len()).flat_map(|i| taps_of(map, i)).collect()
 }
 
+/// Every pixel's taps in pixel order as bits (position, gain, trust), in the map's own precision.
+fn tap_bits(map: &WarpMap) -> Vec<[u64; 4]> {
+    let bits = |x: f64, y: f64, g: f32, w: f32| [x.to_bits(), y.to_bits(), g.to_bits().into(), w.to_bits().into()];
+    match &map.taps {
+        Taps::F64(_) => taps(map).iter().map(|t| bits(t.pos.x, t.pos.y, t.gain, t.weight)).collect(),
+        Taps::F32(_) => (0..map.subsamples.len())
+            .flat_map(|i| taps32_of(map, i))
+            .map(|t| bits(t.x.into(), t.y.into(), t.gain, t.weight))
+            .collect(),
+    }
+}
+
+/// The default map with f64 taps: what the geometry tests read (positions exact to the profile's bound).
+fn f64_taps() -> MapConfig {
+    MapConfig { precision: Precision::F64, ..MapConfig::default() }
+}
+
 /// A photo whose every texel differs (so that any misplaced tap changes the output).
 fn textured(width: u32, height: u32) -> LinearImage {
     let mut photo = LinearImage::filled(width, height, [0.0; 4]);
@@ -81,7 +98,7 @@ fn every_centre_tap_is_the_models_own_pixel_with_its_gain_and_trust() {
     let view = View::Perspective(
         PerspectiveView::new(Orientation::from_degrees(50.0, 0.0, 0.0), 60f64.to_radians(), 440, 330).unwrap(),
     );
-    let config = MapConfig::default();
+    let config = f64_taps();
     let map = WarpMap::build(&model, &view, (640, 480), &config);
     let reach = 2.0 / model.radius_px();
     let (mut checked, mut fading) = (0, 0);
@@ -172,7 +189,7 @@ fn f32_taps_are_the_f64_taps_within_half_an_f32_ulp_of_the_position() {
     // differ by the gradient times that (measured here on a textured photo).
     let model = readme_model();
     let view = forward(100.0, 300, 225);
-    let config = MapConfig { supersample: 2, ..MapConfig::default() };
+    let config = MapConfig { supersample: 2, ..f64_taps() };
     let exact = WarpMap::build(&model, &view, (640, 480), &config);
     let fast = WarpMap::build(&model, &view, (640, 480), &MapConfig { precision: Precision::F32, ..config });
     let t32: Vec<Tap32> = (0..fast.subsamples.len()).flat_map(|i| taps32_of(&fast, i)).collect();
@@ -202,19 +219,21 @@ fn f32_taps_are_the_f64_taps_within_half_an_f32_ulp_of_the_position() {
 fn the_map_and_its_output_are_the_same_for_any_number_of_threads() {
     let model = readme_model();
     let view = forward(120.0, 64, 48);
-    let config = MapConfig { supersample: 2, ..MapConfig::default() };
     let photo = textured(640, 480);
-    let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| {
-            let map = WarpMap::build(&model, &view, (640, 480), &config);
-            let out = map.apply(&photo).unwrap();
-            (map.starts.clone(), map.subsamples.clone(), taps(&map), out.pixels)
-        })
-    };
-    let one = run(1);
-    assert!(one == run(3), "1 and 3 threads differ");
-    assert!(one.3.iter().any(|p| p[3] > 0.0));
+    for precision in [Precision::F32, Precision::F64] {
+        let config = MapConfig { supersample: 2, precision, ..MapConfig::default() };
+        let run = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let map = WarpMap::build(&model, &view, (640, 480), &config);
+                let out = map.apply(&photo).unwrap();
+                (map.starts.clone(), map.subsamples.clone(), tap_bits(&map), out.pixels)
+            })
+        };
+        let one = run(1);
+        assert!(one == run(3), "1 and 3 threads differ ({precision:?})");
+        assert!(one.3.iter().any(|p| p[3] > 0.0));
+    }
 }
 
 #[test]
@@ -230,7 +249,7 @@ fn the_profiled_map_equals_the_exact_per_pixel_map_within_its_bounds() {
     let photo = textured(640, 480);
     for (view, supersample) in [(forward(60.0, 200, 150), 1), (forward(150.0, 120, 90), 1), (forward(100.0, 60, 45), 2)]
     {
-        let config = MapConfig { supersample, ..MapConfig::default() };
+        let config = MapConfig { supersample, ..f64_taps() };
         let (a, b) =
             (WarpMap::build(&fast, &view, (640, 480), &config), WarpMap::build(&exact, &view, (640, 480), &config));
         let (oa, ob) = (a.apply(&photo).unwrap(), b.apply(&photo).unwrap());
@@ -266,7 +285,7 @@ fn a_minifying_view_supersamples_its_footprint_at_the_models_positions() {
     let model = readme_model();
     let view = forward(60.0, 24, 18);
     for (max, want) in [(8, 8), (4, 4)] {
-        let config = MapConfig { max_supersample: max, ..MapConfig::default() };
+        let config = MapConfig { max_supersample: max, ..f64_taps() };
         let map = WarpMap::build(&model, &view, (640, 480), &config);
         let i = 9 * 24 + 12;
         assert_eq!(map.subsamples[i], want * want);
@@ -282,9 +301,9 @@ fn a_minifying_view_supersamples_its_footprint_at_the_models_positions() {
     // wide; the default size, with the −γ term of the model's centre pitch, is 411 wide: 1.00): one
     // sample, or `supersample` at least.
     let view = forward(60.0, 440, 330);
-    let map = WarpMap::build(&model, &view, (640, 480), &MapConfig::default());
+    let map = WarpMap::build(&model, &view, (640, 480), &f64_taps());
     assert_eq!(map.subsamples[165 * 440 + 220], 1);
-    let map = WarpMap::build(&model, &view, (640, 480), &MapConfig { supersample: 3, ..MapConfig::default() });
+    let map = WarpMap::build(&model, &view, (640, 480), &MapConfig { supersample: 3, ..f64_taps() });
     assert!(map.subsamples.iter().all(|&n| n >= 9));
 }
 
@@ -294,7 +313,7 @@ fn directions_seen_outside_the_photo_get_no_samples_and_stay_transparent() {
     let model =
         DropModel::Ortho(OrthoModel::new(DropCircle::new(DVec2::new(20.0, 100.0), 60.0).unwrap(), WATER).unwrap());
     let view = forward(120.0, 80, 60);
-    let map = WarpMap::build(&model, &view, (200, 200), &MapConfig::default());
+    let map = WarpMap::build(&model, &view, (200, 200), &f64_taps());
     assert!(taps(&map).iter().all(|t| t.pos.x >= -0.5 && t.pos.y >= -0.5 && t.pos.x <= 199.5 && t.pos.y <= 199.5));
     let out = map.apply(&LinearImage::filled(200, 200, [0.5, 0.5, 0.5, 1.0])).unwrap();
     let mut outside = 0;
@@ -317,7 +336,7 @@ fn directions_seen_outside_the_photo_get_no_samples_and_stay_transparent() {
 fn apply_divides_by_t_and_alpha_is_the_mean_trust_weight_times_the_photos() {
     let model = readme_model();
     let view = forward(150.0, 40, 30);
-    let config = MapConfig { supersample: 2, ..MapConfig::default() };
+    let config = MapConfig { supersample: 2, ..f64_taps() };
     let map = WarpMap::build(&model, &view, (640, 480), &config);
     for photo_alpha in [1.0f32, 0.5] {
         let out = map.apply(&LinearImage::filled(640, 480, [0.5, 0.25, 0.1, photo_alpha])).unwrap();
@@ -374,7 +393,7 @@ fn the_readme_grid_trusts_only_pixels_where_a_photo_pixel_spans_at_most_eight_ti
     let (mut worst_pitch, mut worst_stretch, mut trusted) = (0.0f64, 0.0f64, 0);
     for tile in &grid.views {
         let view = View::Perspective(*tile);
-        let map = WarpMap::build(&model, &view, (640, 480), &MapConfig::default());
+        let map = WarpMap::build(&model, &view, (640, 480), &f64_taps());
         let at = |p: DVec2| model.scene_to_pixel(view.dir_cam(p, &frame).unwrap()).ok().map(|h| h.pixel);
         for y in (0..side).step_by(3) {
             for x in (0..side).step_by(3) {
@@ -429,7 +448,7 @@ fn pinhole_rows_in_lanes_equal_the_rows_pixel_by_pixel_bit_for_bit() {
         (View::Perspective(turned), 1),
     ];
     for (view, supersample) in views {
-        let config = MapConfig { supersample, ..MapConfig::default() };
+        let config = MapConfig { supersample, ..f64_taps() };
         let lanes = WarpMap::build_rows(&model, &view, (640, 480), &config, true);
         let chunks = WarpMap::build_rows(&model, &view, (640, 480), &config, false);
         assert_eq!((&lanes.starts, &lanes.subsamples), (&chunks.starts, &chunks.subsamples), "{view:?}");
@@ -446,5 +465,79 @@ fn pinhole_rows_in_lanes_equal_the_rows_pixel_by_pixel_bit_for_bit() {
         assert!(a == b, "{view:?}: taps differ");
         let found = taps(&lanes).len();
         assert!(found > lanes.subsamples.len() / 4, "{view:?}: {found} taps");
+    }
+}
+
+/// A photo of independent texels in [0, 1] (a hash per texel and channel): the steepest slopes a photo can
+/// have, so the largest change a rounded position can make.
+fn noise(width: u32, height: u32) -> LinearImage {
+    let mut photo = LinearImage::filled(width, height, [0.0; 4]);
+    for y in 0..height {
+        for x in 0..width {
+            let h = |c: u32| {
+                let mut v = (x.wrapping_mul(73_856_093) ^ y.wrapping_mul(19_349_663) ^ c.wrapping_mul(83_492_791))
+                    .wrapping_mul(2_654_435_761);
+                v ^= v >> 15;
+                (v & 0xFFFF) as f32 / 65535.0
+            };
+            photo.set(x, y, [h(0), h(1), h(2), 1.0]);
+        }
+    }
+    photo
+}
+
+/// Max and RMS of |a − b| over the colour channels of the pixels both views trust (alpha > 0), in linear
+/// values and in 8- and 16-bit sRGB codes, and the count of codes that differ.
+fn view_difference(a: &LinearImage, b: &LinearImage) -> [(f64, f64, usize); 3] {
+    use crate::radiometry::srgb::linear_to_srgb;
+    let code = |v: f32, max: f32| f64::from((linear_to_srgb(v) * max).round());
+    let mut stats = [(0.0f64, 0.0f64, 0usize); 3];
+    let mut n = 0usize;
+    for (p, q) in a.pixels.iter().zip(&b.pixels).filter(|(p, q)| p[3] > 0.0 && q[3] > 0.0) {
+        for c in 0..3 {
+            n += 1;
+            let d = [
+                f64::from((p[c] - q[c]).abs()),
+                (code(p[c], 255.0) - code(q[c], 255.0)).abs(),
+                (code(p[c], 65535.0) - code(q[c], 65535.0)).abs(),
+            ];
+            for (s, d) in stats.iter_mut().zip(d) {
+                *s = (s.0.max(d), s.1 + d * d, s.2 + usize::from(d > 0.0));
+            }
+        }
+    }
+    stats.map(|(max, sq, differ)| (max, (sq / n.max(1) as f64).sqrt(), differ))
+}
+
+#[test]
+#[ignore = "a measurement: cargo test --release --lib f32_taps_views_against_f64_taps -- --ignored --nocapture"]
+fn f32_taps_views_against_f64_taps() {
+    // The default f32 taps against f64 taps on the README's drop: the benches' 1024 × 1024 forward view of
+    // the bundled sample, the 1024 × 1024 view and a 150° one (minified, supersampled) of a textured photo
+    // and of independent noise texels. Bound: |Δx| ≤ 2⁻²⁴ · 640 = 3.8e-5 px, times the interpolant's slope,
+    // times the gain (≤ 4).
+    let model = readme_model();
+    let sample =
+        crate::io::decode_image(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png"))
+            .unwrap()
+            .image;
+    let photos = [("sample", sample), ("textured", textured(640, 480)), ("noise", noise(640, 480))];
+    for (name, photo) in &photos {
+        for view in [forward(60.0, 1024, 1024), forward(150.0, 512, 384)] {
+            let view_of = |precision| {
+                let map = WarpMap::build(&model, &view, (640, 480), &MapConfig { precision, ..MapConfig::default() });
+                map.apply(photo).unwrap()
+            };
+            let (a, b) = (view_of(Precision::F64), view_of(Precision::F32));
+            let [lin, c8, c16] = view_difference(&a, &b);
+            let samples = 3 * a.pixels.iter().filter(|p| p[3] > 0.0).count();
+            println!(
+                "{name} {}x{}: linear max {:.2e} rms {:.2e}; 8-bit max {} rms {:.2e} ({} of {samples} differ); \
+                 16-bit max {} rms {:.2e} ({} differ)",
+                a.width, a.height, lin.0, lin.1, c8.0, c8.1, c8.2, c16.0, c16.1, c16.2
+            );
+            assert!(lin.0 <= 4.0 * 2.0 * 3.8e-5, "{name}: {:e}", lin.0);
+            assert!(c8.0 <= 1.0, "{name}: 8-bit codes differ by {}", c8.0);
+        }
     }
 }
