@@ -432,6 +432,12 @@ fn radiometric_interpolation_and_camera_options_change_what_they_should() {
     let nearest = forward_view(&["--interp", "nearest"]);
     assert_ne!(nearest, base);
     assert!((mean_red(&nearest) / mean_red(&base) - 1.0).abs() < 0.02);
+    // f64 taps: the default's f32 positions unrounded, a difference within 2⁻²⁴ · 640 px times the
+    // interpolant's slope (≤ 2 for values in [0, 1]) and the gain (≤ 4): 3.1e-4.
+    let f64_taps = forward_view(&["--taps", "f64"]);
+    let worst = f64_taps.iter().zip(&base).flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()));
+    let worst = worst.fold(0.0f32, f32::max);
+    assert!(worst > 0.0 && worst <= 3.1e-4, "f64 taps differ from f32 taps by {worst}");
     // The same camera given three ways gives the same view: 3200 px across 640 px is an 11.42° field,
     // a 35 mm-equivalent focal length of 3200 · 43.27 / 800 = 173.07 mm.
     let hfov = (2.0 * (320.0f64 / 3200.0).atan()).to_degrees().to_string();

@@ -28,8 +28,8 @@ pub fn srgb8_code_direct(linear: f32) -> u8 {
 /// 0, values above 1 give 255); the two tables are fetched once, so that a loop over pixels keeps them at hand.
 #[derive(Clone, Copy, Debug)]
 pub struct Srgb8Codes {
-    buckets: &'static [u8],
-    thresholds: &'static [f32; 255],
+    buckets: &'static [u8; BUCKETS + 1],
+    thresholds: &'static [f32; 256],
 }
 
 impl Srgb8Codes {
@@ -39,19 +39,16 @@ impl Srgb8Codes {
         Self { buckets: buckets(), thresholds: thresholds() }
     }
 
-    /// The 8-bit sRGB code of `linear`.
+    /// The 8-bit sRGB code of `linear`, without a branch: the value clamped to [0, 1] (NaN, −0 and
+    /// negatives fail `> 0` and become 0, as the direct formula gives them code 0), the code at the start of
+    /// its bucket (1.0 has a bucket of its own, code 255), plus one if the value reaches the next threshold
+    /// (the threshold after 255 is +∞).
     #[inline]
     #[must_use]
     pub fn code(&self, linear: f32) -> u8 {
-        // NaN, −0 and negatives fail `> 0` and get code 0, as the direct formula gives them.
-        if !(linear > 0.0) {
-            return 0;
-        }
-        if linear >= 1.0 {
-            return 255;
-        }
-        let code = self.buckets[(linear.to_bits() >> BUCKET_SHIFT) as usize];
-        code + u8::from(code < 255 && linear >= self.thresholds[usize::from(code)])
+        let x = if linear > 0.0 { linear.min(1.0) } else { 0.0 };
+        let code = self.buckets[((x.to_bits() >> BUCKET_SHIFT) as usize).min(BUCKETS)];
+        code + u8::from(x >= self.thresholds[usize::from(code)])
     }
 }
 
@@ -59,29 +56,31 @@ impl Srgb8Codes {
 /// (the widest bucket, [1 − 2⁻⁸, 1), spans under a quarter of a code; asserted when the table is built).
 const BUCKET_SHIFT: u32 = 15;
 
-/// The code at the start of each bucket.
-fn buckets() -> &'static [u8] {
-    static TABLE: OnceLock<Vec<u8>> = OnceLock::new();
+/// The number of buckets of [0, 1); 1.0 itself is the one after them.
+const BUCKETS: usize = (0x3F80_0000 >> BUCKET_SHIFT) as usize;
+
+/// The code at the start of each bucket, then 255 for 1.0.
+fn buckets() -> &'static [u8; BUCKETS + 1] {
+    static TABLE: OnceLock<Box<[u8; BUCKETS + 1]>> = OnceLock::new();
     TABLE.get_or_init(|| {
-        let count = (1.0f32.to_bits() >> BUCKET_SHIFT) as usize;
-        let code_at = |bits: u32| thresholds().partition_point(|&t| t <= f32::from_bits(bits)) as u8;
-        (0..count)
-            .map(|b| {
-                let (first, last) = ((b as u32) << BUCKET_SHIFT, (((b as u32) + 1) << BUCKET_SHIFT) - 1);
-                let code = code_at(first);
-                assert!(code_at(last) <= code.saturating_add(1), "bucket {b} holds two thresholds");
-                code
-            })
-            .collect()
+        let code_at = |bits: u32| thresholds()[..255].partition_point(|&t| t <= f32::from_bits(bits)) as u8;
+        let mut table = Box::new([255u8; BUCKETS + 1]);
+        for (b, slot) in table[..BUCKETS].iter_mut().enumerate() {
+            let (first, last) = ((b as u32) << BUCKET_SHIFT, (((b as u32) + 1) << BUCKET_SHIFT) - 1);
+            let code = code_at(first);
+            assert!(code_at(last) <= code.saturating_add(1), "bucket {b} holds two thresholds");
+            *slot = code;
+        }
+        table
     })
 }
 
-/// Thresholds 1 to 255, ascending.
-fn thresholds() -> &'static [f32; 255] {
-    static TABLE: OnceLock<[f32; 255]> = OnceLock::new();
+/// Thresholds 1 to 255, ascending, then +∞ (no code after 255).
+fn thresholds() -> &'static [f32; 256] {
+    static TABLE: OnceLock<[f32; 256]> = OnceLock::new();
     TABLE.get_or_init(|| {
-        let mut table = [0.0; 255];
-        for (i, t) in table.iter_mut().enumerate() {
+        let mut table = [f32::INFINITY; 256];
+        for (i, t) in table[..255].iter_mut().enumerate() {
             *t = first_with_code(i as u8 + 1);
         }
         table
@@ -118,7 +117,7 @@ mod tests {
 
     #[test]
     fn every_threshold_and_the_value_below_it_get_the_direct_code() {
-        for (i, &t) in thresholds().iter().enumerate() {
+        for (i, &t) in thresholds()[..255].iter().enumerate() {
             let code = i as u8 + 1;
             assert_eq!(srgb8_code_direct(t), code, "threshold {t}");
             assert_eq!(Srgb8Codes::get().code(t), code, "threshold {t}");
