@@ -15,7 +15,8 @@ own build and gather times, so map + resample is the pass, and resample is an es
 cv2.remap does no radiometric gain, no trust and no adaptive supersampling: it is a floor, not an equal.
 On a shared machine wall-clock times follow the load, so it then also compares CPU time on one thread:
 cv2.remap with cv2.setNumThreads(1) (time.process_time, median of 20) against `cargo bench --bench map_cpu`
-(the same view's map build and apply, CPU time of one thread, f64 and f32 taps), both in this run, and the
+(the same view's map build and apply, CPU time of one thread, f32 taps (the default) and f64 taps), both in
+this run, and the
 bench's apply on 2 threads (wall) against cv2.remap on 2 threads.
 Exits 0 with a message when OpenCV (or numpy) is not installed: it is not a dependency of the project.
 """
@@ -119,7 +120,8 @@ print(f"one thread, CPU time: map {ours['map']:.1f} ms, apply {ours[('apply', 'F
       f"{ours[('apply', 'F32')]:.1f} ms with f32 taps (cargo bench --bench map_cpu)")
 for name in ["RGB8", "linear f32 RGBA"]:
     print(f"  cv2 {name}: bilinear {one[(name, 'bilinear')]:.2f} ms, INTER_CUBIC {one[(name, 'bicubic')]:.2f} ms; "
-          f"(map + apply) / bilinear = {(ours['map'] + ours[('apply', 'F64')]) / one[(name, 'bilinear')]:.2f}; "
+          f"(map + apply, f32 taps: the default) / bilinear = "
+          f"{(ours['map'] + ours[('apply', 'F32')]) / one[(name, 'bilinear')]:.2f}; "
           f"apply / INTER_CUBIC = {ours[('apply', 'F64')] / one[(name, 'bicubic')]:.2f} (f64 taps), "
           f"{ours[('apply', 'F32')] / one[(name, 'bicubic')]:.2f} (f32 taps)")
 cv2.setNumThreads(2)
