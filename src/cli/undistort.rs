@@ -421,7 +421,6 @@ pub(super) fn validate(args: &UndistortArgs) -> Result<Request> {
             max_supersample: supersample.max(8),
             correction,
             precision: args.taps,
-            ..MapConfig::default()
         },
         format: args.format,
         compression: args.compression,
