@@ -47,7 +47,6 @@ pub fn map_config(
         max_supersample: supersample.max(8),
         correction,
         precision,
-        ..MapConfig::default()
     })
 }
 
