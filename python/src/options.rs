@@ -41,13 +41,7 @@ pub fn map_config(
     };
     let correction = Correction { transmittance: radiometric.then_some(polarization), ..Correction::default() };
     let precision = Precision::from_name(taps).ok_or_else(|| invalid("taps", taps, "must be f32 or f64"))?;
-    Ok(MapConfig {
-        interpolation,
-        supersample,
-        max_supersample: supersample.max(8),
-        correction,
-        precision,
-    })
+    Ok(MapConfig { interpolation, supersample, max_supersample: supersample.max(8), correction, precision })
 }
 
 /// A `(width, height)` pair of whole pixels (the argument `name`), within the CLI's size limits.
