@@ -420,7 +420,7 @@ pub(super) fn validate(args: &UndistortArgs) -> Result<Request> {
             supersample,
             max_supersample: supersample.max(8),
             correction,
-            ..MapConfig::default()
+            precision: args.taps,
         },
         format: args.format,
         compression: args.compression,
