@@ -45,6 +45,9 @@ const SCAN_STEP: f64 = 0.2;
 const POLISH_STEP: f64 = 0.05;
 /// Node spacing of the antiderivative tables, px.
 const TABLE_STEP: f64 = 1.0 / 32.0;
+/// A sector with fewer pixels finds no edge (`best_offset`, `fit_sector`), so `Band::collect_every` builds no
+/// tables for it.
+const MIN_SECTOR_PIXELS: usize = 8;
 /// Profile functions of u whose pixel means are tabulated (the sixth basis function, s', is constant).
 const FUNCTIONS: usize = 6;
 
@@ -124,11 +127,8 @@ impl Band {
         if x0 <= x1 && y0 <= y1 {
             for y in y0 as u32..=y1 as u32 {
                 for x in x0 as u32..=x1 as u32 {
-                    if let Some((k, pixel)) = band_pixel(image, ellipse, (x, y), (inner, outer), width) {
-                        let k = k.min(sectors - 1);
-                        if k % stride == 0 {
-                            pixels[k].push(pixel);
-                        }
+                    if let Some((k, pixel)) = band_pixel(image, ellipse, (x, y), (inner, outer), (sectors, stride)) {
+                        pixels[k].push(pixel);
                     }
                 }
             }
@@ -139,8 +139,9 @@ impl Band {
             .enumerate()
             .map(|(k, pixels)| {
                 let theta = width * (k as f64 + 0.5);
-                // A sector without pixels never evaluates its tables (`best_offset` needs 8 pixels).
-                let tables = if pixels.is_empty() {
+                // A sector of fewer than 8 pixels never evaluates its tables (`best_offset` and `fit_sector`
+                // need 8), so it gets none: the tables are most of the band's cost.
+                let tables = if pixels.len() < MIN_SECTOR_PIXELS {
                     Tables { start: 0.0, nodes: Vec::new() }
                 } else {
                     Tables::new(1.0 / ellipse.polar_radius(theta), ior, span)
@@ -327,32 +328,38 @@ fn least_squares<const N: usize>(pixels: &[BandPixel], basis: &[[f64; N]]) -> f6
     total.max(0.0)
 }
 
-/// The band pixel (x, y) of `ellipse` and its sector, if it lies in the band and is valid.
+/// The band pixel (x, y) of `ellipse` and its sector (of `sectors`), if it lies in the band, in a measured
+/// sector (every `stride`-th) and is valid. The sector is tested before the pixel is read and its distance
+/// gradient taken.
 fn band_pixel(
     image: &LinearImage,
     ellipse: &Ellipse,
     (x, y): (u32, u32),
     (inner, outer): (f64, f64),
-    sector_width: f64,
+    (sectors, stride): (usize, usize),
 ) -> Option<(usize, BandPixel)> {
     let p = DVec2::new(f64::from(x), f64::from(y));
     let t = ellipse.signed_distance(p);
     if !(t > -inner - 0.75 && t < outer + 0.75) {
         return None;
     }
+    let sector_width = TAU / sectors as f64;
+    let d = p - ellipse.center;
+    let theta = d.y.atan2(d.x).rem_euclid(TAU);
+    let k = (theta / sector_width) as usize;
+    if k.min(sectors - 1) % stride != 0 {
+        return None;
+    }
     let px = image.get(x, y);
     if !(px[3] >= 0.999) || !px[..3].iter().all(|v| v.is_finite()) {
         return None;
     }
-    let d = p - ellipse.center;
-    let theta = d.y.atan2(d.x).rem_euclid(TAU);
-    let k = (theta / sector_width) as usize;
     let tangential = 2.0 * (theta / sector_width - k as f64) - 1.0;
     let h = 1e-3;
     let gx = (ellipse.signed_distance(p + DVec2::X * h) - ellipse.signed_distance(p - DVec2::X * h)) / (2.0 * h);
     let gy = (ellipse.signed_distance(p + DVec2::Y * h) - ellipse.signed_distance(p - DVec2::Y * h)) / (2.0 * h);
     let rgb = [f64::from(px[0]), f64::from(px[1]), f64::from(px[2])];
-    Some((k, BandPixel { tangential, rgb, t, widths: (gx.abs().max(0.05), gy.abs().max(0.05)) }))
+    Some((k.min(sectors - 1), BandPixel { tangential, rgb, t, widths: (gx.abs().max(0.05), gy.abs().max(0.05)) }))
 }
 
 /// The profile functions of the module docs at u (px from the edge, outward) for a rim of curvature
