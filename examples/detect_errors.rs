@@ -5,7 +5,10 @@
 //! precision and median circle error; with `FULL=1` also the whole refinement's error from each detected
 //! circle and its median.
 //!
-//!     [FULL=1] cargo run --release --example detect_errors [-- FRAME ...]   (FRAME: 11, 23, 7, 3, bench)
+//!     [FULL=1] [BITS=1] cargo run --release --example detect_errors [-- FRAME ...]   (FRAME: 11, 23, 7, 3, bench)
+//!
+//! `BITS=1` also prints every detection's circle, score, ellipse centre and RMS to the last bit, so two builds'
+//! outputs can be compared with `diff`.
 
 use drop_undistort::detect::synthetic::{rain_frame, Shot, SyntheticPhoto};
 use drop_undistort::detect::{detect, refine, DetectConfig, RefineConfig};
@@ -46,6 +49,13 @@ fn main() {
         let config =
             DetectConfig::for_photo(w, h, RefineConfig { camera: Some(photo.camera), ..RefineConfig::default() });
         let found = detect(&photo.image, &config);
+        if std::env::var_os("BITS").is_some() {
+            // Every detection to the last bit, for comparing two builds (`diff`).
+            for d in &found {
+                let (c, e) = (d.refined.circle, d.refined.ellipse);
+                println!("  bits {:?} {:?} {:?} {:?} {:?}", c.center, c.radius_px, d.score, e.center, d.refined.rms_px);
+            }
+        }
         let mut matched = vec![false; photo.circles.len()];
         let (mut errors, mut full_errors, mut radius_errors) = (Vec::new(), Vec::new(), Vec::new());
         println!("frame {name}:");

@@ -108,9 +108,7 @@ fn edge_pixels(image: &Grey) -> Vec<(DVec2, DVec2)> {
     let smooth = gaussian_blur(image.as_raw(), (w, h), 0.8);
     let (gx, gy) = scharr(&smooth, (w, h));
     let mag: Vec<f32> = gx.iter().zip(&gy).map(|(x, y)| (x * x + y * y).sqrt()).collect();
-    let mut all = mag.clone();
-    let k = all.len() / 2;
-    let median = *all.select_nth_unstable_by(k, f32::total_cmp).1;
+    let median = kth_smallest(&mag, mag.len() / 2);
     let threshold = (4.0 * median).max(0.02 * 32.0);
     let mut out = Vec::new();
     for y in 1..h.saturating_sub(1) {
@@ -131,6 +129,32 @@ fn edge_pixels(image: &Grey) -> Vec<(DVec2, DVec2)> {
     out
 }
 
+/// The `k`-th smallest of `values` (0-based, in `f32::total_cmp`'s order; `values` not empty), exactly what
+/// `select_nth_unstable_by` gives, without copying them all: a histogram of the top 16 bits of each value's
+/// order key finds the bucket holding rank `k`, and only that bucket's values are selected among.
+fn kth_smallest(values: &[f32], k: usize) -> f32 {
+    // The key orders as `total_cmp` does: negative values' bits flipped, positive ones' sign bit set.
+    let key = |v: f32| {
+        let bits = v.to_bits();
+        if bits >> 31 == 1 {
+            !bits
+        } else {
+            bits | 0x8000_0000
+        }
+    };
+    let mut counts = vec![0usize; 1 << 16];
+    for &v in values {
+        counts[(key(v) >> 16) as usize] += 1;
+    }
+    let (mut bucket, mut below) = (0, 0);
+    while below + counts[bucket] <= k {
+        below += counts[bucket];
+        bucket += 1;
+    }
+    let mut same: Vec<f32> = values.iter().copied().filter(|&v| (key(v) >> 16) as usize == bucket).collect();
+    *same.select_nth_unstable_by(k - below, f32::total_cmp).1
+}
+
 /// The Scharr derivatives (x, y) of a `w` × `h` image, continued by its border pixels.
 fn scharr(image: &[f32], (w, h): (usize, usize)) -> (Vec<f32>, Vec<f32>) {
     let (mut gx, mut gy) = (vec![0f32; w * h], vec![0f32; w * h]);
@@ -149,12 +173,26 @@ fn scharr(image: &[f32], (w, h): (usize, usize)) -> (Vec<f32>, Vec<f32>) {
 /// A Gaussian blur of standard deviation `sigma` px of a `w` × `h` image, continued by its border pixels:
 /// imageproc's `gaussian_blur_f32` (its kernel of radius ⌈2σ⌉, normalised), on plain rows.
 fn gaussian_blur(image: &[f32], (w, h): (usize, usize), sigma: f32) -> Vec<f32> {
+    let (mut across, mut out) = (Vec::new(), Vec::new());
+    gaussian_blur_into(image, (w, h), sigma, (&mut across, &mut out));
+    out
+}
+
+/// [`gaussian_blur`] into `out`, with `across` for the horizontal pass: both are cleared and refilled, so a
+/// caller blurring many images of one size allocates (and the system zeroes) their memory once.
+fn gaussian_blur_into(
+    image: &[f32],
+    (w, h): (usize, usize),
+    sigma: f32,
+    (across, out): (&mut Vec<f32>, &mut Vec<f32>),
+) {
     let radius = (2.0 * sigma).ceil() as usize;
     let mut kernel: Vec<f32> =
         (0..=2 * radius).map(|i| (-((i as f32 - radius as f32) / sigma).powi(2) / 2.0).exp()).collect();
     let sum: f32 = kernel.iter().sum();
     kernel.iter_mut().for_each(|k| *k /= sum);
-    let mut across = vec![0f32; w * h];
+    across.clear();
+    across.resize(w * h, 0.0);
     let inner = radius..w.saturating_sub(radius).max(radius);
     for (row, out) in image.chunks_exact(w).zip(across.chunks_exact_mut(w)) {
         // Tap by tap over the row's inner part (vectorised), then its margins with the border continued.
@@ -167,7 +205,8 @@ fn gaussian_blur(image: &[f32], (w, h): (usize, usize), sigma: f32) -> Vec<f32> 
             out[x] = kernel.iter().enumerate().map(|(i, k)| k * row[(x + i).saturating_sub(radius).min(w - 1)]).sum();
         }
     }
-    let mut out = vec![0f32; w * h];
+    out.clear();
+    out.resize(w * h, 0.0);
     for (y, row) in out.chunks_exact_mut(w).enumerate() {
         for (i, k) in kernel.iter().enumerate() {
             let src = (y + i).saturating_sub(radius).min(h - 1);
@@ -176,7 +215,6 @@ fn gaussian_blur(image: &[f32], (w, h): (usize, usize), sigma: f32) -> Vec<f32> 
             }
         }
     }
-    out
 }
 
 /// Candidates of radii [`lo`, `hi`) level pixels in one level, each band of radii (a factor [`BAND_RATIO`])
@@ -193,7 +231,20 @@ fn level_candidates(image: &Grey, lo: f64, hi: f64) -> Vec<Candidate> {
         bands.push((band_lo, top));
         band_lo = band_hi;
     }
-    bands.par_iter().flat_map_iter(|&(lo, hi)| band_candidates(&edges, &grid, (w, h), lo, hi)).collect()
+    bands
+        .par_iter()
+        .map_init(VoteBuffers::default, |buffers, &(lo, hi)| band_candidates(&edges, &grid, (w, h), (lo, hi), buffers))
+        .flat_map_iter(Vec::into_iter)
+        .collect()
+}
+
+/// A band's votes and their blur (and its horizontal pass), kept from band to band of a level by each worker:
+/// three frame-sized buffers, whose fresh allocation and zeroing cost as much as the voting.
+#[derive(Default)]
+struct VoteBuffers {
+    votes: Vec<f32>,
+    across: Vec<f32>,
+    blurred: Vec<f32>,
 }
 
 /// The Hough peaks of radii [`lo`, `hi`] level px and each one's best radius there.
@@ -201,8 +252,8 @@ fn band_candidates(
     edges: &[(DVec2, DVec2)],
     grid: &EdgeGrid,
     (w, h): (usize, usize),
-    lo: f64,
-    hi: f64,
+    (lo, hi): (f64, f64),
+    buffers: &mut VoteBuffers,
 ) -> Vec<Candidate> {
     let steps = ((hi - lo) / RADIUS_STEP).ceil().max(1.0) as usize;
     // A full rim of radius d casts 2πd votes at its centre, one per radius step within the pixel's reach:
@@ -211,7 +262,9 @@ fn band_candidates(
         .map(|k| lo + (hi - lo) * k as f64 / steps as f64)
         .map(|d| (d, (RADIUS_STEP / (std::f64::consts::TAU * d)) as f32))
         .collect();
-    let mut votes = vec![0f32; w * h];
+    let VoteBuffers { votes, across, blurred } = buffers;
+    votes.clear();
+    votes.resize(w * h, 0.0);
     for (p, g) in edges {
         for sign in [-1.0, 1.0] {
             for &(d, weight) in &radii {
@@ -223,13 +276,14 @@ fn band_candidates(
             }
         }
     }
-    let votes = gaussian_blur(&votes, (w, h), 1.0);
+    gaussian_blur_into(votes, (w, h), 1.0, (across, blurred));
+    let votes = &*blurred;
     let window = lo.max(2.0) as usize;
     let mut out = Vec::new();
     for y in 0..h {
         for x in 0..w {
             let v = votes[y * w + x];
-            if f64::from(v) < MIN_VOTES * 0.5 || !is_peak(&votes, (w, h), (x, y), window) {
+            if f64::from(v) < MIN_VOTES * 0.5 || !is_peak(votes, (w, h), (x, y), window) {
                 continue;
             }
             let centre = DVec2::new(x as f64, y as f64);
@@ -312,5 +366,27 @@ impl<'a> EdgeGrid<'a> {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bucketed_selection_is_select_nth_bit_for_bit() {
+        // Duplicates, both zeros, negatives, one bucket holding most values, and a spread over many buckets.
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut values: Vec<f32> = (0..5000).map(|i| if i % 7 == 0 { 0.25 } else { 3.0 * next() - 1.0 }).collect();
+        values.extend([0.0, -0.0, 0.0, f32::MIN_POSITIVE, -1e30, 1e30]);
+        for k in [0, 1, 714, 2500, 3003, values.len() - 1] {
+            let mut sorted = values.clone();
+            let expected = *sorted.select_nth_unstable_by(k, f32::total_cmp).1;
+            assert_eq!(kth_smallest(&values, k).to_bits(), expected.to_bits(), "rank {k}");
+        }
     }
 }

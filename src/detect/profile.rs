@@ -347,7 +347,7 @@ fn band_pixel(
     let d = p - ellipse.center;
     let theta = d.y.atan2(d.x).rem_euclid(TAU);
     let k = (theta / sector_width) as usize;
-    if k.min(sectors - 1) % stride != 0 {
+    if !k.min(sectors - 1).is_multiple_of(stride) {
         return None;
     }
     let px = image.get(x, y);
