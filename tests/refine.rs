@@ -54,6 +54,32 @@ fn drop_photo(radius_px: f64, shot: Shot) -> SyntheticPhoto {
     render_photo(camera, size, &[sphere], &city(), shot).unwrap()
 }
 
+/// A sharp drop of `radius` px rendered with 8 × 8 samples a pixel, and what the rim diagnostics trace it
+/// by: its sphere, its exact silhouette, the world and the renderer's config.
+struct ExactRim {
+    photo: SyntheticPhoto,
+    size: (u32, u32),
+    sphere: drop_undistort::optics::Sphere,
+    truth: drop_undistort::detect::ellipse::Ellipse,
+    world: drop_undistort::render::World,
+    config: drop_undistort::render::RenderConfig,
+}
+
+fn exact_rim(radius: f64) -> ExactRim {
+    use drop_undistort::detect::cone::silhouette_ellipse;
+    use drop_undistort::drop::DropFrame;
+    use drop_undistort::render::{RenderConfig, World};
+    let photo = drop_photo(radius, Shot { samples_per_axis: 8, blur_px: 0.0 });
+    let size = (photo.image.width, photo.image.height);
+    let centre = DVec2::new(size.0 as f64 * 0.47, size.1 as f64 * 0.52);
+    let sphere = sphere_at_pixel(&photo.camera, centre, 50.0, radius * 50.0 / 2400.0);
+    let frame = DropFrame::from_circle(&photo.circles[0], &photo.camera).unwrap();
+    let truth = silhouette_ellipse(&frame, &photo.camera).unwrap();
+    let world = World::at_infinity(city());
+    let config = RenderConfig::new(photo.camera, size.0, size.1);
+    ExactRim { photo, size, sphere, truth, world, config }
+}
+
 fn config(photo: &SyntheticPhoto, camera: bool) -> RefineConfig {
     RefineConfig { camera: camera.then_some(photo.camera), ..RefineConfig::default() }
 }
@@ -320,20 +346,11 @@ fn edge_bias() {
 #[test]
 #[ignore]
 fn rim_profile() {
-    use drop_undistort::detect::cone::silhouette_ellipse;
-    use drop_undistort::drop::DropFrame;
     use drop_undistort::optics::Ray;
-    use drop_undistort::render::{drop_image::drop_radiance, RenderConfig, World};
+    use drop_undistort::render::drop_image::drop_radiance;
     let env_f64 = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(d);
     let (radius, theta) = (env_f64("RADIUS", 12.0), env_f64("THETA", 343.0).to_radians());
-    let photo = drop_photo(radius, Shot { samples_per_axis: 8, blur_px: 0.0 });
-    let size = (photo.image.width, photo.image.height);
-    let centre = DVec2::new(size.0 as f64 * 0.47, size.1 as f64 * 0.52);
-    let sphere = sphere_at_pixel(&photo.camera, centre, 50.0, radius * 50.0 / 2400.0);
-    let frame = DropFrame::from_circle(&photo.circles[0], &photo.camera).unwrap();
-    let truth = silhouette_ellipse(&frame, &photo.camera).unwrap();
-    let world = World::at_infinity(city());
-    let config = RenderConfig::new(photo.camera, size.0, size.1);
+    let ExactRim { photo, size, sphere, truth, world, config } = exact_rim(radius);
     let lum = |l: [f64; 3]| 0.2126 * l[0] + 0.7152 * l[1] + 0.0722 * l[2];
     let (p0, n) = (truth.point_at_polar(theta), truth.normal_at_polar(theta));
     for k in -40..=20 {
@@ -500,19 +517,10 @@ fn stages() {
 #[test]
 #[ignore]
 fn flattened_rim() {
-    use drop_undistort::detect::cone::silhouette_ellipse;
-    use drop_undistort::drop::DropFrame;
     use drop_undistort::optics::Ray;
-    use drop_undistort::render::{drop_image::drop_radiance, RenderConfig, World};
+    use drop_undistort::render::drop_image::drop_radiance;
     let radius = std::env::var("RADIUS").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(40.0);
-    let photo = drop_photo(radius, Shot { samples_per_axis: 8, blur_px: 0.0 });
-    let size = (photo.image.width, photo.image.height);
-    let centre = DVec2::new(size.0 as f64 * 0.47, size.1 as f64 * 0.52);
-    let sphere = sphere_at_pixel(&photo.camera, centre, 50.0, radius * 50.0 / 2400.0);
-    let frame = DropFrame::from_circle(&photo.circles[0], &photo.camera).unwrap();
-    let truth = silhouette_ellipse(&frame, &photo.camera).unwrap();
-    let world = World::at_infinity(city());
-    let config = RenderConfig::new(photo.camera, size.0, size.1);
+    let ExactRim { photo, size, sphere, truth, world, config } = exact_rim(radius);
     let sectors = 32;
     let width = std::f64::consts::TAU / sectors as f64;
     let mut flat = photo.image.clone();
