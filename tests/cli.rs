@@ -321,6 +321,11 @@ fn fails_when_the_output_folder_cannot_be_created() {
     // A folder below a file cannot exist.
     fails_with(&with_sample(&["-o", "p.png/views"]), &["--out", "p.png/views"]);
     fails_with(&with_sample(&["--view", "0,0", "--view", "10,0", "-o", "one.png"]), &["--out", "one.png", "folder"]);
+    // Two views the same to the 0.01° their names keep would write one file twice.
+    fails_with(
+        &with_sample(&["--view", "0,0", "--view", "0.001,0", "-o", "o"]),
+        &["--view", "view_yaw0_pitch0", "twice"],
+    );
 }
 
 #[test]
@@ -461,7 +466,7 @@ fn radiometric_interpolation_and_camera_options_change_what_they_should() {
 }
 
 /// The subcommands `--help` and `help` must list.
-const SUBCOMMANDS: [&str; 5] = ["accuracy", "render", "project", "stereo", "stereo-experiment"];
+const SUBCOMMANDS: [&str; 7] = ["accuracy", "render", "project", "stereo", "stereo-experiment", "refine", "detect"];
 
 #[test]
 fn help_and_dash_dash_help_list_every_subcommand_and_the_default_outputs() {
@@ -512,10 +517,13 @@ fn negative_values_work_in_both_forms() {
         assert!(out.status.success(), "{form:?}: {}", stderr(&out));
         assert!(dir.path().join("v.png").is_file());
     }
-    // A negative principal point parses in both forms (and then puts the drop behind the camera's axis).
+    // A negative principal point parses in both forms, and the job runs with it (the drop then sits 37° off
+    // the camera's axis).
     for form in [&["--principal", "-1837.5,1120"][..], &["--principal=-1837.5,1120"][..]] {
-        let (_, out) = run_sample(&[form, &["--view", "0,0", "-o", "v.png"]].concat());
-        assert!(!stderr(&out).contains("invalid value"), "{form:?}: {}", stderr(&out));
+        let (dir, out) = run_sample(&[form, &["--view", "0,0", "-o", "v.png"]].concat());
+        let err = stderr(&out);
+        assert!(out.status.success() && dir.path().join("v.png").is_file(), "{form:?}: {err}");
+        assert!(err.contains("principal point (-1837.50, 1120.00)"), "{form:?}: {err}");
     }
 }
 
@@ -561,7 +569,7 @@ fn the_coverage_line_matches_the_alpha_of_the_file_written() {
     }
     // The 60°-off view reaches past the drop's edge: part of it is transparent, and the line says so.
     let (any, full) = alpha_shares(&dir.path().join("o/view_yaw60_pitch30.png"));
-    assert!(any < 1.0 && full <= any, "{any} {full}");
+    assert!(any < 1.0 && full < any, "{any} {full}");
 }
 
 #[test]

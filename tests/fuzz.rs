@@ -57,6 +57,29 @@ const WORDS: &[&str] = &[
     "--truth",
     "--exposure",
     "--quick",
+    "--min-radius",
+    "--max-radius",
+    "--max",
+    "--full",
+    "--overlay",
+    "--refine",
+    "--no-check",
+    "--shape",
+    "--drop-axis",
+    "--track",
+    "--compression",
+    "--taps",
+    "f32",
+    "f64",
+    "fast",
+    "best",
+    "sphere",
+    "raindrop",
+    "spheroid:0.8",
+    "pendant:0.3:0.4",
+    "silhouette",
+    "0,0,0",
+    "1e200,0,0",
     "--help",
     "--version",
     "--centre",
@@ -124,8 +147,23 @@ fn argv(first: impl Strategy<Value = String>) -> impl Strategy<Value = Vec<Strin
 }
 
 /// Every subcommand's name, and words that are not one.
-const FIRST: &[&str] =
-    &["accuracy", "render", "project", "stereo", "stereo-experiment", "help", "photo.png", "--help", "rendr", ""];
+const FIRST: &[&str] = &[
+    "accuracy",
+    "render",
+    "project",
+    "stereo",
+    "stereo-experiment",
+    "refine",
+    "detect",
+    "help",
+    "photo.png",
+    "--help",
+    "rendr",
+    "",
+];
+
+/// The subcommands: a vector that starts with one and parses is that subcommand, never the main job.
+const SUBCOMMANDS: &[&str] = &["accuracy", "render", "project", "stereo", "stereo-experiment", "refine", "detect"];
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 3000, ..ProptestConfig::default() })]
@@ -138,7 +176,12 @@ proptest! {
         args in argv(prop_oneof![3 => proptest::sample::select(FIRST).prop_map(str::to_owned), 1 => word()])
     ) {
         match drop_undistort::cli::parse(&args) {
-            Ok(cli) => prop_assert!(cli.command.is_some() || cli.undistort.is_some(), "{:?}", args),
+            Ok(cli) => {
+                prop_assert!(cli.command.is_some() != cli.undistort.is_some(), "{:?}", args);
+                if SUBCOMMANDS.contains(&args[1].as_str()) {
+                    prop_assert!(cli.command.is_some(), "{:?} parsed as the main job", args);
+                }
+            }
             Err(e) => match drop_undistort::cli::error_line(&e) {
                 Some(line) => {
                     prop_assert!(!line.contains('\n') && !line.contains('\r'), "{:?}: {}", args, line);

@@ -191,7 +191,11 @@ fn every_pixel_sees(
     phi: f64,
 ) -> Result<(), TestCaseError> {
     let dir = frame.cam_from_drop * DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
-    for hit in model.scene_to_pixels(dir).into_iter().flatten() {
+    let hits: Vec<_> = model.scene_to_pixels(dir).into_iter().flatten().collect();
+    // θ(s) is continuous from 0 at the centre to the half field at its widest, so inside the field every
+    // direction has a pixel.
+    prop_assert!(!hits.is_empty() || theta >= model.half_fov() * (1.0 - 1e-9), "no pixel sees θ {}", theta);
+    for hit in hits {
         let seen = model.pixel_to_scene(hit.pixel);
         prop_assert!(seen.is_ok(), "{:?}", seen);
         let seen = seen.unwrap();

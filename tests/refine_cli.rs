@@ -25,7 +25,12 @@ fn refine_prints_a_circle_that_can_be_pasted_back() {
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert!(report["coverage"].as_f64().unwrap() > 0.4);
     assert!((report["circle"][2].as_f64().unwrap() - v[2]).abs() < 1e-3, "stdout and --json agree");
-    assert!(report["cone"]["beta_deg"].as_f64().unwrap() > 0.0);
+    // The sample's exact silhouette circle (examples/data/drop.json: 383.58 207.46 r 160.22; a 3 mm drop whose
+    // centre is 60.02 mm away, so β = 2.865°), from a rough circle 3.5 px off in centre and 5.2 px in radius.
+    let centre_off = ((v[0] - 383.580).powi(2) + (v[1] - 207.460).powi(2)).sqrt();
+    assert!(centre_off < 0.5 && (v[2] - 160.220).abs() < 0.5, "{text}");
+    let beta = report["cone"]["beta_deg"].as_f64().unwrap();
+    assert!((beta - 2.865).abs() < 0.01, "β {beta}");
 }
 
 #[test]

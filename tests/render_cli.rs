@@ -117,6 +117,14 @@ fn the_effects_report_the_depth_image_and_a_planar_scene() {
     assert!(!out.status.success() && err.contains("--depth") && err.lines().count() == 1, "{err}");
     let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr", "--depth", "r.exr"]).output().unwrap();
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("must differ"));
+    // The same file spelt another way is the same file: the scene is not overwritten by the truth.
+    let scene = std::fs::read(dir.path().join("s.toml")).unwrap();
+    for (flag, path) in [("--truth", "./s.toml"), ("--depth", "./r.exr")] {
+        let args = ["render", "s.toml", "-o", "r.exr", flag, path];
+        let out = bin(dir.path()).args(args).output().unwrap();
+        assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("must differ"), "{args:?}");
+    }
+    assert_eq!(std::fs::read(dir.path().join("s.toml")).unwrap(), scene);
 }
 
 #[test]

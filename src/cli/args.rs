@@ -132,8 +132,9 @@ pub struct DropChoice {
     #[arg(long, value_name = "R", allow_hyphen_values = true, value_parser = radius_px, requires = "center")]
     pub radius: Option<f64>,
 
-    /// Refine the given circle to the drop's silhouette (as `refine` does) and use the refined one; a
-    /// detected circle is always refined.
+    /// Refine the given circle to the drop's silhouette (as `refine` does) and use the refined one (without
+    /// --center there is no given circle: a detected drop is fitted by detect's own edge pass, and refined
+    /// fully when its edge is blurred).
     #[arg(long)]
     pub refine: bool,
 

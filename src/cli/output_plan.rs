@@ -1,4 +1,4 @@
-//! Where the main job's images go: one file or a folder, decided (and checked) before anything is computed.
+//! Where the main job's images go: one file or a folder, decided (and checked) before anything is rendered or written.
 //! The writing itself is [`super::output`]'s.
 //!
 //! An image sequence's rule ([`SequencePlan`]): `OUT/<image name>/<frame stem>.<ext>`, e.g.
@@ -8,7 +8,7 @@
 use super::output::{check_folder, check_parents, same_path};
 use crate::error::{Error, Result};
 use crate::io::{BitDepth, OutputFormat};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 /// One image file to write.
@@ -44,6 +44,7 @@ impl OutputPlan {
         default_format: OutputFormat,
         depth: BitDepth,
     ) -> Result<Self> {
+        check_distinct(names)?;
         let files = match out {
             Some(path) if names_an_image_file(path) => vec![single_file(path, names.len())?],
             Some(path) if has_unwritable_extension(path) => {
@@ -96,6 +97,23 @@ impl OutputPlan {
     }
 }
 
+/// Refuses two images of the same name (a view asked twice, or two views the same to the 0.01° their names
+/// keep, a panorama twice): the second would overwrite the first.
+fn check_distinct(names: &[String]) -> Result<()> {
+    let mut seen = HashSet::new();
+    match names.iter().find(|n| !seen.insert(n.as_str())) {
+        Some(name) => {
+            let flag = ["view", "panorama", "grid"].into_iter().find(|k| name.starts_with(k)).unwrap_or("view");
+            Err(Error::invalid(
+                format!("--{flag}"),
+                name,
+                "asks for the same image twice (images are named to 0.01°), so one would overwrite the other; give it once",
+            ))
+        }
+        None => Ok(()),
+    }
+}
+
 /// `--out` naming one image file, for `count` images.
 fn single_file(path: &Path, count: usize) -> Result<TargetFile> {
     if count != 1 {
@@ -142,7 +160,7 @@ pub struct SequencePlan {
 
 impl SequencePlan {
     /// Plans the images `names` of every frame in `frames` under `--out` = `out` (a folder; default
-    /// `<first frame's folder name>-undistort`). Refuses, before anything is computed, an `out` that names an
+    /// `<first frame's folder name>-undistort`). Refuses, before the maps are built, an `out` that names an
     /// image file, two frames with the same file stem (their images would collide), and any image that would
     /// overwrite a frame.
     pub fn new(
@@ -152,6 +170,7 @@ impl SequencePlan {
         format: OutputFormat,
         depth: BitDepth,
     ) -> Result<Self> {
+        check_distinct(names)?;
         if let Some(path) = out.filter(|p| names_an_image_file(p) || has_unwritable_extension(p)) {
             return Err(Error::invalid(
                 "--out",
@@ -255,5 +274,25 @@ mod tests {
             BitDepth::Eight,
         );
         assert!(err.unwrap_err().to_string().contains("give a folder"));
+    }
+
+    #[test]
+    fn two_images_of_the_same_name_are_refused_naming_their_flag() {
+        let dir = tempfile::tempdir().unwrap();
+        let photo = dir.path().join("p.png");
+        for (names, flag) in [
+            (vec!["view_yaw0_pitch0", "grid_3x3", "view_yaw0_pitch0"], "--view"),
+            (vec!["panorama_fisheye", "panorama_fisheye"], "--panorama"),
+        ] {
+            let names: Vec<String> = names.into_iter().map(String::from).collect();
+            let err = OutputPlan::new(Some(dir.path()), &photo, &names, OutputFormat::Png, BitDepth::Eight);
+            let err = err.unwrap_err().to_string();
+            assert!(err.starts_with(flag) && err.contains("twice") && err.contains(&names[names.len() - 1]), "{err}");
+            let frames = [photo.clone()];
+            let err = SequencePlan::new(Some(dir.path()), &frames, &names, OutputFormat::Png, BitDepth::Eight);
+            assert!(err.unwrap_err().to_string().starts_with(flag));
+        }
+        let distinct = names();
+        assert!(OutputPlan::new(Some(dir.path()), &photo, &distinct, OutputFormat::Png, BitDepth::Eight).is_ok());
     }
 }

@@ -5,7 +5,7 @@
 //! and accuracy tests are built on: the camera, and per drop its circle fitted to the exact silhouette (in the
 //! photo's pixel convention), centre, radius and index.
 
-use super::output::{check_parents, write_all_or_nothing, Coverage, EncodedImage, PendingFile};
+use super::output::{check_parents, same_path, write_all_or_nothing, Coverage, EncodedImage, PendingFile};
 use super::progress::Progress;
 use crate::camera::Intrinsics;
 use crate::drop::DropFrame;
@@ -68,7 +68,7 @@ fn validate(args: &RenderArgs) -> Result<OutputFormat> {
     }
     let outputs: Vec<&PathBuf> = std::iter::once(&args.out).chain(&args.truth).chain(&args.depth).collect();
     for (i, a) in outputs.iter().enumerate() {
-        if **a == args.scene || outputs[..i].contains(a) {
+        if same_path(a, &args.scene) || outputs[..i].iter().any(|b| same_path(a, b)) {
             return Err(Error::invalid(
                 "--out/--truth/--depth",
                 a.display(),

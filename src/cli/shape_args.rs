@@ -384,9 +384,34 @@ pub(super) fn shape(text: &str) -> std::result::Result<ShapeFlag, String> {
 /// A non-zero axis X,Y,Z.
 pub(super) fn axis(text: &str) -> std::result::Result<DVec3, String> {
     let v = xyz(text)?;
-    if v.length() > 0.0 && v.is_finite() {
-        Ok(v.normalize())
-    } else {
-        Err("must be a non-zero vector".into())
+    // Scaled by its largest component first, so that neither 1e200 (whose length overflows) nor 1e-200 (whose
+    // squares underflow) loses its direction.
+    let largest = v.abs().max_element();
+    (v.is_finite() && largest > 0.0)
+        .then(|| (v / largest).try_normalize())
+        .flatten()
+        .ok_or_else(|| "must be a non-zero vector".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::axis;
+    use glam::DVec3;
+
+    #[test]
+    fn an_axis_keeps_its_direction_at_any_scale_and_a_zero_one_is_refused() {
+        let cases = [
+            ("0,-3,4", DVec3::new(0.0, -0.6, 0.8)),
+            ("1e200,0,0", DVec3::X),
+            ("1e300,1e300,1e300", DVec3::splat(1.0 / 3f64.sqrt())),
+            ("0,1e-200,-1e-200", DVec3::new(0.0, 1.0, -1.0) / 2f64.sqrt()),
+        ];
+        for (text, expected) in cases {
+            let a = axis(text).unwrap();
+            assert!((a - expected).length() < 1e-15 && (a.length() - 1.0).abs() < 1e-15, "{text}: {a}");
+        }
+        for text in ["0,0,0", "-0,0,0", "inf,0,0", "nan,1,0"] {
+            assert!(axis(text).is_err(), "{text}");
+        }
     }
 }

@@ -105,12 +105,13 @@ pub fn run(args: &UndistortArgs) -> Result<Outcome> {
 fn run_photo(args: &UndistortArgs, request: &Request, path: &Path) -> Result<()> {
     let mut messages = Messages::default();
     let t = Instant::now();
-    let input = decode(args, path, &mut messages)?;
-    let decode_ms = ms(t);
+    let decoded = decode_photo(path, &mut messages)?;
     let single_file = args.out.as_deref().is_some_and(names_an_image_file);
+    let plan = plan_files(args, request, path, &decoded.info, &output_names(request, single_file))?;
+    let input = locate_drop(args, decoded, &mut messages)?;
+    let decode_ms = ms(t);
     let (mut job, rendered) = prepare_once(args, request, &input, single_file, messages)?;
     job.timings.decode = decode_ms;
-    let plan = plan_files(args, request, path, &input.info, &job)?;
     let mut timings = job.timings.clone();
     let images = encode_all(&job, &rendered, &plan, request.compression, &mut timings)?;
     let report = Report {
@@ -282,11 +283,6 @@ impl Job {
         timings.resample += ms(t);
         Ok(images)
     }
-
-    /// The output names, in order (`view_yaw0_pitch0`, `grid_3x3`, ...).
-    pub(super) fn names(&self) -> Vec<String> {
-        self.outputs.iter().map(|o| o.name.clone()).collect()
-    }
 }
 
 impl PreparedOutput {
@@ -315,24 +311,37 @@ pub(super) fn default_encoding(request: &Request, info: &SourceInfo) -> (OutputF
 
 /// Decodes the photo at `path` and finds the drop's circle on it (given and checked, refined, or detected).
 pub(super) fn decode(args: &UndistortArgs, path: &Path, messages: &mut Messages) -> Result<Input> {
-    let Decoded { image: photo, info, notes } = decode_image(path)?;
-    messages.log.extend(notes.iter().map(|n| format!("note: {n}")));
+    let decoded = decode_photo(path, messages)?;
+    locate_drop(args, decoded, messages)
+}
+
+/// Decodes the photo at `path`, its notes logged.
+fn decode_photo(path: &Path, messages: &mut Messages) -> Result<Decoded> {
+    let decoded = decode_image(path)?;
+    messages.log.extend(decoded.notes.iter().map(|n| format!("note: {n}")));
+    Ok(decoded)
+}
+
+/// Finds the drop's circle on a decoded photo (given and checked, refined, or detected).
+fn locate_drop(args: &UndistortArgs, decoded: Decoded, messages: &mut Messages) -> Result<Input> {
+    let Decoded { image: photo, info, notes } = decoded;
     let located = super::locate::locate(&args.drop, &args.camera, &photo, &info)?;
     messages.log.extend(located.log);
     messages.warnings.extend(located.warnings);
     Ok(Input { photo, info, notes, circle: located.circle, circle_source: located.source, ellipse: located.ellipse })
 }
 
-/// Where each image of `photo` goes, checked before anything is computed.
+/// Where each image of `photo` goes (`names`, [`output_names`]), checked once the photo is decoded, before
+/// its drop is located or anything rendered.
 fn plan_files(
     args: &UndistortArgs,
     request: &Request,
     photo: &Path,
     info: &SourceInfo,
-    job: &Job,
+    names: &[String],
 ) -> Result<OutputPlan> {
     let (format, depth) = default_encoding(request, info);
-    let plan = OutputPlan::new(args.out.as_deref(), photo, &job.names(), format, depth)?;
+    let plan = OutputPlan::new(args.out.as_deref(), photo, names, format, depth)?;
     if let Some(json) = &args.json {
         plan.check_report_path(json, photo)?;
     }
@@ -482,6 +491,11 @@ fn plan_outputs(request: &Request, single_file: bool) -> Vec<Output> {
         }
     }
     outputs
+}
+
+/// The names of the images asked for, in order (`view_yaw0_pitch0`, `grid_3x3`, ...): the request's alone.
+pub(super) fn output_names(request: &Request, single_file: bool) -> Vec<String> {
+    plan_outputs(request, single_file).iter().map(output_name).collect()
 }
 
 fn output_name(output: &Output) -> String {

@@ -38,10 +38,11 @@ pub(super) fn run(args: &UndistortArgs, request: &Request, frames: &[PathBuf]) -
     let t = Instant::now();
     let mut failed_early = Vec::new();
     let (index, reference, messages) = reference_frame(args, frames, &mut failed_early)?;
-    let job = undistort::prepare(args, request, &reference, false, messages)?;
     let (format, depth) = undistort::default_encoding(request, &reference.info);
-    let plan = SequencePlan::new(args.out.as_deref(), frames, &job.names(), format, depth)?;
+    let names = undistort::output_names(request, false);
+    let plan = SequencePlan::new(args.out.as_deref(), frames, &names, format, depth)?;
     check_report_path(args, frames)?;
+    let job = undistort::prepare(args, request, &reference, false, messages)?;
     let size = (reference.info.width, reference.info.height);
 
     let progress = Progress::new(frames.len() as u64, "frames");

@@ -50,10 +50,11 @@ pub(super) fn run(args: &UndistortArgs, request: &Request, frames: &[PathBuf]) -
     refined_args.drop.refine = args.drop.center.is_some();
     let mut failed_early = Vec::new();
     let (index, reference, messages) = super::reference_frame(&refined_args, frames, &mut failed_early)?;
-    let job = undistort::prepare(args, request, &reference, false, messages)?;
     let (format, depth) = undistort::default_encoding(request, &reference.info);
-    let plan = SequencePlan::new(args.out.as_deref(), frames, &job.names(), format, depth)?;
+    let names = undistort::output_names(request, false);
+    let plan = SequencePlan::new(args.out.as_deref(), frames, &names, format, depth)?;
     super::check_report_path(args, frames)?;
+    let job = undistort::prepare(args, request, &reference, false, messages)?;
     let mut tracker = Tracker {
         job: Arc::new(job),
         map_circle: reference.circle,
