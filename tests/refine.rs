@@ -96,10 +96,17 @@ fn rough_circles(exact: &DropCircle, share: f64) -> Vec<DropCircle> {
         .collect()
 }
 
+/// Four of [`rough_circles`]: two too large (towards 17° and 197°) and two too small (152° and 332°), so
+/// that every start is off in centre and radius and both signs of the radius are tried.
+fn four_starts(exact: &DropCircle, share: f64) -> Vec<DropCircle> {
+    let all = rough_circles(exact, share);
+    [0, 3, 4, 7].map(|k| all[k]).to_vec()
+}
+
 fn worst_error(photo: &SyntheticPhoto, share: f64, camera: bool) -> f64 {
     let exact = photo.circles[0];
     let mut worst: f64 = 0.0;
-    for rough in rough_circles(&exact, share).into_iter().step_by(2) {
+    for rough in four_starts(&exact, share) {
         let r = refine(&photo.image, &rough, &config(photo, camera)).unwrap();
         let e = (r.circle.center - exact.center).length().max((r.circle.radius_px - exact.radius_px).abs());
         println!(
@@ -488,7 +495,7 @@ fn stages() {
     }
     let exact = photo.circles[0];
     println!("exact {:.3},{:.3} r {:.3}", exact.center.x, exact.center.y, exact.radius_px);
-    for rough in rough_circles(&exact, 0.05).into_iter().step_by(2) {
+    for rough in four_starts(&exact, 0.05) {
         let prior = silhouette_ellipse(&DropFrame::from_circle(&rough, &photo.camera).unwrap(), &photo.camera).unwrap();
         let located = coarse::locate(&photo.image, &prior).map(|e| e.mean_circle());
         let r = refine(&photo.image, &rough, &config(&photo, true));
