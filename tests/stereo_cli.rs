@@ -142,7 +142,12 @@ fn the_report_places_the_drops_where_they_were_rendered() {
     assert!(num(&report["rectified"]["vertical_disparity_px"]["max"]) < 0.5);
     let residual = num(&report["median_residual_rad"]);
     assert!(residual < 0.5 / focal && residual < 1e-3, "median residual {residual} rad");
-    assert!(num(&report["median_predicted_uncertainty_mm"]) > 0.0);
+    // Each point's predicted uncertainty (its triangulation moved by the matching precision) against the closed
+    // form at the drops' centres, Z² (2(1 − 1/μ)/r px) δ / B: the acceptance bound of every stereo test, checked
+    // (measured 21.8 against 23.2 mm; a scale error of the per-point figure would loosen them all).
+    let (predicted, formula) =
+        (num(&report["median_predicted_uncertainty_mm"]), num(&report["uncertainty_at_centre_formula_mm"]));
+    assert!(predicted > 0.75 * formula && predicted < 1.25 * formula, "{predicted} mm against {formula} mm");
     for name in drop_undistort::cli::stereo::OUTPUT_FILES {
         assert!(out_file(name).is_file(), "{name} missing");
     }
