@@ -364,6 +364,17 @@ pub(super) fn report_circle(
 /// a few tenths of a pixel. Measured (the error table, sharp, worst of four starts, radius 12 / 40 / 100 px):
 /// 1, 1, 1 px gave 0.22 / 0.055 / 0.18; 1, 0.6, 0.4, 0.4 gave 0.26 / 0.085 / 0.10; these 0.20 / 0.071 / 0.086.
 const SPHERE_SEARCHES: [f64; 4] = [1.0, 0.5, 0.3, 0.3];
+/// The sphere's searches after the free ellipse widen by this many times the blur σ the model chose (px per
+/// px): a blurred edge's offset scatters more than a sharp one's, and the narrow searches (the last keeps
+/// edges within 0.2 px of the cone) then drop sound sectors and stop wherever the last pass left the cone,
+/// 0.1–0.2 px apart from pass to pass under noise (`stages`-style traces, session 11). Sharp drops (σ = 0)
+/// are unchanged. Measured (the error table, worst of four starts, px, base → this): 2 px defocus at yaw 0.5
+/// 12 / 16 / 20 / 25 / 30 px 0.161 / 0.227 / 0.478 / 0.167 / 0.185 → 0.143 / 0.245 / 0.217 / 0.122 / 0.170,
+/// at yaw 2.0 0.326 / 0.182 / 0.137 / 0.195 / 0.187 → 0.306 / 0.150 / 0.149 / 0.112 / 0.059; noise + JPEG at
+/// yaw 2.0 (σ 0.28–0.39) 0.884 / 0.407 / 0.281 / 0.286 / 0.280 → 0.812 / 0.220 / 0.128 / 0.430 / 0.280. Also
+/// widening the cone's way's searches made the 12 px defocused drop at yaw 2.0 1.08 px; 0.5 σ left 20 px
+/// defocused at yaw 0.5 at 0.51.
+const SPHERE_SEARCH_PER_BLUR: f64 = 1.0;
 /// Sectors the sphere's passes measure at least (a 12 px drop has 19 of 4 px): with the narrow searches
 /// dropping sectors, the cone needs more of them. Measured on the 12 px drop of the error table (sharp, 2 px
 /// defocus, noise + JPEG): 19 sectors 0.20 / 0.31 / 0.15 px, 32 sectors 0.13 / 0.16 / 0.069, 48 sectors
@@ -384,7 +395,8 @@ fn sphere_circle(
     let start = DropCircle::new(c, r).ok()?;
     let cone = ConeFit::fit(&points, &edge_weights(used), camera, &start)
         .or_else(|| ConeFit::fit(&points, &edge_weights(used), camera, rough))?;
-    let cone = cone_passes(image, cone, camera, (blur, sectors, ior), &SPHERE_SEARCHES)?;
+    let searches = SPHERE_SEARCHES.map(|s| s + SPHERE_SEARCH_PER_BLUR * blur);
+    let cone = cone_passes(image, cone, camera, (blur, sectors, ior), &searches)?;
     Some((cone.circle(camera)?, cone))
 }
 
