@@ -31,6 +31,8 @@ const RADIUS_STEP: f64 = 1.0;
 const MIN_VOTES: f64 = 0.2;
 /// A candidate needs edge pixels on this share of its circumference at its radius.
 const MIN_SUPPORT: f64 = 0.25;
+/// Side of the square tiles in which a band's blurred votes are computed only where a peak may be, px.
+const TILE: usize = 16;
 /// Radii voted together: a factor √2 (a drop's rim and the ring of sky at half its radius inside it fall in
 /// different bands).
 const BAND_RATIO: f64 = std::f64::consts::SQRT_2;
@@ -85,21 +87,35 @@ fn level_searches(first: Grey, min_radius: f64, max_radius: f64) -> (Vec<Grey>, 
 
 /// √ of the luminance (compresses highlights so a glint does not outvote a rim); invalid pixels are 0.
 pub(super) fn grey(image: &LinearImage) -> Grey {
-    ImageBuffer::from_fn(image.width, image.height, |x, y| {
-        let p = image.get(x, y);
-        let l = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
-        Luma([if p[3] >= 0.999 && l.is_finite() { l.max(0.0).sqrt() } else { 0.0 }])
-    })
+    let values = image
+        .pixels
+        .iter()
+        .map(|p| {
+            let l = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+            if p[3] >= 0.999 && l.is_finite() {
+                l.max(0.0).sqrt()
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    ImageBuffer::from_raw(image.width, image.height, values).unwrap_or_else(|| ImageBuffer::new(0, 0))
 }
 
 /// The 2 × 2 box average (pixel i of the result covers pixels 2i, 2i + 1).
 pub(super) fn half(image: &Grey) -> Grey {
-    let (w, h) = (image.width() / 2, image.height() / 2);
-    ImageBuffer::from_fn(w, h, |x, y| {
-        let s: f32 =
-            [(0, 0), (1, 0), (0, 1), (1, 1)].iter().map(|(dx, dy)| image.get_pixel(2 * x + dx, 2 * y + dy)[0]).sum();
-        Luma([0.25 * s])
-    })
+    let (w, h) = (image.width() as usize / 2, image.height() as usize / 2);
+    let source = image.as_raw();
+    let mut values = Vec::with_capacity(w * h);
+    for y in 0..h {
+        let (top, bottom) =
+            (&source[2 * y * image.width() as usize..], &source[(2 * y + 1) * image.width() as usize..]);
+        let (top, bottom) = (&top[..2 * w], &bottom[..2 * w]);
+        values.extend(
+            top.chunks_exact(2).zip(bottom.chunks_exact(2)).map(|(t, b)| 0.25 * (((t[0] + t[1]) + b[0]) + b[1])),
+        );
+    }
+    ImageBuffer::from_raw(w as u32, h as u32, values).unwrap_or_else(|| ImageBuffer::new(0, 0))
 }
 
 /// Edge pixels of one level: position and unit gradient, thinned to local maxima across the edge.
@@ -159,12 +175,24 @@ fn kth_smallest(values: &[f32], k: usize) -> f32 {
 fn scharr(image: &[f32], (w, h): (usize, usize)) -> (Vec<f32>, Vec<f32>) {
     let (mut gx, mut gy) = (vec![0f32; w * h], vec![0f32; w * h]);
     for y in 0..h {
-        let rows = [y.saturating_sub(1), y, (y + 1).min(h - 1)].map(|r| &image[r * w..(r + 1) * w]);
-        for x in 0..w {
-            let (l, r) = (x.saturating_sub(1), (x + 1).min(w - 1));
-            let [a, b, c] = rows;
-            gx[y * w + x] = 3.0 * (a[r] - a[l]) + 10.0 * (b[r] - b[l]) + 3.0 * (c[r] - c[l]);
-            gy[y * w + x] = 3.0 * (c[l] - a[l]) + 10.0 * (c[x] - a[x]) + 3.0 * (c[r] - a[r]);
+        let [a, b, c] = [y.saturating_sub(1), y, (y + 1).min(h - 1)].map(|r| &image[r * w..(r + 1) * w]);
+        let (gx, gy) = (&mut gx[y * w..(y + 1) * w], &mut gy[y * w..(y + 1) * w]);
+        let at = |x: usize, l: usize, r: usize| {
+            let dx = 3.0 * (a[r] - a[l]) + 10.0 * (b[r] - b[l]) + 3.0 * (c[r] - c[l]);
+            (dx, 3.0 * (c[l] - a[l]) + 10.0 * (c[x] - a[x]) + 3.0 * (c[r] - a[r]))
+        };
+        // The inner columns as slices shifted by one (vectorised), the two border columns continued.
+        if w > 2 {
+            let (al, ax, ar) = (&a[..w - 2], &a[1..w - 1], &a[2..]);
+            let (bl, br) = (&b[..w - 2], &b[2..]);
+            let (cl, cx, cr) = (&c[..w - 2], &c[1..w - 1], &c[2..]);
+            for (i, (ox, oy)) in gx[1..w - 1].iter_mut().zip(&mut gy[1..w - 1]).enumerate() {
+                *ox = 3.0 * (ar[i] - al[i]) + 10.0 * (br[i] - bl[i]) + 3.0 * (cr[i] - cl[i]);
+                *oy = 3.0 * (cl[i] - al[i]) + 10.0 * (cx[i] - ax[i]) + 3.0 * (cr[i] - ar[i]);
+            }
+        }
+        for x in [0, w - 1] {
+            (gx[x], gy[x]) = at(x, x.saturating_sub(1), (x + 1).min(w - 1));
         }
     }
     (gx, gy)
@@ -186,11 +214,8 @@ fn gaussian_blur_into(
     sigma: f32,
     (across, out): (&mut Vec<f32>, &mut Vec<f32>),
 ) {
-    let radius = (2.0 * sigma).ceil() as usize;
-    let mut kernel: Vec<f32> =
-        (0..=2 * radius).map(|i| (-((i as f32 - radius as f32) / sigma).powi(2) / 2.0).exp()).collect();
-    let sum: f32 = kernel.iter().sum();
-    kernel.iter_mut().for_each(|k| *k /= sum);
+    let kernel = gaussian_kernel(sigma);
+    let radius = kernel.len() / 2;
     across.clear();
     across.resize(w * h, 0.0);
     let inner = radius..w.saturating_sub(radius).max(radius);
@@ -215,6 +240,92 @@ fn gaussian_blur_into(
             }
         }
     }
+}
+
+/// imageproc's Gaussian kernel of standard deviation `sigma` px: radius ⌈2σ⌉, normalised.
+fn gaussian_kernel(sigma: f32) -> Vec<f32> {
+    let radius = (2.0 * sigma).ceil() as usize;
+    let mut kernel: Vec<f32> =
+        (0..=2 * radius).map(|i| (-((i as f32 - radius as f32) / sigma).powi(2) / 2.0).exp()).collect();
+    let sum: f32 = kernel.iter().sum();
+    kernel.iter_mut().for_each(|k| *k /= sum);
+    kernel
+}
+
+/// The unit-σ [`gaussian_blur`] of a band's votes (`w` × `h`, none negative) into `buffers.blurred`, computed
+/// only in the [`TILE`]-px tiles where it may reach `floor`, with the same arithmetic (the same value to the
+/// bit there); elsewhere `blurred` holds 0. A blurred vote is at most the largest vote within the kernel's
+/// reach (the kernel sums to 1, to a few f32 roundings), so a tile whose neighbourhood holds no vote of
+/// `floor` / 1.001 blurs to less than `floor`: most of a frame's tiles. Returns which tiles were computed.
+fn blur_where_peaks_may_be(buffers: &mut VoteBuffers, (w, h): (usize, usize), floor: f64) -> &[bool] {
+    let VoteBuffers { votes, across, blurred, active } = buffers;
+    let kernel = gaussian_kernel(1.0);
+    let radius = kernel.len() / 2;
+    let (columns, rows) = (w.div_ceil(TILE), h.div_ceil(TILE));
+    if blurred.len() != w * h || active.len() != columns * rows {
+        (*blurred, *across, *active) = (vec![0.0; w * h], vec![0.0; w * h], vec![false; columns * rows]);
+    }
+    // The largest vote within the kernel's reach of each tile (its rows and columns `radius` px beyond):
+    // column by column over the tile's rows (vectorised), then over its columns.
+    let reach = |t: usize, n: usize| (t * TILE).saturating_sub(radius)..((t + 1) * TILE + radius).min(n);
+    let mut largest = vec![0f32; w];
+    for ty in 0..rows {
+        largest.fill(0.0);
+        for row in reach(ty, h).map(|y| &votes[y * w..(y + 1) * w]) {
+            largest.iter_mut().zip(row).for_each(|(m, &v)| *m = if v > *m { v } else { *m });
+        }
+        let reaches = |tx: usize| {
+            let m = largest[reach(tx, w)].iter().fold(0f32, |m, &v| if v > m { v } else { m });
+            f64::from(m) * 1.001 >= floor
+        };
+        for tx in 0..columns {
+            let (x0, x1) = (tx * TILE, ((tx + 1) * TILE).min(w));
+            let (y0, y1) = (ty * TILE, ((ty + 1) * TILE).min(h));
+            let was = active[ty * columns + tx];
+            active[ty * columns + tx] = reaches(tx);
+            if !active[ty * columns + tx] {
+                if was {
+                    (y0..y1).for_each(|y| blurred[y * w + x0..y * w + x1].fill(0.0));
+                }
+                continue;
+            }
+            // As `gaussian_blur_into`: each value the taps' products summed in tap order from 0, the border
+            // continued.
+            let inner = x0.max(radius)..x1.min(w.saturating_sub(radius)).max(x0.max(radius));
+            for y in y0.saturating_sub(radius)..(y1 + radius).min(h) {
+                let (row, out) = (&votes[y * w..(y + 1) * w], &mut across[y * w..(y + 1) * w]);
+                // The first tap's product is the sum from 0 (votes are not negative).
+                for (i, k) in kernel.iter().enumerate() {
+                    let taps = out[inner.clone()].iter_mut().zip(&row[inner.start + i - radius..]);
+                    if i == 0 {
+                        taps.for_each(|(o, v)| *o = k * v);
+                    } else {
+                        taps.for_each(|(o, v)| *o += k * v);
+                    }
+                }
+                for x in (x0..inner.start).chain(inner.end..x1) {
+                    out[x] = kernel
+                        .iter()
+                        .enumerate()
+                        .map(|(i, k)| k * row[(x + i).saturating_sub(radius).min(w - 1)])
+                        .sum();
+                }
+            }
+            for y in y0..y1 {
+                let out = &mut blurred[y * w + x0..y * w + x1];
+                for (i, k) in kernel.iter().enumerate() {
+                    let src = (y + i).saturating_sub(radius).min(h - 1) * w;
+                    let taps = out.iter_mut().zip(&across[src + x0..src + x1]);
+                    if i == 0 {
+                        taps.for_each(|(o, v)| *o = k * v);
+                    } else {
+                        taps.for_each(|(o, v)| *o += k * v);
+                    }
+                }
+            }
+        }
+    }
+    active
 }
 
 /// Candidates of radii [`lo`, `hi`) level pixels in one level, each band of radii (a factor [`BAND_RATIO`])
@@ -245,6 +356,8 @@ struct VoteBuffers {
     votes: Vec<f32>,
     across: Vec<f32>,
     blurred: Vec<f32>,
+    /// Which [`TILE`]-px tiles of `blurred` hold the last band's blur (the others hold 0).
+    active: Vec<bool>,
 }
 
 /// The Hough peaks of radii [`lo`, `hi`] level px and each one's best radius there.
@@ -262,28 +375,24 @@ fn band_candidates(
         .map(|k| lo + (hi - lo) * k as f64 / steps as f64)
         .map(|d| (d, (RADIUS_STEP / (std::f64::consts::TAU * d)) as f32))
         .collect();
-    let VoteBuffers { votes, across, blurred } = buffers;
-    votes.clear();
-    votes.resize(w * h, 0.0);
-    for (p, g) in edges {
-        for sign in [-1.0, 1.0] {
-            for &(d, weight) in &radii {
-                // The nearest pixel (round half up; > 0 is round(c) ≥ 0).
-                let c = *p + sign * d * *g + DVec2::splat(0.5);
-                if c.x > 0.0 && c.y > 0.0 && (c.x as usize) < w && (c.y as usize) < h {
-                    votes[c.y as usize * w + c.x as usize] += weight;
-                }
-            }
-        }
-    }
-    gaussian_blur_into(votes, (w, h), 1.0, (across, blurred));
-    let votes = &*blurred;
+    cast_votes(edges, &radii, (w, h), &mut buffers.votes);
+    let (columns, floor) = (w.div_ceil(TILE), MIN_VOTES * 0.5);
+    let active = blur_where_peaks_may_be(buffers, (w, h), floor).to_vec();
+    let votes = &buffers.blurred;
     let window = lo.max(2.0) as usize;
+    // The bits of the least f32 at the floor: a value ≥ 0 reaches the floor when its bits reach these.
+    let least = f32_at_least(floor).to_bits();
     let mut out = Vec::new();
     for y in 0..h {
-        for x in 0..w {
+        // Row by row as over the whole frame (the candidates' order is kept), in the tiles where a vote may
+        // reach the floor (a pixel elsewhere is no peak and keeps none from being one), and only the tiles'
+        // rows that do.
+        let tiles = (0..columns).filter(|tx| active[(y / TILE) * columns + tx]);
+        let spans = tiles.map(|tx| y * w + tx * TILE..y * w + ((tx + 1) * TILE).min(w));
+        let reaching = spans.filter(|span| votes[span.clone()].iter().fold(0u32, |a, v| a.max(v.to_bits())) >= least);
+        for x in reaching.flat_map(|span| span.start - y * w..span.end - y * w) {
             let v = votes[y * w + x];
-            if f64::from(v) < MIN_VOTES * 0.5 || !is_peak(votes, (w, h), (x, y), window) {
+            if f64::from(v) < floor || !is_peak(votes, (w, h), (x, y), window) {
                 continue;
             }
             let centre = DVec2::new(x as f64, y as f64);
@@ -295,9 +404,45 @@ fn band_candidates(
     out
 }
 
+/// Every edge pixel's votes along its gradient, both ways, at each of `radii` (distance, weight) into
+/// `votes`, cleared to a `w` × `h` image first: at the nearest pixel (round half up) of each point within
+/// the image.
+fn cast_votes(edges: &[(DVec2, DVec2)], radii: &[(f64, f32)], (w, h): (usize, usize), votes: &mut Vec<f32>) {
+    votes.clear();
+    votes.resize(w * h, 0.0);
+    let signed: Vec<(f64, f32)> =
+        [-1.0, 1.0].iter().flat_map(|s| radii.iter().map(move |&(d, v)| (s * d, v))).collect();
+    let (right, bottom) = (w as f64, h as f64);
+    for (p, g) in edges {
+        for &(d, weight) in &signed {
+            // x > 0 is round(x) ≥ 0; below the width (an integer), its floor is too.
+            let (x, y) = (p.x + d * g.x + 0.5, p.y + d * g.y + 0.5);
+            if x > 0.0 && y > 0.0 && x < right && y < bottom {
+                votes[y as u32 as usize * w + x as u32 as usize] += weight;
+            }
+        }
+    }
+}
+
+/// The least f32 whose value is at least `v` (> 0).
+fn f32_at_least(v: f64) -> f32 {
+    let nearest = v as f32;
+    if f64::from(nearest) < v {
+        f32::from_bits(nearest.to_bits() + 1)
+    } else {
+        nearest
+    }
+}
+
 /// Whether (x, y) holds the largest vote of the `w` × `h` image within `window` px (ties broken by
 /// position).
 fn is_peak(votes: &[f32], (w, h): (usize, usize), (x, y): (usize, usize), window: usize) -> bool {
+    // The eight neighbours first (the same answer, sooner): most pixels above the floor lie on a peak's slope.
+    is_peak_within(votes, (w, h), (x, y), window.min(1)) && is_peak_within(votes, (w, h), (x, y), window)
+}
+
+/// [`is_peak`] over the pixels within `window` px.
+fn is_peak_within(votes: &[f32], (w, h): (usize, usize), (x, y): (usize, usize), window: usize) -> bool {
     let v = votes[y * w + x];
     for yy in y.saturating_sub(window)..=(y + window).min(h - 1) {
         let row = &votes[yy * w..(yy + 1) * w];
