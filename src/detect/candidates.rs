@@ -519,6 +519,32 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_tiled_vote_blur_is_the_full_blur_bit_for_bit_wherever_it_may_reach_the_floor() {
+        // Two bands in the same buffers (the second clears the first's tiles), on a frame that is no multiple
+        // of the tile: faint votes everywhere, and a few clusters of strong ones, one at a corner.
+        let (w, h, floor) = (70, 45, 0.1);
+        let mut buffers = VoteBuffers::default();
+        for (band, clusters) in [[(8, 6), (40, 30), (69, 44)], [(20, 20), (0, 0), (55, 10)]].iter().enumerate() {
+            let mut votes: Vec<f32> = (0..w * h).map(|i| ((i * 7 + band) % 13) as f32 * 1e-3).collect();
+            for &(cx, cy) in clusters {
+                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (-1, -1)] {
+                    let (x, y) = ((cx + dx).clamp(0, w as i64 - 1) as usize, (cy + dy).clamp(0, h as i64 - 1) as usize);
+                    votes[y * w + x] += 0.3;
+                }
+            }
+            let full = gaussian_blur(&votes, (w, h), 1.0);
+            buffers.votes = votes;
+            let computed = blur_where_peaks_may_be(&mut buffers, (w, h), floor).iter().filter(|a| **a).count();
+            assert!(computed > 0 && computed < w.div_ceil(TILE) * h.div_ceil(TILE), "band {band}: {computed} tiles");
+            for (i, (tiled, exact)) in buffers.blurred.iter().zip(&full).enumerate() {
+                let same = tiled.to_bits() == exact.to_bits();
+                assert!(same || (*tiled == 0.0 && f64::from(*exact) < floor), "band {band} pixel {i}: {tiled} {exact}");
+            }
+            assert!(full.iter().any(|v| f64::from(*v) >= floor));
+        }
+    }
+
+    #[test]
     fn the_bucketed_selection_is_select_nth_bit_for_bit() {
         // Duplicates, both zeros, negatives, one bucket holding most values, and a spread over many buckets.
         let mut state = 12345u64;
