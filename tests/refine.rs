@@ -44,8 +44,17 @@ fn box_average(map: &drop_undistort::LinearImage, n: u32) -> drop_undistort::Lin
     out
 }
 
-/// A drop of about `radius_px` near the middle of a 2400-px-focal photo.
+/// A drop of about `radius_px` near the middle of a 2400-px-focal photo (`WIDE=N`: in the middle of an
+/// N × N px photo, [`wide_drop_photo`]).
 fn drop_photo(radius_px: f64, shot: Shot) -> SyntheticPhoto {
+    match std::env::var("WIDE").ok().and_then(|v| v.parse::<u32>().ok()) {
+        Some(wide) => wide_drop_photo(radius_px, shot, wide),
+        None => small_drop_photo(radius_px, shot),
+    }
+}
+
+/// A drop of about `radius_px` near the middle of a 2400-px-focal photo 4 radii + 60 px wide.
+fn small_drop_photo(radius_px: f64, shot: Shot) -> SyntheticPhoto {
     let size = ((4.0 * radius_px + 60.0) as u32, (3.0 * radius_px + 50.0) as u32);
     let camera = Intrinsics::from_focal_px(2400.0, size.0, size.1, None).unwrap();
     let centre = DVec2::new(size.0 as f64 * 0.47, size.1 as f64 * 0.52);
@@ -69,7 +78,7 @@ fn exact_rim(radius: f64) -> ExactRim {
     use drop_undistort::detect::cone::silhouette_ellipse;
     use drop_undistort::drop::DropFrame;
     use drop_undistort::render::{RenderConfig, World};
-    let photo = drop_photo(radius, Shot { samples_per_axis: 8, blur_px: 0.0 });
+    let photo = small_drop_photo(radius, Shot { samples_per_axis: 8, blur_px: 0.0 });
     let size = (photo.image.width, photo.image.height);
     let centre = DVec2::new(size.0 as f64 * 0.47, size.1 as f64 * 0.52);
     let sphere = sphere_at_pixel(&photo.camera, centre, 50.0, radius * 50.0 / 2400.0);
@@ -564,4 +573,126 @@ fn exact_edge_offsets(
     use drop_undistort::detect::profile::Band;
     let band = Band::collect(image, truth, (1.5, 3.5), sectors, 1.333);
     band.edges(0.0, 0.5).iter().map(|e| truth.signed_distance(e.point)).collect()
+}
+
+/// The drop of [`drop_photo`] in the middle of a `wide` × `wide` px photo of the same camera (the city around
+/// it rendered with 2 × 2 samples a pixel, the drop's own photo pasted in): a photo that shows what the rim's
+/// front reflection mirrors, f·tan ψ px from the drop.
+fn wide_drop_photo(radius_px: f64, shot: Shot, wide: u32) -> SyntheticPhoto {
+    let small = small_drop_photo(radius_px, shot);
+    let (w, h) = (small.image.width, small.image.height);
+    let offset = ((wide - w) / 2, (wide - h) / 2);
+    let shift = DVec2::new(f64::from(offset.0), f64::from(offset.1));
+    let principal = DVec2::new(small.camera.cx, small.camera.cy) + shift;
+    let camera = Intrinsics::from_focal_px(2400.0, wide, wide, Some(principal)).unwrap();
+    let mut photo =
+        render_photo(camera, (wide, wide), &[], &city(), Shot { samples_per_axis: 2, blur_px: 0.0 }).unwrap();
+    for y in 0..h {
+        for x in 0..w {
+            photo.image.set(x + offset.0, y + offset.1, small.image.get(x, y));
+        }
+    }
+    let circles = small.circles.iter().map(|c| DropCircle::new(c.center + shift, c.radius_px).unwrap()).collect();
+    SyntheticPhoto { image: photo.image, camera, circles }
+}
+
+/// Diagnosis of the front reflection predicted from the photo (`src/detect/reflection.rs`): one sharp pass
+/// about the exact silhouette (32 sectors, ±`SEARCH` px, default 0.5) on the drop of `RADIUS` px in a
+/// `WIDE` px photo (default 4000), with today's model and with the reflection read from the photo: the edges' mean offset and RMS from the silhouette, and the band's misfit (the RMS of
+/// the sectors' residual per value) (`cargo test --release --test suite refine::rim_reflection -- --ignored
+/// --nocapture`, `YAW`).
+#[test]
+#[ignore]
+fn rim_reflection() {
+    use drop_undistort::detect::cone::silhouette_ellipse;
+    use drop_undistort::detect::profile::Band;
+    use drop_undistort::drop::DropFrame;
+    let env_f64 = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(d);
+    let radius = env_f64("RADIUS", 12.0);
+    let wide = env_f64("WIDE", 4000.0) as u32;
+    let search = env_f64("SEARCH", 0.5);
+    let photo = wide_drop_photo(radius, Shot { samples_per_axis: 8, blur_px: 0.0 }, wide);
+    let frame = DropFrame::from_circle(&photo.circles[0], &photo.camera).unwrap();
+    let truth = silhouette_ellipse(&frame, &photo.camera).unwrap();
+    let band = || Band::collect(&photo.image, &truth, (1.0 + search, 3.0 + search), 32, 1.333);
+    for (name, band) in [("model", band()), ("photo", band().with_reflection(&photo.image, Some(&photo.camera)))] {
+        let edges = band.edges(0.0, search);
+        let d: Vec<f64> = edges.iter().map(|e| truth.signed_distance(e.point)).collect();
+        let n = d.len() as f64;
+        let mean = d.iter().sum::<f64>() / n;
+        let rms = (d.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
+        let mut misfit: Vec<f64> = edges.iter().map(|e| e.rms).collect();
+        misfit.sort_by(f64::total_cmp);
+        let median = misfit.get(misfit.len() / 2).copied().unwrap_or(f64::NAN);
+        println!("r {radius} {name}: {} edges, mean {mean:+.3} rms {rms:.3}, band misfit median {median:.5}", d.len());
+        let line: Vec<String> =
+            edges.iter().zip(&d).map(|(e, v)| format!("{:.0}:{v:+.2}", e.theta.to_degrees())).collect();
+        println!("  {}", line.join(" "));
+    }
+}
+
+/// Diagnosis of the predicted reflection itself: the drop of `RADIUS` px rendered with its front reflection
+/// only (no light through it) in a `WIDE` px photo; the band pixels wholly inside the silhouette and within
+/// their sector's cut should be the prediction (`cargo test --release --test suite refine::reflection_oracle --
+/// --ignored --nocapture`).
+#[test]
+#[ignore]
+fn reflection_oracle() {
+    use drop_undistort::detect::cone::silhouette_ellipse;
+    use drop_undistort::detect::profile::Band;
+    use drop_undistort::drop::DropFrame;
+    use drop_undistort::render::{render_drops, DropSpec, RenderConfig};
+    let env_f64 = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(d);
+    let (radius, wide) = (env_f64("RADIUS", 12.0), env_f64("WIDE", 4000.0) as u32);
+    let mut photo = wide_drop_photo(radius, Shot { samples_per_axis: 1, blur_px: 0.0 }, wide);
+    let frame = DropFrame::from_circle(&photo.circles[0], &photo.camera).unwrap();
+    let truth = silhouette_ellipse(&frame, &photo.camera).unwrap();
+    let c = photo.circles[0];
+    let sphere = drop_undistort::detect::synthetic::sphere_at_pixel(
+        &photo.camera,
+        frame_centre(&photo),
+        50.0,
+        radius * 50.0 / 2400.0,
+    );
+    let (x0, y0) = ((c.center.x - radius - 6.0) as u32, (c.center.y - radius - 6.0) as u32);
+    let n = (2.0 * radius + 12.0) as u32;
+    let crop = Intrinsics::from_focal_px(
+        2400.0,
+        n,
+        n,
+        Some(DVec2::new(photo.camera.cx - f64::from(x0), photo.camera.cy - f64::from(y0))),
+    )
+    .unwrap();
+    let config =
+        RenderConfig { samples_per_axis: 8, refraction: false, max_internal: 0, ..RenderConfig::new(crop, n, n) };
+    let specular = render_drops(&config, &[DropSpec { sphere, ior: 1.333 }], &city());
+    for y in 0..n {
+        for x in 0..n {
+            photo.image.set(x + x0, y + y0, specular.get(x, y));
+        }
+    }
+    let band =
+        Band::collect(&photo.image, &truth, (1.5, 3.5), 32, 1.333).with_reflection(&photo.image, Some(&photo.camera));
+    let (mut sum, mut sum_v, mut count) = (0.0, 0.0, 0);
+    for (t, cut, rgb, rest) in band.predicted_reflection() {
+        if t < -0.75 && t > cut + 0.75 {
+            sum += rest.iter().map(|v| v * v).sum::<f64>();
+            sum_v += rgb.iter().map(|v| v * v).sum::<f64>();
+            count += 3;
+        }
+    }
+    println!(
+        "r {radius}: {} values, RMS rendered {:.4}, RMS rendered − predicted {:.4}",
+        count,
+        (sum_v / f64::from(count)).sqrt(),
+        (sum / f64::from(count)).sqrt()
+    );
+}
+
+/// The pixel of the drop's centre in [`wide_drop_photo`] (where [`drop_photo`] puts it, shifted).
+fn frame_centre(photo: &SyntheticPhoto) -> DVec2 {
+    let c = photo.circles[0].center;
+    // The sphere's centre ray, not the silhouette circle's centre: recovered from the circle's cone.
+    let frame = drop_undistort::drop::DropFrame::from_circle(&photo.circles[0], &photo.camera).unwrap();
+    photo.camera.pixel_of_ray(frame.axis()).unwrap_or(c)
 }

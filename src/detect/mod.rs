@@ -4,6 +4,7 @@
 //! - [`ellipse`]: the silhouette as an ellipse, its signed distance and a robust geometric fit;
 //! - [`coarse`]: the rim within a pixel from a circle off by up to 10 % (radial edges, RANSAC);
 //! - [`profile`]: the edge to a fraction of a pixel from the edge pixels' partial coverage;
+//! - [`reflection`]: the rim's front reflection predicted from the photo itself;
 //! - [`cone`]: the silhouette cone fitted to the edge, the circle it implies;
 //! - [`refine`]: the whole refinement, with its report;
 //! - [`one_pass`]: `detect`'s cheap fit of a located rim (one edge pass, no blur search);
@@ -21,6 +22,7 @@ pub mod ellipse;
 pub mod one_pass;
 pub mod profile;
 pub mod refine;
+pub mod reflection;
 pub mod search;
 pub mod synthetic;
 pub mod verify;

@@ -30,6 +30,8 @@
 //! residual's curvature, its significance from the residual of the same pixels without an edge.
 
 use super::ellipse::{solve_in_place, Ellipse};
+use super::reflection::Reflection;
+use crate::camera::Intrinsics;
 use crate::image_buf::LinearImage;
 use crate::optics::{reflectance_unpolarized, transmittance, Polarization};
 use glam::DVec2;
@@ -48,6 +50,9 @@ const TABLE_STEP: f64 = 1.0 / 32.0;
 /// A sector with fewer pixels finds no edge (`best_offset`, `fit_sector`), so `Band::collect_every` builds no
 /// tables for it.
 const MIN_SECTOR_PIXELS: usize = 8;
+/// The deepest deviation ψ of the front reflection predicted from the photo, degrees (1.5 px inside a 12 px
+/// drop's rim ψ is 58°).
+pub const MAX_PSI_DEG: f64 = 80.0;
 /// Profile functions of u whose pixel means are tabulated (the sixth basis function, s', is constant).
 const FUNCTIONS: usize = 6;
 
@@ -62,6 +67,10 @@ pub struct BandPixel {
     t: f64,
     /// |∂t/∂x| and |∂t/∂y| (each at least 0.05 for a well-conditioned difference).
     widths: (f64, f64),
+    /// The pixel's centre, px.
+    pos: DVec2,
+    /// ∂t/∂x and ∂t/∂y, signed.
+    grad: DVec2,
 }
 
 /// One sector of the band: its pixels and the antiderivative tables of its profile functions.
@@ -69,15 +78,25 @@ pub struct BandPixel {
 pub struct Sector {
     pixels: Vec<BandPixel>,
     tables: Tables,
+    /// 1 / the rim's polar radius at the sector's centre, 1/px.
+    inv_radius: f64,
+    /// Depth u (≤ 0) down to which the front reflection is predicted from the photo (0: nowhere).
+    cut: f64,
 }
 
 /// The band's pixels, by sector of the rim.
 #[derive(Clone, Debug)]
-pub struct Band {
+pub struct Band<'a> {
     /// The ellipse the distances are measured from.
     pub ellipse: Ellipse,
     /// Sector k spans polar angles [k, k + 1) · 2π / n about the centre.
     pub sectors: Vec<Sector>,
+    /// Where the front reflection is read from the photo ([`Band::with_reflection`]).
+    reflection: Option<Reflection<'a>>,
+    /// The drop's index.
+    ior: f64,
+    /// The span of the sectors' tables, px of u.
+    span: (f64, f64),
 }
 
 /// What one sector says about the edge.
@@ -97,7 +116,7 @@ pub struct SectorEdge {
     pub rms: f64,
 }
 
-impl Band {
+impl<'a> Band<'a> {
     /// The pixels of `image` whose signed distance from `ellipse` lies in [−`inner`, `outer`] px, by
     /// `sectors` sectors, for a drop of index `ior`. Pixels that are not valid (alpha < 1) or outside the
     /// photo are left out.
@@ -134,22 +153,65 @@ impl Band {
             }
         }
         let span = (-(inner + 8.0), outer + 8.0);
-        let sectors = pixels
+        let sectors: Vec<Sector> = pixels
             .into_par_iter()
             .enumerate()
             .map(|(k, pixels)| {
                 let theta = width * (k as f64 + 0.5);
                 // A sector of fewer than 8 pixels never evaluates its tables (`best_offset` and `fit_sector`
                 // need 8), so it gets none: the tables are most of the band's cost.
+                let inv_radius = 1.0 / ellipse.polar_radius(theta);
                 let tables = if pixels.len() < MIN_SECTOR_PIXELS {
                     Tables { start: 0.0, nodes: Vec::new() }
                 } else {
-                    Tables::new(1.0 / ellipse.polar_radius(theta), ior, span)
+                    Tables::new(inv_radius, ior, span, 0.0)
                 };
-                Sector { pixels, tables }
+                Sector { pixels, tables, inv_radius, cut: 0.0 }
             })
             .collect();
-        Self { ellipse: *ellipse, sectors }
+        Self { ellipse: *ellipse, sectors, reflection: None, ior, span }
+    }
+
+    /// This band with the front reflection predicted from `image` (the photo it was collected from, taken by
+    /// `camera`) wherever the photo shows it, up to a deviation of [`MAX_PSI_DEG`] ([`Reflection`]); deeper,
+    /// and where the photo ends, the model's own reflection terms stay. Without a camera, the band as it is.
+    #[must_use]
+    pub fn with_reflection(mut self, image: &'a LinearImage, camera: Option<&Intrinsics>) -> Band<'a> {
+        let Some(&camera) = camera else { return self };
+        let max_psi = MAX_PSI_DEG.to_radians();
+        let reflection = Reflection::new(image, camera, self.ellipse.center, self.ior);
+        let n = self.sectors.len();
+        let (ellipse, ior, span) = (self.ellipse, self.ior, self.span);
+        self.sectors.par_iter_mut().enumerate().for_each(|(k, sector)| {
+            if sector.pixels.len() < MIN_SECTOR_PIXELS {
+                return;
+            }
+            let rim: Vec<DVec2> =
+                [0.0, 0.5, 1.0].iter().map(|f| ellipse.point_at_polar(TAU * (k as f64 + f) / n as f64)).collect();
+            let psi = reflection.reach(&rim, max_psi);
+            let s = (0.5 * (std::f64::consts::PI - psi)).sin();
+            // On a sub-step boundary of the tables (1/256 px within 1 px of the edge, 1/64 px beyond).
+            let u = -(1.0 - s) / sector.inv_radius;
+            let grain = if u > -1.0 { TABLE_STEP / 8.0 } else { TABLE_STEP / 2.0 };
+            sector.cut = (u / grain).round() * grain;
+            if sector.cut < 0.0 {
+                sector.tables = Tables::new(sector.inv_radius, ior, span, sector.cut);
+            }
+        });
+        self.reflection = Some(reflection);
+        self
+    }
+
+    /// Diagnosis: per band pixel of a sector with a predicted reflection, its distance t from the ellipse,
+    /// its value and its value less the reflection predicted for an edge on the ellipse (sharp); the band's
+    /// cut (the depth down to which it is predicted) beside.
+    #[must_use]
+    pub fn predicted_reflection(&self) -> Vec<(f64, f64, [f64; 3], [f64; 3])> {
+        let Some(r) = self.reflection.as_ref() else { return Vec::new() };
+        let sectors = self.sectors.iter().filter(|s| s.cut < 0.0);
+        sectors
+            .flat_map(|s| s.pixels.iter().map(move |p| (p.t, s.cut, p.rgb, less_reflection(p, s, r, 0.0, 0.0))))
+            .collect()
     }
 
     /// The edge of every sector that has one (pixels on both sides, a minimum of the residual inside
@@ -161,7 +223,7 @@ impl Band {
             .par_iter()
             .enumerate()
             .filter_map(|(k, sector)| {
-                let fit = fit_sector(sector, sigma, search)?;
+                let fit = fit_sector(sector, self.reflection.as_ref(), sigma, search)?;
                 let theta = TAU * (k as f64 + 0.5) / n as f64;
                 let point = self.ellipse.point_at_polar(theta) + fit.0 * self.ellipse.normal_at_polar(theta);
                 Some(SectorEdge { theta, point, offset_px: fit.0, std_err_px: fit.1, significance: fit.2, rms: fit.3 })
@@ -181,7 +243,7 @@ impl Band {
             .par_iter()
             .map(|p| {
                 let n = 3.0 * p.pixels.len() as f64;
-                best_offset(p, sigma, search).map(|(_, s, _)| n * (s / n).max(1e-300).ln())
+                best_offset(p, self.reflection.as_ref(), sigma, search).map(|(_, s, _)| n * (s / n).max(1e-300).ln())
             })
             .collect();
         each.into_iter().flatten().sum()
@@ -189,14 +251,19 @@ impl Band {
 }
 
 /// Offset, standard error, significance and RMS of one sector's edge; `None` without one.
-fn fit_sector(sector: &Sector, sigma: f64, search: f64) -> Option<(f64, f64, f64, f64)> {
+fn fit_sector(
+    sector: &Sector,
+    reflection: Option<&Reflection>,
+    sigma: f64,
+    search: f64,
+) -> Option<(f64, f64, f64, f64)> {
     let pixels = &sector.pixels;
     let inside = pixels.iter().filter(|p| p.t < -0.75).count();
     let outside = pixels.iter().filter(|p| p.t > 0.75).count();
     if pixels.len() < 8 || inside < 2 || outside < 2 {
         return None;
     }
-    let (e, s, curvature) = best_offset(sector, sigma, search)?;
+    let (e, s, curvature) = best_offset(sector, reflection, sigma, search)?;
     if e.abs() > search - 0.5 * SCAN_STEP {
         return None;
     }
@@ -216,7 +283,7 @@ fn fit_sector(sector: &Sector, sigma: f64, search: f64) -> Option<(f64, f64, f64
 /// The offset with the smallest residual in ±`search` px, that residual, and the residual's curvature there
 /// (from residuals `POLISH_STEP` either side). A golden-section search polishes the scan's minimum: two
 /// parabolic steps instead (4 residuals, not 19) moved the error table's worst errors by up to +0.2 px.
-fn best_offset(sector: &Sector, sigma: f64, search: f64) -> Option<(f64, f64, f64)> {
+fn best_offset(sector: &Sector, reflection: Option<&Reflection>, sigma: f64, search: f64) -> Option<(f64, f64, f64)> {
     if sector.pixels.len() < 8 {
         return None;
     }
@@ -224,7 +291,7 @@ fn best_offset(sector: &Sector, sigma: f64, search: f64) -> Option<(f64, f64, f6
     let scan: Vec<(f64, f64)> = (-steps..=steps)
         .map(|k| {
             let e = f64::from(k) * SCAN_STEP;
-            (e, residual(sector, e, sigma))
+            (e, residual(sector, reflection, e, sigma))
         })
         .collect();
     let best = (0..scan.len()).min_by(|&i, &j| scan[i].1.total_cmp(&scan[j].1))?;
@@ -236,22 +303,23 @@ fn best_offset(sector: &Sector, sigma: f64, search: f64) -> Option<(f64, f64, f6
     let ratio = 0.5 * (5f64.sqrt() - 1.0);
     let (mut lo, mut hi) = (best_e - SCAN_STEP, best_e + SCAN_STEP);
     let (mut x1, mut x2) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
-    let (mut f1, mut f2) = (residual(sector, x1, sigma), residual(sector, x2, sigma));
+    let (mut f1, mut f2) = (residual(sector, reflection, x1, sigma), residual(sector, reflection, x2, sigma));
     while hi - lo > 1e-4 {
         if f1 < f2 {
             (hi, x2, f2) = (x2, x1, f1);
             x1 = hi - ratio * (hi - lo);
-            f1 = residual(sector, x1, sigma);
+            f1 = residual(sector, reflection, x1, sigma);
         } else {
             (lo, x1, f1) = (x1, x2, f2);
             x2 = lo + ratio * (hi - lo);
-            f2 = residual(sector, x2, sigma);
+            f2 = residual(sector, reflection, x2, sigma);
         }
     }
     let e = 0.5 * (lo + hi);
-    let s = residual(sector, e, sigma);
+    let s = residual(sector, reflection, e, sigma);
     let h = POLISH_STEP;
-    let curvature = (residual(sector, e + h, sigma) + residual(sector, e - h, sigma) - 2.0 * s) / (h * h);
+    let curvature =
+        (residual(sector, reflection, e + h, sigma) + residual(sector, reflection, e - h, sigma) - 2.0 * s) / (h * h);
     Some((e, s, curvature))
 }
 
@@ -271,14 +339,55 @@ fn edge_basis(p: &BandPixel, tables: &Tables, e: f64, sigma: f64) -> [f64; BASIS
     [sum[0], sum[1], sum[2], sum[3], sum[4], sum[5] * p.tangential, p.tangential]
 }
 
-/// Residual sum of squares over all channels of the edge model at offset `e`.
-fn residual(sector: &Sector, e: f64, sigma: f64) -> f64 {
+/// Residual sum of squares over all channels of the edge model at offset `e`; with `reflection`, of the
+/// pixels less the front reflection predicted from the photo (to the sector's cut).
+fn residual(sector: &Sector, reflection: Option<&Reflection>, e: f64, sigma: f64) -> f64 {
     let basis: Vec<[f64; BASIS]> = sector.pixels.iter().map(|p| edge_basis(p, &sector.tables, e, sigma)).collect();
-    least_squares(&sector.pixels, &basis)
+    let Some(r) = reflection.filter(|_| sector.cut < 0.0) else {
+        let values: Vec<[f64; 3]> = sector.pixels.iter().map(|p| p.rgb).collect();
+        return least_squares(&values, &basis);
+    };
+    let values: Vec<[f64; 3]> = sector.pixels.iter().map(|p| less_reflection(p, sector, r, e, sigma)).collect();
+    least_squares(&values, &basis)
+}
+
+/// Sub-samples per pixel axis of the predicted reflection (the renderer's 8 × 8 grid).
+const REFLECTION_SAMPLES: u32 = 8;
+
+/// The pixel's value less its predicted front reflection for an edge at offset `e`: the mean over an 8 × 8
+/// grid of its square of R(s)·P(K r̂) where the depth lies within the sector's cut (t linear over the pixel,
+/// as the tables have it).
+fn less_reflection(p: &BandPixel, sector: &Sector, reflection: &Reflection, e: f64, sigma: f64) -> [f64; 3] {
+    let reach = 0.5 * (p.widths.0 + p.widths.1) + 1.8 * sigma;
+    let mut out = p.rgb;
+    if p.t - e - reach >= 0.0 || p.t - e + reach <= sector.cut {
+        return out;
+    }
+    let nodes: &[(f64, f64)] = if sigma > 0.0 { &BLUR_NODES } else { &[(0.0, 1.0)] };
+    let n = REFLECTION_SAMPLES;
+    let weight = 1.0 / f64::from(n * n);
+    for k in 0..n * n {
+        let o =
+            DVec2::new((f64::from(k % n) + 0.5) / f64::from(n) - 0.5, (f64::from(k / n) + 0.5) / f64::from(n) - 0.5);
+        let t = p.t + p.grad.dot(o);
+        for &(g, w) in nodes {
+            let u = t + sigma * g - e;
+            if !(u < 0.0 && u > sector.cut) {
+                continue;
+            }
+            if let Some(v) = reflection.radiance(p.pos + o, 1.0 + u * sector.inv_radius) {
+                for c in 0..3 {
+                    out[c] -= w * weight * v[c];
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Residual of the no-edge model: a quadratic across the rim and a slope along it.
 fn flat_residual(pixels: &[BandPixel]) -> f64 {
+    let values: Vec<[f64; 3]> = pixels.iter().map(|p| p.rgb).collect();
     let basis: Vec<[f64; 4]> = pixels
         .iter()
         .map(|p| {
@@ -286,26 +395,26 @@ fn flat_residual(pixels: &[BandPixel]) -> f64 {
             [1.0, t, t * t, p.tangential]
         })
         .collect();
-    least_squares(pixels, &basis)
+    least_squares(&values, &basis)
 }
 
 /// Residual sum of squares of the linear least-squares fit of each channel of `pixels` on `basis`, from the
 /// normal equations alone: with the ridge λ, ‖b − A x‖² = bᵀb − xᵀAᵀb − λ‖x‖² for (AᵀA + λ) x = Aᵀb.
 #[allow(clippy::needless_range_loop)] // Index notation mirrors the normal equations.
-fn least_squares<const N: usize>(pixels: &[BandPixel], basis: &[[f64; N]]) -> f64 {
+fn least_squares<const N: usize>(values: &[[f64; 3]], basis: &[[f64; N]]) -> f64 {
     let mut ata = [[0.0; N]; N];
     let mut atb = [[0.0; N]; 3];
     let mut btb = 0.0;
-    for (p, b) in pixels.iter().zip(basis) {
+    for (rgb, b) in values.iter().zip(basis) {
         for i in 0..N {
             for k in i..N {
                 ata[i][k] += b[i] * b[k];
             }
             for c in 0..3 {
-                atb[c][i] += b[i] * p.rgb[c];
+                atb[c][i] += b[i] * rgb[c];
             }
         }
-        btb += p.rgb.iter().map(|v| v * v).sum::<f64>();
+        btb += rgb.iter().map(|v| v * v).sum::<f64>();
     }
     for i in 0..N {
         for k in 0..i {
@@ -359,12 +468,14 @@ fn band_pixel(
     let gx = (ellipse.signed_distance(p + DVec2::X * h) - ellipse.signed_distance(p - DVec2::X * h)) / (2.0 * h);
     let gy = (ellipse.signed_distance(p + DVec2::Y * h) - ellipse.signed_distance(p - DVec2::Y * h)) / (2.0 * h);
     let rgb = [f64::from(px[0]), f64::from(px[1]), f64::from(px[2])];
-    Some((k.min(sectors - 1), BandPixel { tangential, rgb, t, widths: (gx.abs().max(0.05), gy.abs().max(0.05)) }))
+    let widths = (gx.abs().max(0.05), gy.abs().max(0.05));
+    Some((k.min(sectors - 1), BandPixel { tangential, rgb, t, widths, pos: p, grad: DVec2::new(gx, gy) }))
 }
 
 /// The profile functions of the module docs at u (px from the edge, outward) for a rim of curvature
-/// `inv_radius` and index `ior`, outside | inside: 1 | 0, u | 0, 0 | R, 0 | R x, 0 | 1 − R, 0 | (1 − R) x.
-fn profile_functions(u: f64, inv_radius: f64, ior: f64) -> [f64; FUNCTIONS] {
+/// `inv_radius` and index `ior`, outside | inside: 1 | R, u | 0, 0 | R x, 0 | T, 0 | T x, 0 | 1. Where the
+/// reflection is `predicted` from the photo (between the sector's cut and the edge) its two terms are 0.
+fn profile_functions(u: f64, inv_radius: f64, ior: f64, predicted: bool) -> [f64; FUNCTIONS] {
     if u >= 0.0 {
         return [1.0, u, 0.0, 0.0, 0.0, 0.0];
     }
@@ -372,6 +483,7 @@ fn profile_functions(u: f64, inv_radius: f64, ior: f64) -> [f64; FUNCTIONS] {
     let s = (1.0 + u * inv_radius).max(0.0);
     let x = (1.0 - s * s).max(0.0).sqrt();
     let (r, through) = (reflectance_unpolarized(s, ior), transmittance(s, ior, Polarization::Exact));
+    let r = if predicted { 0.0 } else { r };
     [r, 0.0, r * x, through, through * x, 1.0]
 }
 
@@ -384,8 +496,9 @@ struct Tables {
 }
 
 impl Tables {
-    /// Tables over `span` (px of u), a node at u = 0 where the functions' slopes are singular.
-    fn new(inv_radius: f64, ior: f64, span: (f64, f64)) -> Self {
+    /// Tables over `span` (px of u), a node at u = 0 where the functions' slopes are singular; the
+    /// reflection is predicted (its terms 0) for u in (`cut`, 0), `cut` on a sub-step boundary (0: nowhere).
+    fn new(inv_radius: f64, ior: f64, span: (f64, f64), cut: f64) -> Self {
         let start = (span.0 / TABLE_STEP).floor() * TABLE_STEP;
         let count = ((span.1 - start) / TABLE_STEP).ceil() as usize + 1;
         let mut nodes = Vec::with_capacity(count);
@@ -395,23 +508,31 @@ impl Tables {
         // square-root slope; 2 elsewhere, where the functions vary on the scale of the radius): F₁ from f,
         // F₂ from F₁ (trapezoid-exact with F₁ cubic).
         let inside_limit = |u: f64| if u <= 0.0 { u.min(-1e-300) } else { u };
+        let mut side = false;
+        let f = |u: f64, predicted: bool| profile_functions(u, inv_radius, ior, predicted);
         for i in 1..count {
             let a = start + TABLE_STEP * (i - 1) as f64;
             let substeps = if (-1.0..0.0).contains(&a) { 8 } else { 2 };
             let h = TABLE_STEP / f64::from(substeps);
-            let mut fa = profile_functions(a, inv_radius, ior);
+            let mut fa = f(a, side);
             for k in 0..substeps {
                 let u0 = a + h * f64::from(k);
-                let fm = profile_functions(u0 + 0.5 * h, inv_radius, ior);
+                // Which side of the cut this sub-step lies on, by its midpoint.
+                let predicted = u0 + 0.5 * h > cut && u0 + 0.5 * h < 0.0;
+                if predicted != side {
+                    side = predicted;
+                    fa = f(u0, side);
+                }
+                let fm = f(u0 + 0.5 * h, side);
                 // The inside's limit at the edge, not the outside's value there.
-                let fb = profile_functions(if u0 < 0.0 { inside_limit(u0 + h) } else { u0 + h }, inv_radius, ior);
+                let fb = f(if u0 < 0.0 { inside_limit(u0 + h) } else { u0 + h }, side);
                 for j in 0..FUNCTIONS {
                     let full = h / 6.0 * (fa[j] + 4.0 * fm[j] + fb[j]);
                     // F₂ over the sub-step: ∫ F₁ = h F₁(a) + ∫∫ f, with ∫∫ f ≈ h²/6 (f_a + 2 f_m).
                     f2[j] += h * f1[j] + h * h / 6.0 * (fa[j] + 2.0 * fm[j]);
                     f1[j] += full;
                 }
-                fa = if u0 + h >= 0.0 && u0 < 0.0 { profile_functions(u0 + h, inv_radius, ior) } else { fb };
+                fa = if u0 + h >= 0.0 && u0 < 0.0 { f(u0 + h, side) } else { fb };
             }
             nodes.push((f1, f2));
         }
@@ -444,7 +565,7 @@ mod tests {
 
     #[test]
     fn tabulated_pixel_means_match_brute_force_integration() {
-        let tables = Tables::new(1.0 / 12.0, 1.333, (-10.0, 10.0));
+        let tables = Tables::new(1.0 / 12.0, 1.333, (-10.0, 10.0), 0.0);
         for (c, wx, wy) in [(0.1, 0.8, 0.6), (-0.3, 1.0, 0.05), (-2.2, 0.71, 0.71), (0.6, 0.9, 0.44)] {
             let n = 400;
             let mut brute = [0.0; FUNCTIONS];
@@ -452,7 +573,7 @@ mod tests {
                 for k in 0..n {
                     let x = ((i as f64 + 0.5) / n as f64 - 0.5) * wx;
                     let y = ((k as f64 + 0.5) / n as f64 - 0.5) * wy;
-                    let f = profile_functions(c + x + y, 1.0 / 12.0, 1.333);
+                    let f = profile_functions(c + x + y, 1.0 / 12.0, 1.333, false);
                     for j in 0..FUNCTIONS {
                         brute[j] += f[j] / (n * n) as f64;
                     }

@@ -131,7 +131,7 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
         .unwrap_or_else(|| Ellipse::circle(rough.center, rough.radius_px));
     let located = coarse::locate(image, &prior).ok_or_else(|| no_edge("no closed rim lines up"))?;
     let sectors = sector_count(&located);
-    let first = robust_fit(&located, &edges(image, &located, (0.0, 2.5), sectors, ior))
+    let first = robust_fit(&located, &edges(image, &located, (0.0, 2.5), sectors, (ior, None)))
         .ok_or_else(|| no_edge("too few edges"))?;
     let blur = estimate_blur(image, &first.0, sectors, ior);
     let setting = (blur, sectors, ior);
@@ -250,7 +250,7 @@ fn passes(
     ior: f64,
 ) -> Option<Fit> {
     for &search in searches {
-        let next = robust_fit(&fit.0, &edges(image, &fit.0, (sigma, search), sectors, ior))?;
+        let next = robust_fit(&fit.0, &edges(image, &fit.0, (sigma, search), sectors, (ior, None)))?;
         let moved = next.0.distance_to(&fit.0);
         fit = next;
         if moved < 1e-4 {
@@ -318,7 +318,7 @@ fn cone_first(
     let start = ConeFit { frame, rms_rad: 0.0 };
     let cone = cone_passes(image, start, camera, (blur, sectors, ior), &CONE_FIRST_SEARCHES)?;
     let shape = silhouette_ellipse(&cone.frame, camera)?;
-    let fit = robust_fit(&shape, &edges(image, &shape, (blur, 1.0), sectors, ior))?;
+    let fit = robust_fit(&shape, &edges(image, &shape, (blur, 1.0), sectors, (ior, None)))?;
     let fit = passes(image, fit.clone(), (blur, &[0.5, 0.5]), sectors, ior).unwrap_or(fit);
     let score = rim_score(image, &shape, (blur, sectors, ior));
     Some(Candidate { fit, sphere: Some((cone.circle(camera)?, cone)), score })
@@ -329,7 +329,7 @@ fn cone_first(
 /// ring inside it only where the ring is.
 fn rim_score(image: &LinearImage, shape: &Ellipse, (blur, sectors, ior): (f64, usize, f64)) -> f64 {
     let n = sectors.max(MIN_SPHERE_SECTORS);
-    edges(image, shape, (blur, SCORE_SEARCH), n, ior).len() as f64 / n as f64
+    edges(image, shape, (blur, SCORE_SEARCH), n, (ior, None)).len() as f64 / n as f64
 }
 
 /// The circle of the convention, the cone and its ellipse's difference from the measured one.
@@ -400,7 +400,7 @@ fn cone_passes(
 ) -> Option<ConeFit> {
     for &search in searches {
         let shape = silhouette_ellipse(&cone.frame, camera)?;
-        let found = edges(image, &shape, (blur, search), sectors.max(MIN_SPHERE_SECTORS), ior);
+        let found = edges(image, &shape, (blur, search), sectors.max(MIN_SPHERE_SECTORS), (ior, Some(camera)));
         // Too few edges within a narrower search: the last cone stands.
         let Some(next) = robust_cone_fit(&cone, &found, camera) else { break };
         let moved = silhouette_ellipse(&next.frame, camera)?.distance_to(&shape);
@@ -463,11 +463,12 @@ fn edges(
     ellipse: &Ellipse,
     (sigma, search): (f64, f64),
     sectors: usize,
-    ior: f64,
+    (ior, camera): (f64, Option<&Intrinsics>),
 ) -> Vec<SectorEdge> {
     let (_, b, _) = ellipse.axes();
     let (inner, outer) = ((INNER_WINDOW + 2.0 * sigma).min(0.6 * b), OUTER_WINDOW + 2.0 * sigma);
-    let band = Band::collect(image, ellipse, (inner + search, outer + search), sectors, ior);
+    let band =
+        Band::collect(image, ellipse, (inner + search, outer + search), sectors, ior).with_reflection(image, camera);
     band.edges(sigma, search).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect()
 }
 
