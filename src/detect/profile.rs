@@ -193,7 +193,8 @@ impl<'a> Band<'a> {
             // On a sub-step boundary of the tables (1/256 px within 1 px of the edge, 1/64 px beyond).
             let u = -(1.0 - s) / sector.inv_radius;
             let grain = if u > -1.0 { TABLE_STEP / 8.0 } else { TABLE_STEP / 2.0 };
-            sector.cut = (u / grain).round() * grain;
+            let cut = (u / grain).round() * grain;
+            sector.cut = if cut <= -MIN_CUT_PX { cut } else { 0.0 };
             if sector.cut < 0.0 {
                 sector.tables = Tables::new(sector.inv_radius, ior, span, sector.cut);
             }
@@ -352,7 +353,12 @@ fn residual(sector: &Sector, reflection: Option<&Reflection>, e: f64, sigma: f64
 }
 
 /// Sub-samples per pixel axis of the predicted reflection (the renderer's 8 × 8 grid).
+/// (4 × 4 in the error table's wide photos, sharp, yaw 2.0: 40 px 0.111 against 0.095 px, 12 px 0.067
+/// against 0.171, at 58 % of the CPU time.)
 const REFLECTION_SAMPLES: u32 = 8;
+/// The shallowest cut that predicts the reflection, px: a photo that shows less of what the rim mirrors
+/// (a photo a few radii wide, ψ of 1–2°) keeps today's model exactly.
+const MIN_CUT_PX: f64 = 1.0 / 64.0;
 
 /// The pixel's value less its predicted front reflection for an edge at offset `e`: the mean over an 8 × 8
 /// grid of its square of R(s)·P(K r̂) where the depth lies within the sector's cut (t linear over the pixel,

@@ -40,8 +40,9 @@ impl<'a> Reflection<'a> {
     pub fn direction(&self, pixel: DVec2, s: f64) -> DVec3 {
         let d = self.camera.ray_of_pixel(pixel);
         let away = (d * d.dot(self.axis) - self.axis).normalize_or_zero();
-        let psi = std::f64::consts::PI - 2.0 * s.clamp(0.0, 1.0).asin();
-        d * psi.cos() + away * psi.sin()
+        // cos ψ = −cos 2i = 2s² − 1, sin ψ = sin 2i = 2s cos i.
+        let s = s.clamp(0.0, 1.0);
+        d * (2.0 * s * s - 1.0) + away * (2.0 * s * (1.0 - s * s).sqrt())
     }
 
     /// R(s)·P(K r̂) for the camera ray through `pixel` at impact `s` (linear RGB); `None` where K r̂ leaves the
