@@ -25,7 +25,12 @@
 //! f·tan ψ px away, 200 px at 0.01 px inside a 12 px drop for f = 2400 px (1 px away only 3·10⁻⁷ px inside),
 //! so just inside the rim the drop shows the world tens of degrees around it, not the local background.
 //! Parametrising the reflection in ψ instead of x (ψ = 2 asin x) changed no sector edge by 0.001 px
-//! (`edge_bias` in `tests/refine.rs`). The coefficients are linear (solved exactly for every e); the edge
+//! (`edge_bias` in `tests/refine.rs`). With the camera known ([`Band::with_reflection`], refine's sphere
+//! passes) that reflection is not modelled but predicted where the photo shows it ([`super::reflection`]):
+//! between the edge and a depth `cut` per sector (how far the photo reaches along the rim's outward
+//! direction, ψ ≤ 80°) the pixel's value less the mean over an 8 × 8 grid of its square of R(s)·P(K r̂) is
+//! fitted by the other terms, the level fixed (a free gain per channel lowered the misfit but not the
+//! edges' error); deeper the R(s)(b₀ + r₁ x) terms stay. The coefficients are linear (solved exactly for every e); the edge
 //! offset e is found by a scan and a golden-section search of the residual. Its variance comes from the
 //! residual's curvature, its significance from the residual of the same pixels without an edge.
 

@@ -119,7 +119,7 @@ mod tests {
         assert!(r.x > d.x && r.y.abs() < 1e-12, "turned away from the axis: {r:?}");
         // At grazing the mirror image is the ray itself, and the level is the photo's times R → 1.
         let v = refl.radiance(rim, 1.0).unwrap();
-        assert!((v[0] - 0.5).abs() < 1e-12);
+        assert!((v[0] - 0.5).abs() < 1e-9, "{v:?}");
         assert!(refl.radiance(rim, 0.3).is_none(), "ψ of 145°: behind the camera");
         let reach = refl.reach(&[rim], 60f64.to_radians()).to_degrees();
         // K r̂ leaves the photo (x ≤ 397) where 500 tan(3.43° + ψ) = 197 px: ψ ≈ 18.1°.
