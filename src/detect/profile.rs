@@ -30,7 +30,8 @@
 //! between the edge and a depth `cut` per sector (how far the photo reaches along the rim's outward
 //! direction, ψ ≤ 80°) the pixel's value less the mean over an 8 × 8 grid of its square of R(s)·P(K r̂) is
 //! fitted by the other terms, the level fixed (a free gain per channel lowered the misfit but not the
-//! edges' error); deeper the R(s)(b₀ + r₁ x) terms stay. The coefficients are linear (solved exactly for every e); the edge
+//! edges' error); deeper the R(s)(b₀ + r₁ x) terms stay. Refine uses it on sharp edges only (σ = 0): with
+//! 2 px of defocus it made four of six cases of the wide-photo error table worse (README). The coefficients are linear (solved exactly for every e); the edge
 //! offset e is found by a scan and a golden-section search of the residual. Its variance comes from the
 //! residual's curvature, its significance from the residual of the same pixels without an edge.
 

@@ -467,8 +467,8 @@ fn edges(
 ) -> Vec<SectorEdge> {
     let (_, b, _) = ellipse.axes();
     let (inner, outer) = ((INNER_WINDOW + 2.0 * sigma).min(0.6 * b), OUTER_WINDOW + 2.0 * sigma);
-    let band =
-        Band::collect(image, ellipse, (inner + search, outer + search), sectors, ior).with_reflection(image, camera);
+    let band = Band::collect(image, ellipse, (inner + search, outer + search), sectors, ior)
+        .with_reflection(image, camera.filter(|_| sigma == 0.0));
     band.edges(sigma, search).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect()
 }
 
