@@ -199,8 +199,7 @@ impl<'a> Band<'a> {
             // On a sub-step boundary of the tables (1/256 px within 1 px of the edge, 1/64 px beyond).
             let u = -(1.0 - s) / sector.inv_radius;
             let grain = if u > -1.0 { TABLE_STEP / 8.0 } else { TABLE_STEP / 2.0 };
-            let cut = (u / grain).round() * grain;
-            sector.cut = if cut <= -MIN_CUT_PX { cut } else { 0.0 };
+            sector.cut = if psi >= MIN_PSI_DEG.to_radians() { (u / grain).round() * grain } else { 0.0 };
             if sector.cut < 0.0 {
                 sector.tables = Tables::new(sector.inv_radius, ior, span, sector.cut);
             }
@@ -362,9 +361,10 @@ fn residual(sector: &Sector, reflection: Option<&Reflection>, e: f64, sigma: f64
 /// (4 × 4 in the error table's wide photos, sharp, yaw 2.0: 40 px 0.111 against 0.095 px, 12 px 0.067
 /// against 0.171, at 58 % of the CPU time.)
 const REFLECTION_SAMPLES: u32 = 8;
-/// The shallowest cut that predicts the reflection, px: a photo that shows less of what the rim mirrors
-/// (a photo a few radii wide, ψ of 1–2°) keeps today's model exactly.
-const MIN_CUT_PX: f64 = 1.0 / 64.0;
+/// The least deviation ψ the photo must show along a sector's outward direction for its reflection to be
+/// predicted, degrees: a photo a few radii wide (ψ of 1–5°) keeps today's model exactly (predicting the
+/// outer 0.03 px of a 100 px drop only, in the error table's photos, made yaw 0.5 sharp 0.086 → 0.132 px).
+const MIN_PSI_DEG: f64 = 10.0;
 
 /// The pixel's value less its predicted front reflection for an edge at offset `e`: the mean over an 8 × 8
 /// grid of its square of R(s)·P(K r̂) where the depth lies within the sector's cut (t linear over the pixel,
