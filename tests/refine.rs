@@ -147,7 +147,7 @@ fn a_small_sharp_drop_is_refined_to_within_0_15_px_from_five_percent_off() {
 
 /// The issue's bars on the 40 px drop of the README's table, from four rough circles 5 % off in centre and
 /// radius: sharp within 0.1 px (measured 0.071), 2 px of defocus or noise σ 0.012 with JPEG q80 within
-/// 0.25 px (measured 0.164 and 0.146).
+/// 0.25 px (measured 0.133 and 0.146).
 #[test]
 fn a_40_px_drop_is_refined_within_the_issues_bars_sharp_defocused_and_noisy() {
     use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
