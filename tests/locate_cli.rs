@@ -122,8 +122,8 @@ fn without_a_circle_the_main_job_uses_the_drops_detect_lists_in_its_order() {
     assert!(listed.status.success(), "{}", text(&listed.stderr));
     let lines: Vec<Vec<f64>> =
         text(&listed.stdout).lines().map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect()).collect();
-    assert!(!lines.is_empty(), "detect finds a drop");
-    for rank in 1..=lines.len().min(2) {
+    assert!(lines.len() >= 2, "detect finds both drops: {lines:?}");
+    for rank in 1..=2 {
         let argv: Vec<String> = if rank == 1 { Vec::new() } else { vec!["--drop".into(), rank.to_string()] };
         let (out, _dir, report) = main_job(path, &argv.iter().map(String::as_str).collect::<Vec<_>>());
         let err = text(&out.stderr);

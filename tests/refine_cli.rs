@@ -50,3 +50,55 @@ fn refine_exits_2_with_one_line_where_there_is_no_drop() {
     assert!(err.contains("no drop edge"), "{err}");
     assert!(!json.exists(), "nothing is written on failure");
 }
+
+/// Runs the binary in a folder holding a copy of the sample as `p.png`, expects exit 2 after one line naming
+/// every string in `names`, and nothing written.
+fn fails_in_one_line(args: &[&str], names: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(sample(), dir.path().join("p.png")).unwrap();
+    let out = Command::cargo_bin("drop-undistort")
+        .unwrap()
+        .current_dir(dir.path())
+        .args(args)
+        .timeout(std::time::Duration::from_secs(60))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+    for n in names {
+        assert!(err.contains(n), "{args:?}: '{n}' missing from {err}");
+    }
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, ["p.png"], "{args:?} wrote something");
+}
+
+#[test]
+fn refine_and_detect_refuse_what_they_cannot_do_in_one_line_and_write_nothing() {
+    // A rim wholly outside the photo (a radius beyond its diagonal): no edge to find, found at once.
+    fails_in_one_line(&["refine", "p.png", "--center", "300,200", "--radius", "1e18"], &["outside the photo"]);
+    // Radii that leave nothing to search, or reach beyond the photo.
+    fails_in_one_line(&["detect", "p.png", "--min-radius", "300"], &["--min-radius", "300", "240"]);
+    fails_in_one_line(&["detect", "p.png", "--min-radius", "1e7", "--max-radius", "1e8"], &["--min-radius", "800 px"]);
+    // Outputs that would overwrite the photo or each other.
+    fails_in_one_line(&["detect", "p.png", "--json", "a.json", "--overlay", "p.png"], &["--overlay", "input photo"]);
+    fails_in_one_line(&["detect", "p.png", "--json", "o.png", "--overlay", "./o.png"], &["--overlay", "--json"]);
+    fails_in_one_line(&["refine", "p.png", "--center", "383,207", "--radius", "160", "--json", "./p.png"], &["--json"]);
+}
+
+#[test]
+fn detect_creates_the_folders_of_its_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::cargo_bin("drop-undistort")
+        .unwrap()
+        .current_dir(dir.path())
+        .args(["detect", sample().to_str().unwrap(), "--focal-px", "3200", "--json", "a/b/d.json"])
+        .args(["--overlay", "a/o.png"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("a/b/d.json")).unwrap()).unwrap();
+    assert_eq!(report["drops"].as_array().unwrap().len(), 1, "{report}");
+    assert!(image::open(dir.path().join("a/o.png")).is_ok());
+}

@@ -3,13 +3,14 @@
 
 use super::args::{positive, radius_px, CameraArgs};
 use super::locate::refine_config;
+use super::output::{check_outputs, write_all_or_nothing, PendingFile};
 use super::refine::report;
 use crate::detect::{detect, DetectConfig, Detection, RefineConfig};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
-use crate::io::{decode_image, encode_image_bytes, write_file_atomically, BitDepth, OutputFormat};
+use crate::io::{decode_image, encode_image_bytes, BitDepth, OutputFormat};
 use clap::Parser;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Find every drop in a photo.
 #[derive(Debug, Parser)]
@@ -52,29 +53,50 @@ pub struct DetectArgs {
     pub threads: Option<usize>,
 }
 
+/// The radii to search: the defaults of `for_photo` (4 px to half the shorter side) or the flags, refused when
+/// the range is empty or beyond the photo's diagonal (no drop's rim could show, and the vote would not end).
+fn radius_range(args: &DetectArgs, photo: &LinearImage, config: &mut DetectConfig) -> Result<()> {
+    let diagonal = f64::from(photo.width).hypot(f64::from(photo.height));
+    for (flag, r) in [("--min-radius", args.min_radius), ("--max-radius", args.max_radius)] {
+        if let Some(r) = r.filter(|r| *r > diagonal) {
+            return Err(Error::invalid(flag, r, format!("must be at most the photo's diagonal ({diagonal:.0} px)")));
+        }
+    }
+    config.min_radius_px = args.min_radius.unwrap_or(config.min_radius_px);
+    config.max_radius_px = args.max_radius.unwrap_or(config.max_radius_px);
+    if config.min_radius_px > config.max_radius_px {
+        let (flag, r) = match args.max_radius {
+            Some(r) => ("--max-radius", r),
+            None => ("--min-radius", config.min_radius_px),
+        };
+        return Err(Error::invalid(
+            flag,
+            r,
+            format!(
+                "leaves no radius to search: {} to {} px (the largest by default is half the photo's shorter side)",
+                config.min_radius_px, config.max_radius_px
+            ),
+        ));
+    }
+    Ok(())
+}
+
 pub fn run(args: &DetectArgs) -> Result<()> {
     if let Some(path) = &args.overlay {
         if OutputFormat::from_path(path)? != OutputFormat::Png {
             return Err(Error::invalid("--overlay", path.display(), "must be a .png file"));
         }
     }
+    let outputs: Vec<(&str, &Path)> = [("--json", &args.json), ("--overlay", &args.overlay)]
+        .into_iter()
+        .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+        .collect();
+    check_outputs(&args.photo, &outputs)?;
     let input = decode_image(&args.photo)?;
     let photo = &input.image;
     let mut config =
         DetectConfig::for_photo(photo.width, photo.height, refine_config(&args.camera, &input.image, &input.info)?);
-    if let Some(r) = args.min_radius {
-        config.min_radius_px = r;
-    }
-    if let Some(r) = args.max_radius {
-        if !(r >= config.min_radius_px) {
-            return Err(Error::invalid(
-                "--max-radius",
-                r,
-                format!("must be at least --min-radius ({})", config.min_radius_px),
-            ));
-        }
-        config.max_radius_px = r;
-    }
+    radius_range(args, photo, &mut config)?;
     if let Some(n) = args.max_drops {
         if n == 0 {
             return Err(Error::invalid("--max", n, "must be at least 1"));
@@ -85,19 +107,16 @@ pub fn run(args: &DetectArgs) -> Result<()> {
         config.full_refines = usize::MAX;
     }
     let found = detect(photo, &config);
-    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    let mut files = Vec::new();
     if let Some(path) = &args.json {
         let drops: Vec<serde_json::Value> = found.iter().map(|d| detection_report(d, &config.refine)).collect();
-        let text = serde_json::to_string_pretty(&serde_json::json!({ "drops": drops }))
-            .map_err(|e| Error::ImageWrite { path: path.clone(), reason: e.to_string() })?;
-        files.push((path.clone(), (text + "\n").into_bytes()));
+        files.push(PendingFile::json(path, &serde_json::json!({ "drops": drops }))?);
     }
     if let Some(path) = &args.overlay {
-        files.push((path.clone(), encode_image_bytes(&overlay(photo, &found), OutputFormat::Png, BitDepth::Eight)?));
+        let png = encode_image_bytes(&overlay(photo, &found), OutputFormat::Png, BitDepth::Eight)?;
+        files.push(PendingFile::new(path, png));
     }
-    for (path, bytes) in &files {
-        write_file_atomically(path, bytes)?;
-    }
+    write_all_or_nothing(&files)?;
     if found.is_empty() {
         eprintln!("drop-undistort: no drop found");
     }

@@ -232,6 +232,21 @@ pub fn write_all_or_nothing(files: &[PendingFile]) -> Result<()> {
     writer.commit()
 }
 
+/// Checks, before anything is computed, the output files `outputs` (each with the flag that names it) of a
+/// command that reads `photo`: none is the photo, no two are the same file, and each one's folders can be made.
+pub fn check_outputs(photo: &Path, outputs: &[(&str, &Path)]) -> Result<()> {
+    for (i, (flag, path)) in outputs.iter().enumerate() {
+        if photo.exists() && same_path(path, photo) {
+            return Err(Error::invalid(*flag, path.display(), "would overwrite the input photo"));
+        }
+        if let Some((other, _)) = outputs[..i].iter().find(|(_, p)| same_path(p, path)) {
+            return Err(Error::invalid(*flag, path.display(), format!("is also the {other} output")));
+        }
+        check_parents(flag, path)?;
+    }
+    Ok(())
+}
+
 /// Checks, before anything is computed, that `path` can be a folder or have one created for it: it is not an
 /// existing file, and the nearest existing folder above it is a folder. `flag` names the option.
 pub fn check_folder(flag: &str, path: &Path) -> Result<()> {

@@ -4,10 +4,11 @@
 
 use super::args::{CameraArgs, DropArgs};
 use super::locate::refine_config;
+use super::output::{check_outputs, write_all_or_nothing, PendingFile};
 use crate::detect::{refine, RefineConfig, Refined};
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
-use crate::io::{decode_image, write_file_atomically};
+use crate::io::decode_image;
 use clap::Parser;
 use std::path::PathBuf;
 
@@ -35,14 +36,14 @@ pub struct RefineArgs {
 pub fn run(args: &RefineArgs) -> Result<()> {
     let rough = DropCircle::new(args.drop.center, args.drop.radius)
         .map_err(|e| Error::invalid("--radius", args.drop.radius, e.to_string()))?;
+    if let Some(path) = &args.json {
+        check_outputs(&args.photo, &[("--json", path)])?;
+    }
     let input = decode_image(&args.photo)?;
     let config = refine_config(&args.camera, &input.image, &input.info)?;
     let refined = refine(&input.image, &rough, &config)?;
     if let Some(path) = &args.json {
-        let text = serde_json::to_string_pretty(&report(&rough, &refined, &config))
-            .map_err(|e| Error::ImageWrite { path: path.clone(), reason: e.to_string() })?
-            + "\n";
-        write_file_atomically(path, text.as_bytes())?;
+        write_all_or_nothing(&[PendingFile::json(path, &report(&rough, &refined, &config))?])?;
     }
     let c = refined.circle;
     println!("{:.3} {:.3} {:.3}", c.center.x, c.center.y, c.radius_px);

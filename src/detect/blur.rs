@@ -76,7 +76,8 @@ mod tests {
     fn the_cheap_check_against_refine_over_radius_and_defocus() {
         for radius in [18.0, 40.0, 70.0] {
             for blur in [0.0, 1.0, 2.0, 3.0] {
-                both(radius, blur);
+                let (cheap, full) = both(radius, blur);
+                assert_eq!(cheap, full >= 0.2, "r {radius} defocus {blur}: refine's σ {full:.2}");
             }
         }
     }

@@ -126,6 +126,10 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
             format!("no drop edge found under it ({why})"),
         )
     };
+    // A rim wholly outside the photo has no edge to find, and its rays' samples would grow with the radius.
+    if !(rough.radius_px <= f64::from(image.width).hypot(f64::from(image.height))) {
+        return Err(no_edge("its rim lies wholly outside the photo"));
+    }
     let prior = camera
         .and_then(|c| DropFrame::from_circle(rough, c).ok().and_then(|f| silhouette_ellipse(&f, c)))
         .unwrap_or_else(|| Ellipse::circle(rough.center, rough.radius_px));
