@@ -108,6 +108,8 @@ fn detect_finds_the_drops_of_rain_frames() {
         let s = score(&photo, &detect_on(&photo));
         assert!(s.recall >= 0.9, "seed {seed}: recall {:.2}", s.recall);
         assert!(s.precision >= 0.9, "seed {seed}: precision {:.2}", s.precision);
+        // The median circle error, as the README's table reports it.
+        assert!(s.median_error_px <= 0.15, "seed {seed}: median circle error {:.3} px", s.median_error_px);
     }
 }
 
