@@ -227,6 +227,67 @@ proptest! {
     }
 }
 
+/// The bundled sample at a quarter of its size (160 × 120, the drop 40 px in radius), written once.
+fn small_photo() -> &'static [u8] {
+    static PNG: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    PNG.get_or_init(|| {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
+        let small = image::open(path).unwrap().resize_exact(160, 120, image::imageops::FilterType::Triangle);
+        let mut png = Vec::new();
+        small.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+        png
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 60, ..ProptestConfig::default() })]
+
+    /// The real binary in a folder holding a real photo (`photo.png`, a drop 40 px in radius), so that what
+    /// comes after decoding runs too: exit 0, or exit 2 after exactly one line, or exit 3 (a sequence with
+    /// frames that failed) ending with its one error line; never a panic, never NaN.
+    #[test]
+    fn the_binary_on_a_real_photo_fails_in_one_line_or_succeeds(
+        first in proptest::sample::select(&["main", "refine", "detect"][..]),
+        circle in proptest::bool::ANY,
+        rest in proptest::collection::vec(word(), 0..6),
+    ) {
+        // The photo and, mostly, its drop's circle and focal length, then random words.
+        let mut args: Vec<String> = ["drop-undistort", first, "photo.png"].iter().map(|a| a.to_string()).collect();
+        if first == "main" {
+            args.remove(1);
+        }
+        if circle && first != "detect" {
+            args.extend(["--center", "96,52", "--radius", "40", "--focal-px", "800"].map(String::from));
+        }
+        args.extend(rest);
+        prop_assume!(args.iter().all(|a| !a.contains('\0')));
+        let dir = tempfile::TempDir::new().unwrap();
+        std::fs::write(dir.path().join("photo.png"), small_photo()).unwrap();
+        let out = Command::cargo_bin("drop-undistort").unwrap()
+            .current_dir(dir.path())
+            .args(&args[1..])
+            .timeout(Duration::from_secs(60))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        prop_assert!(!stderr.contains("panicked"), "{:?}: {}", args, stderr);
+        // A NaN printed is a computed one unless the words typed hold one (an error echoes its value).
+        if !args.iter().any(|a| a.to_lowercase().contains("nan")) {
+            prop_assert!(!stderr.contains("NaN") && !stdout.contains("NaN"), "{:?}: {} {}", args, stdout, stderr);
+        }
+        match out.status.code() {
+            Some(0) => {}
+            Some(2) => {
+                prop_assert_eq!(stderr.trim_end().lines().count(), 1, "{:?}: {}", args, stderr);
+                prop_assert!(stderr.starts_with("drop-undistort: error: "), "{:?}: {}", args, stderr);
+            }
+            Some(3) => prop_assert!(stderr.trim_end().lines().last().is_some_and(|l| l.starts_with("drop-undistort: error: ")), "{:?}: {}", args, stderr),
+            other => prop_assert!(false, "{:?}: exit {:?}: {}", args, other, stderr),
+        }
+    }
+}
+
 /// Any f64, weighted towards the values that break numerics.
 fn num() -> impl Strategy<Value = f64> {
     prop_oneof![
