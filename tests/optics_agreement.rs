@@ -193,8 +193,15 @@ fn every_pixel_sees(
     let dir = frame.cam_from_drop * DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
     let hits: Vec<_> = model.scene_to_pixels(dir).into_iter().flatten().collect();
     // θ(s) is continuous from 0 at the centre to the half field at its widest, so inside the field every
-    // direction has a pixel.
-    prop_assert!(!hits.is_empty() || theta >= model.half_fov() * (1.0 - 1e-9), "no pixel sees θ {}", theta);
+    // direction has a pixel, when the whole drop lies in front of the camera (its disk within 90° of the
+    // optical axis, with a margin: a camera 1.2 radii away sees it 56° wide, so a drop 35° off axis reaches
+    // behind the image plane).
+    let in_front = frame.axis().z.clamp(-1.0, 1.0).acos() + frame.beta < std::f64::consts::FRAC_PI_2 - 0.01;
+    prop_assert!(
+        !hits.is_empty() || !in_front || theta >= model.half_fov() * (1.0 - 1e-9),
+        "no pixel sees θ {}",
+        theta
+    );
     for hit in hits {
         let seen = model.pixel_to_scene(hit.pixel);
         prop_assert!(seen.is_ok(), "{:?}", seen);
