@@ -55,11 +55,16 @@ fn drop_photo(radius_px: f64, shot: Shot) -> SyntheticPhoto {
 
 /// A drop of about `radius_px` near the middle of a 2400-px-focal photo 4 radii + 60 px wide.
 fn small_drop_photo(radius_px: f64, shot: Shot) -> SyntheticPhoto {
+    small_drop_photo_at(radius_px, shot, 2400.0)
+}
+
+/// [`small_drop_photo`] through a lens of focal length `focal` px.
+fn small_drop_photo_at(radius_px: f64, shot: Shot, focal: f64) -> SyntheticPhoto {
     let size = ((4.0 * radius_px + 60.0) as u32, (3.0 * radius_px + 50.0) as u32);
-    let camera = Intrinsics::from_focal_px(2400.0, size.0, size.1, None).unwrap();
+    let camera = Intrinsics::from_focal_px(focal, size.0, size.1, None).unwrap();
     let centre = DVec2::new(size.0 as f64 * 0.47, size.1 as f64 * 0.52);
     let z = 50.0;
-    let sphere = sphere_at_pixel(&camera, centre, z, radius_px * z / 2400.0);
+    let sphere = sphere_at_pixel(&camera, centre, z, radius_px * z / focal);
     render_photo(camera, size, &[sphere], &city(), shot).unwrap()
 }
 
@@ -586,12 +591,17 @@ fn exact_edge_offsets(
 /// it rendered with 2 × 2 samples a pixel, the drop's own photo pasted in): a photo that shows what the rim's
 /// front reflection mirrors, f·tan ψ px from the drop.
 fn wide_drop_photo(radius_px: f64, shot: Shot, wide: u32) -> SyntheticPhoto {
-    let small = small_drop_photo(radius_px, shot);
+    wide_drop_photo_at(radius_px, shot, wide, 2400.0)
+}
+
+/// [`wide_drop_photo`] through a lens of focal length `focal` px.
+fn wide_drop_photo_at(radius_px: f64, shot: Shot, wide: u32, focal: f64) -> SyntheticPhoto {
+    let small = small_drop_photo_at(radius_px, shot, focal);
     let (w, h) = (small.image.width, small.image.height);
     let offset = ((wide - w) / 2, (wide - h) / 2);
     let shift = DVec2::new(f64::from(offset.0), f64::from(offset.1));
     let principal = DVec2::new(small.camera.cx, small.camera.cy) + shift;
-    let camera = Intrinsics::from_focal_px(2400.0, wide, wide, Some(principal)).unwrap();
+    let camera = Intrinsics::from_focal_px(focal, wide, wide, Some(principal)).unwrap();
     let mut photo =
         render_photo(camera, (wide, wide), &[], &city(), Shot { samples_per_axis: 2, blur_px: 0.0 }).unwrap();
     for y in 0..h {
@@ -638,20 +648,29 @@ fn rim_reflection() {
     }
 }
 
-/// Diagnosis of the predicted reflection itself: the drop of `RADIUS` px rendered with its front reflection
-/// only (no light through it) in a `WIDE` px photo; the band pixels wholly inside the silhouette and within
-/// their sector's cut should be the prediction (`cargo test --release --test suite refine::reflection_oracle --
+/// Diagnosis of the predicted reflection itself ([`predicted_reflection_misfit`] of the drop of `RADIUS` px in
+/// a `WIDE` px photo, focal length `FOCAL` px; `cargo test --release --test suite refine::reflection_oracle --
 /// --ignored --nocapture`).
 #[test]
 #[ignore]
 fn reflection_oracle() {
+    let env_f64 = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(d);
+    let (radius, wide, focal) = (env_f64("RADIUS", 12.0), env_f64("WIDE", 4000.0) as u32, env_f64("FOCAL", 2400.0));
+    let (count, rendered, rest) = predicted_reflection_misfit(radius, wide, focal);
+    println!("r {radius}: {count} values, RMS rendered {rendered:.4}, RMS rendered − predicted {rest:.4}");
+}
+
+/// The front reflection predicted from the photo (`src/detect/reflection.rs`) against the renderer's: the drop
+/// is rendered with its front reflection only (no light through it, 8 × 8 samples a pixel) in a `wide` px photo
+/// of focal length `focal` px, and the band pixels wholly inside the silhouette and within their sector's cut
+/// (where the photo shows what they mirror) should be the prediction. The number of values (pixels × 3) and the
+/// RMS of the rendered values and of the rendered less the predicted.
+fn predicted_reflection_misfit(radius: f64, wide: u32, focal: f64) -> (u32, f64, f64) {
     use drop_undistort::detect::cone::silhouette_ellipse;
     use drop_undistort::detect::profile::Band;
     use drop_undistort::drop::DropFrame;
     use drop_undistort::render::{render_drops, DropSpec, RenderConfig};
-    let env_f64 = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(d);
-    let (radius, wide) = (env_f64("RADIUS", 12.0), env_f64("WIDE", 4000.0) as u32);
-    let mut photo = wide_drop_photo(radius, Shot { samples_per_axis: 1, blur_px: 0.0 }, wide);
+    let mut photo = wide_drop_photo_at(radius, Shot { samples_per_axis: 1, blur_px: 0.0 }, wide, focal);
     let frame = DropFrame::from_circle(&photo.circles[0], &photo.camera).unwrap();
     let truth = silhouette_ellipse(&frame, &photo.camera).unwrap();
     let c = photo.circles[0];
@@ -659,12 +678,12 @@ fn reflection_oracle() {
         &photo.camera,
         frame_centre(&photo),
         50.0,
-        radius * 50.0 / 2400.0,
+        radius * 50.0 / focal,
     );
     let (x0, y0) = ((c.center.x - radius - 6.0) as u32, (c.center.y - radius - 6.0) as u32);
     let n = (2.0 * radius + 12.0) as u32;
     let crop = Intrinsics::from_focal_px(
-        2400.0,
+        focal,
         n,
         n,
         Some(DVec2::new(photo.camera.cx - f64::from(x0), photo.camera.cy - f64::from(y0))),
@@ -688,12 +707,20 @@ fn reflection_oracle() {
             count += 3;
         }
     }
-    println!(
-        "r {radius}: {} values, RMS rendered {:.4}, RMS rendered − predicted {:.4}",
-        count,
-        (sum_v / f64::from(count)).sqrt(),
-        (sum / f64::from(count)).sqrt()
-    );
+    (count, (sum_v / f64::from(count)).sqrt(), (sum / f64::from(count)).sqrt())
+}
+
+/// Where the photo shows what the rim mirrors, the front reflection predicted from it is the renderer's: a 60 px
+/// drop in a 1200 px photo of a 1200 px lens (the rim's reflection up to ψ = 26.6° in view, 1.6 px deep).
+/// Measured: 105 values, RMS 0.367 rendered and 0.0009 after the prediction (186, 0.369 and 0.0004 at 2400 px
+/// in a 2400 px photo: `RADIUS=60 WIDE=2400 ... refine::reflection_oracle`); the reflection turned towards the
+/// axis instead leaves 0.365 of 0.277.
+#[test]
+fn the_rims_front_reflection_is_the_photo_mirrored_where_the_photo_shows_it() {
+    let (count, rendered, rest) = predicted_reflection_misfit(60.0, 1200, 1200.0);
+    assert!(count >= 100, "{count} values inside the cut");
+    assert!(rendered > 0.1, "the rendered reflection is {rendered:.4}");
+    assert!(rest < 0.01 * rendered, "RMS rendered − predicted {rest:.5} of {rendered:.4}");
 }
 
 /// The pixel of the drop's centre in [`wide_drop_photo`] (where [`drop_photo`] puts it, shifted).
