@@ -168,8 +168,8 @@ fn the_json_report_has_the_geometry_the_files_and_the_stage_times() {
     assert_eq!(r["views"].as_array().unwrap().len(), 1);
     assert_eq!(r["views"][0]["tiles"].as_array().unwrap().len(), 4);
     assert!(Path::new(r["views"][0]["file"].as_str().unwrap()).ends_with("o/grid_2x2.png"));
-    // Every stage does real work here: each takes measurable time, and together no more than the run.
-    for stage in ["decode", "map", "resample", "encode"] {
+    // Every stage does real work here (locate: the check of the given circle): each takes measurable time.
+    for stage in ["decode", "locate", "map", "resample", "encode"] {
         let t = r["timings_ms"][stage].as_f64().unwrap();
         assert!(t > 0.0 && t < 60_000.0, "{stage}: {t} ms");
     }
@@ -597,6 +597,7 @@ fn a_bad_choice_is_one_line_naming_the_flag_and_the_value() {
 }
 
 #[test]
-fn fails_when_threads_is_zero_at_parse_time() {
+fn fails_when_threads_is_zero_or_beyond_256_at_parse_time() {
     fails_with(&with_sample(&["--threads", "0"]), &["--threads", "0"]);
+    fails_with(&with_sample(&["--threads", "257"]), &["--threads", "257", "at most 256"]);
 }

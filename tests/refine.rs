@@ -191,6 +191,50 @@ fn the_cheap_check_confirms_the_exact_circle_and_refines_one_that_is_off() {
     assert!(!matches!(check(&photo.image, &elsewhere, &cfg, 0.5), CircleCheck::Agrees { .. }), "no drop there");
 }
 
+/// A drop of `radius_px` in [`small_drop_photo`]'s camera and photo size, its centre `inside_px` from the
+/// photo's left edge: for `inside_px` below the radius, part of its rim lies outside the photo.
+fn edge_drop_photo(radius_px: f64, shot: Shot, inside_px: f64) -> SyntheticPhoto {
+    let size = ((4.0 * radius_px + 60.0) as u32, (3.0 * radius_px + 50.0) as u32);
+    let camera = Intrinsics::from_focal_px(2400.0, size.0, size.1, None).unwrap();
+    let centre = DVec2::new(inside_px - 0.5, size.1 as f64 * 0.52);
+    let sphere = sphere_at_pixel(&camera, centre, 50.0, radius_px * 50.0 / 2400.0);
+    render_photo(camera, size, &[sphere], &city(), shot).unwrap()
+}
+
+/// Measurement: refine on drops whose rim runs out of the photo's left edge (`cargo test --release --test
+/// suite refine::rim_partly_outside -- --ignored --nocapture`; `YAW`): the worst of four starts 5 % off, per
+/// share of the rim outside, sharp and noisy.
+#[test]
+#[ignore]
+fn rim_partly_outside() {
+    use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
+    for radius in [20.0, 40.0, 100.0] {
+        for inside in [1.0, 0.6, 0.3, 0.0, -0.2] {
+            let in_photo = f64::acos(-inside) / std::f64::consts::PI;
+            let sharp = edge_drop_photo(radius, Shot { samples_per_axis: 8, blur_px: 0.0 }, inside * radius);
+            let mut noisy = sharp.clone();
+            add_noise(&mut noisy.image, 0.012, 7);
+            noisy.image = jpeg_round_trip(&noisy.image, 80).unwrap();
+            let worst = |p: &SyntheticPhoto| {
+                let exact = p.circles[0];
+                four_starts(&exact, 0.05)
+                    .iter()
+                    .map(|rough| match refine(&p.image, rough, &config(p, true)) {
+                        Ok(r) => circle_error(&r.circle, &exact),
+                        Err(_) => f64::INFINITY,
+                    })
+                    .fold(0.0, f64::max)
+            };
+            println!("| {radius} | {:.0} % | {:.3} | {:.3} |", 100.0 * in_photo, worst(&sharp), worst(&noisy));
+        }
+    }
+}
+
+/// The larger of the centre's and the radius's error, px.
+fn circle_error(found: &DropCircle, exact: &DropCircle) -> f64 {
+    (found.center - exact.center).length().max((found.radius_px - exact.radius_px).abs())
+}
+
 #[test]
 fn refine_fails_where_there_is_no_drop() {
     let photo = drop_photo(30.0, Shot { samples_per_axis: 2, blur_px: 0.0 });

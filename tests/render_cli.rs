@@ -170,6 +170,17 @@ fn a_background_photo_is_composited_around_the_drops() {
     .unwrap();
     std::fs::write(dir.path().join("bg.exr"), bytes).unwrap();
     write_scene(dir.path(), &("background = \"bg.exr\"\n".to_owned() + SCENE));
+    // No output may overwrite a file the scene reads: the background, however spelt, or the map.
+    let background = std::fs::read(dir.path().join("bg.exr")).unwrap();
+    let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/courtyard.exr");
+    let map = map.display().to_string();
+    for args in [["-o", "bg.exr"], ["-o", "./bg.exr"], ["--depth", "bg.exr"], ["--depth", map.as_str()]] {
+        let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr"]).args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains("which the scene reads") && err.lines().count() == 1, "{err}");
+    }
+    assert_eq!(std::fs::read(dir.path().join("bg.exr")).unwrap(), background);
+    assert!(!dir.path().join("r.exr").exists());
     let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr"]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let img = decode_image(&dir.path().join("r.exr")).unwrap().image;

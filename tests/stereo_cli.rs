@@ -291,6 +291,28 @@ fn bad_drops_are_refused_with_a_reason_and_nothing_is_written() {
     }
 }
 
+/// OUTDIR holding the photo under one of the command's file names (`-o .` beside a photo called depth.exr):
+/// refused before anything is computed, the photo left as it was.
+#[test]
+fn an_outdir_file_that_is_the_photo_is_refused() {
+    let dir = TempDir::new().unwrap();
+    let named = dir.path().join("depth.exr");
+    std::fs::copy(&photo().1, &named).unwrap();
+    let before = std::fs::read(&named).unwrap();
+    let run = Command::cargo_bin("drop-undistort")
+        .unwrap()
+        .current_dir(dir.path())
+        .args(["stereo", "depth.exr", "--focal-px", "3000", "-o", "."])
+        .args(drop_args())
+        .output()
+        .unwrap();
+    let err = text(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{err}");
+    assert!(err.contains("would overwrite the input photo") && err.lines().count() == 1, "{err}");
+    assert_eq!(std::fs::read(&named).unwrap(), before);
+    assert!(!dir.path().join("left.png").exists());
+}
+
 #[test]
 fn a_baseline_along_the_line_of_sight_is_degenerate() {
     // Two drops of one physical size, 63 px and 20 px in the photo, side by side: the small one is three

@@ -138,8 +138,9 @@ pub struct DropChoice {
     #[arg(long)]
     pub refine: bool,
 
-    /// Use the given circle without checking it against the photo's drop edge (the check refines it, which
-    /// costs about 1 s of CPU for a 160 px drop; for a circle already refined, or a sequence).
+    /// Use the given circle without checking it against the photo's drop edge (the check is one edge pass at
+    /// the circle, 12-25 ms for a 160 px drop, and a full refinement, about 1 s, when that pass finds the edge
+    /// elsewhere; for a circle already refined, or a sequence).
     #[arg(long = "no-check", requires = "center", conflicts_with = "refine")]
     pub no_check: bool,
 
@@ -279,22 +280,30 @@ pub struct UndistortArgs {
     #[arg(long)]
     pub timing: bool,
 
-    /// Worker threads, at least 1 [default: all cores]; the output is the same for any number.
+    /// Worker threads, 1 to 256 [default: all cores]; the output is the same for any number.
     #[arg(long, value_name = "N", value_parser = threads)]
     pub threads: Option<usize>,
 }
 
-/// The value parser of `--threads`: a whole number of at least 1.
+/// Most worker threads: beyond the cores they only cost (1000 threads took 11.6 s of wall time for an 8 × 6
+/// view that one thread makes in 0.1 s).
+pub const MAX_THREADS: usize = 256;
+
+/// The value parser of `--threads`: a whole number from 1 to [`MAX_THREADS`].
 pub fn threads(text: &str) -> Result<usize, String> {
-    match text.trim().parse::<usize>() {
-        Ok(n) if n >= 1 => Ok(n),
-        _ => Err("must be a whole number of at least 1".into()),
+    match one_based(text) {
+        Ok(n) if n <= MAX_THREADS => Ok(n),
+        Ok(_) => Err(format!("must be at most {MAX_THREADS} (worker threads beyond the cores only cost time)")),
+        Err(e) => Err(e),
     }
 }
 
 /// A 1-based rank (`--drop N`): a whole number of at least 1.
 pub fn one_based(text: &str) -> Result<usize, String> {
-    threads(text)
+    match text.trim().parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err("must be a whole number of at least 1".into()),
+    }
 }
 
 /// A finite number.

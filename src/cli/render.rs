@@ -82,11 +82,28 @@ fn validate(args: &RenderArgs) -> Result<OutputFormat> {
     Ok(format)
 }
 
+/// No output may be a file the scene reads (its background, maps, plane images, profiles): checked once the
+/// scene is loaded, before anything is rendered or written.
+fn check_not_read(args: &RenderArgs, scene: &Scene) -> Result<()> {
+    let outputs = std::iter::once(&args.out).chain(&args.truth).chain(&args.depth);
+    for out in outputs {
+        if let Some(input) = scene.inputs.iter().find(|input| same_path(out, input)) {
+            return Err(Error::invalid(
+                "--out/--truth/--depth",
+                out.display(),
+                format!("would overwrite '{}', which the scene reads", input.display()),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Runs the command; writes everything or nothing.
 pub fn run(args: &RenderArgs) -> Result<()> {
     let format = validate(args)?;
     let exposure = args.exposure as f32;
     let scene = load_scene(&args.scene)?;
+    check_not_read(args, &scene)?;
     let RenderPlan { config, report, .. } = scene.plan(args.exposure);
     let progress = Progress::new(u64::from(config.height), "rows");
     let rendered = scene.render_with_progress(&config, &progress.callback());
@@ -124,11 +141,12 @@ fn print_summary(
 ) {
     let n = config.samples_per_axis;
     eprintln!(
-        "rendered {} ({}x{}, {} drops, {} samples per pixel): {}",
+        "rendered {} ({}x{}, {} drop{}, {} samples per pixel): {}",
         args.out.display(),
         scene.width,
         scene.height,
         scene.drops.len(),
+        if scene.drops.len() == 1 { "" } else { "s" },
         n * n,
         main.coverage.describe(),
     );

@@ -165,6 +165,8 @@ pub struct TileReport {
 pub struct Timings {
     /// Reading and decoding the photo.
     pub decode: f64,
+    /// Finding the drop's circle: detecting it, refining it or checking the given one (0 with `--no-check`).
+    pub locate: f64,
     /// Building the inverse maps.
     pub map: f64,
     /// Applying them.

@@ -4,7 +4,7 @@
 //! disparity and confidence, points, mesh, depth and a JSON report, all or nothing.
 
 use super::args::{finite, numbers, positive, CameraArgs};
-use super::output::{check_folder, write_all_or_nothing, EncodedImage, PendingFile};
+use super::output::{check_folder, check_outputs, write_all_or_nothing, EncodedImage, PendingFile};
 use super::project::ScaleArgs;
 use super::shape_args::{OutlineMeasurement, PairShapeArgs, ShapeFlag};
 use crate::camera::Intrinsics;
@@ -22,7 +22,7 @@ use crate::stereo::{place_drop, DropScale, PlacedDrop};
 use clap::Args;
 use glam::{DVec2, DVec3};
 use serde::Serialize;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Two drops in one photo as a stereo pair: rectified views, disparity, 3D points, mesh and depth.
 #[derive(Debug, Args)]
@@ -99,6 +99,10 @@ pub fn run(args: &StereoArgs) -> Result<()> {
         return Err(Error::invalid("--focal-px", "(none)", "stereo needs the camera's focal length"));
     }
     check_folder("--out", &args.out)?;
+    // No file of OUTDIR may be the photo (`-o .` beside a photo named depth.exr).
+    let planned: Vec<PathBuf> = OUTPUT_FILES.iter().map(|name| args.out.join(name)).collect();
+    let outputs: Vec<(&str, &Path)> = planned.iter().map(|p| ("--out", p.as_path())).collect();
+    check_outputs(&args.photo, &outputs)?;
     let decoded = decode_image(&args.photo)?;
     let photo = &decoded.image;
     let (camera, _) = args

@@ -108,10 +108,12 @@ fn run_photo(args: &UndistortArgs, request: &Request, path: &Path) -> Result<()>
     let decoded = decode_photo(path, &mut messages)?;
     let single_file = args.out.as_deref().is_some_and(names_an_image_file);
     let plan = plan_files(args, request, path, &decoded.info, &output_names(request, single_file))?;
-    let input = locate_drop(args, decoded, &mut messages)?;
     let decode_ms = ms(t);
+    let t = Instant::now();
+    let input = locate_drop(args, decoded, &mut messages)?;
+    let locate_ms = ms(t);
     let (mut job, rendered) = prepare_once(args, request, &input, single_file, messages)?;
-    job.timings.decode = decode_ms;
+    (job.timings.decode, job.timings.locate) = (decode_ms, locate_ms);
     let mut timings = job.timings.clone();
     let images = encode_all(&job, &rendered, &plan, request.compression, &mut timings)?;
     let report = Report {
@@ -399,8 +401,8 @@ pub(super) fn print_messages(messages: &Messages, images: &[(EncodedImage, ViewR
     }
     if let Some(t) = timings {
         eprintln!(
-            "timing: decode {:.1} ms, map {:.1} ms, resample {:.1} ms, encode {:.1} ms",
-            t.decode, t.map, t.resample, t.encode
+            "timing: decode {:.1} ms, locate {:.1} ms, map {:.1} ms, resample {:.1} ms, encode {:.1} ms",
+            t.decode, t.locate, t.map, t.resample, t.encode
         );
     }
 }

@@ -65,7 +65,7 @@ impl DropFrame {
         // tests/hard_cases.rs), so 20 steps, as before, left 1e-9 px of a 46 px first error; 200 reach rounding.
         let mut residual = f64::INFINITY;
         for _ in 0..CONE_FIT_ITERATIONS {
-            let Some(seen) = frame.silhouette_circle(camera) else { break };
+            let Some(seen) = frame.silhouette_centroid(camera) else { break };
             let (dc, dr) = (circle.center - seen.center, circle.radius_px - seen.radius_px);
             residual = dc.length().max(dr.abs());
             if residual < 1e-9 {
@@ -76,7 +76,7 @@ impl DropFrame {
         }
         // Iterative fits report their residual or fail loudly: accept rounding-level stagnation only.
         let tolerance = 1e-7 * circle.radius_px.max(1.0);
-        match frame.silhouette_circle(camera) {
+        match frame.silhouette_centroid(camera) {
             Some(seen)
                 if (seen.center - circle.center).length().max((seen.radius_px - circle.radius_px).abs())
                     <= tolerance =>
@@ -129,6 +129,13 @@ impl DropFrame {
     /// the silhouette is behind the image plane.
     #[must_use]
     pub fn silhouette_circle(&self, camera: &Intrinsics) -> Option<DropCircle> {
+        let seen = self.silhouette_centroid(camera)?;
+        DropCircle::new(seen.center, seen.radius_px).ok()
+    }
+
+    /// The centroid and mean radius of [`Self::silhouette_circle`], of any size (a circle of the minimum
+    /// radius fits a cone whose silhouette may measure a rounding less).
+    fn silhouette_centroid(&self, camera: &Intrinsics) -> Option<DropCircle> {
         const POINTS: usize = 360;
         let (sin_b, cos_b) = self.beta.sin_cos();
         let points = (0..POINTS)
@@ -140,7 +147,7 @@ impl DropFrame {
             .collect::<Option<Vec<_>>>()?;
         let centre = points.iter().copied().sum::<glam::DVec2>() / POINTS as f64;
         let radius = points.iter().map(|p| (*p - centre).length()).sum::<f64>() / POINTS as f64;
-        DropCircle::new(centre, radius).ok()
+        (centre.is_finite() && radius.is_finite()).then_some(DropCircle { center: centre, radius_px: radius })
     }
 
     /// The drop axis z_d (camera frame).
@@ -222,6 +229,19 @@ mod tests {
         let m = r * DMat3::from_diagonal(DVec3::new(5.0, 1e-9, 2.0)) * r.transpose();
         let v = smallest_eigenvector(m);
         assert!(v.cross(r.y_axis).length() < 1e-12, "{v} vs {}", r.y_axis);
+    }
+
+    /// A circle of exactly the minimum radius, off the principal point (the reviewer's 1,1 r 2 at focal 500 px
+    /// in a 1 x 1 photo: its cone's silhouette measured 1.9999999 px and was refused), is a drop.
+    #[test]
+    fn a_circle_of_the_minimum_radius_off_axis_fits_its_cone() {
+        let camera = Intrinsics::from_focal_px(500.0, 200, 200, None).unwrap();
+        for center in [DVec2::new(1.0, 1.0), DVec2::new(199.0, 3.0), DVec2::new(99.5, 99.5)] {
+            let circle = DropCircle::new(center, crate::drop::circle::MIN_RADIUS_PX).unwrap();
+            let frame = DropFrame::from_circle(&circle, &camera).unwrap();
+            let seen = frame.silhouette_centroid(&camera).unwrap();
+            assert!((seen.radius_px - circle.radius_px).abs() < 1e-7 && (seen.center - center).length() < 1e-7);
+        }
     }
 
     #[test]

@@ -229,15 +229,15 @@ pub fn encode_image_counted(
     Ok((bytes.map_err(fail)?, counts))
 }
 
-/// The PNG encoder's effort: the DEFLATE level and the row filter, set on the `png` crate directly.
+/// The PNG encoder's effort: the DEFLATE level and the row filter, set on the `png` crate directly. With
+/// `fdeflate`, Paeth was both faster and smaller than Up or adaptive filters on the README command's grid when
+/// it was 855 × 855 (15–16 ms and 984,921 bytes against 18 ms / 1,156,687 and 19.7 ms / 987,618, load 9).
 ///
 /// The `image` crate's `DynamicImage::write_to` always uses its default (`fdeflate` and adaptive filters), so
 /// a level chosen there never reached the file; here each level is a distinct setting of the `png` crate.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Compression {
     /// `fdeflate` (a DEFLATE tuned for PNG) with the Paeth filter on every row: the fastest, largest files.
-    /// On the README command's grid Paeth was both faster and smaller than Up or adaptive filters with
-    /// `fdeflate` (15–16 ms and 984,921 bytes against 18 ms / 1,156,687 and 19.7 ms / 987,618, load 9).
     #[default]
     Fast,
     /// zlib level 6 with adaptive per-row filters.

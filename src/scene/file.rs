@@ -179,6 +179,9 @@ pub struct Scene {
     pub max_internal: Option<u32>,
     /// How the effects are chosen.
     pub effects: EffectChoice,
+    /// The files the scene reads (maps, images, profiles), as resolved against its folder: an output must be
+    /// none of them.
+    pub inputs: Vec<PathBuf>,
 }
 
 /// Reads and validates the scene file at `path`; relative map paths are relative to its folder.
@@ -193,7 +196,7 @@ pub fn load_scene(path: &Path) -> Result<Scene> {
 
 /// Parses and validates scene text; `path` names it in errors and anchors relative map paths.
 pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
-    let src = Source { text, path };
+    let src = Source { text, path, read: std::cell::RefCell::default() };
     let file: SceneFile = toml::from_str(text).map_err(|e| src.toml_error(&e))?;
     let cam = camera(&src, &file.camera)?;
     let environment = with_lights(environment(&src, file.environment.as_ref())?, lights(&src, &file.lights)?);
@@ -217,6 +220,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         seed: settings.seed,
         max_internal: settings.max_internal,
         effects: settings.effects,
+        inputs: src.read.into_inner(),
     })
 }
 
@@ -224,13 +228,19 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
 pub(super) struct Source<'a> {
     text: &'a str,
     path: &'a Path,
+    /// The files resolved so far.
+    read: std::cell::RefCell<Vec<PathBuf>>,
 }
 
 impl Source<'_> {
     /// `shape` text with a `profile:FILE` made relative to the scene's folder.
     pub(super) fn resolve_profile(&self, shape: &str) -> String {
         match shape.split_once(':') {
-            Some(("profile", file)) if !file.is_empty() => format!("profile:{}", resolve(self.path, file).display()),
+            Some(("profile", file)) if !file.is_empty() => {
+                let resolved = resolve(self.path, file);
+                self.read.borrow_mut().push(resolved.clone());
+                format!("profile:{}", resolved.display())
+            }
             _ => shape.to_owned(),
         }
     }
@@ -253,7 +263,9 @@ impl Source<'_> {
 
     /// The image named by `name` (relative to the scene's folder), decoded; errors name `key`.
     fn image(&self, name: &Spanned<String>, key: &str) -> Result<LinearImage> {
-        let decoded = decode_image(&resolve(self.path, name.get_ref()));
+        let path = resolve(self.path, name.get_ref());
+        let decoded = decode_image(&path);
+        self.read.borrow_mut().push(path);
         Ok(decoded.map_err(|err| self.error(name.span(), key, err.to_string()))?.image)
     }
 }

@@ -67,6 +67,7 @@ pub fn two_drop_scene(focal_px: f64) -> Result<Scene> {
         seed: 1,
         max_internal: Some(0),
         effects: EffectChoice::List(vec![Effect::Refraction]),
+        inputs: Vec::new(),
     })
 }
 
