@@ -406,6 +406,9 @@ fn fails_when_the_report_would_overwrite_the_photo_or_an_image() {
         &with_sample(&["--view", "0,0", "-o", "v.png", "--json", "v.png"]),
         &["--json", "v.png", "image output"],
     );
+    // The images' folder is no report file (it failed only when writing, after all the work).
+    fails_with(&with_sample(&["--view", "0,0", "-o", "fmt", "--json", "fmt"]), &["--json", "fmt", "is a folder"]);
+    fails_with(&with_sample(&["--view", "0,0", "-o", "fmt", "--json", "./fmt/"]), &["--json", "is a folder"]);
 }
 
 /// The forward view as linear floats, for the options in `extra`.

@@ -81,6 +81,9 @@ impl OutputPlan {
         if self.files.iter().any(|f| same_path(&f.path, json)) {
             return Err(Error::invalid("--json", json.display(), "is also an image output"));
         }
+        if json.is_dir() || self.files.iter().any(|f| f.path.parent().is_some_and(|p| same_path(p, json))) {
+            return Err(Error::invalid("--json", json.display(), "is a folder (the report is a file)"));
+        }
         check_parents("--json", json)
     }
 
