@@ -10,9 +10,13 @@ use glam::DVec2;
 use std::path::Path;
 
 fn city() -> EnvironmentMap {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/city.exr");
     // `YAW` turns the scene (a second scene for diagnosis runs; 0.5 rad by default).
-    let yaw = std::env::var("YAW").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5);
+    city_at(std::env::var("YAW").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5))
+}
+
+/// The city panorama turned by `yaw` rad.
+fn city_at(yaw: f64) -> EnvironmentMap {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/city.exr");
     let map = decode_image(&path).unwrap().image;
     // `SMOOTH=N` averages the map over N × N texels (diagnosis: a world without fine angular detail).
     let smooth = std::env::var("SMOOTH").ok().and_then(|v| v.parse::<u32>().ok()).unwrap_or(1).max(1);
@@ -55,12 +59,17 @@ fn drop_photo(radius_px: f64, shot: Shot) -> SyntheticPhoto {
 
 /// A drop of about `radius_px` near the middle of a 2400-px-focal photo 4 radii + 60 px wide.
 fn small_drop_photo(radius_px: f64, shot: Shot) -> SyntheticPhoto {
+    small_drop_photo_in(radius_px, shot, &city())
+}
+
+/// [`small_drop_photo`] before `world`.
+fn small_drop_photo_in(radius_px: f64, shot: Shot, world: &EnvironmentMap) -> SyntheticPhoto {
     let size = ((4.0 * radius_px + 60.0) as u32, (3.0 * radius_px + 50.0) as u32);
     let camera = Intrinsics::from_focal_px(2400.0, size.0, size.1, None).unwrap();
     let centre = DVec2::new(size.0 as f64 * 0.47, size.1 as f64 * 0.52);
     let z = 50.0;
     let sphere = sphere_at_pixel(&camera, centre, z, radius_px * z / 2400.0);
-    render_photo(camera, size, &[sphere], &city(), shot).unwrap()
+    render_photo(camera, size, &[sphere], world, shot).unwrap()
 }
 
 /// A sharp drop of `radius` px rendered with 8 × 8 samples a pixel, and what the rim diagnostics trace it
@@ -143,6 +152,30 @@ fn a_small_sharp_drop_is_refined_to_within_0_15_px_from_five_percent_off() {
     let photo = drop_photo(12.0, Shot { samples_per_axis: 8, blur_px: 0.0 });
     let e = worst_error(&photo, 0.05, true);
     assert!(e < 0.15, "radius 12: {e}");
+}
+
+/// A sharp drop's blur is estimated as 0 from a start whose first fit lies on the ring inside its rim: the
+/// 12 px drop in the second scene (yaw 2.0) from the 5 % too small start towards 332°, whose first fit is
+/// 0.6 px small. There the sum over the rim's sectors preferred σ 0.5 px to a sharp edge by 7 of ~20 000
+/// (three sectors' model error, 40–70 each, against the rest), so the estimate was 0.26 px and the refined
+/// circle 0.268 px off on 72 % of the rim; a blur is now chosen only when most sectors prefer it
+/// (`estimate_blur` in `src/detect/refine.rs`). The same start on the drop with 2 px of defocus is blurred.
+#[test]
+fn a_sharp_drop_is_called_sharp_from_a_too_small_start_and_a_defocused_one_blurred() {
+    let world = city_at(2.0);
+    for (defocus, samples) in [(0.0, 8), (2.0, 10)] {
+        let photo = small_drop_photo_in(12.0, Shot { samples_per_axis: samples, blur_px: defocus }, &world);
+        let exact = photo.circles[0];
+        let start = four_starts(&exact, 0.05)[3];
+        let r = refine(&photo.image, &start, &config(&photo, true)).unwrap();
+        let e = (r.circle.center - exact.center).length().max((r.circle.radius_px - exact.radius_px).abs());
+        if defocus == 0.0 {
+            assert_eq!(r.blur_sigma_px, 0.0, "sharp: the refined circle {e:.3} px off");
+            assert!(e < 0.15, "sharp: {e}");
+        } else {
+            assert!(r.blur_sigma_px >= 0.2, "2 px defocus: σ {}", r.blur_sigma_px);
+        }
+    }
 }
 
 /// The bars on the 40 px drop of the README's table, from four rough circles 5 % off in centre and

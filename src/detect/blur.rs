@@ -3,10 +3,11 @@
 //! most [`BLUR_SECTORS`] sectors of the rim at the ellipse already fitted (e.g. `detect`'s one pass). The full
 //! refinement ([`super::refine`]) estimates σ on every sector over a grid of six blurs after its own coarse
 //! stage and fit; its estimate on a sharp edge is 0 exactly when the sharp edge beats its next grid blur
-//! (0.5 px), the question this answers for a tenth of the cost.
+//! (0.5 px) in the sum over the sectors or in at least half of them
+//! ([`super::profile::most_sectors_prefer`]), the question this answers for a tenth of the cost.
 
 use super::ellipse::Ellipse;
-use super::profile::Band;
+use super::profile::{most_sectors_prefer, Band};
 use super::refine::sector_count;
 use crate::image_buf::LinearImage;
 
@@ -28,8 +29,10 @@ pub(crate) fn edge_is_blurred(image: &LinearImage, ellipse: &Ellipse, ior: f64) 
     let reach = 2.0 * BLURRED_SIGMA_PX + SEARCH_PX;
     let window = ((WINDOW_PX.0 + 2.0 * BLURRED_SIGMA_PX).min(0.6 * b) + SEARCH_PX, WINDOW_PX.1 + reach);
     let band = Band::collect_every(image, ellipse, window, (sectors, stride), ior);
-    let (sharp, blurred) = (band.blur_cost(0.0, SEARCH_PX), band.blur_cost(BLURRED_SIGMA_PX, SEARCH_PX));
-    blurred < sharp
+    let (sharp, blurred) =
+        (band.sector_blur_costs(0.0, SEARCH_PX), band.sector_blur_costs(BLURRED_SIGMA_PX, SEARCH_PX));
+    let total = |costs: &[Option<f64>]| costs.iter().flatten().sum::<f64>();
+    total(&blurred) < total(&sharp) && most_sectors_prefer(&blurred, &sharp)
 }
 
 #[cfg(test)]

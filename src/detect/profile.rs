@@ -244,16 +244,29 @@ impl<'a> Band<'a> {
     #[must_use]
     pub fn blur_cost(&self, sigma: f64, search: f64) -> f64 {
         // Summed in sector order, so the result does not depend on the thread count.
-        let each: Vec<Option<f64>> = self
-            .sectors
+        self.sector_blur_costs(sigma, search).into_iter().flatten().sum()
+    }
+
+    /// Each sector's term of [`Band::blur_cost`], n ln(S/n); `None` for a sector without pixels enough.
+    #[must_use]
+    pub fn sector_blur_costs(&self, sigma: f64, search: f64) -> Vec<Option<f64>> {
+        self.sectors
             .par_iter()
             .map(|p| {
                 let n = 3.0 * p.pixels.len() as f64;
                 best_offset(p, self.reflection.as_ref(), sigma, search).map(|(_, s, _)| n * (s / n).max(1e-300).ln())
             })
-            .collect();
-        each.into_iter().flatten().sum()
+            .collect()
     }
+}
+
+/// Whether more than half of the sectors with a cost under both ([`Band::sector_blur_costs`]) have a lower
+/// cost under `blurred` than under `sharp`: a blur is chosen only when the rim's sectors agree on it, not
+/// when a few sectors' model error outweighs the rest in the sum.
+#[must_use]
+pub fn most_sectors_prefer(blurred: &[Option<f64>], sharp: &[Option<f64>]) -> bool {
+    let votes: Vec<bool> = blurred.iter().zip(sharp).filter_map(|(b, s)| Some(b.as_ref()? < s.as_ref()?)).collect();
+    2 * votes.iter().filter(|v| **v).count() > votes.len()
 }
 
 /// Offset, standard error, significance and RMS of one sector's edge; `None` without one.

@@ -10,7 +10,7 @@
 use super::coarse;
 use super::cone::{silhouette_ellipse, ConeFit};
 use super::ellipse::Ellipse;
-use super::profile::{Band, SectorEdge};
+use super::profile::{most_sectors_prefer, Band, SectorEdge};
 use crate::camera::Intrinsics;
 use crate::drop::{DropCircle, DropFrame};
 use crate::error::{Error, Result};
@@ -488,17 +488,30 @@ fn edges(
     band.edges(sigma, search).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect()
 }
 
-/// The blur σ across the edge that explains the band best, by a grid and a parabola through the best three.
+/// The blur σ across the edge that explains the band best, by a grid and a parabola through the best three;
+/// 0 unless most of the rim's sectors, not only their sum, prefer the best blur to a sharp edge
+/// ([`most_sectors_prefer`]). On a sharp drop the sum alone leaves the choice between σ 0 and 0.5 px to the
+/// model's error in a few sectors: on the 12 px drop of the error table's second scene (yaw 2.0) the sum
+/// preferred 0.5 px by −13 / −5 / −98 / +7 from the four starts; three sectors at 70–130° (edges 600–4000
+/// noise variances significant) prefer it by 20–90 each from every start, 12 of the other 15 the sharp edge.
+/// The last start (a first fit 0.6 px inside the rim) was estimated σ 0.26 px, which turned off the
+/// predicted reflection and widened the searches: 0.268 px off on 72 % of the rim. With 2 px of defocus
+/// 67–92 % of the sectors prefer 0.5 px (12–20 px, both scenes); sharp, 22–48 %.
 fn estimate_blur(image: &LinearImage, ellipse: &Ellipse, sectors: usize, ior: f64) -> f64 {
     let (_, b, _) = ellipse.axes();
     let grid = &BLUR_GRID;
     let blur = 2.0 * grid[grid.len() - 1];
     let (inner, outer) = ((INNER_WINDOW + blur).min(0.6 * b), OUTER_WINDOW + blur);
     let band = Band::collect(image, ellipse, (inner + 1.0, outer + 1.0), sectors, ior);
-    let costs: Vec<f64> = grid.iter().map(|&s| band.blur_cost(s, 1.0)).collect();
+    let per_sector: Vec<Vec<Option<f64>>> = grid.iter().map(|&s| band.sector_blur_costs(s, 1.0)).collect();
+    // Summed in sector order, so the result does not depend on the thread count.
+    let costs: Vec<f64> = per_sector.iter().map(|p| p.iter().flatten().sum()).collect();
     let best = (0..costs.len()).min_by(|&i, &j| costs[i].total_cmp(&costs[j])).unwrap_or(0);
 
-    if best == 0 || best + 1 == costs.len() {
+    if best == 0 || !most_sectors_prefer(&per_sector[best], &per_sector[0]) {
+        return grid[0];
+    }
+    if best + 1 == costs.len() {
         return grid[best];
     }
     let (x0, x1, x2) = (grid[best - 1], grid[best], grid[best + 1]);
