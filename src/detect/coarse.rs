@@ -224,6 +224,7 @@ fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec
     let tol = 1.0 + 0.02 * r0;
     let mut rng = Rng::new(0x5eed_d509);
     let mut best: Option<(usize, DVec2, f64)> = None;
+    let mut tried: Vec<(usize, DVec2, f64)> = Vec::new();
     let pick = |rng: &mut Rng| candidates[(rng.next_f64() * candidates.len() as f64) as usize % candidates.len()];
     for _ in 0..HYPOTHESES {
         let (a, b, c) = (pick(&mut rng), pick(&mut rng), pick(&mut rng));
@@ -240,6 +241,7 @@ fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec
             continue;
         }
         let count = hits(candidates, centre, r, tol);
+        tried.push((count, centre, r));
         if best.is_none_or(|(n, _, _)| count > n) {
             best = Some((count, centre, r));
         }
@@ -249,11 +251,16 @@ fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec
         return None;
     }
     // The silhouette is the outermost closed edge: the rim's own reflection makes a ring a few px inside it
-    // that can outvote it. Take the largest radius about the same centre that most rays still agree on.
+    // that can outvote it, over the whole rim or only where the rim is faint (then the ring's circle is
+    // smaller and off centre). Take the largest circle most rays still agree on: of the hypotheses, then
+    // about its centre.
+    let agreed = |n: usize| n * 5 >= count * 3;
+    let (_, centre, r) =
+        tried.into_iter().filter(|h| agreed(h.0)).fold((count, centre, r), |a, h| if h.2 > a.2 { h } else { a });
     let count_at = |radius: f64| hits(candidates, centre, radius, tol);
     let outer = (1..=((0.06 * r0 + 3.0) / 0.5) as usize)
         .map(|k| r + 0.5 * k as f64)
-        .filter(|&radius| count_at(radius) * 5 >= count * 3)
+        .filter(|&radius| agreed(count_at(radius)))
         .fold(r, f64::max);
     Some((centre, outer))
 }
