@@ -73,3 +73,62 @@ fn a_drop_36_degrees_off_axis_is_refined_to_views_within_the_issues_target() {
     }
     assert!(worst <= 0.15, "views of the refined circle within {worst:.3} px median of the exact circle's");
 }
+
+/// The bundled sample (a 160 px drop before the courtyard, focal 3200 px) from a start 5 % small and 4.7 %
+/// off in centre, whose top edge lies 16 px inside the rim and whose bottom lies on it. The lower right rim
+/// is faint there, and a ring of reflected sky a few px inside it outvoted it in the coarse stage's RANSAC:
+/// the refined circle was 381.554 203.246 156.183, 4.2 px off (session 12). Every other start lands at
+/// 383.410 207.572 159.906, within 0.31 px of the exact 383.58 207.46 160.22 (~1 s of CPU).
+#[test]
+fn the_sample_from_a_small_low_start_is_refined_to_its_rim_not_to_a_ring_inside_it() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
+    let photo = decode_image(&path).unwrap().image;
+    let camera = Intrinsics::from_focal_px(3200.0, photo.width, photo.height, None).unwrap();
+    let config = RefineConfig { camera: Some(camera), ..RefineConfig::default() };
+    let rough = DropCircle::new(DVec2::new(383.6, 215.0), 152.0).unwrap();
+    let exact = DropCircle::new(DVec2::new(383.58, 207.46), 160.22).unwrap();
+    let got = refine(&photo, &rough, &config).unwrap().circle;
+    let error = (got.center - exact.center).length().max((got.radius_px - exact.radius_px).abs());
+    assert!(error <= 0.5, "refined {:.3} {:.3} {:.3}: {error:.3} px off", got.center.x, got.center.y, got.radius_px);
+}
+
+/// Refine on drops lit by the courtyard (the bundled sample's world) instead of the error table's city:
+/// the worst of eight starts 5 % off in centre and radius, px, sharp, per radius (`RADII`, default
+/// 12,20,40,100; `YAW` turns the world, default 0.5 rad): `cargo test --release --test suite
+/// off_axis_refine::courtyard_table -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn courtyard_table() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/courtyard.exr");
+    let yaw = std::env::var("YAW").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5);
+    let env = EnvironmentMap::Equirect { map: decode_image(&path).unwrap().image, yaw, scale: 1.0 };
+    let radii: Vec<f64> = std::env::var("RADII")
+        .unwrap_or_else(|_| "12,20,40,100".into())
+        .split(',')
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    println!("| radius, px | worst of 8 starts, px | the starts, px |");
+    for radius in radii {
+        let size = ((4.0 * radius + 60.0) as u32, (3.0 * radius + 50.0) as u32);
+        let camera = Intrinsics::from_focal_px(2400.0, size.0, size.1, None).unwrap();
+        let centre = DVec2::new(f64::from(size.0) * 0.47, f64::from(size.1) * 0.52);
+        let sphere = sphere_at_pixel(&camera, centre, 50.0, radius * 50.0 / 2400.0);
+        let photo = render_photo(camera, size, &[sphere], &env, Shot { samples_per_axis: 8, blur_px: 0.0 }).unwrap();
+        let exact = photo.circles[0];
+        let config = RefineConfig { camera: Some(camera), ..RefineConfig::default() };
+        let errors: Vec<f64> = (0..8)
+            .map(|k| {
+                let a = std::f64::consts::TAU * f64::from(k) / 8.0 + 0.3;
+                let dr = if k % 2 == 0 { 1.05 } else { 0.95 };
+                let d = 0.05 * exact.radius_px * DVec2::from_angle(a);
+                let rough = DropCircle::new(exact.center + d, exact.radius_px * dr).unwrap();
+                refine(&photo.image, &rough, &config).map_or(f64::INFINITY, |r| {
+                    (r.circle.center - exact.center).length().max((r.circle.radius_px - exact.radius_px).abs())
+                })
+            })
+            .collect();
+        let worst = errors.iter().copied().fold(0.0, f64::max);
+        let all: Vec<String> = errors.iter().map(|e| format!("{e:.3}")).collect();
+        println!("| {radius} | {worst:.3} | {} |", all.join(" "));
+    }
+}

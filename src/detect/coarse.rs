@@ -32,6 +32,16 @@ struct Candidate {
 /// can be several times weaker than a bright ring of reflected sky just inside it.
 const OUTERMOST_FLOOR: f64 = 0.08;
 
+/// RANSAC hypotheses with at least this share of the best one's rays tie with it, and the largest of them
+/// is the rim. On the bundled sample from 383.6,215 r 152 a circle on the reflected-sky ring (up to 9.6 px
+/// inside the faint lower right rim) had 310 rays, circles on the rim 302–307; on the 36° off-axis drop
+/// (tests/off_axis_refine.rs, 79 rays) nearly every circle within a few px had 68–78 rays, and 0.6 picked
+/// one 5 px too large. Coarse rim's worst error over eight starts 5 % off, px (`examples/coarse_lab`,
+/// session 12, not kept): no tie → 0.95: sample 4.56 → 0.34, stereo.toml's right drop 4.53 → 0.26, the
+/// sample at 320 × 240 2.12 → 0.96; the off-axis drop, the left stereo drop, sunny.toml's centre drop and
+/// the sample at 160 × 120 unchanged (0.70, 0.39, 1.31, 1.23); 0.97 left the right stereo drop at 4.53.
+const TIE_SHARE: f64 = 0.95;
+
 /// The affine frame in which `shape` is a circle of radius r̄ = √(ab) about the origin.
 struct ShapeFrame {
     center: DVec2,
@@ -252,15 +262,16 @@ fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec
     }
     // The silhouette is the outermost closed edge: the rim's own reflection makes a ring a few px inside it
     // that can outvote it, over the whole rim or only where the rim is faint (then the ring's circle is
-    // smaller and off centre). Take the largest circle most rays still agree on: of the hypotheses, then
-    // about its centre.
-    let agreed = |n: usize| n * 5 >= count * 3;
-    let (_, centre, r) =
-        tried.into_iter().filter(|h| agreed(h.0)).fold((count, centre, r), |a, h| if h.2 > a.2 { h } else { a });
+    // smaller and off centre). Of the hypotheses that tie with the best ([`TIE_SHARE`]) take the largest,
+    // then the largest radius about its centre that most rays still agree on.
+    let (_, centre, r) = tried
+        .into_iter()
+        .filter(|h| h.0 as f64 >= TIE_SHARE * count as f64)
+        .fold((count, centre, r), |a, h| if h.2 > a.2 { h } else { a });
     let count_at = |radius: f64| hits(candidates, centre, radius, tol);
     let outer = (1..=((0.06 * r0 + 3.0) / 0.5) as usize)
         .map(|k| r + 0.5 * k as f64)
-        .filter(|&radius| agreed(count_at(radius)))
+        .filter(|&radius| count_at(radius) * 5 >= count * 3)
         .fold(r, f64::max);
     Some((centre, outer))
 }
