@@ -37,9 +37,12 @@ const OUTERMOST_FLOOR: f64 = 0.08;
 /// inside the faint lower right rim) had 310 rays, circles on the rim 302–307; on the 36° off-axis drop
 /// (tests/off_axis_refine.rs, 79 rays) nearly every circle within a few px had 68–78 rays, and 0.6 picked
 /// one 5 px too large. Coarse rim's worst error over eight starts 5 % off, px (`examples/coarse_lab`,
-/// session 12, not kept): no tie → 0.95: sample 4.56 → 0.34, stereo.toml's right drop 4.53 → 0.26, the
-/// sample at 320 × 240 2.12 → 0.96; the off-axis drop, the left stereo drop, sunny.toml's centre drop and
-/// the sample at 160 × 120 unchanged (0.70, 0.39, 1.31, 1.23); 0.97 left the right stereo drop at 4.53.
+/// session 12, not kept): no tie → 0.95: sample 4.56 → 0.34, stereo.toml's right drop 4.53 → 0.26; the
+/// off-axis drop, the left stereo drop, sunny.toml's centre drop and the sample at 160 × 120 unchanged
+/// (0.70, 0.39, 1.31, 1.23), the sample at 320 × 240 2.12 → 0.96; 0.98 left the right stereo drop at
+/// 4.53. Only refine's [`locate_outermost`] uses it: in `detect` (drops of 3–30 px) it raised the medians of
+/// `examples/detect_errors` on seeds 23 and 3 from 0.128 / 0.082 to 0.142 / 0.099 px (also requiring a tie
+/// to reach outside the best by more than the tolerance: seed 7 0.137 → 0.183).
 const TIE_SHARE: f64 = 0.95;
 
 /// The affine frame in which `shape` is a circle of radius r̄ = √(ab) about the origin.
@@ -76,12 +79,23 @@ impl ShapeFrame {
 /// `None` when no closed rim lines up.
 #[must_use]
 pub fn locate(image: &LinearImage, shape: &Ellipse) -> Option<Ellipse> {
+    locate_with(image, shape, false)
+}
+
+/// [`locate`], taking the largest of the RANSAC circles that tie with the best ([`TIE_SHARE`]): the rim
+/// where a ring inside it outvotes it by a few rays (refine's coarse stage).
+#[must_use]
+pub fn locate_outermost(image: &LinearImage, shape: &Ellipse) -> Option<Ellipse> {
+    locate_with(image, shape, true)
+}
+
+fn locate_with(image: &LinearImage, shape: &Ellipse, outermost: bool) -> Option<Ellipse> {
     let frame = ShapeFrame::new(shape);
     let r0 = frame.radius;
     let rays = ((TAU * r0 / 3.0).round() as usize).clamp(24, 360);
     let reach = MAX_OFFSET * 2.0 * r0 + 3.0;
     let candidates = radial_peaks(image, &frame, rays, (r0 - reach).max(1.0), r0 + reach);
-    let (c, r) = ransac_circle(&candidates, rays, r0)?;
+    let (c, r) = ransac_circle(&candidates, rays, r0, outermost)?;
     let mut ellipse = frame.ellipse_of(c, r);
     // Shrinking tolerance: the nearest edge of each ray to the current ellipse, then a fit to them.
     let image_points: Vec<(usize, DVec2)> = candidates.iter().map(|c| (c.ray, frame.to_image(c.point))).collect();
@@ -225,8 +239,8 @@ fn smoothed_at(patch: &RootPatch, p: DVec2) -> Option<[f64; 3]> {
 }
 
 /// The circle (frame coordinates) through the most rays' candidates, centre and radius within the search
-/// reach of the rough circle (centre 0, radius `r0`).
-fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec2, f64)> {
+/// reach of the rough circle (centre 0, radius `r0`); with `outermost` the largest of those that tie with it.
+fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64, outermost: bool) -> Option<(DVec2, f64)> {
     if candidates.len() < 3 {
         return None;
     }
@@ -262,11 +276,11 @@ fn ransac_circle(candidates: &[Candidate], rays: usize, r0: f64) -> Option<(DVec
     }
     // The silhouette is the outermost closed edge: the rim's own reflection makes a ring a few px inside it
     // that can outvote it, over the whole rim or only where the rim is faint (then the ring's circle is
-    // smaller and off centre). Of the hypotheses that tie with the best ([`TIE_SHARE`]) take the largest,
-    // then the largest radius about its centre that most rays still agree on.
+    // smaller and off centre). With `outermost`, of the hypotheses that tie with the best ([`TIE_SHARE`])
+    // take the largest; then the largest radius about its centre that most rays still agree on.
     let (_, centre, r) = tried
         .into_iter()
-        .filter(|h| h.0 as f64 >= TIE_SHARE * count as f64)
+        .filter(|h| outermost && h.0 as f64 >= TIE_SHARE * count as f64)
         .fold((count, centre, r), |a, h| if h.2 > a.2 { h } else { a });
     let count_at = |radius: f64| hits(candidates, centre, radius, tol);
     let outer = (1..=((0.06 * r0 + 3.0) / 0.5) as usize)

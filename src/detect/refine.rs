@@ -133,7 +133,7 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
     let prior = camera
         .and_then(|c| DropFrame::from_circle(rough, c).ok().and_then(|f| silhouette_ellipse(&f, c)))
         .unwrap_or_else(|| Ellipse::circle(rough.center, rough.radius_px));
-    let located = coarse::locate(image, &prior).ok_or_else(|| no_edge("no closed rim lines up"))?;
+    let located = coarse::locate_outermost(image, &prior).ok_or_else(|| no_edge("no closed rim lines up"))?;
     let sectors = sector_count(&located);
     let first = robust_fit(&located, &edges(image, &located, (0.0, 2.5), sectors, (ior, None)))
         .ok_or_else(|| no_edge("too few edges"))?;
