@@ -201,7 +201,6 @@ fn refine_fails_where_there_is_no_drop() {
 #[test]
 #[ignore]
 fn error_table() {
-    use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
     let radii: Vec<f64> = std::env::var("RADII")
         .ok()
         .map(|r| r.split(',').filter_map(|v| v.trim().parse().ok()).collect())
@@ -218,8 +217,7 @@ fn error_table() {
             let mut photo =
                 drop_photo(radius, Shot { samples_per_axis: if blur > 0.0 { 10 } else { 8 }, blur_px: blur });
             if noisy {
-                add_noise(&mut photo.image, 0.012, 7);
-                photo.image = jpeg_round_trip(&photo.image, 80).unwrap();
+                degrade(&mut photo.image, &noisy_degradation());
             }
             let e = worst_error(&photo, 0.05, true);
             println!("| {radius} | {name} | {e:.3} |");
@@ -315,6 +313,9 @@ fn edge_bias() {
     let (radius, defocus, sigma) = (env_f64("RADIUS", 12.0), env_f64("DEFOCUS", 0.0), env_f64("BLUR", 0.0));
     let mut photo = drop_photo(radius, Shot { samples_per_axis: if defocus > 0.0 { 10 } else { 8 }, blur_px: defocus });
     let noisy = env_f64("NOISY", 0.0) as u32;
+    if let Ok(parts) = std::env::var("DEGRADE") {
+        degrade(&mut photo.image, &parts);
+    }
     if noisy & 1 == 1 {
         drop_undistort::detect::synthetic::add_noise(&mut photo.image, 0.012, 7);
     }
@@ -492,15 +493,13 @@ fn sample_consistency() {
 fn stages() {
     use drop_undistort::detect::coarse;
     use drop_undistort::detect::cone::silhouette_ellipse;
-    use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
     use drop_undistort::drop::DropFrame;
     let radius = std::env::var("RADIUS").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(12.0);
     let cond = std::env::var("COND").unwrap_or_else(|_| "sharp".into());
     let blur = if cond == "defocus" { 2.0 } else { 0.0 };
     let mut photo = drop_photo(radius, Shot { samples_per_axis: if blur > 0.0 { 10 } else { 8 }, blur_px: blur });
     if cond == "noisy" {
-        add_noise(&mut photo.image, 0.012, 7);
-        photo.image = jpeg_round_trip(&photo.image, 80).unwrap();
+        degrade(&mut photo.image, &noisy_degradation());
     }
     let exact = photo.circles[0];
     println!("exact {:.3},{:.3} r {:.3}", exact.center.x, exact.center.y, exact.radius_px);
@@ -702,4 +701,82 @@ fn frame_centre(photo: &SyntheticPhoto) -> DVec2 {
     // The sphere's centre ray, not the silhouette circle's centre: recovered from the circle's cone.
     let frame = drop_undistort::drop::DropFrame::from_circle(&photo.circles[0], &photo.camera).unwrap();
     photo.camera.pixel_of_ray(frame.axis()).unwrap_or(c)
+}
+
+/// The error table's degradation of a photo, or one part of it, for separating the causes of the noisy
+/// column's misses (`DEGRADE`, parts joined by `+`, applied in order): `noise` (σ 0.012 linear, seed 7, as
+/// `add_noise`), `clip` (clamped to [0, 1]; `cliphi` above only, `cliplo` below only), `srgb8` (8-bit sRGB and back, clipped), `jpeg` (the table's
+/// `jpeg_round_trip` at q80), `jpegY` / `jpegC` (the JPEG's luma with the 8-bit photo's chroma, or the
+/// reverse, in JPEG's own YCbCr of the sRGB values). The table's own is `noise+jpeg`.
+fn degrade(image: &mut drop_undistort::LinearImage, parts: &str) {
+    use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
+    use drop_undistort::radiometry::srgb::{linear_to_srgb, srgb_to_linear};
+    let encoded = |v: f32| (linear_to_srgb(v.clamp(0.0, 1.0)) * 255.0).round();
+    let ycc = |p: [f32; 4]| {
+        let [r, g, b] = [p[0], p[1], p[2]].map(encoded);
+        [
+            0.299 * r + 0.587 * g + 0.114 * b,
+            -0.168_736 * r - 0.331_264 * g + 0.5 * b,
+            0.5 * r - 0.418_688 * g - 0.081_312 * b,
+        ]
+    };
+    let from_ycc = |[y, cb, cr]: [f32; 3]| {
+        let rgb = [y + 1.402 * cr, y - 0.344_136 * cb - 0.714_136 * cr, y + 1.772 * cb];
+        let [r, g, b] = rgb.map(|v| srgb_to_linear((v / 255.0).clamp(0.0, 1.0)));
+        [r, g, b, 1.0]
+    };
+    for part in parts.split('+') {
+        match part {
+            "noise" => add_noise(image, 0.012, 7),
+            "clip" => image.pixels.iter_mut().for_each(|p| p[..3].iter_mut().for_each(|v| *v = v.clamp(0.0, 1.0))),
+            "cliphi" => image.pixels.iter_mut().for_each(|p| p[..3].iter_mut().for_each(|v| *v = v.min(1.0))),
+            "cliplo" => image.pixels.iter_mut().for_each(|p| p[..3].iter_mut().for_each(|v| *v = v.max(0.0))),
+            "srgb8" => {
+                for p in &mut image.pixels {
+                    for v in &mut p[..3] {
+                        *v = srgb_to_linear(encoded(*v) / 255.0);
+                    }
+                }
+            }
+            "jpeg" => *image = jpeg_round_trip(image, 80).unwrap(),
+            "jpegY" | "jpegC" => {
+                let jpeg = jpeg_round_trip(image, 80).unwrap();
+                for (p, q) in image.pixels.iter_mut().zip(&jpeg.pixels) {
+                    let (a, b) = (ycc(*p), ycc(*q));
+                    *p = if part == "jpegY" { from_ycc([b[0], a[1], a[2]]) } else { from_ycc([a[0], b[1], b[2]]) };
+                }
+            }
+            other => panic!("DEGRADE: unknown part {other}"),
+        }
+    }
+}
+
+/// The degradation of the noisy condition: `DEGRADE` when set, else the table's noise and JPEG.
+fn noisy_degradation() -> String {
+    std::env::var("DEGRADE").unwrap_or_else(|_| "noise+jpeg".into())
+}
+
+/// Diagnosis of a photo whose bright parts are clipped at white, as an 8-bit encoding does (`refine::clipped`,
+/// `RADIUS` (40), `GAIN` (2): the photo times the gain, then clipped at 1 (`CLIP=0`: not clipped), the worst of
+/// the four starts, and the share of the band's pixels at white).
+#[test]
+#[ignore]
+fn clipped() {
+    let env_f64 = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(d);
+    let (radius, gain) = (env_f64("RADIUS", 40.0), env_f64("GAIN", 2.0) as f32);
+    let samples = env_f64("SAMPLES", 4.0) as u32;
+    let mut photo = drop_photo(radius, Shot { samples_per_axis: samples, blur_px: 0.0 });
+    let clip = env_f64("CLIP", 1.0) > 0.0;
+    let mut white = 0;
+    for p in &mut photo.image.pixels {
+        for v in &mut p[..3] {
+            *v *= gain;
+            if clip && *v >= 1.0 {
+                *v = 1.0;
+                white += 1;
+            }
+        }
+    }
+    let e = worst_error(&photo, 0.05, true);
+    println!("r {radius} gain {gain} clip {clip}: {white} values at white, worst {e:.3}");
 }
