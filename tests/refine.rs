@@ -164,6 +164,26 @@ fn a_40_px_drop_is_refined_within_the_issues_bars_sharp_defocused_and_noisy() {
     assert!(e <= 0.25, "noise + JPEG: {e}");
 }
 
+/// A photo whose bright sky is clipped at white, as an 8-bit encoding clips it: the 40 px drop of the table
+/// with its exposure doubled, so that 42 537 values (the sky over the rim's top and its reflection just inside)
+/// are 1 exactly. The edge model fits those as censored values (at least what was recorded), not as a flat
+/// white that ends where the rim's radiance falls below white: measured 1.027 px from the 5 % too large start
+/// before (centre −0.50, +0.90 px, radius −0.75 px: the top of the rim 1.6 px inside), 0.128 px after (the
+/// sectors whose outside is white find no edge: 73 % of the rim is used).
+#[test]
+fn a_drop_against_a_sky_clipped_at_white_is_refined_as_a_sharp_one() {
+    let mut photo = drop_photo(40.0, Shot { samples_per_axis: 4, blur_px: 0.0 });
+    for p in &mut photo.image.pixels {
+        for v in &mut p[..3] {
+            *v = (2.0 * *v).min(1.0);
+        }
+    }
+    let exact = photo.circles[0];
+    let r = refine(&photo.image, &four_starts(&exact, 0.05)[0], &config(&photo, true)).unwrap();
+    let e = (r.circle.center - exact.center).length().max((r.circle.radius_px - exact.radius_px).abs());
+    assert!(e < 0.15, "{e} px");
+}
+
 /// The main job's cheap check: the exact circle agrees in one pass; a circle 1.5 px off is refined in full
 /// (and that refined circle is the drop's); where there is no drop, the full refinement decides.
 #[test]

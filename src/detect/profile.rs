@@ -33,7 +33,9 @@
 //! edges' error); deeper the R(s)(b₀ + r₁ x) terms stay. Refine uses it on sharp edges only (σ = 0): with
 //! 2 px of defocus it made four of six cases of the wide-photo error table worse (README). The coefficients are linear (solved exactly for every e); the edge
 //! offset e is found by a scan and a golden-section search of the residual. Its variance comes from the
-//! residual's curvature, its significance from the residual of the same pixels without an edge.
+//! residual's curvature, its significance from the residual of the same pixels without an edge. A channel
+//! clipped at white (1 exactly: an 8- or 16-bit photo's top code) is a lower bound, not a value: sectors with
+//! one are fitted as censored data ([`censored_least_squares`]).
 
 use super::ellipse::{solve_in_place, Ellipse};
 use super::reflection::Reflection;
@@ -77,7 +79,13 @@ pub struct BandPixel {
     pos: DVec2,
     /// ∂t/∂x and ∂t/∂y, signed.
     grad: DVec2,
+    /// Which channels are at white ([`SATURATED`]): the sensor's value there is only a lower bound.
+    saturated: [bool; 3],
 }
+
+/// A channel within this of 1 is taken as clipped at white (an 8-bit or 16-bit photo's top code decodes to 1
+/// exactly; a float photo's values above 1 are not clipped and stay as measured).
+const SATURATED: f64 = 1e-6;
 
 /// One sector of the band: its pixels and the antiderivative tables of its profile functions.
 #[derive(Clone, Debug)]
@@ -88,6 +96,8 @@ pub struct Sector {
     inv_radius: f64,
     /// Depth u (≤ 0) down to which the front reflection is predicted from the photo (0: nowhere).
     cut: f64,
+    /// Whether any of its pixels has a channel clipped at white.
+    censored: bool,
 }
 
 /// The band's pixels, by sector of the rim.
@@ -167,12 +177,14 @@ impl<'a> Band<'a> {
                 // A sector of fewer than 8 pixels never evaluates its tables (`best_offset` and `fit_sector`
                 // need 8), so it gets none: the tables are most of the band's cost.
                 let inv_radius = 1.0 / ellipse.polar_radius(theta);
+                let censored = pixels.iter().any(|p| p.saturated.iter().any(|s| *s));
+                let pixels = if censored && white_outside(&pixels) { Vec::new() } else { pixels };
                 let tables = if pixels.len() < MIN_SECTOR_PIXELS {
                     Tables { start: 0.0, nodes: Vec::new() }
                 } else {
                     Tables::new(inv_radius, ior, span, 0.0)
                 };
-                Sector { pixels, tables, inv_radius, cut: 0.0 }
+                Sector { pixels, tables, inv_radius, cut: 0.0, censored }
             })
             .collect();
         Self { ellipse: *ellipse, sectors, reflection: None, ior, span }
@@ -349,13 +361,57 @@ fn edge_basis(p: &BandPixel, tables: &Tables, e: f64, sigma: f64) -> [f64; BASIS
 /// pixels less the front reflection predicted from the photo (to the sector's cut).
 fn residual(sector: &Sector, reflection: Option<&Reflection>, e: f64, sigma: f64) -> f64 {
     let basis: Vec<[f64; BASIS]> = sector.pixels.iter().map(|p| edge_basis(p, &sector.tables, e, sigma)).collect();
-    let Some(r) = reflection.filter(|_| sector.cut < 0.0) else {
-        let values: Vec<[f64; 3]> = sector.pixels.iter().map(|p| p.rgb).collect();
-        return least_squares(&values, &basis);
+    let values: Vec<[f64; 3]> = match reflection.filter(|_| sector.cut < 0.0) {
+        Some(r) => sector.pixels.iter().map(|p| less_reflection(p, sector, r, e, sigma)).collect(),
+        None => sector.pixels.iter().map(|p| p.rgb).collect(),
     };
-    let values: Vec<[f64; 3]> = sector.pixels.iter().map(|p| less_reflection(p, sector, r, e, sigma)).collect();
-    least_squares(&values, &basis)
+    if sector.censored {
+        censored_least_squares(&sector.pixels, values, &basis)
+    } else {
+        least_squares(&values, &basis).0
+    }
 }
+
+/// Refits of a sector with values clipped at white: such a value says only that the radiance is at least
+/// what was recorded, so each refit raises it to the model's prediction where that is higher (the censored
+/// least squares of a sensor's saturation, by fixed-point iteration); the last fit's residual. Without it the
+/// flat white of a bright sky over the rim reads as an edge where the rim's radiance falls below white,
+/// 1.3 px inside the silhouette at the top of the error table's noisy 200 px drop.
+fn censored_least_squares<const N: usize>(pixels: &[BandPixel], mut values: Vec<[f64; 3]>, basis: &[[f64; N]]) -> f64 {
+    let floor = values.clone();
+    let (mut total, mut x) = least_squares(&values, basis);
+    for _ in 0..CENSORED_REFITS {
+        let mut moved = false;
+        for ((v, (p, b)), f) in values.iter_mut().zip(pixels.iter().zip(basis)).zip(&floor) {
+            for c in (0..3).filter(|&c| p.saturated[c]) {
+                let predicted: f64 = b.iter().zip(&x[c]).map(|(b, x)| b * x).sum();
+                let raised = predicted.max(f[c]);
+                moved |= (raised - v[c]).abs() > 1e-9;
+                v[c] = raised;
+            }
+        }
+        if !moved {
+            break;
+        }
+        (total, x) = least_squares(&values, basis);
+    }
+    total
+}
+
+/// Whether at least [`WHITE_OUTSIDE`] of a sector's pixels outside the rim (t > 0.75 px) have a channel
+/// clipped at white: there the background's level is unknown, and the edge model would place the edge
+/// where the rim's radiance falls below white, inside the silhouette; such a sector finds no edge.
+fn white_outside(pixels: &[BandPixel]) -> bool {
+    let outside = pixels.iter().filter(|p| p.t > 0.75);
+    let (n, white) = outside.fold((0, 0), |(n, w), p| (n + 1, w + usize::from(p.saturated.iter().any(|s| *s))));
+    n > 0 && white as f64 >= WHITE_OUTSIDE * n as f64
+}
+
+/// The share of [`white_outside`].
+const WHITE_OUTSIDE: f64 = 1.0 / 3.0;
+
+/// Refits of [`censored_least_squares`] at most.
+const CENSORED_REFITS: usize = 4;
 
 /// Sub-samples per pixel axis of the predicted reflection (the renderer's 8 × 8 grid).
 /// (4 × 4 in the error table's wide photos, sharp, yaw 2.0: 40 px 0.111 against 0.095 px, 12 px 0.067
@@ -407,13 +463,14 @@ fn flat_residual(pixels: &[BandPixel]) -> f64 {
             [1.0, t, t * t, p.tangential]
         })
         .collect();
-    least_squares(&values, &basis)
+    least_squares(&values, &basis).0
 }
 
 /// Residual sum of squares of the linear least-squares fit of each channel of `pixels` on `basis`, from the
-/// normal equations alone: with the ridge λ, ‖b − A x‖² = bᵀb − xᵀAᵀb − λ‖x‖² for (AᵀA + λ) x = Aᵀb.
+/// normal equations alone: with the ridge λ, ‖b − A x‖² = bᵀb − xᵀAᵀb − λ‖x‖² for (AᵀA + λ) x = Aᵀb; and
+/// each channel's coefficients x (infinite residual when the system is singular).
 #[allow(clippy::needless_range_loop)] // Index notation mirrors the normal equations.
-fn least_squares<const N: usize>(values: &[[f64; 3]], basis: &[[f64; N]]) -> f64 {
+fn least_squares<const N: usize>(values: &[[f64; 3]], basis: &[[f64; N]]) -> (f64, [[f64; N]; 3]) {
     let mut ata = [[0.0; N]; N];
     let mut atb = [[0.0; N]; 3];
     let mut btb = 0.0;
@@ -439,14 +496,16 @@ fn least_squares<const N: usize>(values: &[[f64; 3]], basis: &[[f64; N]]) -> f64
         row[i] += ridge;
     }
     let mut total = btb;
-    for rhs in &atb {
+    let mut coefficients = [[0.0; N]; 3];
+    for (rhs, out) in atb.iter().zip(&mut coefficients) {
         let (mut a, mut x) = (ata, *rhs);
         if solve_in_place(&mut a, &mut x).is_none() {
-            return f64::INFINITY;
+            return (f64::INFINITY, coefficients);
         }
         total -= (0..N).map(|i| x[i] * (rhs[i] + ridge * x[i])).sum::<f64>();
+        *out = x;
     }
-    total.max(0.0)
+    (total.max(0.0), coefficients)
 }
 
 /// The band pixel (x, y) of `ellipse` and its sector (of `sectors`), if it lies in the band, in a measured
@@ -480,8 +539,9 @@ fn band_pixel(
     let gx = (ellipse.signed_distance(p + DVec2::X * h) - ellipse.signed_distance(p - DVec2::X * h)) / (2.0 * h);
     let gy = (ellipse.signed_distance(p + DVec2::Y * h) - ellipse.signed_distance(p - DVec2::Y * h)) / (2.0 * h);
     let rgb = [f64::from(px[0]), f64::from(px[1]), f64::from(px[2])];
+    let saturated = rgb.map(|v| (v - 1.0).abs() <= SATURATED);
     let widths = (gx.abs().max(0.05), gy.abs().max(0.05));
-    Some((k.min(sectors - 1), BandPixel { tangential, rgb, t, widths, pos: p, grad: DVec2::new(gx, gy) }))
+    Some((k.min(sectors - 1), BandPixel { tangential, rgb, t, widths, pos: p, grad: DVec2::new(gx, gy), saturated }))
 }
 
 /// The profile functions of the module docs at u (px from the edge, outward) for a rim of curvature
