@@ -5,13 +5,14 @@
 //! precision and median circle error; with `FULL=1` also the whole refinement's error from each detected
 //! circle and its median.
 //!
-//!     [FULL=1] [BITS=1] cargo run --release --example detect_errors [-- FRAME ...]   (FRAME: 11, 23, 7, 3, bench)
+//!     [FULL=1] [BITS=1] [NO_CAMERA=1] cargo run --release --example detect_errors [-- FRAME ...]   (FRAME: 11, 23, 7, 3, bench)
 //!
 //! `BITS=1` also prints every detection's circle, score, ellipse centre and RMS to the last bit, so two builds'
-//! outputs can be compared with `diff`.
+//! outputs can be compared with `diff`. `NO_CAMERA=1` detects without the frames' camera (60° horizontal field
+//! of view), as `detect` without a focal-length flag does; the errors are still against the exact circles.
 
 use drop_undistort::detect::synthetic::{rain_frame, Shot, SyntheticPhoto};
-use drop_undistort::detect::{detect, refine, DetectConfig, RefineConfig};
+use drop_undistort::detect::{detect_with_check, refine, DetectConfig, RefineConfig, SceneCheck};
 use drop_undistort::drop::DropCircle;
 use drop_undistort::io::decode_image;
 use drop_undistort::render::EnvironmentMap;
@@ -46,9 +47,10 @@ fn main() {
     for name in &names {
         let photo = frame(name, &env);
         let (w, h) = (photo.image.width, photo.image.height);
-        let config =
-            DetectConfig::for_photo(w, h, RefineConfig { camera: Some(photo.camera), ..RefineConfig::default() });
-        let found = detect(&photo.image, &config);
+        let camera = std::env::var_os("NO_CAMERA").is_none().then_some(photo.camera);
+        let config = DetectConfig::for_photo(w, h, RefineConfig { camera, ..RefineConfig::default() });
+        let t = std::time::Instant::now();
+        let (found, check) = detect_with_check(&photo.image, &config);
         if std::env::var_os("BITS").is_some() {
             // Every detection to the last bit, for comparing two builds (`diff`).
             for d in &found {
@@ -58,7 +60,14 @@ fn main() {
         }
         let mut matched = vec![false; photo.circles.len()];
         let (mut errors, mut full_errors, mut radius_errors) = (Vec::new(), Vec::new(), Vec::new());
-        println!("frame {name}:");
+        let scenes = match check {
+            SceneCheck::Given => "the frame's camera".to_string(),
+            SceneCheck::Estimated { camera, agreeing } => {
+                format!("estimated hfov {:.1}° ({agreeing} drops agree)", camera.hfov(w).to_degrees())
+            }
+            SceneCheck::NotChecked { agreeing } => format!("not checked ({agreeing} drops agree at best)"),
+        };
+        println!("frame {name}: detect {:.2} s wall; scenes checked through {scenes}", t.elapsed().as_secs_f64());
         for d in &found {
             let c = d.refined.circle;
             let hit = (0..photo.circles.len()).find(|&i| {

@@ -1,12 +1,16 @@
 //! `detect` on rendered rain frames before a city: recall, precision and circle error against the renderer's
 //! exact circles.
 
+use assert_cmd::Command;
+use drop_undistort::camera::Intrinsics;
 use drop_undistort::detect::synthetic::{rain_frame, Shot, SyntheticPhoto};
-use drop_undistort::detect::{detect, DetectConfig, Detection, RefineConfig};
+use drop_undistort::detect::{detect, detect_with_check, DetectConfig, Detection, RefineConfig, SceneCheck};
 use drop_undistort::drop::DropCircle;
-use drop_undistort::io::decode_image;
+use drop_undistort::image_buf::LinearImage;
+use drop_undistort::io::{decode_image, encode_image, BitDepth};
 use drop_undistort::render::EnvironmentMap;
 use std::path::Path;
+use std::sync::OnceLock;
 
 fn city() -> EnvironmentMap {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/city.exr");
@@ -67,27 +71,129 @@ fn score(photo: &SyntheticPhoto, found: &[Detection]) -> Score {
 }
 
 fn detect_on(photo: &SyntheticPhoto) -> Vec<Detection> {
+    detect_through(photo, Some(photo.camera)).0
+}
+
+/// `detect` on `photo` through `camera` (`None`: as without a camera flag), and how it checked the scenes.
+fn detect_through(photo: &SyntheticPhoto, camera: Option<Intrinsics>) -> (Vec<Detection>, SceneCheck) {
     let (w, h) = (photo.image.width, photo.image.height);
-    let config = DetectConfig::for_photo(w, h, RefineConfig { camera: Some(photo.camera), ..RefineConfig::default() });
+    let config = DetectConfig::for_photo(w, h, RefineConfig { camera, ..RefineConfig::default() });
     let t = std::time::Instant::now();
-    let found = detect(&photo.image, &config);
-    println!("detect {w} × {h}: {:?}, {} found", t.elapsed(), found.len());
-    found
+    let (found, check) = detect_with_check(&photo.image, &config);
+    println!("detect {w} × {h}: {:?}, {} found, scenes {check:?}", t.elapsed(), found.len());
+    (found, check)
+}
+
+/// The two small frames of CI (480 × 270, six drops of 6–20 px, seeds 5 and 6), rendered once.
+fn small_frames() -> &'static [(u64, SyntheticPhoto)] {
+    static FRAMES: OnceLock<Vec<(u64, SyntheticPhoto)>> = OnceLock::new();
+    FRAMES.get_or_init(|| {
+        let shot = Shot { samples_per_axis: 2, blur_px: 0.0 };
+        [5, 6].map(|seed| (seed, rain_frame((480, 270), 6, (6.0, 20.0), &city(), seed, shot).unwrap())).to_vec()
+    })
 }
 
 /// Small frames, for CI: 480 × 270, six drops of 6–20 px, two seeds. Every drop is found and nothing else
 /// (measured: recall 1.00 and 0.83, precision 1.00 on both, median circle errors 0.163 and 0.149 px).
 #[test]
 fn detect_finds_the_drops_of_two_small_rain_frames_and_nothing_else() {
-    let shot = Shot { samples_per_axis: 2, blur_px: 0.0 };
-    for seed in [5, 6] {
-        let photo = rain_frame((480, 270), 6, (6.0, 20.0), &city(), seed, shot).unwrap();
-        let s = score(&photo, &detect_on(&photo));
+    for (seed, photo) in small_frames() {
+        let s = score(photo, &detect_on(photo));
         // Six drops: one missed is a recall of 0.83.
         assert!(s.recall >= 0.8, "seed {seed}: recall {:.2}", s.recall);
         assert!(s.precision >= 0.9, "seed {seed}: precision {:.2}", s.precision);
         assert!(s.median_error_px <= 0.25, "seed {seed}: median circle error {:.3} px", s.median_error_px);
     }
+}
+
+/// The same frames without their camera: the scenes are checked through the camera the drops agree on, which
+/// must be within 10 % of the frames' own focal length (measured: MEASURE), and the drops found as well and
+/// nothing else. Before, four fixed fields of view were tried and the best correlation kept.
+#[test]
+fn without_a_camera_detect_estimates_it_from_the_drops_scenes_and_keeps_its_precision() {
+    for (seed, photo) in small_frames() {
+        let (found, check) = detect_through(photo, None);
+        let SceneCheck::Estimated { camera, agreeing } = check else { panic!("seed {seed}: {check:?}") };
+        let off = camera.fx / photo.camera.fx - 1.0;
+        assert!(off.abs() < 0.1, "seed {seed}: focal length {:.0} px for {:.0}", camera.fx, photo.camera.fx);
+        assert!(agreeing >= 2, "seed {seed}: {agreeing}");
+        let s = score(photo, &found);
+        assert!(s.recall >= 0.8, "seed {seed}: recall {:.2}", s.recall);
+        assert!(s.precision >= 0.9, "seed {seed}: precision {:.2}", s.precision);
+    }
+}
+
+/// The bundled sample without its camera (f = 3200 px, an 11.4° field of view): no field of view from 8° to
+/// 100° shows its drop's scene (outside the photo up to 20°, correlating −0.2 to 0.4 at 24–52°), so no scene
+/// is checked and the drop passes on its edge, as with the camera, whose scene lies outside the photo. Before,
+/// the drop was rejected at the guessed fields of view and nothing was found. Its circle (the ellipse's,
+/// without a camera) is within 0.5 px of `--focal-px 3200`'s and of the exact one (examples/data/drop.json);
+/// measured 383.528 207.549 r 159.943, against 383.640 207.537 r 159.886 and 383.580 207.460 r 160.220. Radii
+/// from 100 px, for time (the same circle as the default range, which
+/// `locate_cli::without_a_circle_or_a_camera_the_main_job_uses_the_samples_drop_and_says_so` runs).
+#[test]
+fn without_a_camera_detect_finds_the_samples_drop_and_says_no_scene_was_checked() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let json = dir.path().join("d.json");
+    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
+    let run = |camera: &[&str]| {
+        let out = Command::cargo_bin("drop-undistort")
+            .unwrap()
+            .arg("detect")
+            .arg(&sample)
+            .args(["--min-radius", "100", "--json"])
+            .arg(&json)
+            .args(camera)
+            .output()
+            .unwrap();
+        let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        assert!(out.status.success(), "{stderr}");
+        let best: Vec<f64> = stdout.lines().next().expect("a drop").split(' ').map(|v| v.parse().unwrap()).collect();
+        let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        (best, stderr.into_owned(), report)
+    };
+    let (with_camera, quiet, _) = run(&["--focal-px", "3200"]);
+    assert!(!quiet.contains("no camera given"), "{quiet}");
+    let (best, stderr, report) = run(&[]);
+    assert!(stderr.contains("no camera given") && stderr.contains("no drop's scene was checked"), "{stderr}");
+    let exact = [383.5802004761405, 207.45989976193002, 160.2204115039147];
+    for reference in [&with_camera[..3], &exact[..]] {
+        let centre_off = (best[0] - reference[0]).hypot(best[1] - reference[1]);
+        assert!(centre_off < 0.5 && (best[2] - reference[2]).abs() < 0.5, "{best:?} against {reference:?}");
+    }
+    assert_eq!(report["scene_check"]["camera"], "none");
+    assert!(report["drops"][0]["scene_correlation"].is_null());
+}
+
+/// No drop at all (a smooth gradient): `detect` exits 0 (it answered: none), prints nothing on stdout and
+/// says so on stderr, and its `--json` lists no drop.
+#[test]
+fn detect_with_no_drop_in_the_photo_exits_0_prints_nothing_and_says_so() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let path = dir.path().join("plain.exr");
+    let mut plain = LinearImage::filled(200, 150, [0.2, 0.25, 0.3, 1.0]);
+    for y in 0..150 {
+        for x in 0..200 {
+            let g = 0.1 + 0.002 * x as f32 + 0.001 * y as f32;
+            plain.set(x, y, [g, g, g, 1.0]);
+        }
+    }
+    encode_image(&plain, &path, BitDepth::Sixteen).unwrap();
+    let json = dir.path().join("d.json");
+    let out = Command::cargo_bin("drop-undistort")
+        .unwrap()
+        .arg("detect")
+        .arg(&path)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(out.stdout.is_empty(), "{}", String::from_utf8_lossy(&out.stdout));
+    assert_eq!(stderr.lines().last(), Some("drop-undistort: no drop found"), "{stderr}");
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["drops"], serde_json::json!([]));
 }
 
 /// The frame (960 × 540, 16 drops of 3–30 px, seed 11) and three more seeds of the same generator
@@ -110,6 +216,25 @@ fn detect_finds_the_drops_of_rain_frames() {
         assert!(s.precision >= 0.9, "seed {seed}: precision {:.2}", s.precision);
         // The median circle error, as the README's table reports it.
         assert!(s.median_error_px <= 0.15, "seed {seed}: median circle error {:.3} px", s.median_error_px);
+    }
+}
+
+/// The four frames without their camera (`cargo test --release --test suite detect:: -- --ignored
+/// --nocapture`): the scenes are checked through the camera the drops agree on (measured: MEASURE), and recall and
+/// precision stay at least 0.9. The circles are the ellipses' (no focal length for the silhouette cones), so
+/// their errors against the exact circles are larger (median MEASURE px) and are not asserted.
+#[test]
+#[ignore]
+fn without_a_camera_detect_keeps_its_recall_and_precision_on_rain_frames() {
+    let shot = Shot { samples_per_axis: 3, blur_px: 0.0 };
+    for seed in [11, 23, 7, 3] {
+        let photo = rain_frame((960, 540), 16, (3.0, 30.0), &city(), seed, shot).unwrap();
+        println!("seed {seed}, no camera:");
+        let (found, check) = detect_through(&photo, None);
+        assert!(matches!(check, SceneCheck::Estimated { .. }), "seed {seed}: {check:?}");
+        let s = score(&photo, &found);
+        assert!(s.recall >= 0.9, "seed {seed}: recall {:.2}", s.recall);
+        assert!(s.precision >= 0.9, "seed {seed}: precision {:.2}", s.precision);
     }
 }
 

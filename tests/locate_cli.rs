@@ -296,3 +296,34 @@ fn without_a_circle_a_blurred_drop_is_refined_fully() {
     let e = error(&used, &photo.circles[0]);
     assert!(e < 0.25, "the used circle {used:?} is {e:.3} px from the exact {:?}", photo.circles[0]);
 }
+
+/// The bundled sample with no circle and no camera, as a new user would run it: the main job detects the
+/// drop (no scene can be checked: see `detect::without_a_camera_detect_finds_the_samples_drop_and_says_no_scene_was_checked`),
+/// says which circle it used and why it was not checked, and writes its view. The circle is within 0.5 px of
+/// the exact one (examples/data/drop.json). Before, it exited 2: "detect found no drop".
+#[test]
+fn without_a_circle_or_a_camera_the_main_job_uses_the_samples_drop_and_says_so() {
+    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
+    let dir = TempDir::new().unwrap();
+    let out = Command::cargo_bin("drop-undistort")
+        .unwrap()
+        .arg(&sample)
+        .args(["--size", "64x48", "-o"])
+        .arg(dir.path().join("v.png"))
+        .arg("--json")
+        .arg(dir.path().join("r.json"))
+        .output()
+        .unwrap();
+    let err = text(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(dir.path().join("v.png").exists(), "{err}");
+    let report: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("r.json")).unwrap()).unwrap();
+    let used = circle_of(&report["drop"]["circle"]);
+    let line = err.lines().find(|l| l.starts_with("drop: detected 1 drop; using #1, ")).expect(&err);
+    assert!(line.contains(&format!("{:.2},{:.2} r {:.2}", used.center.x, used.center.y, used.radius_px)), "{err}");
+    assert!(err.contains("drop: no camera given") && err.contains("no drop's scene was checked"), "{err}");
+    assert_eq!(report["circle_source"]["method"], "detected");
+    assert!(report["circle_source"]["scene_hfov_deg"].is_null());
+    let exact = DropCircle::new(DVec2::new(383.5802004761405, 207.45989976193002), 160.2204115039147).unwrap();
+    assert!(error(&used, &exact) < 0.5, "used {used:?} against the exact {exact:?}");
+}

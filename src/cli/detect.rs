@@ -5,7 +5,8 @@ use super::args::{positive, radius_px, CameraArgs};
 use super::locate::refine_config;
 use super::output::{check_outputs, write_all_or_nothing, PendingFile};
 use super::refine::report;
-use crate::detect::{detect, DetectConfig, Detection, RefineConfig};
+use crate::detect::scene_camera::HFOV_RANGE_DEG;
+use crate::detect::{detect_with_check, DetectConfig, Detection, RefineConfig, SceneCheck};
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::io::{decode_image, encode_image_bytes, BitDepth, OutputFormat};
@@ -106,17 +107,21 @@ pub fn run(args: &DetectArgs) -> Result<()> {
     if args.full {
         config.full_refines = usize::MAX;
     }
-    let found = detect(photo, &config);
+    let (found, check) = detect_with_check(photo, &config);
     let mut files = Vec::new();
     if let Some(path) = &args.json {
         let drops: Vec<serde_json::Value> = found.iter().map(|d| detection_report(d, &config.refine)).collect();
-        files.push(PendingFile::json(path, &serde_json::json!({ "drops": drops }))?);
+        let scene_check = scene_check_report(&check, photo.width);
+        files.push(PendingFile::json(path, &serde_json::json!({ "drops": drops, "scene_check": scene_check }))?);
     }
     if let Some(path) = &args.overlay {
         let png = encode_image_bytes(&overlay(photo, &found), OutputFormat::Png, BitDepth::Eight)?;
         files.push(PendingFile::new(path, png));
     }
     write_all_or_nothing(&files)?;
+    if let Some(note) = scene_note(&check, photo.width) {
+        eprintln!("drop-undistort: {note}");
+    }
     if found.is_empty() {
         eprintln!("drop-undistort: no drop found");
     }
@@ -125,6 +130,43 @@ pub fn run(args: &DetectArgs) -> Result<()> {
         println!("{:.3} {:.3} {:.3} {:.3}", c.center.x, c.center.y, c.radius_px, d.score);
     }
     Ok(())
+}
+
+/// What the scene check was, for a photo `width` px wide, when no camera was given: the camera estimated
+/// from the drops' scenes, or that no scene was checked; `None` with a camera given.
+#[must_use]
+pub fn scene_note(check: &SceneCheck, width: u32) -> Option<String> {
+    let (narrow, wide) = HFOV_RANGE_DEG;
+    match check {
+        SceneCheck::Given => None,
+        SceneCheck::Estimated { camera, agreeing } => Some(format!(
+            "no camera given: each drop's scene was checked through a camera of {:.1}° horizontal field of view \
+             (focal length {:.0} px), the one through which {agreeing} drops show their scene; --focal-px or --hfov \
+             gives yours",
+            camera.hfov(width).to_degrees(),
+            camera.fx
+        )),
+        SceneCheck::NotChecked { .. } => Some(format!(
+            "no camera given, and no field of view from {narrow}° to {wide}° shows the scene in two drops or more: \
+             no drop's scene was checked, each is scored on its edge alone (at half weight); --focal-px or --hfov \
+             gives the camera"
+        )),
+    }
+}
+
+/// `--json`'s `scene_check`: `camera` is `given`, `estimated` (with its `focal_px`, `hfov_deg` and the
+/// `agreeing_drops` it rests on) or `none` (no scene checked).
+fn scene_check_report(check: &SceneCheck, width: u32) -> serde_json::Value {
+    match check {
+        SceneCheck::Given => serde_json::json!({ "camera": "given" }),
+        SceneCheck::Estimated { camera, agreeing } => serde_json::json!({
+            "camera": "estimated",
+            "focal_px": camera.fx,
+            "hfov_deg": camera.hfov(width).to_degrees(),
+            "agreeing_drops": agreeing,
+        }),
+        SceneCheck::NotChecked { agreeing } => serde_json::json!({ "camera": "none", "agreeing_drops": agreeing }),
+    }
 }
 
 /// One drop of `--json` (and of the Python binding's `detect`): its fit as `refine --json` reports it, with

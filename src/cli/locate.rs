@@ -6,7 +6,7 @@
 use super::args::{CameraArgs, DropChoice};
 use crate::detect::blur::edge_is_blurred;
 use crate::detect::refine::{check, circle_difference, CircleCheck};
-use crate::detect::{detect, refine, DetectConfig, Ellipse, RefineConfig, Refined};
+use crate::detect::{detect_with_check, refine, DetectConfig, Ellipse, RefineConfig, Refined, SceneCheck};
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
@@ -34,6 +34,9 @@ pub struct CircleSource {
     pub score: Option<f64>,
     /// How many drops `detect` found, when it ran.
     pub drops_found: Option<usize>,
+    /// When detect ran without a camera, the horizontal field of view (degrees) its scene check estimated
+    /// from the drops' scenes; null when a camera was given or no scene was checked.
+    pub scene_hfov_deg: Option<f64>,
 }
 
 impl CircleSource {
@@ -47,6 +50,7 @@ impl CircleSource {
             rank: None,
             score: None,
             drops_found: None,
+            scene_hfov_deg: None,
         }
     }
 }
@@ -156,6 +160,7 @@ fn refined(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Res
         rank: None,
         score: None,
         drops_found: None,
+        scene_hfov_deg: None,
     };
     Ok(Located { circle, log: vec![line], warnings: Vec::new(), source, ellipse: Some(fit.ellipse) })
 }
@@ -214,7 +219,7 @@ pub const FULL_REFINE_BLUR_PX: f64 = 0.2;
 /// then the full refinement's own estimate ([`FULL_REFINE_BLUR_PX`]); a sharp drop keeps detect's circle
 /// without the refinement.
 fn detected(photo: &LinearImage, rank: usize, config: &RefineConfig, info: &SourceInfo) -> Result<Located> {
-    let found = detect(photo, &DetectConfig::for_photo(info.width, info.height, *config));
+    let (found, check) = detect_with_check(photo, &DetectConfig::for_photo(info.width, info.height, *config));
     let size = format!("{}x{} photo", info.width, info.height);
     if found.is_empty() {
         return Err(Error::invalid(
@@ -239,14 +244,15 @@ fn detected(photo: &LinearImage, rank: usize, config: &RefineConfig, info: &Sour
         _ => (d.refined.clone(), String::new()),
     };
     let circle = fit.circle;
-    let line = format!(
+    let mut log = vec![format!(
         "drop: detected {} drop{}; using #{rank}, {} (score {:.2}){how}{}",
         found.len(),
         if found.len() == 1 { "" } else { "s" },
         show(&circle),
         d.score,
         if found.len() > 1 { "; --drop N picks the N-th as `detect` lists them" } else { "" }
-    );
+    )];
+    log.extend(super::detect::scene_note(&check, info.width).map(|note| format!("drop: {note}")));
     let source = CircleSource {
         method: "detected",
         given: None,
@@ -255,6 +261,10 @@ fn detected(photo: &LinearImage, rank: usize, config: &RefineConfig, info: &Sour
         rank: Some(rank),
         score: Some(d.score),
         drops_found: Some(found.len()),
+        scene_hfov_deg: match check {
+            SceneCheck::Estimated { camera, .. } => Some(camera.hfov(info.width).to_degrees()),
+            _ => None,
+        },
     };
-    Ok(Located { circle, log: vec![line], warnings: Vec::new(), source, ellipse: Some(fit.ellipse) })
+    Ok(Located { circle, log, warnings: Vec::new(), source, ellipse: Some(fit.ellipse) })
 }

@@ -12,6 +12,7 @@
 //! - [`candidates`]: where drops may be (a circular Hough transform on a pyramid);
 //! - [`search`]: every drop in a photo, refined and scored;
 //! - [`verify`]: whether a circle is a drop (its interior an upside-down image of the scene around it);
+//! - [`scene_camera`]: the camera the scenes are checked through when none is given;
 //! - [`synthetic`]: rendered test photos with exact circles, noise, blur and JPEG.
 
 pub(crate) mod blur;
@@ -23,6 +24,7 @@ pub mod one_pass;
 pub mod profile;
 pub mod refine;
 pub mod reflection;
+pub mod scene_camera;
 pub mod search;
 pub mod synthetic;
 pub mod verify;
@@ -31,4 +33,5 @@ pub use cone::ConeFit;
 pub use ellipse::{Ellipse, EllipseAxes};
 pub use profile::SectorEdge;
 pub use refine::{refine, RefineConfig, Refined};
-pub use search::{detect, DetectConfig, Detection};
+pub use scene_camera::SceneCheck;
+pub use search::{detect, detect_with_check, DetectConfig, Detection};

@@ -8,6 +8,7 @@ use super::coarse;
 use super::ellipse::Ellipse;
 use super::one_pass;
 use super::refine::{refine, RefineConfig, Refined};
+use super::scene_camera::{settle, SceneCheck};
 use super::verify::Verifier;
 use crate::drop::circle::MIN_RADIUS_PX;
 use crate::drop::DropCircle;
@@ -93,12 +94,21 @@ struct Located {
 /// The drops in `image`, best first: Hough candidates whose interior may show the scene
 /// ([`worth_searching`]), each one's rim located ([`coarse::locate`]) and its interior checked against the
 /// scene ([`Verifier`]), the same drop found at several scales kept once, each fitted by one edge pass
-/// ([`one_pass::fit`]), the best [`DetectConfig::full_refines`] refined fully.
+/// ([`one_pass::fit`]), the best [`DetectConfig::full_refines`] refined fully. Without a camera the scenes
+/// are checked through the one the drops agree on, if any ([`detect_with_check`] says which).
 #[must_use]
 pub fn detect(image: &LinearImage, config: &DetectConfig) -> Vec<Detection> {
+    detect_with_check(image, config).0
+}
+
+/// The drops in `image` ([`detect`]) and how their scenes were checked: through the camera given, through
+/// the camera estimated from them ([`super::scene_camera`]), or not at all.
+#[must_use]
+pub fn detect_with_check(image: &LinearImage, config: &DetectConfig) -> (Vec<Detection>, SceneCheck) {
     let lo = config.min_radius_px.max(MIN_RADIUS_PX);
     let candidates = find_candidates(image, lo, config.max_radius_px.max(lo));
-    let verifier = Verifier::new(image, config.refine.camera, config.refine.ior);
+    let mut verifier = Verifier::new(image, config.refine.camera, config.refine.ior);
+    let check = settle(&mut verifier, &candidates, (image.width, image.height));
     let worth = worth_searching(&candidates, &verifier);
     let located: Vec<Located> = candidates
         .par_iter()
@@ -124,7 +134,7 @@ pub fn detect(image: &LinearImage, config: &DetectConfig) -> Vec<Detection> {
     let full = config.full_refines.min(kept.len());
     kept[..full].par_iter_mut().for_each(|d| refine_fully(image, d, config, &verifier));
     kept.sort_by(|a, b| b.score.total_cmp(&a.score));
-    kept
+    (kept, check)
 }
 
 /// The detections with each drop once (the better one) and without circles inside a drop: those are images
@@ -233,7 +243,7 @@ fn survivors(mut located: Vec<Located>) -> Vec<Vec<Located>> {
 
 /// Whether two circles are the same drop found twice: centres within half the larger radius, radii within
 /// a factor 1.5.
-fn same_drop(a: &DropCircle, b: &DropCircle) -> bool {
+pub(super) fn same_drop(a: &DropCircle, b: &DropCircle) -> bool {
     let (small, large) = (a.radius_px.min(b.radius_px), a.radius_px.max(b.radius_px));
     (a.center - b.center).length() < 0.5 * large && large < 1.5 * small
 }

@@ -21,18 +21,20 @@ const DIRECTIONS: usize = 32;
 const MIN_PAIRS: usize = 48;
 /// Scene samples flatter than this standard deviation (√ luminance) say nothing.
 const MIN_SCENE_SPREAD: f64 = 0.01;
-/// Horizontal fields of view tried when the camera is not known, degrees.
-const FALLBACK_HFOV_DEG: [f64; 4] = [30.0, 45.0, 65.0, 90.0];
-
-/// The photo as a pyramid of √ luminance (level k is 2^k times coarser), and the cameras to try.
+/// The photo as a pyramid of √ luminance (level k is 2^k times coarser), and the camera the scene is checked
+/// through.
 pub struct Verifier {
     levels: Vec<Grey>,
-    cameras: Vec<Intrinsics>,
+    camera: Option<Intrinsics>,
     ior: f64,
+    /// Each impact parameter's turn D0(s) towards the axis, as (cos, sin).
+    turns: [(f64, f64); IMPACTS.len()],
 }
 
 impl Verifier {
-    /// The pyramid of `image`; the camera when it is known (else a few typical fields of view are tried).
+    /// The pyramid of `image` and the camera the scenes are checked through; with `None` no scene can be
+    /// checked ([`Self::scene_correlation`] is always `None`) until [`Self::set_camera`] gives one
+    /// ([`super::scene_camera`] estimates it from the drops' scenes).
     #[must_use]
     pub fn new(image: &LinearImage, camera: Option<Intrinsics>, ior: f64) -> Self {
         let mut levels = vec![grey(image)];
@@ -40,49 +42,81 @@ impl Verifier {
             let next = half(last);
             levels.push(next);
         }
-        let cameras = match camera {
-            Some(c) => vec![c],
-            None => FALLBACK_HFOV_DEG
-                .iter()
-                .filter_map(|h| Intrinsics::from_hfov(h.to_radians(), image.width, image.height, None).ok())
-                .collect(),
-        };
-        Self { levels, cameras, ior }
+        let turns = IMPACTS.map(|s| {
+            let d = deflection_refraction(s, ior);
+            (d.cos(), d.sin())
+        });
+        Self { levels, camera, ior, turns }
     }
 
-    /// The correlation in [−1, 1] of the circle's interior with the scene its rays see, the best over the
-    /// cameras tried; `None` when too little of that scene is in the photo, or it is flat.
+    /// The camera the scenes are checked through, if any.
+    #[must_use]
+    pub fn camera(&self) -> Option<&Intrinsics> {
+        self.camera.as_ref()
+    }
+
+    /// Checks the scenes through `camera` from now on (`None`: checks none).
+    pub fn set_camera(&mut self, camera: Option<Intrinsics>) {
+        self.camera = camera;
+    }
+
+    /// The correlation in [−1, 1] of the circle's interior with the scene its rays see through the camera;
+    /// `None` without a camera, or when too little of that scene is in the photo, or it is flat.
     #[must_use]
     pub fn scene_correlation(&self, center: DVec2, radius_px: f64) -> Option<f64> {
-        self.cameras.iter().filter_map(|k| self.correlation_with(k, center, radius_px)).reduce(f64::max)
+        let camera = self.camera.as_ref()?;
+        self.correlations(std::slice::from_ref(camera), center, radius_px)[0]
     }
 
-    fn correlation_with(&self, camera: &Intrinsics, center: DVec2, radius_px: f64) -> Option<f64> {
+    /// The circle's scene correlation through each of `cameras` (as [`Self::scene_correlation`] through that
+    /// camera); the drop's own pixels are read once.
+    #[must_use]
+    pub fn correlations(&self, cameras: &[Intrinsics], center: DVec2, radius_px: f64) -> Vec<Option<f64>> {
+        let mut inside = [[None; IMPACTS.len()]; DIRECTIONS];
+        for (k, row) in inside.iter_mut().enumerate() {
+            for (value, s) in row.iter_mut().zip(IMPACTS) {
+                *value = sample(&self.levels[0], center + s * radius_px * direction(k));
+            }
+        }
+        cameras.iter().map(|camera| self.correlation_with(camera, center, radius_px, &inside)).collect()
+    }
+
+    /// The correlation through `camera` of the drop's pixels `inside` (per direction and impact parameter)
+    /// with the scene their rays see.
+    fn correlation_with(
+        &self,
+        camera: &Intrinsics,
+        center: DVec2,
+        radius_px: f64,
+        inside: &[[Option<f64>; IMPACTS.len()]; DIRECTIONS],
+    ) -> Option<f64> {
         let ray_drop = camera.ray_of_pixel(center);
         // A ray's sideways change per unit of impact parameter: magnification of the scene in the drop.
         let magnification = camera.fx * 2.0 * (1.0 - 1.0 / self.ior) / radius_px;
         let level = (magnification.max(1.0).log2().round() as usize).min(self.levels.len() - 1);
         let mut pairs = Vec::with_capacity(IMPACTS.len() * DIRECTIONS);
-        for k in 0..DIRECTIONS {
-            let angle = std::f64::consts::TAU * k as f64 / DIRECTIONS as f64;
-            let u = DVec2::new(angle.cos(), angle.sin());
-            let away = camera.ray_of_pixel(center - u);
+        for (k, row) in inside.iter().enumerate() {
+            let away = camera.ray_of_pixel(center - direction(k));
             let Some(side) = (away - ray_drop * away.dot(ray_drop)).try_normalize() else { continue };
-            for s in IMPACTS {
-                let d = deflection_refraction(s, self.ior);
-                let Some(seen) = camera.pixel_of_ray(ray_drop * d.cos() + side * d.sin()) else { continue };
+            for (a, (cos, sin)) in row.iter().zip(self.turns) {
+                let Some(seen) = camera.pixel_of_ray(ray_drop * cos + side * sin) else { continue };
                 // The scene behind the drop itself is hidden by it.
                 if (seen - center).length() < 1.2 * radius_px {
                     continue;
                 }
-                let inside = sample(&self.levels[0], center + s * radius_px * u);
-                if let (Some(a), Some(b)) = (inside, sample(&self.levels[level], scaled(seen, level))) {
+                if let (Some(a), Some(b)) = (*a, sample(&self.levels[level], scaled(seen, level))) {
                     pairs.push((a, b));
                 }
             }
         }
         pearson(&pairs)
     }
+}
+
+/// The `k`-th of the [`DIRECTIONS`] unit directions about a drop's centre.
+fn direction(k: usize) -> DVec2 {
+    let angle = std::f64::consts::TAU * k as f64 / DIRECTIONS as f64;
+    DVec2::new(angle.cos(), angle.sin())
 }
 
 /// Full-resolution pixel `p` in the coordinates of pyramid level `level`.
