@@ -107,8 +107,9 @@ fn detect_finds_the_drops_of_two_small_rain_frames_and_nothing_else() {
 }
 
 /// The same frames without their camera: the scenes are checked through the camera the drops agree on, which
-/// must be within 10 % of the frames' own focal length (measured: MEASURE), and the drops found as well and
-/// nothing else. Before, four fixed fields of view were tried and the best correlation kept.
+/// must be within 10 % of the frames' own focal length (measured: 439.8 px for 415.7, a 57.2° field of view for
+/// 60°, with 10 and 15 drops agreeing), and the drops found as well and nothing else (recall 1.00 and 0.83,
+/// precision 1.00 on both). Before, four fixed fields of view were tried and the best correlation kept.
 #[test]
 fn without_a_camera_detect_estimates_it_from_the_drops_scenes_and_keeps_its_precision() {
     for (seed, photo) in small_frames() {
@@ -220,9 +221,11 @@ fn detect_finds_the_drops_of_rain_frames() {
 }
 
 /// The four frames without their camera (`cargo test --release --test suite detect:: -- --ignored
-/// --nocapture`): the scenes are checked through the camera the drops agree on (measured: MEASURE), and recall and
-/// precision stay at least 0.9. The circles are the ellipses' (no focal length for the silhouette cones), so
-/// their errors against the exact circles are larger (median MEASURE px) and are not asserted.
+/// --nocapture`): the scenes are checked through the camera the drops agree on (measured: 60.0°, 60.0°, 65.7°
+/// and 62.8° for seeds 11 / 23 / 7 / 3, their camera's being 60°), and recall and precision stay at least 0.9
+/// (measured 1.00 and 1.00 on each). The circles are the ellipses' (no focal length for the silhouette cones),
+/// so their errors against the exact circles are larger (medians 0.271 / 0.159 / 0.259 / 0.143 px) and are not
+/// asserted.
 #[test]
 #[ignore]
 fn without_a_camera_detect_keeps_its_recall_and_precision_on_rain_frames() {

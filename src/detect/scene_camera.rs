@@ -26,8 +26,9 @@ const COARSE_STEP: f64 = 1.25;
 /// The second search splits the steps either side of the best camera in this many.
 const FINE_SPLIT: i32 = 4;
 /// A candidate whose interior correlates at least this well with its scene through a camera is a drop seen
-/// through it (on the rain frames of `tests/detect.rs`, at their 60° camera: 10–26 drops per frame at their
-/// Hough circles, 0–3 false candidates, which no other camera gathers).
+/// through it (`examples/detect_camera.rs`: on the 1920 × 1080 rain frame at its 60° camera, 18 of its 32
+/// drops at their Hough circles and no false candidate; on the 480 × 270 frames of `tests/detect.rs` 4 drops
+/// and up to 6 false candidates, which spread over the fields of view while the drops peak at the true one).
 pub const STRONG_CORRELATION: f64 = 0.9;
 /// Distinct candidates that must agree on a camera for it to be the photo's (one could be a false circle
 /// that happens to correlate).
@@ -147,4 +148,39 @@ fn agreement(candidates: &[Candidate], table: &[Vec<Option<f64>>], k: usize) -> 
         }
     }
     (kept.len(), kept.iter().map(|(q, _)| q).sum())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::image_buf::LinearImage;
+    use glam::DVec2;
+
+    fn candidate(x: f64, radius_px: f64) -> Candidate {
+        Candidate { center: DVec2::new(x, 60.0), radius_px, support: 0.5 }
+    }
+
+    #[test]
+    fn circles_of_one_drop_agree_once_and_weak_or_unchecked_ones_not_at_all() {
+        let candidates = [candidate(50.0, 20.0), candidate(51.0, 21.0), candidate(150.0, 10.0), candidate(250.0, 10.0)];
+        let mut table = vec![vec![Some(0.95)], vec![Some(0.97)], vec![Some(0.91)], vec![Some(0.89)]];
+        let (n, sum) = agreement(&candidates, &table, 0);
+        assert_eq!(n, 2, "the first two are one drop, the last is weak");
+        assert!((sum - (0.97 + 0.91)).abs() < 1e-12, "{sum}");
+        table[2][0] = None;
+        assert_eq!(agreement(&candidates, &table, 0).0, 1);
+    }
+
+    #[test]
+    fn a_flat_photo_sets_no_camera_and_a_given_one_is_kept() {
+        let image = LinearImage::filled(320, 240, [0.3, 0.3, 0.3, 1.0]);
+        let candidates = [candidate(100.0, 20.0), candidate(200.0, 30.0)];
+        let mut verifier = Verifier::new(&image, None, 1.333);
+        assert_eq!(settle(&mut verifier, &candidates, (320, 240)), SceneCheck::NotChecked { agreeing: 0 });
+        assert!(verifier.camera().is_none());
+        let given = Intrinsics::from_hfov(1.0, 320, 240, None).unwrap();
+        let mut verifier = Verifier::new(&image, Some(given), 1.333);
+        assert_eq!(settle(&mut verifier, &candidates, (320, 240)), SceneCheck::Given);
+        assert_eq!(verifier.camera(), Some(&given));
+    }
 }

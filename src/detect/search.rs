@@ -54,7 +54,8 @@ pub struct Detection {
     /// the scene correlation (half when the scene could not be checked).
     pub score: f64,
     /// The correlation of the drop's interior with the scene its rays see ([`super::verify`]); `None` when
-    /// the scene could not be checked (flat, or outside the photo).
+    /// the scene could not be checked (flat, or outside the photo, or no camera given or agreed on:
+    /// [`super::scene_camera`]).
     pub scene_correlation: Option<f64>,
     /// Whether `refined` is the whole refinement ([`refine`]); else it is one sharp-edge pass
     /// ([`one_pass::fit`]) and estimated no blur.
