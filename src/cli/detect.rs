@@ -7,6 +7,7 @@ use super::output::{check_outputs, write_all_or_nothing, PendingFile};
 use super::refine::report;
 use crate::detect::scene_camera::HFOV_RANGE_DEG;
 use crate::detect::{detect_with_check, DetectConfig, Detection, RefineConfig, SceneCheck};
+use crate::drop::DropCircle;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::io::{decode_image, encode_image_bytes, BitDepth, OutputFormat};
@@ -197,9 +198,19 @@ fn overlay(photo: &LinearImage, found: &[Detection]) -> LinearImage {
                 out.set(x as u32, y as u32, [0.1, 1.0, 0.1, 1.0]);
             }
         }
-        draw_number(&mut out, rank + 1, (c.center.x + c.radius_px * 0.75 + 2.0, c.center.y - c.radius_px * 0.75 - 9.0));
+        let corner = label_corner(&c, rank + 1, (out.width, out.height));
+        draw_number(&mut out, rank + 1, corner);
     }
     out
+}
+
+/// The top-left corner of the number `n` of the drop `c`: up and right of the circle, kept inside a photo of
+/// `size` (a drop at the border keeps its number; a digit is 10 × 14 px).
+fn label_corner(c: &DropCircle, n: usize, (width, height): (u32, u32)) -> (f64, f64) {
+    let w = 10.0 * n.to_string().len() as f64;
+    let x = (c.center.x + c.radius_px * 0.75 + 2.0).min(f64::from(width) - w).max(0.0);
+    let y = (c.center.y - c.radius_px * 0.75 - 9.0).min(f64::from(height) - 14.0).max(0.0);
+    (x, y)
 }
 
 /// Draws `n` with a 3 × 5 pixel font scaled ×2 at `(x, y)` (top-left), in green on a dark box.
@@ -234,5 +245,21 @@ fn draw_number(image: &mut LinearImage, n: usize, (x, y): (f64, f64)) {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec2;
+
+    #[test]
+    fn a_drop_at_the_border_keeps_its_number_inside_the_photo() {
+        let inside = DropCircle::new(DVec2::new(100.0, 100.0), 20.0).unwrap();
+        assert_eq!(label_corner(&inside, 3, (480, 360)), (117.0, 76.0));
+        let right = DropCircle::new(DVec2::new(470.0, 5.0), 40.0).unwrap();
+        assert_eq!(label_corner(&right, 12, (480, 360)), (460.0, 0.0));
+        let tiny = DropCircle::new(DVec2::new(4.0, 4.0), 3.0).unwrap();
+        assert_eq!(label_corner(&tiny, 1, (8, 8)), (0.0, 0.0));
     }
 }

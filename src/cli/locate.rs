@@ -224,12 +224,16 @@ fn detected(photo: &LinearImage, rank: usize, config: &RefineConfig, info: &Sour
     if found.is_empty() {
         return Err(Error::invalid(
             "--center/--radius",
-            "(none)",
+            "none",
             format!("detect found no drop in the {size}; give the drop's circle with --center and --radius"),
         ));
     }
     let Some(d) = found.get(rank - 1) else {
-        return Err(Error::invalid("--drop", rank, format!("detect found only {} drops in the {size}", found.len())));
+        return Err(Error::invalid(
+            "--drop",
+            rank,
+            format!("detect found only {} drop{} in the {size}", found.len(), if found.len() == 1 { "" } else { "s" }),
+        ));
     };
     let blurred = edge_is_blurred(photo, &d.refined.ellipse, config.ior);
     let (fit, how) = match blurred.then(|| refine(photo, &d.refined.circle, config)) {

@@ -155,7 +155,7 @@ fn run(cli: Cli) -> crate::error::Result<undistort::Outcome> {
         (None, Some(a)) => with_threads(a.threads, || undistort::run(&a)),
         (None, None) => Err(crate::error::Error::invalid(
             "PHOTO",
-            "(none)",
+            "none",
             "give a photo (with --center and --radius, or without to detect the drop), or a command (see --help)",
         )),
     }

@@ -165,7 +165,7 @@ fn camera(args: &ProjectArgs) -> Result<Intrinsics> {
         (None, None) => {
             return Err(Error::invalid(
                 "--principal",
-                "(none)",
+                "none",
                 "give the principal point, or --image-size WxH for the image centre",
             ))
         }
@@ -175,7 +175,7 @@ fn camera(args: &ProjectArgs) -> Result<Intrinsics> {
     }
     let with_principal = CameraArgs { principal: Some(principal), ..args.camera.clone() };
     with_principal.camera(w, h, None)?.map(|(k, _)| k).ok_or_else(|| {
-        Error::invalid("--focal-px", "(none)", "give the camera's focal length (--focal-px, --hfov or --focal-35mm)")
+        Error::invalid("--focal-px", "none", "give the camera's focal length (--focal-px, --hfov or --focal-35mm)")
     })
 }
 
@@ -191,7 +191,7 @@ pub fn run(args: &ProjectArgs) -> Result<()> {
         points.extend(read_points(path)?);
     }
     if points.is_empty() {
-        return Err(Error::invalid("--point/--points", "(none)", "give at least one point"));
+        return Err(Error::invalid("--point/--points", "none", "give at least one point"));
     }
     let drop: PlacedDrop = place_drop(&circle, &camera, scale)?;
     if !drop.metric {

@@ -96,7 +96,7 @@ pub fn run(args: &StereoArgs) -> Result<()> {
     let ior = args.camera.ior()?;
     let scales = args.scale.scales(2)?;
     if !args.camera.has_focal() {
-        return Err(Error::invalid("--focal-px", "(none)", "stereo needs the camera's focal length"));
+        return Err(Error::invalid("--focal-px", "none", "stereo needs the camera's focal length"));
     }
     check_folder("--out", &args.out)?;
     // No file of OUTDIR may be the photo (`-o .` beside a photo named depth.exr).
@@ -108,7 +108,7 @@ pub fn run(args: &StereoArgs) -> Result<()> {
     let (camera, _) = args
         .camera
         .camera(photo.width, photo.height, None)?
-        .ok_or_else(|| Error::invalid("--focal-px", "(none)", "stereo needs the camera's focal length"))?;
+        .ok_or_else(|| Error::invalid("--focal-px", "none", "stereo needs the camera's focal length"))?;
     let config = StereoConfig {
         hfov: args.fov.to_radians(),
         match_precision_px: args.match_precision_px,
