@@ -203,7 +203,7 @@ impl<T: MapTap> RowTaps<'_, T> {
             for c in 0..3 {
                 rgb[c] += gain * v[c];
             }
-            alpha += weight * whole(v[3]);
+            alpha += weight * v[3];
         }
         let inv = 1.0 / extra.len() as f32;
         [rgb[0] * inv, rgb[1] * inv, rgb[2] * inv, alpha / f32::from(n)]
@@ -216,18 +216,5 @@ impl<T: MapTap> RowTaps<'_, T> {
 #[inline(always)]
 fn one_sample<T: MapTap>(tap: &T, v: [f32; 4]) -> [f32; 4] {
     let gain = tap.gain();
-    let v = [v[0], v[1], v[2], whole(v[3])];
     (Vec4::ZERO + Vec4::new(gain, gain, gain, tap.weight()) * Vec4::from_array(v)).to_array()
-}
-
-/// The photo's interpolated alpha, exactly 1 where it is 1 to the rounding of the f32 interpolation weights
-/// (whose sum misses 1 by a few ulps: 0.99999964 on a wholly valid photo, which a float output would show and
-/// an `alpha == 1` mask would miss); a 16-bit alpha's 65534/65535 stays below.
-#[inline(always)]
-pub(super) fn whole(alpha: f32) -> f32 {
-    if (alpha - 1.0).abs() <= 16.0 * f32::EPSILON {
-        1.0
-    } else {
-        alpha
-    }
 }

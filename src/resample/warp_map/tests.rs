@@ -130,27 +130,6 @@ fn every_centre_tap_is_the_models_own_pixel_with_its_gain_and_trust() {
     assert!(checked > 5000 && fading > 1000 && checked < 110 * 147, "checked {checked}, {fading} of them fading");
 }
 
-/// A wholly valid photo's fully trusted pixels have alpha exactly 1 in a float output (the bicubic weights'
-/// f32 sum left 36.6 % of the sample's forward view at 0.99999964-0.99999994, which an EXR showed and an
-/// `alpha == 1` mask missed), for f32 and f64 taps.
-#[test]
-fn fully_trusted_pixels_of_a_valid_photo_have_alpha_exactly_one() {
-    let model = readme_model();
-    let photo = textured(640, 480);
-    for precision in [Precision::F32, Precision::F64] {
-        let map = WarpMap::build(
-            &model,
-            &forward(60.0, 440, 330),
-            (640, 480),
-            &MapConfig { precision, ..MapConfig::default() },
-        );
-        let out = map.apply(&photo).unwrap();
-        let near: Vec<f32> = out.pixels.iter().map(|p| p[3]).filter(|a| *a > 0.999).collect();
-        assert!(near.len() > 100_000, "{} pixels near 1 ({precision:?})", near.len());
-        assert!(near.iter().all(|a| *a == 1.0), "{:?}", near.iter().find(|a| **a != 1.0));
-    }
-}
-
 #[test]
 fn apply_equals_the_plain_mean_of_every_pixels_samples_bit_for_bit() {
     // The reference is apply's general loop for every pixel (gain-weighted mean of the taps, alpha over
@@ -190,7 +169,7 @@ fn apply_equals_the_plain_mean_of_every_pixels_samples_bit_for_bit() {
                 let (mut rgb, mut alpha) = ([0.0f32; 3], 0.0f32);
                 for (v, gain, weight) in &samples {
                     (0..3).for_each(|c| rgb[c] += gain * v[c]);
-                    alpha += weight * super::apply::whole(v[3]);
+                    alpha += weight * v[3];
                 }
                 let inv = 1.0 / samples.len() as f32;
                 want = [rgb[0] * inv, rgb[1] * inv, rgb[2] * inv, alpha / f32::from(map.subsamples[i])];
