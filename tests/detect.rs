@@ -6,8 +6,7 @@ use drop_undistort::camera::Intrinsics;
 use drop_undistort::detect::synthetic::{rain_frame, Shot, SyntheticPhoto};
 use drop_undistort::detect::{detect, detect_with_check, DetectConfig, Detection, RefineConfig, SceneCheck};
 use drop_undistort::drop::DropCircle;
-use drop_undistort::image_buf::LinearImage;
-use drop_undistort::io::{decode_image, encode_image, BitDepth};
+use drop_undistort::io::decode_image;
 use drop_undistort::render::EnvironmentMap;
 use std::path::Path;
 use std::sync::OnceLock;
@@ -172,14 +171,7 @@ fn without_a_camera_detect_finds_the_samples_drop_and_says_no_scene_was_checked(
 fn detect_with_no_drop_in_the_photo_exits_0_prints_nothing_and_says_so() {
     let dir = tempfile::TempDir::new().unwrap();
     let path = dir.path().join("plain.exr");
-    let mut plain = LinearImage::filled(200, 150, [0.2, 0.25, 0.3, 1.0]);
-    for y in 0..150 {
-        for x in 0..200 {
-            let g = 0.1 + 0.002 * x as f32 + 0.001 * y as f32;
-            plain.set(x, y, [g, g, g, 1.0]);
-        }
-    }
-    encode_image(&plain, &path, BitDepth::Sixteen).unwrap();
+    crate::common::write_plain_photo(&path);
     let json = dir.path().join("d.json");
     let out = Command::cargo_bin("drop-undistort")
         .unwrap()

@@ -13,7 +13,6 @@ use assert_cmd::Command;
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::detect::synthetic::{render_photo, sphere_at_pixel, Shot, SyntheticPhoto};
 use drop_undistort::drop::DropCircle;
-use drop_undistort::image_buf::LinearImage;
 use drop_undistort::io::{decode_image, encode_image, BitDepth};
 use drop_undistort::render::EnvironmentMap;
 use glam::DVec2;
@@ -217,14 +216,7 @@ fn no_check_uses_the_given_circle_unchecked_and_refuses_refine_beside_it() {
 fn with_no_drop_in_the_photo_the_main_job_exits_2_and_writes_nothing() {
     let dir = TempDir::new().unwrap();
     let path = dir.path().join("plain.exr");
-    let mut plain = LinearImage::filled(200, 150, [0.2, 0.25, 0.3, 1.0]);
-    for y in 0..150 {
-        for x in 0..200 {
-            let g = 0.1 + 0.002 * x as f32 + 0.001 * y as f32;
-            plain.set(x, y, [g, g, g, 1.0]);
-        }
-    }
-    encode_image(&plain, &path, BitDepth::Sixteen).unwrap();
+    crate::common::write_plain_photo(&path);
     let (out, outdir, report) = main_job(&path, &[]);
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");

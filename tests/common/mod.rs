@@ -38,3 +38,15 @@ pub fn centres() -> [DVec3; 2] {
 pub fn plane_hit(ray: &Ray) -> Option<DVec3> {
     scene().world.nearest_plane(ray.origin, ray.dir).map(|(t, _)| ray.origin + t * ray.dir)
 }
+
+/// A 200 × 150 photo with no drop, a smooth grey ramp, written as a 16-bit EXR at `path`.
+pub fn write_plain_photo(path: &std::path::Path) {
+    let mut plain = drop_undistort::image_buf::LinearImage::filled(200, 150, [0.2, 0.25, 0.3, 1.0]);
+    for y in 0..150 {
+        for x in 0..200 {
+            let g = 0.1 + 0.002 * x as f32 + 0.001 * y as f32;
+            plain.set(x, y, [g, g, g, 1.0]);
+        }
+    }
+    drop_undistort::io::encode_image(&plain, path, drop_undistort::io::BitDepth::Sixteen).unwrap();
+}
