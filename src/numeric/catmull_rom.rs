@@ -19,6 +19,17 @@ pub fn catmull_rom_weights<T: Real>(t: T) -> [T; 4] {
     ]
 }
 
+/// `w` with its last weight replaced by 1 − ((w₀ + w₁) + w₂), so that the resampler's sums, which add a
+/// texel's weights in that order, give exactly 1 on a constant 1 (a trusted alpha stays 1, not 1 less the
+/// f32 weights' rounding). For Catmull–Rom weights w₀ + w₁ + w₂ = 1 − w₃ lies in [1, 1.075], so the
+/// subtraction is exact (Sterbenz) and so is the sum of it and the partial sum. One subtraction per axis,
+/// after the weights have been rounded to the type the gather uses.
+#[inline(always)]
+#[must_use]
+pub fn summing_to_one<T: Real>([w0, w1, w2, _]: [T; 4]) -> [T; 4] {
+    [w0, w1, w2, T::of(1.0) - ((w0 + w1) + w2)]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -52,5 +63,22 @@ mod tests {
             }
         }
         assert!(catmull_rom_weights(f64::NAN).iter().all(|w| w.is_nan()));
+    }
+
+    #[test]
+    fn weights_made_to_sum_to_one_sum_to_exactly_one_in_the_gathers_order() {
+        let mut plain_misses = 0;
+        for k in 0..=10_000 {
+            let t = k as f32 / 10_000.0;
+            let plain = catmull_rom_weights(t);
+            let exact = summing_to_one(plain);
+            plain_misses += usize::from(((plain[0] + plain[1]) + plain[2]) + plain[3] != 1.0);
+            assert_eq!(((exact[0] + exact[1]) + exact[2]) + exact[3], 1.0, "t {t}: {exact:?}");
+            assert!((exact[3] - plain[3]).abs() <= 2.0 * f32::EPSILON, "t {t}: {exact:?} vs {plain:?}");
+            let rounded = catmull_rom_weights(f64::from(t)).map(|w| w as f32);
+            assert_eq!(summing_to_one(rounded).iter().fold(0.0f32, |a, w| a + w), 1.0, "t {t} via f64");
+        }
+        // Without it the f32 weights miss 1 for a share of positions (what left trusted alpha 1 − ulps).
+        assert!(plain_misses > 100, "{plain_misses}");
     }
 }

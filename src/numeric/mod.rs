@@ -12,7 +12,7 @@ mod quadrature;
 mod roots;
 
 pub use bilinear::{bilinear, split_floor};
-pub use catmull_rom::catmull_rom_weights;
+pub use catmull_rom::{catmull_rom_weights, summing_to_one};
 pub use lagrange::{lagrange4_slope_weights, lagrange4_weights};
 pub use newton::{newton_step, solve_increasing};
 pub use percentile::{median, percentile, percentile_of_sorted};

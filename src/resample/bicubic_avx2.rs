@@ -4,13 +4,14 @@
 //! pixel's 4 × 4 gather with its weights broadcast straight from memory (`vbroadcastss`, no shuffles).
 //!
 //! The same operations in the same order as `bicubic_sse2` (truncating floors of positions ≥ 1, the
-//! fraction, `numeric::catmull_rom_weights`, f64 weights rounded to f32, the gather's sums in `kernel`'s
+//! fraction, `numeric::catmull_rom_weights`, f64 weights rounded to f32 and made to sum to 1
+//! (`numeric::summing_to_one`), the gather's sums in `kernel`'s
 //! order), only spread over pixels instead of over x and y, so the same bits: `warp_map`'s tests compare
 //! apply with the kernel's generic code over whole views. No fused multiply-add (Rust never contracts).
 
 use super::kernel::clamped;
 use crate::image_buf::LinearImage;
-use crate::numeric::catmull_rom_weights;
+use crate::numeric::{catmull_rom_weights, summing_to_one};
 use core::arch::x86_64::{_mm_add_ps, _mm_loadu_ps, _mm_mul_ps, _mm_set1_ps};
 use glam::Vec4;
 
@@ -67,11 +68,11 @@ impl Batch<f64> {
             let (px, py) = if inside { (x, y) } else { (1.0, 1.0) };
             // SAFETY: 1 ≤ px, py < 2³¹ − 1 (the interior test, or 1).
             let (ix, iy) = unsafe { (px.to_int_unchecked::<i32>(), py.to_int_unchecked::<i32>()) };
-            let wx = catmull_rom_weights(px - f64::from(ix));
-            let wy = catmull_rom_weights(py - f64::from(iy));
+            let wx = summing_to_one(catmull_rom_weights(px - f64::from(ix)).map(|w| w as f32));
+            let wy = summing_to_one(catmull_rom_weights(py - f64::from(iy)).map(|w| w as f32));
             for i in 0..4 {
-                self.weights[i][k] = wx[i] as f32;
-                self.weights[4 + i][k] = wy[i] as f32;
+                self.weights[i][k] = wx[i];
+                self.weights[4 + i][k] = wy[i];
             }
             self.first[k] = if inside { (iy as usize - 1) * width + (ix as usize - 1) } else { NONE };
         }
@@ -91,8 +92,8 @@ impl Batch<f32> {
             let (px, py) = if inside { (x, y) } else { (1.0, 1.0) };
             // SAFETY: 1 ≤ px, py < 2³¹ (the interior test, or 1).
             let (ix, iy) = unsafe { (px.to_int_unchecked::<i32>(), py.to_int_unchecked::<i32>()) };
-            let wx = catmull_rom_weights(px - ix as f32);
-            let wy = catmull_rom_weights(py - iy as f32);
+            let wx = summing_to_one(catmull_rom_weights(px - ix as f32));
+            let wy = summing_to_one(catmull_rom_weights(py - iy as f32));
             for i in 0..4 {
                 self.weights[i][k] = wx[i];
                 self.weights[4 + i][k] = wy[i];

@@ -1,7 +1,8 @@
 //! The bicubic sample of a position whose 4 × 4 taps all lie inside the image (nearly every sample of a
 //! view) on x86-64's baseline SSE2: x and y side by side in the two lanes of one register for the interior
 //! test, the floors (truncation, both ≥ 1 there), the fractions and the Catmull–Rom weights
-//! (`numeric::catmull_rom_weights` itself, on lane vectors), the weights kept in registers and the texels
+//! (`numeric::catmull_rom_weights` itself, on lane vectors, made to sum to 1 by `numeric::summing_to_one`
+//! after rounding to f32), the weights kept in registers and the texels
 //! read as four row slices without per-tap clamping.
 //!
 //! The same operations in the same order as the generic path (`kernel::gather_n` after the scalar weights),
@@ -12,7 +13,7 @@
 
 use super::kernel::clamped;
 use crate::image_buf::LinearImage;
-use crate::numeric::{catmull_rom_weights, Real};
+use crate::numeric::{catmull_rom_weights, summing_to_one, Real};
 use core::arch::x86_64::{
     __m128, __m128d, __m128i, _mm_add_pd, _mm_add_ps, _mm_and_pd, _mm_and_ps, _mm_cmpge_pd, _mm_cmpge_ps, _mm_cmplt_pd,
     _mm_cmplt_ps, _mm_cvtepi32_pd, _mm_cvtepi32_ps, _mm_cvtpd_ps, _mm_cvtsi128_si32, _mm_cvttpd_epi32,
@@ -119,7 +120,7 @@ pub(super) fn block_f64(image: &LinearImage, x: f64, y: f64) -> Option<Block> {
         }
         let floor = _mm_cvttpd_epi32(xy);
         let weights = catmull_rom_weights(F64x2(_mm_sub_pd(xy, _mm_cvtepi32_pd(floor))));
-        let [w0, w1, w2, w3] = weights.map(|w| _mm_cvtpd_ps(w.0));
+        let [w0, w1, w2, w3] = summing_to_one(weights.map(|w| F32x4(_mm_cvtpd_ps(w.0)))).map(|w| w.0);
         Some(block(image, floor, _mm_movelh_ps(w0, w1), _mm_movelh_ps(w2, w3)))
     }
 }
@@ -137,7 +138,7 @@ pub(super) fn block_f32(image: &LinearImage, x: f32, y: f32) -> Option<Block> {
         }
         let floor = _mm_cvttps_epi32(xy);
         let weights = catmull_rom_weights(F32x4(_mm_sub_ps(xy, _mm_cvtepi32_ps(floor))));
-        let [w0, w1, w2, w3] = weights.map(|w| w.0);
+        let [w0, w1, w2, w3] = summing_to_one(weights).map(|w| w.0);
         Some(block(image, floor, _mm_movelh_ps(w0, w1), _mm_movelh_ps(w2, w3)))
     }
 }

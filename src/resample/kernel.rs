@@ -5,7 +5,7 @@
 //! uses up to a = −0.75); Lanczos3 is sinc(x)·sinc(x/3) on 6 × 6 taps, weights normalised to sum to 1.
 
 use crate::image_buf::LinearImage;
-use crate::numeric::catmull_rom_weights;
+use crate::numeric::{catmull_rom_weights, summing_to_one};
 use glam::Vec4;
 
 /// Which interpolation kernel.
@@ -66,8 +66,7 @@ impl Interpolation {
             }
             Self::Bicubic => {
                 let base = floor_i64(x);
-                let cubic = catmull_rom_weights(x - base as f64);
-                w.iter_mut().zip(cubic).for_each(|(w, c)| *w = c as f32);
+                w[..4].copy_from_slice(&summing_to_one(catmull_rom_weights(x - base as f64).map(|c| c as f32)));
                 (base.saturating_sub(1), w)
             }
             _ => {
@@ -83,6 +82,7 @@ impl Interpolation {
                 if self == Self::Lanczos3 {
                     let inv = (1.0 / sum) as f32;
                     w.iter_mut().for_each(|v| *v *= inv);
+                    complete_to_one(&mut w);
                 }
                 (base, w)
             }
@@ -132,7 +132,7 @@ impl Interpolation {
             }
             Self::Bicubic => {
                 let base = floor_f32(x);
-                w[..4].copy_from_slice(&catmull_rom_weights(x - base));
+                w[..4].copy_from_slice(&summing_to_one(catmull_rom_weights(x - base)));
                 ((base as i64).saturating_sub(1), w)
             }
             Self::Lanczos3 => {
@@ -152,6 +152,7 @@ impl Interpolation {
                 }
                 let inv = 1.0 / sum;
                 w.iter_mut().for_each(|v| *v *= inv);
+                complete_to_one(&mut w);
                 (base, w)
             }
         }
@@ -297,6 +298,14 @@ fn floor_f32(x: f32) -> f32 {
     } else {
         t
     }
+}
+
+/// The six Lanczos weights with the last replaced by 1 less the sum of the first five in the gather's order
+/// (`numeric::summing_to_one` for six taps): a constant 1 is then resampled to exactly 1. The last tap is
+/// at least 2 px away, so its weight is small and the subtraction exact.
+#[inline(always)]
+fn complete_to_one(w: &mut [f32; 6]) {
+    w[5] = 1.0 - w[..5].iter().fold(0.0, |sum, v| sum + v);
 }
 
 /// Σ_j wy[j] Σ_i wx[i] p(x0 + i, y0 + j) over N × N taps: straight slices inside the image, clamped indices

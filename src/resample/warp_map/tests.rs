@@ -361,6 +361,37 @@ fn apply_divides_by_t_and_alpha_is_the_mean_trust_weight_times_the_photos() {
 }
 
 #[test]
+fn a_fully_trusted_pixel_of_an_opaque_photo_has_alpha_exactly_one() {
+    // The f32 weights' own sum missed 1 by a few ulps on a third of the README view's pixels, so a float
+    // output's trusted alpha read 0.99999964–0.99999994; the last weight now completes the sum to 1.
+    let model = readme_model();
+    let view = forward(60.0, 96, 72);
+    let photo = textured(640, 480);
+    let pixels = 96 * 72;
+    for interpolation in [Interpolation::Bicubic, Interpolation::Lanczos3, Interpolation::Bilinear] {
+        let f64_map = WarpMap::build(&model, &view, (640, 480), &MapConfig { interpolation, ..f64_taps() });
+        let trusted: Vec<usize> = (0..pixels)
+            .filter(|&i| {
+                let t = taps_of(&f64_map, i);
+                t.len() == usize::from(f64_map.subsamples[i]) && t.iter().all(|t| t.weight == 1.0)
+            })
+            .collect();
+        assert!(trusted.len() > pixels / 2, "{interpolation:?}: {} trusted", trusted.len());
+        for precision in [Precision::F64, Precision::F32] {
+            let config = MapConfig { interpolation, precision, ..MapConfig::default() };
+            let out = WarpMap::build(&model, &view, (640, 480), &config).apply(&photo).unwrap();
+            let short: Vec<f32> = trusted.iter().map(|&i| out.pixels[i][3]).filter(|&a| a != 1.0).collect();
+            assert!(
+                short.is_empty(),
+                "{interpolation:?} {precision:?}: {} below 1, e.g. {:?}",
+                short.len(),
+                short.first()
+            );
+        }
+    }
+}
+
+#[test]
 fn footprints_come_from_central_differences_or_one_side() {
     let c = Some(DVec2::new(10.0, 10.0));
     let fp =
