@@ -409,6 +409,20 @@ fn fails_when_the_report_would_overwrite_the_photo_or_an_image() {
     // The images' folder is no report file (it failed only when writing, after all the work).
     fails_with(&with_sample(&["--view", "0,0", "-o", "fmt", "--json", "fmt"]), &["--json", "fmt", "is a folder"]);
     fails_with(&with_sample(&["--view", "0,0", "-o", "fmt", "--json", "./fmt/"]), &["--json", "is a folder"]);
+    // Spelt through a folder that does not exist (it overwrote the photo: the check resolved nothing).
+    fails_with(&with_sample(&["--view", "0,0", "-o", "nope/../p.png"]), &["--out", "nope/../p.png", "input photo"]);
+    fails_with(&with_sample(&["--view", "0,0", "-o", "v.png", "--json", "a/b/../../p.png"]), &["--json", "input photo"]);
+}
+
+#[test]
+fn an_image_whose_file_is_an_existing_folder_is_refused_before_any_work() {
+    let dir = TempDir::new().unwrap();
+    std::fs::create_dir_all(dir.path().join("out/grid_3x3.png")).unwrap();
+    let out = bin(dir.path()).arg(sample()).args(SAMPLE_ARGS).args(["--grid", "3x3", "-o", "out"]).output().unwrap();
+    let err = stderr(&out);
+    assert!(!out.status.success() && err.contains("--out") && err.contains("is a folder"), "{err}");
+    assert!(!err.contains("wrote"), "{err}");
+    assert!(files_in(dir.path()).is_empty() && dir.path().join("out/grid_3x3.png").is_dir(), "wrote something");
 }
 
 /// The forward view as linear floats, for the options in `extra`.

@@ -116,13 +116,20 @@ fn the_effects_report_the_depth_image_and_a_planar_scene() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("--depth") && err.lines().count() == 1, "{err}");
     let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr", "--depth", "r.exr"]).output().unwrap();
-    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("must differ"));
-    // The same file spelt another way is the same file: the scene is not overwritten by the truth.
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("also the --out output"));
+    // The same file spelt another way is the same file: the scene is not overwritten by the truth, even
+    // through a folder that does not exist.
     let scene = std::fs::read(dir.path().join("s.toml")).unwrap();
-    for (flag, path) in [("--truth", "./s.toml"), ("--depth", "./r.exr")] {
+    for (flag, path, says) in [
+        ("--truth", "./s.toml", "scene file"),
+        ("--truth", "zz9/../s.toml", "scene file"),
+        ("--depth", "./r.exr", "also the --out output"),
+        ("--depth", "q7/../r.exr", "also the --out output"),
+    ] {
         let args = ["render", "s.toml", "-o", "r.exr", flag, path];
         let out = bin(dir.path()).args(args).output().unwrap();
-        assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("must differ"), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(flag) && err.contains(says), "{args:?}: {err}");
     }
     assert_eq!(std::fs::read(dir.path().join("s.toml")).unwrap(), scene);
 }
@@ -174,7 +181,7 @@ fn a_background_photo_is_composited_around_the_drops() {
     let background = std::fs::read(dir.path().join("bg.exr")).unwrap();
     let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/courtyard.exr");
     let map = map.display().to_string();
-    for args in [["-o", "bg.exr"], ["-o", "./bg.exr"], ["--depth", "bg.exr"], ["--depth", map.as_str()]] {
+    for args in [["-o", "bg.exr"], ["-o", "./bg.exr"], ["-o", "sub/../bg.exr"], ["--depth", "bg.exr"], ["--depth", map.as_str()]] {
         let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr"]).args(args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && err.contains("which the scene reads") && err.lines().count() == 1, "{err}");

@@ -48,13 +48,23 @@ fn a_baseline_sweep_writes_a_row_per_value_and_the_plots_and_the_uncertainty_fal
 
 #[test]
 fn an_unknown_parameter_or_a_drop_pushed_out_of_the_photo_is_refused_before_anything_is_written() {
-    for (sweep, needle) in [("focal=1,2", "--sweep"), ("baseline=20,90", "out of the photo"), ("baseline", "NAME=")] {
+    let sweeps: [&[&str]; 5] = [
+        &["--sweep", "focal=1,2"],
+        &["--sweep", "baseline=20,90"],
+        &["--sweep", "baseline"],
+        // A plane in front of the drops has no truth to measure against (it printed "inf" and exited 0).
+        &["--sweep", "scene_depth=10"],
+        // The second sweep's plots would overwrite the first's.
+        &["--sweep", "baseline=30", "--sweep", "baseline=40"],
+    ];
+    let needles = ["--sweep", "out of the photo", "NAME=", "not beyond the drops", "swept twice"];
+    for (sweep, needle) in sweeps.into_iter().zip(needles) {
         let dir = TempDir::new().unwrap();
         let out = dir.path().join("exp");
-        let r = run(&out, &["--sweep", sweep]);
-        assert_eq!(r.status.code(), Some(2), "{sweep}");
+        let r = run(&out, sweep);
+        assert_eq!(r.status.code(), Some(2), "{sweep:?}");
         let err = String::from_utf8_lossy(&r.stderr);
-        assert!(err.contains(needle), "{sweep}: {err}");
-        assert!(!out.exists(), "{sweep}: wrote something");
+        assert!(err.contains(needle), "{sweep:?}: {err}");
+        assert!(!out.exists(), "{sweep:?}: wrote something");
     }
 }

@@ -18,7 +18,7 @@ use crate::io::{
     encode_image_counted, sync_files, write_file_atomically_deferred, AlphaCounts, BitDepth, Compression, OutputFormat,
 };
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 
 /// One file to write: where, and its whole content.
 #[derive(Clone, Debug)]
@@ -242,9 +242,18 @@ pub fn check_outputs(photo: &Path, outputs: &[(&str, &Path)]) -> Result<()> {
         if let Some((other, _)) = outputs[..i].iter().find(|(_, p)| same_path(p, path)) {
             return Err(Error::invalid(*flag, path.display(), format!("is also the {other} output")));
         }
-        check_parents(flag, path)?;
+        check_file(flag, path)?;
     }
     Ok(())
+}
+
+/// Checks, before anything is computed, that a file can be written at `path`: it is not an existing folder
+/// and the folders above it exist or can be created. `flag` names the option.
+pub fn check_file(flag: &str, path: &Path) -> Result<()> {
+    if path.is_dir() {
+        return Err(Error::invalid(flag, path.display(), "is a folder (this output is a file)"));
+    }
+    check_parents(flag, path)
 }
 
 /// Checks, before anything is computed, that `path` can be a folder or have one created for it: it is not an
@@ -269,17 +278,29 @@ pub fn check_parents(flag: &str, path: &Path) -> Result<()> {
     }
 }
 
-/// Whether two paths, existing or not, name the same place (compared through their canonical folders).
+/// Whether two paths, existing or not, name the same place: each resolved through its deepest existing
+/// ancestor ([`resolved`]), so `missing/../photo.png` is `photo.png`.
 #[must_use]
 pub fn same_path(a: &Path, b: &Path) -> bool {
-    let canonical = |p: &Path| -> Option<PathBuf> {
-        if let Ok(c) = p.canonicalize() {
-            return Some(c);
+    a == b || matches!((resolved(a), resolved(b)), (Some(x), Some(y)) if x == y)
+}
+
+/// The place `path` names, existing or not: its deepest existing ancestor made canonical (symbolic links
+/// followed), then the missing rest resolved as the folders the writer would create (`..` leaves a folder,
+/// `.` stays). `None` only when no ancestor can be resolved (no current folder).
+fn resolved(path: &Path) -> Option<PathBuf> {
+    let absolute = if path.is_absolute() { path.to_path_buf() } else { std::env::current_dir().ok()?.join(path) };
+    let (existing, mut place) = absolute.ancestors().find_map(|a| Some((a, a.canonicalize().ok()?)))?;
+    for part in absolute.strip_prefix(existing).ok()?.components() {
+        match part {
+            Component::ParentDir => {
+                place.pop();
+            }
+            Component::Normal(name) => place.push(name),
+            _ => {}
         }
-        let dir = p.parent().map(|d| if d.as_os_str().is_empty() { Path::new(".") } else { d })?;
-        Some(dir.canonicalize().ok()?.join(p.file_name()?))
-    };
-    a == b || matches!((canonical(a), canonical(b)), (Some(x), Some(y)) if x == y)
+    }
+    Some(place)
 }
 
 #[cfg(test)]
@@ -341,6 +362,23 @@ mod tests {
             assert!(results.iter().all(Result::is_ok), "round {round}: {:?}", results);
             assert_eq!(std::fs::read_dir(root.join("v")).unwrap().count(), 8);
         }
+    }
+
+    #[test]
+    fn paths_through_missing_folders_and_dot_dot_name_the_file_they_reach() {
+        let dir = tempfile::TempDir::new().unwrap();
+        let photo = dir.path().join("photo.png");
+        std::fs::write(&photo, b"x").unwrap();
+        std::fs::create_dir(dir.path().join("sub")).unwrap();
+        for alias in ["missing/../photo.png", "a/b/../../photo.png", "sub/../photo.png", "./missing/./../photo.png"] {
+            assert!(same_path(&dir.path().join(alias), &photo), "{alias}");
+            assert!(check_outputs(&photo, &[("--out", &dir.path().join(alias))]).is_err(), "{alias}");
+        }
+        for other in ["missing/photo.png", "sub/photo.png", "missing/../../photo.png", "photo.png/.."] {
+            assert!(!same_path(&dir.path().join(other), &photo), "{other}");
+        }
+        let err = check_file("--json", dir.path().join("sub").as_path()).unwrap_err().to_string();
+        assert!(err.contains("--json") && err.contains("is a folder"), "{err}");
     }
 
     #[test]

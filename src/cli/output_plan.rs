@@ -5,7 +5,7 @@
 //! `frames-undistort/view_yaw0_pitch0/frame_0001.png`, so that each folder is itself a frame sequence (what a
 //! video tool reads back); OUT defaults to `<name of the first frame's folder>-undistort`.
 
-use super::output::{check_folder, check_parents, same_path};
+use super::output::{check_file, check_folder, same_path};
 use crate::error::{Error, Result};
 use crate::io::{BitDepth, OutputFormat};
 use std::collections::{HashMap, HashSet};
@@ -68,6 +68,7 @@ impl OutputPlan {
             if photo.exists() && same_path(&f.path, photo) {
                 return Err(Error::invalid("--out", f.path.display(), "would overwrite the input photo"));
             }
+            check_file("--out", &f.path)?;
         }
         Ok(Self { files, depth })
     }
@@ -84,7 +85,7 @@ impl OutputPlan {
         if json.is_dir() || self.files.iter().any(|f| f.path.parent().is_some_and(|p| same_path(p, json))) {
             return Err(Error::invalid("--json", json.display(), "is a folder (the report is a file)"));
         }
-        check_parents("--json", json)
+        check_file("--json", json)
     }
 
     /// The files, in the order the images were asked for.
@@ -126,7 +127,7 @@ fn single_file(path: &Path, count: usize) -> Result<TargetFile> {
             format!("names one file but {count} images are asked for; give a folder"),
         ));
     }
-    check_parents("--out", path)?;
+    check_file("--out", path)?;
     let format =
         OutputFormat::from_path(path).map_err(|_| Error::invalid("--out", path.display(), "unsupported extension"))?;
     Ok(TargetFile { path: path.to_path_buf(), format })

@@ -5,7 +5,7 @@
 //! and accuracy tests are built on: the camera, and per drop its circle fitted to the exact silhouette (in the
 //! photo's pixel convention), centre, radius and index.
 
-use super::output::{check_parents, same_path, write_all_or_nothing, Coverage, EncodedImage, PendingFile};
+use super::output::{check_file, same_path, write_all_or_nothing, Coverage, EncodedImage, PendingFile};
 use super::progress::Progress;
 use crate::camera::Intrinsics;
 use crate::drop::DropFrame;
@@ -19,7 +19,7 @@ use crate::render::RenderConfig;
 use crate::scene::{load_scene, DropSource, RenderPlan, Scene, SceneDrop};
 use clap::Args;
 use serde::Serialize;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Render drops in front of an environment from a scene file (see examples/scenes/).
 #[derive(Debug, Args)]
@@ -58,6 +58,14 @@ pub struct RenderArgs {
     pub threads: Option<usize>,
 }
 
+/// The files a render writes, each with the flag that names it.
+fn outputs(args: &RenderArgs) -> Vec<(&'static str, &Path)> {
+    let mut files = vec![("--out", args.out.as_path())];
+    files.extend(args.truth.as_deref().map(|p| ("--truth", p)));
+    files.extend(args.depth.as_deref().map(|p| ("--depth", p)));
+    files
+}
+
 /// The output paths, checked before anything is rendered: formats by extension, all distinct.
 fn validate(args: &RenderArgs) -> Result<OutputFormat> {
     let format = OutputFormat::from_path(&args.out)?;
@@ -66,18 +74,15 @@ fn validate(args: &RenderArgs) -> Result<OutputFormat> {
             return Err(Error::invalid("--depth", depth.display(), "must be an .exr file (depth is linear float)"));
         }
     }
-    let outputs: Vec<&PathBuf> = std::iter::once(&args.out).chain(&args.truth).chain(&args.depth).collect();
-    for (i, a) in outputs.iter().enumerate() {
-        if same_path(a, &args.scene) || outputs[..i].iter().any(|b| same_path(a, b)) {
-            return Err(Error::invalid(
-                "--out/--truth/--depth",
-                a.display(),
-                "must differ from each other and from the scene",
-            ));
+    let outputs = outputs(args);
+    for (i, &(flag, a)) in outputs.iter().enumerate() {
+        if same_path(a, &args.scene) {
+            return Err(Error::invalid(flag, a.display(), "would overwrite the scene file"));
         }
-    }
-    for path in &outputs {
-        check_parents("--out/--truth/--depth", path)?;
+        if let Some((other, _)) = outputs[..i].iter().find(|(_, b)| same_path(a, b)) {
+            return Err(Error::invalid(flag, a.display(), format!("is also the {other} output")));
+        }
+        check_file(flag, a)?;
     }
     Ok(format)
 }
@@ -85,11 +90,10 @@ fn validate(args: &RenderArgs) -> Result<OutputFormat> {
 /// No output may be a file the scene reads (its background, maps, plane images, profiles): checked once the
 /// scene is loaded, before anything is rendered or written.
 fn check_not_read(args: &RenderArgs, scene: &Scene) -> Result<()> {
-    let outputs = std::iter::once(&args.out).chain(&args.truth).chain(&args.depth);
-    for out in outputs {
+    for (flag, out) in outputs(args) {
         if let Some(input) = scene.inputs.iter().find(|input| same_path(out, input)) {
             return Err(Error::invalid(
-                "--out/--truth/--depth",
+                flag,
                 out.display(),
                 format!("would overwrite '{}', which the scene reads", input.display()),
             ));

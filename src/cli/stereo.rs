@@ -250,9 +250,10 @@ fn print_summary(args: &StereoArgs, result: &StereoResult, images: &[EncodedImag
     for image in images {
         eprintln!("{}", image.wrote_line());
     }
+    let unit = if metric { "mm" } else { "drop radii" };
     eprintln!(
-        "stereo: {} points ({} from corners), baseline {:.3} mm, median residual {:.2e} rad, median predicted \
-         uncertainty {:.3} mm; wrote {}",
+        "stereo: {} points ({} from corners), baseline {:.3} {unit}, median residual {:.2e} rad, median \
+         predicted uncertainty {:.3} {unit}; wrote {}",
         result.points.len(),
         result.points.iter().filter(|p| p.sparse).count(),
         result.pair.baseline_mm,

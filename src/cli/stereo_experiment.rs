@@ -69,6 +69,15 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     check_folder("--out", &args.out)?;
     let scene = load_scene(&args.scene)?;
     let config = StereoConfig { match_precision_px: args.match_precision_px, ..StereoConfig::default() };
+    for (i, s) in args.sweep.iter().enumerate() {
+        if args.sweep[..i].iter().any(|o| o.parameter == s.parameter) {
+            return Err(Error::invalid(
+                "--sweep",
+                s.parameter.name(),
+                "is swept twice; give all its values in one --sweep (their plots would overwrite each other)",
+            ));
+        }
+    }
     let mut plans = Vec::new();
     for s in &args.sweep {
         for &v in &s.values {
@@ -85,13 +94,13 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         let trial = run_trial(s, noise, &config)?;
         progress.inc(1);
         progress.println(&format!(
-            "{} = {value}: {} points, coverage {:.1} %, depth error median {:.2} mm, p90 {:.2} mm, predicted {:.2} mm",
+            "{} = {value}: {} points, coverage {:.1} %, depth error median {} mm, p90 {} mm, predicted {} mm",
             parameter.map_or("scene", |p| p.name()),
             trial.points,
             100.0 * trial.coverage,
-            trial.median_error_mm,
-            trial.p90_error_mm,
-            trial.median_predicted_mm
+            shown(trial.median_error_mm, 2),
+            shown(trial.p90_error_mm, 2),
+            shown(trial.median_predicted_mm, 2)
         ));
         rows.push((*parameter, *value, trial));
     }
@@ -107,6 +116,16 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     Ok(())
 }
 
+/// `v` to `digits` decimals, or "n/a" (a trial without points has no error).
+fn shown(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "n/a".to_owned(), |v| format!("{v:.digits$}"))
+}
+
+/// `v` as a CSV cell: 4 decimals, or empty.
+fn cell(v: Option<f64>) -> String {
+    v.map_or_else(String::new, |v| format!("{v:.4}"))
+}
+
 /// Every trial as a CSV row.
 fn csv(rows: &[Row]) -> String {
     let mut csv = String::from(
@@ -116,7 +135,7 @@ fn csv(rows: &[Row]) -> String {
     for (p, v, t) in rows {
         let _ = writeln!(
             csv,
-            "{},{v},{:.4},{:.3},{:.3},{:.3},{},{},{:.4},{:.4},{:.4},{:.4}",
+            "{},{v},{:.4},{:.3},{:.3},{:.3},{},{},{:.4},{},{},{}",
             p.map_or("scene", |p| p.name()),
             t.baseline_mm,
             t.drop_radius_px,
@@ -125,9 +144,9 @@ fn csv(rows: &[Row]) -> String {
             t.noise,
             t.points,
             t.coverage,
-            t.median_error_mm,
-            t.p90_error_mm,
-            t.median_predicted_mm
+            cell(t.median_error_mm),
+            cell(t.p90_error_mm),
+            cell(t.median_predicted_mm)
         );
     }
     csv
@@ -135,8 +154,8 @@ fn csv(rows: &[Row]) -> String {
 
 /// The two plots of one sweep, encoded: the depth error (median, p90, predicted) and the coverage.
 fn plots(args: &ExperimentArgs, parameter: Parameter, rows: &[Row]) -> Result<[PendingFile; 2]> {
-    let of = |f: &dyn Fn(&Trial) -> f64| -> Vec<(f64, f64)> {
-        rows.iter().filter(|r| r.0 == Some(parameter)).map(|r| (r.1, f(&r.2))).collect()
+    let of = |f: &dyn Fn(&Trial) -> Option<f64>| -> Vec<(f64, f64)> {
+        rows.iter().filter(|r| r.0 == Some(parameter)).filter_map(|r| Some((r.1, f(&r.2)?))).collect()
     };
     let errors = [
         Series { name: "median |error|".into(), points: of(&|t| t.median_error_mm), ..Series::default() },
@@ -156,7 +175,7 @@ fn plots(args: &ExperimentArgs, parameter: Parameter, rows: &[Row]) -> Result<[P
         ..Chart::default()
     };
     let error_png = encode_png(&chart, &errors)?;
-    let coverage = [Series { name: String::new(), points: of(&|t| 100.0 * t.coverage), ..Series::default() }];
+    let coverage = [Series { name: String::new(), points: of(&|t| Some(100.0 * t.coverage)), ..Series::default() }];
     let chart = Chart {
         title: format!("Two-drop stereo: coverage against {}", parameter.name()),
         x: Axis { label: parameter.label().into(), ..Axis::default() },

@@ -95,12 +95,12 @@ pub struct Trial {
     pub points: usize,
     /// Share of the left rectified view with a point whose truth is known.
     pub coverage: f64,
-    /// Median |z − z_true|, mm.
-    pub median_error_mm: f64,
-    /// 90th percentile of |z − z_true|, mm.
-    pub p90_error_mm: f64,
-    /// Median predicted uncertainty, mm.
-    pub median_predicted_mm: f64,
+    /// Median |z − z_true|, mm (none without points).
+    pub median_error_mm: Option<f64>,
+    /// 90th percentile of |z − z_true|, mm (none without points).
+    pub p90_error_mm: Option<f64>,
+    /// Median predicted uncertainty, mm (none without points).
+    pub median_predicted_mm: Option<f64>,
 }
 
 /// The scene with `parameter` set to `value` (noise is applied to the photo, not the scene).
@@ -146,6 +146,16 @@ pub fn vary(scene: &Scene, parameter: Parameter, value: f64) -> Result<Scene> {
             };
             for p in &mut s.world.planes {
                 p.center.z += value - first;
+            }
+            let nearest = s.world.planes.iter().map(|p| p.center.z).fold(f64::INFINITY, f64::min);
+            let farthest_drop =
+                s.drops.iter().map(|d| d.drop.spec.sphere.center.z + d.drop.spec.sphere.radius).fold(0.0, f64::max);
+            if nearest <= farthest_drop {
+                return Err(Error::invalid(
+                    "--sweep scene_depth",
+                    value,
+                    format!("puts a plane at z {nearest:.1} mm, not beyond the drops (which reach z {farthest_drop:.1} mm)"),
+                ));
             }
         }
         Parameter::Noise => {}
@@ -237,9 +247,9 @@ pub fn run_trial(scene: &Scene, noise: f64, config: &StereoConfig) -> Result<Tri
         noise,
         points: errors.len(),
         coverage: covered.len() as f64 / f64::from(view.width * view.height),
-        median_error_mm: median(errors.iter().copied()).unwrap_or(f64::INFINITY),
-        p90_error_mm: percentile(errors.iter().copied(), 0.9).unwrap_or(f64::INFINITY),
-        median_predicted_mm: median(predicted).unwrap_or(f64::INFINITY),
+        median_error_mm: median(errors.iter().copied()),
+        p90_error_mm: percentile(errors.iter().copied(), 0.9),
+        median_predicted_mm: median(predicted),
     })
 }
 

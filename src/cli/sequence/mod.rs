@@ -181,7 +181,7 @@ fn check_report_path(args: &UndistortArgs, frames: &[PathBuf]) -> Result<()> {
     if frames.iter().any(|f| f.exists() && super::output::same_path(json, f)) {
         return Err(Error::invalid("--json", json.display(), "would overwrite an input frame"));
     }
-    super::output::check_parents("--json", json)
+    super::output::check_file("--json", json)
 }
 
 fn sequence_report(
