@@ -411,7 +411,10 @@ fn fails_when_the_report_would_overwrite_the_photo_or_an_image() {
     fails_with(&with_sample(&["--view", "0,0", "-o", "fmt", "--json", "./fmt/"]), &["--json", "is a folder"]);
     // Spelt through a folder that does not exist (it overwrote the photo: the check resolved nothing).
     fails_with(&with_sample(&["--view", "0,0", "-o", "nope/../p.png"]), &["--out", "nope/../p.png", "input photo"]);
-    fails_with(&with_sample(&["--view", "0,0", "-o", "v.png", "--json", "a/b/../../p.png"]), &["--json", "input photo"]);
+    fails_with(
+        &with_sample(&["--view", "0,0", "-o", "v.png", "--json", "a/b/../../p.png"]),
+        &["--json", "input photo"],
+    );
 }
 
 #[test]

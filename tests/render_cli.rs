@@ -181,7 +181,13 @@ fn a_background_photo_is_composited_around_the_drops() {
     let background = std::fs::read(dir.path().join("bg.exr")).unwrap();
     let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/courtyard.exr");
     let map = map.display().to_string();
-    for args in [["-o", "bg.exr"], ["-o", "./bg.exr"], ["-o", "sub/../bg.exr"], ["--depth", "bg.exr"], ["--depth", map.as_str()]] {
+    for args in [
+        ["-o", "bg.exr"],
+        ["-o", "./bg.exr"],
+        ["-o", "sub/../bg.exr"],
+        ["--depth", "bg.exr"],
+        ["--depth", map.as_str()],
+    ] {
         let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr"]).args(args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && err.contains("which the scene reads") && err.lines().count() == 1, "{err}");

@@ -39,6 +39,9 @@ _ImageArray = Union[npt.NDArray[np.float32], npt.NDArray[np.uint8], npt.NDArray[
 _Image = npt.NDArray[np.float32]
 _Size = Tuple[int, int]
 _Point = Tuple[float, float]
+# Arguments take any two numbers: a tuple, a list or a NumPy array (values returned are tuples).
+_PointLike = Union[_Point, Sequence[float], npt.NDArray[np.floating]]
+_SizeLike = Union[_Size, Sequence[int], npt.NDArray[np.integer]]
 _Interp = Literal["nearest", "bilinear", "bicubic", "lanczos3"]
 _Transmittance = Literal["exact", "scalar"]
 _Taps = Literal["f32", "f64"]
@@ -82,14 +85,14 @@ class Drop:
 
     def __new__(
         cls,
-        center: _Point,
+        center: _PointLike,
         radius: float,
         focal_px: Optional[float] = None,
-        principal: Optional[_Point] = None,
+        principal: Optional[_PointLike] = None,
         ior: float = 1.333,
         *,
         model: Optional[Literal["perspective", "ortho"]] = None,
-        photo_size: Optional[_Size] = None,
+        photo_size: Optional[_SizeLike] = None,
         shape: Optional[str] = None,
         drop_axis: Optional[Tuple[float, float, float]] = None,
         drop_radius_mm: Optional[float] = None,
@@ -143,7 +146,7 @@ class Drop:
         pitch: float = 0.0,
         roll: float = 0.0,
         fov: float = 60.0,
-        size: Optional[_Size] = None,
+        size: Optional[_SizeLike] = None,
         interp: _Interp = "bicubic",
         supersample: int = 1,
         radiometric: bool = True,
@@ -164,7 +167,7 @@ class Drop:
         self,
         photo: _ImageArray,
         kind: _PanoramaKind = "equirect",
-        size: Optional[_Size] = None,
+        size: Optional[_SizeLike] = None,
         interp: _Interp = "bicubic",
         supersample: int = 1,
         radiometric: bool = True,
@@ -181,8 +184,8 @@ class Drop:
         pitch: float = 0.0,
         roll: float = 0.0,
         fov: float = 60.0,
-        size: Optional[_Size] = None,
-        photo_size: Optional[_Size] = None,
+        size: Optional[_SizeLike] = None,
+        photo_size: Optional[_SizeLike] = None,
         panorama: Optional[_PanoramaKind] = None,
         interp: _Interp = "bicubic",
         supersample: int = 1,
@@ -258,11 +261,11 @@ def stereo(
 
 def refine(
     photo: _ImageArray,
-    center: _Point,
+    center: _PointLike,
     radius: float,
     *,
     focal_px: Optional[float] = None,
-    principal: Optional[_Point] = None,
+    principal: Optional[_PointLike] = None,
     ior: float = 1.333,
 ) -> Dict[str, Any]:
     """The drop's circle refined from a rough one (centre and radius within about 10 % of the radius), as
@@ -279,7 +282,7 @@ def detect(
     max_radius: Optional[float] = None,
     max_drops: Optional[int] = None,
     focal_px: Optional[float] = None,
-    principal: Optional[_Point] = None,
+    principal: Optional[_PointLike] = None,
     ior: float = 1.333,
     full: bool = False,
 ) -> List[Dict[str, Any]]:

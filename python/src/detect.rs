@@ -2,6 +2,7 @@
 //! line's `drop-undistort refine --json` and `detect --json` report them (the same dicts).
 
 use crate::arrays::borrow_photo;
+use crate::drop::point_arg;
 use crate::errors::{invalid, to_py};
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::cli::detect::detection_report;
@@ -9,18 +10,17 @@ use drop_undistort::cli::refine::report;
 use drop_undistort::detect::{DetectConfig, RefineConfig};
 use drop_undistort::drop::DropCircle;
 use drop_undistort::optics::material::validate_ior;
-use glam::DVec2;
 use pyo3::prelude::*;
 
 /// The refinement's camera and index: the camera from `focal_px` (and `principal`, else the photo's centre).
 fn refine_config(
     size: (u32, u32),
     focal_px: Option<f64>,
-    principal: Option<(f64, f64)>,
+    principal: Option<&Bound<'_, PyAny>>,
     ior: f64,
 ) -> PyResult<RefineConfig> {
     validate_ior(ior).map_err(|_| invalid("ior", ior, "must be a finite number greater than 1"))?;
-    let principal = principal.map(|(x, y)| DVec2::new(x, y));
+    let principal = principal.map(|p| point_arg("principal", p)).transpose()?;
     let camera = match (focal_px, principal) {
         (Some(f), _) => Some(Intrinsics::from_focal_px(f, size.0, size.1, principal).map_err(to_py)?),
         (None, Some(p)) => return Err(invalid("principal", format!("({}, {})", p.x, p.y), "needs focal_px")),
@@ -37,19 +37,16 @@ fn refine_config(
 pub fn refine<'py>(
     py: Python<'py>,
     photo: &Bound<'py, PyAny>,
-    center: (f64, f64),
+    center: &Bound<'py, PyAny>,
     radius: f64,
     focal_px: Option<f64>,
-    principal: Option<(f64, f64)>,
+    principal: Option<&Bound<'py, PyAny>>,
     ior: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let center = point_arg("center", center)?;
     let photo = borrow_photo("photo", photo)?;
     let config = refine_config(photo.size, focal_px, principal, ior)?;
-    if !(center.0.is_finite() && center.1.is_finite()) {
-        return Err(invalid("center", format!("({}, {})", center.0, center.1), "must be finite"));
-    }
-    let rough = DropCircle::new(DVec2::new(center.0, center.1), radius)
-        .map_err(|e| invalid("radius", radius, e.to_string()))?;
+    let rough = DropCircle::new(center, radius).map_err(|e| invalid("radius", radius, e.to_string()))?;
     let image = photo.to_linear(py)?;
     let text = py
         .detach(|| {
@@ -74,7 +71,7 @@ pub fn detect<'py>(
     max_radius: Option<f64>,
     max_drops: Option<usize>,
     focal_px: Option<f64>,
-    principal: Option<(f64, f64)>,
+    principal: Option<&Bound<'py, PyAny>>,
     ior: f64,
     full: bool,
 ) -> PyResult<Bound<'py, PyAny>> {

@@ -9,7 +9,7 @@
 
 use crate::arrays::{borrow_photo, image_to_py};
 use crate::errors::{invalid, to_py, warn_all};
-use crate::options::{map_config, shape_spec, size_arg, ShapeSpec, ViewSpec};
+use crate::options::{map_config, number_pair, shape_spec, size_arg, ShapeSpec, ViewSpec};
 use crate::warp::WarpMap;
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::cli::shape_args::{OutlineMeasurement, ShapeFlag};
@@ -40,10 +40,9 @@ pub struct PyDrop {
 /// A shaped drop's model and the photo size it was built for.
 type KeptModel = (Option<(u32, u32)>, DropModel);
 
-/// A point argument `(x, y)` of finite pixels.
-fn point_arg(name: &str, value: &Bound<'_, PyAny>) -> PyResult<DVec2> {
-    let shown = || value.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into());
-    let (x, y) = value.extract::<(f64, f64)>().map_err(|_| invalid(name, shown(), "must be (x, y) in photo pixels"))?;
+/// A point argument `(x, y)` of finite pixels (a tuple, a list or an array).
+pub fn point_arg(name: &str, value: &Bound<'_, PyAny>) -> PyResult<DVec2> {
+    let (x, y) = number_pair(name, value, "must be (x, y) in photo pixels")?;
     if !(x.is_finite() && y.is_finite()) {
         return Err(invalid(name, format!("{x},{y}"), "must be finite"));
     }
@@ -412,6 +411,19 @@ impl PyDrop {
     /// The photo's camera (perspective model only).
     pub fn camera(&self, photo_size: Option<(u32, u32)>) -> PyResult<Intrinsics> {
         let focal = self.focal_px.ok_or_else(|| invalid("focal_px", "None", "the camera's focal length is needed"))?;
+        if let (None, Some(given), Some(photo)) = (self.principal, self.photo_size, photo_size) {
+            if given != photo {
+                return Err(invalid(
+                    "photo",
+                    format!("{}x{}", photo.0, photo.1),
+                    format!(
+                        "is not the {}x{} photo_size the Drop was made for (its principal point is that photo's \
+                         centre); give principal=(cx, cy) to use one drop with photos of several sizes",
+                        given.0, given.1
+                    ),
+                ));
+            }
+        }
         let (w, h) =
             match (self.principal, photo_size.or(self.photo_size)) {
                 (Some(_), size) => size.unwrap_or((1, 1)),
@@ -423,6 +435,18 @@ impl PyDrop {
                 )),
             };
         Intrinsics::from_focal_px(focal, w, h, self.principal).map_err(to_py)
+    }
+
+    /// Refuses a shaped drop where `function` handles spheres only (`stereo`, `project`).
+    pub fn require_sphere(&self, function: &str) -> PyResult<()> {
+        match self.shape.name() {
+            None => Ok(()),
+            Some(name) => Err(invalid(
+                "shape",
+                name,
+                format!("{function}() takes spherical drops only (the command line's `stereo --shape` takes shapes)"),
+            )),
+        }
     }
 
     /// The drop's circle.

@@ -44,18 +44,40 @@ pub fn map_config(
     Ok(MapConfig { interpolation, supersample, max_supersample: supersample.max(8), correction, precision })
 }
 
-/// A `(width, height)` pair of whole pixels (the argument `name`), within the CLI's size limits.
+/// The two items of `value` (a tuple, a list, a NumPy array: anything iterable with exactly two items),
+/// each read by `item`; `None` for anything else.
+pub fn two<T>(value: &Bound<'_, PyAny>, item: impl Fn(&Bound<'_, PyAny>) -> Option<T>) -> Option<(T, T)> {
+    if value.is_instance_of::<pyo3::types::PyString>() {
+        return None;
+    }
+    let mut items = value.try_iter().ok()?;
+    let first = item(&items.next()?.ok()?)?;
+    let second = item(&items.next()?.ok()?)?;
+    items.next().is_none().then_some((first, second))
+}
+
+/// An `(x, y)` pair of numbers (the argument `name`; a tuple, list or array), unchecked for finiteness.
+pub fn number_pair(name: &str, value: &Bound<'_, PyAny>, what: &str) -> PyResult<(f64, f64)> {
+    let shown = || value.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into());
+    two(value, |v| v.extract::<f64>().ok()).ok_or_else(|| invalid(name, shown(), what))
+}
+
+/// A `(width, height)` pair of whole pixels (the argument `name`; a tuple, list or array), within the CLI's
+/// size limits.
 pub fn size_arg(name: &str, value: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
     let shown = || value.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into());
-    let (w, h) = value
-        .extract::<(i64, i64)>()
-        .map_err(|_| invalid(name, shown(), "must be (width, height), two whole numbers of pixels"))?;
-    let (Ok(w), Ok(h)) = (u32::try_from(w), u32::try_from(h)) else {
-        return Err(invalid(name, format!("{w}x{h}"), "must be at least 1x1"));
-    };
-    if w == 0 || h == 0 {
+    let (w, h) = two(value, |v| v.extract::<i64>().ok())
+        .ok_or_else(|| invalid(name, shown(), "must be (width, height), two whole numbers of pixels"))?;
+    if w < 1 || h < 1 {
         return Err(invalid(name, format!("{w}x{h}"), "must be at least 1x1"));
     }
+    let (Ok(w), Ok(h)) = (u32::try_from(w), u32::try_from(h)) else {
+        return Err(invalid(
+            name,
+            format!("{w}x{h}"),
+            format!("exceeds the limit of {MAX_SIDE} px per side and {MAX_PIXELS} px in all"),
+        ));
+    };
     if w > MAX_SIDE || h > MAX_SIDE || u64::from(w) * u64::from(h) > MAX_PIXELS {
         return Err(invalid(
             name,

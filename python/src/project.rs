@@ -48,6 +48,7 @@ pub fn project<'py>(
     if let Some(i) = points.rows().into_iter().position(|p| !p.iter().all(|v| v.is_finite())) {
         return Err(invalid("points_mm", format!("row {i}"), "must be finite"));
     }
+    drop.require_sphere("project")?;
     let scale = drop_scale(drop_radius_mm, drop_distance_mm)?;
     let camera = drop.camera(None)?;
     let placed = place_drop(&drop.circle(), &camera, scale).map_err(to_py)?;

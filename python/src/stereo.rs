@@ -26,6 +26,8 @@ pub fn stereo<'py>(
     let [a, b] = drops.as_slice() else {
         return Err(invalid("drops", drops.len(), "stereo needs exactly two drops"));
     };
+    a.require_sphere("stereo")?;
+    b.require_sphere("stereo")?;
     if a.camera_given() != b.camera_given() || a.refractive_index() != b.refractive_index() {
         return Err(invalid("drops", "two drops", "must share one camera (focal_px, principal, photo_size) and ior"));
     }

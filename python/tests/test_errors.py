@@ -157,3 +157,25 @@ def test_unreadable_and_unwritable_files_raise_oserror(tmp_path, sample_photo):
         du.write_image(tmp_path / "view.bmp", sample_photo)
     with pytest.raises(ValueError, match=r"^bits: must be 8 or 16 \(got 12\)"):
         du.write_image(tmp_path / "view.png", sample_photo, bits=12)
+
+
+def test_pairs_may_be_tuples_lists_or_arrays_but_not_strings_or_three_numbers(sample_photo):
+    by_tuple = du.Drop((383.6, 207.5), 160.2, focal_px=3200.0, photo_size=(640, 480))
+    for center, size in [([383.6, 207.5], [640, 480]), (np.array([383.6, 207.5]), np.array([640, 480]))]:
+        drop = du.Drop(center, 160.2, focal_px=3200.0, photo_size=size)
+        assert drop.center == by_tuple.center and drop.beta == by_tuple.beta
+    refined = du.refine(sample_photo, [390.0, 200.0], 152.0, focal_px=3200.0)
+    x, y, r = refined["circle"]
+    assert du.Drop(refined["circle"][:2], r).center == (x, y)  # the README's round trip
+    for bad in ["ab", (1.0, 2.0, 3.0), (1.0,)]:
+        with pytest.raises(ValueError, match=r"^center: must be \(x, y\) in photo pixels"):
+            du.Drop(bad, 10.0)
+
+
+def test_a_drop_made_for_one_photo_size_refuses_a_photo_of_another(sample_photo):
+    # It used the other photo's centre as principal point, so its beta and fov described another geometry.
+    drop = du.Drop((383.6, 207.5), 160.2, focal_px=3200.0, photo_size=(800, 600))
+    with pytest.raises(ValueError, match=r"^photo: is not the 800x600 photo_size the Drop was made for"):
+        drop.view(sample_photo, size=(32, 24))
+    with_principal = du.Drop((383.6, 207.5), 160.2, focal_px=3200.0, photo_size=(800, 600), principal=(319.5, 239.5))
+    assert with_principal.view(sample_photo, size=(32, 24)).shape == (24, 32, 4)

@@ -86,3 +86,13 @@ def test_stereo_needs_two_drops_of_one_camera(sample_photo):
         du.stereo(sample_photo, [a, b])
     with pytest.raises(ValueError, match=r"^matches: must be both, dense or sparse"):
         du.stereo(sample_photo, [a, a], matches="all")
+
+
+def test_stereo_and_project_refuse_shaped_drops_instead_of_treating_them_as_spheres(sample_photo):
+    # They took the circles only, so a spheroid gave the sphere's points bit for bit.
+    shaped = du.Drop(center=(200.0, 200.0), radius=40.0, focal_px=3000.0, shape="spheroid:0.7")
+    sphere = du.Drop(center=(450.0, 200.0), radius=40.0, focal_px=3000.0)
+    with pytest.raises(ValueError, match=r"^shape: stereo\(\) takes spherical drops only"):
+        du.stereo(sample_photo, [sphere, shaped])
+    with pytest.raises(ValueError, match=r"^shape: project\(\) takes spherical drops only"):
+        du.project(np.array([[0.0, 0.0, 500.0]]), shaped, drop_radius_mm=1.0)

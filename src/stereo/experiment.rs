@@ -154,7 +154,9 @@ pub fn vary(scene: &Scene, parameter: Parameter, value: f64) -> Result<Scene> {
                 return Err(Error::invalid(
                     "--sweep scene_depth",
                     value,
-                    format!("puts a plane at z {nearest:.1} mm, not beyond the drops (which reach z {farthest_drop:.1} mm)"),
+                    format!(
+                        "puts a plane at z {nearest:.1} mm, not beyond the drops (which reach z {farthest_drop:.1} mm)"
+                    ),
                 ));
             }
         }
