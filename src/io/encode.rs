@@ -224,7 +224,7 @@ pub fn encode_image_counted(
     };
     let bytes = match format {
         OutputFormat::Png => encode_png(image, depth, data, compression),
-        _ => encode_with_image(integer_buffer(image, depth, data), ImageFormat::Tiff),
+        _ => encode_tiff(image, depth, &data),
     };
     Ok((bytes.map_err(fail)?, counts))
 }
@@ -317,16 +317,35 @@ fn integer_codes<const BYTES: usize>(image: &LinearImage) -> (Vec<u8>, AlphaCoun
     (data, counts)
 }
 
-/// The sRGB codes `data` of `image` as an `image` crate buffer (for TIFF).
-fn integer_buffer(image: &LinearImage, depth: BitDepth, data: Vec<u8>) -> Option<DynamicImage> {
+/// An 8- or 16-bit RGBA TIFF of `data` (the codes, 16-bit ones big-endian), written with the `tiff` crate so
+/// that the fourth sample is declared as alpha (ExtraSamples = 2, unassociated: the colour is not
+/// premultiplied); the image crate's encoder wrote four samples as RGB with no ExtraSamples tag, which
+/// libtiff (OpenCV) warns about and other readers need not take as alpha. Uncompressed, as before.
+fn encode_tiff(image: &LinearImage, depth: BitDepth, data: &[u8]) -> std::result::Result<Vec<u8>, String> {
+    use tiff::encoder::{colortype, TiffEncoder};
+    use tiff::tags::ExtraSamples;
     let (w, h) = (image.width, image.height);
-    match depth {
-        BitDepth::Eight => ImageBuffer::from_raw(w, h, data).map(DynamicImage::ImageRgba8),
-        BitDepth::Sixteen => {
-            let codes = data.chunks_exact(2).map(|b| u16::from_be_bytes([b[0], b[1]])).collect();
-            ImageBuffer::from_raw(w, h, codes).map(DynamicImage::ImageRgba16)
-        }
+    let bytes_per_sample = if depth == BitDepth::Eight { 1 } else { 2 };
+    if data.len() != image.pixels.len() * 4 * bytes_per_sample {
+        return Err("pixel buffer does not match the image size".to_owned());
     }
+    let mut out = Cursor::new(Vec::new());
+    let mut encoder = TiffEncoder::new(&mut out).map_err(|e| e.to_string())?;
+    let written = match depth {
+        BitDepth::Eight => encoder.new_image::<colortype::RGB8>(w, h).and_then(|mut rgba| {
+            rgba.extra_samples(&[ExtraSamples::UnassociatedAlpha])?;
+            rgba.write_data(data)
+        }),
+        BitDepth::Sixteen => {
+            let codes: Vec<u16> = data.chunks_exact(2).map(|b| u16::from_be_bytes([b[0], b[1]])).collect();
+            encoder.new_image::<colortype::RGB16>(w, h).and_then(|mut rgba| {
+                rgba.extra_samples(&[ExtraSamples::UnassociatedAlpha])?;
+                rgba.write_data(&codes)
+            })
+        }
+    };
+    written.map_err(|e| e.to_string())?;
+    Ok(out.into_inner())
 }
 
 /// `buffer` encoded by the `image` crate as `container`.
@@ -421,6 +440,21 @@ pub(crate) mod tests {
                     assert!(codes <= tolerance, "{format:?} {depth:?} channel {c}: {o:?} -> {b:?}, {codes} codes");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn tiffs_declare_their_fourth_sample_as_unassociated_alpha() {
+        use tiff::decoder::Decoder;
+        use tiff::tags::Tag;
+        for depth in [BitDepth::Eight, BitDepth::Sixteen] {
+            let bytes = encode_image_bytes(&test_image(5, 3), OutputFormat::Tiff, depth).unwrap();
+            let mut tiff = Decoder::new(Cursor::new(bytes)).unwrap();
+            let field = |tiff: &mut Decoder<_>, tag| tiff.get_tag_u32_vec(tag).unwrap();
+            assert_eq!(field(&mut tiff, Tag::SamplesPerPixel), [4], "{depth:?}");
+            assert_eq!(field(&mut tiff, Tag::PhotometricInterpretation), [2], "{depth:?}: RGB");
+            // Without ExtraSamples a reader sees four samples of RGB (libtiff warns and guesses).
+            assert_eq!(field(&mut tiff, Tag::ExtraSamples), [2], "{depth:?}: unassociated alpha");
         }
     }
 
