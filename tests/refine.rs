@@ -188,6 +188,33 @@ fn a_sharp_drop_is_called_sharp_from_a_too_small_start_and_a_defocused_one_blurr
     }
 }
 
+/// The rim score that chooses between the ways searches as far as the sphere's passes do under blur: the
+/// error table's 25 px drop with 2 px of defocus (yaw 0.5) from the 5 % too small start towards 152°. Its
+/// estimated blur is σ 0.41 px, so the good fits' edges scatter beyond the score's ±0.3 px and the free
+/// ellipse's way scored 0.50; the cone's way from the rough circle then stopped on a ring 0.6 px inside
+/// (centre 0.82 px off) and won with 0.725. Measured 0.867 px before, 0.133 now (the free way scores 0.90).
+#[test]
+fn a_defocused_drop_from_a_small_start_is_not_taken_to_a_ring_inside_its_rim() {
+    let photo = small_drop_photo_in(25.0, Shot { samples_per_axis: 10, blur_px: 2.0 }, &city_at(0.5));
+    let exact = photo.circles[0];
+    let r = refine(&photo.image, &four_starts(&exact, 0.05)[1], &config(&photo, true)).unwrap();
+    assert!(circle_error(&r.circle, &exact) < 0.25, "{:?} (σ {})", r.circle, r.blur_sigma_px);
+}
+
+/// The same cause under noise σ 0.012 and JPEG q80: the error table's 20 px drop at yaw 2.0 from the start
+/// towards 17° (σ 0.29 px estimated). The free way's circle was 0.12 px off with a score of 0.34, the cone's way
+/// from the rough circle 0.43 px off with 0.50, and took it. Measured 0.425 px before, 0.116 now.
+#[test]
+fn a_noisy_drop_keeps_the_free_ways_circle_when_the_cone_from_the_rough_circle_scores_by_chance() {
+    use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
+    let mut photo = small_drop_photo_in(20.0, Shot { samples_per_axis: 8, blur_px: 0.0 }, &city_at(2.0));
+    add_noise(&mut photo.image, 0.012, 7);
+    photo.image = jpeg_round_trip(&photo.image, 80).unwrap();
+    let exact = photo.circles[0];
+    let r = refine(&photo.image, &four_starts(&exact, 0.05)[0], &config(&photo, true)).unwrap();
+    assert!(circle_error(&r.circle, &exact) < 0.25, "{:?} (σ {})", r.circle, r.blur_sigma_px);
+}
+
 /// The bars on the 40 px drop of the README's table, from four rough circles 5 % off in centre and
 /// radius: sharp within 0.1 px (measured 0.071), 2 px of defocus or noise σ 0.012 with JPEG q80 within
 /// 0.25 px (measured 0.133 and 0.146).
@@ -291,6 +318,25 @@ fn rim_partly_outside() {
 /// The larger of the centre's and the radius's error, px.
 fn circle_error(found: &DropCircle, exact: &DropCircle) -> f64 {
     (found.center - exact.center).length().max((found.radius_px - exact.radius_px).abs())
+}
+
+/// A drop with 45 % of its rim in the photo (its centre 0.16 radii beyond the left edge) is refined: the
+/// coverage rule counts the rim inside the photo (session 12 refused it, "edges on 38 % of the rim", counting
+/// the rim outside too). A circle of the same size on the plain background at the same border is still
+/// refused.
+#[test]
+fn a_drop_with_less_than_half_its_rim_in_the_photo_is_refined_and_no_drop_at_the_border_is_not() {
+    let radius = 20.0;
+    let photo = edge_drop_photo(radius, Shot { samples_per_axis: 4, blur_px: 0.0 }, -0.156 * radius);
+    let exact = photo.circles[0];
+    let r = refine(&photo.image, &four_starts(&exact, 0.05)[3], &config(&photo, true)).unwrap();
+    let (in_photo, coverage) = r.coverage_in_photo((photo.image.width, photo.image.height), Some(&photo.camera));
+    assert!((in_photo - 0.45).abs() < 0.02, "{in_photo}");
+    assert!(coverage > 0.8 && r.coverage < 0.4, "{coverage} of the rim in the photo, {} of the whole", r.coverage);
+    assert!(circle_error(&r.circle, &exact) < 0.3, "{:?}", r.circle);
+    let bottom = DropCircle::new(DVec2::new(-0.156 * 12.0, photo.image.height as f64 - 6.0), 12.0).unwrap();
+    let e = refine(&photo.image, &bottom, &config(&photo, true)).unwrap_err().to_string();
+    assert!(e.contains("no drop edge"), "{e}");
 }
 
 #[test]
@@ -610,7 +656,14 @@ fn stages() {
     }
     let exact = photo.circles[0];
     println!("exact {:.3},{:.3} r {:.3}", exact.center.x, exact.center.y, exact.radius_px);
+    std::env::set_var("EXACT", format!("{},{},{}", exact.center.x, exact.center.y, exact.radius_px));
     for rough in four_starts(&exact, 0.05) {
+        eprintln!(
+            "T start {:+.3},{:+.3} r {:+.3}",
+            rough.center.x - exact.center.x,
+            rough.center.y - exact.center.y,
+            rough.radius_px - exact.radius_px
+        );
         let prior = silhouette_ellipse(&DropFrame::from_circle(&rough, &photo.camera).unwrap(), &photo.camera).unwrap();
         let located = coarse::locate(&photo.image, &prior).map(|e| e.mean_circle());
         let r = refine(&photo.image, &rough, &config(&photo, true));

@@ -24,6 +24,9 @@ fn refine_prints_a_circle_that_can_be_pasted_back() {
     assert_eq!(v.len(), 3, "{text}");
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert!(report["coverage"].as_f64().unwrap() > 0.4);
+    // The whole rim is in the photo: the coverage of the rim in the photo is the coverage.
+    assert_eq!(report["rim_in_photo"].as_f64(), Some(1.0));
+    assert_eq!(report["coverage_in_photo"].as_f64(), report["coverage"].as_f64());
     assert!((report["circle"][2].as_f64().unwrap() - v[2]).abs() < 1e-3, "stdout and --json agree");
     // The sample's exact silhouette circle (examples/data/drop.json: 383.58 207.46 r 160.22; a 3 mm drop whose
     // centre is 60.02 mm away, so β = 2.865°), from a rough circle 3.5 px off in centre and 5.2 px in radius.
@@ -49,6 +52,20 @@ fn refine_exits_2_with_one_line_where_there_is_no_drop() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("no drop edge"), "{err}");
     assert!(!json.exists(), "nothing is written on failure");
+}
+
+/// A circle partly outside the photo with no drop under it (the sample's bottom left corner, the drop far
+/// away): the coverage rule counts the rim inside the photo, and there is still no drop edge.
+#[test]
+fn refine_exits_2_where_a_circle_at_the_border_has_no_drop_under_it() {
+    let out = Command::cargo_bin("drop-undistort")
+        .unwrap()
+        .args(["refine", sample().to_str().unwrap(), "--center", "10,420", "--radius", "40", "--focal-px", "3200"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.lines().count() == 1 && err.contains("no drop edge"), "{err}");
 }
 
 /// Runs the binary in a folder holding a copy of the sample as `p.png`, expects exit 2 after one line naming

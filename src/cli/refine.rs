@@ -1,6 +1,7 @@
 //! `drop-undistort refine PHOTO --center X,Y --radius R [camera flags]`: the drop's exact circle from a rough
 //! one, printed as `x y r` in the convention `--center/--radius` take; `--json` adds the fitted ellipse, the
-//! cone, the edge points used and rejected, the fit's RMS, the rim's coverage and the cone/ellipse check.
+//! cone, the edge points used and rejected, the fit's RMS, the rim's coverage (of the whole rim, `coverage`,
+//! and of the share `rim_in_photo` of it the photo shows, `coverage_in_photo`) and the cone/ellipse check.
 
 use super::args::{CameraArgs, DropArgs};
 use super::locate::refine_config;
@@ -43,7 +44,12 @@ pub fn run(args: &RefineArgs) -> Result<()> {
     let config = refine_config(&args.camera, &input.image, &input.info)?;
     let refined = refine(&input.image, &rough, &config)?;
     if let Some(path) = &args.json {
-        write_all_or_nothing(&[PendingFile::json(path, &report(&rough, &refined, &config))?])?;
+        let mut json = report(&rough, &refined, &config);
+        let (rim_in_photo, coverage_in_photo) =
+            refined.coverage_in_photo((input.image.width, input.image.height), config.camera.as_ref());
+        json["rim_in_photo"] = rim_in_photo.into();
+        json["coverage_in_photo"] = coverage_in_photo.into();
+        write_all_or_nothing(&[PendingFile::json(path, &json)?])?;
     }
     let c = refined.circle;
     println!("{:.3} {:.3} {:.3}", c.center.x, c.center.y, c.radius_px);

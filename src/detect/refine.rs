@@ -20,8 +20,11 @@ use glam::DVec2;
 
 /// A sector's edge counts only when the edge model explains this many noise variances more than no edge.
 const MIN_SIGNIFICANCE: f64 = 40.0;
-/// A refined circle needs edges on at least this share of its rim.
+/// A refined circle needs edges on at least this share of the part of its rim inside the photo.
 pub const MIN_COVERAGE: f64 = 0.4;
+/// ... and on at least this share of its whole rim (90° of arc), so that a sliver of rim at the photo's
+/// border is still refused.
+pub const MIN_ARC: f64 = 0.25;
 /// Pixels used inside the edge, px (plus twice the blur): the drop's rim holds a compressed image of half
 /// the world, which no smooth model follows far in (measured: 1 px gives the smallest sector errors).
 const INNER_WINDOW: f64 = 1.0;
@@ -45,7 +48,8 @@ pub struct Refined {
     pub rejected: Vec<SectorEdge>,
     /// RMS distance of the used points from the ellipse, px.
     pub rms_px: f64,
-    /// Share of the rim's sectors with a used edge point.
+    /// Share of the rim's sectors with a used edge point (of the whole rim, inside the photo or not;
+    /// [`Refined::coverage_in_photo`] counts only the rim inside it).
     pub coverage: f64,
     /// The blur across the edge the model chose (Gaussian σ, px).
     pub blur_sigma_px: f64,
@@ -67,6 +71,17 @@ const CONSISTENCY_RMS: f64 = 3.0;
 const CONSISTENCY_MIN_PX: f64 = 0.5;
 
 impl Refined {
+    /// The share of the drop's rim inside a photo of `width` × `height` px, and the share of that part with
+    /// a used edge point (the coverage counted on the rim the photo shows, at most 1; `refine`'s rule). The
+    /// rim is the cone's ellipse through `camera` (the one the refinement was given) when there is a cone,
+    /// else the fitted ellipse.
+    #[must_use]
+    pub fn coverage_in_photo(&self, (width, height): (u32, u32), camera: Option<&Intrinsics>) -> (f64, f64) {
+        let outline = outline(self.cone.as_ref(), camera).unwrap_or(self.ellipse);
+        let in_photo = rim_share_in_photo(&outline, (width, height));
+        (in_photo, share_of(self.coverage, in_photo))
+    }
+
     /// The likeliest cause of a disagreement between the cone's ellipse and the measured one beyond
     /// [`CONSISTENCY_MIN_PX`] and [`CONSISTENCY_RMS`] times the edges' RMS distance from the measured
     /// ellipse, `None` when they agree.
@@ -152,21 +167,32 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
         }
     }
     let Candidate { fit: (ellipse, used, rejected), sphere, .. } = best.ok_or_else(|| no_edge("too few edges"))?;
-    let coverage = used.iter().map(|e| sector_of(e.theta, sectors)).collect::<std::collections::BTreeSet<_>>().len()
-        as f64
-        / sectors as f64;
-    if coverage < MIN_COVERAGE {
-        return Err(no_edge(&format!("edges on {:.0} % of the rim", 100.0 * coverage)));
-    }
-    check_plausible(&ellipse, rough).map_err(|why| no_edge(&why))?;
     let rms_px = rms_distance(&ellipse, &used);
     // The consistency check compares the ellipse with the cone through the same edges (a sphere's passes
     // leave out sectors the free ellipse keeps, so their cone's ellipse differs from it by up to 1.1 px on
     // the bundled sample's sphere); the circle is the sphere passes' cone's.
-    let (mut circle, mut cone, difference) = report_circle(&ellipse, &used, camera, rough)?;
+    let (mut circle, mut cone, difference) =
+        report_circle(&ellipse, &used, camera, rough).map_err(|_| no_edge("the edges make no circle"))?;
     if let Some((c, fit)) = sphere {
         (circle, cone) = (c, Some(fit));
     }
+    // The outline the circle comes from: the cone's ellipse when there is one (three parameters stay put
+    // where the free ellipse's five slide along a rim half outside the photo: on a 20 px drop with 45 % of
+    // its rim in the photo the ellipse ends 1–7 px off from five starts of nine, the circle 0.13–0.38 px
+    // from seven), else the ellipse.
+    let outline = outline(cone.as_ref(), camera).unwrap_or(ellipse);
+    let coverage = used.iter().map(|e| sector_of(e.theta, sectors)).collect::<std::collections::BTreeSet<_>>().len()
+        as f64
+        / sectors as f64;
+    let in_photo = rim_share_in_photo(&outline, (image.width, image.height));
+    if share_of(coverage, in_photo) < MIN_COVERAGE || coverage < MIN_ARC {
+        return Err(no_edge(&coverage_shortfall(coverage, in_photo)));
+    }
+    // Either shape near the rough circle will do: a drop that is not a sphere has its cone off where its
+    // free ellipse is on the rim (`tests/shaped_undistort.rs`' raindrop: the cone's centre 26 px away).
+    check_plausible(&ellipse, rough)
+        .or_else(|why| check_plausible(&outline, rough).map_err(|_| why))
+        .map_err(|why| no_edge(&why))?;
     Ok(Refined {
         circle,
         ellipse,
@@ -178,6 +204,50 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
         blur_sigma_px: blur,
         cone_ellipse_difference_px: difference,
     })
+}
+
+/// The silhouette ellipse of `cone` through `camera`; `None` without either.
+fn outline(cone: Option<&ConeFit>, camera: Option<&Intrinsics>) -> Option<Ellipse> {
+    silhouette_ellipse(&cone?.frame, camera?)
+}
+
+/// Polar angles about the ellipse's centre at which [`rim_share_in_photo`] looks whether the rim lies in
+/// the photo (the sectors span equal polar angles).
+const IN_PHOTO_SAMPLES: usize = 720;
+
+/// The share of `ellipse`'s rim (by polar angle about its centre, as the sectors are) inside a photo of
+/// `width` × `height` px.
+fn rim_share_in_photo(ellipse: &Ellipse, (width, height): (u32, u32)) -> f64 {
+    let (w, h) = (f64::from(width), f64::from(height));
+    let inside = (0..IN_PHOTO_SAMPLES)
+        .map(|k| ellipse.point_at_polar(std::f64::consts::TAU * (k as f64 + 0.5) / IN_PHOTO_SAMPLES as f64))
+        .filter(|p| p.x >= 0.0 && p.y >= 0.0 && p.x <= w && p.y <= h)
+        .count();
+    inside as f64 / IN_PHOTO_SAMPLES as f64
+}
+
+/// `coverage` (of the whole rim) as a share of the rim `in_photo`, at most 1 (0 with no rim in the photo).
+fn share_of(coverage: f64, in_photo: f64) -> f64 {
+    if in_photo > 0.0 {
+        (coverage / in_photo).min(1.0)
+    } else {
+        0.0
+    }
+}
+
+/// Why the edges found do not make a drop: the share of the rim inside the photo they cover, and of the
+/// whole rim when part of it lies outside.
+fn coverage_shortfall(coverage: f64, in_photo: f64) -> String {
+    if in_photo >= 1.0 {
+        format!("edges on {:.0} % of the rim", 100.0 * coverage)
+    } else {
+        format!(
+            "edges on {:.0} % of the {:.0} % of the rim inside the photo, {:.0} % of the whole rim",
+            100.0 * share_of(coverage, in_photo),
+            100.0 * in_photo,
+            100.0 * coverage
+        )
+    }
 }
 
 /// Sectors the cheap check measures at most (every k-th of the rim's): its circle's noise from them is a
@@ -285,7 +355,15 @@ const MAX_CONE_FIRST_RADIUS: f64 = 40.0;
 /// The searches of the cone's way from the located rim, px: three parameters from the start, the search
 /// narrowing as the cone settles.
 const CONE_FIRST_SEARCHES: [f64; 5] = [1.5, 1.0, 0.5, 0.3, 0.3];
-/// The search of [`rim_score`], px.
+/// The search of [`rim_score`] on a sharp edge, px; it widens by [`SPHERE_SEARCH_PER_BLUR`] times the blur σ
+/// the model chose, as the sphere's searches do, so that it counts the edges the sphere's last pass would
+/// keep. With the fixed ±0.3 px a blurred or noisy edge's good fits scored by chance: the sectors' edges
+/// scatter beyond 0.3 px at σ 0.3–0.4 px, so the free ellipse's way scored 0.3–0.5, the cone's way was tried
+/// from the rough circle and won by the margin from a fixed point on a ring inside the rim (the error table,
+/// worst of four starts: 25 px defocused at yaw 0.5, the free way's circle 0.13 px off scoring 0.50, the
+/// cone's from the 152° start 0.87 px off scoring 0.725; 20 px noisy at yaw 2.0, 0.12 px off scoring 0.34
+/// against 0.43 px off scoring 0.50). Widened, the free ways there score 0.9 and 0.75; sharp drops (σ 0)
+/// are unchanged.
 const SCORE_SEARCH: f64 = 0.3;
 
 /// The free ellipse's way: its passes from the first fit, then (with a camera) the sphere's passes; its rim
@@ -333,7 +411,8 @@ fn cone_first(
 /// ring inside it only where the ring is.
 fn rim_score(image: &LinearImage, shape: &Ellipse, (blur, sectors, ior): (f64, usize, f64)) -> f64 {
     let n = sectors.max(MIN_SPHERE_SECTORS);
-    edges(image, shape, (blur, SCORE_SEARCH), n, (ior, None)).len() as f64 / n as f64
+    let search = SCORE_SEARCH + SPHERE_SEARCH_PER_BLUR * blur;
+    edges(image, shape, (blur, search), n, (ior, None)).len() as f64 / n as f64
 }
 
 /// The circle of the convention, the cone and its ellipse's difference from the measured one.
