@@ -5,8 +5,9 @@
 //! precision and median circle error; with `FULL=1` also the whole refinement's error from each detected
 //! circle and its median.
 //!
-//!     [FULL=1] [BITS=1] [NO_CAMERA=1] cargo run --release --example detect_errors [-- FRAME ...]   (FRAME: 11, 23, 7, 3, bench)
+//!     [FULL=1] [BITS=1] [NO_CAMERA=1] [BLUR=σ] cargo run --release --example detect_errors [-- FRAME ...]   (FRAME: 11, 23, 7, 3, bench)
 //!
+//! `BLUR=σ` renders the frames with σ px of defocus (the renderer's Gaussian, in linear light).
 //! `BITS=1` also prints every detection's circle, score, ellipse centre and RMS to the last bit, so two builds'
 //! outputs can be compared with `diff`. `NO_CAMERA=1` detects without the frames' camera (60° horizontal field
 //! of view), as `detect` without a focal-length flag does; the errors are still against the exact circles.
@@ -19,12 +20,12 @@ use drop_undistort::render::EnvironmentMap;
 use std::path::Path;
 
 /// The frame named `name`.
-fn frame(name: &str, env: &EnvironmentMap) -> SyntheticPhoto {
+fn frame(name: &str, env: &EnvironmentMap, blur_px: f64) -> SyntheticPhoto {
     if name == "bench" {
-        return rain_frame((1920, 1080), 32, (3.0, 60.0), env, 11, Shot { samples_per_axis: 2, blur_px: 0.0 }).unwrap();
+        return rain_frame((1920, 1080), 32, (3.0, 60.0), env, 11, Shot { samples_per_axis: 2, blur_px }).unwrap();
     }
     let seed = name.parse().expect("a seed or `bench`");
-    rain_frame((960, 540), 16, (3.0, 30.0), env, seed, Shot { samples_per_axis: 3, blur_px: 0.0 }).unwrap()
+    rain_frame((960, 540), 16, (3.0, 30.0), env, seed, Shot { samples_per_axis: 3, blur_px }).unwrap()
 }
 
 /// The larger of the centre and the radius error, px.
@@ -44,8 +45,9 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let names = if args.is_empty() { ["11", "23", "7", "3", "bench"].map(String::from).to_vec() } else { args };
     let full = std::env::var("FULL").is_ok();
+    let blur = std::env::var("BLUR").map_or(0.0, |b| b.parse().expect("BLUR=σ px"));
     for name in &names {
-        let photo = frame(name, &env);
+        let photo = frame(name, &env, blur);
         let (w, h) = (photo.image.width, photo.image.height);
         let camera = std::env::var_os("NO_CAMERA").is_none().then_some(photo.camera);
         let config = DetectConfig::for_photo(w, h, RefineConfig { camera, ..RefineConfig::default() });

@@ -15,6 +15,11 @@ use crate::image_buf::LinearImage;
 pub(crate) const BLUR_SECTORS: usize = 24;
 /// The blur (Gaussian σ, px) the sharp edge is compared with: `refine`'s first blur above 0 on its grid.
 pub(crate) const BLURRED_SIGMA_PX: f64 = 0.5;
+/// The edge blur σ (px, refine's estimate) from which a detected drop takes the full refinement's circle
+/// instead of `detect`'s one sharp-edge pass (as the main job's detected drop, `cli::locate`'s
+/// `FULL_REFINE_BLUR_PX`): sharp and with 1 px of defocus the estimate is 0.00 px; with 2 px 0.36–0.37 px,
+/// where the one pass is 0.39–0.54 px off and the full refinement 0.13–0.21 px.
+pub(crate) const FULL_REFINE_BLUR_PX: f64 = 0.2;
 /// The edge offset searched about the ellipse, px (as `refine`'s blur estimate).
 const SEARCH_PX: f64 = 1.0;
 /// Pixels used inside and outside the edge, px, before the blur's reach (as `refine`).

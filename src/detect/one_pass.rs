@@ -24,6 +24,9 @@ use std::collections::BTreeSet;
 /// Sectors measured at most (every k-th of the rim's ~4 px sectors): their circle's noise is a few
 /// hundredths of a pixel (as for `refine::check`).
 pub const MAX_SECTORS: usize = 64;
+/// A rim is fitted only when at least this share of its measured sectors is in the photo ([`in_view`]): a
+/// drop with most of its rim in view.
+pub const MIN_IN_VIEW: f64 = 0.5;
 /// Sectors of a small rim at least (refine's 4 px of arc leave a 7 px drop 11 sectors, too few for 8 edges).
 const MIN_SECTORS: usize = 24;
 /// How far from the located rim the edge is searched, px: the coarse rim is within about a pixel.
@@ -42,6 +45,9 @@ pub const MAX_MOVE_PX: f64 = SEARCH_PX + SPHERE_AGREEMENT_PX + 0.5;
 /// 0.186; 0.5, 0.3 0.126 / 0.108 / 0.157 / 0.099 / 0.194; refine's 1.0, 0.5, 0.3, 0.3 0.135 / 0.083 / 0.162 /
 /// 0.114 / 0.179 at twice the cost.
 const SPHERE_SEARCHES: [f64; 2] = [0.5, 0.3];
+/// The blur of [`fit_blurred`]'s edge model, px: within the defocus it must find (1–3 px), where the sharp
+/// model fails.
+pub const BLURRED_SIGMA_PX: f64 = 1.5;
 /// Sectors the sphere's passes measure at most (the cone has three parameters).
 const SPHERE_SECTORS: usize = 32;
 /// The sphere's circle replaces the ellipse's only within this many px of it (else a pass lost the rim).
@@ -61,22 +67,40 @@ const INSIDE_PX: f64 = 0.3;
 /// (as in `refine`).
 const MIN_SIGNIFICANCE: f64 = 40.0;
 
-/// The drop fitted by one edge pass at `rim` and one more at that fit; `None` when too few sectors have an
-/// edge (less than `refine`'s [`MIN_COVERAGE`] of those measured, in either pass) or the fit leaves the rim
-/// by more than the search.
+/// The drop fitted by one edge pass at `rim` and one more at that fit; `None` when less than [`MIN_IN_VIEW`]
+/// of the rim is in the photo, when too few sectors have an edge (less than `refine`'s [`MIN_COVERAGE`] of
+/// those measured in the photo, in either pass) or the fit leaves the rim by more than the search. Its
+/// coverage is of the rim in the photo.
 #[must_use]
 pub fn fit(image: &LinearImage, rim: &Ellipse, config: &RefineConfig) -> Option<Refined> {
+    fit_at(image, rim, config, 0.0)
+}
+
+/// [`fit`] with the edge model blurred by [`BLURRED_SIGMA_PX`] (its `blur_sigma_px`): a defocused rim, on which
+/// the sharp model finds too few significant sectors (the bundled sample blurred by 2–3 px: none fits).
+/// Whether the edge is blurred is for the caller to check (`blur::edge_is_blurred`).
+#[must_use]
+pub fn fit_blurred(image: &LinearImage, rim: &Ellipse, config: &RefineConfig) -> Option<Refined> {
+    fit_at(image, rim, config, BLURRED_SIGMA_PX)
+}
+
+/// [`fit`] with the edge model blurred by `sigma` px.
+fn fit_at(image: &LinearImage, rim: &Ellipse, config: &RefineConfig, sigma: f64) -> Option<Refined> {
     let sectors = sector_count(rim);
     let stride = sectors.div_ceil(MAX_SECTORS);
-    let first = robust_fit(rim, &edges(image, rim, (sectors, stride), SEARCH_PX, config.ior))?;
+    let view = in_view(image, rim, (sectors, stride));
+    if (view as f64) < MIN_IN_VIEW * sectors.div_ceil(stride) as f64 {
+        return None;
+    }
+    let first = robust_fit(rim, &edges(image, rim, (sectors, stride), (sigma, SEARCH_PX), config.ior))?;
     // Not a drop's rim: the second pass adds no sectors to speak of (on the benchmark's frame it rescued
     // none, and the failed fits were a third of the fitting time).
-    if coverage(&first.1, (sectors, stride)) < MIN_COVERAGE {
+    if coverage(&first.1, sectors, view) < MIN_COVERAGE {
         return None;
     }
     let (ellipse, used, rejected) =
-        robust_fit(&first.0, &edges(image, &first.0, (sectors, stride), SECOND_SEARCH_PX, config.ior))?;
-    let coverage = coverage(&used, (sectors, stride));
+        robust_fit(&first.0, &edges(image, &first.0, (sectors, stride), (sigma, SECOND_SEARCH_PX), config.ior))?;
+    let coverage = coverage(&used, sectors, view);
     let (a, b, _) = ellipse.axes();
     let (_, rim_b, _) = rim.axes();
     let moved = ellipse.distance_to(rim).max(rim.distance_to(&ellipse));
@@ -95,7 +119,7 @@ pub fn fit(image: &LinearImage, rim: &Ellipse, config: &RefineConfig) -> Option<
         rejected,
         rms_px,
         coverage,
-        blur_sigma_px: 0.0,
+        blur_sigma_px: sigma,
         cone_ellipse_difference_px: difference,
     })
 }
@@ -117,24 +141,37 @@ pub fn polish(image: &LinearImage, fitted: &Refined, config: &RefineConfig) -> O
     })
 }
 
-/// The share of the measured sectors (every `stride`-th of `sectors`) with an edge in `used`.
-fn coverage(used: &[SectorEdge], (sectors, stride): (usize, usize)) -> f64 {
+/// The share of the `view` measured sectors in the photo ([`in_view`]) with an edge in `used` (of `sectors`),
+/// at most 1.
+fn coverage(used: &[SectorEdge], sectors: usize, view: usize) -> f64 {
     let covered = used.iter().map(|e| sector_of(e.theta, sectors)).collect::<BTreeSet<_>>().len();
-    covered as f64 / sectors.div_ceil(stride) as f64
+    (covered as f64 / view.max(1) as f64).min(1.0)
 }
 
-/// The significant edges of every `stride`-th of `sectors` sectors within ±`search` px of `ellipse`.
+/// How many of the measured sectors (every `stride`-th of `sectors`) have their rim point on `ellipse` in the
+/// photo, [`OUTER_WINDOW`] px from its border: the pixels a sector's edge needs on both sides of it. A rim cut
+/// by the border has edges only there, so the coverage is of them.
+fn in_view(image: &LinearImage, ellipse: &Ellipse, (sectors, stride): (usize, usize)) -> usize {
+    let (w, h) = (f64::from(image.width) - 1.0 - OUTER_WINDOW, f64::from(image.height) - 1.0 - OUTER_WINDOW);
+    let inside = |p: DVec2| p.x >= OUTER_WINDOW && p.y >= OUTER_WINDOW && p.x <= w && p.y <= h;
+    let theta = |k: usize| std::f64::consts::TAU * (k as f64 + 0.5) / sectors as f64;
+    (0..sectors).step_by(stride).filter(|&k| inside(ellipse.point_at_polar(theta(k)))).count()
+}
+
+/// The significant edges of every `stride`-th of `sectors` sectors within ±`search` px of `ellipse`, for an
+/// edge blurred by `sigma` px (the window grows by the blur's reach, 2σ, either side, as `refine`'s).
 fn edges(
     image: &LinearImage,
     ellipse: &Ellipse,
     (sectors, stride): (usize, usize),
-    search: f64,
+    (sigma, search): (f64, f64),
     ior: f64,
 ) -> Vec<SectorEdge> {
     let (_, b, _) = ellipse.axes();
-    let window = (INNER_WINDOW.min(0.6 * b) + search, OUTER_WINDOW + search);
+    let reach = 2.0 * sigma;
+    let window = ((INNER_WINDOW + reach).min(0.6 * b) + search, OUTER_WINDOW + reach + search);
     let band = Band::collect_every(image, ellipse, window, (sectors, stride), ior);
-    band.edges(0.0, search).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect()
+    band.edges(sigma, search).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect()
 }
 
 /// Sectors of the rim: `refine`'s (about 4 px of arc each), at least [`MIN_SECTORS`].
@@ -181,7 +218,7 @@ fn sphere_passes(
 ) -> Option<ConeFit> {
     for search in SPHERE_SEARCHES {
         let shape = silhouette_ellipse(&cone.frame, camera)?;
-        let found = edges(image, &shape, sectors, search, ior);
+        let found = edges(image, &shape, sectors, (0.0, search), ior);
         cone = robust_cone_fit(&cone, &found, camera)?;
     }
     Some(cone)

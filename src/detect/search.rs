@@ -3,11 +3,13 @@
 //! of the scene a drop shows there ([`super::verify`]); the same drop found at several scales once; only
 //! those refined ([`super::refine`]); duplicates and circles inside a better drop left out, best first.
 
+use super::blur::edge_is_blurred;
 use super::candidates::{find_candidates, Candidate};
 use super::coarse;
 use super::ellipse::Ellipse;
 use super::one_pass;
 use super::refine::{refine, RefineConfig, Refined};
+use super::blur::FULL_REFINE_BLUR_PX;
 use super::scene_camera::{settle, SceneCheck};
 use super::verify::Verifier;
 use crate::drop::circle::MIN_RADIUS_PX;
@@ -79,6 +81,14 @@ pub const MIN_CORRELATION: f64 = 0.75;
 /// candidate whose rim passes has 0.47–0.99 at its Hough circle; 293 of the 1920 × 1080 frame's 741
 /// candidates are searched, and all seven frames give the same detections as searching every candidate.
 pub const MIN_HOUGH_CORRELATION: f64 = 0.3;
+/// A drop's interior varies at least this much against its difference from its surroundings
+/// ([`Verifier::interior_structure`]): measured on the drops of the rain frames of `examples/detect_errors`
+/// and `tests/detect.rs` (seeds 11, 23, 7, 3, 5, 6; 74 drops of 3–30 px) at their exact circles 0.75–∞
+/// sharp, 0.67–∞ with 3 px of defocus; the bundled sample 1.54 (1.42–1.58 blurred by 1–3 px or cut by the
+/// border); a flat grey disc on a flat background 0 exactly, about 0.04 under visible sensor noise.
+pub const MIN_STRUCTURE: f64 = 0.3;
+/// The best located rims [`blurred_photo`] checks.
+const BLUR_PROBES: usize = 3;
 /// Circles of one drop refined at most, best first, until one is a drop.
 const TRIES_PER_DROP: usize = 4;
 /// Weight of the score of a drop whose scene could not be checked.
@@ -118,8 +128,10 @@ pub fn detect_with_check(image: &LinearImage, config: &DetectConfig) -> (Vec<Det
         .filter_map(|(c, _)| locate(image, c, &verifier))
         .collect();
     let groups = survivors(located);
-    let fit_group =
-        |group: &Vec<Located>| group.iter().take(TRIES_PER_DROP).find_map(|l| detection(image, l, config, &verifier));
+    let blurred = blurred_photo(image, &groups, config.refine.ior);
+    let fit_group = |group: &Vec<Located>| {
+        group.iter().take(TRIES_PER_DROP).find_map(|l| detection(image, l, blurred, config, &verifier))
+    };
     // The verified drops first: a circle whose scene cannot be checked inside one of them is an image in
     // that drop, which `distinct` leaves out whatever its fit, so it is not fitted.
     let (verified, unverified): (Vec<&Vec<Located>>, Vec<&Vec<Located>>) =
@@ -132,10 +144,25 @@ pub fn detect_with_check(image: &LinearImage, config: &DetectConfig) -> (Vec<Det
     let mut kept = distinct(found);
     kept.truncate(config.max_drops);
     kept.par_iter_mut().for_each(|d| polish(image, d, config, &verifier));
+    if blurred {
+        kept.par_iter_mut().for_each(|d| refine_if_blurred(image, d, config, &verifier));
+    }
     let full = config.full_refines.min(kept.len());
     kept[..full].par_iter_mut().for_each(|d| refine_fully(image, d, config, &verifier));
     kept.sort_by(|a, b| b.score.total_cmp(&a.score));
     (kept, check)
+}
+
+/// Whether the photo is defocused at its drops: the edge of at least half of its best [`BLUR_PROBES`] located
+/// rims (the groups best first) is blurred ([`edge_is_blurred`]). The defocus belongs to the photo (its
+/// depth of field at the drops' depth), so it is judged once, at the cost of a few checks; only a blurred
+/// photo's rims that the sharp pass does not fit get the blurred pass, and only its drops the full
+/// refinement (checking every located rim, then every kept drop, cost 0.6 and 0.35 s of CPU on the
+/// benchmark's frame, where the detection takes 1 s).
+fn blurred_photo(image: &LinearImage, groups: &[Vec<Located>], ior: f64) -> bool {
+    let probes: Vec<&Ellipse> = groups.iter().take(BLUR_PROBES).map(|g| &g[0].rim).collect();
+    let blurred = probes.par_iter().filter(|rim| edge_is_blurred(image, rim, ior)).count();
+    !probes.is_empty() && 2 * blurred >= probes.len()
 }
 
 /// The detections with each drop once (the better one) and without circles inside a drop: those are images
@@ -172,10 +199,37 @@ fn refine_fully(image: &LinearImage, d: &mut Detection, config: &DetectConfig, v
     }
 }
 
-/// The drop fitted by one edge pass at the located rim, scored; `None` when it does not fit, or is not a
-/// drop.
-fn detection(image: &LinearImage, l: &Located, config: &DetectConfig, verifier: &Verifier) -> Option<Detection> {
-    scored(one_pass::fit(image, &l.rim, &config.refine)?, false, config, verifier)
+/// `d` refined fully when its edge is blurred: the cheap check at its ellipse ([`edge_is_blurred`]), then the
+/// refinement's own estimate, at least [`FULL_REFINE_BLUR_PX`] (the sharp pass's circle is 0.4–0.5 px off at
+/// 2 px of defocus); unchanged when sharp or already refined fully.
+fn refine_if_blurred(image: &LinearImage, d: &mut Detection, config: &DetectConfig, verifier: &Verifier) {
+    if d.full || !edge_is_blurred(image, &d.refined.ellipse, config.refine.ior) {
+        return;
+    }
+    let Ok(refined) = refine(image, &d.refined.circle, &config.refine) else { return };
+    if refined.blur_sigma_px >= FULL_REFINE_BLUR_PX {
+        if let Some(full) = scored(refined, true, config, verifier) {
+            *d = full;
+        }
+    }
+}
+
+/// The drop fitted by one edge pass at the located rim, scored, and in a `blurred` photo
+/// ([`blurred_photo`]) by one pass of a blurred edge model when the sharp one finds no drop
+/// ([`blurred_detection`]); `None` when it does not fit, or is not a drop.
+fn detection(image: &LinearImage, l: &Located, blurred: bool, config: &DetectConfig, verifier: &Verifier) -> Option<Detection> {
+    let sharp = one_pass::fit(image, &l.rim, &config.refine).and_then(|f| scored(f, false, config, verifier));
+    sharp.or_else(|| if blurred { blurred_detection(image, l, config, verifier) } else { None })
+}
+
+/// The drop at a located rim whose sharp-edge pass found no drop, fitted by one pass of a blurred edge model
+/// ([`one_pass::fit_blurred`]) and kept when its edge is blurred ([`edge_is_blurred`]); `None` when it does
+/// not fit, is sharp, or is not a drop. A defocus of 2 px leaves the sharp pass too few significant sectors;
+/// the drops kept are then refined fully ([`refine_if_blurred`]).
+fn blurred_detection(image: &LinearImage, l: &Located, config: &DetectConfig, verifier: &Verifier) -> Option<Detection> {
+    let fitted = one_pass::fit_blurred(image, &l.rim, &config.refine)?;
+    let d = scored(fitted, false, config, verifier)?;
+    edge_is_blurred(image, &d.refined.ellipse, config.refine.ior).then_some(d)
 }
 
 /// A fit scored as a detection; `None` outside the radius range, or when it is not a drop.
@@ -185,15 +239,24 @@ fn scored(refined: Refined, full: bool, config: &DetectConfig, verifier: &Verifi
     if r < lo * 0.9 || r > config.max_radius_px * 1.1 {
         return None;
     }
+    // A flat disc is no drop, whatever its edge.
+    if verifier.interior_structure(refined.circle.center, r).is_some_and(|q| q < MIN_STRUCTURE) {
+        return None;
+    }
     let correlation = verifier.scene_correlation(refined.circle.center, r);
     let score = score(&refined, correlation)?;
     Some(Detection { refined, score, scene_correlation: correlation, full })
 }
 
 /// The candidate's rim (coarse) and its scene correlation; `None` without a rim, or with an interior that
-/// does not show the scene.
+/// does not show the scene. A rim cut by the photo's border is located as `refine` does
+/// ([`coarse::locate_outermost`]): with part of it gone, a ring of reflected sky inside it can outvote it by a
+/// few rays (the bundled sample cut to 490 px wide: the rim 4 px inside). Elsewhere the plain
+/// [`coarse::locate`], which measured better on the rain frames (its documentation).
 fn locate(image: &LinearImage, c: &Candidate, verifier: &Verifier) -> Option<Located> {
-    let rim = coarse::locate(image, &Ellipse::circle(c.center, c.radius_px))?;
+    let shape = Ellipse::circle(c.center, c.radius_px);
+    let cut = DropCircle::new(c.center, c.radius_px).is_ok_and(|c| !c.is_inside(image.width, image.height));
+    let rim = if cut { coarse::locate_outermost(image, &shape) } else { coarse::locate(image, &shape) }?;
     let (center, radius) = rim.mean_circle();
     let circle = DropCircle::new(center, radius).ok()?;
     let correlation = verifier.scene_correlation(center, radius);

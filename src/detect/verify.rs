@@ -15,6 +15,9 @@ use glam::DVec2;
 
 /// Impact parameters sampled (the rim, s > 0.7, is compressed and holds the Fresnel reflection).
 const IMPACTS: [f64; 6] = [0.15, 0.25, 0.35, 0.45, 0.55, 0.65];
+/// Radii of the ring outside the rim [`Verifier::interior_structure`] compares the interior with, in radii
+/// (beyond the blur and the coarse circle's error).
+const OUTSIDE: [f64; 2] = [1.2, 1.35];
 /// Directions sampled about the centre.
 const DIRECTIONS: usize = 32;
 /// Fewest sample pairs with both ends in the photo for a correlation.
@@ -66,6 +69,29 @@ impl Verifier {
     pub fn scene_correlation(&self, center: DVec2, radius_px: f64) -> Option<f64> {
         let camera = self.camera.as_ref()?;
         self.correlations(std::slice::from_ref(camera), center, radius_px)[0]
+    }
+
+    /// How much the circle's interior varies against how much it differs from its surroundings: the standard
+    /// deviation of its pixels (√ luminance, at the impact parameters the scene check reads) over the
+    /// difference of their mean from the mean of a ring just outside the rim ([`OUTSIDE`]). A drop's
+    /// interior is a compressed image of the whole half-world behind it, so where it differs from the
+    /// background it shows structure: sky and ground, the dark ring of the grazing rays; a flat disc on a
+    /// flat background differs from it as much with none. `None` when too few pixels are in the photo;
+    /// infinite when inside and outside have the same mean.
+    #[must_use]
+    pub fn interior_structure(&self, center: DVec2, radius_px: f64) -> Option<f64> {
+        let ring = |impacts: &[f64]| -> Vec<f64> {
+            let at = |k: usize, s: f64| sample(&self.levels[0], center + s * radius_px * direction(k));
+            (0..DIRECTIONS).flat_map(|k| impacts.iter().filter_map(move |&s| at(k, s))).collect()
+        };
+        let (inside, outside) = (ring(&IMPACTS), ring(&OUTSIDE));
+        if inside.len() < MIN_PAIRS || outside.len() < MIN_PAIRS / 2 {
+            return None;
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let (m_in, m_out) = (mean(&inside), mean(&outside));
+        let spread = (inside.iter().map(|v| (v - m_in).powi(2)).sum::<f64>() / inside.len() as f64).sqrt();
+        Some(spread / (m_in - m_out).abs())
     }
 
     /// The circle's scene correlation through each of `cameras` (as [`Self::scene_correlation`] through that
