@@ -252,3 +252,112 @@ fn detect_gives_the_same_drops_bit_for_bit_on_any_number_of_threads() {
         assert!(on(threads) == one, "{threads} threads differ from one");
     }
 }
+
+/// The bundled sample (one macro drop of 160 px, focal length 3200 px) and its exact circle
+/// (examples/data/drop.json).
+fn sample() -> (drop_undistort::image_buf::LinearImage, DropCircle) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
+    let exact = DropCircle::new(glam::DVec2::new(383.5802004761405, 207.45989976193002), 160.2204115039147).unwrap();
+    (decode_image(&path).unwrap().image, exact)
+}
+
+/// `image` blurred by a Gaussian of `sigma` px in linear light (a defocus), alpha kept.
+fn blurred(image: &drop_undistort::image_buf::LinearImage, sigma: f64) -> drop_undistort::image_buf::LinearImage {
+    let reach = (3.0 * sigma).ceil() as i64;
+    let weights: Vec<f64> = (-reach..=reach).map(|d| (-0.5 * (d as f64 / sigma).powi(2)).exp()).collect();
+    let total: f64 = weights.iter().sum();
+    let pass = |src: &drop_undistort::image_buf::LinearImage, (dx, dy): (i64, i64)| {
+        let mut out = src.clone();
+        for y in 0..src.height {
+            for x in 0..src.width {
+                let mut sum = [0.0f64; 3];
+                for (d, w) in (-reach..=reach).zip(&weights) {
+                    let sx = (i64::from(x) + d * dx).clamp(0, i64::from(src.width) - 1) as u32;
+                    let sy = (i64::from(y) + d * dy).clamp(0, i64::from(src.height) - 1) as u32;
+                    let p = src.get(sx, sy);
+                    (0..3).for_each(|c| sum[c] += w * f64::from(p[c]));
+                }
+                let a = src.get(x, y)[3];
+                out.set(x, y, [(sum[0] / total) as f32, (sum[1] / total) as f32, (sum[2] / total) as f32, a]);
+            }
+        }
+        out
+    };
+    pass(&pass(image, (1, 0)), (0, 1))
+}
+
+/// The left `width` columns of `image`.
+fn cropped(image: &drop_undistort::image_buf::LinearImage, width: u32) -> drop_undistort::image_buf::LinearImage {
+    let mut out = drop_undistort::image_buf::LinearImage::filled(width, image.height, [0.0; 4]);
+    (0..image.height).for_each(|y| (0..width).for_each(|x| out.set(x, y, image.get(x, y))));
+    out
+}
+
+/// `detect` without a camera (as the sample is run) on radii from 100 px (for time), the best drop.
+fn best_drop(image: &drop_undistort::image_buf::LinearImage) -> Option<Detection> {
+    let mut config = DetectConfig::for_photo(image.width, image.height, RefineConfig::default());
+    config.min_radius_px = 100.0;
+    detect(image, &config).into_iter().next()
+}
+
+/// The larger of the centre and the radius error, px.
+fn circle_error(found: &DropCircle, exact: &DropCircle) -> f64 {
+    (found.center - exact.center).length().max((found.radius_px - exact.radius_px).abs())
+}
+
+/// The sample defocused by 2 px (a Gaussian in linear light): the drop is found and refined fully with its
+/// blur estimate. Before, no drop at all (the sharp pass's score must reach 0.45 before any blur check). Its
+/// circle is 3.7 px off (measured 381.77 204.24 r 159.47): the blurred faint lower right rim loses to the sky
+/// ring inside it in the coarse stage that `refine` shares (its own circle from the exact one is as far off).
+#[test]
+fn detect_finds_the_samples_drop_defocused_by_2_px_and_refines_it_with_its_blur() {
+    let (image, exact) = sample();
+    let d = best_drop(&blurred(&image, 2.0)).expect("the defocused drop is found");
+    let e = circle_error(&d.refined.circle, &exact);
+    println!("{:?}: error {e:.2} px, σ {:.2}, full {}", d.refined.circle, d.refined.blur_sigma_px, d.full);
+    assert!(is_the_drop(&d.refined.circle, &exact) && e < 5.0, "{:?}", d.refined.circle);
+    assert!(d.full && d.refined.blur_sigma_px >= 0.5, "σ {:.2}, full {}", d.refined.blur_sigma_px, d.full);
+}
+
+/// The sample cut by the border at 470 px wide (68 % of the rim in view, the faint lower right rim partly
+/// gone): the drop is found on its rim. Before, no drop at 470 px, and at 490 px a circle 4 px inside
+/// (381.089 203.737 r 156.604: the plain coarse stage's ring of sky).
+#[test]
+fn detect_finds_the_samples_drop_cut_by_the_border_on_its_rim() {
+    let (image, exact) = sample();
+    for width in [490, 470] {
+        let d = best_drop(&cropped(&image, width)).expect("the cut drop is found");
+        let e = circle_error(&d.refined.circle, &exact);
+        println!("width {width}: {:?}, error {e:.3} px", d.refined.circle);
+        assert!(e < 0.5, "width {width}: {:?}, error {e:.3} px", d.refined.circle);
+    }
+}
+
+/// A flat grey disc on a flat background (with visible sensor noise, σ 0.012 in linear light) has the edge
+/// of a drop but none of its interior: no drop. Before, it scored 0.49, above the sample's real drop (0.29).
+#[test]
+fn a_flat_disc_on_a_flat_background_is_no_drop() {
+    let (w, h) = (320u32, 240u32);
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut noise = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        // The sum of four uniforms, scaled to σ 0.012.
+        let u: f64 = (0..4).map(|k| ((rng >> (16 * k)) & 0xffff) as f64 / 65535.0 - 0.5).sum();
+        (u * 0.012 / (4.0f64 / 12.0).sqrt()) as f32
+    };
+    for noisy in [false, true] {
+        let mut image = drop_undistort::image_buf::LinearImage::filled(w, h, [0.1, 0.1, 0.1, 1.0]);
+        for y in 0..h {
+            for x in 0..w {
+                // The disc's coverage of the pixel, from its centre's distance (a one-pixel ramp).
+                let d = (f64::from(x) - 160.0).hypot(f64::from(y) - 120.0) - 60.0;
+                let v = 0.1 + 0.25 * (0.5 - d).clamp(0.0, 1.0) as f32 + if noisy { noise() } else { 0.0 };
+                image.set(x, y, [v, v, v, 1.0]);
+            }
+        }
+        let found = detect(&image, &DetectConfig::for_photo(w, h, RefineConfig::default()));
+        assert!(found.is_empty(), "noisy {noisy}: {:?}", found.iter().map(|d| d.refined.circle).collect::<Vec<_>>());
+    }
+}

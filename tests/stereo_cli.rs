@@ -264,6 +264,32 @@ fn without_a_size_the_reconstruction_is_up_to_scale_and_says_so() {
     assert!((report["baseline_mm"].as_f64().unwrap() - 16.01).abs() < 0.01);
 }
 
+/// A circle 3 px off its drop is checked against the drop's edge, as the main job checks its circle: a
+/// `warning:` line naming the drop and the circle its edge gives; the exact circles get none, and
+/// `--no-check` skips the check. Before, `stereo` used any circle without a word.
+#[test]
+fn a_circle_off_its_drop_gets_a_warning_with_the_edges_circle() {
+    let c = circles();
+    let off = |dx: f64| {
+        vec![
+            "--drop".to_owned(),
+            format!("{},{},{}", c[0].center.x + dx, c[0].center.y, c[0].radius_px),
+            "--drop".into(),
+            format!("{},{},{}", c[1].center.x, c[1].center.y, c[1].radius_px),
+        ]
+    };
+    let stderr = |args: &[String]| {
+        let dir = TempDir::new().unwrap();
+        text(&stereo(&dir.path().join("out"), args).stderr)
+    };
+    let warned = stderr(&off(3.0));
+    assert!(warned.contains("warning: the drop's edge under drop 1 (--drop)"), "{warned}");
+    assert!(warned.contains("pass it as --drop "), "{warned}");
+    assert!(!warned.contains("under drop 2"), "{warned}");
+    assert!(!stderr(&[off(3.0), vec!["--no-check".into()]].concat()).contains("warning: the drop's edge"));
+    assert!(!stderr(&off(0.0)).contains("warning:"));
+}
+
 #[test]
 fn bad_drops_are_refused_with_a_reason_and_nothing_is_written() {
     let c = circles();

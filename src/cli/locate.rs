@@ -5,7 +5,7 @@
 
 use super::args::{CameraArgs, DropChoice};
 use crate::detect::blur::edge_is_blurred;
-use crate::detect::refine::{check, circle_difference, CircleCheck};
+use crate::detect::refine::circle_difference;
 use crate::detect::{detect_with_check, refine, DetectConfig, Ellipse, RefineConfig, Refined, SceneCheck};
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
@@ -14,7 +14,7 @@ use crate::io::SourceInfo;
 use serde::Serialize;
 
 /// A given circle whose refined circle differs by more than this (centre or radius, px) gets a warning.
-pub const CHECK_TOLERANCE_PX: f64 = 0.5;
+pub const CHECK_TOLERANCE_PX: f64 = super::circle_check::CHECK_TOLERANCE_PX;
 
 /// Where the circle came from, for the `--json` report.
 #[derive(Clone, Debug, Serialize)]
@@ -176,35 +176,12 @@ fn unchecked(given: DropCircle) -> Located {
 /// full refinement only when that pass does not find the edge within [`CHECK_TOLERANCE_PX`].
 fn checked(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Located {
     let mut source = CircleSource::given(&given);
-    let mut warnings = Vec::new();
-    match check(photo, &given, config, CHECK_TOLERANCE_PX) {
-        CircleCheck::Agrees { circle } => {
-            (source.refined, source.difference_px) = (Some(triple(&circle)), Some(difference_px(&given, &circle)));
-        }
-        CircleCheck::Refined(Ok(r)) => {
-            let d = difference_px(&given, &r.circle);
-            (source.refined, source.difference_px) = (Some(triple(&r.circle)), Some(d));
-            if d > CHECK_TOLERANCE_PX {
-                warnings.push(format!(
-                    "the drop's edge under --center/--radius {} gives the circle {} ({d:.2} px away); \
-                     --refine uses it, or pass it as --center {:.2},{:.2} --radius {:.2}",
-                    show(&given),
-                    show(&r.circle),
-                    r.circle.center.x,
-                    r.circle.center.y,
-                    r.circle.radius_px
-                ));
-            }
-        }
-        CircleCheck::Refined(Err(e)) => {
-            let why = match e {
-                Error::InvalidParameter { reason, .. } => reason,
-                other => other.to_string(),
-            };
-            warnings.push(format!("--center/--radius {}: {why}; is there a drop there?", show(&given)));
-        }
+    let pass = |c: &DropCircle| format!("--center {:.2},{:.2} --radius {:.2}", c.center.x, c.center.y, c.radius_px);
+    let edge = super::circle_check::check_given(photo, &given, config, "--center/--radius", pass);
+    if let Some(r) = edge.refined {
+        (source.refined, source.difference_px) = (Some(triple(&r)), Some(difference_px(&given, &r)));
     }
-    Located { circle: given, log: Vec::new(), warnings, source, ellipse: None }
+    Located { circle: given, log: Vec::new(), warnings: edge.warning.into_iter().collect(), source, ellipse: None }
 }
 
 /// The edge blur σ (px, refine's estimate) from which the main job's detected drop takes the full

@@ -4,6 +4,7 @@
 
 pub mod accuracy;
 pub mod args;
+pub mod circle_check;
 pub mod detect;
 pub mod locate;
 pub mod output;

@@ -39,6 +39,12 @@ pub struct StereoArgs {
     #[arg(long)]
     pub refine: bool,
 
+    /// Use the circles as given without checking them against the drops' edges (by default each is checked
+    /// in one pass of 12–25 ms, the full refinement only when that pass disagrees, and a `warning:` line
+    /// given when the edge gives a circle more than 0.5 px away, or none).
+    #[arg(long = "no-check", conflicts_with = "refine")]
+    pub no_check: bool,
+
     /// The camera (the focal length is needed) and the drops' material.
     #[command(flatten)]
     pub camera: CameraArgs,
@@ -139,10 +145,15 @@ fn refined_circles(
     camera: &Intrinsics,
     ior: f64,
 ) -> Result<(Vec<DropCircle>, Vec<Outline>)> {
+    let config = crate::detect::RefineConfig { camera: Some(*camera), ior };
     if !args.refine {
+        if !args.no_check {
+            // The circles' own faults (not two, overlapping, too small) first, with their one-line error.
+            check_circles(&args.drop, (photo.width, photo.height))?;
+            check_circles_edges(photo, &args.drop, &config);
+        }
         return Ok((args.drop.clone(), args.drop.iter().map(|c| Outline::Circle(*c)).collect()));
     }
-    let config = crate::detect::RefineConfig { camera: Some(*camera), ior };
     let (mut circles, mut outlines) = (Vec::new(), Vec::new());
     for (k, given) in args.drop.iter().enumerate() {
         let (fit, line) = super::locate::refine_given(photo, *given, &config, &format!("drop {}", k + 1))?;
@@ -151,6 +162,19 @@ fn refined_circles(
         outlines.push(Outline::Ellipse(fit.ellipse));
     }
     Ok((circles, outlines))
+}
+
+/// Each given circle checked against the drop edge under it, as the main job checks its circle
+/// ([`super::circle_check::check_given`]): a `warning:` line on stderr when the edge gives a circle more than
+/// 0.5 px away, or none.
+fn check_circles_edges(photo: &LinearImage, circles: &[DropCircle], config: &crate::detect::RefineConfig) {
+    let pass = |c: &DropCircle| format!("--drop {:.2},{:.2},{:.2}", c.center.x, c.center.y, c.radius_px);
+    for (k, given) in circles.iter().enumerate() {
+        let edge = super::circle_check::check_given(photo, given, config, &format!("drop {} (--drop)", k + 1), pass);
+        if let Some(w) = edge.warning {
+            eprintln!("warning: {w}");
+        }
+    }
 }
 
 /// Both drops placed in 3D: spheres from their circles, shaped drops from their outlines (`--shape`,

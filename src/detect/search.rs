@@ -4,12 +4,12 @@
 //! those refined ([`super::refine`]); duplicates and circles inside a better drop left out, best first.
 
 use super::blur::edge_is_blurred;
+use super::blur::FULL_REFINE_BLUR_PX;
 use super::candidates::{find_candidates, Candidate};
 use super::coarse;
 use super::ellipse::Ellipse;
 use super::one_pass;
 use super::refine::{refine, RefineConfig, Refined};
-use super::blur::FULL_REFINE_BLUR_PX;
 use super::scene_camera::{settle, SceneCheck};
 use super::verify::Verifier;
 use crate::drop::circle::MIN_RADIUS_PX;
@@ -52,15 +52,16 @@ impl DetectConfig {
 pub struct Detection {
     /// The refined drop.
     pub refined: Refined,
-    /// How sure, in [0, 1]: the share of the rim with a consistent drop edge times the fit's quality, times
-    /// the scene correlation (half when the scene could not be checked).
+    /// How sure, in [0, 1]: the share of the rim in the photo with a consistent drop edge times the fit's
+    /// quality, times the scene correlation (half when the scene could not be checked).
     pub score: f64,
     /// The correlation of the drop's interior with the scene its rays see ([`super::verify`]); `None` when
     /// the scene could not be checked (flat, or outside the photo, or no camera given or agreed on:
     /// [`super::scene_camera`]).
     pub scene_correlation: Option<f64>,
-    /// Whether `refined` is the whole refinement ([`refine`]); else it is one sharp-edge pass
-    /// ([`one_pass::fit`]) and estimated no blur.
+    /// Whether `refined` is the whole refinement ([`refine`]); else it is one edge pass and estimated no
+    /// blur: sharp ([`one_pass::fit`]), or in a blurred photo blurred by [`one_pass::BLURRED_SIGMA_PX`]
+    /// ([`one_pass::fit_blurred`], its `blur_sigma_px`).
     pub full: bool,
 }
 
@@ -87,8 +88,8 @@ pub const MIN_HOUGH_CORRELATION: f64 = 0.3;
 /// sharp, 0.67–∞ with 3 px of defocus; the bundled sample 1.54 (1.42–1.58 blurred by 1–3 px or cut by the
 /// border); a flat grey disc on a flat background 0 exactly, about 0.04 under visible sensor noise.
 pub const MIN_STRUCTURE: f64 = 0.3;
-/// The best located rims [`blurred_photo`] checks.
-const BLUR_PROBES: usize = 3;
+/// A blurred photo's missed rims refined fully at most ([`longest_missed`]).
+const BLURRED_REFINES: usize = 2;
 /// Circles of one drop refined at most, best first, until one is a drop.
 const TRIES_PER_DROP: usize = 4;
 /// Weight of the score of a drop whose scene could not be checked.
@@ -128,18 +129,21 @@ pub fn detect_with_check(image: &LinearImage, config: &DetectConfig) -> (Vec<Det
         .filter_map(|(c, _)| locate(image, c, &verifier))
         .collect();
     let groups = survivors(located);
+    let mut found = fitted(&groups, |l| detection(image, l, config, &verifier));
+    // A blurred photo: the drops its sharp pass missed fitted by the blurred one, all refined fully.
     let blurred = blurred_photo(image, &groups, config.refine.ior);
-    let fit_group = |group: &Vec<Located>| {
-        group.iter().take(TRIES_PER_DROP).find_map(|l| detection(image, l, blurred, config, &verifier))
-    };
-    // The verified drops first: a circle whose scene cannot be checked inside one of them is an image in
-    // that drop, which `distinct` leaves out whatever its fit, so it is not fitted.
-    let (verified, unverified): (Vec<&Vec<Located>>, Vec<&Vec<Located>>) =
-        groups.iter().partition(|g| g[0].correlation.is_some());
-    let mut found: Vec<Detection> = verified.into_par_iter().filter_map(fit_group).collect();
-    let inside: Vec<&Vec<Located>> =
-        unverified.into_iter().filter(|g| !found.iter().any(|d| holds_any_fit(d, &g[0]))).collect();
-    found.extend(inside.into_par_iter().filter_map(fit_group).collect::<Vec<_>>());
+    if blurred {
+        let missed: Vec<Vec<Located>> = groups
+            .into_iter()
+            .filter(|g| !found.iter().any(|d| same_drop(&d.refined.circle, &g[0].circle) || holds_any_fit(d, &g[0])))
+            .collect();
+        found.extend(fitted(&missed, |l| blurred_detection(image, l, config, &verifier)));
+        let refined = longest_missed(&missed, &found).into_par_iter().filter_map(|l| {
+            let d = scored(refine(image, &l.circle, &config.refine).ok()?, true, config, &verifier)?;
+            (d.refined.blur_sigma_px >= FULL_REFINE_BLUR_PX).then_some(d)
+        });
+        found.extend(refined.collect::<Vec<_>>());
+    }
     found.sort_by(|a, b| b.score.total_cmp(&a.score));
     let mut kept = distinct(found);
     kept.truncate(config.max_drops);
@@ -153,16 +157,49 @@ pub fn detect_with_check(image: &LinearImage, config: &DetectConfig) -> (Vec<Det
     (kept, check)
 }
 
-/// Whether the photo is defocused at its drops: the edge of at least half of its best [`BLUR_PROBES`] located
-/// rims (the groups best first) is blurred ([`edge_is_blurred`]). The defocus belongs to the photo (its
-/// depth of field at the drops' depth), so it is judged once, at the cost of a few checks; only a blurred
-/// photo's rims that the sharp pass does not fit get the blurred pass, and only its drops the full
-/// refinement (checking every located rim, then every kept drop, cost 0.6 and 0.35 s of CPU on the
-/// benchmark's frame, where the detection takes 1 s).
+/// The detections `fit` gives the groups, at most [`TRIES_PER_DROP`] tries a group, the verified drops
+/// first: a circle whose scene cannot be checked inside one of them is an image in that drop, which
+/// `distinct` leaves out whatever its fit, so it is not fitted.
+fn fitted(groups: &[Vec<Located>], fit: impl Fn(&Located) -> Option<Detection> + Sync) -> Vec<Detection> {
+    let fit_group = |group: &&Vec<Located>| group.iter().take(TRIES_PER_DROP).find_map(&fit);
+    let (verified, unverified): (Vec<&Vec<Located>>, Vec<&Vec<Located>>) =
+        groups.iter().partition(|g| g[0].correlation.is_some());
+    let mut found: Vec<Detection> = verified.par_iter().filter_map(fit_group).collect();
+    let inside: Vec<&Vec<Located>> =
+        unverified.into_iter().filter(|g| !found.iter().any(|d| holds_any_fit(d, &g[0]))).collect();
+    found.extend(inside.par_iter().filter_map(fit_group).collect::<Vec<_>>());
+    found
+}
+
+/// Whether the photo is defocused at its drops: the edge of its longest located rim (the most edge pixels
+/// voted for it: Hough support times radius) is blurred ([`edge_is_blurred`]). The defocus belongs to the
+/// photo (its depth of field at the drops' depth), so it is judged once, on the rim with the most pixels to
+/// judge by; only a blurred photo's rims that the sharp pass does not fit get the blurred pass, and only its
+/// drops the full refinement (checking every located rim, then every kept drop, cost 0.6 and 0.35 s of CPU
+/// on the benchmark's frame, where the detection takes 1 s). Neither the best-ranked rim nor the best drop
+/// found: without a camera the rims are ranked by Hough support, and on the bundled sample the best is a 6
+/// px circle in the defocused background; blurred by 1.5 px (sRGB) the sharp pass finds only such circles.
 fn blurred_photo(image: &LinearImage, groups: &[Vec<Located>], ior: f64) -> bool {
-    let probes: Vec<&Ellipse> = groups.iter().take(BLUR_PROBES).map(|g| &g[0].rim).collect();
-    let blurred = probes.par_iter().filter(|rim| edge_is_blurred(image, rim, ior)).count();
-    !probes.is_empty() && 2 * blurred >= probes.len()
+    let length = |l: &Located| l.support * l.circle.radius_px;
+    let longest = groups.iter().flatten().max_by(|a, b| length(a).total_cmp(&length(b)));
+    longest.is_some_and(|l| edge_is_blurred(image, &l.rim, ior))
+}
+
+/// The [`BLURRED_REFINES`] longest rims (Hough support times radius) of the `groups` that no detection in
+/// `found` is or holds, each group's best: in a blurred photo they are refined fully. A defocused rim finds
+/// significant edges on fewer sectors even in the blurred pass (44 % on the bundled sample blurred by 3 px,
+/// against 76 % for `refine`, which estimates the blur); refining every such rim found no more drops on the
+/// rain frames (2 px of defocus) at twelve times the detection's time, so only the longest are.
+fn longest_missed<'a>(groups: &'a [Vec<Located>], found: &[Detection]) -> Vec<&'a Located> {
+    let length = |l: &Located| l.support * l.circle.radius_px;
+    let mut missed: Vec<&Located> = groups
+        .iter()
+        .map(|g| &g[0])
+        .filter(|l| !found.iter().any(|d| same_drop(&d.refined.circle, &l.circle) || holds_any_fit(d, l)))
+        .collect();
+    missed.sort_by(|a, b| length(b).total_cmp(&length(a)));
+    missed.truncate(BLURRED_REFINES);
+    missed
 }
 
 /// The detections with each drop once (the better one) and without circles inside a drop: those are images
@@ -214,21 +251,23 @@ fn refine_if_blurred(image: &LinearImage, d: &mut Detection, config: &DetectConf
     }
 }
 
-/// The drop fitted by one edge pass at the located rim, scored, and in a `blurred` photo
-/// ([`blurred_photo`]) by one pass of a blurred edge model when the sharp one finds no drop
-/// ([`blurred_detection`]); `None` when it does not fit, or is not a drop.
-fn detection(image: &LinearImage, l: &Located, blurred: bool, config: &DetectConfig, verifier: &Verifier) -> Option<Detection> {
-    let sharp = one_pass::fit(image, &l.rim, &config.refine).and_then(|f| scored(f, false, config, verifier));
-    sharp.or_else(|| if blurred { blurred_detection(image, l, config, verifier) } else { None })
+/// The drop fitted by one edge pass at the located rim, scored; `None` when it does not fit, or is not a
+/// drop.
+fn detection(image: &LinearImage, l: &Located, config: &DetectConfig, verifier: &Verifier) -> Option<Detection> {
+    scored(one_pass::fit(image, &l.rim, &config.refine)?, false, config, verifier)
 }
 
-/// The drop at a located rim whose sharp-edge pass found no drop, fitted by one pass of a blurred edge model
-/// ([`one_pass::fit_blurred`]) and kept when its edge is blurred ([`edge_is_blurred`]); `None` when it does
-/// not fit, is sharp, or is not a drop. A defocus of 2 px leaves the sharp pass too few significant sectors;
-/// the drops kept are then refined fully ([`refine_if_blurred`]).
-fn blurred_detection(image: &LinearImage, l: &Located, config: &DetectConfig, verifier: &Verifier) -> Option<Detection> {
-    let fitted = one_pass::fit_blurred(image, &l.rim, &config.refine)?;
-    let d = scored(fitted, false, config, verifier)?;
+/// The drop at a located rim whose sharp-edge pass found no drop, in a blurred photo: fitted by one pass of a
+/// blurred edge model ([`one_pass::fit_blurred`]), kept when its edge is blurred ([`edge_is_blurred`]); the
+/// drops kept are then refined fully ([`refine_if_blurred`]). `None` when it does not fit, the edge is sharp,
+/// or it is not a drop.
+fn blurred_detection(
+    image: &LinearImage,
+    l: &Located,
+    config: &DetectConfig,
+    verifier: &Verifier,
+) -> Option<Detection> {
+    let d = scored(one_pass::fit_blurred(image, &l.rim, &config.refine)?, false, config, verifier)?;
     edge_is_blurred(image, &d.refined.ellipse, config.refine.ior).then_some(d)
 }
 
@@ -328,11 +367,12 @@ fn encloses(outer: &DropCircle, inner: &DropCircle) -> bool {
         && (outer.center - inner.center).length() + inner.radius_px < 1.05 * outer.radius_px
 }
 
-/// Coverage of the rim times a penalty for a fit worse than the model's typical 0.3 px (at least
-/// [`MIN_SCORE`]), times the scene correlation (at least [`MIN_CORRELATION`]; [`UNVERIFIED_WEIGHT`] when the
+/// Coverage of the rim times a penalty for a fit worse than the model's typical 0.3 px, plus half the edge's
+/// blur σ for a blurred fit (a blurred edge's position is noisier; the bundled sample blurred by 1.5 px in
+/// sRGB: refine's fit 0.44 px RMS at σ 0.92 px) (at least [`MIN_SCORE`]), times the scene correlation (at least [`MIN_CORRELATION`]; [`UNVERIFIED_WEIGHT`] when the
 /// scene could not be checked); `None` for a circle that is not a drop.
 fn score(r: &Refined, correlation: Option<f64>) -> Option<f64> {
-    let quality = (-(r.rms_px / 0.6).powi(2)).exp();
+    let quality = (-(r.rms_px / (0.6 + r.blur_sigma_px)).powi(2)).exp();
     let edge = (r.coverage * quality).clamp(0.0, 1.0);
     let scene = correlation.map_or(Some(UNVERIFIED_WEIGHT), |q| (q >= MIN_CORRELATION).then_some(q))?;
     (edge >= MIN_SCORE).then_some(edge * scene)
