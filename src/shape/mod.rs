@@ -7,11 +7,13 @@
 //!   profile a measured drop gets (the cosine series or Young–Laplace).
 //! - [`ShapedDrop`]: a profile placed in the camera frame, and the robust ray–surface intersection.
 //! - [`trace_shaped_paths`]: the exact tracer of every path with polarized Fresnel transfers.
+//! - `fold`: the main sheet of a map that folds (a pendant drop's neck), which the inverse answers from.
 //! - `needle`: the opaque needle a pendant drop hangs from, and whether it blocks a ray.
 //! - `outline`: the silhouette a placed drop casts through a pinhole camera, and its ellipse;
 //!   `measured_outline`: the outline of a drop of any shape measured in a photo.
 
 pub mod chuang_beard;
+pub mod fold;
 pub mod inverse;
 pub mod inverse_grid;
 pub mod measured_outline;

@@ -17,6 +17,7 @@
 //! effect pilot's trusted pixels). A pendant drop's needle ([`Needle`]) is opaque: a pixel whose camera ray
 //! or exit ray meets it is [`Miss::Occluded`].
 
+use super::fold::{MainSheet, Ring};
 use super::inverse::{chart, pixels_per_radian, DirectionTable};
 use super::inverse_grid::{GridGuess, InverseGrid, NodeSample};
 use super::needle::Needle;
@@ -91,6 +92,8 @@ pub struct ShapedDropModel {
     half_fov: f64,
     inverse: Arc<DirectionTable>,
     grid: Option<Arc<InverseGrid>>,
+    /// The part of the image the inverse answers from: up to the first fold from the centroid's pixel.
+    sheet: Arc<MainSheet>,
     /// The most photo pixels per radian of scene direction at the centroid's pixel: what sampling densities
     /// are relative to.
     centre_density: f64,
@@ -105,14 +108,16 @@ impl ShapedDropModel {
         }
         let frame = DropFrame::from_sphere(drop.center, drop.radius)?;
         let forward = Forward { camera: &camera, drop: &drop, frame: &frame, ior };
-        let (samples, rim) = forward.samples(sampling)?;
+        let (samples, rim, sheet) = forward.samples(sampling)?;
         let centre_density = forward.centre_density();
         let half_fov = samples.iter().map(|(c, _)| c.length()).fold(0.0, f64::max);
         let inverse = DirectionTable::new(samples, &rim)
             .ok_or_else(|| Error::invalid("drop shape", &drop.profile.name, "too few pixels see through the drop"))?;
         let needle = Needle::on(&drop, f64::INFINITY);
         let inverse = Arc::new(inverse);
-        let mut model = Self { camera, drop, frame, ior, needle, half_fov, inverse, grid: None, centre_density };
+        let sheet = Arc::new(sheet);
+        let mut model =
+            Self { camera, drop, frame, ior, needle, half_fov, inverse, grid: None, sheet, centre_density };
         if sampling.grid_nodes >= 2 {
             let grid = InverseGrid::build(sampling.grid_nodes, half_fov, |c| model.node(c), |c, g| model.meets(c, g));
             model.grid = Some(Arc::new(grid));
@@ -141,7 +146,7 @@ impl ShapedDropModel {
     /// (measured on a 4 mm raindrop, `tests/shaped_radiometry.rs`); d chart / d pixel the inverse of the
     /// interpolant's.
     fn refine(&self, target: DVec2, guess: &GridGuess) -> Option<Found> {
-        let seen = self.chart_of(guess.pixel)?;
+        let seen = self.sheet_chart_of(guess.pixel)?;
         let step = target - seen.chart;
         let impact2 = seen.impact * seen.impact + guess.impact2_gradient.dot(step);
         let jacobian = guess.pixel_from_chart;
@@ -156,7 +161,7 @@ impl ShapedDropModel {
     /// Whether the refined guess at `target` meets the exact tracer to the grid's tolerances.
     fn meets(&self, target: DVec2, guess: &GridGuess) -> bool {
         let Some(found) = self.refine(target, guess) else { return false };
-        let Some(seen) = self.chart_of(found.pixel) else { return false };
+        let Some(seen) = self.sheet_chart_of(found.pixel) else { return false };
         let error_px = (guess.pixel_from_chart * (target - seen.chart)).length();
         error_px <= GRID_TOLERANCE_PX && (seen.impact - found.impact).abs() <= GRID_TOLERANCE_IMPACT
     }
@@ -263,6 +268,25 @@ impl ShapedDropModel {
         self.forward().seen(pixel)
     }
 
+    /// [`Self::chart_of`] on the main sheet only (`None` beyond a fold): what the inverse answers from.
+    fn sheet_chart_of(&self, pixel: DVec2) -> Option<Seen> {
+        if self.sheet.folded_azimuths() > 0 {
+            let ray_drop = self.frame.drop_from_cam() * self.camera.ray_of_pixel(pixel);
+            let rho = ray_drop.x.hypot(ray_drop.y) / ray_drop.z;
+            if !(ray_drop.z > 0.0 && self.sheet.contains(rho, ray_drop.y.atan2(ray_drop.x))) {
+                return None;
+            }
+        }
+        self.chart_of(pixel)
+    }
+
+    /// The number of sampled azimuths along which the map folds (the inverse answers from the image inside
+    /// the first fold).
+    #[must_use]
+    pub fn folded_azimuths(&self) -> usize {
+        self.sheet.folded_azimuths()
+    }
+
     /// Newton's method on the chart position with the inverse Jacobian `jacobian` (the grid's) or else a
     /// forward-difference one, kept while it reduces the residual (the chord method: one trace per step) and
     /// renewed when it does not; steps are halved when they leave the drop.
@@ -281,7 +305,7 @@ impl ShapedDropModel {
         let budget = std::cell::Cell::new(traces);
         let chart_of = |p: DVec2| {
             budget.set(budget.get().checked_sub(1)?);
-            self.chart_of(p)
+            self.sheet_chart_of(p)
         };
         let mut seen = chart_of(pixel).ok_or(Miss::OutsideFieldOfView)?;
         for _ in 0..POLISH_ITERATIONS {
@@ -509,9 +533,10 @@ impl Forward<'_> {
     }
 
     /// Forward samples (chart position, pixel) on rays about z_d: along each azimuth the rim is found by a
-    /// scan and bisection, then samples are spaced as sin(π/2 · k/n) of the rim's distance, plus two just inside it;
-    /// and the rim's chart positions (the last sample of each azimuth).
-    fn samples(&self, sampling: SamplingConfig) -> Result<(Vec<ForwardSample>, Vec<DVec2>)> {
+    /// scan and bisection, then samples are spaced as sin(π/2 · k/n) of the rim's distance, plus two just inside
+    /// it; the rim's chart positions (the last sample of each azimuth); and the main sheet. Where the map folds
+    /// the azimuth is sampled again up to its first fold, which stands for its rim.
+    fn samples(&self, sampling: SamplingConfig) -> Result<(Vec<ForwardSample>, Vec<DVec2>, MainSheet)> {
         let m = self.frame.cam_from_drop;
         let reach = (self.drop.bounding_radius() / self.drop.center.length()).asin().tan() * 1.01;
         let pixel_at = |rho: f64, t: f64| {
@@ -526,15 +551,12 @@ impl Forward<'_> {
                 "the ray through the centroid does not see through the drop",
             ));
         }
-        // The azimuths in parallel, collected in order: the samples do not depend on the thread count.
-        let along = |a: usize| -> Vec<(DVec2, DVec2)> {
-            let t = a as f64 / sampling.azimuths as f64 * std::f64::consts::TAU;
-            // The outermost pixel that sees through: scanned inwards first, since a tilted, flattened drop
-            // can refuse a refraction path (total internal reflection) inside its image too.
+        let azimuth = |a: usize| a as f64 / sampling.azimuths as f64 * std::f64::consts::TAU;
+        // The outermost ρ that sees through: scanned inwards first, since a tilted, flattened drop can refuse
+        // a refraction path (total internal reflection) inside its image too.
+        let rim_of = |t: f64| -> Option<f64> {
             let scan = 64;
-            let Some(k) = (0..scan).rev().find(|&k| sees(reach * k as f64 / scan as f64, t).is_some()) else {
-                return Vec::new();
-            };
+            let k = (0..scan).rev().find(|&k| sees(reach * k as f64 / scan as f64, t).is_some())?;
             let (mut lo, mut hi) = (reach * k as f64 / scan as f64, reach * (k + 1) as f64 / scan as f64);
             for _ in 0..40 {
                 let mid = 0.5 * (lo + hi);
@@ -544,15 +566,46 @@ impl Forward<'_> {
                     hi = mid;
                 }
             }
-            let n = sampling.radial.max(2);
-            let spacing = (1..n).map(|k| (std::f64::consts::FRAC_PI_2 * k as f64 / n as f64).sin());
-            spacing.chain([1.0 - 1e-5, 1.0 - 1e-8, 1.0]).filter_map(|u| sees(lo * u, t)).collect()
+            Some(lo)
         };
+        let n = sampling.radial.max(2);
+        let spacing: Vec<f64> = (1..n)
+            .map(|k| (std::f64::consts::FRAC_PI_2 * k as f64 / n as f64).sin())
+            .chain([1.0 - 1e-5, 1.0 - 1e-8, 1.0])
+            .collect();
+        let ring = |t: f64, rim: f64| -> Vec<Option<(f64, DVec2, DVec2)>> {
+            spacing.iter().map(|u| sees(rim * u, t).map(|(c, p)| (rim * u, c, p))).collect()
+        };
+        // The azimuths in parallel, collected in order: the samples do not depend on the thread count.
+        let rings: Vec<(f64, f64, Vec<_>)> = (0..sampling.azimuths)
+            .into_par_iter()
+            .map(|a| {
+                let t = azimuth(a);
+                rim_of(t).map_or((t, 0.0, Vec::new()), |rim| (t, rim, ring(t, rim)))
+            })
+            .collect();
+        let charts: Vec<Ring> = rings
+            .iter()
+            .map(|(t, rim, points)| Ring {
+                azimuth: *t,
+                rim: *rim,
+                points: points.iter().map(|p| p.map(|(rho, c, _)| (rho, c))).collect(),
+            })
+            .collect();
+        let sheet = MainSheet::find(&charts, |rho, t| sees(rho, t).map(|(c, _)| c));
+        let rings: Vec<Vec<(DVec2, DVec2)>> = rings
+            .into_par_iter()
+            .enumerate()
+            .map(|(a, (t, _, points))| match sheet.fold(a) {
+                Some(fold) => ring(t, fold),
+                None => points,
+            })
+            .map(|points| points.into_iter().flatten().map(|(_, c, p)| (c, p)).collect())
+            .collect();
         let mut samples = vec![sees(0.0, 0.0).unwrap_or_default()];
-        let rings: Vec<Vec<(DVec2, DVec2)>> = (0..sampling.azimuths).into_par_iter().map(along).collect();
         let rim = rings.iter().filter_map(|ring| ring.last().map(|(c, _)| *c)).collect();
         samples.extend(rings.into_iter().flatten());
-        Ok((samples, rim))
+        Ok((samples, rim, sheet))
     }
 }
 
@@ -561,6 +614,7 @@ mod tests {
     use super::*;
     use crate::drop::PerspectiveModel;
     use crate::shape::Shape;
+    use crate::view::PerspectiveView;
 
     const CAMERA: Intrinsics = Intrinsics { fx: 2000.0, fy: 2000.0, cx: 255.5, cy: 255.5 };
 
@@ -688,6 +742,73 @@ mod tests {
             assert!(count > 150, "{count} pixels of {}", m.drop.profile.name);
             assert!(failed <= max_failed, "{failed} of {count} directions of {} not inverted", m.drop.profile.name);
         }
+    }
+
+    /// Figure 9(c)'s drop (`pendant:0.3:0.4`) as the command places it from the circle of a 240² render
+    /// (`examples/scenes/figure9c.toml` at 240 × 240), and the photo's camera.
+    fn figure9c_pendant() -> (ShapedDropModel, Intrinsics) {
+        use crate::shape::{place, Outline, Placement, Shape};
+        let camera = Intrinsics::from_focal_px(2500.0, 240, 240, None).unwrap();
+        let placement =
+            Placement { shape: Shape::Pendant { bond: 0.3, needle: Some(0.4) }, axis_cam: None, radius_mm: None, ior: 1.333 };
+        let circle = crate::drop::DropCircle::new(DVec2::new(119.5, 98.527), 54.539).unwrap();
+        (place(&placement, &Outline::Circle(circle), &camera).unwrap().0, camera)
+    }
+
+    /// The sign of det d chart / d pixel at `pixel` by central differences of the tracer (`None` where a
+    /// difference leaves the drop).
+    fn orientation(m: &ShapedDropModel, pixel: DVec2) -> Option<f64> {
+        let at = |d: DVec2| m.pixel_to_scene(pixel + d).ok().map(|s| chart(m.frame.drop_from_cam() * s.dir_cam));
+        let h = 1e-5;
+        let (x, y) = (at(DVec2::X * h)? - at(-DVec2::X * h)?, at(DVec2::Y * h)? - at(-DVec2::Y * h)?);
+        Some(x.perp_dot(y).signum())
+    }
+
+    /// The map of a pendant drop folds at its neck: the neck shows a second, mirrored image of directions
+    /// the body shows too. Its 90° forward view (the rows 90–139 of a 160² view, where the neck's directions
+    /// lie) took either image pixel by pixel and left holes where neither polish converged: 6 directions
+    /// unanswered among answered neighbours, 301 answers on the neck's side. Every answer must be the body's
+    /// (the orientation of the centroid's pixel), agree with the tracer, and leave no isolated hole.
+    #[test]
+    fn a_pendant_drops_view_takes_the_bodys_image_without_holes() {
+        let (m, _) = figure9c_pendant();
+        assert!(m.folded_azimuths() > 0, "the neck folds the map");
+        let main = orientation(&m, m.center_px()).unwrap();
+        let view = PerspectiveView::new(crate::view::Orientation::from_degrees(0.0, 0.0, 0.0), 90f64.to_radians(), 160, 160)
+            .unwrap();
+        let (rows, width) = (90..140, 160);
+        let answers: Vec<Vec<Option<DVec2>>> = rows
+            .clone()
+            .map(|y| {
+                (0..width)
+                    .map(|x| {
+                        let dir = m.frame.cam_from_drop * view.dir_drop(DVec2::new(f64::from(x), f64::from(y)));
+                        let found = m.scene_to_pixel(dir).ok()?;
+                        let seen = m.pixel_to_scene(found.pixel).unwrap().dir_cam;
+                        assert!(crate::geometry::angle_between(seen, dir) <= ACCEPT_TOLERANCE_RAD, "({x}, {y})");
+                        Some(found.pixel)
+                    })
+                    .collect()
+            })
+            .collect();
+        let (mut holes, mut reversed, mut answered) = (0, 0, 0);
+        for (j, row) in answers.iter().enumerate() {
+            for (i, answer) in row.iter().enumerate() {
+                if let Some(p) = answer {
+                    answered += 1;
+                    reversed += usize::from(orientation(&m, *p).is_some_and(|s| s != main));
+                    continue;
+                }
+                let neighbours = (j.saturating_sub(1)..(j + 2).min(answers.len()))
+                    .flat_map(|b| (i.saturating_sub(1)..(i + 2).min(width as usize)).map(move |a| (a, b)))
+                    .filter(|&(a, b)| answers[b][a].is_some())
+                    .count();
+                holes += usize::from(neighbours >= 6);
+            }
+        }
+        eprintln!("{answered} directions answered, {holes} isolated holes, {reversed} on the neck's image");
+        assert!(answered > 5000, "{answered}");
+        assert_eq!((holes, reversed), (0, 0), "holes and answers from the neck's image");
     }
 
     #[test]
