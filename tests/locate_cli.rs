@@ -319,3 +319,68 @@ fn without_a_circle_or_a_camera_the_main_job_uses_the_samples_drop_and_says_so()
     let exact = DropCircle::new(DVec2::new(383.5802004761405, 207.45989976193002), 160.2204115039147).unwrap();
     assert!(error(&used, &exact) < 0.5, "used {used:?} against the exact {exact:?}");
 }
+
+/// `pendant:0.3:0.4` (its water size, about 40 px in equal-volume radius) under its needle before a smooth
+/// sky, hanging down the image, written once as EXR, and the circle `--center/--radius` takes for it: the
+/// middle and largest half-width across the axis of the outline its shape predicts (`shape::outline_check`).
+fn pendant_drop() -> &'static (TempDir, PathBuf, DropCircle) {
+    use drop_undistort::image_buf::LinearImage;
+    use drop_undistort::optics::Sphere;
+    use drop_undistort::render::{render_scene, DropShape, DropSpec, Needle, RenderConfig, RenderDrop, World};
+    use drop_undistort::shape::outline_check::predicted_extents;
+    use drop_undistort::shape::{Shape, ShapedDrop};
+    use std::sync::Arc;
+    static PHOTO: OnceLock<(TempDir, PathBuf, DropCircle)> = OnceLock::new();
+    PHOTO.get_or_init(|| {
+        let (w, h) = (150, 190);
+        let camera = Intrinsics::from_focal_px(2400.0, w, h, None).unwrap();
+        let profile = Arc::new(Shape::Pendant { bond: 0.3, needle: Some(0.4) }.profile(1.0).unwrap());
+        let a = profile.natural_radius_mm.unwrap();
+        let centre = glam::DVec3::new(0.0, 0.2 * a, 2400.0 * a / 40.0);
+        let mut sky = LinearImage::filled(64, 32, [0.0; 4]);
+        for (i, p) in sky.pixels.iter_mut().enumerate() {
+            let (u, v) = ((i % 64) as f32 / 64.0, (i / 64) as f32 / 32.0);
+            *p = [0.9 - 0.6 * v, 0.8 - 0.5 * v + 0.1 * u, 0.7 - 0.3 * v, 1.0];
+        }
+        let sky = EnvironmentMap::Equirect { map: sky, yaw: 0.0, scale: 1.0 };
+        let needle = Some(Needle { length_mm: 30.0 * a, radiance: [0.02; 3] });
+        let shape = DropShape { profile: Arc::clone(&profile), axis: -glam::DVec3::Y, needle };
+        let spec = DropSpec { sphere: Sphere { center: centre, radius: a }, ior: 1.333 };
+        let drop = RenderDrop { shape: Some(shape), ..RenderDrop::still(spec) };
+        let config = RenderConfig { samples_per_axis: 2, ..RenderConfig::new(camera, w, h) };
+        let image = render_scene(&config, &[drop], &World::at_infinity(sky), None).image;
+        let placed = ShapedDrop { profile, center: centre, axis: -glam::DVec3::Y, radius: a };
+        let circle = predicted_extents(&placed, &camera).and_then(|e| e.circle()).unwrap();
+        let dir = TempDir::new().unwrap();
+        let path = dir.path().join("pendant.exr");
+        encode_image(&image, &path, BitDepth::Sixteen).unwrap();
+        (dir, path, circle)
+    })
+}
+
+/// A shaped drop's given circle is checked by the outline its shape predicts, not as a sphere's circle
+/// (which fitted a circle to the pendant's outline and advised it: "gives the circle … 10.97 px away"): with
+/// its true shape and circle the photo's edge lies within the tolerance of the predicted outline, stderr says
+/// so, and nothing is advised. (On the 240² Figure 9(c) render a wrong Bond number, 0.2, gives a warning of
+/// 6.49 px that names the shape and no circle.)
+#[test]
+fn a_shaped_drops_circle_is_checked_by_its_predicted_outline_not_as_a_spheres() {
+    let (_dir, photo, circle) = pendant_drop();
+    let sphere_advice = |stderr: &str| stderr.contains("gives the circle") || stderr.contains("no drop edge found");
+    let median = |stderr: &str| -> f64 {
+        let line = stderr.lines().find(|l| l.contains("checked by its outline")).unwrap_or_else(|| panic!("{stderr}"));
+        let after = line.split("a median ").nth(1).unwrap();
+        after.split(" px").next().unwrap().parse().unwrap()
+    };
+    let mut args: Vec<String> = circle_args(circle).to_vec();
+    args.extend(["--shape", "pendant:0.3:0.4", "--view", "0,0", "--fov", "40"].map(String::from));
+    let run = |args: &[String]| {
+        let (out, _dir, _) = main_job(photo, &args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        text(&out.stderr)
+    };
+    let stderr = run(&args);
+    eprintln!("{stderr}");
+    assert!(!sphere_advice(&stderr) && !stderr.contains("warning: the drop's edge"), "{stderr}");
+    assert!(median(&stderr) <= drop_undistort::cli::locate::SHAPE_CHECK_TOLERANCE_PX, "{stderr}");
+}

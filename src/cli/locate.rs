@@ -1,9 +1,12 @@
 //! The circle the main job uses, and what it says about it: the circle given (checked against the photo's
 //! drop edge, with a `warning:` when the edge says otherwise), the given circle refined (`--refine`), or,
 //! with no circle, the drop `detect` ranks N-th (`--drop N`, 1-based as `detect` prints them), refined
-//! fully when its edge is blurred. `stereo` shares [`refine_given`].
+//! fully when its edge is blurred. `stereo` shares [`refine_given`]. A shaped drop's given circle is not
+//! checked as a sphere's (whose check fits a circle to an outline that is not one): the outline the drop placed
+//! by it predicts is compared with the photo's edge (`shape::outline_check`).
 
 use super::args::{CameraArgs, DropChoice};
+use super::shape_args::{ShapeArgs, ShapeFlag};
 use crate::detect::blur::edge_is_blurred;
 use crate::detect::refine::{check, circle_difference, CircleCheck};
 use crate::detect::{detect_with_check, refine, DetectConfig, Ellipse, RefineConfig, Refined, SceneCheck};
@@ -11,6 +14,8 @@ use crate::drop::DropCircle;
 use crate::error::{Error, Result};
 use crate::image_buf::LinearImage;
 use crate::io::SourceInfo;
+use crate::shape::outline_check::compare_outline;
+use crate::shape::{place_drop, Outline, Placement};
 use serde::Serialize;
 
 /// A given circle whose refined circle differs by more than this (centre or radius, px) gets a warning.
@@ -76,8 +81,15 @@ pub fn refine_config(camera: &CameraArgs, image: &LinearImage, info: &SourceInfo
     Ok(RefineConfig { camera: camera_k, ior: camera.ior()? })
 }
 
-/// The circle of `choice` on `photo`: given, refined or detected.
-pub fn locate(choice: &DropChoice, camera: &CameraArgs, photo: &LinearImage, info: &SourceInfo) -> Result<Located> {
+/// The circle of `choice` on `photo`: given, refined or detected; a given circle of a drop of `shape` checked
+/// against the photo's edge as that shape predicts it.
+pub fn locate(
+    choice: &DropChoice,
+    shape: &ShapeArgs,
+    camera: &CameraArgs,
+    photo: &LinearImage,
+    info: &SourceInfo,
+) -> Result<Located> {
     let config = refine_config(camera, photo, info)?;
     let mut located = match (choice.center, choice.radius) {
         (Some(center), Some(radius)) => {
@@ -86,6 +98,8 @@ pub fn locate(choice: &DropChoice, camera: &CameraArgs, photo: &LinearImage, inf
                 refined(photo, given, &config)?
             } else if choice.no_check {
                 unchecked(given)
+            } else if shape.is_shaped() {
+                checked_shaped(photo, given, &config, shape)
             } else {
                 checked(photo, given, &config)
             }
@@ -205,6 +219,77 @@ fn checked(photo: &LinearImage, given: DropCircle, config: &RefineConfig) -> Loc
         }
     }
     Located { circle: given, log: Vec::new(), warnings, source, ellipse: None }
+}
+
+/// A shaped drop's given circle gets a warning when the photo's edge lies farther than this from the outline
+/// the drop placed by it predicts (median over the edge points, px). The measured outline of a pendant drop
+/// errs by about 2 px median on the 240² render of `examples/scenes/figure9c.toml` with its true shape and
+/// circle, so this catches a wrong shape or a circle several pixels off, not a sub-pixel error (the wrong
+/// Bond number 0.2 for 0.3 gives 5.9 px there, a sphere 9.9 px).
+pub const SHAPE_CHECK_TOLERANCE_PX: f64 = 3.0;
+
+/// A shaped drop's given circle, used as is and checked: the outline the drop placed by it predicts against
+/// the outline measured in the photo about it (`shape::outline_check`), its median distance on stderr and a
+/// `warning:` beyond [`SHAPE_CHECK_TOLERANCE_PX`] or when no outline is found. A profile measured from the
+/// photo (`silhouette`, `pendant` without a Bond number) is not checked here: its fit reports how well it
+/// predicts the edge.
+fn checked_shaped(photo: &LinearImage, given: DropCircle, config: &RefineConfig, shape: &ShapeArgs) -> Located {
+    let source = CircleSource::given(&given);
+    let mut located = Located { circle: given, log: Vec::new(), warnings: Vec::new(), source, ellipse: None };
+    let named = match &shape.shape {
+        Some(ShapeFlag::Named(named)) => named.clone(),
+        _ => {
+            located.log.push(format!(
+                "drop: {} is the rough outline the profile is measured from; not checked as a sphere's circle \
+                 (the fit below says how well the measured drop predicts the edge)",
+                show(&given)
+            ));
+            return located;
+        }
+    };
+    // Without a camera, or where the shape cannot be placed, the model's own error says why.
+    let Some(camera) = config.camera else { return located };
+    let placement =
+        Placement { shape: named, axis_cam: shape.drop_axis, radius_mm: shape.drop_radius_mm, ior: config.ior };
+    let Ok((drop, _)) = place_drop(&placement, &Outline::Circle(given), &camera) else { return located };
+    let name = drop.profile.name.clone();
+    match compare_outline(photo, &drop, &given, &camera, config.ior) {
+        Ok(cmp) => {
+            let (median, signed) =
+                (median_abs(&cmp.residuals_px), crate::numeric::median(cmp.residuals_px.iter().copied()));
+            let side = if signed.unwrap_or(0.0) >= 0.0 { "outside" } else { "inside" };
+            located.log.push(format!(
+                "drop: the photo's edge lies a median {median:.2} px from the outline {name} placed by {} predicts \
+                 ({} edge points; a shaped drop's circle is checked by its outline, not as a sphere's)",
+                show(&given),
+                cmp.residuals_px.len()
+            ));
+            if median > SHAPE_CHECK_TOLERANCE_PX {
+                located.warnings.push(format!(
+                    "the drop's edge under --center/--radius {} lies a median {median:.2} px {side} the outline \
+                     {name} placed by it predicts: is the shape, --drop-axis or the circle right? --refine places \
+                     the drop by the photo's outline",
+                    show(&given)
+                ));
+            }
+        }
+        Err(e) => {
+            let why = match e {
+                Error::InvalidParameter { reason, .. } => reason,
+                other => other.to_string(),
+            };
+            located.warnings.push(format!(
+                "--center/--radius {}: no drop outline found under it ({why}); is there a drop there?",
+                show(&given)
+            ));
+        }
+    }
+    located
+}
+
+/// The median of the absolute values, 0 for none.
+fn median_abs(values: &[f64]) -> f64 {
+    crate::numeric::median(values.iter().map(|v| v.abs())).unwrap_or(0.0)
 }
 
 /// The edge blur σ (px, refine's estimate) from which the main job's detected drop takes the full

@@ -327,7 +327,7 @@ fn decode_photo(path: &Path, messages: &mut Messages) -> Result<Decoded> {
 /// Finds the drop's circle on a decoded photo (given and checked, refined, or detected).
 fn locate_drop(args: &UndistortArgs, decoded: Decoded, messages: &mut Messages) -> Result<Input> {
     let Decoded { image: photo, info, notes } = decoded;
-    let located = super::locate::locate(&args.drop, &args.camera, &photo, &info)?;
+    let located = super::locate::locate(&args.drop, &args.shape, &args.camera, &photo, &info)?;
     messages.log.extend(located.log);
     messages.warnings.extend(located.warnings);
     Ok(Input { photo, info, notes, circle: located.circle, circle_source: located.source, ellipse: located.ellipse })

@@ -137,24 +137,26 @@ impl MeasuredOutline {
     /// and across it (the largest half-width across). `None` without points on both sides.
     #[must_use]
     pub fn extents(&self, camera: &Intrinsics, axis: DVec3) -> Option<Ellipse> {
-        let points = self.points();
-        let centre = points.iter().copied().sum::<DVec2>() / points.len().max(1) as f64;
-        let ray = camera.ray_of_pixel(centre);
-        let tip = camera.pixel_of_ray((ray + 1e-3 * axis).normalize())?;
-        let up = (tip - centre).try_normalize()?;
-        let across = up.perp();
-        let range = |dir: DVec2| extreme_pair(&points, centre, dir);
-        let ((top, bottom), (right, left)) = (range(up)?, range(across)?);
-        let middle = centre + 0.5 * (top - bottom) * up;
-        let half_across = 0.5 * (right + left);
-        let half_along = 0.5 * (top + bottom);
-        Some(Ellipse::from_axes(
-            middle + 0.5 * (right - left) * across,
-            half_across,
-            half_along,
-            across.y.atan2(across.x),
-        ))
+        outline_extents(&self.points(), camera, axis)
     }
+}
+
+/// The outline through `points` as [`crate::shape::place`] takes it ([`MeasuredOutline::extents`]): its
+/// middle along the image of `axis` and its half-extents along and across it. `None` without points on both
+/// sides.
+#[must_use]
+pub fn outline_extents(points: &[DVec2], camera: &Intrinsics, axis: DVec3) -> Option<Ellipse> {
+    let centre = points.iter().copied().sum::<DVec2>() / points.len().max(1) as f64;
+    let ray = camera.ray_of_pixel(centre);
+    let tip = camera.pixel_of_ray((ray + 1e-3 * axis).normalize())?;
+    let up = (tip - centre).try_normalize()?;
+    let across = up.perp();
+    let range = |dir: DVec2| extreme_pair(points, centre, dir);
+    let ((top, bottom), (right, left)) = (range(up)?, range(across)?);
+    let middle = centre + 0.5 * (top - bottom) * up;
+    let half_across = 0.5 * (right + left);
+    let half_along = 0.5 * (top + bottom);
+    Some(Ellipse::from_axes(middle + 0.5 * (right - left) * across, half_across, half_along, across.y.atan2(across.x)))
 }
 
 /// The largest extents of `points` from `centre` along `dir` and against it, each from a parabola fitted to

@@ -10,7 +10,8 @@
 //! - `fold`: the main sheet of a map that folds (a pendant drop's neck), which the inverse answers from.
 //! - `needle`: the opaque needle a pendant drop hangs from, and whether it blocks a ray.
 //! - `outline`: the silhouette a placed drop casts through a pinhole camera, and its ellipse;
-//!   `measured_outline`: the outline of a drop of any shape measured in a photo.
+//!   `measured_outline`: the outline of a drop of any shape measured in a photo; `outline_check`: the outline
+//!   a drop placed by a circle predicts against the photo's.
 
 pub mod chuang_beard;
 pub mod fold;
@@ -21,6 +22,7 @@ pub mod meridian_fit;
 pub mod model;
 pub mod needle;
 pub mod outline;
+pub mod outline_check;
 pub mod outline_fit;
 pub mod pendant;
 pub mod pendant_fit;
@@ -34,7 +36,7 @@ pub mod surface;
 pub mod tracer;
 
 pub use model::{SamplingConfig, ShapedDropModel};
-pub use placement::{place, Outline, Placement};
+pub use placement::{place, place_drop, Outline, Placement};
 pub use profile::{Profile, Shape};
 pub use silhouette::{measure_silhouette, MeasuredDrop, SilhouetteInput, SilhouetteReport};
 pub use surface::{EntryHit, ShapedDrop, SurfaceHit};

@@ -56,6 +56,28 @@ pub const RIM_TRACES: usize = 16;
 /// Newton steps of the polish at most.
 const POLISH_ITERATIONS: usize = 24;
 
+/// Traces the polish may spend on a direction beyond a fold (one the main sheet does not show) from each of
+/// its two starts.
+pub const BEYOND_TRACES: usize = 32;
+
+/// Which part of a folded map a polish stays on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Sheet {
+    /// Inside the first fold from the centroid's pixel.
+    Main,
+    /// Beyond it.
+    Beyond,
+}
+
+/// The forward samples of a model: the main sheet's (chart position, pixel) and its rim's chart positions,
+/// the sheet, and the samples beyond its folds.
+struct Sampled {
+    main: Vec<ForwardSample>,
+    rim: Vec<DVec2>,
+    sheet: MainSheet,
+    beyond: Vec<ForwardSample>,
+}
+
 /// How densely the forward samples cover the drop's image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SamplingConfig {
@@ -92,8 +114,11 @@ pub struct ShapedDropModel {
     half_fov: f64,
     inverse: Arc<DirectionTable>,
     grid: Option<Arc<InverseGrid>>,
-    /// The part of the image the inverse answers from: up to the first fold from the centroid's pixel.
+    /// The part of the image the inverse answers from first: up to the first fold from the centroid's pixel.
     sheet: Arc<MainSheet>,
+    /// Forward samples beyond the first folds (`None` where the map does not fold): for the directions
+    /// only the image beyond a fold shows.
+    beyond: Option<Arc<DirectionTable>>,
     /// The most photo pixels per radian of scene direction at the centroid's pixel: what sampling densities
     /// are relative to.
     centre_density: f64,
@@ -108,18 +133,19 @@ impl ShapedDropModel {
         }
         let frame = DropFrame::from_sphere(drop.center, drop.radius)?;
         let forward = Forward { camera: &camera, drop: &drop, frame: &frame, ior };
-        let (samples, rim, sheet) = forward.samples(sampling)?;
+        let sampled = forward.samples(sampling)?;
         let centre_density = forward.centre_density();
-        let half_fov = samples.iter().map(|(c, _)| c.length()).fold(0.0, f64::max);
-        let inverse = DirectionTable::new(samples, &rim)
+        let farthest = |samples: &[ForwardSample]| samples.iter().map(|(c, _)| c.length()).fold(0.0, f64::max);
+        let (main_fov, half_fov) = (farthest(&sampled.main), farthest(&sampled.main).max(farthest(&sampled.beyond)));
+        let inverse = DirectionTable::new(sampled.main, &sampled.rim)
             .ok_or_else(|| Error::invalid("drop shape", &drop.profile.name, "too few pixels see through the drop"))?;
+        let beyond = DirectionTable::new(sampled.beyond, &[]).map(Arc::new);
         let needle = Needle::on(&drop, f64::INFINITY);
-        let inverse = Arc::new(inverse);
-        let sheet = Arc::new(sheet);
+        let (inverse, sheet) = (Arc::new(inverse), Arc::new(sampled.sheet));
         let mut model =
-            Self { camera, drop, frame, ior, needle, half_fov, inverse, grid: None, sheet, centre_density };
+            Self { camera, drop, frame, ior, needle, half_fov, inverse, grid: None, sheet, beyond, centre_density };
         if sampling.grid_nodes >= 2 {
-            let grid = InverseGrid::build(sampling.grid_nodes, half_fov, |c| model.node(c), |c, g| model.meets(c, g));
+            let grid = InverseGrid::build(sampling.grid_nodes, main_fov, |c| model.node(c), |c, g| model.meets(c, g));
             model.grid = Some(Arc::new(grid));
         }
         Ok(model)
@@ -209,13 +235,24 @@ impl ShapedDropModel {
 
     /// The pixel that sees the camera-frame direction `dir_cam` (unit): the Hermite grid's guess refined by
     /// one Newton step where its cell is certified (within [`GRID_TOLERANCE_PX`]), else polished to
-    /// [`POLISH_TOLERANCE_RAD`] (next to the field's edge within [`RIM_TRACES`] traces). Where several pixels
-    /// see it (a fold of the map), the one the polish reaches.
+    /// [`POLISH_TOLERANCE_RAD`] (next to the field's edge within [`RIM_TRACES`] traces). Where the map folds
+    /// (several pixels see a direction) the pixel inside the first fold from the centroid's (the main
+    /// sheet, `shape::fold`), and for a direction that only the image beyond a fold shows, the pixel there
+    /// (within [`BEYOND_TRACES`] traces).
     pub fn scene_to_pixel(&self, dir_cam: DVec3) -> Result<PixelSample, Miss> {
-        self.inverse_at(chart(self.frame.drop_from_cam() * dir_cam)).and_then(|found| self.sample(found))
+        let target = chart(self.frame.drop_from_cam() * dir_cam);
+        self.inverse_at(target).or_else(|miss| self.beyond_fold(target).ok_or(miss)).and_then(|f| self.sample(f))
     }
 
-    /// [`Self::scene_to_pixel`] at chart position `target`, before the needle's check.
+    /// The pixel beyond a fold that sees chart position `target`: the natural-neighbour guess among the
+    /// samples there (or the nearest), polished within [`BEYOND_TRACES`] traces.
+    fn beyond_fold(&self, target: DVec2) -> Option<Found> {
+        let table = self.beyond.as_ref().filter(|t| t.within_reach(target))?;
+        let polish = |p: DVec2| self.polish_within(p, target, None, BEYOND_TRACES, Sheet::Beyond).ok();
+        table.pixel(target).and_then(polish).or_else(|| table.nearest_pixel(target).and_then(polish))
+    }
+
+    /// [`Self::scene_to_pixel`] on the main sheet at chart position `target`, before the needle's check.
     fn inverse_at(&self, target: DVec2) -> Result<Found, Miss> {
         let Some(grid) = &self.grid else { return self.polished(target) };
         let Some(guess) = grid.lookup(target) else {
@@ -226,8 +263,8 @@ impl ShapedDropModel {
             let near = grid.nearest_node(target);
             let guess = || self.inverse.pixel(target);
             return near
-                .and_then(|(p, jac)| self.polish_within(p, target, Some(jac), RIM_TRACES).ok())
-                .or_else(|| guess().and_then(|p| self.polish_within(p, target, None, RIM_TRACES).ok()))
+                .and_then(|(p, jac)| self.polish_within(p, target, Some(jac), RIM_TRACES, Sheet::Main).ok())
+                .or_else(|| guess().and_then(|p| self.polish_within(p, target, None, RIM_TRACES, Sheet::Main).ok()))
                 .ok_or(Miss::OutsideFieldOfView);
         };
         if guess.certified {
@@ -238,9 +275,11 @@ impl ShapedDropModel {
         self.polish(guess.pixel, target, Some(guess.pixel_from_chart)).or_else(|_| self.polished(target))
     }
 
-    /// The pixel that sees `dir_cam`, always polished against the tracer (the reference of the grid).
+    /// The pixel that sees `dir_cam`, always polished against the tracer (the reference of the grid); the
+    /// main sheet first, as [`Self::scene_to_pixel`].
     pub fn scene_to_pixel_polished(&self, dir_cam: DVec3) -> Result<PixelSample, Miss> {
-        self.polished(chart(self.frame.drop_from_cam() * dir_cam)).and_then(|found| self.sample(found))
+        let target = chart(self.frame.drop_from_cam() * dir_cam);
+        self.polished(target).or_else(|miss| self.beyond_fold(target).ok_or(miss)).and_then(|f| self.sample(f))
     }
 
     /// The natural-neighbour guess at chart position `target`, polished.
@@ -268,12 +307,18 @@ impl ShapedDropModel {
         self.forward().seen(pixel)
     }
 
-    /// [`Self::chart_of`] on the main sheet only (`None` beyond a fold): what the inverse answers from.
+    /// [`Self::chart_of`] on the main sheet only (`None` beyond a fold): what the inverse answers from first.
     fn sheet_chart_of(&self, pixel: DVec2) -> Option<Seen> {
+        self.chart_on(pixel, Sheet::Main)
+    }
+
+    /// [`Self::chart_of`] on `sheet` only.
+    fn chart_on(&self, pixel: DVec2, sheet: Sheet) -> Option<Seen> {
         if self.sheet.folded_azimuths() > 0 {
             let ray_drop = self.frame.drop_from_cam() * self.camera.ray_of_pixel(pixel);
             let rho = ray_drop.x.hypot(ray_drop.y) / ray_drop.z;
-            if !(ray_drop.z > 0.0 && self.sheet.contains(rho, ray_drop.y.atan2(ray_drop.x))) {
+            let main = ray_drop.z > 0.0 && self.sheet.contains(rho, ray_drop.y.atan2(ray_drop.x));
+            if main != (sheet == Sheet::Main) {
                 return None;
             }
         }
@@ -291,21 +336,22 @@ impl ShapedDropModel {
     /// forward-difference one, kept while it reduces the residual (the chord method: one trace per step) and
     /// renewed when it does not; steps are halved when they leave the drop.
     fn polish(&self, pixel: DVec2, target: DVec2, jacobian: Option<DMat2>) -> Result<Found, Miss> {
-        self.polish_within(pixel, target, jacobian, usize::MAX)
+        self.polish_within(pixel, target, jacobian, usize::MAX, Sheet::Main)
     }
 
-    /// [`Self::polish`] giving up after `traces` traces of the tracer.
+    /// [`Self::polish`] on `sheet`, giving up after `traces` traces of the tracer.
     fn polish_within(
         &self,
         mut pixel: DVec2,
         target: DVec2,
         mut jacobian: Option<DMat2>,
         traces: usize,
+        sheet: Sheet,
     ) -> Result<Found, Miss> {
         let budget = std::cell::Cell::new(traces);
         let chart_of = |p: DVec2| {
             budget.set(budget.get().checked_sub(1)?);
-            self.sheet_chart_of(p)
+            self.chart_on(p, sheet)
         };
         let mut seen = chart_of(pixel).ok_or(Miss::OutsideFieldOfView)?;
         for _ in 0..POLISH_ITERATIONS {
@@ -536,7 +582,7 @@ impl Forward<'_> {
     /// scan and bisection, then samples are spaced as sin(π/2 · k/n) of the rim's distance, plus two just inside
     /// it; the rim's chart positions (the last sample of each azimuth); and the main sheet. Where the map folds
     /// the azimuth is sampled again up to its first fold, which stands for its rim.
-    fn samples(&self, sampling: SamplingConfig) -> Result<(Vec<ForwardSample>, Vec<DVec2>, MainSheet)> {
+    fn samples(&self, sampling: SamplingConfig) -> Result<Sampled> {
         let m = self.frame.cam_from_drop;
         let reach = (self.drop.bounding_radius() / self.drop.center.length()).asin().tan() * 1.01;
         let pixel_at = |rho: f64, t: f64| {
@@ -593,19 +639,24 @@ impl Forward<'_> {
             })
             .collect();
         let sheet = MainSheet::find(&charts, |rho, t| sees(rho, t).map(|(c, _)| c));
-        let rings: Vec<Vec<(DVec2, DVec2)>> = rings
+        let pairs = |points: Vec<Option<(f64, DVec2, DVec2)>>| -> Vec<ForwardSample> {
+            points.into_iter().flatten().map(|(_, c, p)| (c, p)).collect()
+        };
+        let (rings, beyond): (Vec<_>, Vec<_>) = rings
             .into_par_iter()
             .enumerate()
             .map(|(a, (t, _, points))| match sheet.fold(a) {
-                Some(fold) => ring(t, fold),
-                None => points,
+                Some(fold) => {
+                    let outside = points.into_iter().filter(|p| p.is_some_and(|(rho, _, _)| rho > fold)).collect();
+                    (pairs(ring(t, fold)), pairs(outside))
+                }
+                None => (pairs(points), Vec::new()),
             })
-            .map(|points| points.into_iter().flatten().map(|(_, c, p)| (c, p)).collect())
-            .collect();
-        let mut samples = vec![sees(0.0, 0.0).unwrap_or_default()];
+            .unzip();
+        let mut main = vec![sees(0.0, 0.0).unwrap_or_default()];
         let rim = rings.iter().filter_map(|ring| ring.last().map(|(c, _)| *c)).collect();
-        samples.extend(rings.into_iter().flatten());
-        Ok((samples, rim, sheet))
+        main.extend(rings.into_iter().flatten());
+        Ok(Sampled { main, rim, sheet, beyond: beyond.into_iter().flatten().collect() })
     }
 }
 
@@ -749,8 +800,12 @@ mod tests {
     fn figure9c_pendant() -> (ShapedDropModel, Intrinsics) {
         use crate::shape::{place, Outline, Placement, Shape};
         let camera = Intrinsics::from_focal_px(2500.0, 240, 240, None).unwrap();
-        let placement =
-            Placement { shape: Shape::Pendant { bond: 0.3, needle: Some(0.4) }, axis_cam: None, radius_mm: None, ior: 1.333 };
+        let placement = Placement {
+            shape: Shape::Pendant { bond: 0.3, needle: Some(0.4) },
+            axis_cam: None,
+            radius_mm: None,
+            ior: 1.333,
+        };
         let circle = crate::drop::DropCircle::new(DVec2::new(119.5, 98.527), 54.539).unwrap();
         (place(&placement, &Outline::Circle(circle), &camera).unwrap().0, camera)
     }
@@ -767,48 +822,48 @@ mod tests {
     /// The map of a pendant drop folds at its neck: the neck shows a second, mirrored image of directions
     /// the body shows too. Its 90° forward view (the rows 90–139 of a 160² view, where the neck's directions
     /// lie) took either image pixel by pixel and left holes where neither polish converged: 6 directions
-    /// unanswered among answered neighbours, 301 answers on the neck's side. Every answer must be the body's
-    /// (the orientation of the centroid's pixel), agree with the tracer, and leave no isolated hole.
+    /// unanswered and 140 answered from the neck among neighbours (at least 6 of 8) answered from the body
+    /// (301 neck answers in all). Every answer must agree with the tracer, and inside the body's image there
+    /// must be neither holes nor neck answers (at the field's edge, where only the neck's polish converges
+    /// within its budget, a neck answer sees the same direction).
     #[test]
     fn a_pendant_drops_view_takes_the_bodys_image_without_holes() {
         let (m, _) = figure9c_pendant();
-        assert!(m.folded_azimuths() > 0, "the neck folds the map");
         let main = orientation(&m, m.center_px()).unwrap();
-        let view = PerspectiveView::new(crate::view::Orientation::from_degrees(0.0, 0.0, 0.0), 90f64.to_radians(), 160, 160)
-            .unwrap();
-        let (rows, width) = (90..140, 160);
-        let answers: Vec<Vec<Option<DVec2>>> = rows
-            .clone()
+        let view =
+            PerspectiveView::new(crate::view::Orientation::from_degrees(0.0, 0.0, 0.0), 90f64.to_radians(), 160, 160)
+                .unwrap();
+        let (rows, width) = (90..140, 160usize);
+        // Per view pixel: `None` unanswered, else whether the answer has the body's orientation.
+        let answers: Vec<Vec<Option<bool>>> = rows
             .map(|y| {
                 (0..width)
                     .map(|x| {
-                        let dir = m.frame.cam_from_drop * view.dir_drop(DVec2::new(f64::from(x), f64::from(y)));
+                        let dir = m.frame.cam_from_drop * view.dir_drop(DVec2::new(x as f64, f64::from(y)));
                         let found = m.scene_to_pixel(dir).ok()?;
                         let seen = m.pixel_to_scene(found.pixel).unwrap().dir_cam;
                         assert!(crate::geometry::angle_between(seen, dir) <= ACCEPT_TOLERANCE_RAD, "({x}, {y})");
-                        Some(found.pixel)
+                        Some(orientation(&m, found.pixel) != Some(-main))
                     })
                     .collect()
             })
             .collect();
-        let (mut holes, mut reversed, mut answered) = (0, 0, 0);
+        let (mut holes, mut neck, mut answered) = (0, 0, 0);
         for (j, row) in answers.iter().enumerate() {
             for (i, answer) in row.iter().enumerate() {
-                if let Some(p) = answer {
-                    answered += 1;
-                    reversed += usize::from(orientation(&m, *p).is_some_and(|s| s != main));
-                    continue;
-                }
-                let neighbours = (j.saturating_sub(1)..(j + 2).min(answers.len()))
-                    .flat_map(|b| (i.saturating_sub(1)..(i + 2).min(width as usize)).map(move |a| (a, b)))
-                    .filter(|&(a, b)| answers[b][a].is_some())
+                let body_neighbours = (j.saturating_sub(1)..(j + 2).min(answers.len()))
+                    .flat_map(|b| (i.saturating_sub(1)..(i + 2).min(width)).map(move |a| (a, b)))
+                    .filter(|&(a, b)| (a, b) != (i, j) && answers[b][a] == Some(true))
                     .count();
-                holes += usize::from(neighbours >= 6);
+                answered += usize::from(answer.is_some());
+                holes += usize::from(answer.is_none() && body_neighbours >= 6);
+                neck += usize::from(*answer == Some(false) && body_neighbours >= 6);
             }
         }
-        eprintln!("{answered} directions answered, {holes} isolated holes, {reversed} on the neck's image");
-        assert!(answered > 5000, "{answered}");
-        assert_eq!((holes, reversed), (0, 0), "holes and answers from the neck's image");
+        eprintln!("{answered} directions answered; inside the body's image {holes} holes, {neck} neck answers");
+        assert!(answered > 6000, "{answered}");
+        assert_eq!((holes, neck), (0, 0), "holes and neck answers inside the body's image");
+        assert!(m.folded_azimuths() > 0, "the neck folds the map");
     }
 
     #[test]

@@ -48,6 +48,13 @@ const UNIT_RADIUS_MM: f64 = 1.0;
 /// The model of the shaped drop `placement` outlined by `outline` in a photo from `camera`, and the warnings
 /// its placement raised.
 pub fn place(placement: &Placement, outline: &Outline, camera: &Intrinsics) -> Result<(ShapedDropModel, Vec<String>)> {
+    let (drop, warnings) = place_drop(placement, outline, camera)?;
+    Ok((ShapedDropModel::new(*camera, drop, placement.ior, SamplingConfig::default())?, warnings))
+}
+
+/// The shaped drop `placement` outlined by `outline` in a photo from `camera`, in the camera frame, without
+/// its model (cheap: what predicts its outline), and the warnings its placement raised.
+pub fn place_drop(placement: &Placement, outline: &Outline, camera: &Intrinsics) -> Result<(ShapedDrop, Vec<String>)> {
     let axis = placement.axis_cam.unwrap_or(-DVec3::Y);
     let axis = axis.try_normalize().filter(|a| a.is_finite()).ok_or_else(|| {
         Error::invalid("--drop-axis", format!("{},{},{}", axis.x, axis.y, axis.z), "must be a non-zero vector")
@@ -79,9 +86,7 @@ pub fn place(placement: &Placement, outline: &Outline, camera: &Intrinsics) -> R
     let distance = half_width * radius_mm / half_angle.sin();
     let middle = ray * (distance / flat(ray).length());
     let center = middle - 0.5 * (top - base) * radius_mm * axis;
-    let drop = ShapedDrop { profile, center, axis, radius: radius_mm };
-    let model = ShapedDropModel::new(*camera, drop, placement.ior, SamplingConfig::default())?;
-    Ok((model, warnings))
+    Ok((ShapedDrop { profile, center, axis, radius: radius_mm }, warnings))
 }
 
 /// The outline's centre, and its half-widths along k's image direction and across it, photo pixels.
