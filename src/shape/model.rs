@@ -760,8 +760,10 @@ mod tests {
     fn tilted_and_hanging_drops_round_trip() {
         let cases = [
             // A 6 mm drop tilted towards the camera: its flat base reflects totally inside part of its image
-            // (holes without a refraction path). Measured: 1 direction in 187 (6 mm), 1 in 313 (pendant), 0 in
-            // the spheroid fail to invert (reported as outside the field of view).
+            // (holes without a refraction path). Measured: none of the 187 (6 mm), 313 (pendant) and 303
+            // (spheroid) directions fail to invert (1 of the 6 mm drop's before the inverse took the main
+            // sheet first and the image beyond its folds after, `shape::fold`; over 20000 pixels each: 6 mm
+            // 80 → 24, pendant 44 → 9, a tilted spheroid:0.6 22 → 19).
             (Shape::Raindrop { diameter_mm: Some(6.0) }, DVec3::new(0.5, -1.0, -0.4), 3),
             (Shape::Pendant { bond: 0.3, needle: Some(0.5) }, -DVec3::Y, 3),
             (Shape::Spheroid { q: 1.4 }, DVec3::new(1.0, 0.2, 0.3), 3),
@@ -821,9 +823,9 @@ mod tests {
 
     /// The map of a pendant drop folds at its neck: the neck shows a second, mirrored image of directions
     /// the body shows too. Its 90° forward view (the rows 90–139 of a 160² view, where the neck's directions
-    /// lie) took either image pixel by pixel and left holes where neither polish converged: 6 directions
-    /// unanswered and 140 answered from the neck among neighbours (at least 6 of 8) answered from the body
-    /// (301 neck answers in all). Every answer must agree with the tracer, and inside the body's image there
+    /// lie) took either image pixel by pixel and left holes where neither polish converged (measured over the
+    /// whole view before: 6 directions unanswered among at least 6 of 8 answered neighbours, 301 answers from
+    /// the neck). Every answer must agree with the tracer, and inside the body's image there
     /// must be neither holes nor neck answers (at the field's edge, where only the neck's polish converges
     /// within its budget, a neck answer sees the same direction).
     #[test]
