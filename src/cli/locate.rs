@@ -6,6 +6,7 @@
 //! by it predicts is compared with the photo's edge (`shape::outline_check`).
 
 use super::args::{CameraArgs, DropChoice};
+use super::circle_check::show;
 use super::shape_args::{ShapeArgs, ShapeFlag};
 use crate::detect::blur::edge_is_blurred;
 use crate::detect::refine::circle_difference;
@@ -126,11 +127,6 @@ fn given_circle(c: glam::DVec2, radius: f64, photo: &LinearImage) -> Result<Drop
         ));
     }
     DropCircle::new(c, radius).map_err(|e| Error::invalid("--radius", radius, e.to_string()))
-}
-
-/// `x,y r R` with two decimals, as the messages print circles.
-fn show(c: &DropCircle) -> String {
-    format!("{:.2},{:.2} r {:.2}", c.center.x, c.center.y, c.radius_px)
 }
 
 fn triple(c: &DropCircle) -> [f64; 3] {
