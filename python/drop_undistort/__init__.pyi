@@ -42,7 +42,9 @@ _Point = Tuple[float, float]
 # Arguments take any two numbers: a tuple, a list or a NumPy array (values returned are tuples).
 _PointLike = Union[_Point, Sequence[float], npt.NDArray[np.floating]]
 _SizeLike = Union[_Size, Sequence[int], npt.NDArray[np.integer]]
-_Interp = Literal["nearest", "bilinear", "bicubic", "lanczos3"]
+# The kernels by name, as the getter returns them; arguments also take the CLI's aliases.
+_InterpName = Literal["nearest", "bilinear", "bicubic", "lanczos3"]
+_Interp = Literal["nearest", "bilinear", "bicubic", "lanczos3", "linear", "cubic", "lanczos"]
 _Transmittance = Literal["exact", "scalar"]
 _Taps = Literal["f32", "f64"]
 _PanoramaKind = Literal["equirect", "fisheye"]
@@ -138,7 +140,8 @@ class Drop:
         orthographic model (a camera infinitely far away)."""
     @property
     def fov(self) -> float:
-        """The drop's full field of view, degrees: 4 acos(1/mu), 165.57 for water."""
+        """The drop's full field of view, degrees: 4 acos(1/mu) = 165.57 for water seen from far away
+        (model="ortho"); a camera nearer the drop sees less (the bundled sample at focal_px=3200: 159.84)."""
     def view(
         self,
         photo: _ImageArray,
@@ -157,7 +160,8 @@ class Drop:
         would record), in the drop frame: yaw 0, pitch 0 looks through the drop away from the camera; yaw
         turns right, pitch up, roll turns the view clockwise (degrees). ``fov`` is the horizontal field of
         view in (0, 180) degrees, ``size`` (width, height) the output size in pixels (required). ``interp``
-        is the kernel (bicubic: Keys, a = -0.5), ``supersample`` the least samples per axis per output pixel
+        is the kernel (bicubic: Keys, a = -0.5; "linear", "cubic" and "lanczos" name bilinear, bicubic and
+        lanczos3), ``supersample`` the least samples per axis per output pixel
         (1 to 8; adaptive up to 8 where an output pixel covers several photo pixels). ``radiometric``
         divides by the refraction transmittance T(s) (gain capped at 4), computed polarization-exact or
         with the scalar (1 - R)^2 form. ``taps`` is the resampling taps' arithmetic: "f32" (positions rounded to
@@ -213,7 +217,7 @@ class WarpMap:
     def photo_size(self) -> _Size:
         """The frame size (width, height) the map applies to, pixels."""
     @property
-    def interp(self) -> _Interp:
+    def interp(self) -> _InterpName:
         """The interpolation kernel."""
     @property
     def stats(self) -> Dict[str, float]:

@@ -3,10 +3,10 @@
 
 use crate::arrays::borrow_photo;
 use crate::drop::point_arg;
-use crate::errors::{invalid, to_py};
+use crate::errors::{invalid, renamed, to_py};
 use drop_undistort::camera::Intrinsics;
 use drop_undistort::cli::detect::detection_report;
-use drop_undistort::cli::refine::report;
+use drop_undistort::cli::refine::photo_report;
 use drop_undistort::detect::{DetectConfig, RefineConfig};
 use drop_undistort::drop::DropCircle;
 use drop_undistort::optics::material::validate_ior;
@@ -31,7 +31,8 @@ fn refine_config(
 
 /// The drop's circle refined from the rough `center`, `radius` (within about 10 % of the radius): the dict
 /// `drop-undistort refine --json` writes ("circle" [x, y, r] in the convention `Drop(center, radius)` takes,
-/// "ellipse", "cone", "edge_points", "rms_px", "coverage", "blur_sigma_px", "consistency").
+/// "ellipse", "cone", "edge_points", "rms_px", "coverage", "blur_sigma_px", "consistency", "rim_in_photo",
+/// "coverage_in_photo").
 #[pyfunction]
 #[pyo3(signature = (photo, center, radius, *, focal_px=None, principal=None, ior=1.333))]
 pub fn refine<'py>(
@@ -46,11 +47,12 @@ pub fn refine<'py>(
     let center = point_arg("center", center)?;
     let photo = borrow_photo("photo", photo)?;
     let config = refine_config(photo.size, focal_px, principal, ior)?;
-    let rough = DropCircle::new(center, radius).map_err(|e| invalid("radius", radius, e.to_string()))?;
+    let rough = DropCircle::new(center, radius).map_err(|e| renamed("radius", e))?;
     let image = photo.to_linear(py)?;
     let text = py
         .detach(|| {
-            drop_undistort::detect::refine(&image, &rough, &config).map(|r| report(&rough, &r, &config).to_string())
+            drop_undistort::detect::refine(&image, &rough, &config)
+                .map(|r| photo_report(&rough, &r, &config, photo.size).to_string())
         })
         .map_err(to_py)?;
     py.import("json")?.call_method1("loads", (text,))

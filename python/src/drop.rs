@@ -201,7 +201,9 @@ impl PyDrop {
         Ok(self.perspective.then(|| model.frame().distance_over_radius()))
     }
 
-    /// The drop's full field of view, degrees (165.57° for water).
+    /// The drop's full field of view, degrees: 4 acos(1/μ) = 165.57° for water seen from far away (the
+    /// orthographic model); a camera nearer the drop sees less of the rim (the bundled sample at 3200 px focal
+    /// length: 159.84°).
     #[getter]
     fn fov(&self) -> PyResult<f64> {
         Ok(2.0 * self.model_for(self.photo_size)?.0.half_fov().to_degrees())

@@ -22,6 +22,17 @@ pub fn invalid(what: &str, value: impl ToString, reason: impl Into<String>) -> P
     to_py(Error::invalid(what, value, reason))
 }
 
+/// `error` as a `ValueError` naming the Python argument `what` where the library named its own parameter
+/// (`drop radius: must be ...` becomes `radius: must be ...`), its value and reason kept once.
+pub fn renamed(what: &str, error: Error) -> PyErr {
+    match error {
+        Error::InvalidParameter { value, reason, .. } => {
+            to_py(Error::InvalidParameter { what: what.into(), value, reason })
+        }
+        other => to_py(other),
+    }
+}
+
 /// Issues each message as a `UserWarning` from the caller's line.
 pub fn warn_all(py: Python<'_>, messages: &[String]) -> PyResult<()> {
     let category = py.get_type::<PyUserWarning>();

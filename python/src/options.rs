@@ -196,6 +196,11 @@ pub fn shape_spec(
     drop_axis: Option<&Bound<'_, PyAny>>,
     drop_radius_mm: Option<f64>,
 ) -> PyResult<ShapeSpec> {
+    // A profile file that cannot be read is an OSError, as an unreadable photo is.
+    if let Some(path) = shape.and_then(|s| s.strip_prefix("profile:")) {
+        std::fs::File::open(path)
+            .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("shape: cannot read profile '{path}': {e}")))?;
+    }
     let flag = shape.map(|s| ShapeFlag::parse(s, "shape")).transpose().map_err(crate::errors::to_py)?;
     let flag = flag.filter(|f| *f != ShapeFlag::Named(Shape::Sphere));
     let axis = drop_axis

@@ -39,6 +39,12 @@ def test_radius_one_gives_the_cli_message_with_the_argument_name():
     assert cli_error("--center", "383,207", "--radius", "1") == ("--" + name, value, reason)
 
 
+def test_refine_names_a_bad_radius_once(sample_photo):
+    with pytest.raises(ValueError) as caught:
+        du.refine(sample_photo, SAMPLE_CENTER, 1.0)
+    assert str(caught.value) == "radius: must be at least 2 px (got 1)"
+
+
 @pytest.mark.parametrize("ior", [1.0, 0.5, math.nan, math.inf])
 def test_an_index_of_at_most_one_or_not_finite_is_refused(ior):
     with pytest.raises(ValueError, match=r"^ior: must be a finite number greater than 1 \(got ") as caught:
@@ -153,6 +159,10 @@ def test_unreadable_and_unwritable_files_raise_oserror(tmp_path, sample_photo):
         du.read_image(tmp_path / "bad.png")
     with pytest.raises(OSError, match="does not exist"):
         du.write_image(tmp_path / "no" / "such" / "folder.exr", sample_photo)
+    with pytest.raises(OSError, match=r"cannot read scene '.*missing.toml'"):
+        du.render(tmp_path / "missing.toml")
+    with pytest.raises(OSError, match=r"shape: cannot read profile '.*missing.csv'"):
+        du.Drop(SAMPLE_CENTER, SAMPLE_RADIUS, focal_px=3200.0, shape=f"profile:{tmp_path / 'missing.csv'}")
     with pytest.raises(ValueError, match=r"unsupported extension"):
         du.write_image(tmp_path / "view.bmp", sample_photo)
     with pytest.raises(ValueError, match=r"^bits: must be 8 or 16 \(got 12\)"):

@@ -38,8 +38,10 @@ def test_render_equals_the_cli_image_and_truth(tmp_path):
     run_cli("render", scene, "-o", tmp_path / "cli.exr", "--truth", tmp_path / "truth.json")
     np.testing.assert_array_equal(image, du.read_image(tmp_path / "cli.exr"))
     expected = json.loads((tmp_path / "truth.json").read_text())
-    assert truth["camera"]["intrinsics"] == expected["camera"]["intrinsics"]
-    assert [d["circle"] for d in truth["drops"]] == [d["circle"] for d in expected["drops"]]
+    # The whole truth file but the names of the files the command wrote: planes, coverage, render, ...
+    assert expected.pop("image") == str(tmp_path / "cli.exr") and expected.pop("depth") is None
+    assert truth == expected
+    assert truth["coverage"] == {"has_data": 1.0, "fully_trusted": 1.0}
     assert [d["radius_mm"] for d in truth["drops"]] == [3.0, 2.0]
     assert truth["effects"] == expected["effects"]
     # The drops brighten nothing beyond the environment's range and every pixel is valid.

@@ -171,3 +171,10 @@ def test_write_image_encodes_pngs_as_the_cli_does(tmp_path, sample_photo, sample
     run_cli(photo, *circle_args(), *model_args("perspective"), "--view=-15,0", "--fov", "50", "--size", "80x60", "-o", theirs)
     assert ours.read_bytes()[:26] == theirs.read_bytes()[:26]  # signature and IHDR: size, depth, colour type
     np.testing.assert_array_equal(du.read_image(ours), du.read_image(theirs))
+
+
+@pytest.mark.parametrize(("alias", "name"), [("linear", "bilinear"), ("cubic", "bicubic"), ("lanczos", "lanczos3")])
+def test_the_cli_aliases_name_the_same_kernels(sample_photo, sample_drop, alias, name):
+    args = dict(fov=40.0, size=(48, 36))
+    assert np.array_equal(sample_drop.view(sample_photo, interp=alias, **args), sample_drop.view(sample_photo, interp=name, **args))
+    assert sample_drop.warp_map(photo_size=(640, 480), interp=alias, **args).interp == name

@@ -44,11 +44,7 @@ pub fn run(args: &RefineArgs) -> Result<()> {
     let config = refine_config(&args.camera, &input.image, &input.info)?;
     let refined = refine(&input.image, &rough, &config)?;
     if let Some(path) = &args.json {
-        let mut json = report(&rough, &refined, &config);
-        let (rim_in_photo, coverage_in_photo) =
-            refined.coverage_in_photo((input.image.width, input.image.height), config.camera.as_ref());
-        json["rim_in_photo"] = rim_in_photo.into();
-        json["coverage_in_photo"] = coverage_in_photo.into();
+        let json = photo_report(&rough, &refined, &config, (input.image.width, input.image.height));
         write_all_or_nothing(&[PendingFile::json(path, &json)?])?;
     }
     let c = refined.circle;
@@ -56,7 +52,23 @@ pub fn run(args: &RefineArgs) -> Result<()> {
     Ok(())
 }
 
-/// The `--json` report.
+/// The `--json` report (also the Python binding's `refine`): [`report`] with the share of the rim the
+/// photo of `photo_size` shows (`rim_in_photo`) and the share of that found (`coverage_in_photo`).
+#[must_use]
+pub fn photo_report(
+    rough: &DropCircle,
+    r: &Refined,
+    config: &RefineConfig,
+    photo_size: (u32, u32),
+) -> serde_json::Value {
+    let mut json = report(rough, r, config);
+    let (rim_in_photo, coverage_in_photo) = r.coverage_in_photo(photo_size, config.camera.as_ref());
+    json["rim_in_photo"] = rim_in_photo.into();
+    json["coverage_in_photo"] = coverage_in_photo.into();
+    json
+}
+
+/// The fit's report, as `--json` and `detect --json` give each drop.
 #[must_use]
 pub fn report(rough: &DropCircle, r: &Refined, config: &RefineConfig) -> serde_json::Value {
     let points = |edges: &[crate::detect::SectorEdge]| -> Vec<[f64; 2]> {

@@ -270,10 +270,39 @@ pub struct TruthRender {
     pub exposure: f32,
 }
 
-/// The ground truth: camera, drops (circle fitted to the exact silhouette, centre, radius, index, motion),
-/// planes, and what was simulated and why.
+/// The truth file of the render `args` asked for ([`scene_truth`] with its file names).
 fn truth(
     args: &RenderArgs,
+    scene: &Scene,
+    config: &RenderConfig,
+    report: &[EffectReport],
+    exposure: f32,
+    coverage: Coverage,
+) -> Truth {
+    let files = TruthFiles {
+        scene: args.scene.display().to_string(),
+        image: args.out.display().to_string(),
+        depth: args.depth.as_ref().map(|d| d.display().to_string()),
+    };
+    scene_truth(files, scene, config, report, exposure, coverage)
+}
+
+/// The files a truth names: the scene file, the image and the depth image written.
+#[derive(Debug)]
+pub struct TruthFiles {
+    /// The scene file, as given.
+    pub scene: String,
+    /// The image written, as given.
+    pub image: String,
+    /// The depth image written, if any.
+    pub depth: Option<String>,
+}
+
+/// The ground truth of `scene` rendered with `config` (also Python's `render`): camera, drops (circle fitted
+/// to the exact silhouette, centre, radius, index, motion), planes, the image's alpha coverage, and what was
+/// simulated and why.
+pub fn scene_truth(
+    files: TruthFiles,
     scene: &Scene,
     config: &RenderConfig,
     report: &[EffectReport],
@@ -293,9 +322,9 @@ fn truth(
         })
         .collect();
     Truth {
-        scene: args.scene.display().to_string(),
-        image: args.out.display().to_string(),
-        depth: args.depth.as_ref().map(|d| d.display().to_string()),
+        scene: files.scene,
+        image: files.image,
+        depth: files.depth,
         coverage,
         camera: TruthCamera {
             width: scene.width,
@@ -320,8 +349,8 @@ fn truth(
     }
 }
 
-/// One drop's truth (also Python's `render`).
-pub fn truth_drop(scene: &Scene) -> impl Fn(&SceneDrop) -> TruthDrop + '_ {
+/// One drop's truth.
+fn truth_drop(scene: &Scene) -> impl Fn(&SceneDrop) -> TruthDrop + '_ {
     |d| {
         let s = d.drop.spec.sphere;
         let ellipse = d.drop.shaped_at(0.0).and_then(|shaped| silhouette_ellipse(&scene.camera, &shaped));

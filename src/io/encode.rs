@@ -191,6 +191,16 @@ impl AlphaCounts {
     }
 }
 
+/// The alpha counts of `image` as a float file holds it (an EXR, or an array handed to Python): alpha above
+/// 0, and alpha 1.
+#[must_use]
+pub fn float_alpha_counts(image: &LinearImage) -> AlphaCounts {
+    image.pixels.iter().fold(AlphaCounts::default(), |c, p| {
+        let a = alpha_as_written(p[3], OutputFormat::Exr, BitDepth::Sixteen);
+        c.add(AlphaCounts { total: 1, nonzero: usize::from(a > 0.0), full: usize::from(a >= 1.0) })
+    })
+}
+
 /// Encodes `image` as [`encode_image_bytes_with`] does, counting the written alpha on the way (the counts
 /// [`alpha_as_written`] gives pixel by pixel, without a second pass).
 pub fn encode_image_counted(
@@ -212,11 +222,7 @@ pub fn encode_image_counted(
     if format == OutputFormat::Exr {
         let linear = image.pixels.iter().flatten().map(|&v| if v.is_nan() { 0.0 } else { v }).collect();
         let buffer = ImageBuffer::from_raw(w, h, linear).map(DynamicImage::ImageRgba32F);
-        let counts = image.pixels.iter().fold(AlphaCounts::default(), |c, p| {
-            let a = alpha_as_written(p[3], format, depth);
-            c.add(AlphaCounts { total: 1, nonzero: usize::from(a > 0.0), full: usize::from(a >= 1.0) })
-        });
-        return Ok((encode_with_image(buffer, ImageFormat::OpenExr).map_err(fail)?, counts));
+        return Ok((encode_with_image(buffer, ImageFormat::OpenExr).map_err(fail)?, float_alpha_counts(image)));
     }
     let (data, counts) = match depth {
         BitDepth::Eight => integer_codes::<1>(image),

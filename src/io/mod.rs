@@ -14,7 +14,8 @@ mod srgb_codes;
 
 pub use self::decode::{decode_image, decode_image_bytes, linear_from_samples, Decoded, Samples, SourceInfo};
 pub use self::encode::{
-    alpha_as_written, encode_image, encode_image_bytes, encode_image_bytes_with, encode_image_counted, sync_files,
-    write_file_atomically, write_file_atomically_deferred, AlphaCounts, BitDepth, Compression, OutputFormat,
+    alpha_as_written, encode_image, encode_image_bytes, encode_image_bytes_with, encode_image_counted,
+    float_alpha_counts, sync_files, write_file_atomically, write_file_atomically_deferred, AlphaCounts, BitDepth,
+    Compression, OutputFormat,
 };
 pub use self::exif::ExifCamera;
