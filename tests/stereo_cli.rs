@@ -288,6 +288,12 @@ fn a_circle_off_its_drop_gets_a_warning_with_the_edges_circle() {
     assert!(!warned.contains("under drop 2"), "{warned}");
     assert!(!stderr(&[off(3.0), vec!["--no-check".into()]].concat()).contains("warning: the drop's edge"));
     assert!(!stderr(&off(0.0)).contains("warning:"));
+    // A shaped drop's outline is no circle: it is said to be unchecked, not misjudged as a sphere's.
+    let shaped = ["--shape", "sphere", "--shape", "spheroid:0.95", "--drop-axis", "0,-1,0"].map(String::from);
+    let said = stderr(&[off(3.0), shaped.to_vec()].concat());
+    assert!(said.contains("warning: the drop's edge under drop 1 (--drop)"), "{said}");
+    assert!(said.contains("drop 2: a shaped drop's circle is used as given, not checked"), "{said}");
+    assert!(!said.contains("under drop 2"), "{said}");
 }
 
 #[test]

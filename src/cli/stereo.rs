@@ -150,7 +150,8 @@ fn refined_circles(
         if !args.no_check {
             // The circles' own faults (not two, overlapping, too small) first, with their one-line error.
             check_circles(&args.drop, (photo.width, photo.height))?;
-            check_circles_edges(photo, &args.drop, &config);
+            let (shapes, _) = args.shapes.per_drop()?;
+            check_circles_edges(photo, &args.drop, &shapes, &config);
         }
         return Ok((args.drop.clone(), args.drop.iter().map(|c| Outline::Circle(*c)).collect()));
     }
@@ -164,12 +165,22 @@ fn refined_circles(
     Ok((circles, outlines))
 }
 
-/// Each given circle checked against the drop edge under it, as the main job checks its circle
+/// Each given sphere's circle checked against the drop edge under it, as the main job checks its circle
 /// ([`super::circle_check::check_given`]): a `warning:` line on stderr when the edge gives a circle more than
-/// 0.5 px away, or none.
-fn check_circles_edges(photo: &LinearImage, circles: &[DropCircle], config: &crate::detect::RefineConfig) {
+/// 0.5 px away, or none. A shaped drop's outline is no circle, so the sphere's check would misjudge it: it
+/// is said to be unchecked.
+fn check_circles_edges(
+    photo: &LinearImage,
+    circles: &[DropCircle],
+    shapes: &[super::shape_args::DropShapeChoice],
+    config: &crate::detect::RefineConfig,
+) {
     let pass = |c: &DropCircle| format!("--drop {:.2},{:.2},{:.2}", c.center.x, c.center.y, c.radius_px);
     for (k, given) in circles.iter().enumerate() {
+        if shapes.get(k).is_some_and(|(shape, _)| shape.is_some()) {
+            eprintln!("drop {}: a shaped drop's circle is used as given, not checked as a sphere's (--refine fits its outline)", k + 1);
+            continue;
+        }
         let edge = super::circle_check::check_given(photo, given, config, &format!("drop {} (--drop)", k + 1), pass);
         if let Some(w) = edge.warning {
             eprintln!("warning: {w}");
