@@ -61,6 +61,44 @@ fn renders_the_image_and_the_truth_and_the_truth_undistorts_the_image() {
     assert!((beta - (2.0 / z).asin().to_degrees()).abs() < 1e-6, "β {beta}");
 }
 
+/// A shaped drop's truth gives what `--center/--radius` take for it (`place_circle`: the middle of its
+/// predicted outline and the outline's half-width across the axis), which is not its mean `circle`: through
+/// the main job with its true shape the one places the drop at its rendered distance and passes the check,
+/// the other over 10 % nearer (14 % on `examples/scenes/figure9c.toml`: a pendant drop's mean circle is wider
+/// than its equator).
+#[test]
+fn a_shaped_drops_place_circle_places_it_where_it_was_rendered() {
+    let dir = TempDir::new().unwrap();
+    let scene = "[camera]\nwidth = 160\nheight = 160\nfocal_px = 1200.0\n\n[environment]\nmap = \"MAP\"\n\n\
+                 [[drop]]\ncenter_mm = [0.0, -0.3, 60.0]\nshape = \"pendant:0.3:0.4\"\naxis = [0.0, -1.0, 0.0]\n\n\
+                 [render]\nsamples = 2\n";
+    write_scene(dir.path(), scene);
+    let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr", "--truth", "t.json"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("t.json")).unwrap()).unwrap();
+    let drop = &truth["drops"][0];
+    let triple =
+        |key: &str| -> Vec<f64> { drop[key].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect() };
+    let distance = 60.0f64.hypot(0.3) / drop["radius_mm"].as_f64().unwrap();
+    let placed = |c: &[f64]| {
+        let (centre, radius) = (format!("{},{}", c[0], c[1]), c[2].to_string());
+        let out = bin(dir.path())
+            .args(["r.exr", "--center", &centre, "--radius", &radius, "--focal-px", "1200", "--view", "0,0"])
+            .args(["--shape", "pendant:0.3:0.4", "--size", "32x32", "-o", "v.exr", "--json", "rep.json"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let rep: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.path().join("rep.json")).unwrap()).unwrap();
+        (rep["drop"]["distance_over_radius"].as_f64().unwrap(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (exact, stderr) = placed(&triple("place_circle"));
+    assert!((exact / distance - 1.0).abs() < 1e-3, "placed at {exact} radii, rendered at {distance}");
+    assert!(!stderr.contains("warning:"), "{stderr}");
+    let (mean, _) = placed(&triple("circle"));
+    assert!(mean / distance < 0.9, "the mean circle placed it at {mean} radii, rendered at {distance}");
+}
+
 #[test]
 fn a_bad_scene_names_the_file_line_and_key_and_writes_nothing() {
     let dir = TempDir::new().unwrap();

@@ -48,9 +48,9 @@ def spheroid(tmp_path_factory):
 
 def outline_circle(drop):
     """The middle of the outline and its half-width across the (vertical) axis: what `--center/--radius`
-    mean for a shaped drop. Side-on and oblate, the ellipse's major axis is the horizontal one."""
-    e = drop["ellipse"]
-    return tuple(e["center"]), e["semi_major_px"]
+    mean for a shaped drop, the truth's "place_circle"."""
+    x, y, r = drop["place_circle"]
+    return (x, y), r
 
 
 def test_render_reports_the_shaped_outline_as_the_cli_truth_does(spheroid):
@@ -60,10 +60,15 @@ def test_render_reports_the_shaped_outline_as_the_cli_truth_does(spheroid):
     assert got["axis"] == want["axis"]
     assert got["ellipse"] == want["ellipse"]
     assert got["circle"] == want["circle"]
+    assert got["place_circle"] == want["place_circle"]
     # Oblate seen side-on: the outline is wider than tall, and its mean circle is not the sphere's.
     e = got["ellipse"]
     assert abs(e["semi_minor_px"] / e["semi_major_px"] - 0.75) < 0.01
     assert abs(got["circle"][2] - 0.5 * (e["semi_major_px"] + e["semi_minor_px"])) < 0.5
+    # What --center/--radius take: the outline's middle and its half-width across the vertical axis, the
+    # ellipse's horizontal (major) half-axis for this oblate drop.
+    x, y, r = got["place_circle"]
+    assert abs(x - e["center"][0]) < 0.05 and abs(y - e["center"][1]) < 0.05 and abs(r - e["semi_major_px"]) < 0.05
 
 
 def test_a_shaped_view_equals_the_cli_exr(spheroid):

@@ -17,6 +17,7 @@ use crate::render::lens::ThinLens;
 use crate::render::shaped::silhouette_ellipse;
 use crate::render::RenderConfig;
 use crate::scene::{load_scene, DropSource, RenderPlan, Scene, SceneDrop};
+use crate::shape::outline_check::predicted_extents;
 use clap::Args;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -215,6 +216,10 @@ pub struct TruthCamera {
 pub struct TruthDrop {
     /// The circle fitted to the exact silhouette, [x, y, r] in photo pixels (null when not seen).
     pub circle: Option<[f64; 3]>,
+    /// What `--center/--radius` take for this drop, [x, y, r] in photo pixels: a sphere's `circle`; a shaped
+    /// drop's the middle of its predicted outline along the axis and the outline's largest half-width across
+    /// it, which `shape::place` inverts (null when not seen).
+    pub place_circle: Option<[f64; 3]>,
     /// Centre at mid-exposure, camera frame, mm.
     pub center_mm: [f64; 3],
     /// Radius, mm.
@@ -362,8 +367,16 @@ fn truth_drop(scene: &Scene) -> impl Fn(&SceneDrop) -> TruthDrop + '_ {
                 .and_then(|f| f.silhouette_circle(&scene.camera))
                 .map(|c| [c.center.x, c.center.y, c.radius_px]),
         };
+        // What --center/--radius take: a sphere's circle; a shaped drop's outline middle and half-width.
+        let place_circle = match d.drop.shaped_at(0.0) {
+            Some(shaped) => predicted_extents(&shaped, &scene.camera)
+                .and_then(|e| e.circle())
+                .map(|c| [c.center.x, c.center.y, c.radius_px]),
+            None => circle,
+        };
         TruthDrop {
             circle,
+            place_circle,
             center_mm: s.center.to_array(),
             radius_mm: s.radius,
             ior: d.drop.spec.ior,
