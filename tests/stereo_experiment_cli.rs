@@ -68,3 +68,20 @@ fn an_unknown_parameter_or_a_drop_pushed_out_of_the_photo_is_refused_before_anyt
         assert!(!out.exists(), "{sweep:?}: wrote something");
     }
 }
+
+#[test]
+fn drops_too_small_or_overlapping_are_refused_naming_the_sweep_not_stereos_drop_flag() {
+    // The pipeline's circle checks named `--drop`, which this command does not have, and ran after rendering.
+    for (sweep, needle) in [("drop_radius_px=8", "too small to match"), ("baseline=4", "overlap")] {
+        let dir = TempDir::new().unwrap();
+        let out = dir.path().join("exp");
+        let r = run(&out, &["--sweep", sweep]);
+        assert_eq!(r.status.code(), Some(2), "{sweep}");
+        let err = String::from_utf8_lossy(&r.stderr);
+        let name = sweep.split('=').next().unwrap();
+        assert_eq!(err.lines().count(), 1, "{sweep}: {err}");
+        assert!(err.contains(&format!("--sweep {name}")) && err.contains(needle), "{sweep}: {err}");
+        assert!(!err.contains("--drop"), "{sweep}: {err}");
+        assert!(!out.exists(), "{sweep}: wrote something");
+    }
+}

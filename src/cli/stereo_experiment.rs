@@ -9,7 +9,8 @@ use super::progress::Progress;
 use crate::error::{Error, Result};
 use crate::plot::{encode_png, Axis, Chart, Series, Stroke};
 use crate::scene::load_scene;
-use crate::stereo::experiment::{run_trial, vary, Parameter, Trial};
+use crate::stereo::experiment::{run_trial, stereo_pair, vary, Parameter, Trial};
+use crate::stereo::pipeline::check_circles;
 use crate::stereo::pipeline::StereoConfig;
 use clap::Args;
 use std::fmt::Write;
@@ -87,11 +88,14 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     if plans.is_empty() {
         plans.push((None, 0.0, vary(&scene, Parameter::Noise, 0.0)?));
     }
+    for (parameter, value, s) in &plans {
+        check_pair(s).map_err(|e| named_by_the_sweep(e, *parameter, *value, args))?;
+    }
     let mut rows: Vec<Row> = Vec::new();
     let progress = Progress::new(plans.len() as u64, "trials");
     for (parameter, value, s) in &plans {
         let noise = if *parameter == Some(Parameter::Noise) { *value } else { 0.0 };
-        let trial = run_trial(s, noise, &config)?;
+        let trial = run_trial(s, noise, &config).map_err(|e| named_by_the_sweep(e, *parameter, *value, args))?;
         progress.inc(1);
         progress.println(&format!(
             "{} = {value}: {} points, coverage {:.1} %, depth error median {} mm, p90 {} mm, predicted {} mm",
@@ -114,6 +118,33 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         eprintln!("wrote {}", f.path.display());
     }
     Ok(())
+}
+
+/// The pipeline's checks of the two drops' circles (large enough to match, inside the photo, apart), run on a
+/// planned scene before anything is rendered.
+fn check_pair(scene: &crate::scene::Scene) -> Result<()> {
+    let (_, circles, _) = stereo_pair(scene)?;
+    check_circles(&circles, (scene.width, scene.height))
+}
+
+/// A pipeline error that names `stereo`'s `--drop` (a flag this command does not have) renamed after what set
+/// the drops: `--sweep NAME` and its value, or the scene file when nothing is swept.
+fn named_by_the_sweep(e: Error, parameter: Option<Parameter>, value: f64, args: &ExperimentArgs) -> Error {
+    let Error::InvalidParameter { what, value: got, reason } = e else { return e };
+    if what != "--drop" {
+        return Error::InvalidParameter { what, value: got, reason };
+    }
+    // A circle x,y,r at 2 decimals; other values (a gap, a baseline) as they are.
+    let circle: Vec<f64> = got.split(',').filter_map(|v| v.parse().ok()).collect();
+    let detail = match circle[..] {
+        [x, y, r] => format!("the drop's circle is at {x:.2},{y:.2}, radius {r:.2} px"),
+        _ => got,
+    };
+    let reason = format!("{reason} ({detail})");
+    match parameter {
+        Some(p) => Error::invalid(format!("--sweep {}", p.name()), value, reason),
+        None => Error::invalid("SCENE", args.scene.display(), reason),
+    }
 }
 
 /// `v` to `digits` decimals, or "n/a" (a trial without points has no error).
