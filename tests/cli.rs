@@ -621,3 +621,18 @@ fn fails_when_threads_is_zero_or_beyond_256_at_parse_time() {
     fails_with(&with_sample(&["--threads", "0"]), &["--threads", "0"]);
     fails_with(&with_sample(&["--threads", "257"]), &["--threads", "257", "at most 256"]);
 }
+
+#[test]
+fn shape_errors_name_the_flag_list_every_shape_and_count_a_profiles_points_truly() {
+    fails_with(&with_sample(&["--shape", "blob"]), &["--shape", "blob", "pendant[:BOND[:NEEDLE]]", "silhouette"]);
+    // The pendant fit on a round drop fails; its error named no flag ("pendant Bond number: fitted out of range").
+    fails_with(&with_sample(&["--shape", "pendant"]), &["--shape", "pendant", "Bond number"]);
+    // A profile file without points said "got 0 points", one with one point "1 points".
+    let csv = TempDir::new().unwrap();
+    for (text, count) in [("rho,zeta\n# nothing here\n", "no points"), ("rho,zeta\n0,1\n", "1 point)")] {
+        let file = csv.path().join("profile.csv");
+        std::fs::write(&file, text).unwrap();
+        let shape = format!("profile:{}", file.display());
+        fails_with(&with_sample(&["--shape", &shape]), &["--shape", &shape, "at least 8 points", count]);
+    }
+}

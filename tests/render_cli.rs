@@ -215,3 +215,26 @@ fn a_background_photo_is_composited_around_the_drops() {
     assert!(!out.status.success() && err.contains("background") && err.contains("16x12"), "{err}");
     assert!(!dir.path().join("r2.exr").exists());
 }
+
+#[test]
+fn a_bad_shape_is_named_once_with_its_location() {
+    // The key was doubled ("drop[0].shape: drop[0].shape: ..."), and an empty profile "got 0 points".
+    let dir = TempDir::new().unwrap();
+    std::fs::write(dir.path().join("empty.csv"), "rho,zeta\n").unwrap();
+    for (shape, needle) in [
+        ("blob", "expected sphere"),
+        ("spheroid:0", "axis ratio"),
+        ("pendant:-5", "Bond number"),
+        ("profile:empty.csv", "no points"),
+    ] {
+        let text = SCENE.replace("radius_mm = 2.0", &format!("radius_mm = 2.0\nshape = \"{shape}\""));
+        write_scene(dir.path(), &text);
+        let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr"]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{shape}: {err}");
+        assert_eq!(err.lines().count(), 1, "{shape}: {err}");
+        assert_eq!(err.matches("drop[0].shape").count(), 1, "{shape}: {err}");
+        assert!(err.contains("s.toml:") && err.contains(needle) && !err.contains("0 points"), "{shape}: {err}");
+        assert!(!dir.path().join("r.exr").exists(), "{shape}");
+    }
+}

@@ -193,7 +193,9 @@ impl ShapeArgs {
         let axis = self.drop_axis.unwrap_or(DVec3::NEG_Y);
         let radius_mm = self.drop_radius_mm.unwrap_or(1.0);
         let measurement = OutlineMeasurement { outline, photo, camera, axis, ior, radius_mm };
-        let (model, warnings, line, fit) = measurement.model_and_fit(request)?;
+        let flag = self.shape.as_ref().unwrap_or(&ShapeFlag::Silhouette);
+        let (model, warnings, line, fit) =
+            measurement.model_and_fit(request).map_err(|e| naming_the_shape_flag(e, flag))?;
         Ok((DropModel::Shaped(Box::new(model)), warnings, line, Some(fit)))
     }
 
@@ -369,7 +371,32 @@ impl ShapeFlag {
             "pendant" => return Ok(Self::Pendant),
             _ => {}
         }
-        Shape::parse(text, what).map(Self::Named)
+        Shape::parse(text, what).map(Self::Named).map_err(|e| match e {
+            // The library's list lacks what only the photo can measure.
+            Error::InvalidParameter { what, value, reason } if reason.starts_with("expected sphere,") => {
+                Error::invalid(what, value, SHAPES_EXPECTED)
+            }
+            other => other,
+        })
+    }
+}
+
+/// What `--shape` accepts, for its error.
+const SHAPES_EXPECTED: &str =
+    "expected sphere, spheroid:Q, raindrop[:D_MM], pendant[:BOND[:NEEDLE]], profile:FILE.csv or silhouette";
+
+/// A measured profile's failure (`--shape silhouette` or `pendant`) named by the flag and its value, unless
+/// it names a flag already.
+pub(super) fn naming_the_shape_flag(e: Error, flag: &ShapeFlag) -> Error {
+    let name = if *flag == ShapeFlag::Pendant { "pendant" } else { "silhouette" };
+    match e {
+        Error::InvalidParameter { what, value, reason } if !what.starts_with("--") => Error::invalid(
+            "--shape",
+            name,
+            format!("measuring the drop's profile from the photo's outline failed: {what} {value}: {reason}"),
+        ),
+        Error::InvalidParameter { .. } => e,
+        other => Error::invalid("--shape", name, format!("measuring the drop's profile failed: {other}")),
     }
 }
 

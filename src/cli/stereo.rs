@@ -6,7 +6,7 @@
 use super::args::{finite, numbers, positive, CameraArgs};
 use super::output::{check_folder, check_outputs, write_all_or_nothing, EncodedImage, PendingFile};
 use super::project::ScaleArgs;
-use super::shape_args::{OutlineMeasurement, PairShapeArgs, ShapeFlag};
+use super::shape_args::{naming_the_shape_flag, OutlineMeasurement, PairShapeArgs, ShapeFlag};
 use crate::camera::Intrinsics;
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
@@ -205,7 +205,7 @@ fn place_drops(
                 let axis = axis.unwrap_or(DVec3::NEG_Y);
                 let request = flag.measured().unwrap_or(ProfileRequest::Either);
                 let measurement = OutlineMeasurement { outline: &outlines[k], photo, camera, axis, ior, radius_mm };
-                let (model, w, line) = measurement.model(request)?;
+                let (model, w, line) = measurement.model(request).map_err(|e| naming_the_shape_flag(e, flag))?;
                 eprintln!("drop {}: {}", k + 1, line.trim_start_matches("drop: "));
                 warnings.extend(w);
                 placed_model(&circles[k], model, scales[k], false)?

@@ -6,7 +6,7 @@
 
 use super::file::Source;
 use super::values::{Finite3, Positive, Radiance};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::render::{DropShape, Needle};
 use crate::shape::{chuang_beard, Shape};
 use glam::DVec3;
@@ -24,6 +24,14 @@ pub(super) struct ShapeKeys<'a> {
 /// Chuang–Beard drops under this equal-volume diameter are spheres (`shape::chuang_beard`), mm.
 const SPHERE_BELOW_MM: f64 = 1.0;
 
+/// An error's message without its leading `key: ` (the scene error names the key once, with its location).
+fn without_key(e: Error, key: &str) -> String {
+    match e {
+        Error::InvalidParameter { what, value, reason } if what == key => format!("{reason} (got {value})"),
+        other => other.to_string(),
+    }
+}
+
 /// The drop's shape and its equal-volume radius: `None` for a sphere (also `shape = "sphere"`, which renders
 /// bit-identically to no shape); the radius is `radius_mm`, or the shape's own (a pendant drop's is set by
 /// its Bond number) when `radius_mm` is not given.
@@ -37,7 +45,7 @@ pub(super) fn drop_shape(
     let key = |field: &str| format!("drop[{k}].{field}");
     let shape = match keys.shape {
         Some(text) => Shape::parse(&src.resolve_profile(text.get_ref()), &key("shape"))
-            .map_err(|e| src.error(text.span(), &key("shape"), e.to_string()))?,
+            .map_err(|e| src.error(text.span(), &key("shape"), without_key(e, &key("shape"))))?,
         None => Shape::Sphere,
     };
     if shape == Shape::Sphere {

@@ -54,7 +54,17 @@ impl Shape {
                 let (bond, needle) = rest.split_once(':').map_or((rest, None), |(b, n)| (b, Some(n)));
                 Self::Pendant { bond: number(bond)?, needle: needle.map(number).transpose()? }
             }
-            ("profile", file) if !file.is_empty() => Self::Profile(read_profile_csv(file, what)?.into()),
+            ("profile", file) if !file.is_empty() => {
+                let points = read_profile_csv(file, what)?;
+                // Checked here, so that a bad file is refused naming the flag or key and the file.
+                meridian_table(&points).map_err(|e| match e {
+                    Error::InvalidParameter { reason, value, .. } => {
+                        Error::invalid(what, file, format!("{reason} (the file has {value})"))
+                    }
+                    other => other,
+                })?;
+                Self::Profile(points.into())
+            }
             _ => {
                 let expected =
                     "expected sphere, spheroid:Q, raindrop[:D_MM], pendant:BOND[:NEEDLE] or profile:FILE.csv";
@@ -73,9 +83,16 @@ impl Shape {
             Self::Raindrop { diameter_mm: Some(d) } if !(d > 0.0 && d <= chuang_beard::MAX_DIAMETER_MM) => {
                 Err(Error::invalid(what, d, "the raindrop's diameter must be in (0, 9] mm"))
             }
-            Self::Pendant { bond, needle } => pendant::integrate(bond, needle, pendant::STEP)
-                .map(|_| ())
-                .map_err(|e| Error::invalid(what, self.name(0.0), e.to_string())),
+            // The integration's own error names the Bond number and its value: kept as the reason, the
+            // value not repeated.
+            Self::Pendant { bond, needle } => {
+                pendant::integrate(bond, needle, pendant::STEP).map(|_| ()).map_err(|e| match e {
+                    Error::InvalidParameter { what: inner, value, reason } => {
+                        Error::invalid(what, value, format!("{inner}: {reason}"))
+                    }
+                    other => Error::invalid(what, self.name(0.0), other.to_string()),
+                })
+            }
             _ => Ok(()),
         }
     }
@@ -113,6 +130,7 @@ impl Shape {
                 let text = format!("{:.4}", 2.0 * radius_mm);
                 format!("raindrop:{}", text.trim_end_matches('0').trim_end_matches('.'))
             }
+            Self::Profile(points) if points.len() == 1 => "profile (1 point)".into(),
             Self::Profile(points) => format!("profile ({} points)", points.len()),
             Self::Pendant { bond, needle: None } => format!("pendant:{bond}"),
             Self::Pendant { bond, needle: Some(n) } => format!("pendant:{bond}:{n}"),
@@ -233,7 +251,12 @@ pub(crate) fn meridian_volume_moment(points: &[(f64, f64)]) -> (f64, f64) {
 /// The polar table of a measured meridian (ρ, ζ) about its polygon's centroid: r and dr/dθ by three-point
 /// differences on the knots, which must be star-shaped about that centroid.
 fn meridian_table(points: &[(f64, f64)]) -> Result<PolarTable> {
-    let bad = |reason: &str| Error::invalid("profile", format!("{} points", points.len()), reason);
+    let count = match points.len() {
+        0 => "no points".to_owned(),
+        1 => "1 point".to_owned(),
+        n => format!("{n} points"),
+    };
+    let bad = |reason: &str| Error::invalid("profile", &count, reason);
     if points.len() < 8 {
         return Err(bad("needs at least 8 points"));
     }
