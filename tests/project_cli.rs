@@ -114,3 +114,47 @@ fn fails_when_a_value_is_bad_and_names_the_flag() {
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out.stderr).contains("--radius"), "{}", text(&out.stderr));
 }
+
+#[test]
+fn a_centre_outside_the_image_size_is_refused_and_a_circle_beyond_it_warned_about() {
+    // `project` accepted any centre; the main job requires the circle's centre inside the photo.
+    let run = |center: &str| {
+        Command::cargo_bin("drop-undistort")
+            .unwrap()
+            .args(["project", "--center", center, "--radius", "40", "--focal-px", "2400", "--image-size", "1200x800"])
+            .args(["--drop-radius-mm", "2", "--point", "30,-10,500"])
+            .output()
+            .unwrap()
+    };
+    for center in ["1300,420", "700,-3"] {
+        let out = run(center);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{center}: {err}");
+        assert!(err.contains("--center") && err.contains(center) && err.contains("1200x800"), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(out.stdout.is_empty(), "{center}: printed {}", text(&out.stdout));
+    }
+    let out = run("1180,420");
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("warning: the drop's circle extends beyond the 1200x800 photo"));
+}
+
+#[test]
+fn the_help_says_what_json_and_the_scale_flags_take_for_one_drop() {
+    let out = Command::cargo_bin("drop-undistort").unwrap().args(["project", "--help"]).output().unwrap();
+    let help = text(&out.stdout);
+    assert!(!help.contains("JSON list") && help.contains("one JSON object"), "{help}");
+    assert!(!help.contains("A1,A2") && !help.contains("Z1,Z2") && !help.contains("one per drop"), "{help}");
+    // The JSON is an object, as the help says.
+    let out = project(&["--point", "30,-10,500", "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(json.is_object() && json["points"].is_array(), "{json}");
+    let out = Command::cargo_bin("drop-undistort")
+        .unwrap()
+        .args(["project", "--center", "700,420", "--radius", "40", "--focal-px", "2400", "--image-size", "1200x800"])
+        .args(["--drop-radius-mm", "2,3", "--point", "30,-10,500"])
+        .output()
+        .unwrap();
+    let err = text(&out.stderr);
+    assert!(err.contains("--drop-radius-mm") && err.contains("must be one value") && !err.contains("per drop"));
+}

@@ -1,5 +1,6 @@
 //! `drop-undistort project`: where 3D points appear through a drop, exactly (non-central exit rays) or with
-//! the central model. One line per point on stdout, `u v` or `none <reason>`; `--json` for a list.
+//! the central model. One line per point on stdout, `u v` or `none <reason>`; `--json` for one object (the
+//! model, the drop and every point).
 
 use super::args::{dims, positive_list, xyz, CameraArgs, Dims, DropArgs};
 use crate::camera::Intrinsics;
@@ -13,7 +14,13 @@ use std::path::PathBuf;
 
 /// Project 3D points (camera frame, mm) through a drop into the photo.
 #[derive(Debug, Args)]
-#[command(args_override_self = true)]
+#[command(
+    args_override_self = true,
+    mut_arg("drop_radius_mm", |a| a.help(
+        "The drop's physical radius in mm [without it or --drop-distance-mm: up to scale, the radius taken as 1 mm]"
+    )),
+    mut_arg("drop_distance_mm", |a| a.help("The drop's distance from the camera centre in mm"))
+)]
 pub struct ProjectArgs {
     /// The drop's circle.
     #[command(flatten)]
@@ -24,7 +31,8 @@ pub struct ProjectArgs {
     #[command(flatten)]
     pub camera: CameraArgs,
 
-    /// The photo's size WxH: the principal point is then its centre ((W-1)/2, (H-1)/2).
+    /// The photo's size WxH: the principal point is then its centre ((W-1)/2, (H-1)/2), and the drop's
+    /// centre must lie inside it (as the main job requires).
     #[arg(long, value_name = "WxH", value_parser = dims, conflicts_with = "principal")]
     pub image_size: Option<Dims>,
 
@@ -44,7 +52,8 @@ pub struct ProjectArgs {
     #[arg(long, value_name = "FILE.csv")]
     pub points: Option<PathBuf>,
 
-    /// Print a JSON list instead of lines.
+    /// Print one JSON object instead of lines: the model, the index, the drop as placed, and `points`, one
+    /// entry per point (its pixel, or why it has none).
     #[arg(long)]
     pub json: bool,
 }
@@ -90,7 +99,12 @@ impl ScaleArgs {
             };
         if values.len() != 1 && values.len() != count {
             let text = values.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
-            return Err(Error::invalid(flag, text, format!("must be one value or one per drop ({count})")));
+            let want = if count == 1 {
+                "must be one value".to_owned()
+            } else {
+                format!("must be one value or one per drop ({count})")
+            };
+            return Err(Error::invalid(flag, text, want));
         }
         Ok((0..count).map(|i| make(values[if values.len() == 1 { 0 } else { i }])).collect())
     }
@@ -179,10 +193,34 @@ fn camera(args: &ProjectArgs) -> Result<Intrinsics> {
     })
 }
 
+/// The main job's rule for a given circle in a photo of `size`: its centre inside the photo (an error), the
+/// whole circle inside it (else a warning: the drop is cut off there).
+fn check_inside(circle: &DropCircle, size: Dims) -> Result<()> {
+    let (w, h) = (f64::from(size.width), f64::from(size.height));
+    let c = circle.center;
+    if !(c.x >= -0.5 && c.y >= -0.5 && c.x <= w - 0.5 && c.y <= h - 0.5) {
+        return Err(Error::invalid(
+            "--center",
+            format!("{},{}", c.x, c.y),
+            format!("must lie inside the {}x{} photo (--image-size)", size.width, size.height),
+        ));
+    }
+    if !circle.is_inside(size.width, size.height) {
+        eprintln!(
+            "warning: the drop's circle extends beyond the {}x{} photo (--image-size): a pixel printed beyond its edge is not in the photo",
+            size.width, size.height
+        );
+    }
+    Ok(())
+}
+
 /// Runs the command; prints to stdout.
 pub fn run(args: &ProjectArgs) -> Result<()> {
     let circle = DropCircle::new(args.drop.center, args.drop.radius)
         .map_err(|e| Error::invalid("--radius", args.drop.radius, e.to_string()))?;
+    if let Some(size) = args.image_size {
+        check_inside(&circle, size)?;
+    }
     let camera = camera(args)?;
     let ior = args.camera.ior()?;
     let scale = args.scale.scales(1)?[0];

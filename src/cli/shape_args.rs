@@ -40,7 +40,7 @@ pub struct ShapeArgs {
 #[derive(Clone, Debug, Default, Args)]
 pub struct PairShapeArgs {
     /// The drops' shape, once for both or twice (one per --drop): sphere, spheroid:Q, raindrop[:D_MM],
-    /// pendant:BOND[:NEEDLE], profile:FILE.csv, or silhouette (measured from the photo's outline of each drop)
+    /// pendant[:BOND[:NEEDLE]] (without a Bond number: fitted to the outline), profile:FILE.csv, or silhouette (measured from the photo's outline of each drop)
     /// [default: sphere]. --drop-radius-mm is then each drop's equal-volume radius.
     #[arg(long, value_name = "SHAPE", value_parser = shape)]
     pub shape: Vec<ShapeFlag>,
