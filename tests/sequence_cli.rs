@@ -298,3 +298,23 @@ fn render_takes_the_compression_level_too() {
         files.iter().map(|f| image::load_from_memory(f).unwrap().into_rgba16().into_raw()).collect();
     assert_eq!(pixels[0], pixels[1]);
 }
+
+#[test]
+fn the_sequence_report_and_timing_line_give_the_locate_stage() {
+    // A single photo's report and --timing line had `locate`; a sequence's had neither.
+    let dir = TempDir::new().unwrap();
+    frames(dir.path(), 2);
+    let out =
+        bin(dir.path()).arg("frames").args(ARGS).args(["-o", "out", "--json", "r.json", "--timing"]).output().unwrap();
+    let err = stderr(&out);
+    assert!(out.status.success(), "{err}");
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("r.json")).unwrap()).unwrap();
+    let locate = report["timings_ms"]["locate"].as_f64().unwrap_or(-1.0);
+    // The given circle is checked against the drop's edge: one edge pass, more than nothing.
+    assert!(locate > 0.0 && locate < report["timings_ms"]["wall"].as_f64().unwrap(), "{report}");
+    assert!(err.lines().any(|l| l.starts_with("timing: locate ")), "{err}");
+    let help = bin(dir.path()).arg("--help").output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout).into_owned();
+    let timing = help.split("--timing").nth(1).unwrap_or_default().split("--threads").next().unwrap_or_default();
+    assert!(timing.contains("locate"), "{timing}");
+}

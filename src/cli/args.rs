@@ -276,7 +276,8 @@ pub struct UndistortArgs {
     #[arg(long, value_name = "PATH")]
     pub json: Option<PathBuf>,
 
-    /// Print the time of each stage (decode, map, resample, encode) on stderr.
+    /// Print the time of each stage on stderr: decode, locate (finding or checking the drop's circle), map,
+    /// resample, encode (an image sequence: locate and map once, the others summed over the frames).
     #[arg(long)]
     pub timing: bool,
 

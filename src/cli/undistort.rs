@@ -54,6 +54,8 @@ pub(super) struct Input {
     pub(super) circle_source: super::locate::CircleSource,
     /// The fitted silhouette ellipse when the circle came from the drop's edge (refined or detected).
     pub(super) ellipse: Option<crate::detect::Ellipse>,
+    /// The time finding or checking the circle took, ms.
+    pub(super) locate_ms: f64,
 }
 
 /// Messages that wait until every input has been checked, so that bad input gets its one error line alone.
@@ -327,10 +329,13 @@ fn decode_photo(path: &Path, messages: &mut Messages) -> Result<Decoded> {
 /// Finds the drop's circle on a decoded photo (given and checked, refined, or detected).
 fn locate_drop(args: &UndistortArgs, decoded: Decoded, messages: &mut Messages) -> Result<Input> {
     let Decoded { image: photo, info, notes } = decoded;
+    let t = Instant::now();
     let located = super::locate::locate(&args.drop, &args.shape, &args.camera, &photo, &info)?;
+    let locate_ms = ms(t);
     messages.log.extend(located.log);
     messages.warnings.extend(located.warnings);
-    Ok(Input { photo, info, notes, circle: located.circle, circle_source: located.source, ellipse: located.ellipse })
+    let (circle, circle_source, ellipse) = (located.circle, located.source, located.ellipse);
+    Ok(Input { photo, info, notes, circle, circle_source, ellipse, locate_ms })
 }
 
 /// Where each image of `photo` goes (`names`, [`output_names`]), checked once the photo is decoded, before

@@ -193,7 +193,8 @@ fn sequence_report(
     results: Vec<FrameResult>,
     wall: f64,
 ) -> SequenceReport {
-    let mut timings = SequenceTimings { map: job.timings.map, wall, ..SequenceTimings::default() };
+    let mut timings =
+        SequenceTimings { locate: reference.locate_ms, map: job.timings.map, wall, ..SequenceTimings::default() };
     for r in &results {
         timings.decode += r.timings.decode;
         timings.resample += r.timings.resample;
@@ -253,8 +254,8 @@ fn finish(args: &UndistortArgs, messages: &Messages, plan: &SequencePlan, report
     if args.timing {
         let t = &report.timings_ms;
         eprintln!(
-            "timing: map {:.1} ms once; per frame (summed) decode {:.1} ms, resample {:.1} ms, encode {:.1} ms; wall {:.1} ms, {:.1} frames/s; then the flush to disk {flush:.1} ms",
-            t.map, t.decode, t.resample, t.encode, t.wall, t.frames_per_second
+            "timing: locate {:.1} ms, map {:.1} ms once; per frame (summed) decode {:.1} ms, resample {:.1} ms, encode {:.1} ms; wall {:.1} ms, {:.1} frames/s; then the flush to disk {flush:.1} ms",
+            t.locate, t.map, t.decode, t.resample, t.encode, t.wall, t.frames_per_second
         );
     }
     if report.frames_failed > 0 {

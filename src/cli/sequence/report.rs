@@ -71,6 +71,9 @@ pub struct TrackReport {
 /// Stage times of a sequence, milliseconds.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct SequenceTimings {
+    /// Finding or checking the drop's circle on the reference frame, once (with `--track`, plus every later
+    /// frame's refinement, summed).
+    pub locate: f64,
     /// Building the maps, once.
     pub map: f64,
     /// Decoding, summed over frames (frames run in parallel, so the sums exceed the wall time).

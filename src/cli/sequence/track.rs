@@ -41,6 +41,8 @@ struct Tracker {
     config: RefineConfig,
     source: CircleSource,
     size: (u32, u32),
+    /// The later frames' refinements, summed, ms.
+    refine_ms: f64,
 }
 
 /// Runs the main job over `frames`, refining the drop on each.
@@ -62,6 +64,7 @@ pub(super) fn run(args: &UndistortArgs, request: &Request, frames: &[PathBuf]) -
         config: refine_config(&args.camera, &reference.photo, &reference.info)?,
         source: reference.circle_source.clone(),
         size: (reference.info.width, reference.info.height),
+        refine_ms: 0.0,
     };
     let first_job = Arc::clone(&tracker.job);
 
@@ -100,6 +103,7 @@ pub(super) fn run(args: &UndistortArgs, request: &Request, frames: &[PathBuf]) -
     let results = results.into_iter().map(|(_, r)| r).collect();
     let mut report = super::sequence_report(&first_job, request, &reference, &frames[index], &plan, results, wall);
     report.track_tolerance_px = Some(TRACK_TOLERANCE_PX);
+    report.timings_ms.locate += tracker.refine_ms;
     super::finish(args, &first_job.messages, &plan, report)
 }
 
@@ -117,7 +121,9 @@ impl Tracker {
             Some(input) => input,
             None => {
                 let decoded = decode_frame(path, self.size)?;
+                let t = Instant::now();
                 let fit = refine(&decoded.image, &self.last, &self.config)?;
+                self.refine_ms += undistort::ms(t);
                 Input {
                     photo: decoded.image,
                     info: decoded.info,
@@ -125,6 +131,7 @@ impl Tracker {
                     circle: fit.circle,
                     circle_source: self.source.clone(),
                     ellipse: Some(fit.ellipse),
+                    locate_ms: 0.0,
                 }
             }
         };
