@@ -619,7 +619,7 @@ fn a_bad_choice_is_one_line_naming_the_flag_and_the_value() {
 #[test]
 fn fails_when_threads_is_zero_or_beyond_256_at_parse_time() {
     fails_with(&with_sample(&["--threads", "0"]), &["--threads", "0"]);
-    fails_with(&with_sample(&["--threads", "257"]), &["--threads", "257", "at most 256"]);
+    fails_with(&with_sample(&["--threads", "257"]), &["--threads", "257", "from 1 to 256"]);
 }
 
 #[test]
@@ -635,4 +635,21 @@ fn shape_errors_name_the_flag_list_every_shape_and_count_a_profiles_points_truly
         let shape = format!("profile:{}", file.display());
         fails_with(&with_sample(&["--shape", &shape]), &["--shape", &shape, "at least 8 points", count]);
     }
+}
+
+#[test]
+fn every_threads_flag_states_the_bounds_the_parser_takes() {
+    // The help said "at least 1" or nothing where the parser takes 1 to 256.
+    for command in ["", "render", "stereo", "stereo-experiment", "detect", "accuracy"] {
+        let dir = TempDir::new().unwrap();
+        let help = bin(dir.path()).args([command, "--help"].iter().filter(|a| !a.is_empty())).output().unwrap();
+        let help = String::from_utf8_lossy(&help.stdout).into_owned();
+        let threads = help.split("--threads <N>").nth(1).unwrap_or_default();
+        let threads = threads.split("\n  -").next().unwrap_or_default();
+        assert!(threads.contains("1 to 256") && threads.contains("all cores"), "{command}: {threads}");
+    }
+    for bad in ["0", "257", "two"] {
+        fails_with(&with_sample(&["--threads", bad]), &["--threads", bad, "1"]);
+    }
+    fails_with(&with_sample(&["--threads", "0"]), &["from 1 to 256"]);
 }

@@ -20,7 +20,7 @@ pub struct AccuracyArgs {
     #[arg(short, long, value_name = "DIR", default_value = "accuracy")]
     pub out: PathBuf,
 
-    /// Worker threads of the "all threads" column [default: all cores].
+    /// Worker threads of the "all threads" column, 1 to 256 [default: all cores].
     #[arg(long, value_name = "N", value_parser = super::args::threads)]
     pub threads: Option<usize>,
 }

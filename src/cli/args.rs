@@ -294,8 +294,10 @@ pub const MAX_THREADS: usize = 256;
 pub fn threads(text: &str) -> Result<usize, String> {
     match one_based(text) {
         Ok(n) if n <= MAX_THREADS => Ok(n),
-        Ok(_) => Err(format!("must be at most {MAX_THREADS} (worker threads beyond the cores only cost time)")),
-        Err(e) => Err(e),
+        Ok(_) => Err(format!(
+            "must be a whole number from 1 to {MAX_THREADS} (worker threads beyond the cores only cost time)"
+        )),
+        Err(_) => Err(format!("must be a whole number from 1 to {MAX_THREADS} (leave it out for all cores)")),
     }
 }
 

@@ -50,7 +50,7 @@ pub struct DetectArgs {
     #[arg(long, value_name = "OUT.png")]
     pub overlay: Option<PathBuf>,
 
-    /// Worker threads [default: all cores].
+    /// Worker threads, 1 to 256 [default: all cores].
     #[arg(long, value_name = "N", value_parser = super::args::threads)]
     pub threads: Option<usize>,
 }

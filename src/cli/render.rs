@@ -53,7 +53,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "LEVEL", value_enum, default_value_t = crate::io::Compression::Fast)]
     pub compression: crate::io::Compression,
 
-    /// Worker threads, at least 1 [default: all cores]; the image is the same for any number.
+    /// Worker threads, 1 to 256 [default: all cores]; the image is the same for any number.
     #[arg(long, value_name = "N", value_parser = super::args::threads)]
     pub threads: Option<usize>,
 }

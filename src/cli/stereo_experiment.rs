@@ -37,7 +37,7 @@ pub struct ExperimentArgs {
     #[arg(short, long, value_name = "OUTDIR", default_value = "stereo-experiment")]
     pub out: PathBuf,
 
-    /// Worker threads [default: all cores].
+    /// Worker threads, 1 to 256 [default: all cores].
     #[arg(long, value_name = "N", value_parser = super::args::threads)]
     pub threads: Option<usize>,
 }
