@@ -653,3 +653,20 @@ fn every_threads_flag_states_the_bounds_the_parser_takes() {
     }
     fails_with(&with_sample(&["--threads", "0"]), &["from 1 to 256"]);
 }
+
+#[test]
+fn an_overlay_or_depth_file_of_the_wrong_kind_names_the_one_format_that_works() {
+    // `detect --overlay x.jpg` said "use .png, .tif or .exr", though .tif and .exr are refused too.
+    for name in ["o.jpg", "o.tif", "o.exr"] {
+        fails_with(&["detect", "p.png", "--overlay", name], &["--overlay", name, "must be a .png file"]);
+    }
+    let dir = TempDir::new().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/stereo.toml");
+    for name in ["d.jpg", "d.png"] {
+        let out = bin(dir.path()).arg("render").arg(&scene).args(["-o", "r.exr", "--depth", name]).output().unwrap();
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("--depth") && err.contains("must be an .exr file") && !err.contains(".tif"), "{err}");
+    }
+    assert!(files_in(dir.path()).is_empty());
+}

@@ -85,7 +85,8 @@ fn radius_range(args: &DetectArgs, photo: &LinearImage, config: &mut DetectConfi
 
 pub fn run(args: &DetectArgs) -> Result<()> {
     if let Some(path) = &args.overlay {
-        if OutputFormat::from_path(path)? != OutputFormat::Png {
+        // Only PNG: any other extension, known (.tif, .exr) or not (.jpg), gets this message.
+        if !matches!(OutputFormat::from_path(path), Ok(OutputFormat::Png)) {
             return Err(Error::invalid("--overlay", path.display(), "must be a .png file"));
         }
     }

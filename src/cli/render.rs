@@ -70,7 +70,7 @@ fn outputs(args: &RenderArgs) -> Vec<(&'static str, &Path)> {
 fn validate(args: &RenderArgs) -> Result<OutputFormat> {
     let format = OutputFormat::from_path(&args.out)?;
     if let Some(depth) = &args.depth {
-        if OutputFormat::from_path(depth)? != OutputFormat::Exr {
+        if !matches!(OutputFormat::from_path(depth), Ok(OutputFormat::Exr)) {
             return Err(Error::invalid("--depth", depth.display(), "must be an .exr file (depth is linear float)"));
         }
     }
