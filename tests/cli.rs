@@ -619,5 +619,54 @@ fn a_bad_choice_is_one_line_naming_the_flag_and_the_value() {
 #[test]
 fn fails_when_threads_is_zero_or_beyond_256_at_parse_time() {
     fails_with(&with_sample(&["--threads", "0"]), &["--threads", "0"]);
-    fails_with(&with_sample(&["--threads", "257"]), &["--threads", "257", "at most 256"]);
+    fails_with(&with_sample(&["--threads", "257"]), &["--threads", "257", "from 1 to 256"]);
+}
+
+#[test]
+fn shape_errors_name_the_flag_list_every_shape_and_count_a_profiles_points_truly() {
+    fails_with(&with_sample(&["--shape", "blob"]), &["--shape", "blob", "pendant[:BOND[:NEEDLE]]", "silhouette"]);
+    // The pendant fit on a round drop fails; its error named no flag ("pendant Bond number: fitted out of range").
+    fails_with(&with_sample(&["--shape", "pendant"]), &["--shape", "pendant", "Bond number"]);
+    // A profile file without points said "got 0 points", one with one point "1 points".
+    let csv = TempDir::new().unwrap();
+    for (text, count) in [("rho,zeta\n# nothing here\n", "no points"), ("rho,zeta\n0,1\n", "1 point)")] {
+        let file = csv.path().join("profile.csv");
+        std::fs::write(&file, text).unwrap();
+        let shape = format!("profile:{}", file.display());
+        fails_with(&with_sample(&["--shape", &shape]), &["--shape", &shape, "at least 8 points", count]);
+    }
+}
+
+#[test]
+fn every_threads_flag_states_the_bounds_the_parser_takes() {
+    // The help said "at least 1" or nothing where the parser takes 1 to 256.
+    for command in ["", "render", "stereo", "stereo-experiment", "detect", "accuracy"] {
+        let dir = TempDir::new().unwrap();
+        let help = bin(dir.path()).args([command, "--help"].iter().filter(|a| !a.is_empty())).output().unwrap();
+        let help = String::from_utf8_lossy(&help.stdout).into_owned();
+        let threads = help.split("--threads <N>").nth(1).unwrap_or_default();
+        let threads = threads.split("\n  -").next().unwrap_or_default();
+        assert!(threads.contains("1 to 256") && threads.contains("all cores"), "{command}: {threads}");
+    }
+    for bad in ["0", "257", "two"] {
+        fails_with(&with_sample(&["--threads", bad]), &["--threads", bad, "1"]);
+    }
+    fails_with(&with_sample(&["--threads", "0"]), &["from 1 to 256"]);
+}
+
+#[test]
+fn an_overlay_or_depth_file_of_the_wrong_kind_names_the_one_format_that_works() {
+    // `detect --overlay x.jpg` said "use .png, .tif or .exr", though .tif and .exr are refused too.
+    for name in ["o.jpg", "o.tif", "o.exr"] {
+        fails_with(&["detect", "p.png", "--overlay", name], &["--overlay", name, "must be a .png file"]);
+    }
+    let dir = TempDir::new().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/stereo.toml");
+    for name in ["d.jpg", "d.png"] {
+        let out = bin(dir.path()).arg("render").arg(&scene).args(["-o", "r.exr", "--depth", name]).output().unwrap();
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("--depth") && err.contains("must be an .exr file") && !err.contains(".tif"), "{err}");
+    }
+    assert!(files_in(dir.path()).is_empty());
 }

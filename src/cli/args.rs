@@ -276,7 +276,8 @@ pub struct UndistortArgs {
     #[arg(long, value_name = "PATH")]
     pub json: Option<PathBuf>,
 
-    /// Print the time of each stage (decode, map, resample, encode) on stderr.
+    /// Print the time of each stage on stderr: decode, locate (finding or checking the drop's circle), map,
+    /// resample, encode (an image sequence: locate and map once, the others summed over the frames).
     #[arg(long)]
     pub timing: bool,
 
@@ -293,8 +294,10 @@ pub const MAX_THREADS: usize = 256;
 pub fn threads(text: &str) -> Result<usize, String> {
     match one_based(text) {
         Ok(n) if n <= MAX_THREADS => Ok(n),
-        Ok(_) => Err(format!("must be at most {MAX_THREADS} (worker threads beyond the cores only cost time)")),
-        Err(e) => Err(e),
+        Ok(_) => Err(format!(
+            "must be a whole number from 1 to {MAX_THREADS} (worker threads beyond the cores only cost time)"
+        )),
+        Err(_) => Err(format!("must be a whole number from 1 to {MAX_THREADS} (leave it out for all cores)")),
     }
 }
 

@@ -50,7 +50,7 @@ pub struct DetectArgs {
     #[arg(long, value_name = "OUT.png")]
     pub overlay: Option<PathBuf>,
 
-    /// Worker threads [default: all cores].
+    /// Worker threads, 1 to 256 [default: all cores].
     #[arg(long, value_name = "N", value_parser = super::args::threads)]
     pub threads: Option<usize>,
 }
@@ -85,7 +85,8 @@ fn radius_range(args: &DetectArgs, photo: &LinearImage, config: &mut DetectConfi
 
 pub fn run(args: &DetectArgs) -> Result<()> {
     if let Some(path) = &args.overlay {
-        if OutputFormat::from_path(path)? != OutputFormat::Png {
+        // Only PNG: any other extension, known (.tif, .exr) or not (.jpg), gets this message.
+        if !matches!(OutputFormat::from_path(path), Ok(OutputFormat::Png)) {
             return Err(Error::invalid("--overlay", path.display(), "must be a .png file"));
         }
     }

@@ -54,7 +54,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "LEVEL", value_enum, default_value_t = crate::io::Compression::Fast)]
     pub compression: crate::io::Compression,
 
-    /// Worker threads, at least 1 [default: all cores]; the image is the same for any number.
+    /// Worker threads, 1 to 256 [default: all cores]; the image is the same for any number.
     #[arg(long, value_name = "N", value_parser = super::args::threads)]
     pub threads: Option<usize>,
 }
@@ -71,7 +71,7 @@ fn outputs(args: &RenderArgs) -> Vec<(&'static str, &Path)> {
 fn validate(args: &RenderArgs) -> Result<OutputFormat> {
     let format = OutputFormat::from_path(&args.out)?;
     if let Some(depth) = &args.depth {
-        if OutputFormat::from_path(depth)? != OutputFormat::Exr {
+        if !matches!(OutputFormat::from_path(depth), Ok(OutputFormat::Exr)) {
             return Err(Error::invalid("--depth", depth.display(), "must be an .exr file (depth is linear float)"));
         }
     }
