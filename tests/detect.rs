@@ -333,6 +333,30 @@ fn detect_finds_the_samples_drop_cut_by_the_border_on_its_rim() {
     }
 }
 
+/// The top `height` rows of `image`.
+fn top_rows(image: &drop_undistort::image_buf::LinearImage, height: u32) -> drop_undistort::image_buf::LinearImage {
+    let mut out = drop_undistort::image_buf::LinearImage::filled(image.width, height, [0.0; 4]);
+    (0..height).for_each(|y| (0..image.width).for_each(|x| out.set(x, y, image.get(x, y))));
+    out
+}
+
+/// The sample cut to its top 300 rows (70 % of the rim in view, the drop's 160 px radius above half the
+/// photo's shorter side), searched over the whole default radius range as `detect` and the main job without
+/// `--center` run it: the drop comes first, and no circle inside it is reported. Before, the radii were
+/// searched to half the shorter side (150 px): the drop was never a candidate, and a 9.6 px circle on its
+/// interior (466.92 262.06) came first, the one the main job then undistorted.
+#[test]
+fn detect_ranks_the_samples_drop_first_when_the_border_cuts_it_to_less_than_the_photos_height() {
+    let (image, exact) = sample();
+    let cut = top_rows(&image, 300);
+    let found = detect(&cut, &DetectConfig::for_photo(cut.width, cut.height, RefineConfig::default()));
+    let circles: Vec<DropCircle> = found.iter().map(|d| d.refined.circle).collect();
+    let best = circles.first().expect("the cut drop is found");
+    assert!(is_the_drop(best, &exact), "{circles:?}");
+    let inside = |c: &DropCircle| (c.center - exact.center).length() + c.radius_px < exact.radius_px;
+    assert!(!circles.iter().any(inside), "circles inside the drop: {circles:?}");
+}
+
 /// A flat grey disc on a flat background (with visible sensor noise, σ 0.012 in linear light) has the edge
 /// of a drop but none of its interior: no drop. Before, it scored 0.49, above the sample's real drop (0.29).
 #[test]

@@ -59,7 +59,7 @@ pub fn refine<'py>(
 /// Every drop in `photo`, best first: the list `drop-undistort detect --json` writes under "drops" (each
 /// as `refine` reports it, with its "score" in [0, 1], its "scene_correlation" (None when the scene could not
 /// be checked) and its "fit", "one pass" or "full"). Radii from `min_radius` (default 4, at least 2) to
-/// `max_radius` px (default half the photo's shorter side), at most `max_drops` (default 1000); `full`
+/// `max_radius` px (default the photo's shorter side), at most `max_drops` (default 1000); `full`
 /// refines every drop fully, as `detect --full`.
 #[pyfunction]
 #[pyo3(signature = (photo, *, min_radius=None, max_radius=None, max_drops=None, focal_px=None, principal=None, ior=1.333, full=false))]

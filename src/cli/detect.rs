@@ -25,7 +25,7 @@ pub struct DetectArgs {
     #[arg(long, value_name = "PX", allow_hyphen_values = true, value_parser = radius_px)]
     pub min_radius: Option<f64>,
 
-    /// Largest drop radius searched, px [default: half the photo's shorter side].
+    /// Largest drop radius searched, px [default: the photo's shorter side: a drop cut by the border may be larger than half of it].
     #[arg(long, value_name = "PX", allow_hyphen_values = true, value_parser = positive)]
     pub max_radius: Option<f64>,
 
@@ -55,7 +55,7 @@ pub struct DetectArgs {
     pub threads: Option<usize>,
 }
 
-/// The radii to search: the defaults of `for_photo` (4 px to half the shorter side) or the flags, refused when
+/// The radii to search: the defaults of `for_photo` (4 px to the shorter side) or the flags, refused when
 /// the range is empty or beyond the photo's diagonal (no drop's rim could show, and the vote would not end).
 fn radius_range(args: &DetectArgs, photo: &LinearImage, config: &mut DetectConfig) -> Result<()> {
     let diagonal = f64::from(photo.width).hypot(f64::from(photo.height));
@@ -75,7 +75,7 @@ fn radius_range(args: &DetectArgs, photo: &LinearImage, config: &mut DetectConfi
             flag,
             r,
             format!(
-                "leaves no radius to search: {} to {} px (the largest by default is half the photo's shorter side)",
+                "leaves no radius to search: {} to {} px (the largest by default is the photo's shorter side)",
                 config.min_radius_px, config.max_radius_px
             ),
         ));

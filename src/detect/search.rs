@@ -34,12 +34,18 @@ pub struct DetectConfig {
 }
 
 impl DetectConfig {
-    /// Radii from 4 px to half the photo's shorter side, at most 1000 drops.
+    /// Radii from 4 px to the photo's shorter side, at most 1000 drops. A drop wholly in the photo is at
+    /// most half its shorter side across, but one cut by the border is not: the shorter side is the largest
+    /// with a quarter of its rim in view (its centre on a corner), `refine`'s floor ([`super::refine::MIN_ARC`]).
+    /// With half the shorter side, the bundled sample (r 160 px) cut to 300 of its 480 rows (70 % of the rim
+    /// in view) was not searched, and a 9.6 px circle inside it came first. Searching to the shorter side costs
+    /// nothing measurable on the benchmark's 1920 × 1080 frame (900 / 898 ms of one thread with its camera, 752
+    /// / 749 without, the same 26 detections).
     #[must_use]
     pub fn for_photo(width: u32, height: u32, refine: RefineConfig) -> Self {
         Self {
             min_radius_px: 4.0,
-            max_radius_px: 0.5 * f64::from(width.min(height)),
+            max_radius_px: f64::from(width.min(height)),
             max_drops: 1000,
             refine,
             full_refines: 0,
