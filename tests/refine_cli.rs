@@ -95,7 +95,7 @@ fn refine_and_detect_refuse_what_they_cannot_do_in_one_line_and_write_nothing() 
     // A rim wholly outside the photo (a radius beyond its diagonal): no edge to find, found at once.
     fails_in_one_line(&["refine", "p.png", "--center", "300,200", "--radius", "1e18"], &["outside the photo"]);
     // Radii that leave nothing to search, or reach beyond the photo.
-    fails_in_one_line(&["detect", "p.png", "--min-radius", "300"], &["--min-radius", "300", "240"]);
+    fails_in_one_line(&["detect", "p.png", "--min-radius", "500"], &["--min-radius", "500", "480"]);
     fails_in_one_line(&["detect", "p.png", "--min-radius", "1e7", "--max-radius", "1e8"], &["--min-radius", "800 px"]);
     // Outputs that would overwrite the photo or each other.
     fails_in_one_line(&["detect", "p.png", "--json", "a.json", "--overlay", "p.png"], &["--overlay", "input photo"]);
