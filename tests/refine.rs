@@ -276,6 +276,34 @@ fn the_cheap_check_confirms_the_exact_circle_and_refines_one_that_is_off() {
     assert!(!matches!(check(&photo.image, &elsewhere, &cfg, 0.5), CircleCheck::Agrees { .. }), "no drop there");
 }
 
+/// The cheap check of a drop whose rim runs out of the photo's left edge (40 px; 67, 55 and 50 % of the rim in
+/// the photo): the exact circle agrees in one pass (its circle measured 0.37, 0.33, 0.42 px off); circles
+/// 1.5 px off are refined in full (to the drop's circle); a circle at the border with no drop under it is not
+/// confirmed. Before, the check counted the sectors outside the photo against its 75 %: the exact circle never
+/// agreed with less than 75 % of the rim in view (edges on 41, 34 and 31 of the 63 sectors measured). At 45 %
+/// it still does not (19 of the 26 sectors in the photo).
+#[test]
+fn the_cheap_check_confirms_the_exact_circle_of_a_drop_cut_by_the_border() {
+    use drop_undistort::detect::refine::{check, circle_difference, CircleCheck};
+    let radius = 40.0;
+    for inside in [0.5 * radius, 0.16 * radius, 0.0] {
+        let photo = edge_drop_photo(radius, Shot { samples_per_axis: 4, blur_px: 0.0 }, inside);
+        let (exact, cfg) = (photo.circles[0], config(&photo, true));
+        let exact_check = check(&photo.image, &exact, &cfg, 0.5);
+        assert!(matches!(exact_check, CircleCheck::Agrees { .. }), "inside {inside} px: {exact_check:?}");
+        for off in [DVec2::new(1.5, 0.0), DVec2::new(0.0, -1.5)] {
+            let given = DropCircle::new(exact.center + off, exact.radius_px).unwrap();
+            match check(&photo.image, &given, &cfg, 0.5) {
+                CircleCheck::Refined(Ok(r)) => assert!(circle_difference(&r.circle, &exact) < 0.3, "{:?}", r.circle),
+                other => panic!("inside {inside} px: a circle {off} px off passed the check: {other:?}"),
+            }
+        }
+        let (w, h) = (f64::from(photo.image.width), f64::from(photo.image.height));
+        let elsewhere = DropCircle::new(DVec2::new(w - 4.0, h - 20.0), 12.0).unwrap();
+        assert!(!matches!(check(&photo.image, &elsewhere, &cfg, 0.5), CircleCheck::Agrees { .. }), "no drop there");
+    }
+}
+
 /// A drop of `radius_px` in [`small_drop_photo`]'s camera and photo size, its centre `inside_px` from the
 /// photo's left edge: for `inside_px` below the radius, part of its rim lies outside the photo.
 fn edge_drop_photo(radius_px: f64, shot: Shot, inside_px: f64) -> SyntheticPhoto {

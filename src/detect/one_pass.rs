@@ -150,8 +150,8 @@ fn coverage(used: &[SectorEdge], sectors: usize, view: usize) -> f64 {
 
 /// How many of the measured sectors (every `stride`-th of `sectors`) have their rim point on `ellipse` in the
 /// photo, [`OUTER_WINDOW`] px from its border: the pixels a sector's edge needs on both sides of it. A rim cut
-/// by the border has edges only there, so the coverage is of them.
-fn in_view(image: &LinearImage, ellipse: &Ellipse, (sectors, stride): (usize, usize)) -> usize {
+/// by the border has edges only there, so the coverage is of them (here and in `refine::check`).
+pub(super) fn in_view(image: &LinearImage, ellipse: &Ellipse, (sectors, stride): (usize, usize)) -> usize {
     let (w, h) = (f64::from(image.width) - 1.0 - OUTER_WINDOW, f64::from(image.height) - 1.0 - OUTER_WINDOW);
     let inside = |p: DVec2| p.x >= OUTER_WINDOW && p.y >= OUTER_WINDOW && p.x <= w && p.y <= h;
     let theta = |k: usize| std::f64::consts::TAU * (k as f64 + 0.5) / sectors as f64;

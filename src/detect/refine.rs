@@ -253,9 +253,14 @@ fn coverage_shortfall(coverage: f64, in_photo: f64) -> String {
 /// Sectors the cheap check measures at most (every k-th of the rim's): its circle's noise from them is a
 /// few hundredths of a pixel, well under the tolerance it decides.
 const CHECK_SECTORS: usize = 64;
-/// The share of the measured sectors whose edges the cheap check needs to agree (the drops measured:
-/// 0.87–0.97 at their exact circles; edges of a background under no drop: 0.46–0.47).
+/// The share of the measured sectors in the photo whose edges the cheap check needs to agree (the drops
+/// measured: 0.87–0.97 at their exact circles; edges of a background under no drop: 0.46–0.47). A rim cut by
+/// the border has edges only in the photo, so the share is of those sectors ([`super::one_pass`]'s rule);
+/// counted on the whole rim, a correct circle with less than 75 % of its rim in view always failed it.
 const CHECK_COVERAGE: f64 = 0.75;
+/// ... and on at least this share of all the sectors measured: `refine`'s floor ([`MIN_ARC`]), so a sliver
+/// of rim at the border is never confirmed by the cheap pass.
+const CHECK_ARC: f64 = MIN_ARC;
 /// How far from the given circle the cheap check looks for the edge, px.
 const CHECK_SEARCH: f64 = 1.5;
 
@@ -289,7 +294,8 @@ pub fn circle_difference(a: &DropCircle, b: &DropCircle) -> f64 {
 }
 
 /// The circle of one edge pass (σ = 0, ±[`CHECK_SEARCH`] px) at `given`'s silhouette; `None` when the edge
-/// covers less than [`CHECK_COVERAGE`] of the sectors measured.
+/// covers less than [`CHECK_COVERAGE`] of the sectors measured in the photo, or less than [`CHECK_ARC`] of
+/// all those measured.
 fn one_pass(image: &LinearImage, given: &DropCircle, config: &RefineConfig) -> Option<DropCircle> {
     let camera = config.camera.as_ref();
     let ellipse = camera
@@ -303,9 +309,12 @@ fn one_pass(image: &LinearImage, given: &DropCircle, config: &RefineConfig) -> O
     let found: Vec<SectorEdge> =
         band.edges(0.0, CHECK_SEARCH).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect();
     let (fitted, used, _) = robust_fit(&ellipse, &found)?;
-    let measured = sectors.div_ceil(stride);
-    let covered = used.iter().map(|e| sector_of(e.theta, sectors)).collect::<std::collections::BTreeSet<_>>().len();
-    if (covered as f64) < CHECK_COVERAGE * measured as f64 || check_plausible(&fitted, given).is_err() {
+    let measured = sectors.div_ceil(stride) as f64;
+    let in_photo = super::one_pass::in_view(image, &ellipse, (sectors, stride)) as f64;
+    let covered =
+        used.iter().map(|e| sector_of(e.theta, sectors)).collect::<std::collections::BTreeSet<_>>().len() as f64;
+    if covered < CHECK_COVERAGE * in_photo || covered < CHECK_ARC * measured || check_plausible(&fitted, given).is_err()
+    {
         return None;
     }
     report_circle(&fitted, &used, camera, given).ok().map(|(circle, _, _)| circle)
