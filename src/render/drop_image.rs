@@ -69,6 +69,12 @@ impl RenderDrop {
     /// What `ray` meets first of this drop at time `t`, and the ray parameter there.
     fn meet(&self, ray: &Ray, t: f64) -> Option<(Front, f64)> {
         let sphere = self.sphere_at(t);
+        // Most rays a pixel traces miss most of its candidates: the exact tests would miss too, at more cost.
+        passes_within(ray, sphere.center, self.reach()).then(|| self.meet_exactly(ray, sphere))?
+    }
+
+    /// [`Self::meet`] by the exact intersections alone, the drop's sphere at the time being `sphere`.
+    fn meet_exactly(&self, ray: &Ray, sphere: Sphere) -> Option<(Front, f64)> {
         let Some(shape) = &self.shape else {
             return sphere.intersect(ray).map(|hit| (Front::Sphere(sphere), hit.t));
         };
@@ -88,6 +94,16 @@ impl RenderDrop {
     pub fn sphere_at(&self, t: f64) -> Sphere {
         Sphere { center: self.spec.sphere.center + self.velocity_mm_s * t, radius: self.spec.sphere.radius }
     }
+}
+
+/// Whether the line of `ray` passes within `reach` of `center` (mm), with room for rounding (a millionth of
+/// `reach` and 1e-12 of the distance, far above the error of the cross product): a cheap test that never
+/// refuses a ray the exact intersections of the sphere or the shaped drop inside that sphere accept.
+fn passes_within(ray: &Ray, center: DVec3, reach: f64) -> bool {
+    let to_center = center - ray.origin;
+    let slack = reach * 1e-6 + to_center.length() * 1e-12;
+    let limit = reach + slack;
+    ray.dir.cross(to_center).length_squared() <= limit * limit * ray.dir.length_squared()
 }
 
 /// The part of a drop a camera ray meets first.
@@ -206,9 +222,11 @@ pub fn render_scene_with_progress(
     image.pixels.par_chunks_mut(w).zip(depth.pixels.par_chunks_mut(w)).enumerate().for_each(|(y, (row, drow))| {
         let mut lens_order: Vec<u32> = (0..n2).collect();
         let mut time_order: Vec<u32> = (0..n2).collect();
+        let mut candidates: Vec<u32> = Vec::new();
         for (x, (px, dpx)) in row.iter_mut().zip(drow.iter_mut()).enumerate() {
             let (xu, yu) = (x as u32, y as u32);
-            let candidates = bins.candidates(xu, yu);
+            bins.candidates_into(xu, yu, &mut candidates);
+            let candidates = candidates.as_slice();
             let pixel = DVec2::new(x as f64, y as f64);
             let bg = background.map(|b| b.get(xu, yu));
             *dpx = depth_of_pixel(config, pixel, candidates, drops, world);
@@ -466,5 +484,67 @@ mod tests {
         assert_eq!(one.pixels, three.pixels, "the same image for any thread count, with lens and motion");
         let other = render(&RenderConfig { seed: 7, ..config });
         assert_ne!(moving.pixels, other.pixels, "another seed, other samples");
+    }
+
+    #[test]
+    fn a_pixel_keeps_every_drop_its_rays_can_meet() {
+        // A pixel traces only the drops whose pixel bound holds it (`TileBins::candidates_into`) and each ray
+        // first passes the bounding-sphere test (`passes_within`): neither may change what a ray meets. Rain
+        // of moving spheres and Chuang–Beard drops, some crossing the image's edges, one close to the lens,
+        // through a thin lens: at every pixel, rays at the corners and centre of the pixel, at both ends and
+        // the middle of the exposure, from the centre and the rim of the aperture, meet the same drop at the
+        // same distance among the candidates as all drops' exact intersections say.
+        let camera = Intrinsics::from_focal_px(300.0, 48, 40, None).unwrap();
+        let lens = ThinLens::new(20.0, 4.0, 400.0);
+        let config = RenderConfig { exposure_s: 0.004, lens, ..RenderConfig::new(camera, 48, 40) };
+        let mut rng = Rng::new(3);
+        let drops: Vec<RenderDrop> = (0..60)
+            .map(|k| {
+                let z = 150.0 + 600.0 * rng.next_f64();
+                let xy = (DVec2::new(rng.next_f64(), rng.next_f64()) - 0.5) * 1.3 * z / 300.0 * DVec2::new(48.0, 40.0);
+                let radius = if k == 0 { 4.0 } else { 0.5 + 2.0 * rng.next_f64() };
+                let center = if k == 0 { DVec3::new(3.0, -2.0, 9.0) } else { DVec3::new(xy.x, xy.y, z) };
+                let spec = DropSpec { sphere: Sphere { center, radius }, ior: 1.333 };
+                let velocity_mm_s = DVec3::new(300.0 * (rng.next_f64() - 0.5), 6000.0 * rng.next_f64(), 0.0);
+                let shape = (k % 2 == 1).then(|| {
+                    let profile = crate::shape::Shape::Raindrop { diameter_mm: Some(2.0 * radius) }.profile(radius);
+                    let axis = (-velocity_mm_s).normalize();
+                    DropShape { profile: std::sync::Arc::new(profile.unwrap()), axis, needle: None }
+                });
+                RenderDrop { velocity_mm_s, shape, ..RenderDrop::still(spec) }
+            })
+            .collect();
+        let bins = TileBins::new(&config, &drops);
+        let all: Vec<u32> = (0..drops.len() as u32).collect();
+        let (mut candidates, mut met, mut kept) = (Vec::new(), 0, 0);
+        let half = config.exposure_s / 2.0;
+        for y in 0..config.height {
+            for x in 0..config.width {
+                bins.candidates_into(x, y, &mut candidates);
+                kept += candidates.len();
+                for (dx, dy, t) in [-0.5, 0.0, 0.5]
+                    .into_iter()
+                    .flat_map(|d| [(d, -0.5), (d, 0.0), (d, 0.5)])
+                    .flat_map(|(dx, dy)| [-half, 0.0, half].map(|t| (dx, dy, t)))
+                {
+                    let dir = camera.ray_of_pixel(DVec2::new(f64::from(x) + dx, f64::from(y) + dy));
+                    for aperture in [(0.5, 0.5), (0.0, 0.5), (0.999, 0.999), (0.25, 0.0)] {
+                        let ray = lens.map_or(Ray { origin: DVec3::ZERO, dir }, |l| l.ray(dir, aperture));
+                        let exact = |&i: &u32| drops[i as usize].meet_exactly(&ray, drops[i as usize].sphere_at(t));
+                        let want = all
+                            .iter()
+                            .filter_map(|i| exact(i).map(|(_, t)| (*i as usize, t)))
+                            .min_by(|a, b| a.1.total_cmp(&b.1));
+                        let got = nearest_drop(&ray, t, &candidates, &drops).map(|(i, _, t)| (i, t));
+                        assert_eq!(got, want, "pixel ({x}, {y}) + ({dx}, {dy}) at {t} s, aperture {aperture:?}");
+                        met += usize::from(want.is_some());
+                    }
+                }
+            }
+        }
+        // Most rays meet a drop (the near one covers much of the image), and most pixels skip most drops.
+        let pixels = (config.width * config.height) as usize;
+        assert!(met > pixels * 36 / 4, "{met} rays met drops");
+        assert!(kept < pixels * drops.len() / 4, "{kept} candidates for {pixels} pixels and {} drops", drops.len());
     }
 }

@@ -51,9 +51,10 @@ impl DropShape {
     #[must_use]
     pub fn reach(&self, radius: f64) -> f64 {
         let body = radius * (self.profile.bound + self.profile.star_height.abs());
-        match (self.needle, self.cap()) {
-            (Some(n), Some((rho, z))) => body.max((radius * rho).hypot(radius * z + n.length_mm)),
-            _ => body,
+        // The cap only for a needle (the renderer asks for every drop a ray passes).
+        match self.needle.and_then(|n| self.cap().map(|cap| (n, cap))) {
+            Some((n, (rho, z))) => body.max((radius * rho).hypot(radius * z + n.length_mm)),
+            None => body,
         }
     }
 }

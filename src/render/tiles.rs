@@ -1,16 +1,22 @@
 //! Which drops can touch which pixels: drops binned into 16 × 16-pixel tiles by a conservative bound of their
 //! image over the exposure and the aperture, so a pixel tests only the drops that can cover it (a rain volume
-//! holds thousands).
+//! holds thousands). A pixel keeps only those of its tile whose bound holds it: a tile's list alone would
+//! make every pixel of a 16 × 16 tile test every drop touching the tile, a cost per drop of 256 pixels times
+//! the samples whatever the drop's size, so that a small render of many drops took about as long as a large
+//! one.
 
 use crate::render::drop_image::{RenderConfig, RenderDrop};
 use glam::DVec3;
 
 const TILE: u32 = 16;
 
-/// Drop indices per tile.
+/// Drop indices per tile, and each binned drop's pixel bound.
 pub struct TileBins {
     columns: u32,
     bins: Vec<Vec<u32>>,
+    /// Per drop (by index), the box [x0, y0, x1, y1] of pixel centres whose rays can meet it; empty
+    /// (x0 = +∞) for a drop left out.
+    bounds: Vec<[f64; 4]>,
 }
 
 impl TileBins {
@@ -21,6 +27,7 @@ impl TileBins {
         let columns = config.width.div_ceil(TILE);
         let rows = config.height.div_ceil(TILE);
         let mut bins = vec![Vec::new(); (columns * rows) as usize];
+        let mut bounds = vec![[f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY]; drops.len()];
         for (i, drop) in drops.iter().enumerate() {
             let (mu, a) = (drop.spec.ior, drop.spec.sphere.radius);
             let valid = mu.is_finite() && mu > 0.0 && a.is_finite() && a > 0.0;
@@ -28,6 +35,7 @@ impl TileBins {
                 continue; // no optics: never drawn
             }
             let Some([x0, y0, x1, y1]) = pixel_bounds(config, drop) else { continue };
+            bounds[i] = [x0, y0, x1, y1];
             let tx = |x: f64| ((x / f64::from(TILE)).floor().clamp(0.0, f64::from(columns - 1))) as u32;
             let ty = |y: f64| ((y / f64::from(TILE)).floor().clamp(0.0, f64::from(rows - 1))) as u32;
             for row in ty(y0)..=ty(y1) {
@@ -36,13 +44,19 @@ impl TileBins {
                 }
             }
         }
-        Self { columns, bins }
+        Self { columns, bins, bounds }
     }
 
-    /// The drops that can cover pixel (x, y).
-    #[must_use]
-    pub fn candidates(&self, x: u32, y: u32) -> &[u32] {
-        &self.bins[((y / TILE) * self.columns + x / TILE) as usize]
+    /// The drops that can cover pixel (x, y), in index order, into `out` (cleared first): those of its tile
+    /// whose pixel bound holds the pixel's centre (the bound has room for the sub-pixel offsets).
+    pub fn candidates_into(&self, x: u32, y: u32, out: &mut Vec<u32>) {
+        out.clear();
+        let (px, py) = (f64::from(x), f64::from(y));
+        let holds = |&&i: &&u32| {
+            let [x0, y0, x1, y1] = self.bounds[i as usize];
+            px >= x0 && px <= x1 && py >= y0 && py <= y1
+        };
+        out.extend(self.bins[((y / TILE) * self.columns + x / TILE) as usize].iter().filter(holds));
     }
 }
 
@@ -80,4 +94,63 @@ fn pixel_bounds(config: &RenderConfig, drop: &RenderDrop) -> Option<[f64; 4]> {
     let b = [bound[0] - 2.0, bound[1] - 2.0, bound[2] + 2.0, bound[3] + 2.0];
     let on_image = b[2] >= 0.0 && b[3] >= 0.0 && b[0] <= whole[2] && b[1] <= whole[3];
     (b.iter().all(|v| v.is_finite()) && on_image).then_some(b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Intrinsics;
+    use crate::optics::Sphere;
+    use crate::render::drop_image::DropSpec;
+
+    /// A 5 × 5 grid of still drops of 1 mm at 1 m, one at the centre of every other 16-px tile of a 160-px
+    /// image through a lens of 1000 px, photographed `scale` times as large: a lens of `scale` × 1000 px, a
+    /// `scale` × 160-px image (the same view at every size).
+    fn grid(scale: u32) -> (RenderConfig, Vec<RenderDrop>) {
+        let (focal, side) = (1000.0 * f64::from(scale), 160 * scale);
+        let principal = glam::DVec2::splat(f64::from(side) / 2.0);
+        let camera = Intrinsics::from_focal_px(focal, side, side, Some(principal)).unwrap();
+        let drops = (0..25)
+            .map(|k| {
+                // At pixel centres (integer positions) of the 160-px image, principal point (80, 80).
+                let (u, v) = (f64::from(k % 5 * 32 + 8) - 80.0, f64::from(k / 5 * 32 + 8) - 80.0);
+                let center = DVec3::new(u, v, 1000.0);
+                RenderDrop::still(DropSpec { sphere: Sphere { center, radius: 1.0 }, ior: 1.333 })
+            })
+            .collect();
+        (RenderConfig::new(camera, side, side), drops)
+    }
+
+    /// For each drop, how many pixels of the image list it as a candidate.
+    fn pixels_per_drop(config: &RenderConfig, drops: &[RenderDrop]) -> Vec<u32> {
+        let bins = TileBins::new(config, drops);
+        let mut count = vec![0; drops.len()];
+        let mut out = Vec::new();
+        for y in 0..config.height {
+            for x in 0..config.width {
+                bins.candidates_into(x, y, &mut out);
+                out.iter().for_each(|&i| count[i as usize] += 1);
+            }
+        }
+        count
+    }
+
+    #[test]
+    fn a_drop_is_a_candidate_of_the_pixels_of_its_bound_not_of_its_whole_tile() {
+        // Each drop images as a disc of 1 px radius (f · 1 mm / 1 m) inside one 16 × 16 tile: its bound is the
+        // box of its bounding cube's corners, within ±1.08 px at 72 px off the axis, widened by 2 px, so at
+        // most 7 × 7 pixels test it, and at least the 3 × 3 of its disc's square. Tiles alone made all 256 of its tile's pixels test it, at
+        // every sample: a cost per drop of a tile whatever its size, so that a render of many small drops
+        // did not get cheaper with the output size.
+        let (config, drops) = grid(1);
+        for (i, &n) in pixels_per_drop(&config, &drops).iter().enumerate() {
+            assert!((9..=49).contains(&n), "drop {i}: tested by {n} pixels");
+        }
+        // The same view 4 times as large: each drop's disc of 4 px radius, its corners within ±4.3 px, + 2: at
+        // most 13 × 13 pixels, at least the 9 × 9 of its disc's square; the tests grow with the pixels covered.
+        let (config, drops) = grid(4);
+        for (i, &n) in pixels_per_drop(&config, &drops).iter().enumerate() {
+            assert!((81..=169).contains(&n), "drop {i} at 4×: tested by {n} pixels");
+        }
+    }
 }
