@@ -92,6 +92,9 @@ pub enum LegendPosition {
     LowerLeft,
     /// Bottom right.
     LowerRight,
+    /// Right of the plotting area, beside its top: it covers no data whatever the points (the plot narrows
+    /// by the legend's width).
+    OutsideRight,
     /// Top-left corner at this point of the data (for the empty part of a busy plot).
     At {
         /// Horizontal position, x axis units.
@@ -300,6 +303,39 @@ fn log_steps(range: &Range<f64>, set: &[f64], every: usize) -> Vec<f64> {
     all.filter(|v| *v >= range.start * (1.0 - 1e-9) && *v <= range.end * (1.0 + 1e-9)).collect()
 }
 
+/// A series' legend marker with its left end at `(lx, ly)`, pixels.
+fn legend_marker<DB: DrawingBackend>(
+    stroke: Stroke,
+    colour: RGBColor,
+    style: ShapeStyle,
+    (lx, ly): (i32, i32),
+) -> DynElement<'static, DB, (i32, i32)> {
+    match stroke {
+        Stroke::Line => PathElement::new(vec![(lx, ly), (lx + 28, ly)], style).into_dyn(),
+        Stroke::Dashed => DashedPathElement::new(vec![(lx, ly), (lx + 28, ly)], 7, 4, style).into_dyn(),
+        Stroke::Dots => Circle::new((lx + 14, ly), 4, colour.filled()).into_dyn(),
+        Stroke::DashedRings => Circle::new((lx + 14, ly), 6, style).into_dyn(),
+    }
+}
+
+/// Pixels between the plotting area and a legend outside it.
+const LEGEND_GAP_PX: i32 = 24;
+
+/// The width a legend right of the plot needs (its longest label in `label_font`, the marker and margins),
+/// 0 for a legend inside it or none.
+fn outside_legend_px(chart: &Chart, series: &[Series], label_font: &FontDesc<'_>) -> u32 {
+    if chart.legend != LegendPosition::OutsideRight {
+        return 0;
+    }
+    let widest = series
+        .iter()
+        .filter(|s| !s.name.is_empty())
+        .map(|s| label_font.box_size(&s.name).map_or(10 * s.name.chars().count() as u32, |(w, _)| w))
+        .max();
+    // Plotters' legend: a 30-px marker area and 10-px margins around the labels.
+    widest.map_or(0, |w| w + 60 + LEGEND_GAP_PX.unsigned_abs())
+}
+
 /// The chart itself, generic over the two axes' coordinate kinds.
 fn draw<DB, X, Y>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
@@ -330,11 +366,13 @@ where
         }
         body
     };
+    let legend_px = outside_legend_px(chart, series, &font(17));
     let mut ctx = ChartBuilder::on(&body)
         .caption(&chart.title, font(26))
         .margin(14)
-        // Room for half of the last x tick's label, centred on the right edge ("10000" was cut to "1000").
-        .margin_right(40)
+        // Room for half of the last x tick's label, centred on the right edge ("10000" was cut to "1000"), and
+        // for a legend outside.
+        .margin_right(40 + legend_px)
         .x_label_area_size(52)
         .y_label_area_size(78)
         .build_cartesian_2d(x, y)?;
@@ -349,6 +387,7 @@ where
         .bold_line_style(BLACK.mix(0.15))
         .draw()?;
     let mut any_named = false;
+    let mut outside = Vec::new();
     for (k, s) in series.iter().enumerate() {
         let (r, g, b) = PALETTE[s.colour.unwrap_or(k) % PALETTE.len()];
         let colour = RGBColor(r, g, b);
@@ -381,15 +420,23 @@ where
         }
         if let (Some(annotation), false) = (annotation, s.name.is_empty()) {
             any_named = true;
-            annotation.label(s.name.clone()).legend(move |(lx, ly)| match stroke {
-                Stroke::Line => PathElement::new(vec![(lx, ly), (lx + 28, ly)], style).into_dyn(),
-                Stroke::Dashed => DashedPathElement::new(vec![(lx, ly), (lx + 28, ly)], 7, 4, style).into_dyn(),
-                Stroke::Dots => Circle::new((lx + 14, ly), 4, colour.filled()).into_dyn(),
-                Stroke::DashedRings => Circle::new((lx + 14, ly), 6, style).into_dyn(),
-            });
+            outside.push((s.name.clone(), stroke, colour, style));
+            annotation.label(s.name.clone()).legend(move |at| legend_marker(stroke, colour, style, at));
         }
     }
-    if any_named {
+    if any_named && chart.legend == LegendPosition::OutsideRight {
+        // Plotters keeps its own legend inside the plotting area: this one is drawn beside it, on the body.
+        let (xs, ys) = ctx.plotting_area().get_pixel_range();
+        let (x0, y0) = (xs.end + LEGEND_GAP_PX, ys.start);
+        let x1 = x0 + i32::try_from(legend_px).unwrap_or(0) - LEGEND_GAP_PX - 10;
+        let rows = i32::try_from(outside.len()).unwrap_or(0);
+        body.draw(&Rectangle::new([(x0, y0), (x1, y0 + 22 * rows + 10)], BLACK.mix(0.4)))?;
+        for (k, (name, stroke, colour, style)) in outside.into_iter().enumerate() {
+            let y = y0 + 16 + 22 * i32::try_from(k).unwrap_or(0);
+            body.draw(&legend_marker(stroke, colour, style, (x0 + 8, y)))?;
+            body.draw(&Text::new(name, (x0 + 44, y - 9), font(17)))?;
+        }
+    } else if any_named {
         let position = match chart.legend {
             LegendPosition::UpperLeft => SeriesLabelPosition::UpperLeft,
             LegendPosition::UpperRight => SeriesLabelPosition::UpperRight,
@@ -397,6 +444,7 @@ where
             LegendPosition::MiddleRight => SeriesLabelPosition::MiddleRight,
             LegendPosition::LowerLeft => SeriesLabelPosition::LowerLeft,
             LegendPosition::LowerRight => SeriesLabelPosition::LowerRight,
+            LegendPosition::OutsideRight => SeriesLabelPosition::UpperRight, // drawn above instead
             LegendPosition::At { x, y } => {
                 // Legend coordinates are pixels relative to the plotting area.
                 let (px, py) = ctx.backend_coord(&(x, y));
@@ -459,6 +507,29 @@ mod tests {
             assert_eq!((png.width(), png.height()), (320, 200), "{x_scale:?} x, {y_scale:?} y");
             let rgb = png.to_rgb8();
             assert!(rgb.pixels().any(|p| p.0 == [0, 114, 178]), "the first series' colour is drawn");
+        }
+    }
+
+    #[test]
+    fn a_legend_outside_covers_no_data() {
+        // Dots in all four corners of fixed axes: a legend inside the plot, in any corner, covers one (as the
+        // upper right one covered the stereo plot's triangulation points) and blends it with its white
+        // background. Outside, all four dots keep their colour: four times one dot's pixels.
+        let corners = [(1.5, 1.5), (1.5, 80.0), (80.0, 1.5), (80.0, 80.0)];
+        let blue = |legend: LegendPosition, points: &[(f64, f64)]| {
+            let axis = |label: &str| Axis { label: label.into(), scale: Scale::Log, range: Some((1.0, 100.0)) };
+            let c = Chart { legend, x: axis("x"), y: axis("y"), width_px: 500, height_px: 300, ..chart(Scale::Log) };
+            let dots =
+                Series { name: "corners".into(), points: points.to_vec(), stroke: Stroke::Dots, colour: Some(0) };
+            let png = image::load_from_memory(&encode_png(&c, &[dots]).unwrap()).unwrap().to_rgb8();
+            png.pixels().filter(|p| p.0 == [0, 114, 178]).count()
+        };
+        let dots = |legend| blue(legend, &corners) - blue(legend, &[]);
+        let one = blue(LegendPosition::OutsideRight, &corners[..1]) - blue(LegendPosition::OutsideRight, &[]);
+        assert!(one > 0, "a dot is drawn");
+        assert_eq!(dots(LegendPosition::OutsideRight), 4 * one, "outside: every dot whole");
+        for inside in [LegendPosition::UpperRight, LegendPosition::LowerLeft] {
+            assert!(dots(inside) < 4 * one, "{inside:?}: a corner dot is covered");
         }
     }
 

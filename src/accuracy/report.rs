@@ -94,7 +94,8 @@ fn pareto_chart(
         caption: "time: the process's CPU time on one thread, median per output megapixel; lower left is better".into(),
         x: Axis { label: "CPU time per output megapixel, 1 thread (ms)".into(), scale: Scale::Log, range: None },
         y: Axis { label: y_label.into(), scale: Scale::Log, range: None },
-        legend: LegendPosition::UpperRight,
+        // Beside the plot: inside, it covered the stereo plot's triangulation points.
+        legend: LegendPosition::OutsideRight,
         ..Chart::default()
     };
     encode_png(&chart, &series)
