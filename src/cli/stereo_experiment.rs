@@ -7,7 +7,7 @@ use super::args::numbers;
 use super::output::{check_folder, write_all_or_nothing, PendingFile};
 use super::progress::Progress;
 use crate::error::{Error, Result};
-use crate::plot::{encode_png, Axis, Chart, Series, Stroke};
+use crate::plot::{encode_png, Axis, Chart, LegendPosition, Series, Stroke};
 use crate::scene::load_scene;
 use crate::stereo::experiment::{run_trial, stereo_pair, vary, Parameter, Trial};
 use crate::stereo::pipeline::check_circles;
@@ -203,6 +203,8 @@ fn plots(args: &ExperimentArgs, parameter: Parameter, rows: &[Row]) -> Result<[P
         caption: format!("{}; truth: the renderer's depth through the left drop", args.scene.display()),
         x: Axis { label: parameter.label().into(), ..Axis::default() },
         y: Axis { label: "depth error (mm)".into(), ..Axis::default() },
+        // Beside the plot: the p90 curve rises into any corner inside it.
+        legend: LegendPosition::OutsideRight,
         ..Chart::default()
     };
     let error_png = encode_png(&chart, &errors)?;
