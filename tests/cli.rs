@@ -670,3 +670,12 @@ fn an_overlay_or_depth_file_of_the_wrong_kind_names_the_one_format_that_works() 
     }
     assert!(files_in(dir.path()).is_empty());
 }
+
+#[test]
+fn the_format_help_says_float_photos_default_to_exr_and_which_depth_png_and_tiff_get() {
+    let dir = TempDir::new().unwrap();
+    let help = bin(dir.path()).arg("--help").output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout).into_owned();
+    let format = help.split("--format <FORMAT>").nth(1).unwrap_or_default().split("\n  -").next().unwrap_or_default();
+    assert!(format.contains("float photos (EXR, HDR, float TIFF)") && format.contains("16-bit"), "{format}");
+}

@@ -238,3 +238,18 @@ fn a_bad_shape_is_named_once_with_its_location() {
         assert!(!dir.path().join("r.exr").exists(), "{shape}");
     }
 }
+
+#[test]
+fn one_sample_per_pixel_is_said_in_the_singular() {
+    // The summary said "1 samples per pixel".
+    let dir = TempDir::new().unwrap();
+    write_scene(dir.path(), &SCENE.replace("samples = 4", "samples = 1"));
+    let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("1 drop, 1 sample per pixel)"), "{err}");
+    write_scene(dir.path(), SCENE);
+    let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("1 drop, 4 samples per pixel)"), "{err}");
+}

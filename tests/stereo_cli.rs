@@ -382,3 +382,17 @@ fn a_radius_per_drop_or_the_distances_place_the_drops_as_one_shared_radius_does(
         }
     }
 }
+
+#[test]
+fn the_disparity_and_depth_lines_give_the_share_matched_and_covered_not_trust() {
+    // Their alpha is 0 or 1 (matched, covered by the mesh); the lines called it "fully trusted".
+    let (_, stderr, _) = metric_run();
+    for (name, what) in [("disparity.exr", "matched"), ("depth.exr", "covered by the mesh")] {
+        let image = decode_image(&out_file(name)).unwrap().image;
+        assert!(image.pixels.iter().all(|p| p[3] == 0.0 || p[3] == 1.0), "{name}: alpha other than 0 or 1");
+        let share = image.pixels.iter().filter(|p| p[3] == 1.0).count() as f64 / image.pixels.len() as f64;
+        let line = stderr.lines().find(|l| l.starts_with("wrote") && l.contains(name)).unwrap_or_default();
+        assert!(line.ends_with(&format!(": {:.1}% {what} (alpha=1)", 100.0 * share)), "{line}");
+        assert!(!line.contains("trusted"), "{line}");
+    }
+}

@@ -258,7 +258,8 @@ pub struct UndistortArgs {
     #[arg(short, long, value_name = "PATH")]
     pub out: Option<PathBuf>,
 
-    /// Format of the images written into a folder [default: exr for EXR/HDR photos, else png].
+    /// Format of the images written into a folder [default: exr for float photos (EXR, HDR, float TIFF), else
+    /// png]; PNG and TIFF are written 16-bit from 16-bit or float photos, else 8-bit.
     #[arg(long, value_name = "FORMAT", value_enum)]
     pub format: Option<OutputFormat>,
 

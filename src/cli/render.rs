@@ -145,13 +145,14 @@ fn print_summary(
 ) {
     let n = config.samples_per_axis;
     eprintln!(
-        "rendered {} ({}x{}, {} drop{}, {} samples per pixel): {}",
+        "rendered {} ({}x{}, {} drop{}, {} sample{} per pixel): {}",
         args.out.display(),
         scene.width,
         scene.height,
         scene.drops.len(),
         if scene.drops.len() == 1 { "" } else { "s" },
         n * n,
+        if n == 1 { "" } else { "s" },
         main.coverage.describe(),
     );
     if let Some(d) = depth {

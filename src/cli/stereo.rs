@@ -271,8 +271,19 @@ fn print_summary(args: &StereoArgs, result: &StereoResult, images: &[EncodedImag
             "note: no --drop-radius-mm or --drop-distance-mm: the reconstruction is up to scale (drop radius = 1)"
         );
     }
+    // The disparity's and the depth's alpha is 0 or 1, matched or covered, not trust: their share says so.
     for image in images {
-        eprintln!("{}", image.wrote_line());
+        let name = image.file.path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        let what = match name {
+            "disparity.exr" => "matched",
+            "depth.exr" => "covered by the mesh",
+            _ => {
+                eprintln!("{}", image.wrote_line());
+                continue;
+            }
+        };
+        let (path, share) = (image.file.path.display(), 100.0 * image.coverage.has_data);
+        eprintln!("wrote {path} ({}x{}): {share:.1}% {what} (alpha=1)", image.width, image.height);
     }
     let unit = if metric { "mm" } else { "drop radii" };
     eprintln!(
