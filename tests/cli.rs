@@ -679,3 +679,10 @@ fn the_format_help_says_float_photos_default_to_exr_and_which_depth_png_and_tiff
     let format = help.split("--format <FORMAT>").nth(1).unwrap_or_default().split("\n  -").next().unwrap_or_default();
     assert!(format.contains("float photos (EXR, HDR, float TIFF)") && format.contains("16-bit"), "{format}");
 }
+
+#[test]
+fn a_repeated_grid_or_format_is_refused_naming_both_values() {
+    // `--grid 3x3 --grid 4x4` silently wrote the 4x4 grid.
+    fails_with(&with_sample(&["--grid", "3x3", "--grid=4x4"]), &["--grid", "twice", "'3x3'", "'4x4'"]);
+    fails_with(&with_sample(&["--format", "png", "--format", "exr", "-o", "o"]), &["--format", "'png'", "'exr'"]);
+}

@@ -108,6 +108,8 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
+    let argv: Vec<OsString> = argv.into_iter().map(Into::into).collect();
+    refuse_repeated(&argv)?;
     let mut definition = Definition::command();
     let matches = definition.try_get_matches_from_mut(argv)?;
     if matches.subcommand().is_some() {
@@ -117,6 +119,35 @@ where
         let undistort = args::UndistortArgs::from_arg_matches(&matches).map_err(|e| e.format(&mut definition))?;
         Ok(Cli { command: None, undistort: Some(undistort) })
     }
+}
+
+/// Single-valued flags whose repetition is refused rather than taken last-wins (`args_override_self` lets a
+/// later value replace an earlier one, which scripts that append to a base command rely on, but a second
+/// `--grid` or `--format` is more likely a mistake than an override).
+const GIVEN_ONCE: [&str; 2] = ["--grid", "--format"];
+
+/// An error when a flag of [`GIVEN_ONCE`] appears twice before a `--`, naming it and both values.
+fn refuse_repeated(argv: &[OsString]) -> Result<(), clap::Error> {
+    let words: Vec<String> = argv.iter().map(|a| a.to_string_lossy().into_owned()).collect();
+    let words = &words[..words.iter().position(|w| w == "--").unwrap_or(words.len())];
+    for flag in GIVEN_ONCE {
+        let values: Vec<&str> = words
+            .iter()
+            .enumerate()
+            .filter_map(|(i, w)| match w.strip_prefix(flag) {
+                Some("") => Some(words.get(i + 1).map_or("", String::as_str)),
+                Some(v) => v.strip_prefix('='),
+                None => None,
+            })
+            .collect();
+        if values.len() > 1 {
+            let given = values.iter().map(|v| format!("'{v}'")).collect::<Vec<_>>().join(", then ");
+            let times = if values.len() == 2 { "twice".to_owned() } else { format!("{} times", values.len()) };
+            let message = format!("the argument '{flag}' was given {times} ({given}): give it once");
+            return Err(clap::Error::raw(clap::error::ErrorKind::ArgumentConflict, message));
+        }
+    }
+    Ok(())
 }
 
 /// Runs the command line `argv` (including the program name) and returns the process exit code: 0 on
