@@ -253,3 +253,21 @@ fn one_sample_per_pixel_is_said_in_the_singular() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("1 drop, 4 samples per pixel)"), "{err}");
 }
+
+#[test]
+fn two_drops_that_intersect_are_refused_naming_both() {
+    // Two spheres 3 mm apart with radii of 2 mm intersect; render drew them both.
+    let dir = TempDir::new().unwrap();
+    let second = "[[drop]]\ncenter_mm = [3.5, -0.3, 40.0]\nradius_mm = 2.0\n\n[render]";
+    write_scene(dir.path(), &SCENE.replace("[render]", second));
+    let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("drop[1].center_mm") && err.contains("drop[0] and drop[1] overlap"), "{err}");
+    assert!(!dir.path().join("r.exr").exists());
+    // Apart (5 mm > 4 mm), they render.
+    write_scene(dir.path(), &SCENE.replace("[render]", &second.replace("3.5, -0.3", "5.5, -0.3")));
+    let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}

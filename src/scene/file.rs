@@ -201,6 +201,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
     let cam = camera(&src, &file.camera)?;
     let environment = with_lights(environment(&src, file.environment.as_ref())?, lights(&src, &file.lights)?);
     let mut drops = listed_drops(&src, &file.drops)?;
+    refuse_overlaps(&src, &file.drops, &drops)?;
     let world = World { environment, planes: planes(&src, &file.planes)? };
     let background = background(&src, file.background.as_ref(), (cam.width, cam.height))?;
     let settings = render_settings(&src, file.render.as_ref())?;
@@ -381,6 +382,30 @@ fn listed_drops(src: &Source<'_>, tables: &[Spanned<DropTable>]) -> Result<Vec<S
         Ok(SceneDrop { drop, source: DropSource::Listed(k) })
     };
     tables.iter().enumerate().map(drop).collect()
+}
+
+/// Two listed drops that intersect are refused, naming both: spheres when their centres are closer than their
+/// radii's sum; a shaped drop by the sphere its surface reaches (as the camera check does).
+fn refuse_overlaps(src: &Source<'_>, tables: &[Spanned<DropTable>], drops: &[SceneDrop]) -> Result<()> {
+    let reach = |d: &RenderDrop| d.shape.as_ref().map_or(d.spec.sphere.radius, |s| s.reach(d.spec.sphere.radius));
+    for (j, b) in drops.iter().enumerate() {
+        for (i, a) in drops[..j].iter().enumerate() {
+            let gap = (a.drop.spec.sphere.center - b.drop.spec.sphere.center).length();
+            let (ra, rb) = (reach(&a.drop), reach(&b.drop));
+            if gap < ra + rb {
+                return Err(src.error(
+                    tables[j].get_ref().center_mm.span(),
+                    &format!("drop[{j}].center_mm"),
+                    format!(
+                        "drop[{i}] and drop[{j}] overlap: their centres are {gap:.3} mm apart, under their radii's \
+                         sum {:.3} mm; move them apart",
+                        ra + rb
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `[[plane]]`: emissive rectangles, a picture or a constant radiance, times scale.
