@@ -6,6 +6,7 @@
 //!
 //!     cargo run --release --example detect_sample_cuts
 
+use drop_undistort::detect::synthetic::gaussian_blur;
 use drop_undistort::detect::{detect, DetectConfig, Detection, RefineConfig};
 use drop_undistort::drop::DropCircle;
 use drop_undistort::image_buf::LinearImage;
@@ -15,34 +16,6 @@ use std::path::Path;
 
 /// A detection within this many px (centre and radius) of the exact circle is the drop.
 const FOUND_PX: f64 = 10.0;
-
-/// `image` blurred by a Gaussian of `sigma` px in linear light, alpha kept.
-fn blurred(image: &LinearImage, sigma: f64) -> LinearImage {
-    if sigma == 0.0 {
-        return image.clone();
-    }
-    let reach = (3.0 * sigma).ceil() as i64;
-    let weights: Vec<f64> = (-reach..=reach).map(|d| (-0.5 * (d as f64 / sigma).powi(2)).exp()).collect();
-    let total: f64 = weights.iter().sum();
-    let pass = |src: &LinearImage, (dx, dy): (i64, i64)| {
-        let mut out = src.clone();
-        for y in 0..src.height {
-            for x in 0..src.width {
-                let mut sum = [0.0f64; 3];
-                for (d, w) in (-reach..=reach).zip(&weights) {
-                    let sx = (i64::from(x) + d * dx).clamp(0, i64::from(src.width) - 1) as u32;
-                    let sy = (i64::from(y) + d * dy).clamp(0, i64::from(src.height) - 1) as u32;
-                    let p = src.get(sx, sy);
-                    (0..3).for_each(|c| sum[c] += w * f64::from(p[c]));
-                }
-                let a = src.get(x, y)[3];
-                out.set(x, y, [(sum[0] / total) as f32, (sum[1] / total) as f32, (sum[2] / total) as f32, a]);
-            }
-        }
-        out
-    };
-    pass(&pass(image, (1, 0)), (0, 1))
-}
 
 /// The top left `width` × `height` px of `image`.
 fn cropped(image: &LinearImage, width: u32, height: u32) -> LinearImage {
@@ -99,7 +72,7 @@ fn main() {
     println!("| photo | best drop | its error | fit | true drop's rank |");
     println!("|---|---|---|---|---|");
     for sigma in [0.0, 1.0, 2.0, 3.0] {
-        report(&format!("blur σ {sigma} px"), &blurred(&sample, sigma), &exact);
+        report(&format!("blur σ {sigma} px"), &gaussian_blur(&sample, sigma), &exact);
     }
     let (w, h) = (sample.width, sample.height);
     for width in [520, 490, 470, 440, 420, 400, 390, 380, 370, 360, 340] {

@@ -3,7 +3,7 @@
 
 use assert_cmd::Command;
 use drop_undistort::camera::Intrinsics;
-use drop_undistort::detect::synthetic::{rain_frame, Shot, SyntheticPhoto};
+use drop_undistort::detect::synthetic::{gaussian_blur, rain_frame, Shot, SyntheticPhoto};
 use drop_undistort::detect::{detect, detect_with_check, DetectConfig, Detection, RefineConfig, SceneCheck};
 use drop_undistort::drop::DropCircle;
 use drop_undistort::io::decode_image;
@@ -261,31 +261,6 @@ fn sample() -> (drop_undistort::image_buf::LinearImage, DropCircle) {
     (decode_image(&path).unwrap().image, exact)
 }
 
-/// `image` blurred by a Gaussian of `sigma` px in linear light (a defocus), alpha kept.
-fn blurred(image: &drop_undistort::image_buf::LinearImage, sigma: f64) -> drop_undistort::image_buf::LinearImage {
-    let reach = (3.0 * sigma).ceil() as i64;
-    let weights: Vec<f64> = (-reach..=reach).map(|d| (-0.5 * (d as f64 / sigma).powi(2)).exp()).collect();
-    let total: f64 = weights.iter().sum();
-    let pass = |src: &drop_undistort::image_buf::LinearImage, (dx, dy): (i64, i64)| {
-        let mut out = src.clone();
-        for y in 0..src.height {
-            for x in 0..src.width {
-                let mut sum = [0.0f64; 3];
-                for (d, w) in (-reach..=reach).zip(&weights) {
-                    let sx = (i64::from(x) + d * dx).clamp(0, i64::from(src.width) - 1) as u32;
-                    let sy = (i64::from(y) + d * dy).clamp(0, i64::from(src.height) - 1) as u32;
-                    let p = src.get(sx, sy);
-                    (0..3).for_each(|c| sum[c] += w * f64::from(p[c]));
-                }
-                let a = src.get(x, y)[3];
-                out.set(x, y, [(sum[0] / total) as f32, (sum[1] / total) as f32, (sum[2] / total) as f32, a]);
-            }
-        }
-        out
-    };
-    pass(&pass(image, (1, 0)), (0, 1))
-}
-
 /// The left `width` columns of `image`.
 fn cropped(image: &drop_undistort::image_buf::LinearImage, width: u32) -> drop_undistort::image_buf::LinearImage {
     let mut out = drop_undistort::image_buf::LinearImage::filled(width, image.height, [0.0; 4]);
@@ -312,7 +287,7 @@ fn circle_error(found: &DropCircle, exact: &DropCircle) -> f64 {
 #[test]
 fn detect_finds_the_samples_drop_defocused_by_2_px_and_refines_it_with_its_blur() {
     let (image, exact) = sample();
-    let d = best_drop(&blurred(&image, 2.0)).expect("the defocused drop is found");
+    let d = best_drop(&gaussian_blur(&image, 2.0)).expect("the defocused drop is found");
     let e = circle_error(&d.refined.circle, &exact);
     println!("{:?}: error {e:.2} px, σ {:.2}, full {}", d.refined.circle, d.refined.blur_sigma_px, d.full);
     assert!(is_the_drop(&d.refined.circle, &exact) && e < 5.0, "{:?}", d.refined.circle);

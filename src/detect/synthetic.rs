@@ -101,6 +101,36 @@ pub fn add_noise(image: &mut LinearImage, sigma: f64, seed: u64) {
     }
 }
 
+/// `image` blurred by a separable Gaussian of `sigma` px in linear light (a defocus of a photo already
+/// taken), alpha kept, edge pixels repeated; `sigma` 0 (or below) gives the image itself.
+#[must_use]
+pub fn gaussian_blur(image: &LinearImage, sigma: f64) -> LinearImage {
+    if !(sigma > 0.0) {
+        return image.clone();
+    }
+    let reach = (3.0 * sigma).ceil() as i64;
+    let weights: Vec<f64> = (-reach..=reach).map(|d| (-0.5 * (d as f64 / sigma).powi(2)).exp()).collect();
+    let total: f64 = weights.iter().sum();
+    let pass = |src: &LinearImage, (dx, dy): (i64, i64)| {
+        let mut out = src.clone();
+        for y in 0..src.height {
+            for x in 0..src.width {
+                let mut sum = [0.0f64; 3];
+                for (d, w) in (-reach..=reach).zip(&weights) {
+                    let sx = (i64::from(x) + d * dx).clamp(0, i64::from(src.width) - 1) as u32;
+                    let sy = (i64::from(y) + d * dy).clamp(0, i64::from(src.height) - 1) as u32;
+                    let p = src.get(sx, sy);
+                    (0..3).for_each(|c| sum[c] += w * f64::from(p[c]));
+                }
+                let a = src.get(x, y)[3];
+                out.set(x, y, [(sum[0] / total) as f32, (sum[1] / total) as f32, (sum[2] / total) as f32, a]);
+            }
+        }
+        out
+    };
+    pass(&pass(image, (1, 0)), (0, 1))
+}
+
 /// The image after 8-bit sRGB encoding as a JPEG of `quality` (1–100) and decoding again.
 pub fn jpeg_round_trip(image: &LinearImage, quality: u8) -> Result<LinearImage> {
     let rgb: Vec<u8> = image
