@@ -197,9 +197,40 @@ fn a_rain_volume_renders_streaks_with_the_same_seed_the_same_image() {
         let expected = drop_undistort::render::rain::terminal_velocity(a);
         assert!((v[1].as_f64().unwrap() - expected).abs() < 1e-9 && v[0] == 0.0 && v[2] == 0.0);
     }
+    // Drops whose image cannot touch the frame are marked, without outlines; their shape is the one they
+    // would take (every drop here is at least 1 mm across: a Chuang–Beard raindrop).
+    let in_view = drops.iter().filter(|d| d["in_view"] == true).count();
+    assert!(in_view > 0 && in_view < drops.len(), "{in_view} of {} in view", drops.len());
+    for d in drops {
+        // (serde_json reads floats to within an ulp.)
+        let diameter = d["shape"].as_str().and_then(|s| s.strip_prefix("raindrop:")).and_then(|s| s.parse().ok());
+        let radius = d["radius_mm"].as_f64().unwrap();
+        assert!(diameter.is_some_and(|dm: f64| (dm - 2.0 * radius).abs() < 1e-12), "{d}");
+        let outlines = ["circle", "ellipse"].map(|k| d[k].is_null());
+        assert_eq!(outlines, [d["in_view"] == false; 2], "{d}");
+        assert!(d["in_view"] == true || d["place_circle"].is_null(), "{d}");
+    }
     run("b.exr");
     let (a, b) = (decode_image(&dir.path().join("a.exr")).unwrap(), decode_image(&dir.path().join("b.exr")).unwrap());
     assert_eq!(a.image.pixels, b.image.pixels, "same seed, same image");
+}
+
+#[test]
+fn a_drop_out_of_view_is_marked_in_the_truth_without_a_circle() {
+    // The second drop is 200 mm to the right of the first at 40 mm: 4000 px off a 160-px image.
+    let dir = TempDir::new().unwrap();
+    let second = "[[drop]]\ncenter_mm = [200.0, -0.3, 40.0]\nradius_mm = 2.0\n\n[render]";
+    write_scene(dir.path(), &SCENE.replace("[render]", second));
+    let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr", "--truth", "t.json"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("t.json")).unwrap()).unwrap();
+    let (seen, unseen) = (&truth["drops"][0], &truth["drops"][1]);
+    assert!(seen["in_view"] == true && seen["circle"].is_array(), "{seen}");
+    assert!(unseen["in_view"] == false && unseen["circle"].is_null() && unseen["place_circle"].is_null(), "{unseen}");
+    assert_eq!(
+        (&unseen["source"], &unseen["shape"], unseen["radius_mm"].as_f64()),
+        (&"drop[1]".into(), &"sphere".into(), Some(2.0))
+    );
 }
 
 #[test]

@@ -15,10 +15,12 @@ use crate::optics::Polarization;
 use crate::render::effects::{EffectChoice, EffectReport};
 use crate::render::lens::ThinLens;
 use crate::render::shaped::silhouette_ellipse;
+use crate::render::tiles::touches_image;
 use crate::render::RenderConfig;
 use crate::scene::{load_scene, DropSource, RenderPlan, Scene, SceneDrop};
 use crate::shape::outline_check::predicted_extents;
 use clap::Args;
+use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -215,6 +217,9 @@ pub struct TruthCamera {
 /// One drop of a render.
 #[derive(Debug, Serialize)]
 pub struct TruthDrop {
+    /// Whether any pixel of the render can see the drop (`render::tiles::touches_image`: its image over the
+    /// exposure, through the lens, meets the frame). A drop out of view has no circle, place circle or ellipse.
+    pub in_view: bool,
     /// The circle fitted to the exact silhouette, [x, y, r] in photo pixels (null when not seen).
     pub circle: Option<[f64; 3]>,
     /// What `--center/--radius` take for this drop, [x, y, r] in photo pixels: a sphere's `circle`; a shaped
@@ -231,10 +236,11 @@ pub struct TruthDrop {
     pub velocity_m_s: [f64; 3],
     /// Whether its index varies with wavelength in the render.
     pub dispersion: bool,
-    /// `drop[K]` for the scene's K-th listed drop, `rain` for a generated one.
+    /// `drop[K]` for the scene's K-th listed drop, `rain` for a generated one (in view or not).
     pub source: String,
-    /// The drop's shape (`sphere`, or its profile's name, e.g. `raindrop:4`); a shaped drop's centre is its
-    /// volume centroid and its radius the equal-volume radius.
+    /// The drop's shape (`sphere`, or its profile's name, e.g. `raindrop:4`; a rain drop out of view: the
+    /// shape it would take, not built); a shaped drop's centre is its volume centroid and its radius the
+    /// equal-volume radius.
     pub shape: String,
     /// A shaped drop's unit symmetry axis, camera frame (null for a sphere).
     pub axis: Option<[f64; 3]>,
@@ -304,9 +310,10 @@ pub struct TruthFiles {
     pub depth: Option<String>,
 }
 
-/// The ground truth of `scene` rendered with `config` (also Python's `render`): camera, drops (circle fitted
-/// to the exact silhouette, centre, radius, index, motion), planes, the image's alpha coverage, and what was
-/// simulated and why.
+/// The ground truth of `scene` rendered with `config` (also Python's `render`): camera, drops (whether in
+/// view; circle fitted to the exact silhouette, centre, radius, index, motion), planes, the image's alpha
+/// coverage, and what was simulated and why. The drops' outlines are found in parallel, only for drops in
+/// view.
 pub fn scene_truth(
     files: TruthFiles,
     scene: &Scene,
@@ -315,7 +322,7 @@ pub fn scene_truth(
     exposure: f32,
     coverage: Coverage,
 ) -> Truth {
-    let drops = scene.drops.iter().map(truth_drop(scene)).collect();
+    let drops = scene.drops.par_iter().map(truth_drop(scene, config)).collect();
     let planes = scene
         .world
         .planes
@@ -355,27 +362,31 @@ pub fn scene_truth(
     }
 }
 
-/// One drop's truth.
-fn truth_drop(scene: &Scene) -> impl Fn(&SceneDrop) -> TruthDrop + '_ {
+/// One drop's truth in a render with `config`.
+fn truth_drop<'a>(scene: &'a Scene, config: &'a RenderConfig) -> impl Fn(&SceneDrop) -> TruthDrop + Sync + 'a {
     |d| {
         let s = d.drop.spec.sphere;
-        let ellipse = d.drop.shaped_at(0.0).and_then(|shaped| silhouette_ellipse(&scene.camera, &shaped));
+        let in_view = touches_image(config, &d.drop);
+        let shaped = d.drop.shaped_at(0.0).filter(|_| in_view);
+        let ellipse = shaped.as_ref().and_then(|shaped| silhouette_ellipse(&scene.camera, shaped));
         // A shaped drop's circle: the ellipse's mean circle (the equal-volume sphere's when it has none).
         let circle = match ellipse.map(|e| e.mean_circle()) {
             Some((c, r)) => Some([c.x, c.y, r]),
+            None if !in_view => None,
             None => DropFrame::from_sphere(s.center, s.radius)
                 .ok()
                 .and_then(|f| f.silhouette_circle(&scene.camera))
                 .map(|c| [c.center.x, c.center.y, c.radius_px]),
         };
         // What --center/--radius take: a sphere's circle; a shaped drop's outline middle and half-width.
-        let place_circle = match d.drop.shaped_at(0.0) {
-            Some(shaped) => predicted_extents(&shaped, &scene.camera)
+        let place_circle = match &shaped {
+            Some(shaped) => predicted_extents(shaped, &scene.camera)
                 .and_then(|e| e.circle())
                 .map(|c| [c.center.x, c.center.y, c.radius_px]),
             None => circle,
         };
         TruthDrop {
+            in_view,
             circle,
             place_circle,
             center_mm: s.center.to_array(),
@@ -385,10 +396,10 @@ fn truth_drop(scene: &Scene) -> impl Fn(&SceneDrop) -> TruthDrop + '_ {
             dispersion: d.drop.disperses,
             source: match d.source {
                 DropSource::Listed(k) => format!("drop[{k}]"),
-                DropSource::Rain => "rain".to_owned(),
+                DropSource::Rain | DropSource::RainOutOfView => "rain".to_owned(),
             },
-            shape: d.drop.shape.as_ref().map_or_else(|| "sphere".to_owned(), |s| s.profile.name.clone()),
-            axis: d.drop.shape.as_ref().map(|s| s.axis.to_array()),
+            shape: d.shape_name(),
+            axis: d.shape_axis().map(|a| a.to_array()),
             ellipse: ellipse.map(|e| e.report()),
         }
     }

@@ -41,6 +41,7 @@ use crate::render::environment::{EnvironmentMap, SunLight};
 use crate::render::pilot_shaped::{shaped_pilot_ray, PilotRay};
 use crate::render::shaped_glints::{GlintSearch, ShapedGlint};
 use crate::render::spectrum::{ior_at, visible_samples};
+use crate::render::tiles::touches_image;
 use crate::render::world::{PlaneTexture, World};
 use crate::shape::model::ForwardMap;
 use crate::shape::ShapedDrop;
@@ -541,12 +542,14 @@ struct PilotVisit {
     trusted_impact: f64,
 }
 
-/// The drops whose image meets the frame, the largest in the image first, at most [`MAX_PILOT_DROPS`].
+/// The drops whose image meets the frame at mid-exposure, the largest in the image first, at most
+/// [`MAX_PILOT_DROPS`]; drops the renderer cannot draw ([`touches_image`]) are not looked at.
 fn pilot_visits(full: &RenderConfig, drops: &[RenderDrop]) -> Vec<PilotVisit> {
     let camera = &full.camera;
     let mut visits: Vec<PilotVisit> = drops
         .iter()
         .enumerate()
+        .filter(|(_, d)| touches_image(full, d))
         .filter_map(|(index, d)| {
             let frame = DropFrame::from_sphere(d.spec.sphere.center, d.spec.sphere.radius).ok()?;
             // A shaped drop's pixels lie in the image of its bounding sphere.
@@ -905,7 +908,8 @@ fn blur_estimate(contrast: f64, blur_px: f64) -> f64 {
     }
 }
 
-/// Motion blur: the longest streak of any drop over the exposure, against the drops' edge contrast.
+/// Motion blur: the longest streak over the exposure of any drop the render can see ([`touches_image`]),
+/// against the drops' edge contrast.
 fn motion_blur(full: &RenderConfig, drops: &[RenderDrop], edge_contrast: f64) -> BlurEstimate {
     if !(full.exposure_s > 0.0) {
         return BlurEstimate::default();
@@ -914,6 +918,7 @@ fn motion_blur(full: &RenderConfig, drops: &[RenderDrop], edge_contrast: f64) ->
     let project = |p: DVec3| DVec2::new(camera.fx * p.x / p.z + camera.cx, camera.fy * p.y / p.z + camera.cy);
     let streak = drops
         .iter()
+        .filter(|d| touches_image(full, d))
         .filter_map(|d| {
             let (a, b) = (d.sphere_at(-full.exposure_s / 2.0).center, d.sphere_at(full.exposure_s / 2.0).center);
             (a.z > 0.0 && b.z > 0.0).then(|| (project(a) - project(b)).length())
@@ -922,8 +927,8 @@ fn motion_blur(full: &RenderConfig, drops: &[RenderDrop], edge_contrast: f64) ->
     BlurEstimate { estimate: blur_estimate(edge_contrast, streak), size_px: streak }
 }
 
-/// Defocus: drops (their edge contrast), planes and the environment map (their texel contrast) through the
-/// lens, the worst of each.
+/// Defocus: drops the render can see ([`touches_image`]: their edge contrast), planes and the environment
+/// map (their texel contrast) through the lens, the worst of each.
 fn defocus(
     full: &RenderConfig,
     drops: &[RenderDrop],
@@ -940,7 +945,7 @@ fn defocus(
             size_px: worst.size_px.max(blur),
         };
     };
-    for d in drops {
+    for d in drops.iter().filter(|d| touches_image(full, d)) {
         consider(edge_contrast, lens.blur_diameter_px(f, d.spec.sphere.center.z));
     }
     for p in &world.planes {
@@ -1145,6 +1150,35 @@ fn decide(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn blur_estimates_look_only_at_drops_the_render_can_see() {
+        // A 64 × 48 view through a 500-px lens at 1/60 s with a thin lens: a slow drop in view, a fast one
+        // far off to the side, both 0.5 m away (its streak f·v·T/Z = 500 · 20 m/s · 16.7 ms / 500 mm = 333 px,
+        // the drop in view's 500 · 2 · 16.7 / 500 = 33.3 px; its circle of confusion at 100 mm is larger too).
+        let camera = crate::camera::Intrinsics::from_focal_px(500.0, 64, 48, None).expect("camera");
+        let full = RenderConfig {
+            exposure_s: 1.0 / 60.0,
+            lens: crate::render::ThinLens::new(10.0, 2.0, 1000.0),
+            ..RenderConfig::new(camera, 64, 48)
+        };
+        let drop = |x: f64, z: f64, speed_mm_s: f64| RenderDrop {
+            velocity_mm_s: DVec3::new(0.0, speed_mm_s, 0.0),
+            ..RenderDrop::still(crate::render::DropSpec {
+                sphere: crate::optics::Sphere { center: DVec3::new(x, 0.0, z), radius: 1.0 },
+                ior: 1.333,
+            })
+        };
+        let (seen, unseen) = (drop(0.0, 500.0, 2000.0), drop(5000.0, 100.0, 20_000.0));
+        assert!(touches_image(&full, &seen) && !touches_image(&full, &unseen));
+        let world = World::at_infinity(EnvironmentMap::Constant([0.5; 3]));
+        let alone = estimate(&full, std::slice::from_ref(&seen), &world, None, 1.0);
+        let both = estimate(&full, &[seen.clone(), unseen], &world, None, 1.0);
+        assert!((alone.motion_blur.size_px - 2000.0 * 500.0 / 60.0 / 500.0).abs() < 1e-9, "{:?}", alone.motion_blur);
+        assert_eq!(both.motion_blur, alone.motion_blur, "the drop off the image streaks nowhere in it");
+        assert!(alone.defocus.size_px > 0.0);
+        assert_eq!(both.defocus, alone.defocus, "nor is it blurred in it");
+    }
 
     #[test]
     fn effect_names_are_serdes_and_read_back() {

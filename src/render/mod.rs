@@ -5,7 +5,8 @@
 //! (emissive planes at finite distance met by the exact exit rays, the environment at infinity), `lens` the
 //! thin lens of defocus, `tiles` the binning that lets a pixel test only nearby drops, `effects` the
 //! per-effect visibility estimates behind `effects = "auto"`, `spectrum` the wavelength samples of
-//! dispersion, `rain` drop sizes, speeds and shapes, `random` the deterministic per-pixel sequence.
+//! dispersion, `rain` drop sizes, speeds and shapes, `rain_spacing` rain drops
+//! that never intersect, `random` the deterministic per-pixel sequence.
 
 pub mod drop_image;
 pub mod effects;
@@ -13,6 +14,7 @@ pub mod environment;
 pub mod lens;
 mod pilot_shaped;
 pub mod rain;
+pub mod rain_spacing;
 pub mod random;
 pub mod shaped;
 mod shaped_glints;

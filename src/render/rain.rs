@@ -203,7 +203,7 @@ impl Default for RainConfig {
 /// [0, mean]), each radius by inverse-CDF sampling of the Marshall–Palmer exponential truncated to
 /// [`min_radius_mm`, `max_radius_mm`], each centre uniform in the box, each velocity the terminal velocity
 /// of `config.velocity_law` along +y. Drops may overlap each other (at 25 mm/h they are ~7 cm apart on
-/// average).
+/// average): a scene keeps them apart afterwards ([`crate::render::rain_spacing`]).
 ///
 /// Deterministic: one [`Rng`] seeded with `config.seed`, drawing per drop the gap, the radius, then x, y, z.
 ///

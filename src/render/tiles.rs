@@ -29,12 +29,7 @@ impl TileBins {
         let mut bins = vec![Vec::new(); (columns * rows) as usize];
         let mut bounds = vec![[f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY]; drops.len()];
         for (i, drop) in drops.iter().enumerate() {
-            let (mu, a) = (drop.spec.ior, drop.spec.sphere.radius);
-            let valid = mu.is_finite() && mu > 0.0 && a.is_finite() && a > 0.0;
-            if !(valid && drop.spec.sphere.center.is_finite() && drop.velocity_mm_s.is_finite()) {
-                continue; // no optics: never drawn
-            }
-            let Some([x0, y0, x1, y1]) = pixel_bounds(config, drop) else { continue };
+            let Some([x0, y0, x1, y1]) = drawn_bounds(config, drop) else { continue };
             bounds[i] = [x0, y0, x1, y1];
             let tx = |x: f64| ((x / f64::from(TILE)).floor().clamp(0.0, f64::from(columns - 1))) as u32;
             let ty = |y: f64| ((y / f64::from(TILE)).floor().clamp(0.0, f64::from(rows - 1))) as u32;
@@ -58,6 +53,23 @@ impl TileBins {
         };
         out.extend(self.bins[((y / TILE) * self.columns + x / TILE) as usize].iter().filter(holds));
     }
+}
+
+/// Whether any pixel of a render with `config` can see `drop`: its image over the exposure, through the
+/// aperture (a shaped drop's bounding sphere), meets the frame. What the renderer draws, the effect estimates
+/// look at and the truth calls in view; the rest cannot change a pixel.
+#[must_use]
+pub fn touches_image(config: &RenderConfig, drop: &RenderDrop) -> bool {
+    drawn_bounds(config, drop).is_some()
+}
+
+/// The pixel bound of a drop the renderer draws; `None` for one off the image or without optics (a
+/// non-finite or non-positive index or radius, a non-finite centre or velocity).
+fn drawn_bounds(config: &RenderConfig, drop: &RenderDrop) -> Option<[f64; 4]> {
+    let (mu, a) = (drop.spec.ior, drop.spec.sphere.radius);
+    let valid = mu.is_finite() && mu > 0.0 && a.is_finite() && a > 0.0;
+    (valid && drop.spec.sphere.center.is_finite() && drop.velocity_mm_s.is_finite())
+        .then(|| pixel_bounds(config, drop))?
 }
 
 /// A box [x0, y0, x1, y1] of pixels holding the drop's image at every moment of the exposure through every

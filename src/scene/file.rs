@@ -8,7 +8,9 @@
 //! function per table checks what spans several keys and builds the scene. Every error names the file, line,
 //! column and key; unknown keys are refused.
 
-use super::shape::{drop_shape, rain_shapes, raindrop_shape, ShapeKeys};
+use super::shape::{
+    drop_shape, rain_shapes, raindrop_kind, raindrop_shape, takes_raindrop_shape, ShapeKeys, RAINDROP_REACH,
+};
 use super::values::{Count, FieldOfViewDeg, Finite3, InFront, Index, NonNegative, Positive, Radiance};
 use crate::camera::Intrinsics;
 use crate::error::{Error, Result};
@@ -17,8 +19,13 @@ use crate::io::decode_image;
 use crate::optics::{Material, Sphere};
 use crate::render::effects::{Effect, EffectChoice};
 use crate::render::rain::{sample_rain, terminal_velocity, RainConfig, RainDrop, VelocityLaw};
-use crate::render::{DropSpec, EnvironmentMap, Plane, PlaneTexture, RenderDrop, SunLight, ThinLens, World};
+use crate::render::rain_spacing::{Body, Spacing};
+use crate::render::tiles::touches_image;
+use crate::render::{
+    DropSpec, EnvironmentMap, Plane, PlaneTexture, RenderConfig, RenderDrop, SunLight, ThinLens, World,
+};
 use glam::{DVec2, DVec3};
+use rayon::prelude::*;
 use serde::de::IntoDeserializer;
 use serde::Deserialize;
 use std::ops::Range;
@@ -140,6 +147,11 @@ pub enum DropSource {
     Listed(usize),
     /// Sampled from the `[rain]` volume.
     Rain,
+    /// Sampled from the `[rain]` volume, a drop that would take its Chuang–Beard shape but whose image cannot
+    /// touch the frame of the scene's camera over the exposure, through the lens (`render::tiles::touches_image`
+    /// of its shape's bounding sphere): its profile is not built, and it stays the sphere of its equal-volume
+    /// radius, which no pixel sees either. It keeps its place in the list (the depth image's drop index).
+    RainOutOfView,
 }
 
 /// One drop of a scene.
@@ -149,6 +161,32 @@ pub struct SceneDrop {
     pub drop: RenderDrop,
     /// Its table, or the rain.
     pub source: DropSource,
+}
+
+impl SceneDrop {
+    /// The drop's shape by name (`sphere`, or its profile's, e.g. `raindrop:4`): for a rain drop out of view
+    /// the Chuang–Beard shape it would take.
+    #[must_use]
+    pub fn shape_name(&self) -> String {
+        match (&self.drop.shape, self.source) {
+            (Some(shape), _) => shape.profile.name.clone(),
+            (None, DropSource::RainOutOfView) => raindrop_kind(self.drop.spec.sphere.radius, DVec3::ZERO).0.name(0.0),
+            (None, _) => "sphere".to_owned(),
+        }
+    }
+
+    /// A shaped drop's unit symmetry axis, camera frame (for a rain drop out of view the one its shape would
+    /// have); `None` for a sphere.
+    #[must_use]
+    pub fn shape_axis(&self) -> Option<DVec3> {
+        match (&self.drop.shape, self.source) {
+            (Some(shape), _) => Some(shape.axis),
+            (None, DropSource::RainOutOfView) => {
+                Some(raindrop_kind(self.drop.spec.sphere.radius, self.drop.velocity_mm_s).1)
+            }
+            (None, _) => None,
+        }
+    }
 }
 
 /// A validated scene.
@@ -206,7 +244,8 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
     let background = background(&src, file.background.as_ref(), (cam.width, cam.height))?;
     let settings = render_settings(&src, file.render.as_ref())?;
     if let Some(table) = &file.rain {
-        drops.extend(rain_drops(&src, table, settings.seed)?);
+        let rain = rain_drops(&src, table, settings.seed, &cam, &drops)?;
+        drops.extend(rain);
     }
     Ok(Scene {
         camera: cam.camera,
@@ -488,9 +527,17 @@ fn effect_choice(src: &Source<'_>, value: &Spanned<EffectsValue>, threshold: f64
     }
 }
 
-/// `[rain]`: Marshall–Palmer drops in a volume, the ones in front of the camera, each with its Chuang–Beard
-/// shape by size and axis against its velocity (`shapes = "chuang-beard"`, the default) or a sphere.
-fn rain_drops(src: &Source<'_>, table: &Spanned<RainTable>, seed: u64) -> Result<Vec<SceneDrop>> {
+/// `[rain]`: Marshall–Palmer drops in a volume, kept apart from each other and from the `listed` drops over
+/// the exposure (`render::rain_spacing`), the ones in front of the camera, each with its Chuang–Beard shape
+/// by size and axis against its velocity (`shapes = "chuang-beard"`, the default) or a sphere. A shape is
+/// built only for a drop whose image can touch the frame ([`DropSource::RainOutOfView`]), in parallel.
+fn rain_drops(
+    src: &Source<'_>,
+    table: &Spanned<RainTable>,
+    seed: u64,
+    cam: &CameraSetup,
+    listed: &[SceneDrop],
+) -> Result<Vec<SceneDrop>> {
     let r = table.get_ref();
     let defaults = RainConfig::default();
     let config = RainConfig {
@@ -503,27 +550,46 @@ fn rain_drops(src: &Source<'_>, table: &Spanned<RainTable>, seed: u64) -> Result
         velocity_law: r.terminal_velocity.unwrap_or_default(),
     };
     let shaped = rain_shapes(src, r.shapes.as_ref(), config.max_radius_mm)?;
-    let sampled = sample_rain(&config).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
-    // Drops around or behind the camera are not imaged.
-    let imaged = sampled.into_iter().filter(|d| d.center_mm.z > d.radius_mm && d.center_mm.length() > d.radius_mm);
-    let shape = |d: &RainDrop| if shaped { raindrop_shape(d.radius_mm, d.velocity_m_s) } else { Ok(None) };
-    imaged
-        .map(|d| {
-            let shape = shape(&d).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
-            Ok(SceneDrop {
-                drop: RenderDrop {
-                    spec: DropSpec {
-                        sphere: Sphere { center: d.center_mm, radius: d.radius_mm },
-                        ior: Material::Water.ior(),
-                    },
-                    velocity_mm_s: d.velocity_m_s * 1e3,
-                    disperses: false,
-                    shape,
-                },
-                source: DropSource::Rain,
-            })
+    let mut sampled = sample_rain(&config).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
+    // A shaped drop's reach is bounded before its profile is built.
+    let reach = |radius: f64| if shaped && takes_raindrop_shape(radius) { RAINDROP_REACH * radius } else { radius };
+    let fixed: Vec<Body> = listed
+        .iter()
+        .map(|d| Body {
+            center_mm: d.drop.spec.sphere.center,
+            velocity_mm_s: d.drop.velocity_mm_s,
+            reach_mm: d.drop.reach(),
         })
-        .collect()
+        .collect();
+    let spacing = Spacing { region_mm: config.region_mm, exposure_s: cam.exposure_s, seed, fixed: &fixed };
+    spacing.keep_apart(&mut sampled, reach).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
+    // Drops around or behind the camera are not imaged.
+    let imaged: Vec<RainDrop> =
+        sampled.into_iter().filter(|d| d.center_mm.z > d.radius_mm && d.center_mm.length() > d.radius_mm).collect();
+    let view = RenderConfig {
+        exposure_s: cam.exposure_s,
+        lens: cam.lens,
+        ..RenderConfig::new(cam.camera, cam.width, cam.height)
+    };
+    let sphere = |d: &RainDrop, radius: f64| RenderDrop {
+        spec: DropSpec { sphere: Sphere { center: d.center_mm, radius }, ior: Material::Water.ior() },
+        velocity_mm_s: d.velocity_m_s * 1e3,
+        disperses: false,
+        shape: None,
+    };
+    let scene_drop = |d: &RainDrop| {
+        let (drop, bound) = (sphere(d, d.radius_mm), sphere(d, reach(d.radius_mm)));
+        if !(shaped && takes_raindrop_shape(d.radius_mm)) {
+            return Ok(SceneDrop { drop, source: DropSource::Rain });
+        }
+        if !touches_image(&view, &bound) {
+            return Ok(SceneDrop { drop, source: DropSource::RainOutOfView });
+        }
+        let shape = raindrop_shape(d.radius_mm, d.velocity_m_s)?;
+        Ok(SceneDrop { drop: RenderDrop { shape, ..drop }, source: DropSource::Rain })
+    };
+    let built: Result<Vec<SceneDrop>> = imaged.par_iter().map(scene_drop).collect();
+    built.map_err(|e| src.error(table.span(), "rain", e.to_string()))
 }
 
 /// 1-based line and column of byte `offset` in `text`.

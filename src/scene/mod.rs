@@ -6,6 +6,8 @@
 pub mod file;
 
 pub mod plan;
+#[cfg(test)]
+mod rain_tests;
 mod shape;
 mod values;
 

@@ -106,13 +106,53 @@ pub(super) fn rain_shapes(src: &Source<'_>, value: Option<&Spanned<String>>, max
     Ok(shaped)
 }
 
+/// A bound on a Chuang–Beard drop's reach ([`DropShape::reach`], the radius about its centroid that holds
+/// it) in units of its equal-volume radius, at every diameter its shape is built for (1 to 9 mm; the tests
+/// check it on the profiles every 0.01 mm): what decides, before a rain drop's profile is built, whether the
+/// drop can touch the image and which drops it can meet.
+pub(super) const RAINDROP_REACH: f64 = 1.3;
+
+/// Whether a rain drop of equal-volume radius `radius_mm` takes a Chuang–Beard shape when the rain's shapes
+/// are on: from 1 mm diameter; below, the shape is a sphere.
+pub(super) fn takes_raindrop_shape(radius_mm: f64) -> bool {
+    2.0 * radius_mm >= SPHERE_BELOW_MM
+}
+
+/// The Chuang–Beard shape of a falling drop of equal-volume radius `radius_mm`, and its axis: against the
+/// velocity (up when it stands still).
+pub(super) fn raindrop_kind(radius_mm: f64, velocity_m_s: DVec3) -> (Shape, DVec3) {
+    let axis = (-velocity_m_s).try_normalize().unwrap_or(-DVec3::Y);
+    (Shape::Raindrop { diameter_mm: Some(2.0 * radius_mm) }, axis)
+}
+
 /// A falling drop's shape: Chuang–Beard for its equal-volume radius, the axis against its velocity (up when
 /// it stands still); `None` (a sphere, the sphere's tracer) below 1 mm diameter, where the shape is one.
 pub(super) fn raindrop_shape(radius_mm: f64, velocity_m_s: DVec3) -> Result<Option<DropShape>> {
-    if 2.0 * radius_mm < SPHERE_BELOW_MM {
+    if !takes_raindrop_shape(radius_mm) {
         return Ok(None);
     }
-    let profile = Shape::Raindrop { diameter_mm: Some(2.0 * radius_mm) }.profile(radius_mm)?;
-    let axis = (-velocity_m_s).try_normalize().unwrap_or(-DVec3::Y);
+    let (shape, axis) = raindrop_kind(radius_mm, velocity_m_s);
+    let profile = shape.profile(radius_mm)?;
     Ok(Some(DropShape { profile: Arc::new(profile), axis, needle: None }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_raindrop_reach_bound_holds_every_chuang_beard_drop() {
+        // Every diameter the rain builds a shape for, every 0.01 mm from 1 mm to the table's end.
+        let mut worst: f64 = 0.0;
+        let steps = ((chuang_beard::MAX_DIAMETER_MM - SPHERE_BELOW_MM) * 100.0).round() as u32;
+        for k in 0..=steps {
+            let radius = (SPHERE_BELOW_MM + f64::from(k) * 0.01).min(chuang_beard::MAX_DIAMETER_MM) / 2.0;
+            let shape = raindrop_shape(radius, DVec3::Y).expect("a raindrop").expect("shaped from 1 mm");
+            worst = worst.max(shape.reach(radius) / radius);
+        }
+        assert!(worst < RAINDROP_REACH, "reach {worst} equal-volume radii");
+        // Not so loose that it draws the image's edge far out: the flattest drop reaches past its sphere.
+        assert!(worst > 0.8 * RAINDROP_REACH, "reach {worst} equal-volume radii");
+        assert!(!takes_raindrop_shape(0.499_999) && takes_raindrop_shape(0.5));
+    }
 }
