@@ -242,9 +242,9 @@ def project(
 def render(scene_path: _StrPath, *, exposure: float = 1.0) -> Tuple[_Image, Dict[str, Any]]:
     """Renders a scene file (TOML, see examples/scenes/) with the exact tracer, as ``drop-undistort render``:
     (float32 (H, W, 4) linear radiance with alpha 1, truth). The truth dict holds "camera" (width, height,
-    intrinsics fx, fy, cx, cy in pixels), "drops" (per drop: "circle" [x, y, r] fitted to its exact
-    silhouette, what ``Drop(center, radius)`` expects, None below 2 px; "center_mm", "radius_mm", "ior",
-    "source"), "effects" (the effects report, estimates in 8-bit code values at ``exposure``) and "render"
+    intrinsics fx, fy, cx, cy in pixels), "drops" (per drop: "in_view", whether any pixel can see it;
+    "circle" [x, y, r] fitted to its exact silhouette, what ``Drop(center, radius)`` expects, None below 2 px
+    and for a drop out of view; "center_mm", "radius_mm", "ior", "source"), "effects" (the effects report, estimates in 8-bit code values at ``exposure``) and "render"
     (samples per pixel, seed). Raises ValueError naming the file, line, column and key of a bad scene."""
 
 def stereo(

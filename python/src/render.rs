@@ -12,9 +12,10 @@ use std::path::PathBuf;
 
 /// Renders the scene file at `scene_path`: (float32 H×W×4 linear radiance, truth dict). The truth is the
 /// CLI's `--truth` JSON (`cli::render::scene_truth`) without the written files' names: the camera, each drop
-/// (its circle fitted to its exact silhouette, what `Drop(center, radius)` expects, None below 2 px; a
-/// shaped drop's the mean circle of its predicted outline, with its shape, axis and outline ellipse; centre
-/// and radius in mm, index, velocity, dispersion, source), the planes, the returned image's alpha coverage,
+/// (whether any pixel can see it, `in_view`: a drop out of view has no outline; its circle fitted to its
+/// exact silhouette, what `Drop(center, radius)` expects, None below 2 px; a shaped drop's the mean circle of
+/// its predicted outline, with its shape, axis and outline ellipse; centre and radius in mm, index, velocity,
+/// dispersion, source), the planes, the returned image's alpha coverage,
 /// the effects report at output exposure `exposure`, and how it was rendered. A scene file that cannot be
 /// read raises `OSError`.
 #[pyfunction]
