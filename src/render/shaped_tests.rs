@@ -271,7 +271,7 @@ const RAIN: &str = "[camera]\nwidth = 96\nheight = 64\nfocal_px = 400.0\nexposur
 #[test]
 fn rain_drops_get_their_chuang_beard_shapes_along_their_velocity() {
     let scene = parse_scene(RAIN, Path::new("r.toml")).unwrap();
-    let (mut shaped, mut spheres) = (0, 0);
+    let (mut shaped, mut spheres, mut unbuilt) = (0, 0, 0);
     for d in &scene.drops {
         let a = d.drop.spec.sphere.radius;
         match &d.drop.shape {
@@ -282,13 +282,18 @@ fn rain_drops_get_their_chuang_beard_shapes_along_their_velocity() {
                 let expected = Shape::Raindrop { diameter_mm: Some(2.0 * a) }.profile(a).unwrap().axis_ratio();
                 assert!((s.profile.axis_ratio() - expected).abs() < 1e-12 && expected < 1.0);
             }
+            // Out of view a drop's shape is not built (no pixel sees it).
+            None if d.source == crate::scene::DropSource::RainOutOfView => {
+                unbuilt += 1;
+                assert!(a >= 0.5, "only a drop that would be shaped is left unbuilt");
+            }
             None => {
                 spheres += 1;
                 assert!(a < 0.5);
             }
         }
     }
-    assert!(shaped > 0 && spheres > 0, "{shaped} shaped, {spheres} spheres");
+    assert!(shaped > 0 && spheres > 0 && unbuilt > 0, "{shaped} shaped, {spheres} spheres, {unbuilt} unbuilt");
     let plain = parse_scene(&format!("{RAIN}shapes = \"sphere\"\n"), Path::new("r.toml")).unwrap();
     assert!(plain.drops.iter().all(|d| d.drop.shape.is_none()) && plain.drops.len() == scene.drops.len());
     let e = parse_scene(&format!("{RAIN}shapes = \"cubes\"\n"), Path::new("r.toml")).unwrap_err().to_string();

@@ -551,8 +551,6 @@ fn rain_drops(
     };
     let shaped = rain_shapes(src, r.shapes.as_ref(), config.max_radius_mm)?;
     let mut sampled = sample_rain(&config).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
-    // A shaped drop's reach is bounded before its profile is built.
-    let reach = |radius: f64| if shaped && takes_raindrop_shape(radius) { RAINDROP_REACH * radius } else { radius };
     let fixed: Vec<Body> = listed
         .iter()
         .map(|d| Body {
@@ -562,7 +560,9 @@ fn rain_drops(
         })
         .collect();
     let spacing = Spacing { region_mm: config.region_mm, exposure_s: cam.exposure_s, seed, fixed: &fixed };
-    spacing.keep_apart(&mut sampled, reach).map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
+    spacing
+        .keep_apart(&mut sampled, |radius| rain_reach(shaped, radius))
+        .map_err(|e| src.error(table.span(), "rain", e.to_string()))?;
     // Drops around or behind the camera are not imaged.
     let imaged: Vec<RainDrop> =
         sampled.into_iter().filter(|d| d.center_mm.z > d.radius_mm && d.center_mm.length() > d.radius_mm).collect();
@@ -571,25 +571,38 @@ fn rain_drops(
         lens: cam.lens,
         ..RenderConfig::new(cam.camera, cam.width, cam.height)
     };
-    let sphere = |d: &RainDrop, radius: f64| RenderDrop {
+    let built: Result<Vec<SceneDrop>> = imaged.par_iter().map(|d| rain_scene_drop(d, shaped, &view)).collect();
+    built.map_err(|e| src.error(table.span(), "rain", e.to_string()))
+}
+
+/// A rain drop's reach before its shape is built: a bound for a drop that takes a Chuang–Beard shape, its
+/// radius for a sphere (mm).
+fn rain_reach(shaped: bool, radius_mm: f64) -> f64 {
+    if shaped && takes_raindrop_shape(radius_mm) {
+        RAINDROP_REACH * radius_mm
+    } else {
+        radius_mm
+    }
+}
+
+/// The scene drop of rain drop `d`: its Chuang–Beard shape when `shaped` and it takes one, built only when
+/// the sphere of its reach bound can touch the image of `view` ([`DropSource::RainOutOfView`] else).
+fn rain_scene_drop(d: &RainDrop, shaped: bool, view: &RenderConfig) -> Result<SceneDrop> {
+    let sphere = |radius: f64| RenderDrop {
         spec: DropSpec { sphere: Sphere { center: d.center_mm, radius }, ior: Material::Water.ior() },
         velocity_mm_s: d.velocity_m_s * 1e3,
         disperses: false,
         shape: None,
     };
-    let scene_drop = |d: &RainDrop| {
-        let (drop, bound) = (sphere(d, d.radius_mm), sphere(d, reach(d.radius_mm)));
-        if !(shaped && takes_raindrop_shape(d.radius_mm)) {
-            return Ok(SceneDrop { drop, source: DropSource::Rain });
-        }
-        if !touches_image(&view, &bound) {
-            return Ok(SceneDrop { drop, source: DropSource::RainOutOfView });
-        }
-        let shape = raindrop_shape(d.radius_mm, d.velocity_m_s)?;
-        Ok(SceneDrop { drop: RenderDrop { shape, ..drop }, source: DropSource::Rain })
-    };
-    let built: Result<Vec<SceneDrop>> = imaged.par_iter().map(scene_drop).collect();
-    built.map_err(|e| src.error(table.span(), "rain", e.to_string()))
+    let drop = sphere(d.radius_mm);
+    if !(shaped && takes_raindrop_shape(d.radius_mm)) {
+        return Ok(SceneDrop { drop, source: DropSource::Rain });
+    }
+    if !touches_image(view, &sphere(rain_reach(shaped, d.radius_mm))) {
+        return Ok(SceneDrop { drop, source: DropSource::RainOutOfView });
+    }
+    let shape = raindrop_shape(d.radius_mm, d.velocity_m_s)?;
+    Ok(SceneDrop { drop: RenderDrop { shape, ..drop }, source: DropSource::Rain })
 }
 
 /// 1-based line and column of byte `offset` in `text`.
