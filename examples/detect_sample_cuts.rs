@@ -1,16 +1,20 @@
 //! `detect` on the bundled sample (one drop of 160 px, exact circle 383.58 207.46 r 160.22) defocused and
 //! cut by the border: Gaussian blur of σ 0–3 px in linear light, and the photo cut to its left W columns
-//! or its top H rows (the share of the rim in view given), without a camera as a user runs it. For each: the best drop, its
+//! or its top H rows (the share of the rim in view given), without a camera as a user runs it (and a few top
+//! cuts with its camera); then a rendered 40 px drop cut by the left or top border of a 640 × 480 photo
+//! through a 60° and a 20° lens, with and without the camera. For each: the best drop, its
 //! circle error (larger of centre and radius error), whether the full refinement gave it, and the rank of
 //! the true drop (the first detection within 10 px of it, its error) when it is not the best.
 //!
 //!     cargo run --release --example detect_sample_cuts
 
-use drop_undistort::detect::synthetic::gaussian_blur;
+use drop_undistort::camera::Intrinsics;
+use drop_undistort::detect::synthetic::{gaussian_blur, render_photo, sphere_at_pixel, Shot};
 use drop_undistort::detect::{detect, DetectConfig, Detection, RefineConfig};
 use drop_undistort::drop::DropCircle;
 use drop_undistort::image_buf::LinearImage;
 use drop_undistort::io::decode_image;
+use drop_undistort::render::EnvironmentMap;
 use glam::DVec2;
 use std::path::Path;
 
@@ -43,7 +47,12 @@ fn error(c: &DropCircle, exact: &DropCircle) -> f64 {
 
 /// One table row: the best drop, its error and fit, the true drop's rank.
 fn report(what: &str, image: &LinearImage, exact: &DropCircle) {
-    let config = DetectConfig::for_photo(image.width, image.height, RefineConfig::default());
+    report_through(what, image, exact, None);
+}
+
+/// [`report`] with `camera` given to `detect`.
+fn report_through(what: &str, image: &LinearImage, exact: &DropCircle, camera: Option<Intrinsics>) {
+    let config = DetectConfig::for_photo(image.width, image.height, RefineConfig { camera, ..RefineConfig::default() });
     let found: Vec<Detection> = detect(image, &config);
     let Some(d) = found.first() else {
         println!("| {what} | no drop | | | |");
@@ -65,6 +74,34 @@ fn report(what: &str, image: &LinearImage, exact: &DropCircle) {
     );
 }
 
+/// A rendered drop of about `radius` px cut by the left border of a 640 × 480 photo of `hfov_deg`
+/// horizontal field of view (its centre `inside` radii from the border, at mid-height), or by its top border
+/// (at mid-width): far off the lens's axis its silhouette is an ellipse, which a circle does not fit. Each with
+/// and without the camera given.
+fn wide_cuts(world: &EnvironmentMap, hfov_deg: f64, radius: f64) {
+    let (w, h) = (640u32, 480u32);
+    let camera = Intrinsics::from_hfov(hfov_deg.to_radians(), w, h, None).unwrap();
+    for (side, insides) in [("left", [1.2, 0.6, 0.3, 0.0, -0.2, -0.3]), ("top", [1.2, 0.6, 0.3, 0.0, -0.2, -0.3])] {
+        for inside in insides {
+            let along = inside * radius - 0.5;
+            let centre = if side == "left" {
+                DVec2::new(along, 0.5 * f64::from(h))
+            } else {
+                DVec2::new(0.5 * f64::from(w), along)
+            };
+            let sphere = sphere_at_pixel(&camera, centre, 50.0, radius * 50.0 / camera.fx);
+            let photo =
+                render_photo(camera, (w, h), &[sphere], world, Shot { samples_per_axis: 4, blur_px: 0.0 }).unwrap();
+            let exact = photo.circles[0];
+            let share = share_in_view(&exact, w, h);
+            for (how, given) in [("no camera", None), ("camera", Some(camera))] {
+                let what = format!("{hfov_deg}° lens, {side} border, {:.0} % in view, {how}", 100.0 * share);
+                report_through(&what, &photo.image, &exact, given);
+            }
+        }
+    }
+}
+
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let sample = decode_image(&root.join("examples/data/drop.png")).unwrap().image;
@@ -84,5 +121,17 @@ fn main() {
         let share = share_in_view(&exact, w, height);
         let what = format!("top {height} rows ({:.0} % of the rim in view)", 100.0 * share);
         report(&what, &cropped(&sample, w, height), &exact);
+    }
+    // With the sample's camera (`--focal-px 3200`): the sphere's cone holds the cut rim.
+    for height in [300, 240, 220, 200] {
+        let share = share_in_view(&exact, w, height);
+        let what = format!("top {height} rows ({:.0} % of the rim in view), `--focal-px 3200`", 100.0 * share);
+        let camera = Intrinsics::from_focal_px(3200.0, w, height, None).unwrap();
+        report_through(&what, &cropped(&sample, w, height), &exact, Some(camera));
+    }
+    let map = decode_image(&root.join("examples/data/city.exr")).unwrap().image;
+    let world = EnvironmentMap::Equirect { map, yaw: 0.5, scale: 1.0 };
+    for hfov in [60.0, 20.0] {
+        wide_cuts(&world, hfov, 40.0);
     }
 }

@@ -332,6 +332,44 @@ fn detect_ranks_the_samples_drop_first_when_the_border_cuts_it_to_less_than_the_
     assert!(!circles.iter().any(inside), "circles inside the drop: {circles:?}");
 }
 
+/// [`best_drop`] through `camera`.
+fn best_drop_through(image: &drop_undistort::image_buf::LinearImage, camera: Option<Intrinsics>) -> Option<Detection> {
+    let mut config =
+        DetectConfig::for_photo(image.width, image.height, RefineConfig { camera, ..RefineConfig::default() });
+    config.min_radius_px = 100.0;
+    detect(image, &config).into_iter().next()
+}
+
+/// The sample cut to its top 240 rows (56 % of the rim in view, the upper half rim and a little more):
+/// without a camera its circle is fitted to the arc in view (three parameters), and with the camera (`--focal-px
+/// 3200`) the sphere's cone: within 0.5 px either way (measured 0.27 and 0.33 px). Before, the free ellipse
+/// slid along the arc: 8.24 px off without the camera (381.20 215.35 r 165.14), 1.56 px with it.
+#[test]
+fn detect_fits_the_circle_of_the_samples_drop_cut_to_its_upper_half_rim() {
+    let (image, exact) = sample();
+    let cut = top_rows(&image, 240);
+    let camera = Intrinsics::from_focal_px(3200.0, cut.width, cut.height, None).unwrap();
+    for given in [None, Some(camera)] {
+        let d = best_drop_through(&cut, given).expect("the cut drop is found");
+        let e = circle_error(&d.refined.circle, &exact);
+        assert!(e < 0.5, "camera {}: {:?}, error {e:.3} px", given.is_some(), d.refined.circle);
+    }
+}
+
+/// The sample cut to its left 380 columns (49 % of the rim in view), searched over the default radii as
+/// `detect` runs, is found first on its rim (measured 0.23 px off): the one-pass fit takes a rim with 40 % of
+/// its sectors in the photo (`one_pass::MIN_IN_VIEW`), now that the circle holds a cut rim. Before (half of
+/// them), no drop. (From 100 px up only, the Hough stage offers no candidate of it below 61 % in view.)
+#[test]
+fn detect_finds_the_samples_drop_with_less_than_half_its_rim_in_view() {
+    let (image, exact) = sample();
+    let cut = cropped(&image, 380);
+    let found = detect(&cut, &DetectConfig::for_photo(cut.width, cut.height, RefineConfig::default()));
+    let best = found.first().expect("the drop with 49 % of its rim in view is found").refined.circle;
+    let e = circle_error(&best, &exact);
+    assert!(e < 0.5, "{best:?}, error {e:.3} px");
+}
+
 /// A flat grey disc on a flat background (with visible sensor noise, σ 0.012 in linear light) has the edge
 /// of a drop but none of its interior: no drop. Before, it scored 0.49, above the sample's real drop (0.29).
 #[test]

@@ -195,6 +195,75 @@ impl Ellipse {
     }
 }
 
+impl Ellipse {
+    /// The circle through `points` (weights `weights`) that minimises Σ w (|p − c| − r)² (its signed distance
+    /// t, exactly), by Levenberg–Marquardt from `self`'s centre and the geometric mean of its axes: the
+    /// silhouette constrained to what a sphere near the camera's axis makes, three parameters where the free
+    /// ellipse's five slide along a rim cut by the photo's border. `None` when fewer than 3 points carry
+    /// weight or the fit leaves the circles.
+    #[must_use]
+    pub fn circle_fitted_to(&self, points: &[DVec2], weights: &[f64]) -> Option<Ellipse> {
+        if points.len() < 3 || weights.iter().filter(|w| **w > 0.0).count() < 3 {
+            return None;
+        }
+        let cost = |c: DVec2, r: f64| -> f64 {
+            points.iter().zip(weights).map(|(p, w)| w * ((*p - c).length() - r).powi(2)).sum()
+        };
+        let (a, b, _) = self.axes();
+        let (mut centre, mut radius) = (self.center, (a * b).sqrt());
+        let mut current_cost = cost(centre, radius);
+        let mut lambda = 1e-3;
+        for _ in 0..100 {
+            let (jtj, jtr) = circle_normal_equations(centre, radius, points, weights);
+            let mut improved = false;
+            for _ in 0..12 {
+                let (mut a, mut step) = (jtj, jtr);
+                for (i, row) in a.iter_mut().enumerate() {
+                    row[i] += lambda * jtj[i][i].max(1e-30);
+                }
+                if solve_in_place(&mut a, &mut step).is_none() {
+                    break;
+                }
+                let (c, r) = (centre - DVec2::new(step[0], step[1]), radius - step[2]);
+                let cost = if r > 0.0 { cost(c, r) } else { f64::INFINITY };
+                if cost <= current_cost {
+                    let converged = current_cost - cost <= 1e-14 * current_cost.max(1e-300);
+                    (centre, radius, current_cost) = (c, r, cost);
+                    lambda = (lambda * 0.3).max(1e-12);
+                    improved = !converged;
+                    break;
+                }
+                lambda *= 10.0;
+            }
+            if !improved {
+                break;
+            }
+        }
+        (centre.is_finite() && radius.is_finite() && radius > 0.0).then(|| Ellipse::circle(centre, radius))
+    }
+}
+
+/// JᵀWJ and JᵀWr of the distances |p − c| − r with respect to the centre and the radius.
+fn circle_normal_equations(centre: DVec2, radius: f64, points: &[DVec2], weights: &[f64]) -> ([[f64; 3]; 3], [f64; 3]) {
+    let mut jtj = [[0.0; 3]; 3];
+    let mut jtr = [0.0; 3];
+    for (p, w) in points.iter().zip(weights) {
+        let d = *p - centre;
+        let length = d.length();
+        if !(length > 0.0) {
+            continue;
+        }
+        let j = [-d.x / length, -d.y / length, -1.0];
+        for i in 0..3 {
+            jtr[i] += w * j[i] * (length - radius);
+            for k in 0..3 {
+                jtj[i][k] += w * j[i] * j[k];
+            }
+        }
+    }
+    (jtj, jtr)
+}
+
 /// JᵀWJ and JᵀWr of the signed distances with respect to the five parameters (central differences).
 fn normal_equations(e: &Ellipse, points: &[DVec2], weights: &[f64]) -> ([[f64; 5]; 5], [f64; 5]) {
     let p0 = e.params();
@@ -294,5 +363,16 @@ mod tests {
         let start = Ellipse::from_axes(DVec2::new(11.0, 9.0), 6.0, 4.5, 0.3);
         let fit = start.fitted_to(&circle.sample(40), &[1.0; 40]).unwrap();
         assert!(fit.distance_to(&circle) < 1e-8);
+    }
+
+    #[test]
+    fn the_circle_fit_recovers_a_circle_from_an_arc_of_it() {
+        let circle = Ellipse::circle(DVec2::new(40.0, -12.0), 25.0);
+        // A third of the rim, from a start 2 px and 3 px off.
+        let points: Vec<DVec2> = circle.sample(90).into_iter().take(30).collect();
+        let start = Ellipse::from_axes(DVec2::new(42.0, -10.0), 29.0, 27.0, 0.2);
+        let fit = start.circle_fitted_to(&points, &[1.0; 30]).unwrap();
+        assert!(fit.distance_to(&circle) < 1e-8, "{:?}", fit.report());
+        assert!(start.circle_fitted_to(&points[..2], &[1.0; 2]).is_none(), "two points make no circle");
     }
 }

@@ -1,5 +1,6 @@
 //! `detect`'s cheap fit of a located rim: one subpixel edge pass ([`super::profile`], no blur search) at the
-//! rim [`super::coarse`] located, a robust ellipse fit to those edges, and the circle of `docs/PHYSICS.md`
+//! rim [`super::coarse`] located, a robust ellipse fit to those edges (for a rim cut by the photo's border a
+//! circle, or with the camera known the sphere's cone: [`CONSTRAINED_BELOW`]), and the circle of `docs/PHYSICS.md`
 //! section 4 (from the silhouette cone when the camera is known). The whole [`super::refine`] estimates the
 //! blur across the edge and repeats the pass until the ellipse settles, ~6 ms CPU per px of radius; a rain
 //! frame holds dozens of drops, so `detect` fits each with this pass and refines only its best few fully.
@@ -12,8 +13,8 @@ use super::cone::{silhouette_ellipse, ConeFit};
 use super::ellipse::Ellipse;
 use super::profile::{Band, SectorEdge};
 use super::refine::{
-    self, circle_difference, edge_weights, report_circle, robust_cone_fit, sector_of, Fit, RefineConfig, Refined,
-    MIN_COVERAGE,
+    self, circle_difference, edge_weights, report_circle, robust_cone_fit, sector_of, trimmed, Fit, RefineConfig,
+    Refined, MIN_COVERAGE,
 };
 use crate::camera::Intrinsics;
 use crate::drop::DropCircle;
@@ -24,9 +25,14 @@ use std::collections::BTreeSet;
 /// Sectors measured at most (every k-th of the rim's ~4 px sectors): their circle's noise is a few
 /// hundredths of a pixel (as for `refine::check`).
 pub const MAX_SECTORS: usize = 64;
-/// A rim is fitted only when at least this share of its measured sectors is in the photo ([`in_view`]): a
-/// drop with most of its rim in view.
-pub const MIN_IN_VIEW: f64 = 0.5;
+/// A rim is fitted only when at least this share of its measured sectors is in the photo ([`in_view`]), so
+/// that a sliver at the border is refused. Measured with the constrained fits ([`Model`]; `cargo run
+/// --release --example detect_sample_cuts`): 0.5 found the bundled sample down to 51 % of its rim in view,
+/// 0.4 down to 47 % (left cuts, 0.23 / 0.35 px off at 49 / 47 %) and 48 % (top cuts, 0.32 / 0.62 px at 50 /
+/// 48 %), a rendered 40 px drop at the border of a 60° lens down to 43 % (0.23 / 0.43 px with the camera);
+/// 0.35 found no more. The rain frames of `examples/detect_errors` (with and without their camera) gave
+/// the same detections to the bit with 0.5, 0.4 and 0.35, and the cut frames no new false circle.
+pub const MIN_IN_VIEW: f64 = 0.4;
 /// Sectors of a small rim at least (refine's 4 px of arc leave a 7 px drop 11 sectors, too few for 8 edges).
 const MIN_SECTORS: usize = 24;
 /// How far from the located rim the edge is searched, px: the coarse rim is within about a pixel.
@@ -84,7 +90,9 @@ pub fn fit_blurred(image: &LinearImage, rim: &Ellipse, config: &RefineConfig) ->
     fit_at(image, rim, config, BLURRED_SIGMA_PX)
 }
 
-/// [`fit`] with the edge model blurred by `sigma` px.
+/// [`fit`] with the edge model blurred by `sigma` px: the model [`Model::for_view`] chooses, and when a
+/// constrained model does not fit (a cut drop far off a wide lens's axis, whose silhouette is no circle) the
+/// free ellipse.
 fn fit_at(image: &LinearImage, rim: &Ellipse, config: &RefineConfig, sigma: f64) -> Option<Refined> {
     let sectors = sector_count(rim);
     let stride = sectors.div_ceil(MAX_SECTORS);
@@ -92,14 +100,27 @@ fn fit_at(image: &LinearImage, rim: &Ellipse, config: &RefineConfig, sigma: f64)
     if (view as f64) < MIN_IN_VIEW * sectors.div_ceil(stride) as f64 {
         return None;
     }
-    let first = robust_fit(rim, &edges(image, rim, (sectors, stride), (sigma, SEARCH_PX), config.ior))?;
+    let model = Model::for_view(view, sectors.div_ceil(stride), config.camera.as_ref());
+    let fit = |model| fit_model(image, rim, config, (sigma, model), (sectors, stride, view));
+    fit(model).or_else(|| if matches!(model, Model::Ellipse) { None } else { fit(Model::Ellipse) })
+}
+
+/// [`fit_at`]'s two passes with `model`, on every `stride`-th of `sectors`, `view` of them in the photo.
+fn fit_model(
+    image: &LinearImage,
+    rim: &Ellipse,
+    config: &RefineConfig,
+    (sigma, model): (f64, Model),
+    (sectors, stride, view): (usize, usize, usize),
+) -> Option<Refined> {
+    let first = robust_fit(model, rim, &edges(image, rim, (sectors, stride), (sigma, SEARCH_PX), config.ior))?;
     // Not a drop's rim: the second pass adds no sectors to speak of (on the benchmark's frame it rescued
     // none, and the failed fits were a third of the fitting time).
     if coverage(&first.1, sectors, view) < MIN_COVERAGE {
         return None;
     }
     let (ellipse, used, rejected) =
-        robust_fit(&first.0, &edges(image, &first.0, (sectors, stride), (sigma, SECOND_SEARCH_PX), config.ior))?;
+        robust_fit(model, &first.0, &edges(image, &first.0, (sectors, stride), (sigma, SECOND_SEARCH_PX), config.ior))?;
     let coverage = coverage(&used, sectors, view);
     let (a, b, _) = ellipse.axes();
     let (_, rim_b, _) = rim.axes();
@@ -179,20 +200,76 @@ fn sector_count(ellipse: &Ellipse) -> usize {
     refine::sector_count(ellipse).max(MIN_SECTORS)
 }
 
-/// `refine`'s robust ellipse (edges beyond 3.5 robust standard deviations left out, iterated), then without
-/// the edges more than [`INSIDE_PX`] inside it ([`outermost`]); `None` with fewer than 8 edges.
-fn robust_fit(start: &Ellipse, edges: &[SectorEdge]) -> Option<Fit> {
-    let (ellipse, keep) = refine::robust_ellipse(start, edges)?;
+/// `model`'s robust fit (edges beyond 3.5 robust standard deviations left out, iterated, as `refine`'s),
+/// then without the edges more than [`INSIDE_PX`] inside it ([`outermost`]); `None` with fewer than 8 edges.
+fn robust_fit(model: Model, start: &Ellipse, edges: &[SectorEdge]) -> Option<Fit> {
+    let (ellipse, keep) = trimmed(*start, edges, |e, points, w| model.fit(e, points, w).map(|f| (f, f)))?;
     let points: Vec<DVec2> = edges.iter().map(|e| e.point).collect();
-    let (ellipse, keep) = outermost(ellipse, &points, &edge_weights(edges), keep);
+    let (ellipse, keep) = outermost(model, ellipse, &points, &edge_weights(edges), keep);
     Some(refine::split_fit(ellipse, edges, &keep))
+}
+
+/// A rim with less than this share of its measured sectors in the photo ([`in_view`]) is fitted with the
+/// outline a sphere's silhouette is constrained to ([`Model`]), not a free ellipse, whose five parameters
+/// slide along the arc in view. Measured (`cargo run --release --example detect_sample_cuts`, circle error
+/// px, free ellipse → circle, no camera; the share of the rim in view): the bundled sample (r 160 px, near
+/// the axis of a 3200 px lens) cut by the top border, 81 / 75 / 70 / 65 / 56 / 52 % in view 0.29 → 0.24,
+/// 0.32 → 0.21, 3.55 → 0.22, 4.22 → 0.22, 8.24 → 0.27, 8.21 → 0.23; by the left border, 82–61 % 0.22–0.40 →
+/// 0.27–0.33, 57–51 % 1.4–2.6 → 0.26. A 40 px drop at the border of a 20° lens (7.5–10° off its axis, its
+/// silhouette 1–1.5 % longer radially), 70 / 59 % in view: 0.13 / 0.36 → 0.16 / 0.48 (left), 0.14 / 0.50 →
+/// 0.33 / 0.41 (top); with the camera, ellipse → cone, 0.10–0.15 either way. The sample with its camera
+/// (`--focal-px 3200`), 70 / 56 / 52 %: 0.82 / 1.56 / 1.54 → 0.33. At 75 % (the sample's top 320 rows: 0.74
+/// of the measured sectors) the free ellipse held, at 70 % it slid; from 0.8 it held on every drop measured.
+const CONSTRAINED_BELOW: f64 = 0.8;
+
+/// What the pass fits to a rim's edges.
+#[derive(Clone, Copy, Debug)]
+enum Model<'a> {
+    /// A free ellipse (five parameters): a rim wholly in view, which holds them all.
+    Ellipse,
+    /// A circle (three): a rim cut by the border without a camera, where a free ellipse slides along the half
+    /// rim in view.
+    Circle,
+    /// The silhouette cone of a sphere through the camera (three): a cut rim with the camera known.
+    Cone(&'a Intrinsics),
+}
+
+impl<'a> Model<'a> {
+    /// The model for a rim with `view` of its `measured` sectors in the photo: [`Model::Ellipse`] from
+    /// [`CONSTRAINED_BELOW`] of them up, else the cone through `camera` or without one the circle.
+    fn for_view(view: usize, measured: usize, camera: Option<&'a Intrinsics>) -> Self {
+        if view as f64 >= CONSTRAINED_BELOW * measured as f64 {
+            Model::Ellipse
+        } else {
+            camera.map_or(Model::Circle, Model::Cone)
+        }
+    }
+
+    /// The outline of this model through `points` (weights `weights`), from `start`.
+    fn fit(self, start: &Ellipse, points: &[DVec2], weights: &[f64]) -> Option<Ellipse> {
+        match self {
+            Model::Ellipse => start.fitted_to(points, weights),
+            Model::Circle => start.circle_fitted_to(points, weights),
+            Model::Cone(camera) => {
+                let (centre, radius) = start.mean_circle();
+                let cone = ConeFit::fit(points, weights, camera, &DropCircle::new(centre, radius).ok()?)?;
+                silhouette_ellipse(&cone.frame, camera)
+            }
+        }
+    }
 }
 
 /// The fit to the edges of `keep` that lie no more than [`INSIDE_PX`] inside it (iterated): the silhouette is
 /// the outermost edge of the drop, and the edge model's failures lie inside it, on the bright ring of
 /// refracted light 1–2 px in where the rim is faint (`refine`'s `sector_offsets`: sectors 0.4–1.4 px inside at
 /// the exact circle), never outside. Unchanged when that leaves fewer than 8 edges.
-fn outermost(mut ellipse: Ellipse, points: &[DVec2], weights: &[f64], mut keep: Vec<bool>) -> (Ellipse, Vec<bool>) {
+fn outermost(
+    model: Model,
+    mut ellipse: Ellipse,
+    points: &[DVec2],
+    weights: &[f64],
+    mut keep: Vec<bool>,
+) -> (Ellipse, Vec<bool>) {
     for _ in 0..6 {
         let next: Vec<bool> =
             points.iter().zip(&keep).map(|(p, k)| *k && ellipse.signed_distance(*p) >= -INSIDE_PX).collect();
@@ -200,7 +277,7 @@ fn outermost(mut ellipse: Ellipse, points: &[DVec2], weights: &[f64], mut keep: 
             break;
         }
         let w: Vec<f64> = weights.iter().zip(&next).map(|(w, k)| if *k { *w } else { 0.0 }).collect();
-        let Some(fitted) = ellipse.fitted_to(points, &w) else { break };
+        let Some(fitted) = model.fit(&ellipse, points, &w) else { break };
         (ellipse, keep) = (fitted, next);
     }
     (ellipse, keep)

@@ -649,7 +649,7 @@ pub(super) fn split_fit(ellipse: Ellipse, edges: &[SectorEdge], keep: &[bool]) -
 /// for the left out) gives the model and its silhouette ellipse; edges farther from it than 3.5 robust
 /// standard deviations are left out, until the set stands; the model and which edges it kept. `None` with
 /// fewer than 8 edges kept.
-fn trimmed<T>(
+pub(super) fn trimmed<T>(
     start: T,
     edges: &[SectorEdge],
     fit: impl Fn(&T, &[DVec2], &[f64]) -> Option<(T, Ellipse)>,
