@@ -315,13 +315,15 @@ fn edge_drop_photo(radius_px: f64, shot: Shot, inside_px: f64) -> SyntheticPhoto
 }
 
 /// Measurement: refine on drops whose rim runs out of the photo's left edge (`cargo test --release --test
-/// suite refine::rim_partly_outside -- --ignored --nocapture`; `YAW`): the worst of four starts 5 % off, per
-/// share of the rim outside, sharp and noisy.
+/// suite refine::rim_partly_outside -- --ignored --nocapture`; `YAW`, `RADIUS=40` one radius, `CAMERA=0`
+/// without the camera): the worst of four starts 5 % off, per share of the rim outside, sharp and noisy.
 #[test]
 #[ignore]
 fn rim_partly_outside() {
     use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
-    for radius in [20.0, 40.0, 100.0] {
+    let radius_filter = std::env::var("RADIUS").ok().and_then(|r| r.parse::<f64>().ok());
+    let with_camera = std::env::var("CAMERA").map_or(true, |v| v != "0");
+    for radius in [20.0, 40.0, 100.0].into_iter().filter(|r| radius_filter.is_none_or(|f| f == *r)) {
         for inside in [1.0, 0.6, 0.3, 0.0, -0.2] {
             let in_photo = f64::acos(-inside) / std::f64::consts::PI;
             let sharp = edge_drop_photo(radius, Shot { samples_per_axis: 8, blur_px: 0.0 }, inside * radius);
@@ -332,7 +334,7 @@ fn rim_partly_outside() {
                 let exact = p.circles[0];
                 four_starts(&exact, 0.05)
                     .iter()
-                    .map(|rough| match refine(&p.image, rough, &config(p, true)) {
+                    .map(|rough| match refine(&p.image, rough, &config(p, with_camera)) {
                         Ok(r) => circle_error(&r.circle, &exact),
                         Err(_) => f64::INFINITY,
                     })
@@ -365,6 +367,21 @@ fn a_drop_with_less_than_half_its_rim_in_the_photo_is_refined_and_no_drop_at_the
     let bottom = DropCircle::new(DVec2::new(-0.156 * 12.0, photo.image.height as f64 - 6.0), 12.0).unwrap();
     let e = refine(&photo.image, &bottom, &config(&photo, true)).unwrap_err().to_string();
     assert!(e.contains("no drop edge"), "{e}");
+}
+
+/// Without a camera, a 40 px drop with half its rim in the photo (its centre on the left edge) is refined to
+/// its circle from two starts: within 0.3 px (measured 0.154 and 0.067 px), from the circle fitted to the
+/// outermost edges about the refined ellipse (`refine`'s `cut_rim_circle`). Before, the free ellipse's five
+/// parameters slid along the half rim and its mean circle was 3.098 px off from the first start.
+#[test]
+fn without_a_camera_a_drop_with_half_its_rim_in_the_photo_is_refined_to_its_circle() {
+    let photo = edge_drop_photo(40.0, Shot { samples_per_axis: 4, blur_px: 0.0 }, 0.0);
+    let exact = photo.circles[0];
+    for rough in &four_starts(&exact, 0.05)[..2] {
+        let r = refine(&photo.image, rough, &config(&photo, false)).unwrap();
+        let e = circle_error(&r.circle, &exact);
+        assert!(e < 0.3, "from {rough:?}: {:?}, {e:.3} px off", r.circle);
+    }
 }
 
 #[test]

@@ -224,7 +224,7 @@ const CONSTRAINED_BELOW: f64 = 0.8;
 
 /// What the pass fits to a rim's edges.
 #[derive(Clone, Copy, Debug)]
-enum Model<'a> {
+pub(super) enum Model<'a> {
     /// A free ellipse (five parameters): a rim wholly in view, which holds them all.
     Ellipse,
     /// A circle (three): a rim cut by the border without a camera, where a free ellipse slides along the half
@@ -246,7 +246,7 @@ impl<'a> Model<'a> {
     }
 
     /// The outline of this model through `points` (weights `weights`), from `start`.
-    fn fit(self, start: &Ellipse, points: &[DVec2], weights: &[f64]) -> Option<Ellipse> {
+    pub(super) fn fit(self, start: &Ellipse, points: &[DVec2], weights: &[f64]) -> Option<Ellipse> {
         match self {
             Model::Ellipse => start.fitted_to(points, weights),
             Model::Circle => start.circle_fitted_to(points, weights),
@@ -263,7 +263,7 @@ impl<'a> Model<'a> {
 /// the outermost edge of the drop, and the edge model's failures lie inside it, on the bright ring of
 /// refracted light 1–2 px in where the rim is faint (`refine`'s `sector_offsets`: sectors 0.4–1.4 px inside at
 /// the exact circle), never outside. Unchanged when that leaves fewer than 8 edges.
-fn outermost(
+pub(super) fn outermost(
     model: Model,
     mut ellipse: Ellipse,
     points: &[DVec2],

@@ -176,6 +176,10 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
     if let Some((c, fit)) = sphere {
         (circle, cone) = (c, Some(fit));
     }
+    // Without a camera, a rim cut by the border: the circle, not the free ellipse's mean circle.
+    if camera.is_none() && rim_share_in_photo(&ellipse, (image.width, image.height)) < CUT_RIM_SHARE {
+        circle = cut_rim_circle(image, &ellipse, setting).unwrap_or(circle);
+    }
     // The outline the circle comes from: the cone's ellipse when there is one (three parameters stay put
     // where the free ellipse's five slide along a rim half outside the photo: on a 20 px drop with 45 % of
     // its rim in the photo the ellipse ends 1–7 px off from five starts of nine, the circle 0.13–0.38 px
@@ -204,6 +208,36 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
         blur_sigma_px: blur,
         cone_ellipse_difference_px: difference,
     })
+}
+
+/// Below this share of its rim in the photo, a rim refined without a camera takes its circle from
+/// [`cut_rim_circle`]. Measured (`CAMERA=0 cargo test --release --test suite refine::rim_partly_outside --
+/// --ignored --nocapture`, worst of four starts, px, sharp / noise + JPEG, the free ellipse's mean circle →
+/// this): 40 px with 70 / 60 / 50 / 44 % of its rim in the photo 0.309 / 0.990 / 3.100 / refused → 0.067 /
+/// 0.095 / 0.244 / refused, noisy 0.308 / 2.119 / 5.416 / 6.674 → 0.204 / 0.749 / 0.610 / 1.446. With the
+/// camera the same pass about the sphere's cone helped under noise (40 px, 60 / 50 %: 1.048 / 1.419 → 0.951
+/// / 0.856) but cost the sharp drop at 60 % (0.096 → 0.276): not used.
+const CUT_RIM_SHARE: f64 = 0.8;
+
+/// The circle of a rim cut by the photo's border, without a camera: one edge pass (±1 px, wider by the blur
+/// as the sphere's) about the refined `ellipse`, a circle fitted to its edges (three parameters, where the
+/// free ellipse's five slide along the arc in view) keeping only the outermost
+/// ([`super::one_pass::outermost`]: the edges that settle on the bright ring inside a faint rim do not
+/// average out over half a rim). `None` when too few edges are found.
+fn cut_rim_circle(
+    image: &LinearImage,
+    ellipse: &Ellipse,
+    (blur, sectors, ior): (f64, usize, f64),
+) -> Option<DropCircle> {
+    use super::one_pass::{outermost, Model};
+    let search = 1.0 + SPHERE_SEARCH_PER_BLUR * blur;
+    let found = edges(image, ellipse, (blur, search), sectors.max(MIN_SPHERE_SECTORS), (ior, None));
+    let fit = |e: &Ellipse, p: &[DVec2], w: &[f64]| Model::Circle.fit(e, p, w).map(|f| (f, f));
+    let (fitted, keep) = trimmed(*ellipse, &found, fit)?;
+    let points: Vec<DVec2> = found.iter().map(|e| e.point).collect();
+    let (fitted, _) = outermost(Model::Circle, fitted, &points, &edge_weights(&found), keep);
+    let (centre, radius) = fitted.mean_circle();
+    DropCircle::new(centre, radius).ok()
 }
 
 /// The silhouette ellipse of `cone` through `camera`; `None` without either.
