@@ -990,3 +990,84 @@ fn clipped() {
     let e = worst_error(&photo, 0.05, true);
     println!("r {radius} gain {gain} clip {clip}: {white} values at white, worst {e:.3}");
 }
+
+/// The bundled sample area-averaged to 160 × 120 (each 4 × 4 block of its 8-bit sRGB values averaged and
+/// rounded, as cv2's INTER_AREA does at an integer ratio), its camera (focal 800 px) and its exact circle
+/// (examples/data/drop.json's, at a quarter: pixel centres at integers).
+fn quarter_sample() -> (drop_undistort::LinearImage, Intrinsics, DropCircle) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/drop.png");
+    let full = image::open(&path).unwrap().to_rgba8();
+    let small = image::RgbaImage::from_fn(full.width() / 4, full.height() / 4, |x, y| {
+        let mut sum = [0u32; 4];
+        for dy in 0..4 {
+            for dx in 0..4 {
+                let p = full.get_pixel(4 * x + dx, 4 * y + dy);
+                for c in 0..4 {
+                    sum[c] += u32::from(p[c]);
+                }
+            }
+        }
+        image::Rgba(sum.map(|s| ((s + 8) / 16) as u8))
+    });
+    let mut png = Vec::new();
+    small.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+    let photo = drop_undistort::io::decode_image_bytes(&png, &path).unwrap().image;
+    let camera = Intrinsics::from_focal_px(800.0, photo.width, photo.height, None).unwrap();
+    let quarter = |v: f64| (v + 0.5) / 4.0 - 0.5;
+    let exact = DropCircle::new(
+        DVec2::new(quarter(383.580_200_476_140_5), quarter(207.459_899_761_930_02)),
+        160.220_411_503_914_7 / 4.0,
+    )
+    .unwrap();
+    (photo, camera, exact)
+}
+
+/// Diagnosis of the drops whose coarse rim lay on a ring inside the rim (session 12): the bundled sample at
+/// 160 × 120 ([`quarter_sample`]) and, with `SUNNY=sunny.png` (rendered by `drop-undistort render
+/// examples/scenes/sunny.toml -o sunny.png --exposure 0.3 --truth sunny.json`, the truth beside it), that scene's
+/// centre drop; each from its exact circle and from the eight starts 5 % off (`cargo test --release --test
+/// suite refine::ring_rims -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn ring_rims() {
+    let mut drops = vec![("sample 160 × 120", quarter_sample())];
+    if let Ok(png) = std::env::var("SUNNY") {
+        let photo = decode_image(Path::new(&png)).unwrap().image;
+        let truth: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(Path::new(&png).with_extension("json")).unwrap()).unwrap();
+        let focal = truth["camera"]["intrinsics"]["fx"].as_f64().unwrap();
+        let camera = Intrinsics::from_focal_px(focal, photo.width, photo.height, None).unwrap();
+        let c: Vec<f64> = truth["drops"][0]["circle"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        drops.push((
+            "sunny.toml's centre drop",
+            (photo, camera, DropCircle::new(DVec2::new(c[0], c[1]), c[2]).unwrap()),
+        ));
+    }
+    for (name, (photo, camera, exact)) in drops {
+        let config = RefineConfig { camera: Some(camera), ..RefineConfig::default() };
+        let mut starts = vec![exact];
+        starts.extend(rough_circles(&exact, 0.05));
+        let errors: Vec<String> = starts
+            .iter()
+            .map(|rough| {
+                refine(&photo, rough, &config)
+                    .map_or("failed".into(), |r| format!("{:.3}", circle_error(&r.circle, &exact)))
+            })
+            .collect();
+        println!("{name}: from the exact circle {}, from eight starts 5 % off {}", errors[0], errors[1..].join(" "));
+    }
+}
+
+/// The bundled sample at 160 × 120 ([`quarter_sample`], a 40 px drop) from a start 5 % too large: its
+/// coarse rim and free ellipse lie on a ring of reflected sky 2.3–2.7 px inside the rim over 15–120°, out
+/// of the sphere's narrowing searches' reach; the sphere's passes now start from the cone through each
+/// sector's outermost significant edge within 4 px outside (`outermost_cone` in `src/detect/refine.rs`).
+/// Measured 0.898 px before, 0.571 after (from every start; the edge model's own bias on this photo: one pass
+/// about the exact silhouette puts its sectors' edges 0.1–0.65 px inside).
+#[test]
+fn the_sample_at_160_by_120_is_refined_past_the_ring_inside_its_rim() {
+    let (photo, camera, exact) = quarter_sample();
+    let config = RefineConfig { camera: Some(camera), ..RefineConfig::default() };
+    let r = refine(&photo, &rough_circles(&exact, 0.05)[0], &config).unwrap();
+    assert!(circle_error(&r.circle, &exact) < 0.65, "{:?}: {:.3} px off", r.circle, circle_error(&r.circle, &exact));
+}

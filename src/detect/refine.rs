@@ -487,9 +487,81 @@ fn sphere_circle(
     let start = DropCircle::new(c, r).ok()?;
     let cone = ConeFit::fit(&points, &edge_weights(used), camera, &start)
         .or_else(|| ConeFit::fit(&points, &edge_weights(used), camera, rough))?;
+    let cone = outermost_cone(image, cone, camera, (blur, sectors, ior));
     let searches = SPHERE_SEARCHES.map(|s| s + SPHERE_SEARCH_PER_BLUR * blur);
     let cone = cone_passes(image, cone, camera, (blur, sectors, ior), &searches)?;
     Some((cone.circle(camera)?, cone))
+}
+
+/// How far outside the cone's ellipse [`outermost_cone`] looks, px: bands about the ellipse grown by these,
+/// each searched ±[`OUTERMOST_SEARCH`] px (so from 0.5 to 4 px outside).
+const OUTERMOST_GROWS: [f64; 2] = [1.5, 3.0];
+/// The search of each of [`outermost_cone`]'s bands, px.
+const OUTERMOST_SEARCH: f64 = 1.0;
+/// [`outermost_cone`] applies to drops whose cone's ellipse has a semi-minor axis of at least this, px: on
+/// the 12 px drop of the error table bands 3 px outside reach the background's own edges (sharp, yaw 0.5,
+/// 0.128 → 0.194 px), and the rings it is for lie 2–3 px inside.
+const OUTERMOST_MIN_RADIUS: f64 = 20.0;
+/// An edge outside counts only when its significance is at least this share of the median sector's edge
+/// at the cone's ellipse ...
+const OUTERMOST_MEDIAN_SHARE: f64 = 0.25;
+/// ... and at least this share of its own sector's edge there: a rim beyond a ring is about as strong as
+/// the ring (7000–11000 noise variances against 9000 on the bundled sample at 160 × 120), a background
+/// edge next to a sound rim need not be. Without this rule the noisy 30 px drop at yaw 2.0 took the city's
+/// edges 1–3 px outside over a third of its rim (0.286 → 1.364 px).
+const OUTERMOST_SECTOR_SHARE: f64 = 0.5;
+/// The outermost edges' cone is kept only when its ellipse lies at least this far from the cone's, px: a
+/// ring skipped, not a sound rim's edges reshuffled.
+const OUTERMOST_MIN_MOVE: f64 = 1.0;
+
+/// The cone through the outermost significant edge of each sector within 4 px outside `cone`'s ellipse
+/// (bands about it grown by [`OUTERMOST_GROWS`]), before the sphere's narrowing passes: the silhouette is
+/// the outermost closed edge, and where the free ellipse followed a ring 2–3 px inside a faint rim over an
+/// arc, the narrowing searches cannot reach the rim there. Kept when it moves the ellipse by
+/// [`OUTERMOST_MIN_MOVE`] or more, else `cone` as it was. Measured (session 15, the refined circle's error
+/// from the exact circle and eight starts 5 % off, worst, px): the bundled sample at 160 × 120 0.898 →
+/// 0.571, `sunny.toml`'s centre drop 1.319 → 0.449.
+fn outermost_cone(
+    image: &LinearImage,
+    cone: ConeFit,
+    camera: &Intrinsics,
+    (blur, sectors, ior): (f64, usize, f64),
+) -> ConeFit {
+    let Some(shape) = silhouette_ellipse(&cone.frame, camera) else { return cone };
+    let (a, b, angle) = shape.axes();
+    if b < OUTERMOST_MIN_RADIUS {
+        return cone;
+    }
+    let n = sectors.max(MIN_SPHERE_SECTORS);
+    let at_shape = edges(image, &shape, (blur, OUTERMOST_SEARCH), n, (ior, Some(camera)));
+    let floor = OUTERMOST_MEDIAN_SHARE * median(at_shape.iter().map(|e| e.significance)).unwrap_or(0.0);
+    let mut best: Vec<Option<SectorEdge>> = vec![None; n];
+    for e in at_shape {
+        best[sector_of(e.theta, n)] = Some(e);
+    }
+    for grow in OUTERMOST_GROWS {
+        let grown = Ellipse::from_axes(shape.center, a + grow, b + grow, angle);
+        for e in edges(image, &grown, (blur, OUTERMOST_SEARCH), n, (ior, Some(camera))) {
+            let slot = &mut best[sector_of(e.theta, n)];
+            let outer = slot.is_none_or(|o| {
+                e.significance >= OUTERMOST_SECTOR_SHARE * o.significance
+                    && shape.signed_distance(e.point) > shape.signed_distance(o.point)
+            });
+            if e.significance >= floor && outer {
+                *slot = Some(e);
+            }
+        }
+    }
+    let chosen: Vec<SectorEdge> = best.into_iter().flatten().collect();
+    match robust_cone_fit(&cone, &chosen, camera) {
+        Some(next)
+            if silhouette_ellipse(&next.frame, camera)
+                .is_some_and(|e| e.distance_to(&shape).max(shape.distance_to(&e)) >= OUTERMOST_MIN_MOVE) =>
+        {
+            next
+        }
+        _ => cone,
+    }
 }
 
 /// The sphere's edge passes from `cone` with the searches `searches` in turn (on at least
