@@ -99,6 +99,38 @@ fn a_shaped_drops_place_circle_places_it_where_it_was_rendered() {
     assert!(mean / distance < 0.9, "the mean circle placed it at {mean} radii, rendered at {distance}");
 }
 
+/// A shaped drop's `place_circle` at any size, as its mean circle: a raindrop under `--radius`'s 2-px minimum
+/// (every rain drop in view at 320 × 180 was null) gets the same outline, scaled with the focal length, as
+/// through a lens 4× longer.
+#[test]
+fn a_shaped_drop_under_two_pixels_has_its_place_circle_scaled_with_the_focal_length() {
+    let dir = TempDir::new().unwrap();
+    let place = |focal: f64| -> ([f64; 3], [f64; 2]) {
+        let scene = format!(
+            "[camera]\nwidth = 64\nheight = 64\nfocal_px = {focal:.1}\n\n[environment]\nmap = \"MAP\"\n\n\
+             [[drop]]\ncenter_mm = [3.0, -2.0, 100.0]\nradius_mm = 1.5\nshape = \"raindrop\"\naxis = [0.0, -1.0, 0.0]\n\n\
+             [render]\nsamples = 1\n"
+        );
+        write_scene(dir.path(), &scene);
+        let out = bin(dir.path()).args(["render", "s.toml", "-o", "r.exr", "--truth", "t.json"]).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let truth: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.path().join("t.json")).unwrap()).unwrap();
+        let c = &truth["drops"][0]["place_circle"];
+        assert!(c.is_array(), "no place circle at focal {focal}: {}", truth["drops"][0]);
+        let c: Vec<f64> = c.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let k = &truth["camera"]["intrinsics"];
+        ([c[0], c[1], c[2]], [k["cx"].as_f64().unwrap(), k["cy"].as_f64().unwrap()])
+    };
+    let ((small, pp), (large, _)) = (place(100.0), place(400.0));
+    assert!(small[2] < 2.0 && large[2] > 4.0, "radii {} and {} px", small[2], large[2]);
+    for i in 0..2 {
+        let (s, l) = (small[i] - pp[i], large[i] - pp[i]);
+        assert!((4.0 * s - l).abs() < 1e-4 * l.abs(), "middle {i}: {s} px at f = 100, {l} at f = 400");
+    }
+    assert!((4.0 * small[2] / large[2] - 1.0).abs() < 1e-4, "half-widths {} and {} px", small[2], large[2]);
+}
+
 #[test]
 fn a_bad_scene_names_the_file_line_and_key_and_writes_nothing() {
     let dir = TempDir::new().unwrap();

@@ -224,7 +224,8 @@ pub struct TruthDrop {
     pub circle: Option<[f64; 3]>,
     /// What `--center/--radius` take for this drop, [x, y, r] in photo pixels: a sphere's `circle`; a shaped
     /// drop's the middle of its predicted outline along the axis and the outline's largest half-width across
-    /// it, which `shape::place` inverts (null when not seen).
+    /// it, which `shape::place` inverts (null when not seen). Like `circle`, at any size: a radius under
+    /// `--radius`'s 2-px minimum is reported as it is.
     pub place_circle: Option<[f64; 3]>,
     /// Centre at mid-exposure, camera frame, mm.
     pub center_mm: [f64; 3],
@@ -378,11 +379,13 @@ fn truth_drop<'a>(scene: &'a Scene, config: &'a RenderConfig) -> impl Fn(&SceneD
                 .and_then(|f| f.silhouette_circle(&scene.camera))
                 .map(|c| [c.center.x, c.center.y, c.radius_px]),
         };
-        // What --center/--radius take: a sphere's circle; a shaped drop's outline middle and half-width.
+        // What --center/--radius take: a sphere's circle; a shaped drop's outline middle and half-width, at
+        // any size, as a sphere's (not through `DropCircle`, which refuses radii under 2 px: every rain drop
+        // in view at 320 × 180 was null).
         let place_circle = match &shaped {
             Some(shaped) => predicted_extents(shaped, &scene.camera)
-                .and_then(|e| e.circle())
-                .map(|c| [c.center.x, c.center.y, c.radius_px]),
+                .map(|e| [e.middle.x, e.middle.y, e.half_across])
+                .filter(|c| c.iter().all(|v| v.is_finite()) && c[2] > 0.0),
             None => circle,
         };
         TruthDrop {

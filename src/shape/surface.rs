@@ -76,6 +76,23 @@ impl ShapedDrop {
     /// inside the bounding sphere.
     #[must_use]
     pub fn intersect(&self, ray: &Ray) -> Option<EntryHit> {
+        let (closest, along, bracket) = self.entry_bracket(ray)?;
+        let tau = polish(&|tau| self.signed_field(closest + tau * ray.dir, ray.dir, 1.0), bracket);
+        let surface = self.surface_at(closest + tau * ray.dir);
+        Some(EntryHit { t: (tau - along) * self.radius, surface })
+    }
+
+    /// Whether `ray` (from outside) meets the drop: exactly when [`Self::intersect`] finds a hit, without
+    /// polishing the entry point or its normal (what a silhouette's outline asks of every ray it tries).
+    #[must_use]
+    pub fn meets(&self, ray: &Ray) -> bool {
+        self.entry_bracket(ray).is_some()
+    }
+
+    /// The ray's closest approach to the star centre (units of a), the ray parameter there (units of a,
+    /// negative) and the bracket of the first crossing along it from there, if the ray enters the drop.
+    #[allow(clippy::type_complexity)]
+    fn entry_bracket(&self, ray: &Ray) -> Option<(DVec3, f64, ((f64, f64), (f64, f64)))> {
         let to_origin = (ray.origin - self.star_center()) / self.radius;
         let moment = crate::geometry::cross_accurate(ray.dir, to_origin);
         let bound = self.profile.bound;
@@ -98,9 +115,8 @@ impl ShapedDrop {
         } else {
             [(-half_chord, half_chord), (half_chord, half_chord)]
         };
-        let tau = first_crossing(|tau| self.signed_field(closest + tau * ray.dir, ray.dir, 1.0), spans, step, None)?;
-        let surface = self.surface_at(closest + tau * ray.dir);
-        Some(EntryHit { t: (tau - along) * self.radius, surface })
+        let g = |tau| self.signed_field(closest + tau * ray.dir, ray.dir, 1.0);
+        first_bracket(g, spans, step, None).map(|bracket| (closest, along, bracket))
     }
 
     /// The next point of the surface along `dir` from the surface point `from` (a ray inside the drop).
@@ -152,6 +168,17 @@ fn first_crossing(
     step: f64,
     start_slope: Option<f64>,
 ) -> Option<f64> {
+    first_bracket(&g, spans, step, start_slope).map(|bracket| polish(&g, bracket))
+}
+
+/// The bracket (τ₋, G(τ₋) < 0), (τ₊, G(τ₊) ≥ 0) that [`first_crossing`] polishes, if G crosses zero.
+#[allow(clippy::type_complexity)]
+fn first_bracket(
+    g: impl Fn(f64) -> (f64, f64),
+    spans: [(f64, f64); 2],
+    step: f64,
+    start_slope: Option<f64>,
+) -> Option<((f64, f64), (f64, f64))> {
     // On the surface G is zero up to rounding: count it as just below.
     let mut start = start_slope.map(|s| (-f64::MIN_POSITIVE, s));
     for (lo, hi) in spans {
@@ -166,7 +193,7 @@ fn first_crossing(
             let tb = if k == n { hi } else { lo + h * k as f64 };
             let b = (tb, g(tb));
             if let Some(bracket) = bracket_in(&g, a, b) {
-                return Some(polish(&g, bracket));
+                return Some(bracket);
             }
             a = b;
         }

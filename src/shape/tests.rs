@@ -385,3 +385,28 @@ fn the_geometry_only_refraction_path_is_the_traced_one_bit_for_bit() {
         }
     }
 }
+
+/// `ShapedDrop::meets` (what a silhouette's outline asks of each ray) answers exactly as `intersect` does,
+/// over rays across and just beyond a raindrop's and a pendant drop's outline, grazing ones included.
+#[test]
+fn meets_answers_as_intersect_does_across_the_outline() {
+    for (shape, axis) in [("raindrop:6", DVec3::NEG_Y), ("pendant:0.3:0.4", DVec3::new(0.3, -0.9, 0.2))] {
+        let profile = Arc::new(Shape::parse(shape, "shape").unwrap().profile(1.0).unwrap());
+        let drop = ShapedDrop { profile, center: DVec3::new(0.4, -0.2, 30.0), axis: axis.normalize(), radius: 1.0 };
+        let (mut hits, mut misses) = (0, 0);
+        for i in -60..=60 {
+            for j in -60..=60 {
+                let dir = DVec3::new(0.4 + f64::from(i) * 0.0233, -0.2 + f64::from(j) * 0.0231, 30.0).normalize();
+                let ray = Ray { origin: DVec3::ZERO, dir };
+                let hit = drop.intersect(&ray).is_some();
+                assert_eq!(drop.meets(&ray), hit, "{shape}: ray {i},{j}");
+                if hit {
+                    hits += 1;
+                } else {
+                    misses += 1;
+                }
+            }
+        }
+        assert!(hits > 1000 && misses > 1000, "{shape}: {hits} hits, {misses} misses");
+    }
+}
