@@ -190,19 +190,52 @@ pub(crate) fn volume_and_moment(polar: &Polar) -> (f64, f64) {
     }
     let (mut v, mut m) = (0.0, 0.0);
     for (a, b) in pieces {
-        for (theta, w) in crate::numeric::simpson_nodes(a, b, 4096) {
-            let (c, s) = (theta.cos(), theta.sin());
+        let mut add = |w: f64, c: f64, s: f64| {
             let r = polar.eval(c, s).0;
             v += w * r.powi(3) * s;
             m += w * r.powi(4) * c * s;
+        };
+        if (a, b) == (0.0, std::f64::consts::PI) {
+            whole_meridian_nodes().iter().for_each(|&(w, c, s)| add(w, c, s));
+        } else {
+            crate::numeric::simpson_nodes(a, b, 4096).for_each(|(theta, w)| add(w, theta.cos(), theta.sin()));
         }
     }
     (2.0 * std::f64::consts::PI / 3.0 * v, std::f64::consts::PI / 2.0 * m)
 }
 
+/// The Simpson nodes of [0, π] in 4096 intervals as (weight, cos θ, sin θ), computed once: the same values
+/// every profile without a needle integrated itself (the sines and cosines were a quarter of a 320 × 180
+/// rain render).
+fn whole_meridian_nodes() -> &'static [(f64, f64, f64)] {
+    static NODES: std::sync::OnceLock<Vec<(f64, f64, f64)>> = std::sync::OnceLock::new();
+    NODES.get_or_init(|| {
+        crate::numeric::simpson_nodes(0.0, std::f64::consts::PI, 4096)
+            .map(|(theta, w)| (w, theta.cos(), theta.sin()))
+            .collect()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The volume and moment from the nodes computed once are bit-identical to the Simpson sum with the
+    /// sines and cosines taken at each node, as every profile took them.
+    #[test]
+    fn volume_and_moment_from_the_shared_nodes_is_the_direct_sum() {
+        let polar = Polar::chebyshev(1.0, vec![-0.05, 0.03, -0.12, 0.02, 0.01, -0.01]);
+        let (mut v, mut m) = (0.0, 0.0);
+        for (theta, w) in crate::numeric::simpson_nodes(0.0, std::f64::consts::PI, 4096) {
+            let (c, s) = (theta.cos(), theta.sin());
+            let r = polar.eval(c, s).0;
+            v += w * r.powi(3) * s;
+            m += w * r.powi(4) * c * s;
+        }
+        let direct = (2.0 * std::f64::consts::PI / 3.0 * v, std::f64::consts::PI / 2.0 * m);
+        assert_eq!(volume_and_moment(&polar), direct);
+        assert_eq!(volume_and_moment(&polar), direct, "the second call, from the stored nodes");
+    }
 
     /// w·sin θ against a central difference of r, for every closed form.
     #[test]
