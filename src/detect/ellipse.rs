@@ -157,41 +157,17 @@ impl Ellipse {
         if points.len() < 5 || weights.iter().filter(|w| **w > 0.0).count() < 5 {
             return None;
         }
-        let cost =
-            |e: &Ellipse| -> f64 { points.iter().zip(weights).map(|(p, w)| w * e.signed_distance(*p).powi(2)).sum() };
-        let mut current = *self;
-        let mut current_cost = cost(&current);
-        let mut lambda = 1e-3;
-        for _ in 0..100 {
-            let (jtj, jtr) = normal_equations(&current, points, weights);
-            let mut improved = false;
-            for _ in 0..12 {
-                let mut a = jtj;
-                for (i, row) in a.iter_mut().enumerate() {
-                    row[i] += lambda * jtj[i][i].max(1e-30);
-                }
-                let Some(step) = solve5(a, jtr) else { break };
-                let mut p = current.params();
-                for (v, s) in p.iter_mut().zip(step) {
-                    *v -= s;
-                }
-                let candidate = Self::from_params(p);
-                let c = if candidate.is_valid() { cost(&candidate) } else { f64::INFINITY };
-                if c <= current_cost {
-                    let converged = current_cost - c <= 1e-14 * current_cost.max(1e-300);
-                    current = candidate;
-                    current_cost = c;
-                    lambda = (lambda * 0.3).max(1e-12);
-                    improved = !converged;
-                    break;
-                }
-                lambda *= 10.0;
+        let cost = |p: &[f64; 5]| -> f64 {
+            let e = Self::from_params(*p);
+            if e.is_valid() {
+                points.iter().zip(weights).map(|(p, w)| w * e.signed_distance(*p).powi(2)).sum()
+            } else {
+                f64::INFINITY
             }
-            if !improved {
-                break;
-            }
-        }
-        current.is_valid().then_some(current)
+        };
+        let normal = |p: &[f64; 5]| normal_equations(&Self::from_params(*p), points, weights);
+        let fitted = Self::from_params(levenberg_marquardt(self.params(), cost, normal));
+        fitted.is_valid().then_some(fitted)
     }
 }
 
@@ -206,41 +182,64 @@ impl Ellipse {
         if points.len() < 3 || weights.iter().filter(|w| **w > 0.0).count() < 3 {
             return None;
         }
-        let cost = |c: DVec2, r: f64| -> f64 {
-            points.iter().zip(weights).map(|(p, w)| w * ((*p - c).length() - r).powi(2)).sum()
+        let cost = |&[x, y, r]: &[f64; 3]| -> f64 {
+            let c = DVec2::new(x, y);
+            if r > 0.0 {
+                points.iter().zip(weights).map(|(p, w)| w * ((*p - c).length() - r).powi(2)).sum()
+            } else {
+                f64::INFINITY
+            }
         };
+        let normal = |&[x, y, r]: &[f64; 3]| circle_normal_equations(DVec2::new(x, y), r, points, weights);
         let (a, b, _) = self.axes();
-        let (mut centre, mut radius) = (self.center, (a * b).sqrt());
-        let mut current_cost = cost(centre, radius);
-        let mut lambda = 1e-3;
-        for _ in 0..100 {
-            let (jtj, jtr) = circle_normal_equations(centre, radius, points, weights);
-            let mut improved = false;
-            for _ in 0..12 {
-                let (mut a, mut step) = (jtj, jtr);
-                for (i, row) in a.iter_mut().enumerate() {
-                    row[i] += lambda * jtj[i][i].max(1e-30);
-                }
-                if solve_in_place(&mut a, &mut step).is_none() {
-                    break;
-                }
-                let (c, r) = (centre - DVec2::new(step[0], step[1]), radius - step[2]);
-                let cost = if r > 0.0 { cost(c, r) } else { f64::INFINITY };
-                if cost <= current_cost {
-                    let converged = current_cost - cost <= 1e-14 * current_cost.max(1e-300);
-                    (centre, radius, current_cost) = (c, r, cost);
-                    lambda = (lambda * 0.3).max(1e-12);
-                    improved = !converged;
-                    break;
-                }
-                lambda *= 10.0;
-            }
-            if !improved {
-                break;
-            }
-        }
+        let [x, y, radius] = levenberg_marquardt([self.center.x, self.center.y, (a * b).sqrt()], cost, normal);
+        let centre = DVec2::new(x, y);
         (centre.is_finite() && radius.is_finite() && radius > 0.0).then(|| Ellipse::circle(centre, radius))
     }
+}
+
+/// The parameters from `start` that minimise `cost` (infinite where they leave the model), by
+/// Levenberg–Marquardt on the Gauss–Newton normal equations JᵀWJ, JᵀWr that `normal` gives at a point: the
+/// damping λ starts at 10⁻³, grows ×10 on a rejected step (at most 12 per iteration) and shrinks ×0.3 on an
+/// accepted one; it stops after 100 iterations or when an accepted step lowers the cost by under 10⁻¹⁴ of it.
+/// The one solver of [`Ellipse::fitted_to`] and [`Ellipse::circle_fitted_to`].
+fn levenberg_marquardt<const N: usize>(
+    start: [f64; N],
+    cost: impl Fn(&[f64; N]) -> f64,
+    normal: impl Fn(&[f64; N]) -> ([[f64; N]; N], [f64; N]),
+) -> [f64; N] {
+    let (mut current, mut current_cost) = (start, cost(&start));
+    let mut lambda = 1e-3;
+    for _ in 0..100 {
+        let (jtj, jtr) = normal(&current);
+        let mut improved = false;
+        for _ in 0..12 {
+            let (mut a, mut step) = (jtj, jtr);
+            for (i, row) in a.iter_mut().enumerate() {
+                row[i] += lambda * jtj[i][i].max(1e-30);
+            }
+            if solve_in_place(&mut a, &mut step).is_none() {
+                break;
+            }
+            let mut candidate = current;
+            for (v, s) in candidate.iter_mut().zip(step) {
+                *v -= s;
+            }
+            let c = cost(&candidate);
+            if c <= current_cost {
+                let converged = current_cost - c <= 1e-14 * current_cost.max(1e-300);
+                (current, current_cost) = (candidate, c);
+                lambda = (lambda * 0.3).max(1e-12);
+                improved = !converged;
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    current
 }
 
 /// JᵀWJ and JᵀWr of the distances |p − c| − r with respect to the centre and the radius.
@@ -289,13 +288,6 @@ fn normal_equations(e: &Ellipse, points: &[DVec2], weights: &[f64]) -> ([[f64; 5
         }
     }
     (jtj, jtr)
-}
-
-/// Solves the 5 × 5 system `a x = b` by Gaussian elimination with partial pivoting; `None` when singular.
-#[allow(clippy::needless_range_loop)] // Index notation mirrors the elimination.
-pub(crate) fn solve5(mut a: [[f64; 5]; 5], mut b: [f64; 5]) -> Option<[f64; 5]> {
-    solve_in_place(&mut a, &mut b)?;
-    Some(b)
 }
 
 /// Gaussian elimination with partial pivoting on an N × N system, the solution left in `b`.
