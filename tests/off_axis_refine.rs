@@ -92,43 +92,69 @@ fn the_sample_from_a_small_low_start_is_refined_to_its_rim_not_to_a_ring_inside_
     assert!(error <= 0.5, "refined {:.3} {:.3} {:.3}: {error:.3} px off", got.center.x, got.center.y, got.radius_px);
 }
 
-/// Refine on drops lit by the courtyard (the bundled sample's world) instead of the error table's city:
-/// the worst of eight starts 5 % off in centre and radius, px, sharp, per radius (`RADII`, default
-/// 12,20,40,100; `YAW` turns the world, default 0.5 rad): `cargo test --release --test suite
-/// off_axis_refine::courtyard_table -- --ignored --nocapture`.
+/// Refine on drops lit by other worlds than the error table's city (the CC0 panoramas in examples/data,
+/// none of which the refine code was tuned on but the courtyard): the worst of eight starts 5 % off in
+/// centre and radius, px, per world and radius. `WORLDS` (default all eight), `RADII` (default 12,40,100),
+/// `COND` (`sharp`, the default; `defocus`, 2 px; `noise`, σ 0.012 linear and JPEG q80 after exposing the
+/// photo so that its 99.5th percentile of luminance is 1, as the bundled sample is), `YAW` turns the world
+/// (default 0.5 rad): `cargo test --release --test suite off_axis_refine::worlds_table -- --ignored --nocapture`.
 #[test]
 #[ignore]
-fn courtyard_table() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/courtyard.exr");
+fn worlds_table() {
+    let list = |key: &str, default: &str| -> Vec<String> {
+        std::env::var(key).unwrap_or_else(|_| default.into()).split(',').map(|v| v.trim().to_string()).collect()
+    };
+    let worlds = list("WORLDS", "city,courtyard,forest,interior,night,studio,sunrise,sunset");
+    let radii: Vec<f64> = list("RADII", "12,40,100").iter().filter_map(|v| v.parse().ok()).collect();
+    let cond = std::env::var("COND").unwrap_or_else(|_| "sharp".into());
     let yaw = std::env::var("YAW").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5);
-    let env = EnvironmentMap::Equirect { map: decode_image(&path).unwrap().image, yaw, scale: 1.0 };
-    let radii: Vec<f64> = std::env::var("RADII")
-        .unwrap_or_else(|_| "12,20,40,100".into())
-        .split(',')
-        .filter_map(|v| v.parse().ok())
-        .collect();
-    println!("| radius, px | worst of 8 starts, px | the starts, px |");
-    for radius in radii {
-        let size = ((4.0 * radius + 60.0) as u32, (3.0 * radius + 50.0) as u32);
-        let camera = Intrinsics::from_focal_px(2400.0, size.0, size.1, None).unwrap();
-        let centre = DVec2::new(f64::from(size.0) * 0.47, f64::from(size.1) * 0.52);
-        let sphere = sphere_at_pixel(&camera, centre, 50.0, radius * 50.0 / 2400.0);
-        let photo = render_photo(camera, size, &[sphere], &env, Shot { samples_per_axis: 8, blur_px: 0.0 }).unwrap();
-        let exact = photo.circles[0];
-        let config = RefineConfig { camera: Some(camera), ..RefineConfig::default() };
-        let errors: Vec<f64> = (0..8)
-            .map(|k| {
-                let a = std::f64::consts::TAU * f64::from(k) / 8.0 + 0.3;
-                let dr = if k % 2 == 0 { 1.05 } else { 0.95 };
-                let d = 0.05 * exact.radius_px * DVec2::from_angle(a);
-                let rough = DropCircle::new(exact.center + d, exact.radius_px * dr).unwrap();
-                refine(&photo.image, &rough, &config).map_or(f64::INFINITY, |r| {
-                    (r.circle.center - exact.center).length().max((r.circle.radius_px - exact.radius_px).abs())
-                })
-            })
-            .collect();
-        let worst = errors.iter().copied().fold(0.0, f64::max);
-        let all: Vec<String> = errors.iter().map(|e| format!("{e:.3}")).collect();
-        println!("| {radius} | {worst:.3} | {} |", all.join(" "));
+    println!("| world | radius, px | worst of 8 starts, px ({cond}) | the starts, px |");
+    for world in &worlds {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("examples/data/{world}.exr"));
+        let env = EnvironmentMap::Equirect { map: decode_image(&path).unwrap().image, yaw, scale: 1.0 };
+        for &radius in &radii {
+            let photo = world_photo(&env, radius, &cond);
+            let errors = errors_from_eight_starts(&photo);
+            let worst = errors.iter().copied().fold(0.0, f64::max);
+            let all: Vec<String> = errors.iter().map(|e| format!("{e:.3}")).collect();
+            println!("| {world} | {radius} | {worst:.3} | {} |", all.join(" "));
+        }
     }
+}
+
+/// A drop of about `radius` px before `env` in a 2400-px-focal photo 4 radii + 60 px wide, taken as `cond`
+/// says ([`worlds_table`]).
+fn world_photo(env: &EnvironmentMap, radius: f64, cond: &str) -> drop_undistort::detect::synthetic::SyntheticPhoto {
+    use drop_undistort::detect::synthetic::{add_noise, expose, jpeg_round_trip};
+    let size = ((4.0 * radius + 60.0) as u32, (3.0 * radius + 50.0) as u32);
+    let camera = Intrinsics::from_focal_px(2400.0, size.0, size.1, None).unwrap();
+    let centre = DVec2::new(f64::from(size.0) * 0.47, f64::from(size.1) * 0.52);
+    let sphere = sphere_at_pixel(&camera, centre, 50.0, radius * 50.0 / 2400.0);
+    let blur = if cond == "defocus" { 2.0 } else { 0.0 };
+    let shot = Shot { samples_per_axis: if blur > 0.0 { 10 } else { 8 }, blur_px: blur };
+    let mut photo = render_photo(camera, size, &[sphere], env, shot).unwrap();
+    if cond == "noise" {
+        expose(&mut photo.image, 0.995);
+        add_noise(&mut photo.image, 0.012, 7);
+        photo.image = jpeg_round_trip(&photo.image, 80).unwrap();
+    }
+    photo
+}
+
+/// The refined circle's error (the larger of centre and radius error, px; infinite when refused) from eight
+/// rough circles 5 % off in centre and radius, alternately too large and too small.
+fn errors_from_eight_starts(photo: &drop_undistort::detect::synthetic::SyntheticPhoto) -> Vec<f64> {
+    let exact = photo.circles[0];
+    let config = RefineConfig { camera: Some(photo.camera), ..RefineConfig::default() };
+    (0..8)
+        .map(|k| {
+            let a = std::f64::consts::TAU * f64::from(k) / 8.0 + 0.3;
+            let dr = if k % 2 == 0 { 1.05 } else { 0.95 };
+            let d = 0.05 * exact.radius_px * DVec2::from_angle(a);
+            let rough = DropCircle::new(exact.center + d, exact.radius_px * dr).unwrap();
+            refine(&photo.image, &rough, &config).map_or(f64::INFINITY, |r| {
+                (r.circle.center - exact.center).length().max((r.circle.radius_px - exact.radius_px).abs())
+            })
+        })
+        .collect()
 }

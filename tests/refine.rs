@@ -14,9 +14,11 @@ fn city() -> EnvironmentMap {
     city_at(std::env::var("YAW").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5))
 }
 
-/// The city panorama turned by `yaw` rad.
+/// The city panorama turned by `yaw` rad (`WORLD=forest` and the like: another panorama of examples/data,
+/// for diagnosis runs).
 fn city_at(yaw: f64) -> EnvironmentMap {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/city.exr");
+    let world = std::env::var("WORLD").unwrap_or_else(|_| "city".into());
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("examples/data/{world}.exr"));
     let map = decode_image(&path).unwrap().image;
     // `SMOOTH=N` averages the map over N × N texels (diagnosis: a world without fine angular detail).
     let smooth = std::env::var("SMOOTH").ok().and_then(|v| v.parse::<u32>().ok()).unwrap_or(1).max(1);
