@@ -29,21 +29,70 @@ pub struct Body {
 }
 
 impl Body {
-    /// How far the centre moves from mid-exposure to either end plus the reach: a sphere about the
-    /// mid-exposure centre that holds the body over the whole exposure of `half_s` seconds either side.
-    fn swept(&self, half_s: f64) -> f64 {
-        self.reach_mm + self.velocity_mm_s.length() * half_s
+    /// The box that holds the body over the whole exposure of `half_s` seconds either side of mid-exposure:
+    /// its centre's path, widened by the reach on every side ([minimum corner, maximum corner], mm). Two
+    /// bodies that [`meet`] have boxes that overlap.
+    fn swept_box(&self, half_s: f64) -> [DVec3; 2] {
+        let (start, end) = (self.center_mm - self.velocity_mm_s * half_s, self.center_mm + self.velocity_mm_s * half_s);
+        [start.min(end) - DVec3::splat(self.reach_mm), start.max(end) + DVec3::splat(self.reach_mm)]
     }
+}
+
+/// The placed drops by the cells of a grid their swept boxes overlap. A cell is as long along each axis as
+/// the longest box along it, so a box overlaps at most 2 × 2 × 2 cells: rain falling along y through an
+/// exposure so long that every drop sweeps the region has cells as tall as the region but as narrow as two
+/// drops, and a drop is tested against the few in its column, where cubes as wide as the longest sweep held
+/// every drop in one cell and tested every pair.
+struct SweptGrid {
+    /// The cell's size along x, y and z, mm.
+    cell: DVec3,
+    /// The drops whose boxes overlap each cell, by cell.
+    cells: HashMap<[i64; 3], Vec<usize>>,
+}
+
+impl SweptGrid {
+    /// An empty grid sized for `boxes` (every box that will be inserted or asked about).
+    fn new(boxes: impl Iterator<Item = [DVec3; 2]>) -> Self {
+        let longest = boxes.fold(DVec3::ZERO, |m, [lo, hi]| m.max(hi - lo));
+        // A positive size even for no boxes (or points): the keys stay finite.
+        Self { cell: longest.max(DVec3::splat(1e-6)), cells: HashMap::new() }
+    }
+
+    /// The keys of the cells `[lo, hi]` overlaps.
+    fn keys(&self, [lo, hi]: [DVec3; 2]) -> impl Iterator<Item = [i64; 3]> {
+        let (a, b) = ((lo / self.cell).floor().as_i64vec3(), (hi / self.cell).floor().as_i64vec3());
+        (a.x..=b.x).flat_map(move |x| (a.y..=b.y).flat_map(move |y| (a.z..=b.z).map(move |z| [x, y, z])))
+    }
+
+    /// Files drop `k` under the cells its box overlaps.
+    fn insert(&mut self, k: usize, swept: [DVec3; 2]) {
+        for key in self.keys(swept).collect::<Vec<_>>() {
+            self.cells.entry(key).or_default().push(k);
+        }
+    }
+
+    /// The drops filed under a cell `swept` overlaps (a drop in two such cells comes twice): every drop whose
+    /// box overlaps `swept` among them.
+    fn candidates(&self, swept: [DVec3; 2]) -> impl Iterator<Item = usize> + '_ {
+        self.keys(swept).filter_map(|key| self.cells.get(&key)).flatten().copied()
+    }
+}
+
+/// The closest approach of `a` and `b` over t ∈ [−`half_s`, `half_s`] seconds from mid-exposure, each moving
+/// in a straight line: the moment t (s; 0 when they do not move apart) and their centres' distance then, mm.
+#[must_use]
+pub fn closest_approach(a: &Body, b: &Body, half_s: f64) -> (f64, f64) {
+    let (p, w) = (b.center_mm - a.center_mm, b.velocity_mm_s - a.velocity_mm_s);
+    let speed2 = w.length_squared();
+    let t = if speed2 > 0.0 { (-p.dot(w) / speed2).clamp(-half_s, half_s) } else { 0.0 };
+    (t, (p + w * t).length())
 }
 
 /// Whether `a` and `b` come closer than the sum of their reaches at some moment t ∈ [−`half_s`, `half_s`]
 /// seconds from mid-exposure: the closest approach of two straight motions.
 #[must_use]
 pub fn meet(a: &Body, b: &Body, half_s: f64) -> bool {
-    let (p, w) = (b.center_mm - a.center_mm, b.velocity_mm_s - a.velocity_mm_s);
-    let speed2 = w.length_squared();
-    let t = if speed2 > 0.0 { (-p.dot(w) / speed2).clamp(-half_s, half_s) } else { 0.0 };
-    (p + w * t).length() < a.reach_mm + b.reach_mm
+    closest_approach(a, b, half_s).1 < a.reach_mm + b.reach_mm
 }
 
 /// The drops of a rain volume to keep apart and what they must keep clear of.
@@ -65,31 +114,30 @@ impl Spacing<'_> {
     /// ([`Error::InvalidParameter`], naming `region_mm`) when a drop still meets another after
     /// [`MAX_REDRAWS`] draws: the region is too dense for drops that do not intersect.
     pub fn keep_apart(&self, drops: &mut [RainDrop], reach: impl Fn(f64) -> f64) -> Result<usize> {
+        self.place(drops, reach).map(|(moved, _)| moved)
+    }
+
+    /// [`Self::keep_apart`], also returning how many pairs were tested ([`meet`]). Each drop is tested only
+    /// against the earlier drops whose swept boxes (`SweptGrid`) share a cell with its own.
+    fn place(&self, drops: &mut [RainDrop], reach: impl Fn(f64) -> f64) -> Result<(usize, usize)> {
         let half = self.exposure_s.max(0.0) / 2.0;
         let body = |d: &RainDrop| Body {
             center_mm: d.center_mm,
             velocity_mm_s: d.velocity_m_s * 1e3,
             reach_mm: reach(d.radius_mm),
         };
-        // Two drops that meet are within the sum of their swept radii: cells twice the largest hold them
-        // in neighbouring cells.
-        let cell = 2.0 * drops.iter().map(|d| body(d).swept(half)).fold(0.0, f64::max);
-        let key = |c: DVec3| (c / cell).floor().as_i64vec3().to_array();
-        let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
-        let mut moved = 0;
+        let mut grid = SweptGrid::new(drops.iter().map(|d| body(d).swept_box(half)));
+        let (mut moved, mut tests) = (0, 0);
         for k in 0..drops.len() {
             let mut rng = Rng::new(mix64(mix64(self.seed) ^ mix64(k as u64 ^ REDRAW_KEY)));
             let mut draws = 0;
             loop {
                 let b = body(&drops[k]);
-                let near = |[x, y, z]: [i64; 3]| {
-                    (-1..=1).flat_map(move |i| (-1..=1).flat_map(move |j| (-1..=1).map(move |l| [x + i, y + j, z + l])))
-                };
                 let clear = self.fixed.iter().all(|f| !meet(f, &b, half))
-                    && near(key(b.center_mm))
-                        .filter_map(|c| grid.get(&c))
-                        .flatten()
-                        .all(|&j| !meet(&body(&drops[j]), &b, half));
+                    && grid.candidates(b.swept_box(half)).all(|j| {
+                        tests += 1;
+                        !meet(&body(&drops[j]), &b, half)
+                    });
                 if clear {
                     break;
                 }
@@ -100,9 +148,9 @@ impl Spacing<'_> {
                 drops[k].center_mm = self.redraw(&mut rng);
             }
             moved += usize::from(draws > 0);
-            grid.entry(key(drops[k].center_mm)).or_default().push(k);
+            grid.insert(k, body(&drops[k]).swept_box(half));
         }
-        Ok(moved)
+        Ok((moved, tests))
     }
 
     /// A centre uniform in the region.
@@ -198,6 +246,46 @@ mod tests {
         assert_eq!(spacing(0.0, &[]).keep_apart(&mut drops.clone(), |r| r).expect("sparse"), 0, "apart at an instant");
         assert_eq!(spacing(1.0 / 60.0, &[]).keep_apart(&mut drops, |r| r).expect("sparse"), 1);
         assert_eq!(drops[0].center_mm, DVec3::new(0.0, 0.0, 1000.0));
+    }
+
+    #[test]
+    fn an_exposure_so_long_that_drops_sweep_the_region_tests_each_drop_against_its_column_only() {
+        // 2000 drops of 1 mm in a 1-m cube, falling at 2 to 9 m/s through a 1-s exposure: each sweeps 2 to 9 m,
+        // past the whole region. Cubes as wide as the longest sweep put every drop in one cell and tested all
+        // 1999000 pairs.
+        let mut rng = Rng::new(3);
+        let sampled: Vec<RainDrop> = (0..2000)
+            .map(|_| {
+                let c = DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 1000.0
+                    - DVec3::new(500.0, 500.0, -500.0);
+                RainDrop { center_mm: c, ..drop_at(0.0, 1.0, 2.0 + 7.0 * rng.next_f64()) }
+            })
+            .collect();
+        let mut drops = sampled.clone();
+        let (moved, tests) = spacing(1.0, &[]).place(&mut drops, |r| r).expect("sparse");
+        assert!(tests < 2000, "{tests} pairs tested");
+        assert!(moved > 0, "drops falling at different speeds meet");
+        let mut every_pair = sampled;
+        assert_eq!(every_earlier_drop(&spacing(1.0, &[]), &mut every_pair), moved);
+        assert_eq!(drops, every_pair, "the same drops moved to the same places as testing every earlier drop");
+    }
+
+    /// `keep_apart` testing each drop against every earlier one (reach = radius): the reference.
+    fn every_earlier_drop(s: &Spacing<'_>, drops: &mut [RainDrop]) -> usize {
+        let half = s.exposure_s / 2.0;
+        let body =
+            |d: &RainDrop| Body { center_mm: d.center_mm, velocity_mm_s: d.velocity_m_s * 1e3, reach_mm: d.radius_mm };
+        let mut moved = 0;
+        for k in 0..drops.len() {
+            let mut rng = Rng::new(mix64(mix64(s.seed) ^ mix64(k as u64 ^ REDRAW_KEY)));
+            let mut draws = 0;
+            while drops[..k].iter().any(|a| meet(&body(a), &body(&drops[k]), half)) {
+                drops[k].center_mm = s.redraw(&mut rng);
+                draws += 1;
+            }
+            moved += usize::from(draws > 0);
+        }
+        moved
     }
 
     #[test]

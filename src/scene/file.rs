@@ -19,7 +19,7 @@ use crate::io::decode_image;
 use crate::optics::{Material, Sphere};
 use crate::render::effects::{Effect, EffectChoice};
 use crate::render::rain::{sample_rain, terminal_velocity, RainConfig, RainDrop, VelocityLaw};
-use crate::render::rain_spacing::{Body, Spacing};
+use crate::render::rain_spacing::{closest_approach, Body, Spacing};
 use crate::render::tiles::touches_image;
 use crate::render::{
     DropSpec, EnvironmentMap, Plane, PlaneTexture, RenderConfig, RenderDrop, SunLight, ThinLens, World,
@@ -239,7 +239,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
     let cam = camera(&src, &file.camera)?;
     let environment = with_lights(environment(&src, file.environment.as_ref())?, lights(&src, &file.lights)?);
     let mut drops = listed_drops(&src, &file.drops)?;
-    refuse_overlaps(&src, &file.drops, &drops)?;
+    refuse_overlaps(&src, &file.drops, &drops, cam.exposure_s)?;
     let world = World { environment, planes: planes(&src, &file.planes)? };
     let background = background(&src, file.background.as_ref(), (cam.width, cam.height))?;
     let settings = render_settings(&src, file.render.as_ref())?;
@@ -423,22 +423,36 @@ fn listed_drops(src: &Source<'_>, tables: &[Spanned<DropTable>]) -> Result<Vec<S
     tables.iter().enumerate().map(drop).collect()
 }
 
-/// Two listed drops that intersect are refused, naming both: spheres when their centres are closer than their
-/// radii's sum; a shaped drop by the sphere its surface reaches (as the camera check does).
-fn refuse_overlaps(src: &Source<'_>, tables: &[Spanned<DropTable>], drops: &[SceneDrop]) -> Result<()> {
-    let reach = |d: &RenderDrop| d.shape.as_ref().map_or(d.spec.sphere.radius, |s| s.reach(d.spec.sphere.radius));
+/// Two listed drops that intersect at some moment of the exposure of `exposure_s` seconds (each moving at its
+/// velocity, as the rain is kept apart: `render::rain_spacing::meet`) are refused, naming both: spheres when
+/// their centres come closer than their radii's sum; a shaped drop by the sphere its surface reaches (as the
+/// camera check does).
+fn refuse_overlaps(
+    src: &Source<'_>,
+    tables: &[Spanned<DropTable>],
+    drops: &[SceneDrop],
+    exposure_s: f64,
+) -> Result<()> {
+    let body =
+        |d: &RenderDrop| Body { center_mm: d.spec.sphere.center, velocity_mm_s: d.velocity_mm_s, reach_mm: d.reach() };
+    let half = exposure_s.max(0.0) / 2.0;
     for (j, b) in drops.iter().enumerate() {
         for (i, a) in drops[..j].iter().enumerate() {
-            let gap = (a.drop.spec.sphere.center - b.drop.spec.sphere.center).length();
-            let (ra, rb) = (reach(&a.drop), reach(&b.drop));
-            if gap < ra + rb {
+            let (a, b) = (body(&a.drop), body(&b.drop));
+            let (t, gap) = closest_approach(&a, &b, half);
+            let sum = a.reach_mm + b.reach_mm;
+            if gap < sum {
+                let when = if t == 0.0 {
+                    "their centres are".to_owned()
+                } else {
+                    format!("moving at their velocities, {:+.3} ms from mid-exposure their centres are", t * 1e3)
+                };
                 return Err(src.error(
                     tables[j].get_ref().center_mm.span(),
                     &format!("drop[{j}].center_mm"),
                     format!(
-                        "drop[{i}] and drop[{j}] overlap: their centres are {gap:.3} mm apart, under their radii's \
-                         sum {:.3} mm; move them apart",
-                        ra + rb
+                        "drop[{i}] and drop[{j}] overlap: {when} {gap:.3} mm apart, under their radii's sum \
+                         {sum:.3} mm; move them apart"
                     ),
                 ));
             }
@@ -731,6 +745,26 @@ mod tests {
         assert!(e.contains(": rain: ") && e.contains("rate_mm_h"), "{e}");
         let e = parse(&("background = \"missing.png\"\n".to_owned() + &text)).unwrap_err().to_string();
         assert!(e.starts_with("s.toml:1:") && e.contains("background"), "{e}");
+    }
+
+    #[test]
+    fn listed_drops_that_meet_during_the_exposure_are_refused_naming_both() {
+        // A 2-mm drop falling at its terminal velocity (8.72 m/s) 30 mm above a still 1-mm drop: 27 mm clear at
+        // mid-exposure, through it 3.44 ms later, inside a 1/100-s exposure (mid-exposure was all that was
+        // checked: the scene loaded and rendered the falling drop through the still one).
+        let still = "\n[[drop]]\ncenter_mm = [0.0, 30.0, 100.0]\nradius_mm = 1.0\nvelocity_m_s = [0.0, 0.0, 0.0]\n";
+        let text = GOOD.to_owned() + still;
+        assert!(parse(&text).is_ok(), "apart at an instant");
+        let moving = text.replace("focal_px = 500.0", "focal_px = 500.0\nexposure_s = 0.01");
+        let e = parse(&moving).unwrap_err().to_string();
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(e.contains("drop[1].center_mm") && e.contains("drop[0] and drop[1] overlap"), "{e}");
+        assert!(e.contains("+3.") && e.contains("ms from mid-exposure") && e.contains("3.000 mm"), "{e}");
+        // Half that exposure ends before the drops meet (at 2.5 ms 8.2 mm apart).
+        assert!(parse(&moving.replace("exposure_s = 0.01", "exposure_s = 0.005")).is_ok());
+        // Two drops side by side falling together never meet, however long the exposure.
+        let beside = GOOD.to_owned() + "\n[[drop]]\ncenter_mm = [4.5, 0.0, 100.0]\nradius_mm = 2.0\n";
+        assert!(parse(&beside.replace("focal_px = 500.0", "focal_px = 500.0\nexposure_s = 1.0")).is_ok());
     }
 
     #[test]
