@@ -89,6 +89,14 @@ impl ShapedDrop {
         self.entry_bracket(ray).is_some()
     }
 
+    /// F = |q| − r(θ) (units of a, negative inside) at the camera-frame point `p` (mm), and its gradient per
+    /// mm: the field [`Self::meets`] searches along a ray, at a point.
+    #[must_use]
+    pub(crate) fn field_at(&self, p: DVec3) -> (f64, DVec3) {
+        let (f, grad) = self.profile.field((p - self.star_center()) / self.radius, self.axis);
+        (f, grad / self.radius)
+    }
+
     /// The ray's closest approach to the star centre (units of a), the ray parameter there (units of a,
     /// negative) and the bracket of the first crossing along it from there, if the ray enters the drop.
     #[allow(clippy::type_complexity)]
