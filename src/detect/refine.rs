@@ -441,7 +441,7 @@ fn cone_first(
     let (c, r) = start.mean_circle();
     let frame = DropFrame::from_circle(&DropCircle::new(c, r).ok()?, camera).ok()?;
     let start = ConeFit { frame, rms_rad: 0.0 };
-    let cone = cone_passes(image, start, camera, (blur, sectors, ior), &CONE_FIRST_SEARCHES)?;
+    let cone = cone_passes(image, start, camera, (blur, sectors, ior), (&CONE_FIRST_SEARCHES, None))?;
     let shape = silhouette_ellipse(&cone.frame, camera)?;
     let fit = robust_fit(&shape, &edges(image, &shape, (blur, 1.0), sectors, (ior, None)))?;
     let fit = passes(image, fit.clone(), (blur, &[0.5, 0.5]), sectors, ior).unwrap_or(fit);
@@ -521,9 +521,12 @@ fn sphere_circle(
     let start = DropCircle::new(c, r).ok()?;
     let cone = ConeFit::fit(&points, &edge_weights(used), camera, &start)
         .or_else(|| ConeFit::fit(&points, &edge_weights(used), camera, rough))?;
-    let cone = outermost_cone(image, cone, camera, (blur, sectors, ior));
+    let (cone, at_shape) = outermost_cone(image, cone, camera, (blur, sectors, ior));
     let searches = SPHERE_SEARCHES.map(|s| s + SPHERE_SEARCH_PER_BLUR * blur);
-    let cone = cone_passes(image, cone, camera, (blur, sectors, ior), &searches)?;
+    // The edges `outermost_cone` measured at the cone's ellipse are the first pass's when its search is the same
+    // (a sharp edge).
+    let first = at_shape.filter(|_| searches[0] == OUTERMOST_SEARCH);
+    let cone = cone_passes(image, cone, camera, (blur, sectors, ior), (&searches, first))?;
     Some((cone.circle(camera)?, cone))
 }
 
@@ -547,35 +550,70 @@ const OUTERMOST_SECTOR_SHARE: f64 = 0.5;
 /// The outermost edges' cone is kept only when its ellipse lies at least this far from the cone's, px: a
 /// ring skipped, not a sound rim's edges reshuffled.
 const OUTERMOST_MIN_MOVE: f64 = 1.0;
+/// [`outermost_cone`]'s cheap test for a ring: the bands outside are first searched on every k-th sector only,
+/// k the largest that leaves at least this many ...
+const OUTERMOST_SURVEY_SECTORS: usize = 32;
+/// ... and all sectors only when the cone through that survey's outermost edges moves its ellipse by at
+/// least this, px (half of [`OUTERMOST_MIN_MOVE`]: a ring over an arc moves both).
+const OUTERMOST_SURVEY_MOVE: f64 = 0.5;
 
 /// The cone through the outermost significant edge of each sector within 4 px outside `cone`'s ellipse
 /// (bands about it grown by [`OUTERMOST_GROWS`]), before the sphere's narrowing passes: the silhouette is
 /// the outermost closed edge, and where the free ellipse followed a ring 2–3 px inside a faint rim over an
 /// arc, the narrowing searches cannot reach the rim there. Kept when it moves the ellipse by
-/// [`OUTERMOST_MIN_MOVE`] or more, else `cone` as it was. Measured (session 15, the refined circle's error
-/// from the exact circle and eight starts 5 % off, worst, px): the bundled sample at 160 × 120 0.898 →
-/// 0.571, `sunny.toml`'s centre drop 1.319 → 0.449.
+/// [`OUTERMOST_MIN_MOVE`] or more, else `cone` as it was, with the edges measured at its ellipse (±
+/// [`OUTERMOST_SEARCH`] px, for the sphere's first pass). The bands outside are searched on all sectors only
+/// when a survey of some of them ([`OUTERMOST_SURVEY_SECTORS`]) finds a ring. Measured (session 15, the
+/// refined circle's error from the exact circle and eight starts 5 % off, worst, px): the bundled sample at
+/// 160 × 120 0.898 → 0.571, `sunny.toml`'s centre drop 1.319 → 0.449.
 fn outermost_cone(
     image: &LinearImage,
     cone: ConeFit,
     camera: &Intrinsics,
-    (blur, sectors, ior): (f64, usize, f64),
-) -> ConeFit {
-    let Some(shape) = silhouette_ellipse(&cone.frame, camera) else { return cone };
-    let (a, b, angle) = shape.axes();
-    if b < OUTERMOST_MIN_RADIUS {
-        return cone;
+    setting: (f64, usize, f64),
+) -> (ConeFit, Option<Vec<SectorEdge>>) {
+    let (blur, sectors, ior) = setting;
+    let Some(shape) = silhouette_ellipse(&cone.frame, camera) else { return (cone, None) };
+    if shape.axes().1 < OUTERMOST_MIN_RADIUS {
+        return (cone, None);
     }
     let n = sectors.max(MIN_SPHERE_SECTORS);
     let at_shape = edges(image, &shape, (blur, OUTERMOST_SEARCH), n, (ior, Some(camera)));
+    let stride = (n / OUTERMOST_SURVEY_SECTORS).max(1);
+    let moved = |stride: usize, least: f64| {
+        let chosen = outermost_edges(image, (&shape, &at_shape), camera, setting, stride);
+        robust_cone_fit(&cone, &chosen, camera).filter(|next| {
+            silhouette_ellipse(&next.frame, camera)
+                .is_some_and(|e| e.distance_to(&shape).max(shape.distance_to(&e)) >= least)
+        })
+    };
+    let next =
+        if stride == 1 || moved(stride, OUTERMOST_SURVEY_MOVE).is_some() { moved(1, OUTERMOST_MIN_MOVE) } else { None };
+    match next {
+        Some(next) => (next, None),
+        None => (cone, Some(at_shape)),
+    }
+}
+
+/// Per sector measured (every `stride`-th of `setting`'s, at least [`MIN_SPHERE_SECTORS`]) the outermost
+/// significant edge of [`outermost_cone`]'s bands about `shape`, starting from `at_shape`, the edges at it.
+fn outermost_edges(
+    image: &LinearImage,
+    (shape, at_shape): (&Ellipse, &[SectorEdge]),
+    camera: &Intrinsics,
+    (blur, sectors, ior): (f64, usize, f64),
+    stride: usize,
+) -> Vec<SectorEdge> {
+    let n = sectors.max(MIN_SPHERE_SECTORS);
     let floor = OUTERMOST_MEDIAN_SHARE * median(at_shape.iter().map(|e| e.significance)).unwrap_or(0.0);
     let mut best: Vec<Option<SectorEdge>> = vec![None; n];
     for e in at_shape {
-        best[sector_of(e.theta, n)] = Some(e);
+        best[sector_of(e.theta, n)] = Some(*e);
     }
+    let (a, b, angle) = shape.axes();
     for grow in OUTERMOST_GROWS {
         let grown = Ellipse::from_axes(shape.center, a + grow, b + grow, angle);
-        for e in edges(image, &grown, (blur, OUTERMOST_SEARCH), n, (ior, Some(camera))) {
+        for e in edges_every(image, &grown, (blur, OUTERMOST_SEARCH), (n, stride), (ior, Some(camera))) {
             let slot = &mut best[sector_of(e.theta, n)];
             let outer = slot.is_none_or(|o| {
                 e.significance >= OUTERMOST_SECTOR_SHARE * o.significance
@@ -586,31 +624,25 @@ fn outermost_cone(
             }
         }
     }
-    let chosen: Vec<SectorEdge> = best.into_iter().flatten().collect();
-    match robust_cone_fit(&cone, &chosen, camera) {
-        Some(next)
-            if silhouette_ellipse(&next.frame, camera)
-                .is_some_and(|e| e.distance_to(&shape).max(shape.distance_to(&e)) >= OUTERMOST_MIN_MOVE) =>
-        {
-            next
-        }
-        _ => cone,
-    }
+    best.into_iter().step_by(stride).flatten().collect()
 }
 
 /// The sphere's edge passes from `cone` with the searches `searches` in turn (on at least
 /// [`MIN_SPHERE_SECTORS`] sectors), each fitting the cone with the outliers judged against its ellipse,
-/// until one moves the ellipse by less than 1e-4 px.
+/// until one moves the ellipse by less than 1e-4 px; `first`, when given, the edges of the first pass
+/// (measured about `cone`'s ellipse with the first search).
 fn cone_passes(
     image: &LinearImage,
     mut cone: ConeFit,
     camera: &Intrinsics,
     (blur, sectors, ior): (f64, usize, f64),
-    searches: &[f64],
+    (searches, mut first): (&[f64], Option<Vec<SectorEdge>>),
 ) -> Option<ConeFit> {
     for &search in searches {
         let shape = silhouette_ellipse(&cone.frame, camera)?;
-        let found = edges(image, &shape, (blur, search), sectors.max(MIN_SPHERE_SECTORS), (ior, Some(camera)));
+        let found = first.take().unwrap_or_else(|| {
+            edges(image, &shape, (blur, search), sectors.max(MIN_SPHERE_SECTORS), (ior, Some(camera)))
+        });
         // Too few edges within a narrower search: the last cone stands.
         let Some(next) = robust_cone_fit(&cone, &found, camera) else { break };
         let moved = silhouette_ellipse(&next.frame, camera)?.distance_to(&shape);
@@ -675,9 +707,20 @@ fn edges(
     sectors: usize,
     (ior, camera): (f64, Option<&Intrinsics>),
 ) -> Vec<SectorEdge> {
+    edges_every(image, ellipse, (sigma, search), (sectors, 1), (ior, camera))
+}
+
+/// [`edges`] of every `stride`-th of the `sectors` sectors only (the same edges there).
+fn edges_every(
+    image: &LinearImage,
+    ellipse: &Ellipse,
+    (sigma, search): (f64, f64),
+    (sectors, stride): (usize, usize),
+    (ior, camera): (f64, Option<&Intrinsics>),
+) -> Vec<SectorEdge> {
     let (_, b, _) = ellipse.axes();
     let (inner, outer) = ((INNER_WINDOW + 2.0 * sigma).min(0.6 * b), OUTER_WINDOW + 2.0 * sigma);
-    let band = Band::collect(image, ellipse, (inner + search, outer + search), sectors, ior)
+    let band = Band::collect_every(image, ellipse, (inner + search, outer + search), (sectors, stride), ior)
         .with_reflection(image, camera.filter(|_| sigma == 0.0));
     band.edges(sigma, search).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect()
 }
@@ -784,4 +827,51 @@ pub(super) fn trimmed<T>(
         }
     }
     Some((model, keep))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::detect::synthetic::{render_photo, sphere_at_pixel, Shot};
+    use crate::render::EnvironmentMap;
+
+    /// A sharp drop of 48 px (75 sectors, so [`outermost_cone`] surveys every second one) before the city
+    /// panorama, its camera and its exact circle.
+    fn sound_drop() -> (LinearImage, Intrinsics, DropCircle) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/city.exr");
+        let map = crate::io::decode_image(&path).unwrap().image;
+        let world = EnvironmentMap::Equirect { map, yaw: 0.5, scale: 1.0 };
+        let size = (252, 194);
+        let camera = Intrinsics::from_focal_px(2400.0, size.0, size.1, None).unwrap();
+        // 1 mm at 50 mm through a 2400 px focal length: 48 px.
+        let sphere = sphere_at_pixel(&camera, DVec2::new(118.0, 101.0), 50.0, 1.0);
+        let photo = render_photo(camera, size, &[sphere], &world, Shot { samples_per_axis: 4, blur_px: 0.0 }).unwrap();
+        (photo.image, camera, photo.circles[0])
+    }
+
+    /// On a sound rim the survey of every second sector finds no ring, so [`outermost_cone`] keeps the cone
+    /// without measuring the bands outside on every sector, and the edges it hands on are the sphere's first
+    /// pass's exactly; the survey's outermost edges are the full search's on the sectors it measures.
+    #[test]
+    fn a_sound_rims_survey_finds_no_ring_and_its_edges_are_the_first_passs() {
+        let (image, camera, exact) = sound_drop();
+        let shape = silhouette_ellipse(&DropFrame::from_circle(&exact, &camera).unwrap(), &camera).unwrap();
+        let n = sector_count(&shape).max(MIN_SPHERE_SECTORS);
+        let stride = (n / OUTERMOST_SURVEY_SECTORS).max(1);
+        assert_eq!(stride, 2, "{n} sectors");
+        let found = edges(&image, &shape, (0.0, SPHERE_SEARCHES[0]), n, (1.333, Some(&camera)));
+        let points: Vec<DVec2> = found.iter().map(|e| e.point).collect();
+        let cone = ConeFit::fit(&points, &edge_weights(&found), &camera, &exact).unwrap();
+        let shape = silhouette_ellipse(&cone.frame, &camera).unwrap();
+        let at_shape = edges(&image, &shape, (0.0, OUTERMOST_SEARCH), n, (1.333, Some(&camera)));
+        let (kept, handed_on) = outermost_cone(&image, cone, &camera, (0.0, n, 1.333));
+        assert_eq!(kept.frame.axis(), cone.frame.axis());
+        assert_eq!(handed_on.as_deref(), Some(&at_shape[..]));
+        let survey = outermost_edges(&image, (&shape, &at_shape), &camera, (0.0, n, 1.333), stride);
+        let full = outermost_edges(&image, (&shape, &at_shape), &camera, (0.0, n, 1.333), 1);
+        let surveyed: Vec<SectorEdge> =
+            full.into_iter().filter(|e| sector_of(e.theta, n).is_multiple_of(stride)).collect();
+        assert!(survey.len() > n / 4, "{} edges", survey.len());
+        assert_eq!(survey, surveyed);
+    }
 }
