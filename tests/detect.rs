@@ -399,26 +399,21 @@ fn a_flat_disc_on_a_flat_background_is_no_drop() {
     }
 }
 
-/// A 40 px drop rendered wholly in a 640 × 480 photo through a 60° lens, at its left border (30° off the
-/// axis, its silhouette 15 % longer radially) and at its top border, detected without the camera: the drop
-/// comes first (measured 0.51 px off at the left border, 0.56 px at the top; the circles are the ellipses',
-/// without a focal length). Before, the 4–7 px blobs of the background, which correlate with the scene around
-/// them at 63–100° by chance, set a camera of 97° (`scene_camera::MIN_CONFIRMING_RADIUS_PX`), through which
-/// the drop's rim correlated 0.55–0.58: no drop at the left border, and a false 8 px circle first at the top.
+/// The sample cut to its top 190 rows (46 % of the rim in view, its centre 17 px below the photo), searched
+/// over the default radii as `detect` runs: the drop comes first (measured 0.93 px off; 1.13 px at 180 rows)
+/// and no circle inside it is reported. Before, the Hough votes for centres outside the photo were dropped
+/// (`detect::border_votes`): the nearest candidate lay on the last row, 36 px too small for the coarse
+/// stage's reach, and a 14 px circle on the reflection inside the rim's left end, cut by the bottom border,
+/// came first (the one the main job without `--center` would undistort).
 #[test]
-fn without_a_camera_a_drop_alone_far_off_a_wide_lenss_axis_is_found_first() {
-    use drop_undistort::detect::synthetic::{render_photo, sphere_at_pixel};
-    let (w, h) = (640u32, 480u32);
-    let camera = Intrinsics::from_hfov(60f64.to_radians(), w, h, None).unwrap();
-    for centre in [glam::DVec2::new(47.5, 240.0), glam::DVec2::new(320.0, 47.5)] {
-        let sphere = sphere_at_pixel(&camera, centre, 50.0, 40.0 * 50.0 / camera.fx);
-        let shot = Shot { samples_per_axis: 4, blur_px: 0.0 };
-        let photo = render_photo(camera, (w, h), &[sphere], &city(), shot).unwrap();
-        let (found, check) = detect_through(&photo, None);
-        let exact = photo.circles[0];
-        let best = found.first().unwrap_or_else(|| panic!("at {centre}: no drop ({check:?})")).refined.circle;
-        let e = circle_error(&best, &exact);
-        println!("at {centre}: {best:?}, error {e:.3} px, {check:?}");
-        assert!(e < 1.0, "at {centre}: {best:?} for {exact:?} ({check:?})");
-    }
+fn detect_finds_the_samples_drop_whose_centre_lies_below_the_photo() {
+    let (image, exact) = sample();
+    let cut = top_rows(&image, 190);
+    let found = detect(&cut, &DetectConfig::for_photo(cut.width, cut.height, RefineConfig::default()));
+    let circles: Vec<DropCircle> = found.iter().map(|d| d.refined.circle).collect();
+    let best = circles.first().expect("the cut drop is found");
+    let e = circle_error(best, &exact);
+    assert!(is_the_drop(best, &exact) && e < 1.5, "{circles:?}, error {e:.3} px");
+    let inside = |c: &DropCircle| (c.center - exact.center).length() + c.radius_px < exact.radius_px;
+    assert!(!circles.iter().any(inside), "circles inside the drop: {circles:?}");
 }

@@ -5,7 +5,7 @@ use super::args::{positive, radius_px, CameraArgs};
 use super::locate::refine_config;
 use super::output::{check_outputs, write_all_or_nothing, PendingFile};
 use super::refine::report;
-use crate::detect::scene_camera::{HFOV_RANGE_DEG, MIN_CONFIRMING_RADIUS_PX};
+use crate::detect::scene_camera::HFOV_RANGE_DEG;
 use crate::detect::{detect_with_check, DetectConfig, Detection, RefineConfig, SceneCheck};
 use crate::drop::DropCircle;
 use crate::error::{Error, Result};
@@ -149,9 +149,9 @@ pub fn scene_note(check: &SceneCheck, width: u32) -> Option<String> {
             camera.fx
         )),
         SceneCheck::NotChecked { .. } => Some(format!(
-            "no camera given, and no field of view from {narrow}° to {wide}° shows the scene in two drops of \
-             {MIN_CONFIRMING_RADIUS_PX} px or more: no drop's scene was checked, each is scored on its edge alone (at \
-             half weight); --focal-px or --hfov gives the camera"
+            "no camera given, and no field of view from {narrow}° to {wide}° shows the scene in two drops or more: \
+             no drop's scene was checked, each is scored on its edge alone (at half weight); --focal-px or --hfov \
+             gives the camera"
         )),
     }
 }

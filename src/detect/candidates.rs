@@ -5,6 +5,7 @@
 //! the rim of a 27 px drop merged with the ring of sky just inside it and was missed), so the
 //! whole range costs about as much as one octave at full resolution.
 
+use super::border_votes::{outside_px, BorderVotes};
 use crate::image_buf::LinearImage;
 use glam::DVec2;
 use image::{ImageBuffer, Luma};
@@ -243,7 +244,7 @@ fn gaussian_blur_into(
 }
 
 /// imageproc's Gaussian kernel of standard deviation `sigma` px: radius ⌈2σ⌉, normalised.
-fn gaussian_kernel(sigma: f32) -> Vec<f32> {
+pub(super) fn gaussian_kernel(sigma: f32) -> Vec<f32> {
     let radius = (2.0 * sigma).ceil() as usize;
     let mut kernel: Vec<f32> =
         (0..=2 * radius).map(|i| (-((i as f32 - radius as f32) / sigma).powi(2) / 2.0).exp()).collect();
@@ -375,11 +376,12 @@ fn band_candidates(
         .map(|k| lo + (hi - lo) * k as f64 / steps as f64)
         .map(|d| (d, (RADIUS_STEP / (std::f64::consts::TAU * d)) as f32))
         .collect();
-    cast_votes(edges, &radii, (w, h), &mut buffers.votes);
+    let window = lo.max(2.0) as usize;
+    let mut border = BorderVotes::new((w, h), outside_px(hi), window);
+    cast_votes(edges, &radii, (w, h), &mut buffers.votes, &mut border);
     let (columns, floor) = (w.div_ceil(TILE), MIN_VOTES * 0.5);
     let active = blur_where_peaks_may_be(buffers, (w, h), floor).to_vec();
     let votes = &buffers.blurred;
-    let window = lo.max(2.0) as usize;
     // The bits of the least f32 at the floor: a value ≥ 0 reaches the floor when its bits reach these.
     let least = f32_at_least(floor).to_bits();
     let mut out = Vec::new();
@@ -401,13 +403,21 @@ fn band_candidates(
             }
         }
     }
+    // And the centres outside the photo, after its own.
+    out.extend(border.candidates((&buffers.votes, (w, h)), grid, (lo, hi), (floor, window)));
     out
 }
 
 /// Every edge pixel's votes along its gradient, both ways, at each of `radii` (distance, weight) into
 /// `votes`, cleared to a `w` × `h` image first: at the nearest pixel (round half up) of each point within
-/// the image.
-fn cast_votes(edges: &[(DVec2, DVec2)], radii: &[(f64, f32)], (w, h): (usize, usize), votes: &mut Vec<f32>) {
+/// the image; the points outside it into `border`.
+fn cast_votes(
+    edges: &[(DVec2, DVec2)],
+    radii: &[(f64, f32)],
+    (w, h): (usize, usize),
+    votes: &mut Vec<f32>,
+    border: &mut BorderVotes,
+) {
     votes.clear();
     votes.resize(w * h, 0.0);
     let signed: Vec<(f64, f32)> =
@@ -419,6 +429,8 @@ fn cast_votes(edges: &[(DVec2, DVec2)], radii: &[(f64, f32)], (w, h): (usize, us
             let (x, y) = (p.x + d * g.x + 0.5, p.y + d * g.y + 0.5);
             if x > 0.0 && y > 0.0 && x < right && y < bottom {
                 votes[y as u32 as usize * w + x as u32 as usize] += weight;
+            } else {
+                border.add(DVec2::new(x, y), weight);
             }
         }
     }
@@ -457,7 +469,7 @@ fn is_peak_within(votes: &[f32], (w, h): (usize, usize), (x, y): (usize, usize),
 
 /// The radius in [`lo`, `hi`] at which the most of the circumference has edge pixels pointing at `centre`,
 /// and that share.
-fn best_radius(edges: &[&(DVec2, DVec2)], centre: DVec2, lo: f64, hi: f64) -> Option<(f64, f64)> {
+pub(super) fn best_radius(edges: &[&(DVec2, DVec2)], centre: DVec2, lo: f64, hi: f64) -> Option<(f64, f64)> {
     let bins = ((hi - lo).ceil() as usize + 3).max(3);
     let mut hist = vec![0.0f64; bins];
     for (p, g) in edges {
@@ -482,7 +494,7 @@ fn best_radius(edges: &[&(DVec2, DVec2)], centre: DVec2, lo: f64, hi: f64) -> Op
 }
 
 /// Edge pixels binned in square cells, for the ones near a point.
-struct EdgeGrid<'a> {
+pub(super) struct EdgeGrid<'a> {
     cell: f64,
     columns: usize,
     rows: usize,
@@ -502,7 +514,7 @@ impl<'a> EdgeGrid<'a> {
     }
 
     /// The edge pixels within one cell size of `p` (and some farther).
-    fn near(&self, p: DVec2) -> Vec<&'a (DVec2, DVec2)> {
+    pub(super) fn near(&self, p: DVec2) -> Vec<&'a (DVec2, DVec2)> {
         let (cx, cy) = ((p.x / self.cell) as i64, (p.y / self.cell) as i64);
         let mut out = Vec::new();
         for y in (cy - 1).max(0)..=(cy + 1).min(self.rows as i64 - 1) {

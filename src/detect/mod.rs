@@ -10,12 +10,14 @@
 //! - [`one_pass`]: `detect`'s cheap fit of a located rim (one edge pass, no blur search);
 //! - `blur`: whether a fitted edge is blurred, without the whole refinement;
 //! - [`candidates`]: where drops may be (a circular Hough transform on a pyramid);
+//! - `border_votes`: its votes for centres outside the photo (a drop cut to less than half its rim);
 //! - [`search`]: every drop in a photo, refined and scored;
 //! - [`verify`]: whether a circle is a drop (its interior an upside-down image of the scene around it);
 //! - [`scene_camera`]: the camera the scenes are checked through when none is given;
 //! - [`synthetic`]: rendered test photos with exact circles, noise, blur and JPEG.
 
 pub(crate) mod blur;
+mod border_votes;
 pub mod candidates;
 pub mod coarse;
 pub mod cone;

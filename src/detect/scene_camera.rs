@@ -3,9 +3,9 @@
 //! wrong focal length reads the wrong pixels, and a too-long one puts the scene outside the photo, where it
 //! cannot be checked at all. A low correlation at a guessed field of view is therefore no evidence against a
 //! drop (the bundled sample, f = 3200 px: its scene is outside the photo up to 20°, and correlates −0.2–0.4 at
-//! 24–52°); the camera is taken only when at least [`MIN_AGREEING`] distinct candidates of at least
-//! [`MIN_CONFIRMING_RADIUS_PX`] correlate at least [`STRONG_CORRELATION`] through it, and otherwise no scene is
-//! checked, as for a drop whose scene is outside the photo.
+//! 24–52°); the camera is taken only when at least [`MIN_AGREEING`] distinct candidates correlate at least
+//! [`STRONG_CORRELATION`] through it, and otherwise no scene is checked, as for a drop whose scene is outside
+//! the photo.
 //!
 //! The search: the Hough candidates' correlations through cameras of horizontal field of view
 //! [`HFOV_RANGE_DEG`] (focal lengths a factor [`COARSE_STEP`] apart), then around the best one a factor
@@ -31,18 +31,8 @@ const FINE_SPLIT: i32 = 4;
 /// and up to 6 false candidates, which spread over the fields of view while the drops peak at the true one).
 pub const STRONG_CORRELATION: f64 = 0.9;
 /// Distinct candidates that must agree on a camera for it to be the photo's (one could be a false circle
-/// that happens to correlate), each of at least [`MIN_CONFIRMING_RADIUS_PX`].
+/// that happens to correlate).
 pub const MIN_AGREEING: usize = 2;
-/// Candidates smaller than this, px, help choose the camera among the fields of view searched (they are
-/// counted in its agreement) but do not confirm it ([`MIN_AGREEING`]): their interior, sampled 0.6–2.6 px
-/// from the centre at 4 px, is a few pixels of a smooth patch, which correlates with the scene around it
-/// through a wide range of cameras by chance. A 40 px drop rendered at the left border of a 640 × 480 photo
-/// through a 60° lens (`cargo run --release --example detect_sample_cuts`, no camera given): blobs of 4–7 px
-/// in its background correlated at least 0.9 through 100–63° (three to five of them at each), the camera of
-/// 97° they agreed on was taken, and through it the drop's rim correlated 0.55, so it was not found (and at
-/// the top border a false 8 px circle ranked first). The rain frames of `examples/detect_errors` (drops of
-/// 3–30 and 3–60 px) keep their camera: 8–16 of their agreeing candidates are this large.
-pub const MIN_CONFIRMING_RADIUS_PX: f64 = 8.0;
 
 /// How the scenes were checked.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,10 +46,9 @@ pub enum SceneCheck {
         /// Distinct candidates correlating at least [`STRONG_CORRELATION`] through it.
         agreeing: usize,
     },
-    /// Not checked: no camera given, and fewer than [`MIN_AGREEING`] candidates of at least
-    /// [`MIN_CONFIRMING_RADIUS_PX`] agree on any.
+    /// Not checked: no camera given, and fewer than [`MIN_AGREEING`] candidates agree on any.
     NotChecked {
-        /// The most distinct candidates (of any size) any camera gathered.
+        /// The most distinct candidates any camera gathered.
         agreeing: usize,
     },
 }
@@ -96,28 +85,9 @@ pub fn estimate(verifier: &Verifier, candidates: &[Candidate], (width, height): 
     };
     let camera = Intrinsics::from_focal_px(focal_px, width, height, None).ok();
     match camera {
-        Some(camera) if agreement.0 >= MIN_AGREEING && confirming(verifier, candidates, &camera) >= MIN_AGREEING => {
-            SceneCheck::Estimated { camera, agreeing: agreement.0 }
-        }
+        Some(camera) if agreement.0 >= MIN_AGREEING => SceneCheck::Estimated { camera, agreeing: agreement.0 },
         _ => SceneCheck::NotChecked { agreeing: agreement.0 },
     }
-}
-
-/// How many distinct candidates of at least [`MIN_CONFIRMING_RADIUS_PX`] correlate at least
-/// [`STRONG_CORRELATION`] through `camera` (as [`agreement`] counts them).
-fn confirming(verifier: &Verifier, candidates: &[Candidate], camera: &Intrinsics) -> usize {
-    let table: Vec<Vec<Option<f64>>> = candidates
-        .par_iter()
-        .map(|c| {
-            let large = c.radius_px >= MIN_CONFIRMING_RADIUS_PX;
-            if large {
-                verifier.correlations(std::slice::from_ref(camera), c.center, c.radius_px)
-            } else {
-                vec![None]
-            }
-        })
-        .collect();
-    agreement(candidates, &table, 0).0
 }
 
 /// Distinct strong candidates and their summed correlation, compared in that order.
