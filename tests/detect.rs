@@ -414,6 +414,7 @@ fn detect_finds_the_samples_drop_whose_centre_lies_below_the_photo() {
     let best = circles.first().expect("the cut drop is found");
     let e = circle_error(best, &exact);
     assert!(is_the_drop(best, &exact) && e < 1.5, "{circles:?}, error {e:.3} px");
+    // The drop itself, fitted 0.7 px small, lies inside the exact circle: the others must not.
     let inside = |c: &DropCircle| (c.center - exact.center).length() + c.radius_px < exact.radius_px;
-    assert!(!circles.iter().any(inside), "circles inside the drop: {circles:?}");
+    assert!(!circles[1..].iter().any(inside), "circles inside the drop: {circles:?}");
 }
