@@ -398,3 +398,23 @@ fn a_flat_disc_on_a_flat_background_is_no_drop() {
         assert!(found.is_empty(), "noisy {noisy}: {:?}", found.iter().map(|d| d.refined.circle).collect::<Vec<_>>());
     }
 }
+
+/// The sample cut to its top 190 rows (46 % of the rim in view, its centre 17 px below the photo), searched
+/// over the default radii as `detect` runs: the drop comes first (measured 0.93 px off; 1.13 px at 180 rows)
+/// and no circle inside it is reported. Before, the Hough votes for centres outside the photo were dropped
+/// (`detect::border_votes`): the nearest candidate lay on the last row, 36 px too small for the coarse
+/// stage's reach, and a 14 px circle on the reflection inside the rim's left end, cut by the bottom border,
+/// came first (the one the main job without `--center` would undistort).
+#[test]
+fn detect_finds_the_samples_drop_whose_centre_lies_below_the_photo() {
+    let (image, exact) = sample();
+    let cut = top_rows(&image, 190);
+    let found = detect(&cut, &DetectConfig::for_photo(cut.width, cut.height, RefineConfig::default()));
+    let circles: Vec<DropCircle> = found.iter().map(|d| d.refined.circle).collect();
+    let best = circles.first().expect("the cut drop is found");
+    let e = circle_error(best, &exact);
+    assert!(is_the_drop(best, &exact) && e < 1.5, "{circles:?}, error {e:.3} px");
+    // The drop itself, fitted 0.7 px small, lies inside the exact circle: the others must not.
+    let inside = |c: &DropCircle| (c.center - exact.center).length() + c.radius_px < exact.radius_px;
+    assert!(!circles[1..].iter().any(inside), "circles inside the drop: {circles:?}");
+}
