@@ -1088,3 +1088,85 @@ fn the_sample_at_160_by_120_is_refined_past_the_ring_inside_its_rim() {
     let r = refine(&photo, &rough_circles(&exact, 0.05)[0], &config).unwrap();
     assert!(circle_error(&r.circle, &exact) < 0.65, "{:?}: {:.3} px off", r.circle, circle_error(&r.circle, &exact));
 }
+
+/// Diagnosis: on the drop of `RADIUS` px (40) whose centre lies `INSIDE` radii (0.3) inside the photo's left
+/// edge, sharp or noisy (`NOISY=1`), the circle error of each of the four starts and the offsets from the
+/// exact silhouette of one pass about it (±2 px) and about the refined cone (±1.5 px), per sector
+/// (`cargo test --release --test suite refine::cut_rim_offsets -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn cut_rim_offsets() {
+    use drop_undistort::detect::cone::silhouette_ellipse;
+    use drop_undistort::detect::profile::Band;
+    use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
+    use drop_undistort::drop::DropFrame;
+    let env_f64 = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(d);
+    let (radius, inside) = (env_f64("RADIUS", 40.0), env_f64("INSIDE", 0.3));
+    let mut photo = edge_drop_photo(radius, Shot { samples_per_axis: 8, blur_px: 0.0 }, inside * radius);
+    if env_f64("NOISY", 0.0) > 0.0 {
+        add_noise(&mut photo.image, 0.012, 7);
+        photo.image = jpeg_round_trip(&photo.image, 80).unwrap();
+    }
+    let exact = photo.circles[0];
+    let truth = silhouette_ellipse(&DropFrame::from_circle(&exact, &photo.camera).unwrap(), &photo.camera).unwrap();
+    let offsets = |about: &drop_undistort::detect::ellipse::Ellipse, search: f64| {
+        let band = Band::collect(&photo.image, about, (1.0 + search, 3.0 + search), 63, 1.333);
+        let v: Vec<String> = band
+            .edges(0.0, search)
+            .iter()
+            .filter(|e| e.significance >= 40.0)
+            .map(|e| format!("{:.0}:{:+.2}", e.theta.to_degrees(), truth.signed_distance(e.point)))
+            .collect();
+        v.join(" ")
+    };
+    println!("exact: {}", offsets(&truth, 2.0));
+    let (a, b, angle) = truth.axes();
+    for g in [-1.0, -0.5, 0.0, 0.5, 1.0] {
+        let grown = drop_undistort::detect::ellipse::Ellipse::from_axes(truth.center, a + g, b + g, angle);
+        let band = Band::collect(&photo.image, &grown, (1.5, 3.5), 63, 1.333);
+        let v: Vec<String> = band
+            .edges(0.0, 0.5)
+            .iter()
+            .filter(|e| e.significance >= 40.0 && (e.theta.to_degrees() < 60.0 || e.theta.to_degrees() > 340.0))
+            .map(|e| {
+                format!("{:.0}:{:+.2}/{:.0}", e.theta.to_degrees(), truth.signed_distance(e.point), e.significance)
+            })
+            .collect();
+        println!("grown {g}: {}", v.join(" "));
+    }
+    if std::env::var("ONLY").is_ok() {
+        return;
+    }
+    for rough in four_starts(&exact, 0.05) {
+        let r = refine(&photo.image, &rough, &config(&photo, true)).unwrap();
+        println!(
+            "start: error {:.3} centre {:+.3},{:+.3} radius {:+.3} blur {:.2}",
+            circle_error(&r.circle, &exact),
+            r.circle.center.x - exact.center.x,
+            r.circle.center.y - exact.center.y,
+            r.circle.radius_px - exact.radius_px,
+            r.blur_sigma_px
+        );
+        let shape = silhouette_ellipse(&r.cone.unwrap().frame, &photo.camera).unwrap();
+        println!("  about the cone: {}", offsets(&shape, 1.5));
+    }
+}
+
+/// With the camera, a noisy 40 px drop (σ 0.012 + JPEG 80) with half its rim in the photo (its centre on the
+/// left edge) is refined to within 0.8 px from each of the four starts (measured worst 0.613 px): the arc on
+/// its faint lower right whose edges settle 0.9–1.5 px inside, on the bright ring there, is judged against
+/// the cone of the other edges before the sphere's passes follow it (`refine`'s `cut_rim_cone`). Before, the
+/// cone followed those edges: 1.419 px off.
+#[test]
+fn with_a_camera_a_noisy_drop_with_half_its_rim_in_the_photo_is_not_drawn_in_by_the_ring_inside_its_rim() {
+    use drop_undistort::detect::synthetic::{add_noise, jpeg_round_trip};
+    let mut photo = edge_drop_photo(40.0, Shot { samples_per_axis: 8, blur_px: 0.0 }, 0.0);
+    add_noise(&mut photo.image, 0.012, 7);
+    photo.image = jpeg_round_trip(&photo.image, 80).unwrap();
+    let exact = photo.circles[0];
+    for rough in four_starts(&exact, 0.05) {
+        let r = refine(&photo.image, &rough, &config(&photo, true)).unwrap();
+        let e = circle_error(&r.circle, &exact);
+        assert!(e < 0.8, "from {rough:?}: {:?}, {e:.3} px off", r.circle);
+    }
+}

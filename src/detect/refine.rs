@@ -523,8 +523,122 @@ fn sphere_circle(
         .or_else(|| ConeFit::fit(&points, &edge_weights(used), camera, rough))?;
     let cone = outermost_cone(image, cone, camera, (blur, sectors, ior));
     let searches = SPHERE_SEARCHES.map(|s| s + SPHERE_SEARCH_PER_BLUR * blur);
-    let cone = cone_passes(image, cone, camera, (blur, sectors, ior), &searches)?;
+    // A rim cut by the border: the arcs whose edges settle on the ring inside a faint rim are judged before the
+    // sphere's passes follow them, and the passes look less far inside ([`cut_rim_cone`]).
+    let cut = rim_share_in_photo(ellipse, (image.width, image.height)) < CUT_RIM_SHARE;
+    let cone = if cut && ellipse.axes().1 < CUT_RIM_MAX_RADIUS {
+        let cone = cut_rim_cone(image, cone, camera, (blur, sectors, ior));
+        cone_passes_with(image, cone, camera, (blur, sectors, ior), (&searches, Some(CUT_RIM_INWARD)))?
+    } else {
+        cone_passes(image, cone, camera, (blur, sectors, ior), &searches)?
+    };
     Some((cone.circle(camera)?, cone))
+}
+
+/// In the sphere's passes about a rim cut by the border ([`cut_rim_cone`]), edges more than this share of the
+/// pass's search inside the cone's ellipse are left out (outside, the whole search counts).
+const CUT_RIM_INWARD: f64 = 0.5;
+
+/// [`cut_rim_cone`] applies to drops whose free ellipse's semi-minor axis is below this, px. On the 100 px drop
+/// it made the noisy cut rims worse (`RADIUS=100`, 60 / 50 / 44 %: 1.034 / 1.555 / 1.516 → 1.039 / 1.976 /
+/// 1.986 px; sharp 0.119 / 0.117 / 0.192 → 0.072 / 0.099 / 0.193); 20 and 40 px gain. Radii between 40 and
+/// 100 px were not measured.
+const CUT_RIM_MAX_RADIUS: f64 = 60.0;
+
+/// The cone of a rim cut by the border, before the sphere's passes: one edge pass about `cone`'s ellipse
+/// (±1 px, wider by the blur as the sphere's first), the cone refitted without the arcs whose edges lie inside
+/// the cone of the others ([`outer_cone_fit`]); `cone` when that does not fit. The passes that follow look
+/// only half as far inside ([`CUT_RIM_INWARD`]) and leave out such arcs too. Measured (`RADIUS=40 cargo test
+/// --release --test suite refine::rim_partly_outside -- --ignored --nocapture`, worst of four starts, px, 70 /
+/// 60 / 50 / 44 % of the rim in the photo, before → this): noise σ 0.012 + JPEG 80 0.426 / 0.986 / 1.419 /
+/// 2.376 → 0.354 / 0.391 / 0.613 / 1.621; sharp 0.070 / 0.096 / 0.096 / 0.099 → 0.070 / 0.101 / 0.095 / 0.099.
+/// The pass and the arc rule without the narrower inside search: noisy 0.348 / 0.673 / 0.466 / 2.422, sharp at
+/// 60 % 0.129 (the passes took the cone back towards the ring).
+fn cut_rim_cone(
+    image: &LinearImage,
+    cone: ConeFit,
+    camera: &Intrinsics,
+    (blur, sectors, ior): (f64, usize, f64),
+) -> ConeFit {
+    let Some(shape) = silhouette_ellipse(&cone.frame, camera) else { return cone };
+    let search = 1.0 + SPHERE_SEARCH_PER_BLUR * blur;
+    let found = edges(image, &shape, (blur, search), sectors.max(MIN_SPHERE_SECTORS), (ior, Some(camera)));
+    outer_cone_fit(&cone, &found, camera).unwrap_or(cone)
+}
+
+/// The arc of rim [`outer_cone_fit`] judges at a time, rad: the faint arcs whose edges settle on the ring inside
+/// them span 30–45° (the 40 px drop of `refine::cut_rim_offsets`: 351–26°).
+const INNER_ARC: f64 = 40.0 * std::f64::consts::PI / 180.0;
+/// An arc is left out when its edges lie on average this far inside the cone fitted to the others, px ...
+const INNER_ARC_MEAN_PX: f64 = 0.6;
+/// ... its edges more than this inside that cone, px.
+const INNER_ARC_EDGE_PX: f64 = 0.3;
+
+/// [`robust_cone_fit`], then without the arcs of rim ([`INNER_ARC`] wide, at least three edges) whose edges lie
+/// on average [`INNER_ARC_MEAN_PX`] or more inside the cone fitted to the other edges (up to three arcs, the
+/// farthest inside first): the silhouette is the outermost edge of the drop, and on a faint arc the edge model
+/// settles on the bright ring 1–1.7 px inside it, never outside. Over half a rim those sectors are a fifth of
+/// the edges; the cone's three parameters follow them, and against it they lie only 0.3–0.8 px inside, within
+/// the noise of the sound sectors (`refine::cut_rim_offsets`, 40 px, 60 % of the rim in the photo, noisy).
+fn outer_cone_fit(start: &ConeFit, edges: &[SectorEdge], camera: &Intrinsics) -> Option<ConeFit> {
+    let refit = |c: &ConeFit, p: &[DVec2], w: &[f64]| cone_refit(c, p, w, camera);
+    let (mut cone, keep) = trimmed(*start, edges, refit)?;
+    let mut kept: Vec<SectorEdge> = edges.iter().zip(&keep).filter(|(_, k)| **k).map(|(e, _)| *e).collect();
+    for _ in 0..3 {
+        let Some(arc) = innermost_arc(&cone, &kept, camera) else { break };
+        let rest: Vec<SectorEdge> = kept.iter().zip(&arc).filter(|(_, a)| !**a).map(|(e, _)| *e).collect();
+        let Some((next, keep)) = trimmed(cone, &rest, refit) else { break };
+        cone = next;
+        kept = rest.into_iter().zip(&keep).filter(|(_, k)| **k).map(|(e, _)| e).collect();
+    }
+    Some(cone)
+}
+
+/// Which of `edges` (in the order of their polar angles) [`outer_cone_fit`] leaves out: of the arc whose edges
+/// lie farthest inside, on average, the cone fitted (from `cone`) to the other edges, those more than
+/// [`INNER_ARC_EDGE_PX`] inside it; `None` when no arc lies [`INNER_ARC_MEAN_PX`] inside.
+fn innermost_arc(cone: &ConeFit, edges: &[SectorEdge], camera: &Intrinsics) -> Option<Vec<bool>> {
+    let points: Vec<DVec2> = edges.iter().map(|e| e.point).collect();
+    let weights = edge_weights(edges);
+    let mut worst: Option<(f64, Vec<bool>)> = None;
+    let (first, length) = arc_in_view(edges)?;
+    let along = |theta: f64| (theta - first).rem_euclid(std::f64::consts::TAU);
+    for start in edges {
+        if along(start.theta) < INNER_ARC || along(start.theta) + 2.0 * INNER_ARC > length {
+            continue;
+        }
+        let arc: Vec<bool> =
+            edges.iter().map(|e| (e.theta - start.theta).rem_euclid(std::f64::consts::TAU) < INNER_ARC).collect();
+        let inside = arc.iter().filter(|a| **a).count();
+        if inside < 3 || edges.len() - inside < 8 {
+            continue;
+        }
+        let w: Vec<f64> = weights.iter().zip(&arc).map(|(w, a)| if *a { 0.0 } else { *w }).collect();
+        let Some((_, shape)) = cone_refit(cone, &points, &w, camera) else { continue };
+        let d: Vec<f64> = points.iter().map(|p| shape.signed_distance(*p)).collect();
+        let mean = d.iter().zip(&arc).filter(|(_, a)| **a).map(|(d, _)| d).sum::<f64>() / inside as f64;
+        if mean <= -INNER_ARC_MEAN_PX && worst.as_ref().is_none_or(|(m, _)| mean < *m) {
+            let out = d.iter().zip(&arc).map(|(d, a)| *a && *d < -INNER_ARC_EDGE_PX).collect();
+            worst = Some((mean, out));
+        }
+    }
+    worst.map(|(_, out)| out)
+}
+
+/// The polar angle where the arc of `edges` (in the order of their angles) begins after the widest gap between
+/// them (the rim outside the photo), and the arc's length, rad; `None` with fewer than two edges.
+fn arc_in_view(edges: &[SectorEdge]) -> Option<(f64, f64)> {
+    let tau = std::f64::consts::TAU;
+    let n = edges.len();
+    let gap = |k: usize| (edges[(k + 1) % n].theta - edges[k].theta).rem_euclid(tau);
+    let widest = (0..n).max_by(|&i, &j| gap(i).total_cmp(&gap(j))).filter(|_| n >= 2)?;
+    Some((edges[(widest + 1) % n].theta, tau - gap(widest)))
+}
+
+/// The cone through `points` (weights `weights`, 0 for the left out) from `cone`'s circle, and its ellipse.
+fn cone_refit(cone: &ConeFit, points: &[DVec2], weights: &[f64], camera: &Intrinsics) -> Option<(ConeFit, Ellipse)> {
+    let next = ConeFit::fit(points, weights, camera, &cone.circle(camera)?)?;
+    Some((next, silhouette_ellipse(&next.frame, camera)?))
 }
 
 /// How far outside the cone's ellipse [`outermost_cone`] looks, px: bands about the ellipse grown by these,
@@ -603,16 +717,35 @@ fn outermost_cone(
 /// until one moves the ellipse by less than 1e-4 px.
 fn cone_passes(
     image: &LinearImage,
+    cone: ConeFit,
+    camera: &Intrinsics,
+    setting: (f64, usize, f64),
+    searches: &[f64],
+) -> Option<ConeFit> {
+    cone_passes_with(image, cone, camera, setting, (searches, None))
+}
+
+/// [`cone_passes`]; with `inward` (a rim cut by the border), each pass's edges more than `inward` times its
+/// search inside the cone's ellipse left out and the cone refitted by [`outer_cone_fit`].
+fn cone_passes_with(
+    image: &LinearImage,
     mut cone: ConeFit,
     camera: &Intrinsics,
     (blur, sectors, ior): (f64, usize, f64),
-    searches: &[f64],
+    (searches, inward): (&[f64], Option<f64>),
 ) -> Option<ConeFit> {
     for &search in searches {
         let shape = silhouette_ellipse(&cone.frame, camera)?;
-        let found = edges(image, &shape, (blur, search), sectors.max(MIN_SPHERE_SECTORS), (ior, Some(camera)));
+        let mut found = edges(image, &shape, (blur, search), sectors.max(MIN_SPHERE_SECTORS), (ior, Some(camera)));
+        if let Some(share) = inward {
+            found.retain(|e| shape.signed_distance(e.point) >= -share * search);
+        }
         // Too few edges within a narrower search: the last cone stands.
-        let Some(next) = robust_cone_fit(&cone, &found, camera) else { break };
+        let next = match inward {
+            Some(_) => outer_cone_fit(&cone, &found, camera),
+            None => robust_cone_fit(&cone, &found, camera),
+        };
+        let Some(next) = next else { break };
         let moved = silhouette_ellipse(&next.frame, camera)?.distance_to(&shape);
         cone = next;
         if moved < 1e-4 {
@@ -625,11 +758,7 @@ fn cone_passes(
 /// The cone through `edges` with outliers left out (3.5 robust standard deviations of the distances from its
 /// ellipse, iterated), from `start`; `None` with fewer than 8 edges.
 pub(super) fn robust_cone_fit(start: &ConeFit, edges: &[SectorEdge], camera: &Intrinsics) -> Option<ConeFit> {
-    let fit = |cone: &ConeFit, points: &[DVec2], w: &[f64]| {
-        let next = ConeFit::fit(points, w, camera, &cone.circle(camera)?)?;
-        Some((next, silhouette_ellipse(&next.frame, camera)?))
-    };
-    trimmed(*start, edges, fit).map(|(cone, _)| cone)
+    trimmed(*start, edges, |c, p, w| cone_refit(c, p, w, camera)).map(|(cone, _)| cone)
 }
 
 /// A refined ellipse must stay near the rough circle (within the coarse search's reach).
