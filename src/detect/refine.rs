@@ -596,7 +596,9 @@ fn outer_cone_fit(start: &ConeFit, edges: &[SectorEdge], camera: &Intrinsics) ->
 
 /// Which of `edges` (in the order of their polar angles) [`outer_cone_fit`] leaves out: of the arc whose edges
 /// lie farthest inside, on average, the cone fitted (from `cone`) to the other edges, those more than
-/// [`INNER_ARC_EDGE_PX`] inside it; `None` when no arc lies [`INNER_ARC_MEAN_PX`] inside.
+/// [`INNER_ARC_EDGE_PX`] inside it; `None` when no arc lies [`INNER_ARC_MEAN_PX`] inside. Arcs within
+/// [`INNER_ARC`] of either end of the arc in view ([`arc_in_view`]) are not judged: the cone of the others
+/// extrapolates freely there (judged, a sound end arc was left out: 40 px, 60 %, noisy, 2.2 px off).
 fn innermost_arc(cone: &ConeFit, edges: &[SectorEdge], camera: &Intrinsics) -> Option<Vec<bool>> {
     let points: Vec<DVec2> = edges.iter().map(|e| e.point).collect();
     let weights = edge_weights(edges);
