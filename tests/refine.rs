@@ -278,25 +278,39 @@ fn the_cheap_check_confirms_the_exact_circle_and_refines_one_that_is_off() {
     assert!(!matches!(check(&photo.image, &elsewhere, &cfg, 0.5), CircleCheck::Agrees { .. }), "no drop there");
 }
 
-/// The cheap check of a drop whose rim runs out of the photo's left edge (40 px; 67, 55 and 50 % of the rim in
-/// the photo): the exact circle agrees in one pass (its circle measured 0.37, 0.33, 0.42 px off); circles
-/// 1.5 px off are refined in full (to the drop's circle); a circle at the border with no drop under it is not
+/// The cheap check of a drop whose rim runs out of the photo's left edge (40 px; 67, 55, 50, 45 and 40 % of the
+/// rim in the photo): the exact circle agrees in one pass, its circle within 0.2 px (measured 0.08 / 0.07 /
+/// 0.08 / 0.10 / 0.13 px with the camera, 0.06 px at 45 % without); circles 1.5 px off are not confirmed, and
+/// down to 45 % are refined in full (to the drop's circle); a circle at the border with no drop under it is not
 /// confirmed. Before, the check counted the sectors outside the photo against its 75 %: the exact circle never
-/// agreed with less than 75 % of the rim in view (edges on 41, 34 and 31 of the 63 sectors measured). At 45 %
-/// it still does not (19 of the 26 sectors in the photo).
+/// agreed with less than 75 % of the rim in view. Then, with the free ellipse fitted to the half rim in view
+/// (session 17: the cut rim's circle or cone, `refine::cut_rim_check_fit`), the exact circle's pass measured
+/// 0.37 / 0.33 / 0.42 px off at 67 / 55 / 50 % and 0.63 px at 45 % (refused, paying a full refinement), and a
+/// circle 1.5 px off towards the border agreed at 55 and 50 % (its pass 0.40 / 0.49 px from it, 1.2 / 1.5 px
+/// from the drop): the main job used it without a warning.
 #[test]
 fn the_cheap_check_confirms_the_exact_circle_of_a_drop_cut_by_the_border() {
     use drop_undistort::detect::refine::{check, circle_difference, CircleCheck};
     let radius = 40.0;
-    for inside in [0.5 * radius, 0.16 * radius, 0.0] {
+    for inside in [0.5 * radius, 0.16 * radius, 0.0, -0.16 * radius, -0.3 * radius] {
         let photo = edge_drop_photo(radius, Shot { samples_per_axis: 4, blur_px: 0.0 }, inside);
-        let (exact, cfg) = (photo.circles[0], config(&photo, true));
-        let exact_check = check(&photo.image, &exact, &cfg, 0.5);
-        assert!(matches!(exact_check, CircleCheck::Agrees { .. }), "inside {inside} px: {exact_check:?}");
-        for off in [DVec2::new(1.5, 0.0), DVec2::new(0.0, -1.5)] {
+        let exact = photo.circles[0];
+        let cameras: &[bool] = if inside == -0.16 * radius { &[true, false] } else { &[true] };
+        for &camera in cameras {
+            let exact_check = check(&photo.image, &exact, &config(&photo, camera), 0.5);
+            let CircleCheck::Agrees { circle } = exact_check else {
+                panic!("inside {inside} px, camera {camera}: {exact_check:?}")
+            };
+            let e = circle_difference(&circle, &exact);
+            assert!(e < 0.2, "inside {inside} px, camera {camera}: the pass's circle {e:.3} px off");
+        }
+        let cfg = config(&photo, true);
+        for off in [DVec2::new(1.5, 0.0), DVec2::new(-1.5, 0.0), DVec2::new(0.0, -1.5)] {
             let given = DropCircle::new(exact.center + off, exact.radius_px).unwrap();
             match check(&photo.image, &given, &cfg, 0.5) {
                 CircleCheck::Refined(Ok(r)) => assert!(circle_difference(&r.circle, &exact) < 0.3, "{:?}", r.circle),
+                // At 40 % in view refine itself may refuse a start 1.5 px off: the main job warns either way.
+                CircleCheck::Refined(Err(_)) if inside < -0.2 * radius => {}
                 other => panic!("inside {inside} px: a circle {off} px off passed the check: {other:?}"),
             }
         }

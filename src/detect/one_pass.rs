@@ -237,7 +237,7 @@ pub(super) enum Model<'a> {
 impl<'a> Model<'a> {
     /// The model for a rim with `view` of its `measured` sectors in the photo: [`Model::Ellipse`] from
     /// [`CONSTRAINED_BELOW`] of them up, else the cone through `camera` or without one the circle.
-    fn for_view(view: usize, measured: usize, camera: Option<&'a Intrinsics>) -> Self {
+    pub(super) fn for_view(view: usize, measured: usize, camera: Option<&'a Intrinsics>) -> Self {
         if view as f64 >= CONSTRAINED_BELOW * measured as f64 {
             Model::Ellipse
         } else {

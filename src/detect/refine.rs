@@ -10,6 +10,7 @@
 use super::coarse;
 use super::cone::{silhouette_ellipse, ConeFit};
 use super::ellipse::Ellipse;
+use super::one_pass::{outermost, Model};
 use super::profile::{most_sectors_prefer, Band, SectorEdge};
 use crate::camera::Intrinsics;
 use crate::drop::{DropCircle, DropFrame};
@@ -229,7 +230,6 @@ fn cut_rim_circle(
     ellipse: &Ellipse,
     (blur, sectors, ior): (f64, usize, f64),
 ) -> Option<DropCircle> {
-    use super::one_pass::{outermost, Model};
     let search = 1.0 + SPHERE_SEARCH_PER_BLUR * blur;
     let found = edges(image, ellipse, (blur, search), sectors.max(MIN_SPHERE_SECTORS), (ior, None));
     let fit = |e: &Ellipse, p: &[DVec2], w: &[f64]| Model::Circle.fit(e, p, w).map(|f| (f, f));
@@ -342,16 +342,57 @@ fn one_pass(image: &LinearImage, given: &DropCircle, config: &RefineConfig) -> O
     let band = Band::collect_every(image, &ellipse, (inner, outer), (sectors, stride), config.ior);
     let found: Vec<SectorEdge> =
         band.edges(0.0, CHECK_SEARCH).into_iter().filter(|e| e.significance >= MIN_SIGNIFICANCE).collect();
-    let (fitted, used, _) = robust_fit(&ellipse, &found)?;
-    let measured = sectors.div_ceil(stride) as f64;
-    let in_photo = super::one_pass::in_view(image, &ellipse, (sectors, stride)) as f64;
+    let view = super::one_pass::in_view(image, &ellipse, (sectors, stride));
+    let measured = sectors.div_ceil(stride);
+    let (fitted, used, agreeing) = match Model::for_view(view, measured, camera) {
+        Model::Ellipse => {
+            let (fitted, used, _) = robust_fit(&ellipse, &found)?;
+            let agreeing = used.clone();
+            (fitted, used, agreeing)
+        }
+        model => cut_rim_check_fit(model, &ellipse, &found)?,
+    };
     let covered =
-        used.iter().map(|e| sector_of(e.theta, sectors)).collect::<std::collections::BTreeSet<_>>().len() as f64;
-    if covered < CHECK_COVERAGE * in_photo || covered < CHECK_ARC * measured || check_plausible(&fitted, given).is_err()
+        agreeing.iter().map(|e| sector_of(e.theta, sectors)).collect::<std::collections::BTreeSet<_>>().len() as f64;
+    if covered < CHECK_COVERAGE * view as f64
+        || covered < CHECK_ARC * measured as f64
+        || check_plausible(&fitted, given).is_err()
     {
         return None;
     }
     report_circle(&fitted, &used, camera, given).ok().map(|(circle, _, _)| circle)
+}
+
+/// An edge of a cut rim counts for the cheap check's coverage when it lies within this many px of the outline
+/// fitted ([`cut_rim_check_fit`]). The robust fit's own cut (3.5 robust standard deviations) is a few tenths
+/// of a pixel on a sharp drop's edges and leaves out the arcs that settle on the ring inside a faint rim: at
+/// its exact circle, the rendered 40 px drop with 50 % of its rim in view kept 17 of its 30 sectors in the
+/// photo (31 had edges), 27 lie within 0.5 px.
+const CUT_RIM_AGREEMENT_PX: f64 = 0.5;
+
+/// The cheap check's fit of a rim cut by the border (less than `one_pass`'s share of it in view): the
+/// outline `model` constrains it to (a circle, or the sphere's cone through the camera: three parameters,
+/// where the free ellipse's five slide along the arc in view) fitted robustly to `found` from `start`, then
+/// to the outermost of those edges ([`outermost`]: on half a rim the edges settled on the bright ring inside
+/// a faint arc do not average out). The fit, the edges its circle comes from, and the edges within
+/// [`CUT_RIM_AGREEMENT_PX`] of it, which count for the coverage. Measured on a rendered 40 px drop at the left
+/// border (focal 2400 px, sharp, with the camera), the exact circle's pass: with the free ellipse 0.37 /
+/// 0.33 / 0.42 / 0.63 px off at 67 / 55 / 50 / 45 % of the rim in view (45 % refused, 0.5 px being the
+/// main job's tolerance), and circles 1.5 px off towards the border agreed at 55 and 50 % (their pass 0.40 /
+/// 0.49 px from them, 1.2 / 1.5 px from the drop); with the cone 0.08 / 0.07 / 0.08 / 0.10 px, 0.13 px at 40
+/// %, and no circle 1.5 px off agrees. `None` with fewer than 8 edges.
+fn cut_rim_check_fit(
+    model: Model,
+    start: &Ellipse,
+    found: &[SectorEdge],
+) -> Option<(Ellipse, Vec<SectorEdge>, Vec<SectorEdge>)> {
+    let (first, keep) = trimmed(*start, found, |e, points, w| model.fit(e, points, w).map(|f| (f, f)))?;
+    let points: Vec<DVec2> = found.iter().map(|e| e.point).collect();
+    let (fitted, outer) = outermost(model, first, &points, &edge_weights(found), keep);
+    let (fitted, used, _) = split_fit(fitted, found, &outer);
+    let agreeing =
+        found.iter().filter(|e| fitted.signed_distance(e.point).abs() <= CUT_RIM_AGREEMENT_PX).copied().collect();
+    Some((fitted, used, agreeing))
 }
 
 /// A robust fit: the ellipse, the edges it used and those it rejected.
