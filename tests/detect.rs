@@ -418,3 +418,29 @@ fn detect_finds_the_samples_drop_whose_centre_lies_below_the_photo() {
     let inside = |c: &DropCircle| (c.center - exact.center).length() + c.radius_px < exact.radius_px;
     assert!(!circles[1..].iter().any(inside), "circles inside the drop: {circles:?}");
 }
+
+/// A 40 px drop rendered wholly in a 640 × 480 photo through a 60° lens, at its left border (30° off the
+/// axis, its silhouette 15 % longer radially) and at its top border, detected without the camera: the drop
+/// comes first, within a pixel (the circles are the ellipses', without a focal length). The camera the scenes
+/// are checked through is still the 97° on which 4–9 px blobs of the background agree (their interiors
+/// correlate with their surroundings through 63–100°), through which the drop's rim correlates 0.55; but the
+/// drop shows its own camera, a correlation of 0.96 at 64° standing 0.31 above the cameras a factor 1.56 either
+/// side (`Verifier::drop_correlation`). Before, no drop at the left border and a false 8 px circle first at the
+/// top.
+#[test]
+fn without_a_camera_a_drop_alone_far_off_a_wide_lenss_axis_is_found_first() {
+    use drop_undistort::detect::synthetic::{render_photo, sphere_at_pixel};
+    let (w, h) = (640u32, 480u32);
+    let camera = Intrinsics::from_hfov(60f64.to_radians(), w, h, None).unwrap();
+    for centre in [glam::DVec2::new(47.5, 240.0), glam::DVec2::new(320.0, 47.5)] {
+        let sphere = sphere_at_pixel(&camera, centre, 50.0, 40.0 * 50.0 / camera.fx);
+        let shot = Shot { samples_per_axis: 4, blur_px: 0.0 };
+        let photo = render_photo(camera, (w, h), &[sphere], &city(), shot).unwrap();
+        let (found, check) = detect_through(&photo, None);
+        let exact = photo.circles[0];
+        let best = found.first().unwrap_or_else(|| panic!("at {centre}: no drop ({check:?})")).refined.circle;
+        let e = circle_error(&best, &exact);
+        println!("at {centre}: {best:?}, error {e:.3} px, {check:?}");
+        assert!(e < 1.0, "at {centre}: {best:?} for {exact:?} ({check:?})");
+    }
+}

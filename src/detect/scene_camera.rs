@@ -61,18 +61,29 @@ pub fn settle(verifier: &mut Verifier, candidates: &[Candidate], size: (u32, u32
     }
     let check = estimate(verifier, candidates, size);
     if let SceneCheck::Estimated { camera, .. } = check {
-        verifier.set_camera(Some(camera));
+        let (width, height) = size;
+        let searched = coarse_focals(size)
+            .into_iter()
+            .filter_map(|f| Intrinsics::from_focal_px(f, width, height, None).ok())
+            .collect();
+        verifier.set_estimated_camera(camera, searched);
     }
     check
+}
+
+/// The focal lengths of the first search, px, shortest first: [`HFOV_RANGE_DEG`] a factor [`COARSE_STEP`]
+/// apart, for a photo of `width` px.
+fn coarse_focals((width, _): (u32, u32)) -> Vec<f64> {
+    let focal = |hfov_deg: f64| 0.5 * f64::from(width) / (0.5 * hfov_deg.to_radians()).tan();
+    let (shortest, longest) = (focal(HFOV_RANGE_DEG.1), focal(HFOV_RANGE_DEG.0));
+    let steps = ((longest / shortest).ln() / COARSE_STEP.ln()).ceil() as i32;
+    (0..=steps).map(|k| shortest * COARSE_STEP.powi(k)).collect()
 }
 
 /// The camera the most distinct candidates agree on (see the module's documentation).
 #[must_use]
 pub fn estimate(verifier: &Verifier, candidates: &[Candidate], (width, height): (u32, u32)) -> SceneCheck {
-    let focal = |hfov_deg: f64| 0.5 * f64::from(width) / (0.5 * hfov_deg.to_radians()).tan();
-    let (shortest, longest) = (focal(HFOV_RANGE_DEG.1), focal(HFOV_RANGE_DEG.0));
-    let steps = ((longest / shortest).ln() / COARSE_STEP.ln()).ceil() as i32;
-    let coarse: Vec<f64> = (0..=steps).map(|k| shortest * COARSE_STEP.powi(k)).collect();
+    let coarse = coarse_focals((width, height));
     let (best, agreement, strong) = best_of(verifier, candidates, &coarse, (width, height), None);
     let Some(best) = best else { return SceneCheck::NotChecked { agreeing: 0 } };
     let fine: Vec<f64> = (-(FINE_SPLIT - 1)..FINE_SPLIT)

@@ -288,7 +288,7 @@ fn scored(refined: Refined, full: bool, config: &DetectConfig, verifier: &Verifi
     if verifier.interior_structure(refined.circle.center, r).is_some_and(|q| q < MIN_STRUCTURE) {
         return None;
     }
-    let correlation = verifier.scene_correlation(refined.circle.center, r);
+    let correlation = verifier.drop_correlation(refined.circle.center, r, MIN_CORRELATION);
     let score = score(&refined, correlation)?;
     Some(Detection { refined, score, scene_correlation: correlation, full })
 }
@@ -304,7 +304,7 @@ fn locate(image: &LinearImage, c: &Candidate, verifier: &Verifier) -> Option<Loc
     let rim = if cut { coarse::locate_outermost(image, &shape) } else { coarse::locate(image, &shape) }?;
     let (center, radius) = rim.mean_circle();
     let circle = DropCircle::new(center, radius).ok()?;
-    let correlation = verifier.scene_correlation(center, radius);
+    let correlation = verifier.drop_correlation(center, radius, MIN_CORRELATION);
     correlation.is_none_or(|q| q >= MIN_CORRELATION).then_some(Located { rim, circle, correlation, support: c.support })
 }
 

@@ -29,6 +29,9 @@ const MIN_SCENE_SPREAD: f64 = 0.01;
 pub struct Verifier {
     levels: Vec<Grey>,
     camera: Option<Intrinsics>,
+    /// When the camera was estimated, not given: the cameras of the search, through which a drop that its
+    /// scene does not confirm may show its own ([`Self::drop_correlation`]).
+    searched: Vec<Intrinsics>,
     ior: f64,
     /// Each impact parameter's turn D0(s) towards the axis, as (cos, sin).
     turns: [(f64, f64); IMPACTS.len()],
@@ -49,7 +52,7 @@ impl Verifier {
             let d = deflection_refraction(s, ior);
             (d.cos(), d.sin())
         });
-        Self { levels, camera, ior, turns }
+        Self { levels, camera, searched: Vec::new(), ior, turns }
     }
 
     /// The camera the scenes are checked through, if any.
@@ -61,6 +64,30 @@ impl Verifier {
     /// Checks the scenes through `camera` from now on (`None`: checks none).
     pub fn set_camera(&mut self, camera: Option<Intrinsics>) {
         self.camera = camera;
+        self.searched.clear();
+    }
+
+    /// Checks the scenes through `camera`, estimated from the photo among the cameras `searched` (focal
+    /// lengths in increasing order, a constant factor apart), from now on ([`Self::drop_correlation`]).
+    pub fn set_estimated_camera(&mut self, camera: Intrinsics, searched: Vec<Intrinsics>) {
+        self.camera = Some(camera);
+        self.searched = searched;
+    }
+
+    /// The correlation that judges whether the circle is a drop: its [`Self::scene_correlation`], or, when the
+    /// camera was estimated ([`Self::set_estimated_camera`]) and that is below `confirmed`, the circle's own
+    /// peak among the cameras searched when it is a drop's ([`specific_peak`]). An estimated camera is the one
+    /// most candidates agree on, and in a photo of one drop those are background blobs of 4–9 px whose
+    /// interiors correlate with their surroundings through a wide range of cameras: a 40 px drop at the left
+    /// border of a 60° lens, no camera given, correlated 0.55 through the 97° they agreed on, 0.96 at 64° (its
+    /// peak 0.31 above the cameras a factor 1.56 either side; the blobs' 0.01–0.04).
+    #[must_use]
+    pub fn drop_correlation(&self, center: DVec2, radius_px: f64, confirmed: f64) -> Option<f64> {
+        let q = self.scene_correlation(center, radius_px);
+        if self.searched.is_empty() || q.is_none_or(|q| q >= confirmed) {
+            return q;
+        }
+        specific_peak(&self.correlations(&self.searched, center, radius_px)).or(q)
     }
 
     /// The correlation in [−1, 1] of the circle's interior with the scene its rays see through the camera;
@@ -139,6 +166,28 @@ impl Verifier {
     }
 }
 
+/// A drop's own camera shows in its correlations as a peak: at least [`PEAK_CORRELATION`], and at least
+/// [`PEAK_CONTRAST`] above its correlations through the cameras [`PEAK_REACH`] steps longer and shorter (a
+/// factor 1.56 in focal length at `scene_camera`'s steps of 1.25), which must both be measured.
+const PEAK_CORRELATION: f64 = 0.9;
+/// See [`PEAK_CORRELATION`]. Measured at exact circles: the seed-11 rain frame's drops of 16–28 px 0.16–0.28
+/// above, the 40 px drop at a 60° lens's border 0.31; 4–9 px background blobs 0.01–0.04 (and drops of 4–10 px
+/// 0.01–0.06: a small drop's scene is read at a coarse pyramid level, smooth over the cameras).
+const PEAK_CONTRAST: f64 = 0.1;
+/// See [`PEAK_CORRELATION`].
+const PEAK_REACH: usize = 2;
+
+/// The best of `correlations` (through cameras of increasing focal length, a constant factor apart) when it
+/// is a drop's peak ([`PEAK_CORRELATION`]); `None` otherwise.
+fn specific_peak(correlations: &[Option<f64>]) -> Option<f64> {
+    let (k, q) =
+        correlations.iter().enumerate().filter_map(|(k, q)| q.map(|q| (k, q))).max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let side = |j: Option<usize>| j.and_then(|j| correlations.get(j).copied().flatten());
+    let (shorter, longer) = (side(k.checked_sub(PEAK_REACH)), side(Some(k + PEAK_REACH)));
+    let (shorter, longer) = (shorter?, longer?);
+    (q >= PEAK_CORRELATION && q - shorter.max(longer) >= PEAK_CONTRAST).then_some(q)
+}
+
 /// The `k`-th of the [`DIRECTIONS`] unit directions about a drop's centre.
 fn direction(k: usize) -> DVec2 {
     let angle = std::f64::consts::TAU * k as f64 / DIRECTIONS as f64;
@@ -185,6 +234,19 @@ fn pearson(pairs: &[(f64, f64)]) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_a_peak_standing_above_the_cameras_either_side_is_a_drops() {
+        let drop = [Some(0.51), Some(0.79), Some(0.96), Some(0.83), Some(0.65)];
+        assert_eq!(specific_peak(&drop), Some(0.96));
+        let blob = [Some(0.75), Some(0.85), Some(0.93), Some(0.92), Some(0.89)];
+        assert_eq!(specific_peak(&blob), None, "broad");
+        assert_eq!(specific_peak(&drop[1..]), None, "no camera two steps shorter");
+        let weak = drop.map(|q| q.map(|q| q - 0.1));
+        assert_eq!(specific_peak(&weak), None, "under 0.9");
+        let unchecked = [Some(0.51), Some(0.79), Some(0.96), Some(0.83), None];
+        assert_eq!(specific_peak(&unchecked), None, "one side not measured");
+    }
 
     #[test]
     fn correlation_is_one_for_a_linear_relation_minus_one_reversed_and_none_for_a_flat_scene() {
