@@ -158,3 +158,25 @@ fn errors_from_eight_starts(photo: &drop_undistort::detect::synthetic::Synthetic
         })
         .collect()
 }
+
+/// A 100 px drop before the forest panorama, whose rim is faint against the green background over its upper
+/// right while the reflected sky makes a bright ring 1.5–3 px inside it: the free ellipse follows the ring
+/// over that arc, and the faint rim beyond it is under half as significant as the ring, so each sector's
+/// outermost edge is the ring's. The sphere's passes start from the cone through the outermost rim that one
+/// move of the ellipse lines up all around (`refine`'s `consistent_cone`). Measured from this start (~3 s):
+/// 1.019 px off before, 0.288 after.
+#[test]
+fn a_drop_whose_rim_is_faint_beyond_a_ring_over_an_arc_is_refined_to_the_rim() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/forest.exr");
+    let env = EnvironmentMap::Equirect { map: decode_image(&path).unwrap().image, yaw: 0.5, scale: 1.0 };
+    let photo = world_photo(&env, 100.0, "sharp");
+    let exact = photo.circles[0];
+    // The fourth of `worlds_table`'s starts: 5 % off towards 152°, 5 % too small.
+    let a = 3.0 * std::f64::consts::TAU / 8.0 + 0.3;
+    let rough =
+        DropCircle::new(exact.center + 0.05 * exact.radius_px * DVec2::from_angle(a), exact.radius_px * 0.95).unwrap();
+    let config = RefineConfig { camera: Some(photo.camera), ..RefineConfig::default() };
+    let r = refine(&photo.image, &rough, &config).unwrap().circle;
+    let error = (r.center - exact.center).length().max((r.radius_px - exact.radius_px).abs());
+    assert!(error < 0.4, "refined {:.3} {:.3} {:.3}: {error:.3} px off", r.center.x, r.center.y, r.radius_px);
+}

@@ -7,6 +7,7 @@
 //! - [`reflection`]: the rim's front reflection predicted from the photo itself;
 //! - [`cone`]: the silhouette cone fitted to the edge, the circle it implies;
 //! - [`refine`]: the whole refinement, with its report;
+//! - `outermost`: the outermost rim that one move of a shape lines up all around (refine's faint rims);
 //! - [`one_pass`]: `detect`'s cheap fit of a located rim (one edge pass, no blur search);
 //! - `blur`: whether a fitted edge is blurred, without the whole refinement;
 //! - [`candidates`]: where drops may be (a circular Hough transform on a pyramid);
@@ -23,6 +24,7 @@ pub mod coarse;
 pub mod cone;
 pub mod ellipse;
 pub mod one_pass;
+mod outermost;
 pub mod profile;
 pub mod refine;
 pub mod reflection;

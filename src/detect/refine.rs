@@ -10,6 +10,7 @@
 use super::coarse;
 use super::cone::{silhouette_ellipse, ConeFit};
 use super::ellipse::Ellipse;
+use super::outermost;
 use super::profile::{most_sectors_prefer, Band, SectorEdge};
 use crate::camera::Intrinsics;
 use crate::drop::{DropCircle, DropFrame};
@@ -521,7 +522,8 @@ fn sphere_circle(
     let start = DropCircle::new(c, r).ok()?;
     let cone = ConeFit::fit(&points, &edge_weights(used), camera, &start)
         .or_else(|| ConeFit::fit(&points, &edge_weights(used), camera, rough))?;
-    let (cone, at_shape) = outermost_cone(image, cone, camera, (blur, sectors, ior));
+    let cut = rim_share_in_photo(ellipse, (image.width, image.height)) < CUT_RIM_SHARE;
+    let (cone, at_shape) = outermost_cone(image, cone, camera, (blur, sectors, ior), !cut);
     let searches = SPHERE_SEARCHES.map(|s| s + SPHERE_SEARCH_PER_BLUR * blur);
     // The edges `outermost_cone` measured at the cone's ellipse are the first pass's when its search is the same
     // (a sharp edge).
@@ -529,7 +531,6 @@ fn sphere_circle(
     // A rim cut by the border: the arcs whose edges settle on the ring inside a faint rim are judged before the
     // sphere's passes follow them, and the passes look less far inside ([`cut_rim_cone`]); its cone is not the
     // one `first` was measured about.
-    let cut = rim_share_in_photo(ellipse, (image.width, image.height)) < CUT_RIM_SHARE;
     let cone = if cut && ellipse.axes().1 < CUT_RIM_MAX_RADIUS {
         let cone = cut_rim_cone(image, cone, camera, (blur, sectors, ior));
         cone_passes_with(image, cone, camera, (blur, sectors, ior), (&searches, None, Some(CUT_RIM_INWARD)))?
@@ -678,16 +679,19 @@ const OUTERMOST_SURVEY_MOVE: f64 = 0.5;
 /// (bands about it grown by [`OUTERMOST_GROWS`]), before the sphere's narrowing passes: the silhouette is
 /// the outermost closed edge, and where the free ellipse followed a ring 2–3 px inside a faint rim over an
 /// arc, the narrowing searches cannot reach the rim there. Kept when it moves the ellipse by
-/// [`OUTERMOST_MIN_MOVE`] or more, else `cone` as it was, with the edges measured at its ellipse (±
-/// [`OUTERMOST_SEARCH`] px, for the sphere's first pass). The bands outside are searched on all sectors only
-/// when a survey of some of them ([`OUTERMOST_SURVEY_SECTORS`]) finds a ring. Measured (session 15, the
-/// refined circle's error from the exact circle and eight starts 5 % off, worst, px): the bundled sample at
-/// 160 × 120 0.898 → 0.571, `sunny.toml`'s centre drop 1.319 → 0.449.
+/// [`OUTERMOST_MIN_MOVE`] or more, else, on a `whole` rim (not cut by the border), the cone through the
+/// outermost rim that one move of the ellipse lines up ([`consistent_cone`]) when that moves it as far, else
+/// `cone` as it was, with the edges measured at its ellipse (± [`OUTERMOST_SEARCH`] px, for the sphere's
+/// first pass). The bands outside are searched on all sectors only when a survey of some of them
+/// ([`OUTERMOST_SURVEY_SECTORS`]) finds a ring by either rule. Measured (session 15, the refined circle's
+/// error from the exact circle and eight starts 5 % off, worst, px): the bundled sample at 160 × 120 0.898 →
+/// 0.571, `sunny.toml`'s centre drop 1.319 → 0.449.
 fn outermost_cone(
     image: &LinearImage,
     cone: ConeFit,
     camera: &Intrinsics,
     setting: (f64, usize, f64),
+    whole: bool,
 ) -> (ConeFit, Option<Vec<SectorEdge>>) {
     let (blur, sectors, ior) = setting;
     let Some(shape) = silhouette_ellipse(&cone.frame, camera) else { return (cone, None) };
@@ -698,10 +702,17 @@ fn outermost_cone(
     let at_shape = edges(image, &shape, (blur, OUTERMOST_SEARCH), n, (ior, Some(camera)));
     let stride = (n / OUTERMOST_SURVEY_SECTORS).max(1);
     let moved = |stride: usize, least: f64| {
-        let chosen = outermost_edges(image, (&shape, &at_shape), camera, setting, stride);
-        robust_cone_fit(&cone, &chosen, camera).filter(|next| {
+        let far = |next: &ConeFit| {
             silhouette_ellipse(&next.frame, camera)
                 .is_some_and(|e| e.distance_to(&shape).max(shape.distance_to(&e)) >= least)
+        };
+        let surveyed: Vec<SectorEdge> =
+            at_shape.iter().filter(|e| sector_of(e.theta, n).is_multiple_of(stride)).copied().collect();
+        let outside = outside_edges(image, (&shape, &at_shape), camera, setting, stride);
+        let chosen = outermost_edges((&shape, &surveyed), &outside, n);
+        robust_cone_fit(&cone, &chosen, camera).filter(far).or_else(|| {
+            let found: Vec<SectorEdge> = surveyed.iter().chain(&outside).copied().collect();
+            whole.then(|| consistent_cone(&cone, (&shape, &found), camera, (blur, n))).flatten().filter(far)
         })
     };
     let next =
@@ -712,9 +723,10 @@ fn outermost_cone(
     }
 }
 
-/// Per sector measured (every `stride`-th of `setting`'s, at least [`MIN_SPHERE_SECTORS`]) the outermost
-/// significant edge of [`outermost_cone`]'s bands about `shape`, starting from `at_shape`, the edges at it.
-fn outermost_edges(
+/// The significant edges (at least [`OUTERMOST_MEDIAN_SHARE`] of the median of `at_shape`, the edges at
+/// `shape` on all sectors) of [`outermost_cone`]'s bands outside `shape`, on every `stride`-th of `setting`'s sectors (at
+/// least [`MIN_SPHERE_SECTORS`]).
+fn outside_edges(
     image: &LinearImage,
     (shape, at_shape): (&Ellipse, &[SectorEdge]),
     camera: &Intrinsics,
@@ -723,25 +735,58 @@ fn outermost_edges(
 ) -> Vec<SectorEdge> {
     let n = sectors.max(MIN_SPHERE_SECTORS);
     let floor = OUTERMOST_MEDIAN_SHARE * median(at_shape.iter().map(|e| e.significance)).unwrap_or(0.0);
+    let (a, b, angle) = shape.axes();
+    let mut found = Vec::new();
+    for grow in OUTERMOST_GROWS {
+        let grown = Ellipse::from_axes(shape.center, a + grow, b + grow, angle);
+        found.extend(edges_every(image, &grown, (blur, OUTERMOST_SEARCH), (n, stride), (ior, Some(camera))));
+    }
+    found.retain(|e| e.significance >= floor);
+    found
+}
+
+/// Per sector of `n` the outermost of `outside` (in the order the bands were searched) that is at least
+/// [`OUTERMOST_SECTOR_SHARE`] as significant as the edge it replaces, starting from `at_shape`, the edges at
+/// `shape`.
+fn outermost_edges((shape, at_shape): (&Ellipse, &[SectorEdge]), outside: &[SectorEdge], n: usize) -> Vec<SectorEdge> {
     let mut best: Vec<Option<SectorEdge>> = vec![None; n];
     for e in at_shape {
         best[sector_of(e.theta, n)] = Some(*e);
     }
-    let (a, b, angle) = shape.axes();
-    for grow in OUTERMOST_GROWS {
-        let grown = Ellipse::from_axes(shape.center, a + grow, b + grow, angle);
-        for e in edges_every(image, &grown, (blur, OUTERMOST_SEARCH), (n, stride), (ior, Some(camera))) {
-            let slot = &mut best[sector_of(e.theta, n)];
-            let outer = slot.is_none_or(|o| {
-                e.significance >= OUTERMOST_SECTOR_SHARE * o.significance
-                    && shape.signed_distance(e.point) > shape.signed_distance(o.point)
-            });
-            if e.significance >= floor && outer {
-                *slot = Some(e);
-            }
+    for e in outside {
+        let slot = &mut best[sector_of(e.theta, n)];
+        let outer = slot.is_none_or(|o| {
+            e.significance >= OUTERMOST_SECTOR_SHARE * o.significance
+                && shape.signed_distance(e.point) > shape.signed_distance(o.point)
+        });
+        if outer {
+            *slot = Some(*e);
         }
     }
-    best.into_iter().step_by(stride).flatten().collect()
+    best.into_iter().flatten().collect()
+}
+
+/// How near to one move of the cone's ellipse an edge must lie to count as lined up in [`consistent_cone`],
+/// px (sharp; wider by the blur as the sphere's searches).
+const CONSISTENT_TOLERANCE: f64 = 0.3;
+
+/// The cone through the edges of `found` (about `shape`, `cone`'s ellipse, and outside it, on `n` sectors)
+/// that one move of `shape` lines up within [`CONSISTENT_TOLERANCE`] (+ `blur`), the outermost of the moves
+/// that line up about as many sectors as the best ([`outermost::consistent_edges`]): where a faint rim
+/// beyond a ring inside it is less than half as significant as the ring, each sector's outermost edge
+/// ([`outermost_edges`]) is the ring's, but the rim's move continues the rest of the rim. Measured (session
+/// 16, worst of eight starts, px, used in place of [`outermost_edges`]): a 100 px drop before the forest
+/// (`off_axis_refine::worlds_table`) 1.070 → 0.290, but the cut 40 px sharp drop at 60 % 0.096 → 0.129 and
+/// `sunny.toml`'s centre drop 0.449 → 0.523: hence only on whole rims, and only when that rule moves nothing.
+fn consistent_cone(
+    cone: &ConeFit,
+    (shape, found): (&Ellipse, &[SectorEdge]),
+    camera: &Intrinsics,
+    (blur, n): (f64, usize),
+) -> Option<ConeFit> {
+    let tol = CONSISTENT_TOLERANCE + SPHERE_SEARCH_PER_BLUR * blur;
+    let chosen = outermost::consistent_edges(shape, found, n, |t| sector_of(t, n), tol)?;
+    robust_cone_fit(cone, &chosen, camera)
 }
 
 /// The sphere's edge passes from `cone` with the searches `searches` in turn (on at least
@@ -996,11 +1041,16 @@ mod tests {
         let cone = ConeFit::fit(&points, &edge_weights(&found), &camera, &exact).unwrap();
         let shape = silhouette_ellipse(&cone.frame, &camera).unwrap();
         let at_shape = edges(&image, &shape, (0.0, OUTERMOST_SEARCH), n, (1.333, Some(&camera)));
-        let (kept, handed_on) = outermost_cone(&image, cone, &camera, (0.0, n, 1.333));
+        let (kept, handed_on) = outermost_cone(&image, cone, &camera, (0.0, n, 1.333), true);
         assert_eq!(kept.frame.axis(), cone.frame.axis());
         assert_eq!(handed_on.as_deref(), Some(&at_shape[..]));
-        let survey = outermost_edges(&image, (&shape, &at_shape), &camera, (0.0, n, 1.333), stride);
-        let full = outermost_edges(&image, (&shape, &at_shape), &camera, (0.0, n, 1.333), 1);
+        let outermost_every = |stride: usize| {
+            let outside = outside_edges(&image, (&shape, &at_shape), &camera, (0.0, n, 1.333), stride);
+            let at: Vec<SectorEdge> =
+                at_shape.iter().filter(|e| sector_of(e.theta, n).is_multiple_of(stride)).copied().collect();
+            outermost_edges((&shape, &at), &outside, n)
+        };
+        let (survey, full) = (outermost_every(stride), outermost_every(1));
         let surveyed: Vec<SectorEdge> =
             full.into_iter().filter(|e| sector_of(e.theta, n).is_multiple_of(stride)).collect();
         assert!(survey.len() > n / 4, "{} edges", survey.len());
