@@ -236,6 +236,24 @@ fn a_40_px_drop_is_refined_within_the_issues_bars_sharp_defocused_and_noisy() {
     assert!(e <= 0.25, "noise + JPEG: {e}");
 }
 
+/// The sharp 40 px drop before the studio from the start 5 % large towards 197° (the fifth of
+/// [`rough_circles`]): its first fit lies off the rim over an arc, and the blur estimated about it alone was
+/// σ 0.25 px, which turned off the predicted reflection and widened the sphere's searches: 0.530 px off
+/// (centre +0.41,−0.22, radius −0.53). The blur is now the smaller of the estimates about the first fit and
+/// about the located rim (σ 0 there): 0.142 px, as the six starts that were sharp all along (0.14–0.17).
+#[test]
+fn a_sharp_drop_whose_first_fit_lies_off_its_rim_is_not_estimated_blurred() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/studio.exr");
+    let studio = EnvironmentMap::Equirect { map: decode_image(&path).unwrap().image, yaw: 0.5, scale: 1.0 };
+    let photo = small_drop_photo_in(40.0, Shot { samples_per_axis: 8, blur_px: 0.0 }, &studio);
+    let exact = photo.circles[0];
+    let rough = rough_circles(&exact, 0.05)[4];
+    let r = refine(&photo.image, &rough, &config(&photo, true)).unwrap();
+    let e = circle_error(&r.circle, &exact);
+    assert!(r.blur_sigma_px == 0.0, "a sharp drop estimated σ {:.3} px", r.blur_sigma_px);
+    assert!(e <= 0.2, "{e:.3} px off");
+}
+
 /// A photo whose bright sky is clipped at white, as an 8-bit encoding clips it: the 40 px drop of the table
 /// with its exposure doubled, so that 42 537 values (the sky over the rim's top and its reflection just inside)
 /// are 1 exactly. The edge model fits those as censored values (at least what was recorded), not as a flat

@@ -152,7 +152,7 @@ pub fn refine(image: &LinearImage, rough: &DropCircle, config: &RefineConfig) ->
     let sectors = sector_count(&located);
     let first = robust_fit(&located, &edges(image, &located, (0.0, 2.5), sectors, (ior, None)))
         .ok_or_else(|| no_edge("too few edges"))?;
-    let blur = estimate_blur(image, &first.0, sectors, ior);
+    let blur = sharpest_blur(image, (&first.0, &located), sectors, ior);
     let setting = (blur, sectors, ior);
     // Only a drop that may try the cone's way needs the free ellipse's rim score.
     let small = located.axes().1 < MAX_CONE_FIRST_RADIUS;
@@ -891,6 +891,23 @@ fn estimate_blur(image: &LinearImage, ellipse: &Ellipse, sectors: usize, ior: f6
         (x1 - 0.5 * num / den).clamp(x0, x2)
     } else {
         x1
+    }
+}
+
+/// The blur σ across the edge, px: the smaller of [`estimate_blur`]'s about the first fit and about the
+/// located rim. Measured about an ellipse off the rim over an arc, the band holds the rim and a ring inside
+/// it as one broad edge, and a sharp drop was estimated blurred: the 40 px drop before the studio from two
+/// of eight starts 5 % off (`WORLDS=studio RADII=40 cargo test --release --test suite
+/// off_axis_refine::worlds_table -- --ignored --nocapture`) σ 0.25 px about the first fit, 0 about the
+/// located rim; that σ turned off the predicted reflection and widened the sphere's searches, which then
+/// settled 0.52 px off where the other starts end 0.14–0.17 px off. A defocused drop's edge is broad about
+/// either ellipse.
+fn sharpest_blur(image: &LinearImage, (first, located): (&Ellipse, &Ellipse), sectors: usize, ior: f64) -> f64 {
+    let blur = estimate_blur(image, first, sectors, ior);
+    if blur > 0.0 {
+        blur.min(estimate_blur(image, located, sectors, ior))
+    } else {
+        blur
     }
 }
 
