@@ -115,9 +115,10 @@ fn worlds_table() {
         for &radius in &radii {
             let photo = world_photo(&env, radius, &cond);
             let errors = errors_from_eight_starts(&photo);
+            let shown = |e: f64| if e.is_finite() { format!("{e:.3}") } else { "refused".to_string() };
             let worst = errors.iter().copied().fold(0.0, f64::max);
-            let all: Vec<String> = errors.iter().map(|e| format!("{e:.3}")).collect();
-            println!("| {world} | {radius} | {worst:.3} | {} |", all.join(" "));
+            let all: Vec<String> = errors.iter().map(|e| shown(*e)).collect();
+            println!("| {world} | {radius} | {} | {} |", shown(worst), all.join(" "));
         }
     }
 }
